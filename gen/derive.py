@@ -1,0 +1,187 @@
+"""Stage 3, derive: Lagrange's equations of a chain in sympy, giving M, C, V, G, F and N.
+
+The kinetic energy of link i is 1/2 m_i |v_ci|^2 + 1/2 w_i^T R_i I_i R_i^T w_i with
+v_ci = J_vi dq and w_i = J_wi dq, so T = 1/2 dq^T M dq with
+
+    M(q) = sum_i m_i J_vi^T J_vi + J_wi^T R_i I_i R_i^T J_wi  (+ diag(armature)).
+
+Building M from geometric link Jacobians is the Lagrangian route without expanding T and
+differentiating it twice, which keeps expressions small. The Euler-Lagrange equations
+then give the Coriolis/centrifugal term through the Christoffel symbols of M,
+
+    C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) dq_i,   V = C dq,
+
+and gravity as the gradient of the potential P = -sum_i m_i g^T p_ci, computed as
+G = -sum_i J_vi^T m_i g. Friction is F = Fv dq + Fc sign(dq), and
+
+    M(q) qdd + N(q, dq) = tau,   N = V + F + G.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from gen.model import Chain, joint_motion
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Symbolic rigid-body dynamics of an n-joint arm.
+
+    Attributes
+    ----------
+    q, dq : sympy.Matrix, shape (n, 1)
+        Joint positions (rad or m) and velocities.
+    parameters : tuple of sympy.Symbol
+        The spec's named parameters, in spec order, free in every expression below.
+    M : sympy.Matrix, shape (n, n)
+        Inertia matrix, symmetric positive definite.
+    C : sympy.Matrix, shape (n, n)
+        Coriolis matrix from Christoffel symbols; V = C dq and Mdot - 2C is skew.
+    V, G, F, N : sympy.Matrix, shape (n, 1)
+        Coriolis/centrifugal, gravity, friction and total nonlinear terms (N m or N).
+    kinetic, potential : sympy.Expr
+        T = 1/2 dq^T M dq (J) and P (J), with G = dP/dq.
+    """
+
+    q: sp.Matrix
+    dq: sp.Matrix
+    parameters: tuple
+    M: sp.Matrix
+    C: sp.Matrix
+    V: sp.Matrix
+    G: sp.Matrix
+    F: sp.Matrix
+    N: sp.Matrix
+    kinetic: sp.Expr
+    potential: sp.Expr
+
+    @property
+    def nq(self) -> int:
+        return self.q.shape[0]
+
+
+def joint_symbols(n: int) -> tuple[sp.Matrix, sp.Matrix]:
+    """Real symbols q1..qn and dq1..dqn."""
+    q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
+    dq = sp.Matrix(sp.symbols(f"dq1:{n + 1}", real=True))
+    return q, dq
+
+
+@dataclass(frozen=True)
+class LinkKinematics:
+    """Where link i is: its frame's rotation, its centre of mass and its Jacobians."""
+
+    rotation: sp.Matrix  # (3, 3), link frame in base frame
+    com: sp.Matrix  # (3, 1), base frame (m)
+    jacobian_linear: sp.Matrix  # (3, n), d(com)/d(dq)
+    jacobian_angular: sp.Matrix  # (3, n), angular velocity / dq
+
+
+def link_kinematics(chain: Chain, q: sp.Matrix) -> list[LinkKinematics]:
+    """Forward kinematics and geometric Jacobians of every link's centre of mass."""
+    n = chain.nq
+    frame = sp.eye(4)
+    axes, origins, out = [], [], []
+    for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
+        joint_frame = frame * joint.before
+        axes.append(joint_frame[:3, :3] * joint.axis)
+        origins.append(joint_frame[:3, 3])
+        frame = joint_frame * joint_motion(joint, q[i]) * joint.after
+        rotation = frame[:3, :3]
+        com = frame[:3, :3] * link.com + frame[:3, 3]
+        jv = sp.zeros(3, n)
+        jw = sp.zeros(3, n)
+        for j in range(i + 1):
+            if chain.joints[j].kind == "revolute":
+                jv[:, j] = axes[j].cross(com - origins[j])
+                jw[:, j] = axes[j]
+            else:
+                jv[:, j] = axes[j]
+        out.append(LinkKinematics(rotation, com, jv, jw))
+    return out
+
+
+def inertia_matrix(chain: Chain, links: list[LinkKinematics]) -> sp.Matrix:
+    """M(q) = sum_i m_i Jv^T Jv + Jw^T R I R^T Jw, plus the armature on the diagonal."""
+    n = chain.nq
+    M = sp.zeros(n, n)
+    for link, kin in zip(chain.links, links):
+        jv, jw = kin.jacobian_linear, kin.jacobian_angular
+        if link.mass != 0:
+            M += link.mass * (jv.T * jv)
+        if link.inertia != sp.zeros(3, 3):
+            M += jw.T * (kin.rotation * link.inertia * kin.rotation.T) * jw
+    return M + sp.diag(*chain.armature)
+
+
+def coriolis_matrix(M: sp.Matrix, q: sp.Matrix, dq: sp.Matrix) -> sp.Matrix:
+    """C(q, dq) from the Christoffel symbols of the first kind of M."""
+    n = M.shape[0]
+    dM = [M.diff(q[i]) for i in range(n)]  # dM[i][k, j] = dM_kj / dq_i
+    C = sp.zeros(n, n)
+    for k in range(n):
+        for j in range(n):
+            C[k, j] = sum(
+                sp.Rational(1, 2) * (dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * dq[i]
+                for i in range(n)
+            )
+    return C
+
+
+def gravity_terms(chain: Chain, links: list[LinkKinematics]) -> tuple[sp.Matrix, sp.Expr]:
+    """G(q) = dP/dq = -sum_i Jv_i^T m_i g, and the potential P itself."""
+    G = sp.zeros(chain.nq, 1)
+    potential = sp.Integer(0)
+    for link, kin in zip(chain.links, links):
+        G -= link.mass * kin.jacobian_linear.T * chain.gravity
+        potential -= link.mass * (chain.gravity.T * kin.com)[0, 0]
+    return G, potential
+
+
+def friction_terms(chain: Chain, dq: sp.Matrix) -> sp.Matrix:
+    """F(dq) = Fv dq + Fc sign(dq), per joint."""
+    return sp.Matrix(
+        [fv * dq[i] + fc * sp.sign(dq[i]) for i, (fv, fc) in enumerate(zip(chain.viscous, chain.coulomb))]
+    )
+
+
+def lagrange(chain: Chain, parameters: tuple) -> Dynamics:
+    """Derive the dynamics of ``chain`` by Lagrange's equations.
+
+    Parameters
+    ----------
+    chain : Chain
+        From :func:`gen.model.chain_from_spec`.
+    parameters : tuple of sympy.Symbol
+        The spec's parameter symbols, recorded in the result in spec order.
+    """
+    q, dq = joint_symbols(chain.nq)
+    links = link_kinematics(chain, q)
+    M = inertia_matrix(chain, links)
+    C = coriolis_matrix(M, q, dq)
+    V = C * dq
+    G, potential = gravity_terms(chain, links)
+    F = friction_terms(chain, dq)
+    kinetic = (dq.T * M * dq)[0, 0] / 2
+    return Dynamics(q, dq, tuple(parameters), M, C, V, G, F, V + F + G, kinetic, potential)
+
+
+def simplified(dyn: Dynamics) -> Dynamics:
+    """The same dynamics with every entry trigonometrically simplified, for display.
+
+    Entry-wise ``trigsimp`` is affordable for small arms; code generation does not need
+    it (common subexpressions are shared instead).
+    """
+
+    def tidy(matrix: sp.Matrix) -> sp.Matrix:
+        return matrix.applyfunc(lambda e: sp.factor_terms(sp.trigsimp(sp.expand(e))))
+
+    M, C, G, F = tidy(dyn.M), tidy(dyn.C), tidy(dyn.G), dyn.F
+    V = tidy(dyn.V)
+    return Dynamics(
+        dyn.q, dyn.dq, dyn.parameters, M, C, V, G, F, V + F + G,
+        sp.trigsimp(sp.expand(dyn.kinetic)), sp.trigsimp(sp.expand(dyn.potential)),
+    )

@@ -1,0 +1,35 @@
+"""Error types shared by every pipeline stage: user-facing input errors."""
+
+from __future__ import annotations
+
+
+class SpecError(Exception):
+    """A problem with user input, reported as one line: ``FILE: FIELD: PROBLEM``.
+
+    The command line prints ``str(error)`` on stderr and exits with status 2.
+
+    Parameters
+    ----------
+    source : str
+        The file (or built-in robot name) the problem is in.
+    field : str
+        Dotted path of the offending field, e.g. ``joints[1].mass``; empty when the
+        problem concerns the whole file.
+    problem : str
+        What is wrong, in a few words.
+    """
+
+    def __init__(self, source: str, field: str, problem: str):
+        self.source = source
+        self.field = field
+        self.problem = problem
+        where = f"{source}: {field}" if field else source
+        super().__init__(f"{where}: {problem}")
+
+
+class UsageError(Exception):
+    """A bad command-line option value; printed as one line, exit status 2."""
+
+
+class BuildError(Exception):
+    """The C compiler or the runtime failed; carries the tool's own output."""

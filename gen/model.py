@@ -1,0 +1,159 @@
+"""Stage 2, model: turn a validated spec into a kinematic chain of homogeneous transforms.
+
+Every placement convention reduces to one form per joint i:
+
+    T_{i-1,i}(q_i) = A_i * Motion(axis_i, q_i) * B_i
+
+where A_i and B_i are constant transforms and Motion is a rotation about (revolute) or a
+translation along (prismatic) the unit axis. Standard DH: A = I, axis z,
+B = Rz(theta) Tz(d) Tx(a) Rx(alpha). Modified DH: A = Rx(alpha) Tx(a), axis z,
+B = Rz(theta) Tz(d). URDF-style origin: A = Trans(xyz) Rot(rpy), B = I. The link that
+joint i moves is attached to the frame after B_i.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from gen.spec import JointSpec, RobotSpec
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint in the normalised form ``A * Motion(axis, q) * B``.
+
+    Attributes
+    ----------
+    name : str
+    kind : {"revolute", "prismatic"}
+    before : sympy.Matrix, shape (4, 4)
+        A: previous link frame to the joint frame.
+    axis : sympy.Matrix, shape (3, 1)
+        Unit joint axis in the joint frame.
+    after : sympy.Matrix, shape (4, 4)
+        B: moved joint frame to the link frame.
+    """
+
+    name: str
+    kind: str
+    before: sp.Matrix
+    axis: sp.Matrix
+    after: sp.Matrix
+
+
+@dataclass(frozen=True)
+class Link:
+    """Inertial data of a link in its own frame (kg, m, kg m^2)."""
+
+    mass: sp.Expr
+    com: sp.Matrix
+    inertia: sp.Matrix
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial chain: joint i moves link i; gravity in the base frame (m/s^2).
+
+    Attributes
+    ----------
+    joints : tuple of Joint
+    links : tuple of Link
+    gravity : sympy.Matrix, shape (3, 1)
+    viscous, coulomb, armature : tuple of sympy.Expr
+        Per-joint friction coefficients and reflected rotor inertia.
+    """
+
+    joints: tuple
+    links: tuple
+    gravity: sp.Matrix
+    viscous: tuple
+    coulomb: tuple
+    armature: tuple
+
+    @property
+    def nq(self) -> int:
+        return len(self.joints)
+
+
+def translation(x, y, z) -> sp.Matrix:
+    return sp.Matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
+
+
+def homogeneous(rotation: sp.Matrix) -> sp.Matrix:
+    out = sp.eye(4)
+    out[:3, :3] = rotation
+    return out
+
+
+def rotation_x(angle) -> sp.Matrix:
+    c, s = sp.cos(angle), sp.sin(angle)
+    return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def rotation_y(angle) -> sp.Matrix:
+    c, s = sp.cos(angle), sp.sin(angle)
+    return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def rotation_z(angle) -> sp.Matrix:
+    c, s = sp.cos(angle), sp.sin(angle)
+    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def rotation_rpy(roll, pitch, yaw) -> sp.Matrix:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return rotation_z(yaw) * rotation_y(pitch) * rotation_x(roll)
+
+
+def rotation_about(axis: sp.Matrix, angle) -> sp.Matrix:
+    """Rotation by ``angle`` about the unit ``axis`` (Rodrigues' formula)."""
+    if list(axis) == [0, 0, 1]:
+        return rotation_z(angle)  # the common case, kept in its tidy textbook form
+    if list(axis) == [0, 1, 0]:
+        return rotation_y(angle)
+    if list(axis) == [1, 0, 0]:
+        return rotation_x(angle)
+    k = sp.Matrix([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return sp.eye(3) + sp.sin(angle) * k + (1 - sp.cos(angle)) * k * k
+
+
+def joint_motion(joint: Joint, q) -> sp.Matrix:
+    """Motion(axis, q) of a joint as a 4x4 transform."""
+    if joint.kind == "revolute":
+        return homogeneous(rotation_about(joint.axis, q))
+    return translation(*(joint.axis * q))
+
+
+def unit(vector) -> sp.Matrix:
+    v = sp.Matrix(vector)
+    norm = sp.sqrt(sum(e**2 for e in v))
+    return v if norm == 1 else v / norm
+
+
+def _normalise(joint: JointSpec) -> Joint:
+    if joint.placement == "origin":
+        before = translation(*joint.origin_xyz) * homogeneous(rotation_rpy(*joint.origin_rpy))
+        return Joint(joint.name, joint.type, before, unit(joint.axis), sp.eye(4))
+    a, alpha, d, theta = (joint.dh[k] for k in ("a", "alpha", "d", "theta"))
+    z_axis = sp.Matrix([0, 0, 1])
+    if joint.placement == "dh":
+        after = (homogeneous(rotation_z(theta)) * translation(0, 0, d)
+                 * translation(a, 0, 0) * homogeneous(rotation_x(alpha)))
+        return Joint(joint.name, joint.type, sp.eye(4), z_axis, after)
+    before = homogeneous(rotation_x(alpha)) * translation(a, 0, 0)
+    after = homogeneous(rotation_z(theta)) * translation(0, 0, d)
+    return Joint(joint.name, joint.type, before, z_axis, after)
+
+
+def chain_from_spec(spec: RobotSpec) -> Chain:
+    """Normalise every joint of ``spec``; parameters stay symbolic."""
+    return Chain(
+        joints=tuple(_normalise(j) for j in spec.joints),
+        links=tuple(Link(j.mass, sp.Matrix(j.com), j.inertia) for j in spec.joints),
+        gravity=sp.Matrix(spec.gravity),
+        viscous=tuple(j.viscous for j in spec.joints),
+        coulomb=tuple(j.coulomb for j in spec.joints),
+        armature=tuple(j.armature for j in spec.joints),
+    )

@@ -1,0 +1,57 @@
+"""The generation pipeline end to end: spec -> model -> derive -> lower -> functions -> emit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gen import derive, emit, functions, model
+from gen.spec import RobotSpec
+
+#: Arms up to this many joints get entry-wise trigonometric simplification before
+#: lowering: it costs about a second for 2-3 joints and gives compact code, while for
+#: longer chains it is slow and sharing subexpressions already does the work.
+SIMPLIFY_MAX_JOINTS = 3
+
+
+def dynamics(spec: RobotSpec) -> derive.Dynamics:
+    """Lagrange dynamics of ``spec``, simplified when the arm is small."""
+    dyn = derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
+    return derive.simplified(dyn) if spec.nq <= SIMPLIFY_MAX_JOINTS else dyn
+
+
+def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool) -> str:
+    """The command line a banner records; built-in names and file names, never full paths."""
+    target = spec.name if spec.source.endswith("(built-in)") else Path(reference).name
+    flags = " --symbolic-params" if symbolic_parameters else ""
+    return f"ctgen generate {target} --name {spec.name}{flags}"
+
+
+def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> emit.GeneratedSources:
+    """Derive, lower and emit the C sources for ``spec`` (nothing is written)."""
+    symbolic = functions.symbolic_model(dynamics(spec), spec, symbolic_parameters)
+    return emit.sources(
+        spec,
+        functions.function_set(symbolic),
+        symbolic.parameter_names,
+        regenerate_command(spec, reference, symbolic_parameters),
+    )
+
+
+def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> Path:
+    """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
+    import hashlib
+
+    import casadi
+    import sympy
+
+    import gen
+    from gen.build import cache_dir
+
+    key = hashlib.sha256(
+        f"{spec.digest} {spec.name} {symbolic_parameters} {gen.__version__} "
+        f"{casadi.__version__} {sympy.__version__}".encode()
+    ).hexdigest()[:20]
+    folder = cache_dir() / "generated" / key
+    if not (folder / f"{spec.name}.h").exists():
+        generated_sources(spec, reference, symbolic_parameters).write(folder)
+    return folder

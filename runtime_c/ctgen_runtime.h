@@ -1,0 +1,546 @@
+/*
+ * ctgen_runtime.h -- public API of the ctgen C runtime.
+ *
+ * The runtime simulates a robot arm under a torque control law:
+ * reference trajectories (trajectory.c), one RK4 step (rk4.c), the
+ * closed-loop simulator with its three controller timings
+ * (closed_loop.c), status strings (status.c) and a CSV row writer (csv.c).
+ * It knows nothing about any particular robot: a generated robot is bound
+ * to the callbacks declared here by robot_binding.c.
+ *
+ * Rules the whole runtime follows, so that it can run on firmware:
+ * C99, no dynamic allocation, no global mutable state, every buffer sized
+ * by CTGEN_MAX_NQ at compile time.
+ *
+ * Units: SI throughout. Angles in rad (prismatic joints: m), time in s,
+ * velocities in rad/s, accelerations in rad/s^2, torques in N m (N).
+ * Vectors are plain arrays of length nq, joint 1 first.
+ */
+#ifndef CTGEN_RUNTIME_H
+#define CTGEN_RUNTIME_H
+
+#include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Floating-point type of the runtime; -DCTGEN_REAL=float for single
+ * precision. The generated code's casadi_real must be the same type. */
+#ifndef CTGEN_REAL
+#define CTGEN_REAL double
+#endif
+typedef CTGEN_REAL ctgen_real;
+
+/* Largest number of joints any buffer is sized for. */
+#ifndef CTGEN_MAX_NQ
+#define CTGEN_MAX_NQ 16
+#endif
+
+/* Largest number of controller states (e.g. one integral per joint). */
+#define CTGEN_MAX_NZ CTGEN_MAX_NQ
+
+/* Largest integrated state: [q; dq; controller state]. */
+#define CTGEN_MAX_NX (2 * CTGEN_MAX_NQ + CTGEN_MAX_NZ)
+
+/* Relative tolerance for "Ts is an integer multiple of h" (see
+ * ctgen_simulate); float builds use a few ulps instead when larger. */
+#define CTGEN_SAMPLE_RATIO_RTOL 1e-9
+
+/* Upper bound on round(t_end / h), so the step counter fits a 32-bit long. */
+#define CTGEN_MAX_STEPS 1000000000L
+
+/* ------------------------------------------------------------------ */
+/* Status codes                                                        */
+/* ------------------------------------------------------------------ */
+
+/** Result of every runtime call that can fail; 0 is success. Callbacks
+ * (plant, torque law, row writer) also return 0 on success and non-zero
+ * on failure. */
+typedef enum ctgen_status {
+    CTGEN_OK = 0,
+    CTGEN_ERR_ARG,           /**< invalid argument (NULL, non-finite, out of range) */
+    CTGEN_ERR_NQ,            /**< nq < 1, nq > CTGEN_MAX_NQ or sizes disagree */
+    CTGEN_ERR_SAMPLE_PERIOD, /**< Ts not a positive integer multiple of h */
+    CTGEN_ERR_PLANT,         /**< the plant (forward dynamics) callback failed */
+    CTGEN_ERR_CONTROLLER,    /**< the torque law or controller-state callback failed */
+    CTGEN_ERR_DIVERGED,      /**< the state became non-finite (NaN or inf) */
+    CTGEN_ERR_LOG,           /**< the row callback asked to stop (e.g. I/O error) */
+    CTGEN_ERR_UNKNOWN_CONTROLLER /**< no controller of that name is bound */
+} ctgen_status;
+
+/**
+ * Human-readable description of a status code.
+ *
+ * Parameters
+ * ----------
+ * status : ctgen_status
+ *     Any value, including ones outside the enum.
+ *
+ * Returns
+ * -------
+ * const char*
+ *     Static string, never NULL.
+ */
+const char *ctgen_status_string(ctgen_status status);
+
+/* ------------------------------------------------------------------ */
+/* Reference trajectories (trajectory.c)                               */
+/* ------------------------------------------------------------------ */
+
+/** Reference at one instant: qr [rad], dqr [rad/s], ddqr [rad/s^2],
+ * each of length nq (the rest of the arrays is unused). */
+typedef struct ctgen_reference {
+    ctgen_real qr[CTGEN_MAX_NQ];
+    ctgen_real dqr[CTGEN_MAX_NQ];
+    ctgen_real ddqr[CTGEN_MAX_NQ];
+} ctgen_reference;
+
+typedef enum ctgen_trajectory_kind {
+    CTGEN_TRAJ_SINE = 0,   /**< qr_i = offset_i + amp_i sin(2 pi t / period + phase_i) */
+    CTGEN_TRAJ_QUINTIC     /**< rest-to-rest quintic move q_start -> q_end */
+} ctgen_trajectory_kind;
+
+/** Parameters of the sine trajectory. Arrays of length nq. */
+typedef struct ctgen_sine_params {
+    ctgen_real amp[CTGEN_MAX_NQ];    /**< amplitude [rad] */
+    ctgen_real phase[CTGEN_MAX_NQ];  /**< phase [rad] */
+    ctgen_real offset[CTGEN_MAX_NQ]; /**< offset [rad] */
+    ctgen_real period;               /**< period [s], > 0, shared by all joints */
+} ctgen_sine_params;
+
+/** Parameters of the quintic point-to-point move. Arrays of length nq. */
+typedef struct ctgen_quintic_params {
+    ctgen_real q_start[CTGEN_MAX_NQ]; /**< position for t <= 0 [rad] */
+    ctgen_real q_end[CTGEN_MAX_NQ];   /**< position for t >= move_time [rad] */
+    ctgen_real move_time;             /**< duration of the move [s], > 0 */
+} ctgen_quintic_params;
+
+/** A reference trajectory; build it with ctgen_trajectory_init_*. Only
+ * the member named by `kind` is meaningful. */
+typedef struct ctgen_trajectory {
+    ctgen_trajectory_kind kind;
+    int nq;
+    ctgen_sine_params sine;
+    ctgen_quintic_params quintic;
+} ctgen_trajectory;
+
+/**
+ * Build a sine trajectory: qr_i(t) = offset_i + amp_i sin(2 pi t / period
+ * + phase_i), with analytic dqr and ddqr. Example 3.4-1 of the book is
+ * nq = 2, amp = 0.1, period = 2, phase = {0, pi/2}, offset = 0.
+ *
+ * Parameters
+ * ----------
+ * traj : ctgen_trajectory*
+ *     Output.
+ * nq : int
+ *     Number of joints, 1..CTGEN_MAX_NQ.
+ * amp, phase, offset : const ctgen_real*
+ *     Arrays of length nq [rad]; finite.
+ * period : ctgen_real
+ *     Period [s]; finite and > 0.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_trajectory_init_sine(ctgen_trajectory *traj, int nq,
+                                        const ctgen_real *amp,
+                                        ctgen_real period,
+                                        const ctgen_real *phase,
+                                        const ctgen_real *offset);
+
+/**
+ * Build a rest-to-rest quintic move: qr = q_start + (q_end - q_start) s,
+ * s = 10 u^3 - 15 u^4 + 6 u^5, u = t / move_time, so velocity and
+ * acceleration are zero at both ends. Held at q_start for t < 0 and at
+ * q_end for t > move_time.
+ *
+ * Parameters
+ * ----------
+ * traj : ctgen_trajectory*
+ *     Output.
+ * nq : int
+ *     Number of joints, 1..CTGEN_MAX_NQ.
+ * q_start, q_end : const ctgen_real*
+ *     Arrays of length nq [rad]; finite.
+ * move_time : ctgen_real
+ *     Duration [s]; finite and > 0.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_trajectory_init_quintic(ctgen_trajectory *traj, int nq,
+                                           const ctgen_real *q_start,
+                                           const ctgen_real *q_end,
+                                           ctgen_real move_time);
+
+/**
+ * Evaluate a trajectory and its analytic derivatives at time t.
+ *
+ * Parameters
+ * ----------
+ * traj : const ctgen_trajectory*
+ *     Built by ctgen_trajectory_init_*.
+ * t : ctgen_real
+ *     Time [s]; any finite value.
+ * ref : ctgen_reference*
+ *     Output: qr, dqr, ddqr, first traj->nq entries written.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, or CTGEN_ERR_ARG for an unknown kind.
+ */
+ctgen_status ctgen_trajectory_eval(const ctgen_trajectory *traj, ctgen_real t,
+                                   ctgen_reference *ref);
+
+/* ------------------------------------------------------------------ */
+/* Integrator (rk4.c)                                                  */
+/* ------------------------------------------------------------------ */
+
+/**
+ * First-order right-hand side xdot = f(t, x).
+ *
+ * Parameters
+ * ----------
+ * ctx : void*
+ *     Caller's context.
+ * t : ctgen_real
+ *     Time [s].
+ * x : const ctgen_real*
+ *     State, length nx.
+ * xdot : ctgen_real*
+ *     Output, length nx.
+ *
+ * Returns
+ * -------
+ * int
+ *     0 on success; a non-zero ctgen_status is passed through by the
+ *     integrator unchanged.
+ */
+typedef int (*ctgen_ode_fn)(void *ctx, ctgen_real t, const ctgen_real *x,
+                            ctgen_real *xdot);
+
+/**
+ * Joint accelerations of a second-order system, qdd = a(t, q, dq).
+ * Arrays of length nq; return value as for ctgen_ode_fn.
+ */
+typedef int (*ctgen_accel_fn)(void *ctx, ctgen_real t, const ctgen_real *q,
+                              const ctgen_real *dq, ctgen_real *qdd);
+
+/**
+ * One classical fixed-step fourth-order Runge-Kutta step of xdot = f(t, x),
+ * stages at t, t + h/2, t + h/2, t + h.
+ *
+ * Parameters
+ * ----------
+ * f : ctgen_ode_fn
+ *     Right-hand side.
+ * ctx : void*
+ *     Passed to f.
+ * nx : int
+ *     State size, 1..CTGEN_MAX_NX.
+ * t : ctgen_real
+ *     Time at the start of the step [s].
+ * h : ctgen_real
+ *     Step [s].
+ * x : ctgen_real*
+ *     State, length nx; x(t) on entry, x(t + h) on success. Unchanged
+ *     when f fails.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ for a bad nx, or f's non-zero return value.
+ */
+ctgen_status ctgen_rk4_step(ctgen_ode_fn f, void *ctx, int nx, ctgen_real t,
+                            ctgen_real h, ctgen_real *x);
+
+/**
+ * One RK4 step of a mechanical system, x = [q; dq], xdot = [dq; qdd].
+ *
+ * Parameters
+ * ----------
+ * accel : ctgen_accel_fn
+ *     Gives qdd (e.g. the plant's forward dynamics under some torque).
+ * ctx : void*
+ *     Passed to accel.
+ * nq : int
+ *     Number of joints, 1..CTGEN_MAX_NQ.
+ * t, h : ctgen_real
+ *     Start time and step [s].
+ * q, dq : ctgen_real*
+ *     Positions [rad] and velocities [rad/s], length nq, advanced in place.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     As ctgen_rk4_step.
+ */
+ctgen_status ctgen_rk4_step_mech(ctgen_accel_fn accel, void *ctx, int nq,
+                                 ctgen_real t, ctgen_real h, ctgen_real *q,
+                                 ctgen_real *dq);
+
+/* ------------------------------------------------------------------ */
+/* Plant and controller callbacks (closed_loop.c uses them)            */
+/* ------------------------------------------------------------------ */
+
+/**
+ * Forward dynamics of the plant: qdd solving M(q) qdd + N(q, dq) = tau.
+ * Arrays of length nq: q [rad], dq [rad/s], tau [N m], qdd [rad/s^2] out.
+ * Returns 0 on success.
+ */
+typedef int (*ctgen_fd_fn)(void *ctx, const ctgen_real *q,
+                           const ctgen_real *dq, const ctgen_real *tau,
+                           ctgen_real *qdd);
+
+/** The simulated arm. */
+typedef struct ctgen_plant {
+    int nq;            /**< number of joints */
+    ctgen_fd_fn fd;    /**< forward dynamics */
+    void *ctx;         /**< passed to fd (e.g. a ctgen_robot) */
+} ctgen_plant;
+
+/**
+ * A torque law tau = law(t, q, dq, z, reference).
+ *
+ * Parameters
+ * ----------
+ * ctx : void*
+ *     The controller's context.
+ * t : ctgen_real
+ *     Time at which the law is evaluated [s].
+ * q, dq : const ctgen_real*
+ *     Measured state, length nq.
+ * z : const ctgen_real*
+ *     Controller state, length n_state (not to be read when n_state = 0).
+ * ref : const ctgen_reference*
+ *     Reference the law tracks (qr, dqr, ddqr).
+ * tau : ctgen_real*
+ *     Output torques [N m], length nq.
+ *
+ * Returns
+ * -------
+ * int
+ *     0 on success.
+ */
+typedef int (*ctgen_torque_fn)(void *ctx, ctgen_real t, const ctgen_real *q,
+                               const ctgen_real *dq, const ctgen_real *z,
+                               const ctgen_reference *ref, ctgen_real *tau);
+
+/**
+ * Derivative of the controller state, zdot = g(t, q, dq, z, reference)
+ * (e.g. zdot = qr - q for an integral term). Same arguments as
+ * ctgen_torque_fn, output zdot of length n_state. Returns 0 on success.
+ */
+typedef int (*ctgen_ctrl_state_fn)(void *ctx, ctgen_real t,
+                                   const ctgen_real *q, const ctgen_real *dq,
+                                   const ctgen_real *z,
+                                   const ctgen_reference *ref,
+                                   ctgen_real *zdot);
+
+/** A controller: a torque law, optionally with its own state z (zero at
+ * t = 0). In continuous and book timing z is integrated with the plant by
+ * RK4; in sampled timing it is updated once per sample by forward Euler,
+ * z += Ts * zdot, as a digital controller would. */
+typedef struct ctgen_controller {
+    const char *name;                /**< e.g. "ct_pd" */
+    int nq;                          /**< number of joints */
+    int n_state;                     /**< 0..CTGEN_MAX_NZ */
+    ctgen_torque_fn torque;          /**< the torque law */
+    ctgen_ctrl_state_fn state_deriv; /**< NULL when n_state == 0 */
+    void *ctx;                       /**< passed to both callbacks */
+} ctgen_controller;
+
+/** Diagonal PD gains, length nq: kp [1/s^2], kv [1/s]. */
+typedef struct ctgen_gains {
+    ctgen_real kp[CTGEN_MAX_NQ];
+    ctgen_real kv[CTGEN_MAX_NQ];
+} ctgen_gains;
+
+/* ------------------------------------------------------------------ */
+/* Closed-loop simulation (closed_loop.c)                              */
+/* ------------------------------------------------------------------ */
+
+/** When the controller sees the state and the reference. */
+typedef enum ctgen_timing {
+    /** Torque law at every RK4 stage, stage state and reference at the
+     * stage time: exact continuous-time control. */
+    CTGEN_TIMING_CONTINUOUS = 0,
+    /** The book's TRESP scheme: torque law at every RK4 stage with the
+     * stage state, but the reference sampled at the start of each step and
+     * held over it (SYSINP once per Runge-Kutta period). The reference
+     * lags by up to one step. */
+    CTGEN_TIMING_BOOK,
+    /** Digital controller: at t_k = k Ts it reads state and reference, its
+     * torque is held (zero-order hold) while the plant integrates with
+     * step h; Ts must be an integer multiple of h. */
+    CTGEN_TIMING_SAMPLED
+} ctgen_timing;
+
+/** Settings of one simulation run; ctgen_sim_config_default fills them. */
+typedef struct ctgen_sim_config {
+    ctgen_timing timing;
+    ctgen_real t_end;          /**< final time [s], > 0; steps = round(t_end / step) */
+    ctgen_real step;           /**< RK4 step h [s], > 0 */
+    ctgen_real sample_period;  /**< Ts [s] for sampled timing; 0 means Ts = h */
+    long log_every;            /**< log a row every this many steps, >= 1 */
+    ctgen_real q0[CTGEN_MAX_NQ];  /**< initial positions [rad], length nq */
+    ctgen_real dq0[CTGEN_MAX_NQ]; /**< initial velocities [rad/s], length nq */
+} ctgen_sim_config;
+
+/** One logged row; the pointers are valid only during the row callback. */
+typedef struct ctgen_log_row {
+    int nq;
+    long step;               /**< step index k; t = k h */
+    ctgen_real t;            /**< time [s] */
+    const ctgen_real *q;     /**< positions [rad], length nq */
+    const ctgen_real *dq;    /**< velocities [rad/s], length nq */
+    const ctgen_real *qr;    /**< reference at t [rad], length nq */
+    const ctgen_real *e;     /**< tracking error qr - q [rad], length nq */
+    /** Torque applied at the start of the step from t [N m], length nq:
+     * sampled timing, the held torque; continuous and book, the torque law
+     * at x(t) with the reference at t. */
+    const ctgen_real *tau;
+} ctgen_log_row;
+
+/**
+ * Receives each logged row (at t = 0 and after every log_every steps).
+ * Returns 0 to continue; non-zero stops the simulation with CTGEN_ERR_LOG.
+ */
+typedef int (*ctgen_row_fn)(void *ctx, const ctgen_log_row *row);
+
+/** What a run reached; on failure, the last good state. */
+typedef struct ctgen_sim_result {
+    long steps_done;              /**< completed RK4 steps */
+    long steps_total;             /**< round(t_end / h) */
+    ctgen_real t;                 /**< time of q, dq [s] */
+    ctgen_real q[CTGEN_MAX_NQ];   /**< final positions [rad] */
+    ctgen_real dq[CTGEN_MAX_NQ];  /**< final velocities [rad/s] */
+    ctgen_real z[CTGEN_MAX_NZ];   /**< final controller state */
+} ctgen_sim_result;
+
+/**
+ * Defaults matching Example 3.4-1: book timing, t_end = 5 s, h = 1 ms,
+ * Ts = h, log every step, zero initial state.
+ *
+ * Parameters
+ * ----------
+ * cfg : ctgen_sim_config*
+ *     Output.
+ */
+void ctgen_sim_config_default(ctgen_sim_config *cfg);
+
+/**
+ * Number of RK4 steps and sample ratio a configuration implies, checked.
+ *
+ * Parameters
+ * ----------
+ * cfg : const ctgen_sim_config*
+ *     Settings to check (t_end, step, sample_period, log_every).
+ * n_steps : long*
+ *     Output, round(t_end / h) >= 1; may be NULL.
+ * steps_per_sample : long*
+ *     Output, Ts / h (1 unless sampled); may be NULL.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK; CTGEN_ERR_ARG for non-finite or non-positive t_end or h,
+ *     fewer than 1 or more than CTGEN_MAX_STEPS steps, log_every < 1;
+ *     CTGEN_ERR_SAMPLE_PERIOD when sampled and Ts is not a positive
+ *     integer multiple of h within relative CTGEN_SAMPLE_RATIO_RTOL.
+ */
+ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
+                                    long *n_steps, long *steps_per_sample);
+
+/**
+ * Simulate the closed loop from cfg->q0, cfg->dq0 at t = 0 to
+ * t = round(t_end / h) h, with fixed-step RK4 and the controller timing of
+ * cfg->timing, handing logged rows to row_fn.
+ *
+ * Parameters
+ * ----------
+ * cfg : const ctgen_sim_config*
+ *     Settings (see ctgen_sim_check_config).
+ * plant : const ctgen_plant*
+ *     The simulated arm.
+ * ctrl : const ctgen_controller*
+ *     The controller; same nq as the plant.
+ * traj : const ctgen_trajectory*
+ *     Reference; same nq as the plant.
+ * row_fn : ctgen_row_fn
+ *     Row callback; NULL logs nothing.
+ * row_ctx : void*
+ *     Passed to row_fn.
+ * result : ctgen_sim_result*
+ *     Output; may be NULL.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK; any error of ctgen_sim_check_config; CTGEN_ERR_NQ for
+ *     mismatched sizes; CTGEN_ERR_ARG for a non-finite initial state;
+ *     CTGEN_ERR_PLANT or CTGEN_ERR_CONTROLLER when a callback fails;
+ *     CTGEN_ERR_DIVERGED when the state becomes non-finite after a step
+ *     (result then holds the last finite state); CTGEN_ERR_LOG when row_fn
+ *     returns non-zero.
+ */
+ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
+                            const ctgen_plant *plant,
+                            const ctgen_controller *ctrl,
+                            const ctgen_trajectory *traj,
+                            ctgen_row_fn row_fn, void *row_ctx,
+                            ctgen_sim_result *result);
+
+/* ------------------------------------------------------------------ */
+/* CSV output (csv.c)                                                  */
+/* ------------------------------------------------------------------ */
+
+/** State of a CSV writer; the caller owns it. */
+typedef struct ctgen_csv_writer {
+    FILE *out;   /**< destination stream */
+    int nq;      /**< number of joints, for checking rows */
+} ctgen_csv_writer;
+
+/**
+ * Start a CSV table: writes the header
+ * t,q1..qn,dq1..dqn,qr1..qrn,e1..en,tau1..taun.
+ *
+ * Parameters
+ * ----------
+ * writer : ctgen_csv_writer*
+ *     Output.
+ * out : FILE*
+ *     Open stream.
+ * nq : int
+ *     Number of joints, 1..CTGEN_MAX_NQ.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ, CTGEN_ERR_ARG, or CTGEN_ERR_LOG on an I/O error.
+ */
+ctgen_status ctgen_csv_begin(ctgen_csv_writer *writer, FILE *out, int nq);
+
+/**
+ * Row callback for ctgen_simulate (ctx is a ctgen_csv_writer*): one line,
+ * every number printed with "%.17g" so it reads back exactly.
+ *
+ * Returns
+ * -------
+ * int
+ *     0 on success, non-zero on an I/O error or a row of the wrong size.
+ */
+int ctgen_csv_write_row(void *ctx, const ctgen_log_row *row);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* CTGEN_RUNTIME_H */

@@ -1,0 +1,185 @@
+/*
+ * robot_binding.h -- binds ONE generated robot to the runtime's callbacks.
+ *
+ * Compile every file that includes this header with
+ *   -DCTGEN_ROBOT=planar2 -DCTGEN_ROBOT_UC=PLANAR2 -DCTGEN_ROBOT_HEADER='"planar2.h"'
+ * (the Makefile does). The generated header gives <R>_NQ, <R>_NP,
+ * <R>_P_NOMINAL (when <R>_NP > 0), the functions <r>_fd, <r>_ct_pd, ... and
+ * CasADi's <r>_<f>_SZ_ARG/_SZ_RES/_SZ_IW/_SZ_W work sizes.
+ *
+ * The work vectors CasADi needs live in a ctgen_robot that the caller
+ * allocates (static or on the stack), so there is no global mutable state
+ * and two ctgen_robot objects can be used independently (e.g. one per
+ * thread).
+ */
+#ifndef CTGEN_ROBOT_BINDING_H
+#define CTGEN_ROBOT_BINDING_H
+
+#include "ctgen_runtime.h"
+
+#if !defined(CTGEN_ROBOT) || !defined(CTGEN_ROBOT_UC) || !defined(CTGEN_ROBOT_HEADER)
+#error "define CTGEN_ROBOT, CTGEN_ROBOT_UC and CTGEN_ROBOT_HEADER (see robot_binding.h)"
+#endif
+
+#include CTGEN_ROBOT_HEADER
+
+#define CTGEN_CAT_(a, b) a##b
+#define CTGEN_CAT(a, b) CTGEN_CAT_(a, b)
+/* CTGEN_FN(fd) -> planar2_fd; CTGEN_UC(_NQ) -> PLANAR2_NQ. */
+#define CTGEN_FN(f) CTGEN_CAT(CTGEN_CAT(CTGEN_ROBOT, _), f)
+#define CTGEN_UC(suffix) CTGEN_CAT(CTGEN_ROBOT_UC, suffix)
+#define CTGEN_FN_SIZE(f, what) CTGEN_CAT(CTGEN_FN(f), what)
+
+#define CTGEN_ROBOT_NQ CTGEN_UC(_NQ)
+#define CTGEN_ROBOT_NP CTGEN_UC(_NP)
+
+/* C forbids zero-length arrays; CasADi reports 0 for unused work. */
+#define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
+
+/* Compile-time checks (a negative array size stops the build). The
+ * generated code must use the runtime's real type: a float build passes
+ * -DCTGEN_REAL=float -Dcasadi_real=float to every file, the generated .c
+ * included (make REAL=float does). casadi_real is deliberately not
+ * defined here, so forgetting the second flag fails this check instead of
+ * mixing float and double across files. */
+typedef char ctgen_check_nq_fits[(CTGEN_ROBOT_NQ >= 1 && CTGEN_ROBOT_NQ <= CTGEN_MAX_NQ) ? 1 : -1];
+typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1 : -1];
+
+/* The work of one CasADi function: argument and result pointer arrays,
+ * integer and real work, each at least one element long. */
+#define CTGEN_FN_WORK(f)                                                  \
+    struct {                                                              \
+        const casadi_real *arg[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_ARG))]; \
+        casadi_real *res[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_RES))];    \
+        casadi_int iw[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_IW))];        \
+        casadi_real w[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_W))];         \
+    }
+
+/** One bound robot: CasADi work vectors plus the parameters and gains the
+ * callbacks pass. Initialise with ctgen_robot_init before use. */
+typedef struct ctgen_robot {
+    CTGEN_FN_WORK(fd) fd_work;
+    CTGEN_FN_WORK(ct_pd) ct_pd_work;
+    /** Parameters of the simulated arm (passed to fd), length NP. */
+    ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
+    /** Parameters the controller believes (passed to ct_pd), length NP;
+     * differing from plant_p models a parameter mismatch. */
+    ctgen_real ctrl_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
+    /** Gains of the controller built by ctgen_robot_controller. */
+    ctgen_gains gains;
+} ctgen_robot;
+
+/**
+ * Name of the bound robot, e.g. "planar2".
+ */
+const char *ctgen_robot_name(void);
+
+/** Number of joints, <R>_NQ. */
+int ctgen_robot_nq(void);
+
+/** Number of runtime parameters, <R>_NP (0 unless generated with
+ * --symbolic-params). */
+int ctgen_robot_np(void);
+
+/**
+ * Nominal parameter values, <R>_P_NOMINAL.
+ *
+ * Returns
+ * -------
+ * const ctgen_real*
+ *     Static array of length ctgen_robot_np(), or NULL when NP == 0.
+ */
+const ctgen_real *ctgen_robot_nominal_params(void);
+
+/**
+ * Prepare a ctgen_robot: nominal plant and controller parameters, zero
+ * gains.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Caller-owned storage.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_ARG for NULL, CTGEN_ERR_NQ when NQ exceeds
+ *     CTGEN_MAX_NQ.
+ */
+ctgen_status ctgen_robot_init(ctgen_robot *robot);
+
+/**
+ * Set the parameters of the simulated arm (the plant's fd).
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot.
+ * p : const ctgen_real*
+ *     Values in the header's parameter order, length np; finite.
+ * np : int
+ *     Must equal ctgen_robot_np() (so always an error when NP == 0).
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_robot_set_plant_params(ctgen_robot *robot,
+                                          const ctgen_real *p, int np);
+
+/**
+ * Set the parameters the controller uses (its model of the arm). As
+ * ctgen_robot_set_plant_params.
+ */
+ctgen_status ctgen_robot_set_ctrl_params(ctgen_robot *robot,
+                                         const ctgen_real *p, int np);
+
+/**
+ * The robot's forward dynamics as a plant for ctgen_simulate.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot; must outlive the returned plant.
+ *
+ * Returns
+ * -------
+ * ctgen_plant
+ *     nq = NQ, fd = <r>_fd with robot->plant_p.
+ */
+ctgen_plant ctgen_robot_plant(ctgen_robot *robot);
+
+/** Number of controllers this robot has generated laws for. */
+int ctgen_robot_controller_count(void);
+
+/** Name of controller i, 0 <= i < ctgen_robot_controller_count(); NULL
+ * otherwise. */
+const char *ctgen_robot_controller_name(int i);
+
+/**
+ * Build a controller by name ("ct_pd": computed-torque PD,
+ * tau = M (ddqr + kv .* (dqr - dq) + kp .* (qr - q)) + N).
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot; must outlive the controller.
+ * name : const char*
+ *     Controller name.
+ * gains : const ctgen_gains*
+ *     Gains, first NQ entries used; copied into robot->gains (so all
+ *     controllers of one ctgen_robot share them).
+ * ctrl : ctgen_controller*
+ *     Output.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_ARG, or CTGEN_ERR_UNKNOWN_CONTROLLER.
+ */
+ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
+                                    const ctgen_gains *gains,
+                                    ctgen_controller *ctrl);
+
+#endif /* CTGEN_ROBOT_BINDING_H */
