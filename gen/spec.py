@@ -152,7 +152,7 @@ def resolve(reference: str) -> tuple[str, bytes]:
         raise SpecError(reference, "", "URDF input is not supported by this version of ctgen")
     if path.suffix.lower() == ".toml" or path.exists():
         try:
-            return path.name, path.read_bytes()
+            return reference, path.read_bytes()
         except OSError as exc:
             raise SpecError(reference, "", f"cannot read spec: {exc.strerror}") from None
     if reference in builtin_robots():

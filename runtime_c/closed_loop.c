@@ -194,7 +194,8 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 /* A sample instant of the digital controller: read state and reference,
  * latch the torque, then advance z by forward Euler over Ts. */
 static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
-                                ctgen_real *x, const ctgen_reference *ref)
+                                int advance_z, ctgen_real *x,
+                                const ctgen_reference *ref)
 {
     ctgen_real zdot[CTGEN_MAX_NZ];
     ctgen_status st;
@@ -202,7 +203,7 @@ static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
     if ((st = eval_torque(cl, t, x, ref, cl->held_tau)) != CTGEN_OK) {
         return st;
     }
-    if (cl->nz == 0) {
+    if (cl->nz == 0 || !advance_z) {
         return CTGEN_OK;
     }
     if ((st = eval_ctrl_state_deriv(cl, t, x, ref, zdot)) != CTGEN_OK) {
@@ -328,9 +329,9 @@ static void initial_state(const ctgen_sim_config *cfg, int nq, int nx,
  * sampled timing the row shows the torque just latched; the row carries no
  * z, so the sample's z update before it does not matter. */
 static ctgen_status begin_step(closed_loop *cl, const ctgen_sim_config *cfg,
-                               long k, long steps_per_sample, ctgen_real t,
-                               ctgen_real *x, ctgen_row_fn row_fn,
-                               void *row_ctx)
+                               long k, long n_steps, long steps_per_sample,
+                               ctgen_real t, ctgen_real *x,
+                               ctgen_row_fn row_fn, void *row_ctx)
 {
     ctgen_reference ref;
     ctgen_status st;
@@ -342,7 +343,9 @@ static ctgen_status begin_step(closed_loop *cl, const ctgen_sim_config *cfg,
     }
     if (cl->timing == CTGEN_TIMING_SAMPLED && k % steps_per_sample == 0) {
         const ctgen_real ts = (ctgen_real)steps_per_sample * cfg->step;
-        if ((st = take_sample(cl, t, ts, x, &ref)) != CTGEN_OK) {
+        /* No z update at the final instant: no interval follows it, and
+         * result.z then reads as z(t_end). */
+        if ((st = take_sample(cl, t, ts, k < n_steps, x, &ref)) != CTGEN_OK) {
             return st;
         }
     }
@@ -381,8 +384,9 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
     for (k = 0;; ++k) {
         /* t from the step index, not by accumulation, so it does not drift. */
         const ctgen_real t = (ctgen_real)k * cfg->step;
-        if ((st = begin_step(&cl, cfg, k, steps_per_sample, t, x, row_fn,
-                             row_ctx)) != CTGEN_OK) {
+        if ((st = begin_step(&cl, cfg, k, n_steps, steps_per_sample, t, x,
+                             row_fn, row_ctx)) != CTGEN_OK) {
+            fill_result(result, &cl, k, n_steps, t, x);
             return st;
         }
         if (k == n_steps) {

@@ -1,0 +1,170 @@
+"""Validation stage: every generated C function against independent numeric references.
+
+References: numeric recursive Newton-Euler (``gen.rnea``, a second formulation), the
+identities of rigid-body dynamics (M symmetric positive definite, Mdot - 2C skew,
+fd(id(q, dq, a)) = a) and central finite differences for the Jacobians. The generated C
+is compiled and called through ctypes at seeded random states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gen import build, pipeline
+from gen.rnea import NewtonEuler
+from gen.spec import RobotSpec
+
+#: Two exact formulations in double precision differ by rounding only: a few hundred
+#: flops at eps = 2.2e-16 each, so 1e-12 relative leaves two orders of margin.
+EXACT_TOLERANCE = 1e-12
+#: Central differences with step FD_STEP: truncation ~ FD_STEP^2 |N'''| ~ 1e-10 and
+#: rounding ~ eps |N| / FD_STEP ~ 1e-11 |N|, so 1e-7 is a safe bound relative to the
+#: larger of the Jacobian and the function it differentiates (q, dq are O(1) rad, rad/s).
+FD_STEP = 1e-5
+FD_TOLERANCE = 1e-7
+#: Errors are relative to the reference's size, but never to less than this (in the
+#: quantity's SI unit), so that values near zero are compared absolutely.
+SCALE_FLOOR = 1e-3
+
+QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
+
+
+def relative_error(value, reference, scale: float = 0.0) -> float:
+    """max |value - reference| / max(max |reference|, scale, SCALE_FLOOR).
+
+    ``scale`` is the size of the terms that were summed into ``value`` where that can
+    exceed the result (cancellation), so rounding is judged against what was rounded.
+    """
+    value, reference = np.asarray(value, float), np.asarray(reference, float)
+    return float(np.max(np.abs(value - reference)) / max(np.max(np.abs(reference)), scale, SCALE_FLOOR))
+
+
+@dataclass
+class Check:
+    quantity: str
+    reference: str
+    tolerance: float
+    worst: float = 0.0
+
+    def record(self, error: float) -> None:
+        self.worst = max(self.worst, error) if np.isfinite(error) else np.inf
+
+    @property
+    def passed(self) -> bool:
+        return self.worst <= self.tolerance
+
+
+@dataclass
+class Report:
+    robot: str
+    samples: int
+    checks: list = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def table(self) -> str:
+        rows = [f"{self.robot}: {self.samples} seeded random states per check",
+                f"{'function':<8} {'reference':<44} {'worst rel. error':>16} {'tolerance':>10}  result"]
+        for c in self.checks:
+            rows.append(f"{c.quantity:<8} {c.reference:<44} {c.worst:>16.3e} {c.tolerance:>10.0e}  "
+                        f"{'ok' if c.passed else 'FAIL'}")
+        rows.append("all checks passed" if self.passed else "SOME CHECKS FAILED")
+        return "\n".join(rows)
+
+
+def random_states(n: int, samples: int, seed: int):
+    """Seeded (q, dq, qdd, tau) draws: q in [-pi, pi], dq in [-2, 2], qdd in [-5, 5], tau in [-20, 20]."""
+    rng = np.random.default_rng(seed)
+    for _ in range(samples):
+        yield (rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n),
+               rng.uniform(-5, 5, n), rng.uniform(-20, 20, n))
+
+
+def derivative_error(jacobian, reference, function_value) -> float:
+    """Like :func:`relative_error`, but relative to the differentiated function's size too.
+
+    Finite-difference rounding scales with |f|, not with |df/dx|, so a Jacobian with small
+    entries is judged against the size of f.
+    """
+    scale = max(np.max(np.abs(reference)), np.max(np.abs(function_value)), SCALE_FLOOR)
+    return float(np.max(np.abs(np.asarray(jacobian) - reference)) / scale)
+
+
+def central_difference(f, x: np.ndarray, step: float = FD_STEP) -> np.ndarray:
+    """Jacobian of f at x by central differences, shape (len(f(x)), len(x))."""
+    columns = []
+    for j in range(len(x)):
+        e = np.zeros_like(x)
+        e[j] = step
+        columns.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * step))
+    return np.column_stack(columns)
+
+
+def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=None) -> Report:
+    """Run every check on the generated C of ``spec``; return the report.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    samples : int
+        Random states per check.
+    seed : int
+    generated_dir : path, optional
+        Where the generated C is; by default it is generated into the build cache.
+    """
+    if generated_dir is None:
+        generated_dir = pipeline.cached_generated_dir(spec, spec.source)
+    lib = build.load_library(generated_dir, spec.name, QUANTITIES)
+    ne = NewtonEuler(spec)
+    n = spec.nq
+    rne = "recursive Newton-Euler (numpy)"
+    checks = {
+        "M": Check("M", "RNEA columns id(q,0,e_i) - id(q,0,0)", EXACT_TOLERANCE),
+        "N": Check("N", f"{rne}, id(q,dq,0)", EXACT_TOLERANCE),
+        "G": Check("G", f"{rne}, id(q,0,0)", EXACT_TOLERANCE),
+        "C": Check("C", "C dq = V, RNEA without gravity and friction", EXACT_TOLERANCE),
+        "id": Check("id", rne, EXACT_TOLERANCE),
+        "fd": Check("fd", "solve(M_rnea, tau - N_rnea)", EXACT_TOLERANCE),
+        "fd_id": Check("fd", "identity fd(q, dq, id(q, dq, a)) = a", EXACT_TOLERANCE),
+        "ct_pd": Check("ct_pd", "M_rnea u + N_rnea, u = ddqr + kv e' + kp e", EXACT_TOLERANCE),
+        "dN_dq": Check("dN_dq", "central differences of RNEA N", FD_TOLERANCE),
+        "dN_ddq": Check("dN_ddq", "central differences of RNEA N", FD_TOLERANCE),
+        "sym": Check("M", "symmetry, |M - M^T| / |M|", EXACT_TOLERANCE),
+        "pd": Check("M", "positive definite: 1 if min eig <= 0", 0.0),
+        "skew": Check("C", "Mdot - 2C skew (Mdot by central diff.)", FD_TOLERANCE),
+    }
+    rng = np.random.default_rng(seed + 1)
+    for q, dq, qdd, tau in random_states(n, samples, seed):
+        M = lib["M"](q)[0]
+        M_ref = ne.inertia_matrix(q)
+        N_ref = ne.nonlinear_terms(q, dq)
+        G_ref = ne.gravity_terms(q)
+        checks["M"].record(relative_error(M, M_ref))
+        checks["N"].record(relative_error(lib["N"](q, dq)[0], N_ref))
+        checks["G"].record(relative_error(lib["G"](q)[0], G_ref))
+        C = lib["C"](q, dq)[0]
+        V_ref = ne.inverse_dynamics(q, dq, np.zeros(n), gravity=False, friction=False)
+        # V sums terms of size |dM/dq| |dq|^2 ~ |M| |dq|^2 that cancel near singular poses
+        checks["C"].record(relative_error(C @ dq, V_ref, np.abs(M).max() * np.abs(dq).max() ** 2))
+        checks["id"].record(relative_error(lib["id"](q, dq, qdd)[0], ne.inverse_dynamics(q, dq, qdd)))
+        checks["fd"].record(relative_error(lib["fd"](q, dq, tau)[0], np.linalg.solve(M_ref, tau - N_ref)))
+        checks["fd_id"].record(relative_error(lib["fd"](q, dq, lib["id"](q, dq, qdd)[0])[0], qdd))
+        qr, dqr, ddqr = rng.uniform(-1, 1, (3, n))
+        kp, kv = rng.uniform(10, 200, n), rng.uniform(5, 40, n)
+        u = ddqr + kv * (dqr - dq) + kp * (qr - q)
+        checks["ct_pd"].record(relative_error(lib["ct_pd"](q, dq, qr, dqr, ddqr, kp, kv)[0], M_ref @ u + N_ref))
+        checks["dN_dq"].record(derivative_error(
+            lib["dN_dq"](q, dq)[0], central_difference(lambda x: ne.nonlinear_terms(x, dq), q), N_ref))
+        checks["dN_ddq"].record(derivative_error(
+            lib["dN_ddq"](q, dq)[0], central_difference(lambda x: ne.nonlinear_terms(q, x), dq), N_ref))
+        checks["sym"].record(relative_error(M, M.T))
+        checks["pd"].record(0.0 if np.linalg.eigvalsh(M).min() > 0 else 1.0)
+        M_dot = (lib["M"](q + FD_STEP * dq)[0] - lib["M"](q - FD_STEP * dq)[0]) / (2 * FD_STEP)
+        S = M_dot - 2 * C
+        # relative to the size of Mdot: S + S^T must vanish for skew-symmetric S
+        checks["skew"].record(float(np.abs(S + S.T).max() / max(np.abs(M_dot).max(), SCALE_FLOOR)))
+    return Report(spec.name, samples, list(checks.values()))

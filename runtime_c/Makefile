@@ -1,0 +1,96 @@
+# Makefile -- ctgen C runtime: the ctgen_sim program for one generated
+# robot, the robot-independent static library, and the unit tests.
+#
+#   make -C runtime_c ROBOT=planar2 GEN_DIR=/abs/generated/planar2 BUILD_DIR=/abs/build
+#       -> $(BUILD_DIR)/ctgen_sim
+#   make -C runtime_c lib   BUILD_DIR=...   -> $(BUILD_DIR)/libctgen_runtime.a
+#   make -C runtime_c check BUILD_DIR=...   -> builds and runs the unit tests
+#   make -C runtime_c check-sim ROBOT=... GEN_DIR=... BUILD_DIR=...
+#       -> builds ctgen_sim and runs tests/test_cli.sh against it
+#
+# REAL=float builds everything, the generated code included, in single
+# precision. Objects go to BUILD_DIR only, never into the source tree.
+
+ROBOT ?= planar2
+SRC_DIR := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
+GEN_DIR ?= $(abspath $(SRC_DIR)/../generated/$(ROBOT))
+BUILD_DIR ?= /tmp/ctgen_runtime_build/$(ROBOT)
+ROBOT_UC := $(shell printf '%s' '$(ROBOT)' | tr '[:lower:]' '[:upper:]')
+
+CC ?= cc
+CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic
+# The generated file is compiled with the same flags unless told otherwise.
+GEN_CFLAGS ?= $(CFLAGS)
+LDFLAGS ?=
+LDLIBS ?= -lm
+AR ?= ar
+REAL ?= double
+
+ifeq ($(REAL),float)
+REAL_FLAGS := -DCTGEN_REAL=float -Dcasadi_real=float
+else ifeq ($(REAL),double)
+REAL_FLAGS :=
+else
+$(error REAL must be double or float, not '$(REAL)')
+endif
+
+ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
+               -DCTGEN_ROBOT_HEADER='"$(ROBOT).h"' -I$(GEN_DIR)
+ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
+DEPFLAGS = -MMD -MP
+
+RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c
+RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
+ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
+              $(BUILD_DIR)/robot/$(ROBOT).o
+LIB := $(BUILD_DIR)/libctgen_runtime.a
+SIM := $(BUILD_DIR)/ctgen_sim
+TEST := $(BUILD_DIR)/test_runtime
+
+.PHONY: all sim lib check check-sim clean check-gen-dir
+.DEFAULT_GOAL := sim
+
+all: sim lib check
+sim: $(SIM)
+lib: $(LIB)
+
+check: $(TEST)
+	$(TEST)
+
+check-sim: $(SIM)
+	sh $(SRC_DIR)/tests/test_cli.sh $(SIM)
+
+check-gen-dir:
+	@test -f '$(GEN_DIR)/$(ROBOT).c' && test -f '$(GEN_DIR)/$(ROBOT).h' || \
+	  { echo "runtime_c: no $(ROBOT).c/$(ROBOT).h in GEN_DIR=$(GEN_DIR)" >&2; exit 2; }
+
+$(SIM): $(ROBOT_OBJS) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(ROBOT_OBJS) $(LIB) $(LDLIBS)
+
+$(LIB): $(RUNTIME_OBJS)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(TEST): $(BUILD_DIR)/tests/test_runtime.o $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+
+$(BUILD_DIR)/runtime/%.o: $(SRC_DIR)/%.c
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD_DIR)/tests/%.o: $(SRC_DIR)/tests/%.c
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD_DIR)/robot/%.o: $(SRC_DIR)/%.c | check-gen-dir
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(ROBOT_FLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD_DIR)/robot/$(ROBOT).o: $(GEN_DIR)/$(ROBOT).c | check-gen-dir
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(GEN_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+clean:
+	rm -rf '$(BUILD_DIR)'
+
+-include $(wildcard $(BUILD_DIR)/*/*.d)

@@ -1,0 +1,631 @@
+/*
+ * sim_main.c -- ctgen_sim, the command-line closed-loop simulator for one
+ * bound robot. `ctgen_sim --help` lists the options; README.md describes
+ * them. Exit status: 0 success, 1 other runtime failure (I/O, a failing
+ * generated function), 2 bad options, 3 simulation diverged.
+ *
+ * Arguments are parsed in two passes: first every option is matched to
+ * its raw text (unknown or value-less options fail here; a repeated
+ * option overrides the earlier one), then
+ * each value is interpreted and checked. Nothing is written until both
+ * passes succeed.
+ */
+#include <errno.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctgen_math.h"
+#include "robot_binding.h"
+
+#define PROGRAM "ctgen_sim"
+
+enum {
+    EXIT_USAGE = 2,
+    EXIT_DIVERGED = 3
+};
+
+/* Room for one vector option: joints or runtime parameters. */
+#define CLI_MAX_VALUES \
+    (CTGEN_ROBOT_NP > CTGEN_MAX_NQ ? CTGEN_ROBOT_NP : CTGEN_MAX_NQ)
+
+/* Default trajectory of the book's Example 3.4-1 and a default quintic. */
+#define DEFAULT_AMP 0.1
+#define DEFAULT_PERIOD 2.0
+#define DEFAULT_Q_START 0.0
+#define DEFAULT_Q_END 0.5
+#define DEFAULT_MOVE_TIME 1.0
+#define DEFAULT_KP 100.0
+#define DEFAULT_KV 20.0
+
+typedef enum opt_id {
+    OPT_T_END, OPT_STEP, OPT_TIMING, OPT_SAMPLE_PERIOD, OPT_CONTROLLER,
+    OPT_KP, OPT_KV, OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
+    OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME, OPT_Q0, OPT_DQ0, OPT_PLANT_P,
+    OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, N_OPTS
+} opt_id;
+
+typedef struct option_spec {
+    const char *name;   /* without the leading "--" */
+    const char *arg;    /* metavariable for --help */
+    const char *help;
+} option_spec;
+
+/* Indexed by opt_id. */
+static const option_spec options[N_OPTS] = {
+    {"t-end", "S", "final time [s], > 0 (default 5)"},
+    {"step", "H", "RK4 step [s], > 0 (default 0.001)"},
+    {"timing", "MODE", "continuous | book | sampled (default book)"},
+    {"sample-period", "TS", "controller sample period [s], sampled timing only; an integer multiple of --step (default: the step)"},
+    {"controller", "NAME", "torque law (default ct_pd)"},
+    {"kp", "V", "proportional gains [1/s^2] (default 100)"},
+    {"kv", "V", "derivative gains [1/s] (default 20)"},
+    {"traj", "KIND", "sine | quintic (default sine)"},
+    {"amp", "V", "sine amplitudes [rad] (default 0.1)"},
+    {"period", "S", "sine period [s], > 0 (default 2)"},
+    {"phase", "V", "sine phases [rad] (default (i-1)*pi/2)"},
+    {"offset", "V", "sine offsets [rad] (default 0)"},
+    {"q-start", "V", "quintic start positions [rad] (default 0)"},
+    {"q-end", "V", "quintic end positions [rad] (default 0.5)"},
+    {"move-time", "S", "quintic move duration [s], > 0 (default 1)"},
+    {"q0", "V", "initial positions [rad] (default qr(0))"},
+    {"dq0", "V", "initial velocities [rad/s] (default dqr(0))"},
+    {"plant-p", "V", "plant parameters, exactly NP values (default nominal; only when NP > 0)"},
+    {"ctrl-p", "V", "controller parameters, exactly NP values (default nominal; only when NP > 0)"},
+    {"log-every", "K", "log a row every K steps, integer >= 1 (default 1)"},
+    {"csv", "FILE", "output file (default stdout)"},
+};
+
+/* Raw option text from pass one; NULL when not given. */
+typedef struct raw_args {
+    const char *value[N_OPTS];
+} raw_args;
+
+/* Everything pass two derives. */
+typedef struct sim_request {
+    ctgen_sim_config cfg;
+    ctgen_trajectory traj;
+    ctgen_gains gains;
+    const char *controller;
+    const char *csv_path;       /* NULL: stdout */
+    int plant_p_given, ctrl_p_given;
+    ctgen_real plant_p[CLI_MAX_VALUES];
+    ctgen_real ctrl_p[CLI_MAX_VALUES];
+} sim_request;
+
+/* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
+static int option_error(opt_id id, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, PROGRAM ": --%s: ", options[id].name);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    return EXIT_USAGE;
+}
+
+static void print_usage(FILE *out)
+{
+    int i;
+    fprintf(out, "usage: " PROGRAM " [--OPTION VALUE]...\n"
+                 "Closed-loop simulation of robot '%s' (%d joints, %d runtime parameters);\n"
+                 "CSV rows t,q,dq,qr,e,tau. Vector values are comma-separated; a single value\n"
+                 "applies to every joint.\n\n",
+            ctgen_robot_name(), ctgen_robot_nq(), ctgen_robot_np());
+    for (i = 0; i < N_OPTS; ++i) {
+        fprintf(out, "  --%s %s\n      %s\n", options[i].name, options[i].arg,
+                options[i].help);
+    }
+    fprintf(out, "\nexit status: 0 success, 1 runtime failure, 2 bad options, 3 diverged\n");
+}
+
+static int find_option(const char *name, size_t len)
+{
+    int i;
+    for (i = 0; i < N_OPTS; ++i) {
+        if (strlen(options[i].name) == len && strncmp(options[i].name, name, len) == 0) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+/* Pass one. Accepts "--name value" and "--name=value". Returns 0, or an
+ * exit status (EXIT_SUCCESS after --help). */
+static int collect_args(int argc, char **argv, raw_args *raw, int *done)
+{
+    int i;
+    *done = 0;
+    for (i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        const char *eq, *name, *value;
+        size_t len;
+        int id;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            print_usage(stdout);
+            *done = 1;
+            return EXIT_SUCCESS;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            fprintf(stderr, PROGRAM ": unexpected argument '%s' (options start with --)\n", a);
+            return EXIT_USAGE;
+        }
+        name = a + 2;
+        eq = strchr(name, '=');
+        len = eq != NULL ? (size_t)(eq - name) : strlen(name);
+        id = find_option(name, len);
+        if (id < 0) {
+            fprintf(stderr, PROGRAM ": unknown option '%.*s' (see --help)\n",
+                    (int)(len + 2), a);
+            return EXIT_USAGE;
+        }
+        if (eq != NULL) {
+            value = eq + 1;
+        } else if (i + 1 < argc) {
+            value = argv[++i];
+        } else {
+            return option_error((opt_id)id, "missing value");
+        }
+        /* A repeated option overrides the earlier one, as with getopt, so
+         * a driver can append overrides to a base argument list. */
+        raw->value[id] = value;
+    }
+    return 0;
+}
+
+/* One finite number occupying all of text[0..len). Returns 0 on success. */
+static int parse_number(const char *text, size_t len, ctgen_real *out)
+{
+    char buf[64];
+    char *end;
+    double v;
+    if (len == 0 || len >= sizeof buf) {
+        return -1;
+    }
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    errno = 0;
+    v = strtod(buf, &end);
+    if (end == buf || *end != '\0' || !isfinite(v)) {
+        return -1;
+    }
+    *out = (ctgen_real)v;
+    /* A double that overflows float is caught here in float builds. */
+    return ctgen_is_finite(*out) ? 0 : -1;
+}
+
+static int parse_scalar(const raw_args *raw, opt_id id, ctgen_real *out)
+{
+    const char *s = raw->value[id];
+    if (s == NULL) {
+        return 0;
+    }
+    if (parse_number(s, strlen(s), out) != 0) {
+        return option_error(id, "not a finite number: '%s'", s);
+    }
+    return 0;
+}
+
+static int parse_positive(const raw_args *raw, opt_id id, ctgen_real *out)
+{
+    int rc = parse_scalar(raw, id, out);
+    if (rc == 0 && !(*out > 0)) {
+        return option_error(id, "must be > 0, got '%s'", raw->value[id]);
+    }
+    return rc;
+}
+
+/* Comma-separated values into out[0..n): exactly n values, or (when
+ * broadcast) one value repeated n times. Not given: out untouched. */
+static int parse_vector(const raw_args *raw, opt_id id, int n, int broadcast,
+                        ctgen_real *out)
+{
+    const char *s = raw->value[id];
+    ctgen_real vals[CLI_MAX_VALUES];
+    int count = 0, i;
+    if (s == NULL) {
+        return 0;
+    }
+    for (;;) {
+        const char *comma = strchr(s, ',');
+        const size_t len = comma != NULL ? (size_t)(comma - s) : strlen(s);
+        ctgen_real v;
+        if (len == 0) {
+            return option_error(id, "value %d is empty", count + 1);
+        }
+        if (parse_number(s, len, &v) != 0) {
+            return option_error(id, "value %d is not a finite number: '%.*s'",
+                                count + 1, (int)len, s);
+        }
+        if (count < CLI_MAX_VALUES) {
+            vals[count] = v;
+        }
+        ++count;
+        if (comma == NULL) {
+            break;
+        }
+        s = comma + 1;
+    }
+    if (count == 1 && broadcast) {
+        for (i = 0; i < n; ++i) {
+            out[i] = vals[0];
+        }
+        return 0;
+    }
+    if (count != n) {
+        return broadcast
+            ? option_error(id, "expected 1 or %d comma-separated values, got %d", n, count)
+            : option_error(id, "expected %d comma-separated values, got %d", n, count);
+    }
+    for (i = 0; i < n; ++i) {
+        out[i] = vals[i];
+    }
+    return 0;
+}
+
+static int parse_log_every(const raw_args *raw, long *out)
+{
+    const char *s = raw->value[OPT_LOG_EVERY];
+    char *end;
+    long v;
+    if (s == NULL) {
+        return 0;
+    }
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno == ERANGE || v < 1) {
+        return option_error(OPT_LOG_EVERY, "expected an integer >= 1, got '%s'", s);
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse_timing(const raw_args *raw, ctgen_timing *out)
+{
+    const char *s = raw->value[OPT_TIMING];
+    if (s == NULL) {
+        return 0;
+    }
+    if (strcmp(s, "continuous") == 0) {
+        *out = CTGEN_TIMING_CONTINUOUS;
+    } else if (strcmp(s, "book") == 0) {
+        *out = CTGEN_TIMING_BOOK;
+    } else if (strcmp(s, "sampled") == 0) {
+        *out = CTGEN_TIMING_SAMPLED;
+    } else {
+        return option_error(OPT_TIMING, "expected continuous, book or sampled, got '%s'", s);
+    }
+    return 0;
+}
+
+static int parse_controller(const raw_args *raw, const char **out)
+{
+    const char *s = raw->value[OPT_CONTROLLER];
+    int i;
+    if (s == NULL) {
+        return 0;
+    }
+    for (i = 0; i < ctgen_robot_controller_count(); ++i) {
+        if (strcmp(s, ctgen_robot_controller_name(i)) == 0) {
+            *out = ctgen_robot_controller_name(i);
+            return 0;
+        }
+    }
+    fprintf(stderr, PROGRAM ": --controller: unknown controller '%s'; known:", s);
+    for (i = 0; i < ctgen_robot_controller_count(); ++i) {
+        fprintf(stderr, " %s", ctgen_robot_controller_name(i));
+    }
+    fputc('\n', stderr);
+    return EXIT_USAGE;
+}
+
+/* Options of one trajectory kind must not be given with the other: a
+ * --q-end ignored because --traj was left at sine is a silent mistake. */
+static int reject_foreign(const raw_args *raw, const opt_id *ids, int n,
+                          const char *kind)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (raw->value[ids[i]] != NULL) {
+            return option_error(ids[i], "only used with --traj %s", kind);
+        }
+    }
+    return 0;
+}
+
+static int build_sine(const raw_args *raw, int nq, ctgen_trajectory *traj)
+{
+    static const opt_id quintic_only[] = {OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME};
+    ctgen_real amp[CTGEN_MAX_NQ], phase[CTGEN_MAX_NQ], offset[CTGEN_MAX_NQ];
+    ctgen_real period = CTGEN_R(DEFAULT_PERIOD);
+    int i, rc;
+    for (i = 0; i < nq; ++i) {
+        amp[i] = CTGEN_R(DEFAULT_AMP);
+        phase[i] = (ctgen_real)i * CTGEN_PI / CTGEN_R(2);
+        offset[i] = 0;
+    }
+    if ((rc = reject_foreign(raw, quintic_only, 3, "quintic")) != 0
+        || (rc = parse_vector(raw, OPT_AMP, nq, 1, amp)) != 0
+        || (rc = parse_positive(raw, OPT_PERIOD, &period)) != 0
+        || (rc = parse_vector(raw, OPT_PHASE, nq, 1, phase)) != 0
+        || (rc = parse_vector(raw, OPT_OFFSET, nq, 1, offset)) != 0) {
+        return rc;
+    }
+    if (ctgen_trajectory_init_sine(traj, nq, amp, period, phase, offset) != CTGEN_OK) {
+        return option_error(OPT_TRAJ, "invalid sine parameters");
+    }
+    return 0;
+}
+
+static int build_quintic(const raw_args *raw, int nq, ctgen_trajectory *traj)
+{
+    static const opt_id sine_only[] = {OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET};
+    ctgen_real q_start[CTGEN_MAX_NQ], q_end[CTGEN_MAX_NQ];
+    ctgen_real move_time = CTGEN_R(DEFAULT_MOVE_TIME);
+    int i, rc;
+    for (i = 0; i < nq; ++i) {
+        q_start[i] = CTGEN_R(DEFAULT_Q_START);
+        q_end[i] = CTGEN_R(DEFAULT_Q_END);
+    }
+    if ((rc = reject_foreign(raw, sine_only, 4, "sine")) != 0
+        || (rc = parse_vector(raw, OPT_Q_START, nq, 1, q_start)) != 0
+        || (rc = parse_vector(raw, OPT_Q_END, nq, 1, q_end)) != 0
+        || (rc = parse_positive(raw, OPT_MOVE_TIME, &move_time)) != 0) {
+        return rc;
+    }
+    if (ctgen_trajectory_init_quintic(traj, nq, q_start, q_end, move_time) != CTGEN_OK) {
+        return option_error(OPT_TRAJ, "invalid quintic parameters");
+    }
+    return 0;
+}
+
+static int build_trajectory(const raw_args *raw, int nq, ctgen_trajectory *traj)
+{
+    const char *kind = raw->value[OPT_TRAJ];
+    if (kind == NULL || strcmp(kind, "sine") == 0) {
+        return build_sine(raw, nq, traj);
+    }
+    if (strcmp(kind, "quintic") == 0) {
+        return build_quintic(raw, nq, traj);
+    }
+    return option_error(OPT_TRAJ, "expected sine or quintic, got '%s'", kind);
+}
+
+/* Default start: on the trajectory, so the error starts at zero. */
+static int build_initial_state(const raw_args *raw, int nq, sim_request *req)
+{
+    ctgen_reference ref0;
+    int i, rc;
+    if (ctgen_trajectory_eval(&req->traj, 0, &ref0) != CTGEN_OK) {
+        return option_error(OPT_TRAJ, "cannot evaluate the trajectory");
+    }
+    for (i = 0; i < nq; ++i) {
+        req->cfg.q0[i] = ref0.qr[i];
+        req->cfg.dq0[i] = ref0.dqr[i];
+    }
+    if ((rc = parse_vector(raw, OPT_Q0, nq, 1, req->cfg.q0)) != 0
+        || (rc = parse_vector(raw, OPT_DQ0, nq, 1, req->cfg.dq0)) != 0) {
+        return rc;
+    }
+    return 0;
+}
+
+static int parse_params(const raw_args *raw, opt_id id, ctgen_real *p, int *given)
+{
+    const int np = ctgen_robot_np();
+    if (raw->value[id] == NULL) {
+        return 0;
+    }
+    if (np == 0) {
+        return option_error(id, "robot '%s' has no runtime parameters "
+                                "(generate it with --symbolic-params)",
+                            ctgen_robot_name());
+    }
+    *given = 1;
+    return parse_vector(raw, id, np, 0, p);
+}
+
+static int build_gains(const raw_args *raw, int nq, ctgen_gains *gains)
+{
+    int i, rc;
+    for (i = 0; i < nq; ++i) {
+        gains->kp[i] = CTGEN_R(DEFAULT_KP);
+        gains->kv[i] = CTGEN_R(DEFAULT_KV);
+    }
+    if ((rc = parse_vector(raw, OPT_KP, nq, 1, gains->kp)) != 0
+        || (rc = parse_vector(raw, OPT_KV, nq, 1, gains->kv)) != 0) {
+        return rc;
+    }
+    return 0;
+}
+
+/* Step count and sample ratio, with messages naming the option at fault. */
+static int check_timing(const raw_args *raw, const ctgen_sim_config *cfg)
+{
+    ctgen_status st;
+    const ctgen_real ratio = cfg->t_end / cfg->step;
+    if (!(ratio <= (ctgen_real)CTGEN_MAX_STEPS)) {
+        return option_error(OPT_T_END, "t-end / step exceeds %ld steps", CTGEN_MAX_STEPS);
+    }
+    if (!(ratio >= CTGEN_R(0.5))) {
+        return option_error(OPT_T_END, "shorter than half a step");
+    }
+    if (cfg->timing != CTGEN_TIMING_SAMPLED && raw->value[OPT_SAMPLE_PERIOD] != NULL) {
+        return option_error(OPT_SAMPLE_PERIOD, "only used with --timing sampled");
+    }
+    st = ctgen_sim_check_config(cfg, NULL, NULL);
+    if (st == CTGEN_ERR_SAMPLE_PERIOD) {
+        return option_error(OPT_SAMPLE_PERIOD,
+                            "%.17g s is not a positive integer multiple of the step %.17g s",
+                            (double)cfg->sample_period, (double)cfg->step);
+    }
+    if (st != CTGEN_OK) {
+        fprintf(stderr, PROGRAM ": invalid settings: %s\n", ctgen_status_string(st));
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
+{
+    int rc;
+    ctgen_sim_config_default(cfg);
+    if ((rc = parse_positive(raw, OPT_T_END, &cfg->t_end)) != 0
+        || (rc = parse_positive(raw, OPT_STEP, &cfg->step)) != 0
+        || (rc = parse_timing(raw, &cfg->timing)) != 0
+        || (rc = parse_log_every(raw, &cfg->log_every)) != 0) {
+        return rc;
+    }
+    cfg->sample_period = cfg->step;
+    if ((rc = parse_positive(raw, OPT_SAMPLE_PERIOD, &cfg->sample_period)) != 0) {
+        return rc;
+    }
+    return check_timing(raw, cfg);
+}
+
+/* Pass two: every value interpreted and checked. */
+static int build_request(const raw_args *raw, sim_request *req)
+{
+    const int nq = ctgen_robot_nq();
+    int rc;
+    memset(req, 0, sizeof *req);
+    req->controller = "ct_pd";
+    req->csv_path = raw->value[OPT_CSV];
+    if (req->csv_path != NULL && req->csv_path[0] == '\0') {
+        return option_error(OPT_CSV, "empty file name");
+    }
+    if ((rc = build_config(raw, &req->cfg)) != 0
+        || (rc = parse_controller(raw, &req->controller)) != 0
+        || (rc = build_gains(raw, nq, &req->gains)) != 0
+        || (rc = build_trajectory(raw, nq, &req->traj)) != 0
+        || (rc = build_initial_state(raw, nq, req)) != 0
+        || (rc = parse_params(raw, OPT_PLANT_P, req->plant_p, &req->plant_p_given)) != 0
+        || (rc = parse_params(raw, OPT_CTRL_P, req->ctrl_p, &req->ctrl_p_given)) != 0) {
+        return rc;
+    }
+    return 0;
+}
+
+static int setup_robot(const sim_request *req, ctgen_robot *robot,
+                       ctgen_controller *ctrl)
+{
+    ctgen_status st = ctgen_robot_init(robot);
+    if (st == CTGEN_OK && req->plant_p_given) {
+        st = ctgen_robot_set_plant_params(robot, req->plant_p, ctgen_robot_np());
+    }
+    if (st == CTGEN_OK && req->ctrl_p_given) {
+        st = ctgen_robot_set_ctrl_params(robot, req->ctrl_p, ctgen_robot_np());
+    }
+    if (st == CTGEN_OK) {
+        st = ctgen_robot_controller(robot, req->controller, &req->gains, ctrl);
+    }
+    if (st != CTGEN_OK) {
+        fprintf(stderr, PROGRAM ": cannot set up robot '%s': %s\n",
+                ctgen_robot_name(), ctgen_status_string(st));
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+/* Rows go to "<FILE>.part", renamed to FILE only after a successful run,
+ * so a failed run never leaves a plausible-looking partial FILE. */
+#define PART_SUFFIX ".part"
+
+typedef struct output {
+    FILE *stream;
+    const char *path;                  /* NULL: stdout */
+    char part_path[FILENAME_MAX + sizeof PART_SUFFIX];
+} output;
+
+static int open_output(const char *path, output *out)
+{
+    out->path = path;
+    if (path == NULL) {
+        out->stream = stdout;
+        return 0;
+    }
+    if (strlen(path) >= FILENAME_MAX) {
+        return option_error(OPT_CSV, "file name too long");
+    }
+    strcpy(out->part_path, path);
+    strcat(out->part_path, PART_SUFFIX);
+    out->stream = fopen(out->part_path, "w");
+    if (out->stream == NULL) {
+        return option_error(OPT_CSV, "cannot write '%s': %s", out->part_path, strerror(errno));
+    }
+    return 0;
+}
+
+/* Close, then publish (ok) or discard (!ok). Returns 0 when all went well. */
+static int close_output(output *out, int ok)
+{
+    int failed;
+    if (out->path == NULL) {
+        return fflush(stdout) != 0 ? -1 : 0;
+    }
+    failed = fclose(out->stream) != 0;
+    if (ok && !failed && rename(out->part_path, out->path) == 0) {
+        return 0;
+    }
+    remove(out->part_path);
+    return ok ? -1 : 0;
+}
+
+static int run(const sim_request *req)
+{
+    ctgen_robot robot;
+    ctgen_controller ctrl;
+    ctgen_plant plant;
+    ctgen_csv_writer writer;
+    ctgen_sim_result result;
+    output out;
+    ctgen_status st;
+    int rc;
+
+    memset(&result, 0, sizeof result);
+    if ((rc = setup_robot(req, &robot, &ctrl)) != 0) {
+        return rc;
+    }
+    plant = ctgen_robot_plant(&robot);
+    if ((rc = open_output(req->csv_path, &out)) != 0) {
+        return rc;
+    }
+    st = ctgen_csv_begin(&writer, out.stream, plant.nq);
+    if (st == CTGEN_OK) {
+        st = ctgen_simulate(&req->cfg, &plant, &ctrl, &req->traj,
+                            ctgen_csv_write_row, &writer, &result);
+    }
+    if (close_output(&out, st == CTGEN_OK) != 0) {
+        fprintf(stderr, PROGRAM ": cannot write '%s'\n",
+                req->csv_path != NULL ? req->csv_path : "stdout");
+        return EXIT_FAILURE;
+    }
+    if (st == CTGEN_ERR_DIVERGED) {
+        fprintf(stderr, PROGRAM ": simulation diverged: the state became non-finite "
+                        "in the step from t = %.17g s (step %ld of %ld)\n",
+                (double)result.t, result.steps_done + 1, result.steps_total);
+        return EXIT_DIVERGED;
+    }
+    if (st != CTGEN_OK) {
+        fprintf(stderr, PROGRAM ": simulation failed after t = %.17g s: %s\n",
+                (double)result.t, ctgen_status_string(st));
+        return EXIT_FAILURE;
+    }
+    return EXIT_SUCCESS;
+}
+
+int main(int argc, char **argv)
+{
+    raw_args raw = {{NULL}};
+    sim_request req;
+    int done = 0;
+    int rc = collect_args(argc, argv, &raw, &done);
+    if (rc != 0 || done) {
+        return rc;
+    }
+    if ((rc = build_request(&raw, &req)) != 0) {
+        return rc;
+    }
+    return run(&req);
+}

@@ -1,0 +1,53 @@
+"""Shared fixtures: a private build cache, the planar2 spec, its generated C and library."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+INVALID_SPECS = Path(__file__).parent / "specs_invalid"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def private_cache(tmp_path_factory):
+    """Every build of the session goes to one fresh cache, never the user's."""
+    cache = tmp_path_factory.mktemp("ctgen-cache")
+    previous = os.environ.get("CTGEN_CACHE")
+    os.environ["CTGEN_CACHE"] = str(cache)
+    yield cache
+    if previous is None:
+        os.environ.pop("CTGEN_CACHE", None)
+    else:
+        os.environ["CTGEN_CACHE"] = previous
+
+
+@pytest.fixture(scope="session")
+def planar2_spec():
+    from gen import spec
+
+    return spec.load("planar2")
+
+
+@pytest.fixture(scope="session")
+def planar2_dir(planar2_spec, tmp_path_factory):
+    """planar2 generated afresh by the pipeline in this session (not the committed copy)."""
+    from gen import pipeline
+
+    folder = tmp_path_factory.mktemp("gen") / "planar2"
+    pipeline.generated_sources(planar2_spec, "planar2").write(folder)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def planar2_lib(planar2_dir):
+    from gen import build, validate
+
+    return build.load_library(planar2_dir, "planar2", validate.QUANTITIES)
+
+
+def have(tool: str) -> bool:
+    return shutil.which(tool) is not None

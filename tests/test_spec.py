@@ -1,0 +1,165 @@
+"""Stage 1: loading and validating specs, including every invalid spec under specs_invalid/."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+import sympy as sp
+
+from conftest import INVALID_SPECS
+from gen import cli, derive, model, spec
+from gen.errors import SpecError
+
+PLANAR2_MDH = b"""
+name = "planar2_mdh"
+gravity = [0, "-g", 0]
+[parameters]
+m1 = 1.0
+m2 = 1.0
+a1 = 1.0
+a2 = 1.0
+g = 9.8
+[[joints]]
+type = "revolute"
+mdh = { a = 0, alpha = 0, d = 0, theta = 0 }
+mass = "m1"
+com = ["a1", 0, 0]
+[[joints]]
+type = "revolute"
+mdh = { a = "a1", alpha = 0, d = 0, theta = 0 }
+mass = "m2"
+com = ["a2", 0, 0]
+"""
+
+PLANAR2_ORIGIN = b"""
+name = "planar2_urdf_style"
+gravity = [0, "-g", 0]
+[parameters]
+m1 = 1.0
+m2 = 1.0
+a1 = 1.0
+a2 = 1.0
+g = 9.8
+[[joints]]
+type = "revolute"
+origin = { xyz = [0, 0, 0], rpy = [0, 0, 0] }
+axis = [0, 0, 1]
+mass = "m1"
+com = ["a1", 0, 0]
+[[joints]]
+type = "revolute"
+origin = { xyz = ["a1", 0, 0] }
+axis = [0, 0, 2]
+mass = "m2"
+com = ["a2", 0, 0]
+"""
+
+
+def test_builtin_planar2_loads(planar2_spec):
+    assert planar2_spec.name == "planar2"
+    assert planar2_spec.nq == 2
+    assert dict(planar2_spec.parameters) == {"m1": 1.0, "m2": 1.0, "a1": 1.0, "a2": 1.0, "g": 9.8}
+    assert [j.name for j in planar2_spec.joints] == ["theta1", "theta2"]
+    assert planar2_spec.gravity == (0, -planar2_spec.symbols["g"], 0)
+    assert "planar2" in spec.builtin_robots()
+
+
+def test_name_override_and_digest():
+    a = spec.load("planar2", name="arm_a")
+    b = spec.load("planar2")
+    assert a.name == "arm_a" and b.name == "planar2"
+    assert a.digest == b.digest and len(a.digest) == 64
+
+
+@pytest.mark.parametrize("text", [PLANAR2_MDH, PLANAR2_ORIGIN])
+def test_three_placements_give_the_same_arm(planar2_spec, text):
+    """Standard DH, modified DH and URDF-style origin/axis (with an unnormalised axis)
+    describe the same planar arm, so their derived M, V, G must agree symbolically."""
+    other = spec.parse(text, "alt.toml")
+    reference = derive.lagrange(model.chain_from_spec(planar2_spec), ())
+    dyn = derive.lagrange(model.chain_from_spec(other), ())
+    rename = {other.symbols[k]: planar2_spec.symbols[k] for k in other.symbols}
+    for a, b in [(reference.M, dyn.M), (reference.V, dyn.V), (reference.G, dyn.G)]:
+        assert sp.simplify(a - b.subs(rename)) == sp.zeros(*a.shape)
+
+
+def test_expressions_reference_parameters():
+    robot = spec.parse(b"""
+name = "expr"
+gravity = [0, 0, "-g"]
+[parameters]
+g = 9.81
+m = 2.0
+payload = 0.5
+[[joints]]
+type = "revolute"
+dh = { a = "0.5*sqrt(4)", alpha = "pi/2", d = 0, theta = "-pi/4" }
+mass = "m + payload"
+""", "expr.toml")
+    joint = robot.joints[0]
+    assert joint.mass == robot.symbols["m"] + robot.symbols["payload"]
+    assert joint.dh["alpha"] == sp.pi / 2
+    assert float(joint.dh["a"]) == 1.0
+
+
+def _expected(path):
+    first = path.read_bytes().split(b"\n", 1)[0].decode("ascii")
+    assert first.startswith("# expect: "), f"{path.name} lacks its '# expect:' line"
+    return first[len("# expect: "):]
+
+
+INVALID = sorted(INVALID_SPECS.glob("*.toml"))
+
+
+def test_the_invalid_spec_suite_covers_the_issue():
+    names = {p.stem for p in INVALID}
+    for required in ["malformed_toml", "unknown_joint_key", "unknown_top_key", "missing_mass",
+                     "negative_mass", "inertia_not_pd", "zero_axis", "nan_com", "unknown_parameter"]:
+        assert required in names
+
+
+@pytest.mark.parametrize("path", INVALID, ids=[p.stem for p in INVALID])
+def test_invalid_spec_is_one_line_exit_2_nothing_written(path, tmp_path, capsys):
+    out = tmp_path / "out"
+    status = cli.main(["generate", str(path), "-o", str(out)])
+    captured = capsys.readouterr()
+    assert status == 2
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert str(path) in lines[0]
+    assert _expected(path) in lines[0]
+    assert not out.exists()
+
+
+def test_invalid_spec_from_a_real_process_has_no_traceback(tmp_path):
+    path = INVALID_SPECS / "negative_mass.toml"
+    done = subprocess.run([sys.executable, "-m", "gen", "generate", str(path), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr
+    assert done.stderr.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_robot_and_urdf_are_errors():
+    with pytest.raises(SpecError, match="no such spec file or built-in robot"):
+        spec.load("no_such_robot")
+    with pytest.raises(SpecError, match="URDF input is not supported"):
+        spec.load("arm.urdf")
+
+
+def test_point_mass_default_and_zero_mass_allowed():
+    robot = spec.parse(b"""
+name = "massless"
+gravity = [0, 0, -9.8]
+[[joints]]
+type = "prismatic"
+origin = {}
+axis = [1, 0, 0]
+mass = 0
+""", "m.toml")
+    assert robot.joints[0].inertia == sp.zeros(3, 3)
+    assert robot.joints[0].mass == 0
