@@ -30,7 +30,12 @@ casadi_real = ctypes.c_double
 
 
 def runtime_dir() -> Path:
-    """The hand-written C runtime, from the source tree or the installed package."""
+    """The hand-written C runtime: ``runtime_c/`` beside ``gen/`` in a source tree, or the
+    copy a wheel installs as the package data ``gen/runtime_c``."""
+    package = Path(__file__).resolve().parent
+    for candidate in (package.parent / "runtime_c", package / "runtime_c"):
+        if (candidate / "Makefile").exists():
+            return candidate
     return Path(str(resources.files("gen.runtime_c")))
 
 
@@ -79,23 +84,33 @@ def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
 
 
 def build_runtime_program(
-    generated_dir: Path, robot: str, program: str = "ctgen_sim", cflags: str | None = None
+    generated_dir: Path, robot: str, program: str = "ctgen_sim", variables: dict | None = None
 ) -> Path:
-    """Build a runtime program (``ctgen_sim`` or ``ctgen_bench``) for one robot with make."""
+    """Build a runtime program (``ctgen_sim`` or ``ctgen_bench``) for one robot with make.
+
+    Parameters
+    ----------
+    generated_dir : Path
+        Folder with ``<robot>.c`` and ``<robot>.h``.
+    robot : str
+    program : str
+        Make target in ``runtime_c/Makefile``, built into the cache.
+    variables : dict of str to str, optional
+        Extra make variables, e.g. ``{"CFLAGS": "...", "BENCH_BOOK": "yes"}``.
+    """
     generated_dir = Path(generated_dir).resolve()
+    variables = dict(variables or {})
     runtime = runtime_dir()
     sources = sorted(runtime.glob("*.c")) + sorted(runtime.glob("*.h")) + [runtime / "Makefile"]
     sources += [generated_dir / f"{robot}.c", generated_dir / f"{robot}.h"]
-    extra = [compiler(), program, cflags or ""]
+    extra = [compiler(), program, *(f"{k}={v}" for k, v in sorted(variables.items()))]
     build = cache_dir() / "runtime" / _digest(sources, extra)
     target = build / program
     if not target.exists():
         build.mkdir(parents=True, exist_ok=True)
         command = ["make", "--no-print-directory", "-C", str(runtime), f"ROBOT={robot}",
                    f"GEN_DIR={generated_dir}", f"BUILD_DIR={build}", f"CC={compiler()}",
-                   str(target)]
-        if cflags is not None:
-            command.append(f"CFLAGS={cflags}")
+                   *(f"{k}={v}" for k, v in sorted(variables.items())), str(target)]
         run_tool(command)
     return target
 

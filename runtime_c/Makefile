@@ -45,13 +45,23 @@ ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
               $(BUILD_DIR)/robot/$(ROBOT).o
 LIB := $(BUILD_DIR)/libctgen_runtime.a
 SIM := $(BUILD_DIR)/ctgen_sim
+BENCH := $(BUILD_DIR)/ctgen_bench
+# BENCH_BOOK=yes adds the textbook's hand-written planar2 law to ctgen_bench.
+BENCH_BOOK ?= no
+BENCH_OBJS := $(BUILD_DIR)/robot/bench_main.o $(BUILD_DIR)/robot/robot_binding.o \
+              $(BUILD_DIR)/robot/$(ROBOT).o
+ifeq ($(BENCH_BOOK),yes)
+BENCH_OBJS += $(BUILD_DIR)/runtime/book_ct_planar2.o
+$(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_BOOK_PLANAR2
+endif
 TEST := $(BUILD_DIR)/test_runtime
 
-.PHONY: all sim lib check check-sim clean check-gen-dir
+.PHONY: all sim bench lib check check-sim clean check-gen-dir
 .DEFAULT_GOAL := sim
 
 all: sim lib check
 sim: $(SIM)
+bench: $(BENCH)
 lib: $(LIB)
 
 check: $(TEST)
@@ -66,6 +76,9 @@ check-gen-dir:
 
 $(SIM): $(ROBOT_OBJS) $(LIB)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(ROBOT_OBJS) $(LIB) $(LDLIBS)
+
+$(BENCH): $(BENCH_OBJS) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(LIB) $(LDLIBS)
 
 $(LIB): $(RUNTIME_OBJS)
 	rm -f $@

@@ -1,0 +1,208 @@
+/*
+ * bench_main.c -- ctgen_bench: nanoseconds per call of each generated function of one
+ * robot, timed in a C loop (ctgen bench drives it and formats the table).
+ *
+ * Every function is called `calls` times per repetition at a fixed, nonzero state; the
+ * best of CTGEN_BENCH_REPEATS repetitions is reported, since on a shared machine noise
+ * only ever adds time. A volatile sink keeps the compiler from dropping calls.
+ * Built with -DCTGEN_BENCH_BOOK_PLANAR2 it also times the textbook's hand-written law
+ * (book_ct_planar2.c) at the same state and checks it computes the same torque.
+ *
+ * Output, one line per function: "name,ns_per_call,calls"; then for the book law
+ * "book_ct_planar2,ns,calls" and "book_vs_generated_max_abs_diff,value,0".
+ */
+#define _POSIX_C_SOURCE 199309L
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "robot_binding.h"
+
+#ifdef CTGEN_BENCH_BOOK_PLANAR2
+#include "book_ct_planar2.h"
+#endif
+
+#define CTGEN_BENCH_REPEATS 5
+#define BENCH_STR_(x) #x
+#define BENCH_STR(x) BENCH_STR_(x)
+#define CTGEN_STR_FN(f) BENCH_STR(CTGEN_FN(f))
+#define NQ CTGEN_ROBOT_NQ
+#define NP CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)
+
+typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
+                         casadi_real *w, int mem);
+
+/* Work large enough for every benchmarked function. */
+#define MAX2(a, b) ((a) > (b) ? (a) : (b))
+#define SZ(f, what) CTGEN_FN_SIZE(f, what)
+#define MAX_OF(what) \
+    MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
+         MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
+
+typedef struct bench_work {
+    const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_OF(_SZ_ARG))];
+    casadi_real *res[CTGEN_AT_LEAST_1(MAX_OF(_SZ_RES))];
+    casadi_int iw[CTGEN_AT_LEAST_1(MAX_OF(_SZ_IW))];
+    casadi_real w[CTGEN_AT_LEAST_1(MAX_OF(_SZ_W))];
+} bench_work;
+
+/* Inputs shared by all functions: q, dq, and a third vector (tau, qdd or qr) ... */
+typedef struct bench_inputs {
+    casadi_real q[NQ], dq[NQ], v3[NQ], dqr[NQ], ddqr[NQ], kp[NQ], kv[NQ], p[NP];
+} bench_inputs;
+
+typedef struct bench_case {
+    const char *name;
+    casadi_fn fn;
+    int n_args; /* without p */
+} bench_case;
+
+static const bench_case cases[] = {
+    {CTGEN_STR_FN(M), CTGEN_FN(M), 1},
+    {CTGEN_STR_FN(N), CTGEN_FN(N), 2},
+    {CTGEN_STR_FN(G), CTGEN_FN(G), 1},
+    {CTGEN_STR_FN(C), CTGEN_FN(C), 2},
+    {CTGEN_STR_FN(fd), CTGEN_FN(fd), 3},
+    {CTGEN_STR_FN(id), CTGEN_FN(id), 3},
+    {CTGEN_STR_FN(dN_dq), CTGEN_FN(dN_dq), 2},
+    {CTGEN_STR_FN(dN_ddq), CTGEN_FN(dN_ddq), 2},
+    {CTGEN_STR_FN(ct_pd), CTGEN_FN(ct_pd), 7},
+};
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+static void fill_inputs(bench_inputs *in)
+{
+    int i;
+    for (i = 0; i < NQ; ++i) {
+        double s = (double)(i + 1);
+        in->q[i] = (casadi_real)(0.3 * s - 0.7);
+        in->dq[i] = (casadi_real)(0.5 - 0.2 * s);
+        in->v3[i] = (casadi_real)(0.1 * s);
+        in->dqr[i] = (casadi_real)(0.05 * s);
+        in->ddqr[i] = (casadi_real)(-0.2 * s);
+        in->kp[i] = (casadi_real)100.0;
+        in->kv[i] = (casadi_real)20.0;
+    }
+    for (i = 0; i < CTGEN_ROBOT_NP; ++i) {
+        in->p[i] = ctgen_robot_nominal_params()[i];
+    }
+}
+
+/* Point arg[] at the inputs in each function's order: q, dq, v3, dqr, ddqr, kp, kv, [p]. */
+static void bind_args(bench_work *work, const bench_inputs *in, int n_args)
+{
+    const casadi_real *order[7];
+    int i;
+    order[0] = in->q;
+    order[1] = in->dq;
+    order[2] = in->v3;
+    order[3] = in->dqr;
+    order[4] = in->ddqr;
+    order[5] = in->kp;
+    order[6] = in->kv;
+    for (i = 0; i < n_args; ++i) {
+        work->arg[i] = order[i];
+    }
+    if (CTGEN_ROBOT_NP > 0) {
+        work->arg[n_args] = in->p;
+    }
+}
+
+static double time_case(const bench_case *c, bench_work *work, casadi_real *out, long calls)
+{
+    volatile casadi_real sink = 0;
+    double best = 1e300;
+    int r;
+    long k;
+    work->res[0] = out;
+    for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
+        double start = now_ns(), elapsed;
+        for (k = 0; k < calls; ++k) {
+            c->fn(work->arg, work->res, work->iw, work->w, 0);
+            sink += out[0];
+        }
+        elapsed = (now_ns() - start) / (double)calls;
+        if (elapsed < best) {
+            best = elapsed;
+        }
+    }
+    (void)sink;
+    return best;
+}
+
+#ifdef CTGEN_BENCH_BOOK_PLANAR2
+static void bench_book(const bench_inputs *in, const casadi_real *generated_tau, long calls)
+{
+    volatile double sink = 0;
+    double x[4], qd[2], qdp[2], qdpp[2], tau[2], best = 1e300, diff;
+    int r;
+    long k;
+    x[0] = in->q[0];
+    x[1] = in->q[1];
+    x[2] = in->dq[0];
+    x[3] = in->dq[1];
+    qd[0] = in->v3[0];
+    qd[1] = in->v3[1];
+    qdp[0] = in->dqr[0];
+    qdp[1] = in->dqr[1];
+    qdpp[0] = in->ddqr[0];
+    qdpp[1] = in->ddqr[1];
+    for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
+        double start = now_ns(), elapsed;
+        for (k = 0; k < calls; ++k) {
+            book_ct_planar2(x, qd, qdp, qdpp, in->kp[0], in->kv[0], tau);
+            sink += tau[0];
+        }
+        elapsed = (now_ns() - start) / (double)calls;
+        if (elapsed < best) {
+            best = elapsed;
+        }
+    }
+    (void)sink;
+    diff = fabs(tau[0] - (double)generated_tau[0]);
+    if (fabs(tau[1] - (double)generated_tau[1]) > diff) {
+        diff = fabs(tau[1] - (double)generated_tau[1]);
+    }
+    printf("book_ct_planar2,%.3f,%ld\n", best, calls);
+    printf("book_vs_generated_max_abs_diff,%.3e,0\n", diff);
+}
+#endif
+
+int main(int argc, char **argv)
+{
+    static bench_work work;
+    static casadi_real out[NQ * NQ];
+    bench_inputs in;
+    long calls = 200000;
+    size_t i;
+    if (argc > 1) {
+        char *end;
+        calls = strtol(argv[1], &end, 10);
+        if (*end != '\0' || calls < 1) {
+            fprintf(stderr, "ctgen_bench: calls must be a positive integer, got '%s'\n", argv[1]);
+            return 2;
+        }
+    }
+    fill_inputs(&in);
+    for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        double ns;
+        bind_args(&work, &in, cases[i].n_args);
+        ns = time_case(&cases[i], &work, out, calls);
+        printf("%s,%.3f,%ld\n", cases[i].name, ns, calls);
+    }
+#ifdef CTGEN_BENCH_BOOK_PLANAR2
+    bind_args(&work, &in, 7);
+    work.res[0] = out;
+    CTGEN_FN(ct_pd)(work.arg, work.res, work.iw, work.w, 0);
+    bench_book(&in, out, calls);
+#endif
+    return 0;
+}
