@@ -51,3 +51,11 @@ def planar2_lib(planar2_dir):
 
 def have(tool: str) -> bool:
     return shutil.which(tool) is not None
+
+
+def ctgen_env() -> dict:
+    """Environment for ``python -m gen`` subprocesses: the source tree first on the path,
+    so the tests exercise this checkout whether or not it is installed."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH", "")) if p)
+    return env

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from conftest import REPO, have
+from conftest import REPO, ctgen_env, have
 from gen import emit, pipeline, spec
 from gen.build import STRICT_FLAGS
 
@@ -44,7 +44,7 @@ def test_output_does_not_depend_on_hash_seed(tmp_path):
     outputs = []
     for seed in ("1", "12345"):
         out = tmp_path / seed
-        env = dict(os.environ, PYTHONHASHSEED=seed)
+        env = dict(ctgen_env(), PYTHONHASHSEED=seed)
         subprocess.run([sys.executable, "-m", "gen", "generate", "planar2", "--symbolic-params", "-o", str(out)],
                        check=True, env=env, capture_output=True)
         outputs.append({p.name: p.read_bytes() for p in out.iterdir()})

@@ -8,7 +8,7 @@ import sys
 import pytest
 import sympy as sp
 
-from conftest import INVALID_SPECS
+from conftest import INVALID_SPECS, ctgen_env
 from gen import cli, derive, model, spec
 from gen.errors import SpecError
 
@@ -137,7 +137,7 @@ def test_invalid_spec_is_one_line_exit_2_nothing_written(path, tmp_path, capsys)
 def test_invalid_spec_from_a_real_process_has_no_traceback(tmp_path):
     path = INVALID_SPECS / "negative_mass.toml"
     done = subprocess.run([sys.executable, "-m", "gen", "generate", str(path), "-o", str(tmp_path / "o")],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2
     assert "Traceback" not in done.stderr
     assert done.stderr.count("\n") == 1

@@ -1,0 +1,46 @@
+"""Stage 5: building blocks of the CasADi function set."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from gen import functions, pipeline
+
+
+def test_ldl_solve_matches_numpy_on_random_spd_matrices():
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 5, 7):
+        A = ca.SX.sym("A", n, n)
+        b = ca.SX.sym("b", n)
+        f = ca.Function("solve", [A, b], [functions.ldl_solve(A, b)])
+        for _ in range(5):
+            R = rng.normal(size=(n, n))
+            spd = R @ R.T + n * np.eye(n)
+            rhs = rng.normal(size=n)
+            np.testing.assert_allclose(np.asarray(f(spd, rhs)).ravel(), np.linalg.solve(spd, rhs), rtol=1e-12)
+
+
+def test_function_set_names_ports_and_order(planar2_spec):
+    dyn = pipeline.dynamics(planar2_spec)
+    model = functions.symbolic_model(dyn, planar2_spec, symbolic_parameters=False)
+    fset = functions.function_set(model)
+    assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
+                                                 ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")]
+    for f in fset:
+        assert f.function.name_in() == [p.name for p in f.inputs]
+        assert f.function.name_out() == [p.name for p in f.outputs]
+        assert all(p.doc for p in f.inputs + f.outputs)
+        assert not f.function.has_free()
+
+
+def test_symbolic_model_keeps_parameters_as_input(planar2_spec):
+    dyn = pipeline.dynamics(planar2_spec)
+    model = functions.symbolic_model(dyn, planar2_spec, symbolic_parameters=True)
+    assert model.parameter_names == ("m1", "m2", "a1", "a2", "g")
+    M = functions.inertia_matrix_function(model).function
+    assert M.name_in() == ["q", "p"]
+    # doubling every mass doubles M
+    q = [0.2, 0.9]
+    np.testing.assert_allclose(np.asarray(M(q, [2, 2, 1, 1, 9.8])), 2 * np.asarray(M(q, [1, 1, 1, 1, 9.8])),
+                               rtol=1e-15)

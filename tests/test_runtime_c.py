@@ -1,0 +1,67 @@
+"""The hand-written C runtime: its own unit tests, strict warnings, sanitizers."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from conftest import have
+from gen import build
+
+STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
+SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
+
+
+def _make(target, build_dir, planar2_dir=None, **variables):
+    command = ["make", "--no-print-directory", "-C", str(build.runtime_dir()), f"BUILD_DIR={build_dir}"]
+    if planar2_dir is not None:
+        command += ["ROBOT=planar2", f"GEN_DIR={planar2_dir}"]
+    command += [f"{k}={v}" for k, v in variables.items()]
+    return subprocess.run([*command, target], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_runtime_unit_tests_pass_warning_free(compiler, tmp_path):
+    if not have(compiler):
+        pytest.skip(f"{compiler} not installed")
+    done = _make("check", tmp_path, CC=compiler, CFLAGS=STRICT)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "warning" not in done.stderr
+    assert done.stdout.strip().splitlines()[-1].endswith(" 0 failed")
+
+
+#: CasADi writes double literals and calls sin() rather than sinf(), so in single
+#: precision -Wconversion flags the generated file; the runtime itself passes it.
+FLOAT_GENERATED = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic"
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_simulator_builds_strict_in_double_and_float(real, tmp_path, planar2_dir):
+    generated = STRICT if real == "double" else FLOAT_GENERATED
+    done = _make("sim", tmp_path, planar2_dir, CFLAGS=STRICT, GEN_CFLAGS=generated, REAL=real)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (tmp_path / "ctgen_sim").exists()
+
+
+def test_sanitizers_on_runtime_tests_and_simulator(tmp_path, planar2_dir):
+    """ASan + UBSan: the unit tests, the command-line checks and the demo run all stay clean."""
+    flags = dict(CFLAGS=f"-std=c99 -O1 -g -Wall -Wextra -Werror -pedantic {SANITIZE}", LDFLAGS=SANITIZE)
+    check = _make("check", tmp_path / "unit", **flags)
+    assert check.returncode == 0, check.stdout + check.stderr
+    cli_checks = _make("check-sim", tmp_path / "sim", planar2_dir, **flags)
+    assert cli_checks.returncode == 0, cli_checks.stdout + cli_checks.stderr
+    for timing in (["--timing", "book"], ["--timing", "sampled", "--sample-period", "0.01"]):
+        done = subprocess.run([str(tmp_path / "sim" / "ctgen_sim"), *timing, "--csv", str(tmp_path / "o.csv")],
+                              capture_output=True, text=True)
+        assert done.returncode == 0 and "runtime error" not in done.stderr, done.stderr
+
+
+@pytest.mark.skipif(not have("valgrind"), reason="valgrind not installed")
+def test_simulator_is_clean_under_valgrind(tmp_path, planar2_dir):
+    done = _make("sim", tmp_path, planar2_dir, CFLAGS="-std=c99 -O1 -g")
+    assert done.returncode == 0, done.stderr
+    run = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "-q",
+                          str(tmp_path / "ctgen_sim"), "--t-end", "0.2", "--csv", str(tmp_path / "o.csv")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

@@ -1,0 +1,154 @@
+"""The C closed-loop simulation against independent Python simulations and closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import reference_planar2 as book
+from gen import cli
+from gen.simulate import SimulationOptions, run
+
+KP, KV = 100.0, 20.0
+H = 1e-3
+#: The C runtime and the numpy reference run the same RK4 on the same equations; they
+#: differ by rounding accumulated over 5000 steps.
+SAME_SCHEME = 1e-10
+
+
+def _run(planar2_dir, **kw):
+    return run(planar2_dir, "planar2", 2, SimulationOptions(**kw))
+
+
+def _start_on_trajectory():
+    qr, dqr, _ = book.sine_reference(0.0)
+    return np.concatenate([qr, dqr])
+
+
+def test_csv_columns_are_the_documented_ones(planar2_dir):
+    result = _run(planar2_dir, duration=0.01)
+    assert result.columns == ("t", "q1", "q2", "dq1", "dq2", "qr1", "qr2", "e1", "e2", "tau1", "tau2")
+    assert len(result.t) == 11
+    np.testing.assert_allclose(result.block("e"), result.block("qr") - result.block("q"), atol=1e-15)
+
+
+@pytest.mark.parametrize("timing, sample_period", [("book", None), ("continuous", None), ("sampled", 0.01)])
+def test_c_simulation_matches_python_rk4(planar2_dir, timing, sample_period):
+    """Example 3.4-1 over 5 s: the C loop and a numpy loop written from the book agree."""
+    result = _run(planar2_dir, timing=timing, sample_period=sample_period)
+    t, x = book.closed_loop(_start_on_trajectory(), 5.0, H, timing=timing, sample_period=sample_period)
+    np.testing.assert_allclose(result.t, t, atol=1e-12)
+    assert np.max(np.abs(result.block("q") - x[:, :2])) < SAME_SCHEME
+    assert np.max(np.abs(result.block("dq") - x[:, 2:])) < SAME_SCHEME
+
+
+def _held_reference_error(t_end, h):
+    """Exact solution of the loop the book simulates, with the exact model: each joint obeys
+    qdd = ddqr_k + kv (dqr_k - dq) + kp (qr_k - q) with the reference held at t_k, a linear
+    ODE solved step by step with the matrix exponential (no RK4, no robot model)."""
+    A = np.array([[0.0, 1.0], [-KP, -KV]])
+    Phi = expm(A * h)
+    Gamma = np.linalg.solve(A, Phi - np.eye(2))  # integral of e^{As} ds over one step
+    steps = int(round(t_end / h))
+    qr0, dqr0, _ = book.sine_reference(0.0)
+    states = [np.array([qr0[j], dqr0[j]]) for j in range(2)]
+    errors = [np.zeros(2)]
+    for k in range(steps):
+        qr, dqr, ddqr = book.sine_reference(k * h)
+        for j in range(2):
+            forcing = np.array([0.0, ddqr[j] + KV * dqr[j] + KP * qr[j]])
+            states[j] = Phi @ states[j] + Gamma @ forcing
+        qr_next = book.sine_reference((k + 1) * h)[0]
+        errors.append(qr_next - np.array([s[0] for s in states]))
+    return np.array(errors)
+
+
+def test_book_timing_error_is_what_the_reference_hold_explains(planar2_dir):
+    """Exact model, start on the trajectory: the whole tracking error is the reference lag."""
+    result = _run(planar2_dir, timing="book")
+    predicted = _held_reference_error(5.0, H)
+    assert np.max(np.abs(result.block("e") - predicted)) < 1e-9
+    # and its size is about half a step of lag, (h/2) max|dqr| = (h/2) 0.1 (2 pi / 2)
+    lag = H / 2 * 0.1 * np.pi
+    worst = np.abs(result.block("e")[result.t >= 1.0]).max()
+    assert 0.95 * lag < worst < 1.05 * lag
+
+
+def test_continuous_timing_tracks_to_integration_accuracy(planar2_dir):
+    result = _run(planar2_dir, timing="continuous")
+    assert np.abs(result.block("e")).max() < 1e-10
+
+
+@pytest.mark.parametrize("timing, allowance", [("continuous", 1e-9), ("book", 2e-4)])
+def test_error_from_rest_decays_like_critical_damping(planar2_dir, timing, allowance):
+    """From q = 0, dq = 0, e obeys e'' + 20 e' + 100 e = 0: e(t) = (e0 + (e0' + 10 e0) t) e^{-10 t},
+    exactly with continuous timing, and up to the reference-hold error with the book's timing."""
+    result = _run(planar2_dir, timing=timing, start="zero")
+    qr0, dqr0, _ = book.sine_reference(0.0)
+    t = result.t[:, None]
+    predicted = (qr0 + (dqr0 + 10 * qr0) * t) * np.exp(-10 * t)
+    assert np.abs(result.block("e") - predicted).max() < allowance
+    assert np.abs(result.block("e")[0]).max() == pytest.approx(0.1)
+
+
+def test_sampled_torque_is_held_and_error_grows_with_the_sample_period(planar2_dir):
+    worst = []
+    for ts in (0.002, 0.005, 0.01, 0.02):
+        result = _run(planar2_dir, timing="sampled", sample_period=ts)
+        tau = result.block("tau")
+        per = int(round(ts / H))
+        for k in range(0, len(tau) - per, per):
+            assert np.all(tau[k:k + per] == tau[k])
+        worst.append(np.abs(result.block("e")[result.t >= 1.0]).max())
+    assert worst == sorted(worst)
+    assert worst[-1] > 5 * worst[0]
+
+
+def test_quintic_move_ends_at_rest_on_target(planar2_dir):
+    result = _run(planar2_dir, trajectory="quintic", q_start=[0.0, 0.0], q_end=[0.5, -0.3], move_time=1.0,
+                  duration=1.5, timing="continuous")
+    np.testing.assert_allclose(result.block("qr")[-1], [0.5, -0.3], atol=1e-15)
+    np.testing.assert_allclose(result.block("q")[-1], [0.5, -0.3], atol=1e-9)
+    assert np.abs(result.block("dq")[-1]).max() < 1e-9
+
+
+def test_simulate_verb_writes_csv_and_plot(tmp_path, capsys):
+    csv, png = tmp_path / "run.csv", tmp_path / "run.png"
+    status = cli.main(["simulate", "planar2", "--wn", "10", "--duration", "1", "--csv", str(csv),
+                       "--plot", str(png)])
+    assert status == 0
+    out = capsys.readouterr().out
+    assert "worst |e|" in out and "torque range" in out
+    assert csv.read_text().startswith("t,q1,q2,dq1,dq2,qr1,qr2,e1,e2,tau1,tau2\n")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_wn_zeta_is_kp_kv(tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert cli.main(["simulate", "planar2", "--wn", "10", "--zeta", "1", "--duration", "0.2", "--csv", str(a)]) == 0
+    assert cli.main(["simulate", "planar2", "--kp", "100", "--kv", "20", "--duration", "0.2", "--csv", str(b)]) == 0
+    assert a.read_bytes() == b.read_bytes()
+
+
+def _exit_status(argv) -> int:
+    """cli.main's status, whether it returns it or argparse exits with it."""
+    try:
+        return cli.main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--timing", "sampled", "--sample-period", "0.0015"], "sample"),
+    (["--kp", "1,2,3"], "expected 1 or 2 values"),
+    (["--kp", "100", "--wn", "10"], "alternatives"),
+    (["--step", "-1"], "must be a positive number"),
+    (["--sample-period", "0.01"], "needs --timing sampled"),
+])
+def test_bad_simulation_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
+    csv = tmp_path / "x.csv"
+    assert _exit_status(["simulate", "planar2", *argv, "--csv", str(csv)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not csv.exists()
