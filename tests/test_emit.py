@@ -121,3 +121,12 @@ def test_spec_name_prefixes_every_exported_symbol(tmp_path):
     assert exported and all(name.startswith("arm7_") for name in exported)
     defined = re.findall(r"^(?:static )?\w[\w ]*\**\s+(\w+)\([^;]*\{", text, re.MULTILINE)
     assert all(n.startswith(("arm7_", "casadi_")) for n in defined)
+
+
+def test_readme_c_example_compiles_against_the_generated_header(tmp_path, planar2_dir):
+    text = (REPO / "README.md").read_text()
+    snippet = re.search(r"```c\n(.*?)```", text, re.DOTALL).group(1)
+    (tmp_path / "control.c").write_text(snippet)
+    done = subprocess.run(["cc", *STRICT_FLAGS, "-Wconversion", "-I", str(planar2_dir), "-c", "control.c",
+                           "-o", "/dev/null"], cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
