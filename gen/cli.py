@@ -24,17 +24,44 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT_ERROR, f"{self.prog}: {message}\n")
 
 
+def _lock(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not sep or not name or number != number or abs(number) == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite VALUE, got {text!r}")
+    return name, number
+
+
 def _add_spec(parser):
-    parser.add_argument("spec", metavar="SPEC", help="built-in robot name (e.g. planar2) or path to a .toml spec")
+    parser.add_argument("spec", metavar="SPEC",
+                        help="built-in robot name (e.g. planar2), or path to a .toml spec or a .urdf")
     parser.add_argument("--name", help="override the robot name, the prefix of every C symbol")
+    urdf = parser.add_argument_group("URDF input")
+    urdf.add_argument("--base", metavar="LINK", help="first link of the chain (default: the root)")
+    urdf.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the end of the longest chain)")
+    urdf.add_argument("--lock", metavar="JOINT=VALUE", type=_lock, action="append", default=[],
+                      help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
+    urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
+
+
+def load_spec(args):
+    """The spec named on the command line, with a URDF's chain selection."""
+    from gen import urdf
+
+    selection = urdf.ChainSelection(base=args.base, tip=args.tip, locks=dict(args.lock),
+                                    friction=not args.no_friction)
+    return spec_stage.load(args.spec, args.name, selection)
 
 
 def _generate(args) -> int:
     from gen import pipeline
 
-    spec = spec_stage.load(args.spec, args.name)
+    spec = load_spec(args)
     out = Path(args.output) if args.output else Path("generated") / spec.name
-    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params)
+    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params, args.control_law)
     for path in sources.write(out):
         print(path)
     return 0
@@ -43,7 +70,7 @@ def _generate(args) -> int:
 def _derive(args) -> int:
     from gen import report
 
-    spec = spec_stage.load(args.spec, args.name)
+    spec = load_spec(args)
     print(report.dynamics_text(spec, latex=args.latex))
     return 0
 
@@ -63,7 +90,7 @@ def _demo(args) -> int:
 def _validate(args) -> int:
     from gen import validate
 
-    spec = spec_stage.load(args.spec, args.name)
+    spec = load_spec(args)
     report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
     return 0 if report.passed else EXIT_CHECK_FAILED
@@ -72,13 +99,13 @@ def _validate(args) -> int:
 def _bench(args) -> int:
     from gen import bench
 
-    spec = spec_stage.load(args.spec, args.name)
+    spec = load_spec(args)
     print(bench.run(spec, calls=args.calls).table())
     return 0
 
 
 def parser() -> argparse.ArgumentParser:
-    from gen import simulate
+    from gen import functions, simulate
 
     top = _Parser(prog="ctgen", description=__doc__.splitlines()[0].split(": ", 1)[1])
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=_Parser)
@@ -92,6 +119,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="DIR", help="output folder (default generated/<robot>/)")
     p.add_argument("--symbolic-params", action="store_true",
                    help="keep the spec's parameters as a runtime input p of every function")
+    p.add_argument("--control-law", choices=("auto", *functions.CONTROL_LAWS), default=functions.DEFAULT_CONTROL_LAW,
+                   help="formulation of id, ct_pd and N: recursive Newton-Euler, Lagrange's M a + N, "
+                        "or auto (default), the one with fewer operations")
     p.set_defaults(run=_generate)
 
     p = verbs.add_parser("simulate", help="closed-loop simulation in the C runtime")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import sympy as sp
 
 from gen.model import Chain, joint_motion
@@ -70,33 +71,118 @@ def joint_symbols(n: int) -> tuple[sp.Matrix, sp.Matrix]:
     return q, dq
 
 
+_ANGLE = sp.Symbol("_joint_variable", real=True)
+
+
+class SympyAlgebra:
+    """The derivation's arithmetic in sympy: exact, readable, printable; for small arms."""
+
+    zeros = staticmethod(sp.zeros)
+    eye = staticmethod(sp.eye)
+    sign = staticmethod(sp.sign)
+
+    def __init__(self, n: int):
+        self.q, self.dq = joint_symbols(n)
+
+    @staticmethod
+    def constant(value):
+        """A constant of the chain (numbers and parameter symbols) as an element."""
+        return value
+
+    @staticmethod
+    def motion(joint, q):
+        return joint_motion(joint, q)
+
+    @staticmethod
+    def cross(a, b):
+        return a.cross(b)
+
+    @staticmethod
+    def diff(matrix, x):
+        return matrix.diff(x)
+
+    @staticmethod
+    def scalar(matrix_1x1):
+        return matrix_1x1[0, 0]
+
+
+class CasadiAlgebra:
+    """The same arithmetic in CasADi SX: no expansion, shared graph, AD for derivatives.
+
+    It scales to 6-7 joints where sympy's expression trees blow up; the sympy and SX
+    derivations are checked against each other on small arms.
+
+    Parameters
+    ----------
+    q, dq : casadi.SX, shape (n, 1)
+    bindings : dict
+        Each parameter symbol as an SX expression or a number, for lowering constants.
+    """
+
+    zeros = staticmethod(ca.SX.zeros)
+    eye = staticmethod(ca.SX.eye)
+    sign = staticmethod(ca.sign)
+
+    def __init__(self, q, dq, bindings: dict):
+        from gen.lower import Lowering
+
+        self.q, self.dq = q, dq
+        self._bindings = dict(bindings)
+        self._constants = Lowering(self._bindings)
+
+    def constant(self, value):
+        if isinstance(value, sp.MatrixBase):
+            return self._constants.matrix(value)
+        return self._constants(sp.sympify(value))
+
+    def motion(self, joint, q):
+        from gen.lower import Lowering
+
+        # the motion's cos/sin written once in sympy with a stand-in angle, lowered with
+        # the angle bound to this joint's SX variable
+        return Lowering({**self._bindings, _ANGLE: q}).matrix(joint_motion(joint, _ANGLE))
+
+    @staticmethod
+    def cross(a, b):
+        return ca.cross(a, b)
+
+    @staticmethod
+    def diff(matrix, x):
+        rows, cols = matrix.shape
+        return ca.reshape(ca.jacobian(ca.vec(matrix), x), rows, cols)
+
+    @staticmethod
+    def scalar(matrix_1x1):
+        return matrix_1x1
+
+
 @dataclass(frozen=True)
 class LinkKinematics:
     """Where link i is: its frame's rotation, its centre of mass and its Jacobians."""
 
-    rotation: sp.Matrix  # (3, 3), link frame in base frame
-    com: sp.Matrix  # (3, 1), base frame (m)
-    jacobian_linear: sp.Matrix  # (3, n), d(com)/d(dq)
-    jacobian_angular: sp.Matrix  # (3, n), angular velocity / dq
+    rotation: object  # (3, 3), link frame in base frame
+    com: object  # (3, 1), base frame (m)
+    jacobian_linear: object  # (3, n), d(com)/d(dq)
+    jacobian_angular: object  # (3, n), angular velocity / dq
 
 
-def link_kinematics(chain: Chain, q: sp.Matrix) -> list[LinkKinematics]:
+def link_kinematics(chain: Chain, algebra) -> list[LinkKinematics]:
     """Forward kinematics and geometric Jacobians of every link's centre of mass."""
-    n = chain.nq
-    frame = sp.eye(4)
+    n, q, c = chain.nq, algebra.q, algebra.constant
+    frame = algebra.eye(4)
     axes, origins, out = [], [], []
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
-        joint_frame = frame * joint.before
-        axes.append(joint_frame[:3, :3] * joint.axis)
+        joint_frame = frame @ c(joint.before)
+        axes.append(joint_frame[:3, :3] @ c(joint.axis))
         origins.append(joint_frame[:3, 3])
-        frame = joint_frame * joint_motion(joint, q[i]) * joint.after
+        frame = joint_frame @ algebra.motion(joint, q[i]) @ c(joint.after)
         rotation = frame[:3, :3]
-        com = frame[:3, :3] * link.com + frame[:3, 3]
-        jv = sp.zeros(3, n)
-        jw = sp.zeros(3, n)
+        com = rotation @ c(link.com) + frame[:3, 3]
+        jv = algebra.zeros(3, n)
+        jw = algebra.zeros(3, n)
         for j in range(i + 1):
             if chain.joints[j].kind == "revolute":
-                jv[:, j] = axes[j].cross(com - origins[j])
+                jv[:, j] = algebra.cross(axes[j], com - origins[j])
                 jw[:, j] = axes[j]
             else:
                 jv[:, j] = axes[j]
@@ -104,51 +190,61 @@ def link_kinematics(chain: Chain, q: sp.Matrix) -> list[LinkKinematics]:
     return out
 
 
-def inertia_matrix(chain: Chain, links: list[LinkKinematics]) -> sp.Matrix:
+def inertia_matrix(chain: Chain, links: list[LinkKinematics], algebra) -> object:
     """M(q) = sum_i m_i Jv^T Jv + Jw^T R I R^T Jw, plus the armature on the diagonal."""
-    n = chain.nq
-    M = sp.zeros(n, n)
+    n, c = chain.nq, algebra.constant
+    M = algebra.zeros(n, n)
     for link, kin in zip(chain.links, links):
         jv, jw = kin.jacobian_linear, kin.jacobian_angular
         if link.mass != 0:
-            M += link.mass * (jv.T * jv)
+            M += c(link.mass) * (jv.T @ jv)
         if link.inertia != sp.zeros(3, 3):
-            M += jw.T * (kin.rotation * link.inertia * kin.rotation.T) * jw
-    return M + sp.diag(*chain.armature)
+            M += jw.T @ (kin.rotation @ c(link.inertia) @ kin.rotation.T) @ jw
+    for i, armature in enumerate(chain.armature):
+        if armature != 0:
+            M[i, i] += c(armature)
+    return M
 
 
-def coriolis_matrix(M: sp.Matrix, q: sp.Matrix, dq: sp.Matrix) -> sp.Matrix:
+def coriolis_matrix(M, algebra) -> object:
     """C(q, dq) from the Christoffel symbols of the first kind of M."""
     n = M.shape[0]
-    dM = [M.diff(q[i]) for i in range(n)]  # dM[i][k, j] = dM_kj / dq_i
-    C = sp.zeros(n, n)
+    q, dq = algebra.q, algebra.dq
+    dM = [algebra.diff(M, q[i]) for i in range(n)]  # dM[i][k, j] = dM_kj / dq_i
+    C = algebra.zeros(n, n)
     for k in range(n):
         for j in range(n):
-            C[k, j] = sum(
-                sp.Rational(1, 2) * (dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * dq[i]
-                for i in range(n)
-            )
+            C[k, j] = sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * dq[i] for i in range(n)) / 2
     return C
 
 
-def gravity_terms(chain: Chain, links: list[LinkKinematics]) -> tuple[sp.Matrix, sp.Expr]:
+def gravity_terms(chain: Chain, links: list[LinkKinematics], algebra) -> tuple:
     """G(q) = dP/dq = -sum_i Jv_i^T m_i g, and the potential P itself."""
-    G = sp.zeros(chain.nq, 1)
-    potential = sp.Integer(0)
+    c = algebra.constant
+    gravity = c(chain.gravity)
+    G = algebra.zeros(chain.nq, 1)
+    potential = 0
     for link, kin in zip(chain.links, links):
-        G -= link.mass * kin.jacobian_linear.T * chain.gravity
-        potential -= link.mass * (chain.gravity.T * kin.com)[0, 0]
+        if link.mass == 0:
+            continue
+        G -= c(link.mass) * (kin.jacobian_linear.T @ gravity)
+        potential -= c(link.mass) * algebra.scalar(gravity.T @ kin.com)
     return G, potential
 
 
-def friction_terms(chain: Chain, dq: sp.Matrix) -> sp.Matrix:
+def friction_terms(chain: Chain, algebra) -> object:
     """F(dq) = Fv dq + Fc sign(dq), per joint."""
-    return sp.Matrix(
-        [fv * dq[i] + fc * sp.sign(dq[i]) for i, (fv, fc) in enumerate(zip(chain.viscous, chain.coulomb))]
-    )
+    c, dq = algebra.constant, algebra.dq
+    F = algebra.zeros(chain.nq, 1)
+    for i, (fv, fc) in enumerate(zip(chain.viscous, chain.coulomb)):
+        if fv != 0:
+            F[i] += c(fv) * dq[i]
+        if fc != 0:
+            F[i] += c(fc) * algebra.sign(dq[i])
+    return F
 
 
-def lagrange(chain: Chain, parameters: tuple) -> Dynamics:
+def lagrange(chain: Chain, parameters: tuple, algebra=None) -> Dynamics:
     """Derive the dynamics of ``chain`` by Lagrange's equations.
 
     Parameters
@@ -157,15 +253,18 @@ def lagrange(chain: Chain, parameters: tuple) -> Dynamics:
         From :func:`gen.model.chain_from_spec`.
     parameters : tuple of sympy.Symbol
         The spec's parameter symbols, recorded in the result in spec order.
+    algebra : SympyAlgebra or CasadiAlgebra, optional
+        Where to compute; sympy (exact expressions) by default.
     """
-    q, dq = joint_symbols(chain.nq)
-    links = link_kinematics(chain, q)
-    M = inertia_matrix(chain, links)
-    C = coriolis_matrix(M, q, dq)
-    V = C * dq
-    G, potential = gravity_terms(chain, links)
-    F = friction_terms(chain, dq)
-    kinetic = (dq.T * M * dq)[0, 0] / 2
+    algebra = algebra or SympyAlgebra(chain.nq)
+    q, dq = algebra.q, algebra.dq
+    links = link_kinematics(chain, algebra)
+    M = inertia_matrix(chain, links, algebra)
+    C = coriolis_matrix(M, algebra)
+    V = C @ dq
+    G, potential = gravity_terms(chain, links, algebra)
+    F = friction_terms(chain, algebra)
+    kinetic = algebra.scalar(dq.T @ M @ dq) / 2
     return Dynamics(q, dq, tuple(parameters), M, C, V, G, F, V + F + G, kinetic, potential)
 
 

@@ -8,10 +8,12 @@ document it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 
+from gen import derive, newton_euler
 from gen.derive import Dynamics
 from gen.lower import lower_matrices
 from gen.spec import RobotSpec
@@ -51,7 +53,15 @@ class SymbolicModel:
     parameter_names : tuple of str
         Names of the entries of p, in order (empty when p is None).
     M, C : casadi.SX, shape (n, n)
-    G, N : casadi.SX, shape (n, 1)
+        From the Lagrange derivation.
+    G : casadi.SX, shape (n, 1)
+    N : casadi.SX, shape (n, 1)
+        By the chosen control law's formulation.
+    inverse_dynamics : callable
+        SX acceleration (n, 1) -> SX torque M a + N, by the chosen formulation.
+    control_law : {"newton-euler", "lagrange"}
+        How ``id``, ``ct_pd`` and ``N`` are built: recursive Newton-Euler, or M a + N
+        from the Lagrange expressions (``auto`` resolves to one of them).
     """
 
     robot: str
@@ -63,37 +73,92 @@ class SymbolicModel:
     C: ca.SX
     G: ca.SX
     N: ca.SX
+    inverse_dynamics: Callable
+    control_law: str
 
     @property
     def nq(self) -> int:
         return self.q.shape[0]
 
 
-def symbolic_model(dyn: Dynamics, spec: RobotSpec, symbolic_parameters: bool) -> SymbolicModel:
-    """Lower ``dyn`` to SX with the parameters either as an input ``p`` or as numbers.
+#: Formulations of ``id``, ``ct_pd`` and ``N``. The default, ``auto``, takes the one whose
+#: computed-torque law has fewer SX instructions, i.e. fewer operations in the C: the
+#: simplified Lagrange closed form for small arms (planar2: 58 against 65), recursive
+#: Newton-Euler, whose graph grows as O(n) rather than O(n^3), for real arms (Panda: 1219
+#: against 23975). ``ctgen bench`` times both.
+CONTROL_LAWS = ("newton-euler", "lagrange")
+DEFAULT_CONTROL_LAW = "auto"
+
+
+def _inputs(spec: RobotSpec, n: int, symbolic_parameters: bool):
+    """SX inputs q, dq, p and each parameter's binding (an entry of p, or its number)."""
+    q = ca.SX.sym("q", n)
+    dq = ca.SX.sym("dq", n)
+    names = tuple(name for name, _ in spec.parameters)
+    if symbolic_parameters and names:
+        p = ca.SX.sym("p", len(names))
+        bindings = {spec.symbols[k]: p[i] for i, k in enumerate(names)}
+    else:
+        p, names = None, ()
+        bindings = dict(spec.parameter_values)
+    return q, dq, p, names, bindings
+
+
+def _assemble(spec, chain, algebra, p, names, lagrange_terms, control_law: str) -> SymbolicModel:
+    """Combine Lagrange's M, C, G, N with the chosen formulation of inverse dynamics."""
+    M, C, G, N_lagrange = lagrange_terms
+    if control_law == "auto":
+        candidates = [_assemble(spec, chain, algebra, p, names, lagrange_terms, law) for law in CONTROL_LAWS]
+        return min(candidates, key=lambda m: computed_torque_pd_function(m).function.n_instructions())
+    if control_law not in CONTROL_LAWS:
+        raise ValueError(f"unknown control law {control_law!r}")
+    if control_law == "lagrange":
+        def inverse(a):
+            return ca.mtimes(M, a) + N_lagrange
+    else:
+        def inverse(a):
+            return newton_euler.inverse_dynamics(chain, algebra, a)
+    N = N_lagrange if control_law == "lagrange" else inverse(ca.SX.zeros(chain.nq, 1))
+    return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, M, C, G, N, inverse, control_law)
+
+
+def symbolic_model(dyn: Dynamics, chain, spec: RobotSpec, symbolic_parameters: bool,
+                   control_law: str = DEFAULT_CONTROL_LAW) -> SymbolicModel:
+    """Lower sympy dynamics ``dyn`` to SX with the parameters as an input ``p`` or as numbers.
 
     Parameters
     ----------
     dyn : Dynamics
+        From :func:`gen.derive.lagrange` in sympy.
+    chain : gen.model.Chain
+        The chain ``dyn`` was derived from (for the Newton-Euler formulation).
     spec : RobotSpec
         Supplies the robot name and the nominal parameter values.
     symbolic_parameters : bool
         Keep the parameters as the runtime input ``p`` instead of compiling them in.
+    control_law : {"auto", "newton-euler", "lagrange"}
     """
     n = dyn.nq
-    q = ca.SX.sym("q", n)
-    dq = ca.SX.sym("dq", n)
-    bindings: dict = {dyn.q[i]: q[i] for i in range(n)}
-    bindings.update({dyn.dq[i]: dq[i] for i in range(n)})
-    names = tuple(name for name, _ in spec.parameters)
-    if symbolic_parameters and names:
-        p = ca.SX.sym("p", len(names))
-        bindings.update({spec.symbols[k]: p[i] for i, k in enumerate(names)})
-    else:
-        p, names = None, ()
-        bindings.update(spec.parameter_values)
-    M, C, G, N = lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], bindings)
-    return SymbolicModel(spec.name, q, dq, p, names, M, C, G, N)
+    q, dq, p, names, bindings = _inputs(spec, n, symbolic_parameters)
+    algebra = derive.CasadiAlgebra(q, dq, bindings)
+    joint_bindings = dict(bindings)
+    joint_bindings.update({dyn.q[i]: q[i] for i in range(n)})
+    joint_bindings.update({dyn.dq[i]: dq[i] for i in range(n)})
+    terms = lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings)
+    return _assemble(spec, chain, algebra, p, names, terms, control_law)
+
+
+def symbolic_model_sx(chain, spec: RobotSpec, symbolic_parameters: bool,
+                      control_law: str = DEFAULT_CONTROL_LAW) -> SymbolicModel:
+    """Derive the dynamics of ``chain`` by Lagrange's equations directly in CasADi SX.
+
+    The same formulas as the sympy derivation (:func:`gen.derive.lagrange`), evaluated on
+    SX graphs: nothing is expanded, so 7-joint arms derive in seconds.
+    """
+    q, dq, p, names, bindings = _inputs(spec, chain.nq, symbolic_parameters)
+    algebra = derive.CasadiAlgebra(q, dq, bindings)
+    dyn = derive.lagrange(chain, tuple(spec.symbols.values()), algebra)
+    return _assemble(spec, chain, algebra, p, names, (dyn.M, dyn.C, dyn.G, dyn.N), control_law)
 
 
 # -- building blocks ----------------------------------------------------------------
@@ -119,6 +184,12 @@ def ldl_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     for i in reversed(range(n)):
         x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
     return ca.vertcat(*x)
+
+
+def _formulation(model: SymbolicModel) -> str:
+    if model.control_law == "lagrange":
+        return "M and N of the Lagrange derivation"
+    return "recursive Newton-Euler with the acceleration replaced"
 
 
 def _vector(name: str, n: int, doc: str) -> Port:
@@ -198,8 +269,8 @@ def inverse_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
     qdd = ca.SX.sym("qdd", n)
     return _make(model, "id", [(_q(n), model.q), (_dq(n), model.dq),
                                (_vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
-                 [(_vector("tau", n, "joint torques or forces (N m or N)"), ca.mtimes(model.M, qdd) + model.N)],
-                 "Inverse dynamics: tau = M(q) qdd + N(q, dq).")
+                 [(_vector("tau", n, "joint torques or forces (N m or N)"), model.inverse_dynamics(qdd))],
+                 f"Inverse dynamics: tau = M(q) qdd + N(q, dq), by {_formulation(model)}.")
 
 
 def nonlinear_jacobian_functions(model: SymbolicModel) -> list[GeneratedFunction]:
@@ -220,7 +291,7 @@ def computed_torque_pd_function(model: SymbolicModel) -> GeneratedFunction:
     qr, dqr, ddqr = ca.SX.sym("qr", n), ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
     kp, kv = ca.SX.sym("kp", n), ca.SX.sym("kv", n)
     u = ddqr + kv * (dqr - model.dq) + kp * (qr - model.q)
-    tau = ca.mtimes(model.M, u) + model.N
+    tau = model.inverse_dynamics(u)
     return _make(model, "ct_pd", [
         (_q(n), model.q), (_dq(n), model.dq),
         (_vector("qr", n, "reference positions"), qr),
@@ -230,7 +301,7 @@ def computed_torque_pd_function(model: SymbolicModel) -> GeneratedFunction:
         (_vector("kv", n, "diagonal of Kv (1/s)"), kv),
     ], [(_vector("tau", n, "joint torques or forces (N m or N)"), tau)],
         "PD computed torque (Lewis et al. eq. 3.4-14): "
-        "tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq).")
+        f"tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq), by {_formulation(model)}.")
 
 
 def function_set(model: SymbolicModel) -> list[GeneratedFunction]:

@@ -7,7 +7,8 @@ Every placement convention reduces to one form per joint i:
 where A_i and B_i are constant transforms and Motion is a rotation about (revolute) or a
 translation along (prismatic) the unit axis. Standard DH: A = I, axis z,
 B = Rz(theta) Tz(d) Tx(a) Rx(alpha). Modified DH: A = Rx(alpha) Tx(a), axis z,
-B = Rz(theta) Tz(d). URDF-style origin: A = Trans(xyz) Rot(rpy), B = I. The link that
+B = Rz(theta) Tz(d). URDF-style origin: A = Trans(xyz) Rot(rpy), B = I; a URDF chain
+with fixed joints merged gives A directly as one matrix. The link that
 joint i moves is attached to the frame after B_i.
 """
 
@@ -133,6 +134,8 @@ def unit(vector) -> sp.Matrix:
 
 
 def _normalise(joint: JointSpec) -> Joint:
+    if joint.placement == "matrix":
+        return Joint(joint.name, joint.type, joint.origin_matrix, unit(joint.axis), sp.eye(4))
     if joint.placement == "origin":
         before = translation(*joint.origin_xyz) * homogeneous(rotation_rpy(*joint.origin_rpy))
         return Joint(joint.name, joint.type, before, unit(joint.axis), sp.eye(4))

@@ -7,37 +7,50 @@ from pathlib import Path
 from gen import derive, emit, functions, model
 from gen.spec import RobotSpec
 
-#: Arms up to this many joints get entry-wise trigonometric simplification before
-#: lowering: it costs about a second for 2-3 joints and gives compact code, while for
-#: longer chains it is slow and sharing subexpressions already does the work.
-SIMPLIFY_MAX_JOINTS = 3
+#: Arms up to this many joints are derived in sympy and simplified entry by entry before
+#: lowering: about a second for 2-3 joints, and compact code. Longer chains are derived
+#: with the same formulas directly in CasADi SX, where nothing is expanded.
+SYMPY_MAX_JOINTS = 3
 
 
 def dynamics(spec: RobotSpec) -> derive.Dynamics:
-    """Lagrange dynamics of ``spec``, simplified when the arm is small."""
-    dyn = derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
-    return derive.simplified(dyn) if spec.nq <= SIMPLIFY_MAX_JOINTS else dyn
+    """Lagrange dynamics of ``spec`` in sympy, simplified entry by entry."""
+    return derive.simplified(derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values())))
 
 
-def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool) -> str:
+def symbolic_model(spec: RobotSpec, symbolic_parameters: bool = False,
+                   control_law: str = functions.DEFAULT_CONTROL_LAW) -> functions.SymbolicModel:
+    """The lowered dynamics: through sympy for small arms, directly in SX for large ones."""
+    chain = model.chain_from_spec(spec)
+    if spec.nq <= SYMPY_MAX_JOINTS:
+        return functions.symbolic_model(dynamics(spec), chain, spec, symbolic_parameters, control_law)
+    return functions.symbolic_model_sx(chain, spec, symbolic_parameters, control_law)
+
+
+def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool,
+                       control_law: str = functions.DEFAULT_CONTROL_LAW) -> str:
     """The command line a banner records; built-in names and file names, never full paths."""
     target = spec.name if spec.source.endswith("(built-in)") else Path(reference).name
-    flags = " --symbolic-params" if symbolic_parameters else ""
+    flags = "".join(f" {option}" for option in spec.load_options)
+    flags += " --symbolic-params" if symbolic_parameters else ""
+    flags += f" --control-law {control_law}" if control_law != functions.DEFAULT_CONTROL_LAW else ""
     return f"ctgen generate {target} --name {spec.name}{flags}"
 
 
-def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> emit.GeneratedSources:
+def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
+                      control_law: str = functions.DEFAULT_CONTROL_LAW) -> emit.GeneratedSources:
     """Derive, lower and emit the C sources for ``spec`` (nothing is written)."""
-    symbolic = functions.symbolic_model(dynamics(spec), spec, symbolic_parameters)
+    symbolic = symbolic_model(spec, symbolic_parameters, control_law)
     return emit.sources(
         spec,
         functions.function_set(symbolic),
         symbolic.parameter_names,
-        regenerate_command(spec, reference, symbolic_parameters),
+        regenerate_command(spec, reference, symbolic_parameters, control_law),
     )
 
 
-def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> Path:
+def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
+                         control_law: str = functions.DEFAULT_CONTROL_LAW) -> Path:
     """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
     import hashlib
 
@@ -48,10 +61,10 @@ def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: b
     from gen.build import cache_dir
 
     key = hashlib.sha256(
-        f"{spec.digest} {spec.name} {symbolic_parameters} {gen.__version__} "
+        f"{spec.digest} {spec.name} {symbolic_parameters} {control_law} {gen.__version__} "
         f"{casadi.__version__} {sympy.__version__}".encode()
     ).hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     if not (folder / f"{spec.name}.h").exists():
-        generated_sources(spec, reference, symbolic_parameters).write(folder)
+        generated_sources(spec, reference, symbolic_parameters, control_law).write(folder)
     return folder

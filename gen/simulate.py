@@ -250,16 +250,18 @@ def options_from_args(args) -> SimulationOptions:
     )
 
 
-def simulate_spec(reference: str, name: str | None, options: SimulationOptions):
-    """Load, generate (cached), build and simulate; return (spec, result)."""
-    spec = spec_stage.load(reference, name)
+def simulate_spec(spec, reference: str, options: SimulationOptions):
+    """Generate (cached), build and simulate a loaded spec; return the logged run."""
     generated = pipeline.cached_generated_dir(spec, reference)
-    return spec, run(generated, spec.name, spec.nq, options)
+    return run(generated, spec.name, spec.nq, options)
 
 
 def run_command(args) -> int:
+    from gen.cli import load_spec
+
     options = options_from_args(args)
-    spec, result = simulate_spec(args.spec, args.name, options)
+    spec = load_spec(args)
+    result = simulate_spec(spec, args.spec, options)
     print(summary(spec.name, result, options))
     for path in write_outputs(result, spec.name, args.csv, args.plot):
         print(f"wrote {path}")
@@ -270,7 +272,8 @@ def demo_command(args) -> int:
     """Example 3.4-1: planar2, kp = 100, kv = 20, T = 2 s, 0.1 rad, 0 to 5 s, h = 1 ms."""
     options = SimulationOptions()
     print("ctgen demo: Lewis et al. Example 3.4-1, PD computed torque on the two-link planar arm")
-    spec, result = simulate_spec("planar2", None, options)
+    spec = spec_stage.load("planar2")
+    result = simulate_spec(spec, "planar2", options)
     print(summary(spec.name, result, options))
     for path in write_outputs(result, spec.name, args.csv or "ctgen-demo.csv", args.plot or "ctgen-demo.png"):
         print(f"wrote {path}")

@@ -55,7 +55,7 @@ class JointSpec:
     ----------
     name : str
     type : {"revolute", "prismatic"}
-    placement : {"dh", "mdh", "origin"}
+    placement : {"dh", "mdh", "origin", "matrix"}
         How the joint sits on the previous link's frame.
     dh : dict of str to sympy.Expr or None
         ``a`` (m), ``alpha`` (rad), ``d`` (m), ``theta`` (rad) for ``dh``/``mdh``; ``theta``
@@ -74,6 +74,11 @@ class JointSpec:
         Joint friction tau_f = viscous * dq + coulomb * sign(dq) (N m s/rad, N m).
     armature : sympy.Expr
         Rotor inertia reflected through the gear, added to M's diagonal (kg m^2).
+    origin_matrix : sympy.Matrix, shape (4, 4), or None
+        Joint frame in the previous link frame as one transform (placement ``matrix``:
+        URDF input, where fixed joints merged into a link compose into one transform).
+    lower, upper, effort, velocity : float or None
+        Position limits (rad or m), effort limit (N m or N) and velocity limit, if known.
     """
 
     name: str
@@ -89,6 +94,11 @@ class JointSpec:
     viscous: sp.Expr
     coulomb: sp.Expr
     armature: sp.Expr
+    origin_matrix: sp.Matrix | None = None
+    lower: float | None = None
+    upper: float | None = None
+    effort: float | None = None
+    velocity: float | None = None
 
 
 @dataclass(frozen=True)
@@ -112,6 +122,8 @@ class RobotSpec:
         Gravitational acceleration in the base frame (m/s^2).
     joints : tuple of JointSpec
         Base to tip.
+    load_options : tuple of str
+        Command-line options that reproduce this load (a URDF's --base, --tip, --lock).
     """
 
     name: str
@@ -122,6 +134,7 @@ class RobotSpec:
     symbols: dict
     gravity: tuple
     joints: tuple
+    load_options: tuple = ()
 
     @property
     def nq(self) -> int:
@@ -148,8 +161,6 @@ def resolve(reference: str) -> tuple[str, bytes]:
         If nothing can be read there, or the file is a URDF (not supported yet).
     """
     path = Path(reference)
-    if path.suffix.lower() == ".urdf":
-        raise SpecError(reference, "", "URDF input is not supported by this version of ctgen")
     if path.suffix.lower() == ".toml" or path.exists():
         try:
             return reference, path.read_bytes()
@@ -162,16 +173,24 @@ def resolve(reference: str) -> tuple[str, bytes]:
     raise SpecError(reference, "", f"no such spec file or built-in robot (built-in: {known})")
 
 
-def load(reference: str, name: str | None = None) -> RobotSpec:
+def load(reference: str, name: str | None = None, selection=None) -> RobotSpec:
     """Load and validate a spec.
 
     Parameters
     ----------
     reference : str
-        A built-in robot name (``planar2``) or a path to a ``.toml`` spec.
+        A built-in robot name (``planar2``), a path to a ``.toml`` spec or to a ``.urdf``.
     name : str, optional
         Overrides the spec's ``name`` (the C prefix).
+    selection : gen.urdf.ChainSelection, optional
+        For a URDF: base and tip links, locked joints, friction on or off.
     """
+    if Path(reference).suffix.lower() == ".urdf":
+        from gen import urdf
+
+        return urdf.load(reference, selection or urdf.ChainSelection(), name)
+    if selection is not None and selection != type(selection)():
+        raise SpecError(reference, "", "--base, --tip and --lock apply to URDF input only")
     source, data = resolve(reference)
     return parse(data, source, name)
 
@@ -185,6 +204,25 @@ def parse(data: bytes, source: str, name: str | None = None) -> RobotSpec:
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(source, "", f"malformed TOML: {exc}") from None
     return _Validator(source, doc).robot(hashlib.sha256(data).hexdigest(), name)
+
+
+def inertia_problem(inertia: np.ndarray) -> str | None:
+    """Why a 3x3 inertia about the centre of mass is not physical, or None if it is.
+
+    It must be symmetric and positive semi-definite, and its principal moments must
+    satisfy the triangle inequality (each at most the sum of the other two), which every
+    real mass distribution does.
+    """
+    scale = max(np.abs(inertia).max(), 1e-300)
+    tolerance = INERTIA_RELATIVE_TOLERANCE * scale
+    if np.abs(inertia - inertia.T).max() > tolerance:
+        return "is not symmetric"
+    moments = np.linalg.eigvalsh(inertia)
+    if moments[0] < -tolerance:
+        return f"is not positive semi-definite (principal moments {moments.tolist()})"
+    if moments[0] + moments[1] < moments[2] - tolerance:
+        return f"violates the triangle inequality of principal moments {moments.tolist()}"
+    return None
 
 
 class _Validator:
@@ -376,14 +414,7 @@ class _Validator:
         else:
             self.fail(field, "must be a 3x3 list of lists or a table {ixx, iyy, izz, ixy, ixz, iyz}")
         numeric = np.array([[self.nominal(v, field) for v in row] for row in matrix.tolist()])
-        scale = max(np.abs(numeric).max(), 1e-300)
-        if np.abs(numeric - numeric.T).max() > INERTIA_RELATIVE_TOLERANCE * scale:
-            self.fail(field, "is not symmetric")
-        moments = np.linalg.eigvalsh(numeric)
-        tolerance = INERTIA_RELATIVE_TOLERANCE * scale
-        if moments[0] < -tolerance:
-            self.fail(field, f"is not positive semi-definite (principal moments {moments.tolist()})")
-        a, b, c = moments
-        if a + b < c - tolerance:
-            self.fail(field, f"violates the triangle inequality of principal moments {moments.tolist()}")
+        problem = inertia_problem(numeric)
+        if problem:
+            self.fail(field, problem)
         return matrix

@@ -22,8 +22,7 @@ def test_ldl_solve_matches_numpy_on_random_spd_matrices():
 
 
 def test_function_set_names_ports_and_order(planar2_spec):
-    dyn = pipeline.dynamics(planar2_spec)
-    model = functions.symbolic_model(dyn, planar2_spec, symbolic_parameters=False)
+    model = pipeline.symbolic_model(planar2_spec, symbolic_parameters=False)
     fset = functions.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")]
@@ -35,8 +34,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
 
 
 def test_symbolic_model_keeps_parameters_as_input(planar2_spec):
-    dyn = pipeline.dynamics(planar2_spec)
-    model = functions.symbolic_model(dyn, planar2_spec, symbolic_parameters=True)
+    model = pipeline.symbolic_model(planar2_spec, symbolic_parameters=True)
     assert model.parameter_names == ("m1", "m2", "a1", "a2", "g")
     M = functions.inertia_matrix_function(model).function
     assert M.name_in() == ["q", "p"]

@@ -147,8 +147,8 @@ def test_invalid_spec_from_a_real_process_has_no_traceback(tmp_path):
 def test_unknown_robot_and_urdf_are_errors():
     with pytest.raises(SpecError, match="no such spec file or built-in robot"):
         spec.load("no_such_robot")
-    with pytest.raises(SpecError, match="URDF input is not supported"):
-        spec.load("arm.urdf")
+    with pytest.raises(SpecError, match="cannot read URDF"):
+        spec.load("no_such_arm.urdf")
 
 
 def test_point_mass_default_and_zero_mass_allowed():

@@ -149,7 +149,7 @@ int planar2_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
 #define planar2_fd_SZ_RES 1
 #define planar2_fd_SZ_IW 0
 #define planar2_fd_SZ_W 0
-/* planar2_id: Inverse dynamics: tau = M(q) qdd + N(q, dq).
+/* planar2_id: Inverse dynamics: tau = M(q) qdd + N(q, dq), by M and N of the Lagrange derivation.
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [2]      joint accelerations (rad/s^2 or m/s^2)
@@ -222,7 +222,7 @@ int planar2_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define planar2_dN_ddq_SZ_RES 1
 #define planar2_dN_ddq_SZ_IW 0
 #define planar2_dN_ddq_SZ_W 0
-/* planar2_ct_pd: PD computed torque (Lewis et al. eq. 3.4-14): tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq).
+/* planar2_ct_pd: PD computed torque (Lewis et al. eq. 3.4-14): tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq), by M and N of the Lagrange derivation.
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   in  2  qr      [2]      reference positions
