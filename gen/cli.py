@@ -91,7 +91,11 @@ def _validate(args) -> int:
     from gen import validate
 
     spec = load_spec(args)
-    report = validate.validate(spec, samples=args.samples, seed=args.seed)
+    if args.against == "pinocchio":
+        report = validate.validate_against_pinocchio(spec, samples=args.samples, seed=args.seed,
+                                                     locks=dict(args.lock))
+    else:
+        report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
     return 0 if report.passed else EXIT_CHECK_FAILED
 
@@ -133,6 +137,9 @@ def parser() -> argparse.ArgumentParser:
     p = verbs.add_parser("validate", help="generated C against independent numeric references")
     _add_spec(p)
     p.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
+    p.add_argument("--against", choices=("references", "pinocchio"), default="references",
+                   help="ctgen's own references (Newton-Euler, identities, finite differences; default) "
+                        "or Pinocchio's algorithms (needs the pin wheel)")
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.set_defaults(run=_validate)
 

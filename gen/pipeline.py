@@ -4,18 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import sympy as sp
+
 from gen import derive, emit, functions, model
 from gen.spec import RobotSpec
 
-#: Arms up to this many joints are derived in sympy and simplified entry by entry before
-#: lowering: about a second for 2-3 joints, and compact code. Longer chains are derived
-#: with the same formulas directly in CasADi SX, where nothing is expanded.
+#: Arms up to this many joints whose inertia matrix comes out of sympy small (at most
+#: SYMPY_MAX_OPS operations before simplification) are simplified entry by entry before
+#: lowering: about a second for planar arms, and compact code. Every other arm is derived
+#: with the same formulas directly in CasADi SX, where nothing is expanded: simplifying a
+#: spatial 3-joint arm with tilted axes (M of 16000 operations) takes minutes.
 SYMPY_MAX_JOINTS = 3
-
-
-def dynamics(spec: RobotSpec) -> derive.Dynamics:
-    """Lagrange dynamics of ``spec`` in sympy, simplified entry by entry."""
-    return derive.simplified(derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values())))
+SYMPY_MAX_OPS = 1000
 
 
 def symbolic_model(spec: RobotSpec, symbolic_parameters: bool = False,
@@ -23,7 +23,9 @@ def symbolic_model(spec: RobotSpec, symbolic_parameters: bool = False,
     """The lowered dynamics: through sympy for small arms, directly in SX for large ones."""
     chain = model.chain_from_spec(spec)
     if spec.nq <= SYMPY_MAX_JOINTS:
-        return functions.symbolic_model(dynamics(spec), chain, spec, symbolic_parameters, control_law)
+        raw = derive.lagrange(chain, tuple(spec.symbols.values()))
+        if sum(sp.count_ops(e) for e in raw.M) <= SYMPY_MAX_OPS:
+            return functions.symbolic_model(derive.simplified(raw), chain, spec, symbolic_parameters, control_law)
     return functions.symbolic_model_sx(chain, spec, symbolic_parameters, control_law)
 
 
@@ -49,6 +51,16 @@ def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool
     )
 
 
+def generator_digest() -> str:
+    """SHA-256 of the generator's own sources, so a changed generator never reuses old output."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
                          control_law: str = functions.DEFAULT_CONTROL_LAW) -> Path:
     """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
@@ -62,7 +74,7 @@ def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: b
 
     key = hashlib.sha256(
         f"{spec.digest} {spec.name} {symbolic_parameters} {control_law} {gen.__version__} "
-        f"{casadi.__version__} {sympy.__version__}".encode()
+        f"{casadi.__version__} {sympy.__version__} {generator_digest()}".encode()
     ).hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     if not (folder / f"{spec.name}.h").exists():

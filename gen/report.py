@@ -16,7 +16,11 @@ def _section(title: str, matrix: sp.Matrix, latex: bool) -> str:
 
 def dynamics_text(spec: RobotSpec, latex: bool = False) -> str:
     """M, V, G, F and N of ``spec`` in terms of q1..qn, dq1..dqn and the named parameters."""
-    dyn = derive.simplified(derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values())))
+    from gen.pipeline import SYMPY_MAX_OPS
+
+    dyn = derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
+    small = sum(sp.count_ops(e) for e in dyn.M) <= SYMPY_MAX_OPS
+    dyn = derive.simplified(dyn) if small else dyn  # simplifying large arms takes minutes
     header = (
         f"% {spec.name}: M(q) qdd + V(q, dq) + F(dq) + G(q) = tau\n"
         if latex

@@ -8,8 +8,8 @@ mass and inertias combined exactly (parallel-axis theorem), and their transforms
 into the next moving joint's origin. Meshes and everything else irrelevant to dynamics
 are ignored. ``<dynamics damping friction>`` become the viscous and Coulomb coefficients.
 
-Angles within ANGLE_SNAP of a multiple of pi/2 are taken as that multiple exactly, so
-that cos(pi/2) is 0 rather than 6e-17 and the derivation does not carry dead terms.
+Angles within ANGLE_SNAP (30 ulps) of a multiple of pi/2 are taken as that multiple
+exactly, so that cos(pi/2) is 0 rather than 6e-17 and the derivation carries no dead terms.
 """
 
 from __future__ import annotations
@@ -29,10 +29,12 @@ from gen.expressions import number_to_sympy
 from gen.model import homogeneous, rotation_about, rotation_rpy, translation, unit
 from gen.spec import JointSpec, RobotSpec, inertia_problem
 
-#: URDF angles this close to k pi/2 (rad) are snapped to it: printed values such as
-#: 1.57079632679 differ from pi/2 by 5e-12, far below any physical meaning, and the
-#: exact angle lets sympy drop terms multiplied by cos(pi/2).
-ANGLE_SNAP = 1e-10
+#: URDF angles this close to k pi/2 (rad), some 30 ulps, are snapped to it: a file that
+#: prints pi/2 to double precision (1.5707963267948966) means it exactly, and the exact
+#: angle lets the derivation drop terms multiplied by cos(pi/2) = 6e-17. Shorter prints
+#: (1.57079632679, 5e-12 off) are kept as written: snapping them moved UR5 torques by
+#: 3e-10 relative to Pinocchio, which reads the file literally.
+ANGLE_SNAP = 1e-14
 #: URDF does not say where gravity points; this is ROS's and Pinocchio's convention (m/s^2, -z).
 URDF_GRAVITY = -9.81
 MOVING = ("revolute", "continuous", "prismatic")

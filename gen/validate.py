@@ -84,6 +84,17 @@ def random_states(n: int, samples: int, seed: int):
                rng.uniform(-5, 5, n), rng.uniform(-20, 20, n))
 
 
+def solve_error(M, x, b) -> float:
+    """Backward error of x as a solution of M x = b: |M x - b| / (|M| |x| + |b|).
+
+    Forward errors of a linear solve grow with cond(M) (1e4 for wrists with small
+    inertias); the residual does not, so it is held to the rounding tolerance.
+    """
+    M, x, b = (np.asarray(v, float) for v in (M, x, b))
+    scale = np.abs(M).max() * np.abs(x).max() + np.abs(b).max()
+    return float(np.abs(M @ x - b).max() / max(scale, SCALE_FLOOR))
+
+
 def derivative_error(jacobian, reference, function_value) -> float:
     """Like :func:`relative_error`, but relative to the differentiated function's size too.
 
@@ -128,8 +139,8 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         "G": Check("G", f"{rne}, id(q,0,0)", EXACT_TOLERANCE),
         "C": Check("C", "C dq = V, RNEA without gravity and friction", EXACT_TOLERANCE),
         "id": Check("id", rne, EXACT_TOLERANCE),
-        "fd": Check("fd", "solve(M_rnea, tau - N_rnea)", EXACT_TOLERANCE),
-        "fd_id": Check("fd", "identity fd(q, dq, id(q, dq, a)) = a", EXACT_TOLERANCE),
+        "fd": Check("fd", "residual of M_rnea qdd = tau - N_rnea", EXACT_TOLERANCE),
+        "fd_id": Check("fd", "identity fd(q, dq, id(q, dq, a)) = a, residual", EXACT_TOLERANCE),
         "ct_pd": Check("ct_pd", "M_rnea u + N_rnea, u = ddqr + kv e' + kp e", EXACT_TOLERANCE),
         "dN_dq": Check("dN_dq", "central differences of RNEA N", FD_TOLERANCE),
         "dN_ddq": Check("dN_ddq", "central differences of RNEA N", FD_TOLERANCE),
@@ -151,8 +162,9 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         # V sums terms of size |dM/dq| |dq|^2 ~ |M| |dq|^2 that cancel near singular poses
         checks["C"].record(relative_error(C @ dq, V_ref, np.abs(M).max() * np.abs(dq).max() ** 2))
         checks["id"].record(relative_error(lib["id"](q, dq, qdd)[0], ne.inverse_dynamics(q, dq, qdd)))
-        checks["fd"].record(relative_error(lib["fd"](q, dq, tau)[0], np.linalg.solve(M_ref, tau - N_ref)))
-        checks["fd_id"].record(relative_error(lib["fd"](q, dq, lib["id"](q, dq, qdd)[0])[0], qdd))
+        checks["fd"].record(solve_error(M_ref, lib["fd"](q, dq, tau)[0], tau - N_ref))
+        round_trip = lib["fd"](q, dq, lib["id"](q, dq, qdd)[0])[0]
+        checks["fd_id"].record(solve_error(M_ref, round_trip, M_ref @ qdd))
         qr, dqr, ddqr = rng.uniform(-1, 1, (3, n))
         kp, kv = rng.uniform(10, 200, n), rng.uniform(5, 40, n)
         u = ddqr + kv * (dqr - dq) + kp * (qr - q)
@@ -167,4 +179,51 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         S = M_dot - 2 * C
         # relative to the size of Mdot: S + S^T must vanish for skew-symmetric S
         checks["skew"].record(float(np.abs(S + S.T).max() / max(np.abs(M_dot).max(), SCALE_FLOOR)))
+    return Report(spec.name, samples, list(checks.values()))
+
+
+#: Pinocchio and ctgen are independent double-precision implementations of different
+#: algorithms (ABA against an LDL^T solve, for instance), and URDF angles within 1e-10 of
+#: k pi/2 are snapped by ctgen: 1e-9 relative is the agreement the issue asks for.
+PINOCCHIO_TOLERANCE = 1e-9
+
+
+def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int = 1,
+                               locks: dict | None = None) -> Report:
+    """Every generated function against Pinocchio's algorithms on the same arm.
+
+    The code is generated without friction, which Pinocchio does not model.
+    """
+    from gen import pinocchio_reference
+
+    reference = pinocchio_reference.reference_for(spec, locks)
+    frictionless = pinocchio_reference.without_friction(spec)
+    lib = build.load_library(pipeline.cached_generated_dir(frictionless, spec.source), spec.name, QUANTITIES)
+    pinocchio = "Pinocchio"
+    checks = {
+        "M": Check("M", f"{pinocchio} crba", PINOCCHIO_TOLERANCE),
+        "N": Check("N", f"{pinocchio} nonLinearEffects", PINOCCHIO_TOLERANCE),
+        "G": Check("G", f"{pinocchio} computeGeneralizedGravity", PINOCCHIO_TOLERANCE),
+        "id": Check("id", f"{pinocchio} rnea", PINOCCHIO_TOLERANCE),
+        "fd": Check("fd", f"{pinocchio} aba", PINOCCHIO_TOLERANCE),
+        "ct_pd": Check("ct_pd", f"{pinocchio} rnea(q, dq, ddqr + kv e' + kp e)", PINOCCHIO_TOLERANCE),
+        "dN_dq": Check("dN_dq", f"{pinocchio} computeRNEADerivatives dtau_dq", PINOCCHIO_TOLERANCE),
+        "dN_ddq": Check("dN_ddq", f"{pinocchio} computeRNEADerivatives dtau_dv", PINOCCHIO_TOLERANCE),
+    }
+    n = spec.nq
+    rng = np.random.default_rng(seed + 1)
+    for q, dq, qdd, tau in random_states(n, samples, seed):
+        M_ref = reference.M(q)
+        checks["M"].record(relative_error(lib["M"](q)[0], M_ref))
+        checks["N"].record(relative_error(lib["N"](q, dq)[0], reference.N(q, dq)))
+        checks["G"].record(relative_error(lib["G"](q)[0], reference.G(q)))
+        checks["id"].record(relative_error(lib["id"](q, dq, qdd)[0], reference.id(q, dq, qdd)))
+        checks["fd"].record(relative_error(lib["fd"](q, dq, tau)[0], reference.fd(q, dq, tau)))
+        qr, dqr, ddqr = rng.uniform(-1, 1, (3, n))
+        kp, kv = rng.uniform(10, 200, n), rng.uniform(5, 40, n)
+        u = ddqr + kv * (dqr - dq) + kp * (qr - q)
+        checks["ct_pd"].record(relative_error(lib["ct_pd"](q, dq, qr, dqr, ddqr, kp, kv)[0], reference.id(q, dq, u)))
+        dN_dq, dN_ddq = reference.dN(q, dq)
+        checks["dN_dq"].record(relative_error(lib["dN_dq"](q, dq)[0], dN_dq))
+        checks["dN_ddq"].record(relative_error(lib["dN_ddq"](q, dq)[0], dN_ddq))
     return Report(spec.name, samples, list(checks.values()))

@@ -59,3 +59,16 @@ def ctgen_env() -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH", "")) if p)
     return env
+
+
+def robot_data(relative: str) -> str:
+    """Path of a URDF shipped by the example-robot-data wheel (a test dependency)."""
+    import importlib.metadata
+
+    root = importlib.metadata.distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share/example-robot-data/robots")
+    return str(Path(str(root)) / relative)
+
+
+PANDA = "panda_description/urdf/panda.urdf"
+UR5 = "ur_description/urdf/ur5_robot.urdf"

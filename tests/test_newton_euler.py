@@ -1,0 +1,63 @@
+"""The symbolic Newton-Euler formulation against Lagrange's and against numpy's RNEA."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from conftest import PANDA, UR5, robot_data
+from gen import functions, pipeline, spec, urdf
+from gen.rnea import NewtonEuler
+from test_derive import SPATIAL_ARM
+
+#: Two formulations of the same dynamics in double precision (the issue asks 1e-10).
+FORMULATIONS_AGREE = 1e-10
+
+
+def _robots():
+    yield "planar2", spec.load("planar2")
+    yield "spatial3", spec.parse(SPATIAL_ARM, "spatial3.toml")
+    yield "puma560", spec.load("puma560")
+    yield "stanford", spec.load("stanford")
+    yield "panda", spec.load(robot_data(PANDA), selection=urdf.ChainSelection(tip="panda_hand"))
+    yield "ur5", spec.load(robot_data(UR5))
+
+
+ROBOTS = dict(_robots())
+
+
+def _inverse_dynamics(robot, law):
+    model = pipeline.symbolic_model(robot, control_law=law)
+    assert model.control_law == law
+    qdd = ca.SX.sym("qdd", robot.nq)
+    return ca.Function("id", [model.q, model.dq, qdd], [model.inverse_dynamics(qdd), model.N])
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_newton_euler_equals_lagrange_and_numpy_rnea(name):
+    robot = ROBOTS[name]
+    newton_euler = _inverse_dynamics(robot, "newton-euler")
+    lagrange = _inverse_dynamics(robot, "lagrange")
+    reference = NewtonEuler(robot)
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        q, dq, qdd = rng.uniform(-2, 2, (3, robot.nq))
+        tau_ne, n_ne = (np.asarray(v).ravel() for v in newton_euler(q, dq, qdd))
+        tau_l, n_l = (np.asarray(v).ravel() for v in lagrange(q, dq, qdd))
+        scale = max(np.abs(tau_l).max(), 1.0)
+        assert np.abs(tau_ne - tau_l).max() < FORMULATIONS_AGREE * scale
+        assert np.abs(n_ne - n_l).max() < FORMULATIONS_AGREE * max(np.abs(n_l).max(), 1.0)
+        assert np.abs(tau_ne - reference.inverse_dynamics(q, dq, qdd)).max() < FORMULATIONS_AGREE * scale
+
+
+def test_auto_takes_the_formulation_with_fewer_instructions():
+    """planar2's simplified closed form is shorter than Newton-Euler; for the Panda the reverse."""
+    for name, expected in (("planar2", "lagrange"), ("panda", "newton-euler")):
+        robot = ROBOTS[name]
+        counts = {}
+        for law in functions.CONTROL_LAWS:
+            model = pipeline.symbolic_model(robot, control_law=law)
+            counts[law] = functions.computed_torque_pd_function(model).function.n_instructions()
+        assert min(counts, key=counts.get) == expected
+        assert pipeline.symbolic_model(robot).control_law == expected
