@@ -104,7 +104,7 @@ def _bench(args) -> int:
     from gen import bench
 
     spec = load_spec(args)
-    print(bench.run(spec, calls=args.calls).table())
+    print(bench.run(spec, calls=args.calls, compare=not args.quick, load=lambda: load_spec(args)).table())
     return 0
 
 
@@ -146,6 +146,8 @@ def parser() -> argparse.ArgumentParser:
     p = verbs.add_parser("bench", help="ns per call of each generated function, timed in C")
     _add_spec(p)
     p.add_argument("--calls", type=int, default=200000, help="calls per timing (default 200000)")
+    p.add_argument("--quick", action="store_true",
+                   help="only the generated functions: no other formulation, Pinocchio or generation timing")
     p.set_defaults(run=_bench)
 
     p = verbs.add_parser("derive", help="print the derived M, V, G, F, N")

@@ -11,6 +11,7 @@ in numpy. Pinocchio ignores joint friction, so comparisons use friction-free cod
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -88,6 +89,16 @@ def _placements(pin, spec: RobotSpec):
     return out
 
 
+def _joint_model(pin, kind: str, axis: np.ndarray):
+    """Pinocchio's specialised joint for an axis along +x, +y or +z (as its URDF parser picks)."""
+    aligned = {(1, 0, 0): "X", (0, 1, 0): "Y", (0, 0, 1): "Z"}.get(tuple(axis))
+    if aligned:
+        return getattr(pin, f"JointModel{'R' if kind == 'revolute' else 'P'}{aligned}")()
+    if kind == "revolute":
+        return pin.JointModelRevoluteUnaligned(axis)
+    return pin.JointModelPrismaticUnaligned(axis)
+
+
 def model_from_spec(spec: RobotSpec):
     """A Pinocchio Model assembled from the spec's joint table and inertial data."""
     pin = _pin()
@@ -97,10 +108,7 @@ def model_from_spec(spec: RobotSpec):
     for joint, (placement, body) in zip(spec.joints, _placements(pin, spec)):
         axis = np.array([_value(a, spec) for a in joint.axis])
         axis /= np.linalg.norm(axis)
-        if joint.type == "revolute":
-            joint_model = pin.JointModelRevoluteUnaligned(axis)
-        else:
-            joint_model = pin.JointModelPrismaticUnaligned(axis)
+        joint_model = _joint_model(pin, joint.type, axis)
         parent = model.addJoint(parent, joint_model, placement, joint.name)
         inertia = np.array(joint.inertia.subs(spec.parameter_values).evalf(), dtype=float)
         com = np.array([_value(c, spec) for c in joint.com])
@@ -183,3 +191,25 @@ def reference_for(spec: RobotSpec, locks: dict | None = None) -> PinocchioRefere
     if spec.source.lower().endswith(".urdf"):
         return PinocchioReference(model_from_urdf(spec.source, spec, locks or {}))
     return PinocchioReference(model_from_spec(spec))
+
+
+def write_model_text(model, path, q, v, a) -> None:
+    """Write ``model`` and one state in the text form ``runtime_c/pinocchio_bench`` reads.
+
+    Joint types are Pinocchio's own (``JointModelRZ``, ...), bodies are given in their
+    joint frames, so the C++ program rebuilds exactly this model.
+    """
+    ref = PinocchioReference(model)
+    lines = [f"{model.njoints - 1} " + " ".join(repr(float(g)) for g in model.gravity.linear)]
+    for jid in range(1, model.njoints):
+        joint = model.joints[jid]
+        kind = joint.shortname()
+        axis = getattr(joint.extract(), "axis", np.zeros(3)) if "Unaligned" in kind else np.zeros(3)
+        placement = model.jointPlacements[jid]
+        inertia = model.inertias[jid]
+        numbers = [*axis, *placement.rotation.ravel(), *placement.translation, inertia.mass,
+                   *inertia.lever, *inertia.inertia.ravel(), model.armature[joint.idx_v]]
+        lines.append(kind + " " + " ".join(repr(float(x)) for x in numbers))
+    state = [*ref.config(q), *np.asarray(v, float), *np.asarray(a, float)]
+    lines.append(" ".join(repr(float(x)) for x in state))
+    Path(path).write_text("\n".join(lines) + "\n")

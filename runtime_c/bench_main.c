@@ -8,7 +8,9 @@
  * Built with -DCTGEN_BENCH_BOOK_PLANAR2 it also times the textbook's hand-written law
  * (book_ct_planar2.c) at the same state and checks it computes the same torque.
  *
- * Output, one line per function: "name,ns_per_call,calls"; then for the book law
+ * Output: first the bench state, "state,NAME,v1 v2 ..." for q, dq, qdd (the third input of
+ * fd/id, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools can be timed at the same
+ * point; then one line per function: "name,ns_per_call,calls"; then for the book law
  * "book_ct_planar2,ns,calls" and "book_vs_generated_max_abs_diff,value,0".
  */
 #define _POSIX_C_SOURCE 199309L
@@ -116,6 +118,16 @@ static void bind_args(bench_work *work, const bench_inputs *in, int n_args)
     }
 }
 
+static void print_state(const char *name, const casadi_real *v, int n)
+{
+    int i;
+    printf("state,%s,", name);
+    for (i = 0; i < n; ++i) {
+        printf(i ? " %.17g" : "%.17g", (double)v[i]);
+    }
+    printf("\n");
+}
+
 static double time_case(const bench_case *c, bench_work *work, casadi_real *out, long calls)
 {
     volatile casadi_real sink = 0;
@@ -192,6 +204,13 @@ int main(int argc, char **argv)
         }
     }
     fill_inputs(&in);
+    print_state("q", in.q, NQ);
+    print_state("dq", in.dq, NQ);
+    print_state("qdd", in.v3, NQ);
+    print_state("dqr", in.dqr, NQ);
+    print_state("ddqr", in.ddqr, NQ);
+    print_state("kp", in.kp, NQ);
+    print_state("kv", in.kv, NQ);
     for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         double ns;
         bind_args(&work, &in, cases[i].n_args);
