@@ -32,6 +32,10 @@ from gen.spec import RobotSpec
 
 #: -O3 as a user's release build would; no -march=native so figures compare across machines.
 BENCH_CFLAGS = "-std=c99 -O3 -Wall -Wextra -Werror -pedantic"
+#: The other formulation is compiled and timed only up to this many SX instructions in all:
+#: the Panda's Lagrange set (300,000, 8 MB of C) takes gcc -O3 over five minutes, and its
+#: instruction counts already say how it compares.
+OTHER_LAW_TIMING_MAX = 60000
 
 
 @dataclass
@@ -52,7 +56,8 @@ class BenchReport:
     pinocchio_note: str = ""
 
     def table(self) -> str:
-        rows = [f"{self.robot}: best of 5 runs of {self.calls} calls each, -O3; control law {self.control_law}",
+        rows = [f"{self.robot}: best of 5 runs of up to {self.calls} calls (about 20 ms) each, -O3; "
+                f"control law {self.control_law}",
                 f"{'function':<26} {'ns/call':>9} {'SX instr.':>10} {'C bytes':>10} {'object bytes':>13}"]
         for name, ns in self.ns_per_call.items():
             rows.append(f"{name:<26} {ns:>9.1f} {self.instructions.get(name, 0):>10d} "
@@ -60,7 +65,8 @@ class BenchReport:
         ct = self.ns_per_call[f"{self.robot}_ct_pd"]
         for quantity, (ns, count) in self.other_law.items():
             other = "lagrange" if self.control_law == "newton-euler" else "newton-euler"
-            rows.append(f"{quantity + ' (' + other + ')':<26} {ns:>9.1f} {count:>10d}")
+            timed = f"{ns:>9.1f}" if ns is not None else f"{'-':>9}"
+            rows.append(f"{quantity + ' (' + other + ')':<26} {timed} {count:>10d}")
         if self.book_ns is not None:
             rows += [f"{'book_ct_planar2 (hand)':<26} {self.book_ns:>9.1f}",
                      f"generated ct_pd / hand-written book law, time ratio = {ct / self.book_ns:.2f} "
@@ -242,11 +248,13 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         return report
     other = "lagrange" if law == "newton-euler" else "newton-euler"
     other_dir = pipeline.cached_generated_dir(spec, spec.source, control_law=other)
-    other_figures, _ = _run_bench(other_dir, spec.name, calls, False)
     other_counts = instruction_counts((other_dir / f"{spec.name}.h").read_text())
+    other_figures = {}
+    if sum(other_counts.values()) <= OTHER_LAW_TIMING_MAX:
+        other_figures, _ = _run_bench(other_dir, spec.name, calls, False)
     for quantity in ("ct_pd", "id"):
         name = f"{spec.name}_{quantity}"
-        report.other_law[quantity] = (other_figures[name], other_counts[name])
+        report.other_law[quantity] = (other_figures.get(name), other_counts[name])
     lib = build.load_library(generated_dir, spec.name, ["ct_pd"])
     id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
     pinocchio_figures(spec, state, calls, report, id_at_u)

@@ -125,11 +125,30 @@ def _number(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
+def _joint_line(index: int, joint) -> str:
+    unit, effort_unit = ("rad", "N m") if joint.type == "revolute" else ("m", "N")
+    line = f" *   {index + 1}  {joint.name} ({joint.type})"
+    if joint.lower is not None and joint.upper is not None:
+        line += f", {_number(joint.lower)} to {_number(joint.upper)} {unit}"
+    if joint.effort is not None:
+        line += f", effort {_number(joint.effort)} {effort_unit}"
+    return line
+
+
+def limit_macros(spec: RobotSpec) -> str:
+    """``<R>_Q_LOWER``, ``<R>_Q_UPPER`` and ``<R>_EFFORT`` initialisers, where every joint has one."""
+    upper = spec.name.upper()
+    text = ""
+    for macro, attribute in (("Q_LOWER", "lower"), ("Q_UPPER", "upper"), ("EFFORT", "effort")):
+        values = [getattr(j, attribute) for j in spec.joints]
+        if all(v is not None for v in values):
+            text += f"#define {upper}_{macro} {{{', '.join(_number(v) for v in values)}}}\n"
+    return text
+
+
 def header_preamble(spec: RobotSpec, parameter_names: tuple) -> str:
     upper = spec.name.upper()
-    joints = "\n".join(
-        f" *   {i + 1}  {j.name} ({j.type})" for i, j in enumerate(spec.joints)
-    )
+    joints = "\n".join(_joint_line(i, j) for i, j in enumerate(spec.joints))
     values = dict(spec.parameters)
     text = (
         f"/* Robot {spec.name}: {spec.description}\n"
@@ -144,12 +163,15 @@ def header_preamble(spec: RobotSpec, parameter_names: tuple) -> str:
         text += "".join(
             f" *   p[{i}]  {name} = {_number(values[name])}\n" for i, name in enumerate(parameter_names)
         )
+    elif not spec.parameters:
+        text += " * No named parameters: every number is compiled in.\n"
     else:
         text += " * Parameters compiled in: " + ", ".join(
             f"{k} = {_number(v)}" for k, v in spec.parameters
         ) + "\n"
     text += " */\n"
     text += f"#define {upper}_NQ {spec.nq}\n#define {upper}_NP {len(parameter_names)}\n"
+    text += limit_macros(spec)
     if parameter_names:
         nominal = ", ".join(_number(values[name]) for name in parameter_names)
         text += f"#define {upper}_P_NOMINAL {{{nominal}}}\n"

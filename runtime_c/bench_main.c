@@ -2,9 +2,11 @@
  * bench_main.c -- ctgen_bench: nanoseconds per call of each generated function of one
  * robot, timed in a C loop (ctgen bench drives it and formats the table).
  *
- * Every function is called `calls` times per repetition at a fixed, nonzero state; the
- * best of CTGEN_BENCH_REPEATS repetitions is reported, since on a shared machine noise
- * only ever adds time. A volatile sink keeps the compiler from dropping calls.
+ * Every function is called repeatedly at a fixed, nonzero state; the best of
+ * CTGEN_BENCH_REPEATS repetitions is reported, since on a shared machine noise only ever
+ * adds time. A repetition is at most `calls` calls and about CTGEN_BENCH_TARGET_NS long,
+ * so a 100 us Jacobian does not take minutes. A volatile sink keeps calls from being
+ * dropped.
  * Built with -DCTGEN_BENCH_BOOK_PLANAR2 it also times the textbook's hand-written law
  * (book_ct_planar2.c) at the same state and checks it computes the same torque.
  *
@@ -27,6 +29,7 @@
 #endif
 
 #define CTGEN_BENCH_REPEATS 5
+#define CTGEN_BENCH_TARGET_NS 2e7 /* 20 ms per repetition */
 #define BENCH_STR_(x) #x
 #define BENCH_STR(x) BENCH_STR_(x)
 #define CTGEN_STR_FN(f) BENCH_STR(CTGEN_FN(f))
@@ -128,13 +131,28 @@ static void print_state(const char *name, const casadi_real *v, int n)
     printf("\n");
 }
 
-static double time_case(const bench_case *c, bench_work *work, casadi_real *out, long calls)
+/* Calls per repetition: `limit`, or fewer so that one repetition lasts about the target. */
+static long calibrated_calls(const bench_case *c, bench_work *work, long limit)
+{
+    double start = now_ns(), per_call;
+    long k, calls;
+    for (k = 0; k < 10; ++k) {
+        c->fn(work->arg, work->res, work->iw, work->w, 0);
+    }
+    per_call = (now_ns() - start) / 10.0;
+    calls = per_call > 0 ? (long)(CTGEN_BENCH_TARGET_NS / per_call) : limit;
+    return calls < 10 ? 10 : (calls > limit ? limit : calls);
+}
+
+static double time_case(const bench_case *c, bench_work *work, casadi_real *out, long *calls_used)
 {
     volatile casadi_real sink = 0;
     double best = 1e300;
     int r;
-    long k;
+    long k, calls;
     work->res[0] = out;
+    calls = calibrated_calls(c, work, *calls_used);
+    *calls_used = calls;
     for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
         double start = now_ns(), elapsed;
         for (k = 0; k < calls; ++k) {
@@ -213,9 +231,10 @@ int main(int argc, char **argv)
     print_state("kv", in.kv, NQ);
     for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         double ns;
+        long used = calls;
         bind_args(&work, &in, cases[i].n_args);
-        ns = time_case(&cases[i], &work, out, calls);
-        printf("%s,%.3f,%ld\n", cases[i].name, ns, calls);
+        ns = time_case(&cases[i], &work, out, &used);
+        printf("%s,%.3f,%ld\n", cases[i].name, ns, used);
     }
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
     bind_args(&work, &in, 7);

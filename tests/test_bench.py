@@ -2,29 +2,46 @@
 
 from __future__ import annotations
 
-from gen import bench, validate
+from gen import bench, spec, validate
 
 
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
-    report = bench.run(planar2_spec, calls=2000, generated_dir=planar2_dir)
+    report = bench.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
     names = {f"planar2_{q}" for q in validate.QUANTITIES}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
     assert report.instructions["planar2_ct_pd"] > 0
+    assert all(report.source_bytes[n] > 0 and report.object_bytes[n] > 0 for n in names)
     # the hand-written law and the generated one compute the same torque at the bench state
     assert report.book_ns is not None and report.book_ns > 0
     assert report.book_difference < 1e-12
+    assert "generated ct_pd / hand-written book law" in report.table()
+
+
+def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_dir, monkeypatch):
+    monkeypatch.setattr(bench, "pinocchio_prefix", lambda: None)  # the C++ build is minutes long
+    report = bench.run(planar2_spec, calls=500, generated_dir=planar2_dir, load=lambda: spec.load("planar2"))
+    assert report.control_law == "lagrange"
+    assert set(report.other_law) == {"ct_pd", "id"} and report.other_law["ct_pd"][1] > 0
+    assert set(report.generation_seconds) == {"load", "derive", "compile"}
     table = report.table()
-    assert "generated ct_pd time / hand-written book law time" in table
+    assert "ct_pd (newton-euler)" in table and "spec to compiled C" in table
+    assert "Pinocchio C++: not timed" in table
 
 
 def test_bench_of_another_robot_has_no_book_row(tmp_path):
-    from gen import pipeline, spec
+    from gen import pipeline
 
-    renamed = spec.load("planar2", name="other2")
-    assert not bench.is_book_planar2(spec.parse(b'name = "x"\ngravity = [0, 0, -9.8]\n[[joints]]\n'
-                                                b'type = "revolute"\ndh = {a = 1, alpha = 0, d = 0, theta = 0}\n'
-                                                b'mass = 1\n', "x.toml"))
-    pipeline.generated_sources(renamed, "planar2").write(tmp_path)
-    report = bench.run(renamed, calls=500, generated_dir=tmp_path)
-    assert "other2_ct_pd" in report.ns_per_call
+    arm = spec.parse(b'name = "one"\ngravity = [0, 0, -9.8]\n[[joints]]\ntype = "revolute"\n'
+                     b'dh = {a = 1, alpha = 0, d = 0, theta = 0}\nmass = 1\n', "one.toml")
+    assert not bench.is_book_planar2(arm)
+    pipeline.generated_sources(arm, "one.toml").write(tmp_path)
+    report = bench.run(arm, calls=500, generated_dir=tmp_path, compare=False)
+    assert "one_ct_pd" in report.ns_per_call and report.book_ns is None
+
+
+def test_source_sizes_split_the_file_by_function():
+    text = "head\n/* r_M:(q[2])->(M[2x2]) */\nbody one\n/* r_N:(q[2],dq[2])->(N[2]) */\nbody two\n"
+    sizes = bench.source_sizes(text)
+    assert sizes == {"r_M": len("/* r_M:(q[2])->(M[2x2]) */\nbody one\n"),
+                     "r_N": len("/* r_N:(q[2],dq[2])->(N[2]) */\nbody two\n")}

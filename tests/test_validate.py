@@ -12,6 +12,12 @@ def test_planar2_validates(planar2_spec, planar2_dir):
     assert quantities == set(validate.QUANTITIES)
 
 
+def test_builtin_dh_arms_validate():
+    for name in ("puma560", "stanford"):
+        report = validate.validate(spec.load(name), samples=50)
+        assert report.passed, report.table()
+
+
 def test_validation_catches_a_wrong_model(tmp_path, planar2_spec):
     """C generated for m2 = 1.1 kg, checked against the references for m2 = 1 kg, must fail."""
     heavier = spec.parse(

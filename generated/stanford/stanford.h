@@ -17,7 +17,7 @@
  * friction, gravity). Matrices are dense and column-major. All functions use CasADi's
  * calling convention: f(arg, res, iw, w, mem) with caller-owned work vectors of the
  * sizes given by f_work() or the f_SZ_* macros; no dynamic allocation, no global state.
- * Parameters compiled in: 
+ * No named parameters: every number is compiled in.
  */
 #define STANFORD_NQ 6
 #define STANFORD_NP 0
