@@ -235,6 +235,8 @@ def computed_torque_pd_function(model: SymbolicModel) -> GeneratedFunction:
 
 def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
     """Every function ctgen emits for one robot, in header order."""
+    from gen.controllers import controller_functions  # it builds on this module
+
     return [
         inertia_matrix_function(model),
         nonlinear_terms_function(model),
@@ -244,4 +246,5 @@ def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
         inverse_dynamics_function(model),
         *nonlinear_jacobian_functions(model),
         computed_torque_pd_function(model),
+        *controller_functions(model),
     ]

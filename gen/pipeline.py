@@ -37,6 +37,17 @@ def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool
     )
 
 
+def _generator_digest() -> str:
+    """SHA-256 of the generator's own sources, so that a changed function set (between
+    releases of one version number, in a source checkout) never reuses stale C."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode() + path.read_bytes())
+    return h.hexdigest()
+
+
 def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> Path:
     """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
     import hashlib
@@ -49,7 +60,7 @@ def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: b
 
     key = hashlib.sha256(
         f"{spec.digest} {spec.name} {symbolic_parameters} {gen.__version__} "
-        f"{casadi.__version__} {sympy.__version__}".encode()
+        f"{casadi.__version__} {sympy.__version__} {_generator_digest()}".encode()
     ).hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     if not (folder / f"{spec.name}.h").exists():

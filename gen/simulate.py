@@ -25,8 +25,11 @@ from gen.errors import BuildError, UsageError
 TRANSIENT_TIME_CONSTANTS = 10.0
 
 TIMINGS = ("book", "continuous", "sampled")
+#: Laws with an integral state, which read ki.
+INTEGRAL_CONTROLLERS = ("ct_pid", "pid_joint")
 TRAJECTORIES = ("sine", "quintic")
-CONTROLLERS = ("ct_pd",)
+#: The laws of runtime_c/robot_binding.c's table (gen/controllers.py documents them).
+CONTROLLERS = ("ct_pd", "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx")
 
 
 @dataclass
@@ -39,6 +42,11 @@ class SimulationOptions:
     controller: str = "ct_pd"
     kp: list = field(default_factory=lambda: [100.0])
     kv: list = field(default_factory=lambda: [20.0])
+    ki: list = field(default_factory=lambda: [100.0])  # ct_pid, pid_joint only
+    tau_max: list | None = None  # torque saturation limits (N m); None: unlimited
+    disturbance: list = field(default_factory=lambda: [0.0])  # constant tau_d (N m)
+    disturbance_amp: list | None = None  # sinusoidal tau_d amplitude (N m) ...
+    disturbance_period: float | None = None  # ... and period (s)
     trajectory: str = "sine"
     amplitude: list = field(default_factory=lambda: [0.1])
     period: float = 2.0
@@ -67,7 +75,15 @@ class SimulationOptions:
 
         args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
                 "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
-                "--traj", self.trajectory, "--log-every", str(self.log_every)]
+                "--ki", vec(self.ki), "--traj", self.trajectory, "--log-every", str(self.log_every),
+                "--disturbance", vec(self.disturbance)]
+        if self.tau_max is not None:
+            args += ["--tau-max", vec(self.tau_max)]
+        if (self.disturbance_amp is None) != (self.disturbance_period is None):
+            raise UsageError("--disturbance-amp and --disturbance-period go together")
+        if self.disturbance_amp is not None:
+            args += ["--disturbance-amp", vec(self.disturbance_amp),
+                     "--disturbance-period", repr(self.disturbance_period)]
         if self.sample_period is not None:
             args += ["--sample-period", repr(self.sample_period)]
         if self.trajectory == "sine":
@@ -143,7 +159,8 @@ def summary(robot: str, result: SimulationResult, options: SimulationOptions) ->
     tau = result.block("tau")
     lines = [
         f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
-        f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
+        + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
+        + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
         f"{len(result.t)} rows",
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
@@ -190,6 +207,13 @@ def _positive(text: str) -> float:
     return value
 
 
+def _positive_vector(text: str) -> list:
+    values = _vector(text)
+    if not all(v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be > 0, got {text!r}")
+    return values
+
+
 def add_simulation_options(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("controller")
     g.add_argument("--controller", choices=CONTROLLERS, default="ct_pd")
@@ -197,6 +221,13 @@ def add_simulation_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--kv", type=_vector, help="diagonal of Kv (default 20)")
     g.add_argument("--wn", type=_vector, help="natural frequency (rad/s): kp = wn^2, kv = 2 zeta wn")
     g.add_argument("--zeta", type=_vector, default=[1.0], help="damping ratio with --wn (default 1)")
+    g.add_argument("--ki", type=_vector, default=[100.0],
+                   help="diagonal of Ki for ct_pid (1/s^3, needs 0 < ki < kp kv) and pid_joint (default 100)")
+    g.add_argument("--tau-max", type=_positive_vector, help="torque saturation limits (N m, default none)")
+    g.add_argument("--disturbance", type=_vector, default=[0.0],
+                   help="constant disturbance torque tau_d, M qdd + N + tau_d = tau (N m, default 0)")
+    g.add_argument("--disturbance-amp", type=_vector, help="amplitude of a sinusoidal tau_d (N m)")
+    g.add_argument("--disturbance-period", type=_positive, help="period of the sinusoidal tau_d (s)")
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine")
     g.add_argument("--amplitude", type=_vector, default=[0.1], help="sine amplitude (rad, default 0.1)")
@@ -241,7 +272,9 @@ def options_from_args(args) -> SimulationOptions:
     if args.sample_period is not None and args.timing != "sampled":
         raise UsageError("--sample-period needs --timing sampled")
     return SimulationOptions(
-        controller=args.controller, kp=kp, kv=kv, trajectory=args.trajectory,
+        controller=args.controller, kp=kp, kv=kv, ki=args.ki, tau_max=args.tau_max,
+        disturbance=args.disturbance, disturbance_amp=args.disturbance_amp,
+        disturbance_period=args.disturbance_period, trajectory=args.trajectory,
         amplitude=args.amplitude, period=args.period, phase=args.phase, offset=args.offset,
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,

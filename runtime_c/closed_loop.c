@@ -13,6 +13,7 @@ typedef struct closed_loop {
     const ctgen_plant *plant;
     const ctgen_controller *ctrl;
     const ctgen_trajectory *traj;
+    const ctgen_sim_config *cfg;        /* saturation and disturbance */
     ctgen_timing timing;
     int nq;
     int nz;
@@ -75,11 +76,28 @@ static ctgen_real effective_sample_period(const ctgen_sim_config *cfg)
     return cfg->sample_period == 0 ? cfg->step : cfg->sample_period;
 }
 
+/* Limits positive when saturating; disturbance settings finite. */
+static int limits_and_disturbance_valid(const ctgen_sim_config *cfg)
+{
+    int i;
+    if (!ctgen_is_finite(cfg->dist_period) || cfg->dist_period < 0) {
+        return 0;
+    }
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        if ((cfg->saturate && !positive_finite(cfg->tau_max[i]))
+            || !ctgen_is_finite(cfg->dist_const[i])
+            || !ctgen_is_finite(cfg->dist_amp[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
                                     long *n_steps, long *steps_per_sample)
 {
     long n, r = 1;
-    if (cfg == NULL) {
+    if (cfg == NULL || !limits_and_disturbance_valid(cfg)) {
         return CTGEN_ERR_ARG;
     }
     if (!positive_finite(cfg->t_end) || !positive_finite(cfg->step)) {
@@ -126,6 +144,20 @@ static ctgen_status stage_reference(const closed_loop *cl, ctgen_real t,
     return ctgen_trajectory_eval(cl->traj, t, buf);
 }
 
+void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq)
+{
+    int i;
+    for (i = 0; i < nq; ++i) {
+        if (tau[i] > tau_max[i]) {
+            tau[i] = tau_max[i];
+        } else if (tau[i] < -tau_max[i]) {
+            tau[i] = -tau_max[i];
+        }
+    }
+}
+
+/* The torque the actuators deliver: the law's command, saturated when the
+ * configuration says so. */
 static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
                                 const ctgen_real *x, const ctgen_reference *ref,
                                 ctgen_real *tau)
@@ -134,7 +166,24 @@ static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
     if (cl->ctrl->torque(cl->ctrl->ctx, t, x, x + nq, x + 2 * nq, ref, tau) != 0) {
         return CTGEN_ERR_CONTROLLER;
     }
+    if (cl->cfg->saturate) {
+        ctgen_saturate(tau, cl->cfg->tau_max, nq);
+    }
     return CTGEN_OK;
+}
+
+/* tau - tau_d(t): what is left of the actuator torque after the
+ * disturbance, M qdd + N = tau - tau_d. Exact (tau itself) without one. */
+static void disturbed_torque(const closed_loop *cl, ctgen_real t,
+                             const ctgen_real *tau, ctgen_real *out)
+{
+    const ctgen_sim_config *cfg = cl->cfg;
+    const ctgen_real s = cfg->dist_period > 0
+        ? sin(CTGEN_R(2) * CTGEN_PI * t / cfg->dist_period) : CTGEN_R(0);
+    int i;
+    for (i = 0; i < cl->nq; ++i) {
+        out[i] = tau[i] - (cfg->dist_const[i] + cfg->dist_amp[i] * s);
+    }
 }
 
 static ctgen_status eval_ctrl_state_deriv(const closed_loop *cl, ctgen_real t,
@@ -156,7 +205,7 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 {
     const closed_loop *cl = (const closed_loop *)ctx;
     const int nq = cl->nq;
-    ctgen_real tau_buf[CTGEN_MAX_NQ];
+    ctgen_real tau_buf[CTGEN_MAX_NQ], tau_plant[CTGEN_MAX_NQ];
     const ctgen_real *tau = cl->held_tau;
     ctgen_reference ref_buf;
     const ctgen_reference *ref = NULL;
@@ -175,7 +224,8 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
     for (i = 0; i < nq; ++i) {
         xdot[i] = x[nq + i];
     }
-    if (cl->plant->fd(cl->plant->ctx, x, x + nq, tau, xdot + nq) != 0) {
+    disturbed_torque(cl, t, tau, tau_plant);
+    if (cl->plant->fd(cl->plant->ctx, x, x + nq, tau_plant, xdot + nq) != 0) {
         return (int)CTGEN_ERR_PLANT;
     }
     if (cl->nz == 0) {
@@ -305,6 +355,7 @@ static void init_closed_loop(closed_loop *cl, const ctgen_sim_config *cfg,
     cl->plant = plant;
     cl->ctrl = ctrl;
     cl->traj = traj;
+    cl->cfg = cfg;
     cl->timing = cfg->timing;
     cl->nq = plant->nq;
     cl->nz = ctrl->n_state;

@@ -357,10 +357,14 @@ typedef struct ctgen_controller {
     void *ctx;                       /**< passed to both callbacks */
 } ctgen_controller;
 
-/** Diagonal PD gains, length nq: kp [1/s^2], kv [1/s]. */
+/** Diagonal gains, length nq. Computed-torque laws (ct_*): kp [1/s^2],
+ * kv [1/s], ki [1/s^3]; torque-level laws (pd_gravity, pd_joint,
+ * pid_joint): kp [N m/rad], kv [N m s/rad], ki [N m/(rad s)]. ki is read
+ * only by the laws with an integral term. */
 typedef struct ctgen_gains {
     ctgen_real kp[CTGEN_MAX_NQ];
     ctgen_real kv[CTGEN_MAX_NQ];
+    ctgen_real ki[CTGEN_MAX_NQ];
 } ctgen_gains;
 
 /* ------------------------------------------------------------------ */
@@ -392,6 +396,16 @@ typedef struct ctgen_sim_config {
     long log_every;            /**< log a row every this many steps, >= 1 */
     ctgen_real q0[CTGEN_MAX_NQ];  /**< initial positions [rad], length nq */
     ctgen_real dq0[CTGEN_MAX_NQ]; /**< initial velocities [rad/s], length nq */
+    /** Non-zero: every torque the controller commands is clipped to
+     * [-tau_max_i, tau_max_i] before it reaches the plant (and the log). */
+    int saturate;
+    ctgen_real tau_max[CTGEN_MAX_NQ]; /**< torque limits [N m], > 0 when saturate */
+    /** Disturbance tau_d(t) = dist_const + dist_amp sin(2 pi t / dist_period)
+     * [N m], entering the plant as M qdd + N + tau_d = tau (Lewis eq. 3.4-2);
+     * the sine term only when dist_period > 0. All zero by default. */
+    ctgen_real dist_const[CTGEN_MAX_NQ];
+    ctgen_real dist_amp[CTGEN_MAX_NQ];
+    ctgen_real dist_period;
 } ctgen_sim_config;
 
 /** One logged row; the pointers are valid only during the row callback. */
@@ -454,7 +468,9 @@ void ctgen_sim_config_default(ctgen_sim_config *cfg);
  *     CTGEN_OK; CTGEN_ERR_ARG for non-finite or non-positive t_end or h,
  *     fewer than 1 or more than CTGEN_MAX_STEPS steps, log_every < 1;
  *     CTGEN_ERR_SAMPLE_PERIOD when sampled and Ts is not a positive
- *     integer multiple of h within relative CTGEN_SAMPLE_RATIO_RTOL.
+ *     integer multiple of h within relative CTGEN_SAMPLE_RATIO_RTOL;
+ *     CTGEN_ERR_ARG for a torque limit that is not positive and finite
+ *     (when saturate) or a non-finite disturbance setting.
  */
 ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
                                     long *n_steps, long *steps_per_sample);
@@ -497,6 +513,21 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
                             const ctgen_trajectory *traj,
                             ctgen_row_fn row_fn, void *row_ctx,
                             ctgen_sim_result *result);
+
+/**
+ * Clip tau to [-tau_max_i, tau_max_i] in place (torque saturation; used by
+ * ctgen_simulate when cfg->saturate, and by firmware around any law).
+ *
+ * Parameters
+ * ----------
+ * tau : ctgen_real*
+ *     Torques [N m], length nq, modified in place.
+ * tau_max : const ctgen_real*
+ *     Limits [N m], length nq, > 0.
+ * nq : int
+ *     Number of joints, 0..CTGEN_MAX_NQ.
+ */
+void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq);
 
 /* ------------------------------------------------------------------ */
 /* CSV output (csv.c)                                                  */

@@ -1,8 +1,9 @@
 /*
- * robot_binding.c -- wraps the generated <r>_fd and <r>_ct_pd (CasADi
- * calling convention) as the runtime's plant and torque-law callbacks.
+ * robot_binding.c -- wraps the generated <r>_fd and the control laws
+ * <r>_ct_pd, <r>_ct_pid, <r>_pd_gravity, <r>_pd_joint, <r>_pid_joint and
+ * <r>_ct_approx (CasADi calling convention) as the runtime's plant and
+ * torque-law callbacks. No libc calls, so it links into firmware.
  */
-#include <string.h>
 
 #include "robot_binding.h"
 #include "ctgen_math.h"
@@ -14,9 +15,22 @@
  * input, right after its documented ones. */
 #define CTGEN_FD_N_ARGS 3
 #define CTGEN_CT_PD_N_ARGS 7
+#define CTGEN_CT_PID_N_ARGS 9
+#define CTGEN_PD_GRAVITY_N_ARGS 6
+#define CTGEN_PD_JOINT_N_ARGS 6
+#define CTGEN_PID_JOINT_N_ARGS 8
+#define CTGEN_CT_APPROX_N_ARGS 7
 
-typedef char ctgen_check_fd_args[CTGEN_FN_SIZE(fd, _SZ_ARG) >= CTGEN_FD_N_ARGS + (CTGEN_ROBOT_NP > 0) ? 1 : -1];
-typedef char ctgen_check_ct_pd_args[CTGEN_FN_SIZE(ct_pd, _SZ_ARG) >= CTGEN_CT_PD_N_ARGS + (CTGEN_ROBOT_NP > 0) ? 1 : -1];
+/* Each law's documented inputs plus p fit its CasADi argument array. */
+#define CTGEN_CHECK_ARGS(f, n) \
+    typedef char CTGEN_CAT(ctgen_check_args_, f)[CTGEN_FN_SIZE(f, _SZ_ARG) >= (n) + (CTGEN_ROBOT_NP > 0) ? 1 : -1]
+CTGEN_CHECK_ARGS(fd, CTGEN_FD_N_ARGS);
+CTGEN_CHECK_ARGS(ct_pd, CTGEN_CT_PD_N_ARGS);
+CTGEN_CHECK_ARGS(ct_pid, CTGEN_CT_PID_N_ARGS);
+CTGEN_CHECK_ARGS(pd_gravity, CTGEN_PD_GRAVITY_N_ARGS);
+CTGEN_CHECK_ARGS(pd_joint, CTGEN_PD_JOINT_N_ARGS);
+CTGEN_CHECK_ARGS(pid_joint, CTGEN_PID_JOINT_N_ARGS);
+CTGEN_CHECK_ARGS(ct_approx, CTGEN_CT_APPROX_N_ARGS);
 
 #if CTGEN_ROBOT_NP > 0
 static const ctgen_real nominal_params[CTGEN_ROBOT_NP] = CTGEN_UC(_P_NOMINAL);
@@ -116,28 +130,117 @@ static int robot_fd(void *ctx, const ctgen_real *q, const ctgen_real *dq,
                         robot->fd_work.iw, robot->fd_work.w, 0);
 }
 
-/* tau = <r>_ct_pd(q, dq, qr, dqr, ddqr, kp, kv[, ctrl_p]); stateless and
- * time-invariant, so t and z are unused. */
-static int robot_ct_pd(void *ctx, ctgen_real t, const ctgen_real *q,
-                       const ctgen_real *dq, const ctgen_real *z,
-                       const ctgen_reference *ref, ctgen_real *tau)
+/* Point arg[0..] at the inputs every law starts with, q, dq, qr, dqr and,
+ * for the computed-torque family, ddqr; then z when the law has a state;
+ * then the gains kp, kv[, ki]. Returns the number of pointers set. */
+static int law_args(const casadi_real **arg, const ctgen_robot *robot,
+                    const ctgen_real *q, const ctgen_real *dq,
+                    const ctgen_real *z, const ctgen_reference *ref,
+                    int with_ddqr, int with_integral)
+{
+    int n = 0;
+    arg[n++] = q;
+    arg[n++] = dq;
+    arg[n++] = ref->qr;
+    arg[n++] = ref->dqr;
+    if (with_ddqr) {
+        arg[n++] = ref->ddqr;
+    }
+    if (with_integral) {
+        arg[n++] = z;
+    }
+    arg[n++] = robot->gains.kp;
+    arg[n++] = robot->gains.kv;
+    if (with_integral) {
+        arg[n++] = robot->gains.ki;
+    }
+    return n;
+}
+
+/* Call generated law f with its arguments set up by law_args, ctrl_p last
+ * when the robot has runtime parameters, and res[0] = tau, res[1] = dz
+ * (either may be NULL: CasADi then skips that output). */
+#define CTGEN_CALL_LAW(f, with_ddqr, with_integral, tau, dz)                  \
+    do {                                                                    \
+        const int n_ = law_args(robot->f##_work.arg, robot, q, dq, z, ref,  \
+                                (with_ddqr), (with_integral));              \
+        if (CTGEN_ROBOT_NP > 0) {                                           \
+            robot->f##_work.arg[n_] = robot->ctrl_p;                        \
+        }                                                                   \
+        robot->f##_work.res[0] = (tau);                                     \
+        if (with_integral) {                                                \
+            robot->f##_work.res[(with_integral)] = (dz);                    \
+        }                                                                   \
+        return CTGEN_FN(f)(robot->f##_work.arg, robot->f##_work.res,        \
+                           robot->f##_work.iw, robot->f##_work.w, 0);       \
+    } while (0)
+
+/* The laws are time-invariant: t is unused; stateless laws ignore z. */
+#define CTGEN_LAW_PARAMS                                                    \
+    void *ctx, ctgen_real t, const ctgen_real *q, const ctgen_real *dq,     \
+    const ctgen_real *z, const ctgen_reference *ref
+
+/* tau = <r>_ct_pd(q, dq, qr, dqr, ddqr, kp, kv[, ctrl_p]). */
+static int robot_ct_pd(CTGEN_LAW_PARAMS, ctgen_real *tau)
 {
     ctgen_robot *robot = (ctgen_robot *)ctx;
     (void)t;
-    (void)z;
-    robot->ct_pd_work.arg[0] = q;
-    robot->ct_pd_work.arg[1] = dq;
-    robot->ct_pd_work.arg[2] = ref->qr;
-    robot->ct_pd_work.arg[3] = ref->dqr;
-    robot->ct_pd_work.arg[4] = ref->ddqr;
-    robot->ct_pd_work.arg[5] = robot->gains.kp;
-    robot->ct_pd_work.arg[6] = robot->gains.kv;
-#if CTGEN_ROBOT_NP > 0
-    robot->ct_pd_work.arg[CTGEN_CT_PD_N_ARGS] = robot->ctrl_p;
-#endif
-    robot->ct_pd_work.res[0] = tau;
-    return CTGEN_FN(ct_pd)(robot->ct_pd_work.arg, robot->ct_pd_work.res,
-                           robot->ct_pd_work.iw, robot->ct_pd_work.w, 0);
+    CTGEN_CALL_LAW(ct_pd, 1, 0, tau, NULL);
+}
+
+/* tau = <r>_ct_approx(q, dq, qr, dqr, ddqr, kp, kv[, ctrl_p]). */
+static int robot_ct_approx(CTGEN_LAW_PARAMS, ctgen_real *tau)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(ct_approx, 1, 0, tau, NULL);
+}
+
+/* tau = <r>_pd_gravity(q, dq, qr, dqr, kp, kv[, ctrl_p]). */
+static int robot_pd_gravity(CTGEN_LAW_PARAMS, ctgen_real *tau)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(pd_gravity, 0, 0, tau, NULL);
+}
+
+/* tau = <r>_pd_joint(q, dq, qr, dqr, kp, kv[, p]). */
+static int robot_pd_joint(CTGEN_LAW_PARAMS, ctgen_real *tau)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(pd_joint, 0, 0, tau, NULL);
+}
+
+/* tau, dz = <r>_ct_pid(q, dq, qr, dqr, ddqr, z, kp, kv, ki[, ctrl_p]):
+ * the torque callback takes output 0, the state callback output 1. */
+static int robot_ct_pid(CTGEN_LAW_PARAMS, ctgen_real *tau)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(ct_pid, 1, 1, tau, NULL);
+}
+
+static int robot_ct_pid_dz(CTGEN_LAW_PARAMS, ctgen_real *dz)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(ct_pid, 1, 1, NULL, dz);
+}
+
+/* tau, dz = <r>_pid_joint(q, dq, qr, dqr, z, kp, kv, ki[, p]). */
+static int robot_pid_joint(CTGEN_LAW_PARAMS, ctgen_real *tau)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(pid_joint, 0, 1, tau, NULL);
+}
+
+static int robot_pid_joint_dz(CTGEN_LAW_PARAMS, ctgen_real *dz)
+{
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    (void)t;
+    CTGEN_CALL_LAW(pid_joint, 0, 1, NULL, dz);
 }
 
 /* The controllers this binding knows. A new law is one wrapper above and
@@ -152,6 +255,11 @@ typedef struct controller_entry {
 
 static const controller_entry controllers[] = {
     {"ct_pd", 0, robot_ct_pd, NULL},
+    {"ct_pid", CTGEN_ROBOT_NQ, robot_ct_pid, robot_ct_pid_dz},
+    {"pd_gravity", 0, robot_pd_gravity, NULL},
+    {"pd_joint", 0, robot_pd_joint, NULL},
+    {"pid_joint", CTGEN_ROBOT_NQ, robot_pid_joint, robot_pid_joint_dz},
+    {"ct_approx", 0, robot_ct_approx, NULL},
 };
 
 #define N_CONTROLLERS ((int)(sizeof controllers / sizeof controllers[0]))
@@ -175,6 +283,16 @@ const char *ctgen_robot_controller_name(int i)
     return (i >= 0 && i < N_CONTROLLERS) ? controllers[i].name : NULL;
 }
 
+/* strcmp(a, b) == 0 without libc, so the binding links into firmware. */
+static int same_name(const char *a, const char *b)
+{
+    while (*a != '\0' && *a == *b) {
+        ++a;
+        ++b;
+    }
+    return *a == *b;
+}
+
 ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
                                     const ctgen_gains *gains,
                                     ctgen_controller *ctrl)
@@ -184,7 +302,7 @@ ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
         return CTGEN_ERR_ARG;
     }
     for (i = 0; i < N_CONTROLLERS; ++i) {
-        if (strcmp(controllers[i].name, name) == 0) {
+        if (same_name(controllers[i].name, name)) {
             robot->gains = *gains;
             ctrl->name = controllers[i].name;
             ctrl->nq = CTGEN_ROBOT_NQ;

@@ -60,6 +60,11 @@ typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1
 typedef struct ctgen_robot {
     CTGEN_FN_WORK(fd) fd_work;
     CTGEN_FN_WORK(ct_pd) ct_pd_work;
+    CTGEN_FN_WORK(ct_pid) ct_pid_work;
+    CTGEN_FN_WORK(pd_gravity) pd_gravity_work;
+    CTGEN_FN_WORK(pd_joint) pd_joint_work;
+    CTGEN_FN_WORK(pid_joint) pid_joint_work;
+    CTGEN_FN_WORK(ct_approx) ct_approx_work;
     /** Parameters of the simulated arm (passed to fd), length NP. */
     ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Parameters the controller believes (passed to ct_pd), length NP;
@@ -158,8 +163,14 @@ int ctgen_robot_controller_count(void);
 const char *ctgen_robot_controller_name(int i);
 
 /**
- * Build a controller by name ("ct_pd": computed-torque PD,
- * tau = M (ddqr + kv .* (dqr - dq) + kp .* (qr - q)) + N).
+ * Build a controller by name, e = qr - q, e' = dqr - dq, z = integral of e:
+ *   "ct_pd"      tau = M (ddqr + kv e' + kp e) + N
+ *   "ct_pid"     tau = M (ddqr + kv e' + kp e + ki z) + N, n_state = NQ
+ *   "pd_gravity" tau = kv e' + kp e + G
+ *   "pd_joint"   tau = kv e' + kp e
+ *   "pid_joint"  tau = kv e' + kp e + ki z, n_state = NQ
+ *   "ct_approx"  tau = diag(M) (ddqr + kv e' + kp e) + G
+ * (products entry-wise; the generated header documents each law).
  *
  * Parameters
  * ----------

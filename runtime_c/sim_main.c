@@ -37,12 +37,15 @@ enum {
 #define DEFAULT_MOVE_TIME 1.0
 #define DEFAULT_KP 100.0
 #define DEFAULT_KV 20.0
+/* Integral gain of ct_pid / pid_joint; ct_pid needs 0 < ki < kp kv = 2000. */
+#define DEFAULT_KI 100.0
 
 typedef enum opt_id {
     OPT_T_END, OPT_STEP, OPT_TIMING, OPT_SAMPLE_PERIOD, OPT_CONTROLLER,
     OPT_KP, OPT_KV, OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
     OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME, OPT_Q0, OPT_DQ0, OPT_PLANT_P,
-    OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, N_OPTS
+    OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, OPT_KI, OPT_TAU_MAX, OPT_DIST,
+    OPT_DIST_AMP, OPT_DIST_PERIOD, N_OPTS
 } opt_id;
 
 typedef struct option_spec {
@@ -74,6 +77,11 @@ static const option_spec options[N_OPTS] = {
     {"ctrl-p", "V", "controller parameters, exactly NP values (default nominal; only when NP > 0)"},
     {"log-every", "K", "log a row every K steps, integer >= 1 (default 1)"},
     {"csv", "FILE", "output file (default stdout)"},
+    {"ki", "V", "integral gains of ct_pid [1/s^3] and pid_joint [N m/(rad s)] (default 100)"},
+    {"tau-max", "V", "torque limits [N m], > 0: saturate every commanded torque (default none)"},
+    {"disturbance", "V", "constant disturbance torque tau_d [N m] (default 0)"},
+    {"disturbance-amp", "V", "amplitude of a sinusoidal disturbance [N m] (needs --disturbance-period)"},
+    {"disturbance-period", "S", "period of the sinusoidal disturbance [s], > 0"},
 };
 
 /* Raw option text from pass one; NULL when not given. */
@@ -432,9 +440,11 @@ static int build_gains(const raw_args *raw, int nq, ctgen_gains *gains)
     for (i = 0; i < nq; ++i) {
         gains->kp[i] = CTGEN_R(DEFAULT_KP);
         gains->kv[i] = CTGEN_R(DEFAULT_KV);
+        gains->ki[i] = CTGEN_R(DEFAULT_KI);
     }
     if ((rc = parse_vector(raw, OPT_KP, nq, 1, gains->kp)) != 0
-        || (rc = parse_vector(raw, OPT_KV, nq, 1, gains->kv)) != 0) {
+        || (rc = parse_vector(raw, OPT_KV, nq, 1, gains->kv)) != 0
+        || (rc = parse_vector(raw, OPT_KI, nq, 1, gains->ki)) != 0) {
         return rc;
     }
     return 0;
@@ -467,6 +477,47 @@ static int check_timing(const raw_args *raw, const ctgen_sim_config *cfg)
     return 0;
 }
 
+/* --tau-max: all limits > 0. */
+static int build_saturation(const raw_args *raw, int nq, ctgen_sim_config *cfg)
+{
+    int i, rc;
+    if (raw->value[OPT_TAU_MAX] == NULL) {
+        return 0;
+    }
+    if ((rc = parse_vector(raw, OPT_TAU_MAX, nq, 1, cfg->tau_max)) != 0) {
+        return rc;
+    }
+    for (i = 0; i < nq; ++i) {
+        if (!(cfg->tau_max[i] > 0)) {
+            return option_error(OPT_TAU_MAX, "limit %d must be > 0, got %g", i + 1,
+                                (double)cfg->tau_max[i]);
+        }
+    }
+    /* Joints beyond nq are never clipped, but the check wants them valid. */
+    for (i = nq; i < CTGEN_MAX_NQ; ++i) {
+        cfg->tau_max[i] = cfg->tau_max[0];
+    }
+    cfg->saturate = 1;
+    return 0;
+}
+
+/* --disturbance, --disturbance-amp with --disturbance-period. */
+static int build_disturbance(const raw_args *raw, int nq, ctgen_sim_config *cfg)
+{
+    int rc;
+    if ((raw->value[OPT_DIST_AMP] == NULL) != (raw->value[OPT_DIST_PERIOD] == NULL)) {
+        return option_error(raw->value[OPT_DIST_AMP] == NULL ? OPT_DIST_PERIOD : OPT_DIST_AMP,
+                            "--disturbance-amp and --disturbance-period go together");
+    }
+    if ((rc = parse_vector(raw, OPT_DIST, nq, 1, cfg->dist_const)) != 0
+        || (rc = parse_vector(raw, OPT_DIST_AMP, nq, 1, cfg->dist_amp)) != 0
+        || (raw->value[OPT_DIST_PERIOD] != NULL
+            && (rc = parse_positive(raw, OPT_DIST_PERIOD, &cfg->dist_period)) != 0)) {
+        return rc;
+    }
+    return 0;
+}
+
 static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
 {
     int rc;
@@ -478,7 +529,9 @@ static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
         return rc;
     }
     cfg->sample_period = cfg->step;
-    if ((rc = parse_positive(raw, OPT_SAMPLE_PERIOD, &cfg->sample_period)) != 0) {
+    if ((rc = parse_positive(raw, OPT_SAMPLE_PERIOD, &cfg->sample_period)) != 0
+        || (rc = build_saturation(raw, ctgen_robot_nq(), cfg)) != 0
+        || (rc = build_disturbance(raw, ctgen_robot_nq(), cfg)) != 0) {
         return rc;
     }
     return check_timing(raw, cfg);

@@ -26,7 +26,8 @@ def test_function_set_names_ports_and_order(planar2_spec):
     model = functions.symbolic_model(dyn, planar2_spec, symbolic_parameters=False)
     fset = functions.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
-                                                 ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")]
+                                                 ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd",
+                                                  "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx")]
     for f in fset:
         assert f.function.name_in() == [p.name for p in f.inputs]
         assert f.function.name_out() == [p.name for p in f.outputs]

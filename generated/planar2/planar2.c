@@ -36,6 +36,10 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -43,6 +47,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -1054,6 +1059,671 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pd_work(casadi_int *sz_arg, casadi_int* sz_r
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_ct_pid:(q[2],dq[2],qr[2],dqr[2],ddqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=3.;
+  a01=arg[0]? arg[0][1] : 0;
+  a02=cos(a01);
+  a03=(2.*a02);
+  a00=(a00+a03);
+  a03=arg[4]? arg[4][0] : 0;
+  a04=arg[7]? arg[7][0] : 0;
+  a05=arg[3]? arg[3][0] : 0;
+  a06=arg[1]? arg[1][0] : 0;
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a03=(a03+a04);
+  a04=arg[6]? arg[6][0] : 0;
+  a05=arg[2]? arg[2][0] : 0;
+  a07=arg[0]? arg[0][0] : 0;
+  a05=(a05-a07);
+  a04=(a04*a05);
+  a03=(a03+a04);
+  a04=arg[8]? arg[8][0] : 0;
+  a08=arg[5]? arg[5][0] : 0;
+  a04=(a04*a08);
+  a03=(a03+a04);
+  a00=(a00*a03);
+  a04=1.;
+  a02=(a02+a04);
+  a04=arg[4]? arg[4][1] : 0;
+  a08=arg[7]? arg[7][1] : 0;
+  a09=arg[3]? arg[3][1] : 0;
+  a10=arg[1]? arg[1][1] : 0;
+  a09=(a09-a10);
+  a08=(a08*a09);
+  a04=(a04+a08);
+  a08=arg[6]? arg[6][1] : 0;
+  a09=arg[2]? arg[2][1] : 0;
+  a09=(a09-a01);
+  a08=(a08*a09);
+  a04=(a04+a08);
+  a08=arg[8]? arg[8][1] : 0;
+  a11=arg[5]? arg[5][1] : 0;
+  a08=(a08*a11);
+  a04=(a04+a08);
+  a08=(a02*a04);
+  a00=(a00+a08);
+  a08=9.8000000000000007e+00;
+  a11=(a07+a01);
+  a11=cos(a11);
+  a07=cos(a07);
+  a12=(a11+a07);
+  a12=(a12+a07);
+  a12=(a08*a12);
+  a01=sin(a01);
+  a07=(a01*a10);
+  a13=(2.*a06);
+  a10=(a10+a13);
+  a07=(a07*a10);
+  a12=(a12-a07);
+  a00=(a00+a12);
+  if (res[0]!=0) res[0][0]=a00;
+  a02=(a02*a03);
+  a02=(a02+a04);
+  a08=(a08*a11);
+  a06=casadi_sq(a06);
+  a01=(a01*a06);
+  a08=(a08+a01);
+  a02=(a02+a08);
+  if (res[0]!=0) res[0][1]=a02;
+  if (res[1]!=0) res[1][0]=a05;
+  if (res[1]!=0) res[1][1]=a09;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_pid_n_in(void) { return 9;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_pid_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_ct_pid_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_pid_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "z";
+    case 6: return "kp";
+    case 7: return "kv";
+    case 8: return "ki";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_pid_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "dz";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_pid_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    case 8: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_pid_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pd_gravity:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[5]? arg[5][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=9.8000000000000007e+00;
+  a2=arg[0]? arg[0][1] : 0;
+  a4=(a3+a2);
+  a4=cos(a4);
+  a3=cos(a3);
+  a5=(a4+a3);
+  a5=(a5+a3);
+  a5=(a1*a5);
+  a0=(a0+a5);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[5]? arg[5][1] : 0;
+  a5=arg[3]? arg[3][1] : 0;
+  a3=arg[1]? arg[1][1] : 0;
+  a5=(a5-a3);
+  a0=(a0*a5);
+  a5=arg[4]? arg[4][1] : 0;
+  a3=arg[2]? arg[2][1] : 0;
+  a3=(a3-a2);
+  a5=(a5*a3);
+  a0=(a0+a5);
+  a1=(a1*a4);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_gravity_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_gravity_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pd_gravity_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_gravity_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "kp";
+    case 5: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_gravity_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_gravity_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_gravity_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pd_joint:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3;
+  a0=arg[5]? arg[5][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[5]? arg[5][1] : 0;
+  a1=arg[3]? arg[3][1] : 0;
+  a2=arg[1]? arg[1][1] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][1] : 0;
+  a2=arg[2]? arg[2][1] : 0;
+  a3=arg[0]? arg[0][1] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_joint_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_joint_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pd_joint_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_joint_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "kp";
+    case 5: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_joint_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_joint_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_joint_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pid_joint:(q[2],dq[2],qr[2],dqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[6]? arg[6][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[5]? arg[5][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[7]? arg[7][0] : 0;
+  a3=arg[4]? arg[4][0] : 0;
+  a1=(a1*a3);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[6]? arg[6][1] : 0;
+  a1=arg[3]? arg[3][1] : 0;
+  a3=arg[1]? arg[1][1] : 0;
+  a1=(a1-a3);
+  a0=(a0*a1);
+  a1=arg[5]? arg[5][1] : 0;
+  a3=arg[2]? arg[2][1] : 0;
+  a4=arg[0]? arg[0][1] : 0;
+  a3=(a3-a4);
+  a1=(a1*a3);
+  a0=(a0+a1);
+  a1=arg[7]? arg[7][1] : 0;
+  a4=arg[4]? arg[4][1] : 0;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[1]!=0) res[1][0]=a2;
+  if (res[1]!=0) res[1][1]=a3;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pid_joint_n_in(void) { return 8;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pid_joint_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pid_joint_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pid_joint_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "z";
+    case 5: return "kp";
+    case 6: return "kv";
+    case 7: return "ki";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pid_joint_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "dz";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pid_joint_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pid_joint_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_ct_approx:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=3.;
+  a1=arg[0]? arg[0][1] : 0;
+  a2=cos(a1);
+  a2=(2.*a2);
+  a0=(a0+a2);
+  a2=arg[4]? arg[4][0] : 0;
+  a3=arg[6]? arg[6][0] : 0;
+  a4=arg[3]? arg[3][0] : 0;
+  a5=arg[1]? arg[1][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[5]? arg[5][0] : 0;
+  a4=arg[2]? arg[2][0] : 0;
+  a5=arg[0]? arg[0][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a0=(a0*a2);
+  a2=9.8000000000000007e+00;
+  a3=(a5+a1);
+  a3=cos(a3);
+  a5=cos(a5);
+  a4=(a3+a5);
+  a4=(a4+a5);
+  a4=(a2*a4);
+  a0=(a0+a4);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[4]? arg[4][1] : 0;
+  a4=arg[6]? arg[6][1] : 0;
+  a5=arg[3]? arg[3][1] : 0;
+  a6=arg[1]? arg[1][1] : 0;
+  a5=(a5-a6);
+  a4=(a4*a5);
+  a0=(a0+a4);
+  a4=arg[5]? arg[5][1] : 0;
+  a5=arg[2]? arg[2][1] : 0;
+  a5=(a5-a1);
+  a4=(a4*a5);
+  a0=(a0+a4);
+  a2=(a2*a3);
+  a0=(a0+a2);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_approx_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_approx_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_ct_approx_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_approx_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "kp";
+    case 6: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_approx_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_approx_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_approx_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

@@ -251,6 +251,154 @@ int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define planar2_ct_pd_SZ_RES 1
 #define planar2_ct_pd_SZ_IW 0
 #define planar2_ct_pd_SZ_W 0
+/* planar2_ct_pid: PID computed torque (Lewis et al. Fig. 3.4-6, Table 3.4-1): tau = M(q) (ddqr + Kv e' + Kp e + Ki z) + N(q, dq), dz/dt = e. Error dynamics per joint: e''' + kv e'' + kp e' + ki e = 0, stable (Routh-Hurwitz) if and only if kp > 0, kv > 0 and 0 < ki < kp kv.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  ddqr    [2]      reference accelerations
+ *   in  5  z       [2]      controller state: integral of e = qr - q (rad s or m s)
+ *   in  6  kp      [2]      diagonal of Kp (1/s^2)
+ *   in  7  kv      [2]      diagonal of Kv (1/s)
+ *   in  8  ki      [2]      diagonal of Ki (1/s^3)
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   out 1  dz      [2]      dz/dt = e, the derivative of z (rad or m)
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 68 SX instructions
+ */
+int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_ct_pid_checkout(void);
+void planar2_ct_pid_release(int mem);
+void planar2_ct_pid_incref(void);
+void planar2_ct_pid_decref(void);
+casadi_int planar2_ct_pid_n_in(void);
+casadi_int planar2_ct_pid_n_out(void);
+casadi_real planar2_ct_pid_default_in(casadi_int i);
+const char* planar2_ct_pid_name_in(casadi_int i);
+const char* planar2_ct_pid_name_out(casadi_int i);
+const casadi_int* planar2_ct_pid_sparsity_in(casadi_int i);
+const casadi_int* planar2_ct_pid_sparsity_out(casadi_int i);
+int planar2_ct_pid_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_ct_pid_SZ_ARG 9
+#define planar2_ct_pid_SZ_RES 2
+#define planar2_ct_pid_SZ_IW 0
+#define planar2_ct_pid_SZ_W 0
+/* planar2_pd_gravity: PD plus gravity (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e + G(q); no inertia or velocity terms, so tracking of a moving reference is only approximate (a set point is reached exactly).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  kp      [2]      diagonal of Kp (N m/rad)
+ *   in  5  kv      [2]      diagonal of Kv (N m s/rad)
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 34 SX instructions
+ */
+int planar2_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_pd_gravity_checkout(void);
+void planar2_pd_gravity_release(int mem);
+void planar2_pd_gravity_incref(void);
+void planar2_pd_gravity_decref(void);
+casadi_int planar2_pd_gravity_n_in(void);
+casadi_int planar2_pd_gravity_n_out(void);
+casadi_real planar2_pd_gravity_default_in(casadi_int i);
+const char* planar2_pd_gravity_name_in(casadi_int i);
+const char* planar2_pd_gravity_name_out(casadi_int i);
+const casadi_int* planar2_pd_gravity_sparsity_in(casadi_int i);
+const casadi_int* planar2_pd_gravity_sparsity_out(casadi_int i);
+int planar2_pd_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_pd_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_pd_gravity_SZ_ARG 6
+#define planar2_pd_gravity_SZ_RES 1
+#define planar2_pd_gravity_SZ_IW 0
+#define planar2_pd_gravity_SZ_W 0
+/* planar2_pd_joint: Independent joint PD, classical control without a model (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e; gravity leaves a steady error.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  kp      [2]      diagonal of Kp (N m/rad)
+ *   in  5  kv      [2]      diagonal of Kv (N m s/rad)
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 24 SX instructions
+ */
+int planar2_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_pd_joint_checkout(void);
+void planar2_pd_joint_release(int mem);
+void planar2_pd_joint_incref(void);
+void planar2_pd_joint_decref(void);
+casadi_int planar2_pd_joint_n_in(void);
+casadi_int planar2_pd_joint_n_out(void);
+casadi_real planar2_pd_joint_default_in(casadi_int i);
+const char* planar2_pd_joint_name_in(casadi_int i);
+const char* planar2_pd_joint_name_out(casadi_int i);
+const casadi_int* planar2_pd_joint_sparsity_in(casadi_int i);
+const casadi_int* planar2_pd_joint_sparsity_out(casadi_int i);
+int planar2_pd_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_pd_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_pd_joint_SZ_ARG 6
+#define planar2_pd_joint_SZ_RES 1
+#define planar2_pd_joint_SZ_IW 0
+#define planar2_pd_joint_SZ_W 0
+/* planar2_pid_joint: Independent joint PID, classical control without a model (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e + Ki z, dz/dt = e; the integral removes the steady error of a constant load such as gravity at a set point.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  z       [2]      controller state: integral of e = qr - q (rad s or m s)
+ *   in  5  kp      [2]      diagonal of Kp (N m/rad)
+ *   in  6  kv      [2]      diagonal of Kv (N m s/rad)
+ *   in  7  ki      [2]      diagonal of Ki (N m/(rad s))
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   out 1  dz      [2]      dz/dt = e, the derivative of z (rad or m)
+ *   work: sz_arg 8, sz_res 2, sz_iw 0, sz_w 0; 34 SX instructions
+ */
+int planar2_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_pid_joint_checkout(void);
+void planar2_pid_joint_release(int mem);
+void planar2_pid_joint_incref(void);
+void planar2_pid_joint_decref(void);
+casadi_int planar2_pid_joint_n_in(void);
+casadi_int planar2_pid_joint_n_out(void);
+casadi_real planar2_pid_joint_default_in(casadi_int i);
+const char* planar2_pid_joint_name_in(casadi_int i);
+const char* planar2_pid_joint_name_out(casadi_int i);
+const casadi_int* planar2_pid_joint_sparsity_in(casadi_int i);
+const casadi_int* planar2_pid_joint_sparsity_out(casadi_int i);
+int planar2_pid_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_pid_joint_SZ_ARG 8
+#define planar2_pid_joint_SZ_RES 2
+#define planar2_pid_joint_SZ_IW 0
+#define planar2_pid_joint_SZ_W 0
+/* planar2_ct_approx: Approximate computed torque (Lewis et al. Table 3.4-1): tau = M_hat (ddqr + Kv e' + Kp e) + N_hat with M_hat = diag(M(q)) and N_hat = G(q); the neglected terms act as a disturbance (eq. 3.4-27).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  ddqr    [2]      reference accelerations
+ *   in  5  kp      [2]      diagonal of Kp (1/s^2)
+ *   in  6  kv      [2]      diagonal of Kv (1/s)
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 43 SX instructions
+ */
+int planar2_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_ct_approx_checkout(void);
+void planar2_ct_approx_release(int mem);
+void planar2_ct_approx_incref(void);
+void planar2_ct_approx_decref(void);
+casadi_int planar2_ct_approx_n_in(void);
+casadi_int planar2_ct_approx_n_out(void);
+casadi_real planar2_ct_approx_default_in(casadi_int i);
+const char* planar2_ct_approx_name_in(casadi_int i);
+const char* planar2_ct_approx_name_out(casadi_int i);
+const casadi_int* planar2_ct_approx_sparsity_in(casadi_int i);
+const casadi_int* planar2_ct_approx_sparsity_out(casadi_int i);
+int planar2_ct_approx_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_ct_approx_SZ_ARG 7
+#define planar2_ct_approx_SZ_RES 1
+#define planar2_ct_approx_SZ_IW 0
+#define planar2_ct_approx_SZ_W 0
 void planar2_casadi_version(int* major, int* minor, int* patch);
 int planar2_casadi_int_size(void);
 int planar2_casadi_real_size(void);
