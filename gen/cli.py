@@ -77,8 +77,14 @@ def _bench(args) -> int:
     return 0
 
 
+def _build(args) -> int:
+    from gen import targets
+
+    return targets.build_command(args)
+
+
 def parser() -> argparse.ArgumentParser:
-    from gen import simulate
+    from gen import simulate, targets
 
     top = _Parser(prog="ctgen", description=__doc__.splitlines()[0].split(": ", 1)[1])
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=_Parser)
@@ -110,6 +116,18 @@ def parser() -> argparse.ArgumentParser:
     _add_spec(p)
     p.add_argument("--calls", type=int, default=200000, help="calls per timing (default 200000)")
     p.set_defaults(run=_bench)
+
+    p = verbs.add_parser("build", help="compile the generated C and the runtime for a target")
+    _add_spec(p)
+    p.add_argument("--target", required=True, choices=sorted(targets.TARGETS),
+                   help="host (cc), host-gcc, host-clang, aarch64-linux-gnu (run under qemu-aarch64), "
+                        "cortex-m4f (arm-none-eabi static library)")
+    p.add_argument("--real", choices=(*targets.PRECISIONS, "both"), default="double",
+                   help="casadi_real and ctgen_real: double (default), float, or both in turn")
+    p.add_argument("-o", "--output", metavar="DIR", help="output folder (default build/<robot>/<target>/)")
+    p.add_argument("--run", action="store_true", dest="run_on_target",
+                   help="run Example 3.4-1 on the target and compare its CSV with the host's")
+    p.set_defaults(run=_build)
 
     p = verbs.add_parser("derive", help="print the derived M, V, G, F, N")
     _add_spec(p)

@@ -32,6 +32,19 @@ _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$"
 # CasADi's auxiliary functions (casadi_sq, ...) are file-local but emitted without static.
 _AUXILIARY = re.compile(r"^((?:casadi_real|casadi_int|void|int) casadi_\w+\()", re.MULTILINE)
 _MATH_INCLUDE = "#include <math.h>\n"
+# CasADi writes real constants as %.16e ("9.8000000000000007e+00") or, when integral,
+# with a bare point ("2."); both are double literals.
+_REAL_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[+-]?\d+)?)(?![\w.])")
+# Statements inside CasADi's function bodies are indented; comments and declarations
+# at file level are not.
+_BODY_LINE = re.compile(r"^  .*$", re.MULTILINE)
+# The C99 <math.h> functions CasADi's code generator can call; each has an f-suffixed
+# float version.
+_MATH_FUNCTIONS = ("acos", "acosh", "asin", "asinh", "atan", "atan2", "atanh", "ceil", "copysign",
+                   "cos", "cosh", "erf", "exp", "expm1", "fabs", "floor", "fmax", "fmin", "fmod",
+                   "hypot", "log", "log10", "log1p", "pow", "sin", "sinh", "sqrt", "tan", "tanh")
+_MATH_CALL = re.compile(rf"(?<![\w.])({'|'.join(_MATH_FUNCTIONS)})\(")
+_REAL_DEFAULT = "#ifndef casadi_real\n#define casadi_real double\n#endif\n"
 
 
 @dataclass(frozen=True)
@@ -91,6 +104,42 @@ def tighten_linkage(c_text: str, robot: str) -> str:
     declaration (and -Wmissing-prototypes holds), and make CasADi's helpers static."""
     c_text = c_text.replace(_MATH_INCLUDE, f'{_MATH_INCLUDE}#include "{robot}.h"\n', 1)
     return _AUXILIARY.sub(r"static \1", c_text)
+
+
+def precision_macros(robot: str, used: list) -> str:
+    """``<R>_SIN`` etc.: sinf when casadi_real is spelled ``float``, sin otherwise.
+
+    The preprocessor pastes the spelling of casadi_real onto a name that is defined only
+    for ``float``. <tgmath.h> would choose too, but newlib's (Cortex-M) does not compile
+    under -std=c99 -pedantic.
+    """
+    upper = robot.upper()
+    flt = "".join(f"#define {upper}_{name.upper()} {name}f\n" for name in used)
+    dbl = "".join(f"#define {upper}_{name.upper()} {name}\n" for name in used)
+    return (
+        "/* ctgen: math in the precision of casadi_real (float or double), so that a float\n"
+        "   build calls sinf() and no value passes through double. */\n"
+        f"#define {upper}_REAL_IS_FLOAT_float 1\n"
+        f"#define {upper}_REAL_IS_FLOAT_(t) {upper}_REAL_IS_FLOAT_##t\n"
+        f"#define {upper}_REAL_IS_FLOAT(t) {upper}_REAL_IS_FLOAT_(t)\n"
+        f"#if {upper}_REAL_IS_FLOAT(casadi_real)\n{flt}#else\n{dbl}#endif\n"
+    )
+
+
+def precision_generic(c_text: str, robot: str) -> str:
+    """Make the bodies compute in casadi_real's own precision: every math call through
+    :func:`precision_macros` and every real literal cast to casadi_real. In double
+    nothing changes; in float (-Dcasadi_real=float) no implicit double-to-float
+    conversion is left, so -Wconversion -Wdouble-promotion hold."""
+    used = sorted({m.group(1) for line in _BODY_LINE.findall(c_text) for m in _MATH_CALL.finditer(line)})
+    upper = robot.upper()
+
+    def fix(line):
+        line = _REAL_LITERAL.sub(r"((casadi_real)\1)", line.group(0))
+        return _MATH_CALL.sub(lambda m: f"{upper}_{m.group(1).upper()}(", line)
+
+    c_text = _BODY_LINE.sub(fix, c_text)
+    return c_text.replace(_REAL_DEFAULT, _REAL_DEFAULT + "\n" + precision_macros(robot, used), 1)
 
 
 def _port_line(direction: str, index: int, port) -> str:
@@ -167,6 +216,22 @@ def document_header(casadi_header: str, functions: list[GeneratedFunction]) -> s
     return text
 
 
+def function_list_macro(robot: str, functions: list[GeneratedFunction]) -> str:
+    """``#define <R>_FUNCTIONS(X) X(M) X(N) ...``: every function's quantity, in header
+    order, as an X-macro, so C code can visit all of them (the test harnesses do)."""
+    quantities = " ".join(f"X({f.quantity})" for f in functions)
+    return (f"/* Every function above as X(quantity), <r>_<quantity> being its C name. */\n"
+            f"#define {robot.upper()}_FUNCTIONS(X) {quantities}\n")
+
+
+def cmake_lists(spec: RobotSpec, regenerate: str) -> str:
+    """CMakeLists.txt for the generated folder, from ``gen/templates/CMakeLists.txt``."""
+    template = (Path(__file__).parent / "templates" / "CMakeLists.txt").read_text(encoding="utf-8")
+    top = "".join(f"# {line[3:] if line.startswith((' * ', '/* ')) else line.lstrip(' */')}\n"
+                  for line in banner(spec, regenerate).splitlines() if line.strip() != "*/")
+    return top + template.replace("@robot@", spec.name).replace("@ROBOT@", spec.name.upper())
+
+
 def _strip_casadi_banner(text: str) -> str:
     """CasADi's header comment; kept in the .c, where it states the code's licence."""
     end = text.index("*/") + 2
@@ -176,7 +241,7 @@ def _strip_casadi_banner(text: str) -> str:
 def sources(
     spec: RobotSpec, functions: list[GeneratedFunction], parameter_names: tuple, regenerate: str
 ) -> GeneratedSources:
-    """All files for one robot: ``<r>.c`` and ``<r>.h``.
+    """All files for one robot: ``<r>.c``, ``<r>.h`` and a ``CMakeLists.txt``.
 
     Parameters
     ----------
@@ -197,7 +262,9 @@ def sources(
         + f"#ifndef {guard}\n#define {guard}\n\n"
         + header_preamble(spec, parameter_names)
         + document_header(_strip_casadi_banner(h_text), functions)
+        + "\n" + function_list_macro(robot, functions)
         + f"\n#endif /* {guard} */\n"
     )
-    c_text = tighten_linkage(silence_unused_arguments(c_text), robot)
-    return GeneratedSources({f"{robot}.c": top + c_text, f"{robot}.h": header})
+    c_text = precision_generic(tighten_linkage(silence_unused_arguments(c_text), robot), robot)
+    return GeneratedSources({f"{robot}.c": top + c_text, f"{robot}.h": header,
+                             "CMakeLists.txt": cmake_lists(spec, regenerate)})

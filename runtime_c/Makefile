@@ -7,6 +7,11 @@
 #   make -C runtime_c check BUILD_DIR=...   -> builds and runs the unit tests
 #   make -C runtime_c check-sim ROBOT=... GEN_DIR=... BUILD_DIR=...
 #       -> builds ctgen_sim and runs tests/test_cli.sh against it
+#   make -C runtime_c call ROBOT=... GEN_DIR=... BUILD_DIR=...
+#       -> $(BUILD_DIR)/ctgen_call: every generated function at seeded inputs
+#   make -C runtime_c firmware ROBOT=... GEN_DIR=... BUILD_DIR=...
+#       -> $(BUILD_DIR)/libctgen_<robot>_firmware.a: the generated code, the
+#          binding (controller table) and the trajectories, nothing that does I/O
 #
 # REAL=float builds everything, the generated code included, in single
 # precision. Objects go to BUILD_DIR only, never into the source tree.
@@ -55,14 +60,23 @@ BENCH_OBJS += $(BUILD_DIR)/runtime/book_ct_planar2.o
 $(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_BOOK_PLANAR2
 endif
 TEST := $(BUILD_DIR)/test_runtime
+CALL := $(BUILD_DIR)/ctgen_call
+CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
+             $(BUILD_DIR)/robot/$(ROBOT).o
+# What a controller needs on a target without an OS: no stdio, no malloc.
+FIRMWARE := $(BUILD_DIR)/libctgen_$(ROBOT)_firmware.a
+FIRMWARE_OBJS := $(BUILD_DIR)/robot/$(ROBOT).o $(BUILD_DIR)/robot/robot_binding.o \
+                 $(BUILD_DIR)/runtime/trajectory.o $(BUILD_DIR)/runtime/status.o
 
-.PHONY: all sim bench lib check check-sim clean check-gen-dir
+.PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir
 .DEFAULT_GOAL := sim
 
 all: sim lib check
 sim: $(SIM)
 bench: $(BENCH)
 lib: $(LIB)
+call: $(CALL)
+firmware: $(FIRMWARE)
 
 check: $(TEST)
 	$(TEST)
@@ -79,6 +93,13 @@ $(SIM): $(ROBOT_OBJS) $(LIB)
 
 $(BENCH): $(BENCH_OBJS) $(LIB)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(LIB) $(LDLIBS)
+
+$(CALL): $(CALL_OBJS)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(CALL_OBJS) $(LDLIBS)
+
+$(FIRMWARE): $(FIRMWARE_OBJS)
+	rm -f $@
+	$(AR) rcs $@ $^
 
 $(LIB): $(RUNTIME_OBJS)
 	rm -f $@

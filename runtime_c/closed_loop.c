@@ -49,7 +49,7 @@ static long rounded_ratio(ctgen_real num, ctgen_real den)
     if (!(ratio <= (ctgen_real)CTGEN_MAX_STEPS)) {
         return 0;
     }
-    n = (long)floor(ratio + CTGEN_R(0.5));
+    n = (long)ctgen_floor(ratio + CTGEN_R(0.5));
     return n >= 1 ? n : 0;
 }
 
@@ -65,7 +65,7 @@ static long sample_ratio(ctgen_real ts, ctgen_real h)
         return 0;
     }
     r = rounded_ratio(ts, h);
-    if (r < 1 || fabs(ts - (ctgen_real)r * h) > rtol * ts) {
+    if (r < 1 || ctgen_fabs(ts - (ctgen_real)r * h) > rtol * ts) {
         return 0;
     }
     return r;
@@ -179,7 +179,7 @@ static void disturbed_torque(const closed_loop *cl, ctgen_real t,
 {
     const ctgen_sim_config *cfg = cl->cfg;
     const ctgen_real s = cfg->dist_period > 0
-        ? sin(CTGEN_R(2) * CTGEN_PI * t / cfg->dist_period) : CTGEN_R(0);
+        ? ctgen_sin(CTGEN_R(2) * CTGEN_PI * t / cfg->dist_period) : CTGEN_R(0);
     int i;
     for (i = 0; i < cl->nq; ++i) {
         out[i] = tau[i] - (cfg->dist_const[i] + cfg->dist_amp[i] * s);

@@ -6,11 +6,28 @@
 #define CTGEN_MATH_H
 
 #include <float.h>
-/* Type-generic sin/cos/fabs/floor, so a float build calls sinf etc. and
- * never converts through double. */
-#include <tgmath.h>
+#include <math.h>
 
 #include "ctgen_runtime.h"
+
+/* sin/cos/fabs/floor in ctgen_real's precision, so a float build calls sinf
+ * etc. and never converts through double. Chosen by the preprocessor from
+ * the spelling of CTGEN_REAL (float or double): <tgmath.h> would do it too,
+ * but newlib's does not compile under -std=c99 -pedantic (Cortex-M builds). */
+#define CTGEN_REAL_IS_FLOAT_float 1
+#define CTGEN_REAL_IS_FLOAT_(t) CTGEN_REAL_IS_FLOAT_##t
+#define CTGEN_REAL_IS_FLOAT(t) CTGEN_REAL_IS_FLOAT_(t)
+#if CTGEN_REAL_IS_FLOAT(CTGEN_REAL)
+#define ctgen_sin sinf
+#define ctgen_cos cosf
+#define ctgen_fabs fabsf
+#define ctgen_floor floorf
+#else
+#define ctgen_sin sin
+#define ctgen_cos cos
+#define ctgen_fabs fabs
+#define ctgen_floor floor
+#endif
 
 /* A literal in the runtime's precision; avoids -Wconversion warnings when
  * ctgen_real is float. */

@@ -68,9 +68,29 @@ static void copy_params(ctgen_real *dst, const ctgen_real *src, int n)
     }
 }
 
+/* Element by element, not by struct assignment: a struct copy is a memcpy
+ * call on many targets, and the firmware library calls nothing beyond libm. */
+static void copy_gains(ctgen_gains *dst, const ctgen_gains *src)
+{
+    copy_params(dst->kp, src->kp, CTGEN_MAX_NQ);
+    copy_params(dst->kv, src->kv, CTGEN_MAX_NQ);
+    copy_params(dst->ki, src->ki, CTGEN_MAX_NQ);
+}
+
+/* Zero gains; the CasADi work vectors need no initial value (every call
+ * sets arg and res, and CasADi writes iw and w before reading them). */
+static void clear_gains(ctgen_gains *gains)
+{
+    int i;
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        gains->kp[i] = 0;
+        gains->kv[i] = 0;
+        gains->ki[i] = 0;
+    }
+}
+
 ctgen_status ctgen_robot_init(ctgen_robot *robot)
 {
-    static const ctgen_robot zero;
     if (robot == NULL) {
         return CTGEN_ERR_ARG;
     }
@@ -79,7 +99,7 @@ ctgen_status ctgen_robot_init(ctgen_robot *robot)
     if (CTGEN_ROBOT_NQ < 1 || CTGEN_ROBOT_NQ > CTGEN_MAX_NQ) {
         return CTGEN_ERR_NQ;
     }
-    *robot = zero;
+    clear_gains(&robot->gains);
 #if CTGEN_ROBOT_NP > 0
     copy_params(robot->plant_p, nominal_params, CTGEN_ROBOT_NP);
     copy_params(robot->ctrl_p, nominal_params, CTGEN_ROBOT_NP);
@@ -303,7 +323,7 @@ ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
     }
     for (i = 0; i < N_CONTROLLERS; ++i) {
         if (same_name(controllers[i].name, name)) {
-            robot->gains = *gains;
+            copy_gains(&robot->gains, gains);
             ctrl->name = controllers[i].name;
             ctrl->nq = CTGEN_ROBOT_NQ;
             ctrl->n_state = controllers[i].n_state;

@@ -17,11 +17,21 @@ static int all_finite(const ctgen_real *v, int n)
     return 1;
 }
 
-/* Zero the whole struct first so unused array tails are deterministic. */
+/* Zero every field first so unused array tails are deterministic; field by
+ * field, since a struct assignment is a memcpy call on many targets and the
+ * firmware library calls nothing beyond libm. */
 static void clear_trajectory(ctgen_trajectory *traj)
 {
-    static const ctgen_trajectory zero;
-    *traj = zero;
+    int i;
+    traj->sine.period = 0;
+    traj->quintic.move_time = 0;
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        traj->sine.amp[i] = 0;
+        traj->sine.phase[i] = 0;
+        traj->sine.offset[i] = 0;
+        traj->quintic.q_start[i] = 0;
+        traj->quintic.q_end[i] = 0;
+    }
 }
 
 ctgen_status ctgen_trajectory_init_sine(ctgen_trajectory *traj, int nq,
@@ -88,8 +98,8 @@ static void eval_sine(const ctgen_trajectory *traj, ctgen_real t,
     int i;
     for (i = 0; i < traj->nq; ++i) {
         const ctgen_real angle = omega * t + p->phase[i];
-        const ctgen_real s = sin(angle);
-        const ctgen_real c = cos(angle);
+        const ctgen_real s = ctgen_sin(angle);
+        const ctgen_real c = ctgen_cos(angle);
         ref->qr[i] = p->offset[i] + p->amp[i] * s;
         ref->dqr[i] = p->amp[i] * omega * c;
         ref->ddqr[i] = -p->amp[i] * omega * omega * s;

@@ -48,7 +48,7 @@ def test_generate_defaults_to_generated_robot(tmp_path, capsys):
         assert cli.main(["generate", "planar2", "--name", "arm2"]) == 0
     finally:
         os.chdir(cwd)
-    assert sorted(p.name for p in (tmp_path / "generated" / "arm2").iterdir()) == ["arm2.c", "arm2.h"]
+    assert sorted(p.name for p in (tmp_path / "generated" / "arm2").iterdir()) == ["CMakeLists.txt", "arm2.c", "arm2.h"]
 
 
 def test_derive_prints_readable_and_latex(capsys):

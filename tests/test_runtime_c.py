@@ -31,15 +31,15 @@ def test_runtime_unit_tests_pass_warning_free(compiler, tmp_path):
     assert done.stdout.strip().splitlines()[-1].endswith(" 0 failed")
 
 
-#: CasADi writes double literals and calls sin() rather than sinf(), so in single
-#: precision -Wconversion flags the generated file; the runtime itself passes it.
-FLOAT_GENERATED = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic"
+#: In single precision nothing may pass through double: the generated code casts its
+#: literals and calls sinf() (gen/emit.py precision_generic), the runtime uses ctgen_sin.
+FLOAT_EXTRA = " -Wdouble-promotion"
 
 
 @pytest.mark.parametrize("real", ["double", "float"])
 def test_simulator_builds_strict_in_double_and_float(real, tmp_path, planar2_dir):
-    generated = STRICT if real == "double" else FLOAT_GENERATED
-    done = _make("sim", tmp_path, planar2_dir, CFLAGS=STRICT, GEN_CFLAGS=generated, REAL=real)
+    flags = STRICT + (FLOAT_EXTRA if real == "float" else "")
+    done = _make("sim", tmp_path, planar2_dir, CFLAGS=flags, REAL=real)
     assert done.returncode == 0, done.stdout + done.stderr
     assert (tmp_path / "ctgen_sim").exists()
 

@@ -29,6 +29,19 @@ extern "C" {
 #define casadi_real double
 #endif
 
+/* ctgen: math in the precision of casadi_real (float or double), so that a float
+   build calls sinf() and no value passes through double. */
+#define PLANAR2_REAL_IS_FLOAT_float 1
+#define PLANAR2_REAL_IS_FLOAT_(t) PLANAR2_REAL_IS_FLOAT_##t
+#define PLANAR2_REAL_IS_FLOAT(t) PLANAR2_REAL_IS_FLOAT_(t)
+#if PLANAR2_REAL_IS_FLOAT(casadi_real)
+#define PLANAR2_COS cosf
+#define PLANAR2_SIN sinf
+#else
+#define PLANAR2_COS cos
+#define PLANAR2_SIN sin
+#endif
+
 #ifndef casadi_int
 #define casadi_int long long int
 #endif
@@ -85,13 +98,13 @@ static const casadi_int casadi_s1[3] = {2, 2, 1};
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2;
-  a0=3.;
+  a0=((casadi_real)3.);
   a1=arg[0]? arg[0][1] : 0;
-  a1=cos(a1);
-  a2=(2.*a1);
+  a1=PLANAR2_COS(a1);
+  a2=(((casadi_real)2.)*a1);
   a0=(a0+a2);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.;
+  a0=((casadi_real)1.);
   a1=(a1+a0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
@@ -175,20 +188,20 @@ CASADI_SYMBOL_EXPORT int planar2_M_work_bytes(casadi_int *sz_arg, casadi_int* sz
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a3=(a1+a2);
-  a3=cos(a3);
-  a1=cos(a1);
+  a3=PLANAR2_COS(a3);
+  a1=PLANAR2_COS(a1);
   a4=(a3+a1);
   a4=(a4+a1);
   a4=(a0*a4);
-  a2=sin(a2);
+  a2=PLANAR2_SIN(a2);
   a1=arg[1]? arg[1][1] : 0;
   a5=(a2*a1);
   a6=arg[1]? arg[1][0] : 0;
-  a7=(2.*a6);
+  a7=(((casadi_real)2.)*a6);
   a1=(a1+a7);
   a5=(a5*a1);
   a4=(a4-a5);
@@ -279,12 +292,12 @@ CASADI_SYMBOL_EXPORT int planar2_N_work_bytes(casadi_int *sz_arg, casadi_int* sz
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a2=(a1+a2);
-  a2=cos(a2);
-  a1=cos(a1);
+  a2=PLANAR2_COS(a2);
+  a1=PLANAR2_COS(a1);
   a3=(a2+a1);
   a3=(a3+a1);
   a3=(a0*a3);
@@ -371,7 +384,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[0]? arg[0][1] : 0;
-  a0=sin(a0);
+  a0=PLANAR2_SIN(a0);
   a1=arg[1]? arg[1][1] : 0;
   a2=(a0*a1);
   a2=(-a2);
@@ -383,7 +396,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0*a2);
   a0=(-a0);
   if (res[0]!=0) res[0][2]=a0;
-  a0=0.;
+  a0=((casadi_real)0.);
   if (res[0]!=0) res[0][3]=a0;
   return 0;
 }
@@ -467,30 +480,30 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[2]? arg[2][0] : 0;
-  a1=9.8000000000000007e+00;
+  a1=((casadi_real)9.8000000000000007e+00);
   a2=arg[0]? arg[0][0] : 0;
   a3=arg[0]? arg[0][1] : 0;
   a4=(a2+a3);
-  a4=cos(a4);
-  a2=cos(a2);
+  a4=PLANAR2_COS(a4);
+  a2=PLANAR2_COS(a2);
   a5=(a4+a2);
   a5=(a5+a2);
   a5=(a1*a5);
-  a2=sin(a3);
+  a2=PLANAR2_SIN(a3);
   a6=arg[1]? arg[1][1] : 0;
   a7=(a2*a6);
   a8=arg[1]? arg[1][0] : 0;
-  a9=(2.*a8);
+  a9=(((casadi_real)2.)*a8);
   a6=(a6+a9);
   a7=(a7*a6);
   a5=(a5-a7);
   a0=(a0-a5);
-  a5=3.;
-  a3=cos(a3);
-  a7=(2.*a3);
+  a5=((casadi_real)3.);
+  a3=PLANAR2_COS(a3);
+  a7=(((casadi_real)2.)*a3);
   a5=(a5+a7);
   a7=(a0/a5);
-  a6=1.;
+  a6=((casadi_real)1.);
   a3=(a3+a6);
   a3=(a3/a5);
   a9=arg[2]? arg[2][1] : 0;
@@ -592,31 +605,31 @@ CASADI_SYMBOL_EXPORT int planar2_fd_work_bytes(casadi_int *sz_arg, casadi_int* s
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=3.;
+  a00=((casadi_real)3.);
   a01=arg[0]? arg[0][1] : 0;
-  a02=cos(a01);
-  a03=(2.*a02);
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
   a00=(a00+a03);
   a03=arg[2]? arg[2][0] : 0;
   a00=(a00*a03);
-  a04=1.;
+  a04=((casadi_real)1.);
   a02=(a02+a04);
   a04=arg[2]? arg[2][1] : 0;
   a05=(a02*a04);
   a00=(a00+a05);
-  a05=9.8000000000000007e+00;
+  a05=((casadi_real)9.8000000000000007e+00);
   a06=arg[0]? arg[0][0] : 0;
   a07=(a06+a01);
-  a07=cos(a07);
-  a06=cos(a06);
+  a07=PLANAR2_COS(a07);
+  a06=PLANAR2_COS(a06);
   a08=(a07+a06);
   a08=(a08+a06);
   a08=(a05*a08);
-  a01=sin(a01);
+  a01=PLANAR2_SIN(a01);
   a06=arg[1]? arg[1][1] : 0;
   a09=(a01*a06);
   a10=arg[1]? arg[1][0] : 0;
-  a11=(2.*a10);
+  a11=(((casadi_real)2.)*a10);
   a06=(a06+a11);
   a09=(a09*a06);
   a08=(a08-a09);
@@ -713,12 +726,12 @@ CASADI_SYMBOL_EXPORT int planar2_id_work_bytes(casadi_int *sz_arg, casadi_int* s
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a3=(a1+a2);
-  a3=sin(a3);
-  a1=sin(a1);
+  a3=PLANAR2_SIN(a3);
+  a1=PLANAR2_SIN(a1);
   a4=(a3+a1);
   a4=(a4+a1);
   a4=(a0*a4);
@@ -729,9 +742,9 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][1]=a3;
   a3=arg[1]? arg[1][1] : 0;
   a4=arg[1]? arg[1][0] : 0;
-  a1=(2.*a4);
+  a1=(((casadi_real)2.)*a4);
   a1=(a3+a1);
-  a2=cos(a2);
+  a2=PLANAR2_COS(a2);
   a3=(a3*a2);
   a1=(a1*a3);
   a1=(a0+a1);
@@ -823,14 +836,14 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[0]? arg[0][1] : 0;
-  a0=sin(a0);
+  a0=PLANAR2_SIN(a0);
   a1=arg[1]? arg[1][1] : 0;
   a2=(a0*a1);
-  a3=(2.*a2);
+  a3=(((casadi_real)2.)*a2);
   a3=(-a3);
   if (res[0]!=0) res[0][0]=a3;
   a3=arg[1]? arg[1][0] : 0;
-  a3=(2.*a3);
+  a3=(((casadi_real)2.)*a3);
   a4=(a0*a3);
   if (res[0]!=0) res[0][1]=a4;
   a1=(a1+a3);
@@ -838,7 +851,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=(a1+a2);
   a1=(-a1);
   if (res[0]!=0) res[0][2]=a1;
-  a1=0.;
+  a1=((casadi_real)0.);
   if (res[0]!=0) res[0][3]=a1;
   return 0;
 }
@@ -921,10 +934,10 @@ CASADI_SYMBOL_EXPORT int planar2_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_in
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=3.;
+  a00=((casadi_real)3.);
   a01=arg[0]? arg[0][1] : 0;
-  a02=cos(a01);
-  a03=(2.*a02);
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
   a00=(a00+a03);
   a03=arg[4]? arg[4][0] : 0;
   a04=arg[6]? arg[6][0] : 0;
@@ -940,7 +953,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*a05);
   a03=(a03+a04);
   a00=(a00*a03);
-  a04=1.;
+  a04=((casadi_real)1.);
   a02=(a02+a04);
   a04=arg[4]? arg[4][1] : 0;
   a05=arg[6]? arg[6][1] : 0;
@@ -956,16 +969,16 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04+a05);
   a05=(a02*a04);
   a00=(a00+a05);
-  a05=9.8000000000000007e+00;
+  a05=((casadi_real)9.8000000000000007e+00);
   a08=(a07+a01);
-  a08=cos(a08);
-  a07=cos(a07);
+  a08=PLANAR2_COS(a08);
+  a07=PLANAR2_COS(a07);
   a10=(a08+a07);
   a10=(a10+a07);
   a10=(a05*a10);
-  a01=sin(a01);
+  a01=PLANAR2_SIN(a01);
   a07=(a01*a09);
-  a11=(2.*a06);
+  a11=(((casadi_real)2.)*a06);
   a09=(a09+a11);
   a07=(a07*a09);
   a10=(a10-a07);
@@ -1071,10 +1084,10 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
-  a00=3.;
+  a00=((casadi_real)3.);
   a01=arg[0]? arg[0][1] : 0;
-  a02=cos(a01);
-  a03=(2.*a02);
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
   a00=(a00+a03);
   a03=arg[4]? arg[4][0] : 0;
   a04=arg[7]? arg[7][0] : 0;
@@ -1094,7 +1107,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*a08);
   a03=(a03+a04);
   a00=(a00*a03);
-  a04=1.;
+  a04=((casadi_real)1.);
   a02=(a02+a04);
   a04=arg[4]? arg[4][1] : 0;
   a08=arg[7]? arg[7][1] : 0;
@@ -1114,16 +1127,16 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04+a08);
   a08=(a02*a04);
   a00=(a00+a08);
-  a08=9.8000000000000007e+00;
+  a08=((casadi_real)9.8000000000000007e+00);
   a11=(a07+a01);
-  a11=cos(a11);
-  a07=cos(a07);
+  a11=PLANAR2_COS(a11);
+  a07=PLANAR2_COS(a07);
   a12=(a11+a07);
   a12=(a12+a07);
   a12=(a08*a12);
-  a01=sin(a01);
+  a01=PLANAR2_SIN(a01);
   a07=(a01*a10);
-  a13=(2.*a06);
+  a13=(((casadi_real)2.)*a06);
   a10=(a10+a13);
   a07=(a07*a10);
   a12=(a12-a07);
@@ -1247,11 +1260,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
-  a1=9.8000000000000007e+00;
+  a1=((casadi_real)9.8000000000000007e+00);
   a2=arg[0]? arg[0][1] : 0;
   a4=(a3+a2);
-  a4=cos(a4);
-  a3=cos(a3);
+  a4=PLANAR2_COS(a4);
+  a3=PLANAR2_COS(a3);
   a5=(a4+a3);
   a5=(a5+a3);
   a5=(a1*a5);
@@ -1601,10 +1614,10 @@ CASADI_SYMBOL_EXPORT int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=3.;
+  a0=((casadi_real)3.);
   a1=arg[0]? arg[0][1] : 0;
-  a2=cos(a1);
-  a2=(2.*a2);
+  a2=PLANAR2_COS(a1);
+  a2=(((casadi_real)2.)*a2);
   a0=(a0+a2);
   a2=arg[4]? arg[4][0] : 0;
   a3=arg[6]? arg[6][0] : 0;
@@ -1620,10 +1633,10 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=(a3*a4);
   a2=(a2+a3);
   a0=(a0*a2);
-  a2=9.8000000000000007e+00;
+  a2=((casadi_real)9.8000000000000007e+00);
   a3=(a5+a1);
-  a3=cos(a3);
-  a5=cos(a5);
+  a3=PLANAR2_COS(a3);
+  a5=PLANAR2_COS(a5);
   a4=(a3+a5);
   a4=(a4+a5);
   a4=(a2*a4);

@@ -406,4 +406,7 @@ int planar2_casadi_real_size(void);
 } /* extern "C" */
 #endif
 
+/* Every function above as X(quantity), <r>_<quantity> being its C name. */
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx)
+
 #endif /* PLANAR2_H */
