@@ -8,6 +8,7 @@ import pytest
 
 from conftest import have
 from gen import build
+from gen.simulate import CONTROLLERS
 
 STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
 SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
@@ -36,12 +37,18 @@ def test_runtime_unit_tests_pass_warning_free(compiler, tmp_path):
 FLOAT_EXTRA = " -Wdouble-promotion"
 
 
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("real", ["double", "float"])
-def test_simulator_builds_strict_in_double_and_float(real, tmp_path, planar2_dir):
+def test_generated_code_and_runtime_build_strict_in_double_and_float(compiler, real, tmp_path, planar2_dir):
+    """Every program and library of runtime_c with the generated planar2, warning-free."""
+    if not have(compiler):
+        pytest.skip(f"{compiler} not installed")
     flags = STRICT + (FLOAT_EXTRA if real == "float" else "")
-    done = _make("sim", tmp_path, planar2_dir, CFLAGS=flags, REAL=real)
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert (tmp_path / "ctgen_sim").exists()
+    for target in ("sim", "call", "firmware", "lib"):
+        done = _make(target, tmp_path, planar2_dir, CC=compiler, CFLAGS=flags, REAL=real)
+        assert done.returncode == 0 and "warning" not in done.stderr, done.stdout + done.stderr
+    assert (tmp_path / "ctgen_sim").exists() and (tmp_path / "ctgen_call").exists()
+    assert (tmp_path / "libctgen_planar2_firmware.a").exists()
 
 
 def test_sanitizers_on_runtime_tests_and_simulator(tmp_path, planar2_dir):
@@ -57,11 +64,44 @@ def test_sanitizers_on_runtime_tests_and_simulator(tmp_path, planar2_dir):
         assert done.returncode == 0 and "runtime error" not in done.stderr, done.stderr
 
 
+#: Options that exercise every path of the closed loop: saturation, both disturbance
+#: terms, and the three timings (the integral laws update z differently in each).
+LOOP_VARIANTS = (
+    ["--timing", "continuous", "--tau-max", "20,8", "--disturbance", "0.5",
+     "--disturbance-amp", "1", "--disturbance-period", "0.3"],
+    ["--timing", "book"],
+    ["--timing", "sampled", "--sample-period", "0.005"],
+)
+
+
+def _loop_runs(program, tmp_path, t_end):
+    for controller in CONTROLLERS:
+        for variant in LOOP_VARIANTS:
+            yield [str(program), "--controller", controller, "--t-end", t_end, *variant,
+                   "--csv", str(tmp_path / "o.csv")]
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_sanitizers_on_every_generated_function_and_controller(real, tmp_path, planar2_dir):
+    """ASan + UBSan: ctgen_call evaluates every generated function, ctgen_sim runs every
+    controller with saturation, disturbance and each timing."""
+    flags = dict(CFLAGS=f"-std=c99 -O1 -g -Wall -Wextra -Werror -pedantic {SANITIZE}", LDFLAGS=SANITIZE, REAL=real)
+    for target in ("call", "sim"):
+        done = _make(target, tmp_path, planar2_dir, **flags)
+        assert done.returncode == 0, done.stdout + done.stderr
+    runs = [[str(tmp_path / "ctgen_call"), "50"], *_loop_runs(tmp_path / "ctgen_sim", tmp_path, "0.5")]
+    for command in runs:
+        done = subprocess.run(command, capture_output=True, text=True)
+        assert done.returncode == 0 and "runtime error" not in done.stderr, (command, done.stderr)
+
+
 @pytest.mark.skipif(not have("valgrind"), reason="valgrind not installed")
-def test_simulator_is_clean_under_valgrind(tmp_path, planar2_dir):
-    done = _make("sim", tmp_path, planar2_dir, CFLAGS="-std=c99 -O1 -g")
-    assert done.returncode == 0, done.stderr
-    run = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "-q",
-                          str(tmp_path / "ctgen_sim"), "--t-end", "0.2", "--csv", str(tmp_path / "o.csv")],
-                         capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+def test_every_function_and_controller_is_clean_under_valgrind(tmp_path, planar2_dir):
+    for target in ("sim", "call"):
+        done = _make(target, tmp_path, planar2_dir, CFLAGS="-std=c99 -O1 -g")
+        assert done.returncode == 0, done.stderr
+    runs = [[str(tmp_path / "ctgen_call"), "20"], *_loop_runs(tmp_path / "ctgen_sim", tmp_path, "0.05")]
+    for command in runs:
+        run = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "-q", *command],
+                             capture_output=True, text=True)
+        assert run.returncode == 0, (command, run.stderr)

@@ -1,0 +1,215 @@
+"""Targets (gen/targets.py): host gcc/clang, aarch64 under qemu against the host,
+Cortex-M4F static libraries in double and float, the float-versus-double error of every
+generated function, and the generated CMakeLists.txt used by add_subdirectory."""
+
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import have
+from gen import cli, targets
+from gen.errors import BuildError
+from gen.simulate import parse_csv
+
+#: float has eps = 6.0e-8. The worst function is fd, whose LDL^T solve amplifies rounding
+#: by about cond(M) (below 40 for planar2) over a few dozen flops; 1e-4 bounds that with
+#: two orders of margin and is still far below what a wrong formula would give.
+FLOAT_TOLERANCE = 1e-4
+#: ... and the float build must really round in float: some error above double's level.
+DOUBLE_LEVEL = 1e-12
+
+
+def _needs(*tools):
+    missing = [t for t in tools if not have(t)]
+    return pytest.mark.skipif(bool(missing), reason=f"{', '.join(missing)} not installed")
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory, planar2_spec):
+    from gen import pipeline
+
+    folder = tmp_path_factory.mktemp("targets") / "planar2"
+    pipeline.generated_sources(planar2_spec, "planar2").write(folder)
+    return folder
+
+
+def _build(name, real, generated, folder):
+    return targets.make_target(targets.TARGETS[name], real, generated, "planar2", folder)
+
+
+@pytest.fixture(scope="module")
+def host_builds(generated, tmp_path_factory):
+    root = tmp_path_factory.mktemp("host")
+    return {real: _build("host", real, generated, root / real) for real in targets.PRECISIONS}
+
+
+def _example_csv(built, path):
+    targets.run_program(built, built.simulator, ["--csv", str(path)])
+    return parse_csv(path.read_text())
+
+
+def _worst_column_relative(a, b):
+    """max |a - b| / max|b| per CSV column, worst column (written here, not imported)."""
+    scale = np.abs(b.data).max(axis=0)
+    scale[scale == 0] = 1.0
+    return (np.abs(a.data - b.data).max(axis=0) / scale).max()
+
+
+@pytest.mark.parametrize("compiler", ["host-gcc", "host-clang"])
+def test_host_compilers_build_strict_and_agree(compiler, generated, host_builds, tmp_path):
+    if not have(targets.TARGETS[compiler].cc):
+        pytest.skip(f"{targets.TARGETS[compiler].cc} not installed")
+    built = _build(compiler, "double", generated, tmp_path / "b")
+    assert built.firmware_library.exists() and built.caller.exists()
+    mine = _example_csv(built, tmp_path / "mine.csv")
+    host = _example_csv(host_builds["double"], tmp_path / "host.csv")
+    assert _worst_column_relative(mine, host) <= targets.CROSS_RUN_RTOL
+
+
+@_needs("aarch64-linux-gnu-gcc", "qemu-aarch64")
+def test_aarch64_simulation_under_qemu_equals_host(generated, host_builds, tmp_path):
+    built = _build("aarch64-linux-gnu", "double", generated, tmp_path / "a64")
+    machine = subprocess.run(["file", str(built.simulator)], capture_output=True, text=True).stdout \
+        if have("file") else "ARM aarch64"
+    assert "aarch64" in machine
+    cross = _example_csv(built, tmp_path / "a64.csv")
+    host = _example_csv(host_builds["double"], tmp_path / "host.csv")
+    worst = _worst_column_relative(cross, host)
+    print(f"aarch64 (qemu) vs host: worst column-relative difference {worst:.3e} over {cross.data.size} values")
+    assert cross.data.shape == (5001, 11)
+    assert worst <= targets.CROSS_RUN_RTOL
+
+
+@_needs("aarch64-linux-gnu-gcc", "qemu-aarch64")
+def test_build_verb_runs_aarch64_and_reports_the_comparison(tmp_path, capsys):
+    assert cli.main(["build", "planar2", "--target", "aarch64-linux-gnu", "--run", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "under qemu-aarch64" in out
+    assert "aarch64-linux-gnu vs host CSV: worst relative difference" in out and out.rstrip().endswith("ok")
+
+
+@_needs("arm-none-eabi-gcc")
+@pytest.mark.parametrize("real", targets.PRECISIONS)
+def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
+    target = targets.TARGETS["cortex-m4f"]
+    built = _build("cortex-m4f", real, generated, tmp_path / real)
+    sizes = targets.library_sizes(target, built.firmware_library)
+    print(f"cortex-m4f {real}: " + ", ".join(f"{k} {v.text}/{v.data}/{v.bss}" for k, v in sizes.items()))
+    assert sizes["total"].text == sum(s.text for k, s in sizes.items() if k != "total") > 0
+    assert set(sizes) == {"planar2.o", "robot_binding.o", "trajectory.o", "status.o", "total"}
+    calls = targets.external_calls(target, built.firmware_library)
+    assert calls["other"] == []  # no libc: no memcpy, no printf, no malloc
+    attributes = subprocess.run(["arm-none-eabi-readelf", "-A", str(built.firmware_library)],
+                                capture_output=True, text=True).stdout
+    assert "Tag_ABI_VFP_args: VFP registers" in attributes and "VFPv4-D16" in attributes
+    if real == "float":
+        # single precision end to end: float libm, no double soft-float helpers at all
+        assert calls["compiler runtime"] == [] and set(calls["libm"]) <= {"sinf", "cosf", "sincosf"}
+    else:
+        assert "__aeabi_dmul" in calls["compiler runtime"] and {"sin", "cos"} <= set(calls["libm"])
+
+
+@_needs("arm-none-eabi-gcc")
+def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
+    assert cli.main(["build", "planar2", "--target", "cortex-m4f", "--real", "both", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("  total ") == 2 and "(float)" in out and "(double)" in out
+    assert "calls into other: (none)" in out
+
+
+def test_float_build_of_every_function_is_close_to_double(host_builds, planar2_dir):
+    double = targets.run_program(host_builds["double"], host_builds["double"].caller, ["200"])
+    single = targets.run_program(host_builds["float"], host_builds["float"].caller, ["200"])
+    errors = targets.precision_errors(double, single)
+    header = (planar2_dir / "planar2.h").read_text()
+    functions = header.split("#define PLANAR2_FUNCTIONS(X) ")[1].splitlines()[0]
+    assert {name for name, _ in errors} == {f"planar2_{q[2:-1]}" for q in functions.split()}
+    for (name, port), err in errors.items():
+        print(f"{name} output {port}: float vs double worst relative error {err:.3e}")
+        assert err <= FLOAT_TOLERANCE, name
+    assert max(errors.values()) > DOUBLE_LEVEL
+
+
+def test_call_harness_inputs_are_the_same_in_both_precisions(host_builds):
+    """The comparison is fair only if both builds see identical inputs: M(q) of the first
+    sample agrees to float rounding, which it would not for different q."""
+    double = targets.parse_call_output(targets.run_program(host_builds["double"], host_builds["double"].caller, ["3"]))
+    single = targets.parse_call_output(targets.run_program(host_builds["float"], host_builds["float"].caller, ["3"]))
+    np.testing.assert_allclose(single[("planar2_M", 0)], double[("planar2_M", 0)], rtol=1e-6)
+
+
+@_needs("cmake")
+def test_generated_folder_works_with_add_subdirectory(generated, tmp_path):
+    project = tmp_path / "app"
+    project.mkdir()
+    (project / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.13)\nproject(app C)\n"
+        f'add_subdirectory("{generated}" planar2)\n'
+        "add_executable(app main.c)\ntarget_link_libraries(app PRIVATE ctgen::planar2)\n")
+    (project / "main.c").write_text(
+        '#include <stdio.h>\n#include "planar2.h"\n'
+        "int main(void) {\n"
+        "  const casadi_real q[2] = {0.1, 0.2}, dq[2] = {0}, qr[2] = {0.1, 0.2}, z[2] = {0};\n"
+        "  const casadi_real *arg[planar2_ct_pd_SZ_ARG] = {q, dq, qr, dq, dq, z, z};\n"
+        "  casadi_real tau[2];\n  casadi_real *res[planar2_ct_pd_SZ_RES] = {tau};\n"
+        "  if (planar2_ct_pd(arg, res, 0, 0, 0)) return 1;\n"
+        '  printf("%.17g %.17g\\n", (double)tau[0], (double)tau[1]);\n  return 0;\n}\n')
+    build_dir = tmp_path / "build"
+    for command in (["cmake", "-S", str(project), "-B", str(build_dir)],
+                    ["cmake", "--build", str(build_dir)]):
+        done = subprocess.run(command, capture_output=True, text=True)
+        assert done.returncode == 0, done.stdout + done.stderr
+    out = subprocess.run([str(build_dir / "app")], capture_output=True, text=True, check=True).stdout
+    # at rest on the reference the law is pure gravity compensation, G(q) of the book's eq. (1)
+    import reference_planar2 as book
+
+    np.testing.assert_allclose([float(v) for v in out.split()], book.gravity_terms(np.array([0.1, 0.2])),
+                               rtol=1e-14)
+
+
+@_needs("cmake", "arm-none-eabi-gcc")
+def test_generated_folder_cross_compiles_for_cortex_m4f_with_cmake(generated, tmp_path):
+    project = tmp_path / "fw"
+    project.mkdir()
+    (project / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.13)\nproject(fw C)\n"
+        f'add_subdirectory("{generated}" planar2)\n')
+    flags = " ".join(targets.CORTEX_M4F_FLAGS)
+    configure = ["cmake", "-S", str(project), "-B", str(tmp_path / "b"), "-DCMAKE_SYSTEM_NAME=Generic",
+                 "-DCMAKE_C_COMPILER=arm-none-eabi-gcc", "-DCMAKE_TRY_COMPILE_TARGET_TYPE=STATIC_LIBRARY",
+                 f"-DCMAKE_C_FLAGS={flags}", "-DPLANAR2_SINGLE_PRECISION=ON"]
+    for command in (configure, ["cmake", "--build", str(tmp_path / "b")]):
+        done = subprocess.run(command, capture_output=True, text=True)
+        assert done.returncode == 0, done.stdout + done.stderr
+    library = tmp_path / "b" / "planar2" / "libplanar2.a"
+    undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(library)], capture_output=True, text=True).stdout
+    names = {line.split()[1] for line in undefined.splitlines() if line.strip().startswith("U ")}
+    assert names and names <= {"sinf", "cosf", "sincosf"}
+
+
+def _exit_status(argv) -> int:
+    try:
+        return cli.main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--target", "riscv"], "invalid choice"),
+    (["--target", "cortex-m4f", "--run"], "no runner"),
+    (["--target", "host", "--real", "half"], "invalid choice"),
+])
+def test_bad_build_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
+    assert _exit_status(["build", "planar2", *argv, "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_toolchain_names_the_debian_packages():
+    absent = targets.Target("nowhere", "no-such-gcc", "no-such-ar", (), (), None, "size", "gcc-nowhere")
+    with pytest.raises(BuildError, match="no-such-gcc, no-such-ar not found .*apt-get install gcc-nowhere"):
+        targets.require_tools(absent, run=False)
