@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from gen import spec as spec_stage
-from gen.errors import BuildError, SpecError, UsageError
+from gen.errors import BuildError, SimulationError, SpecError, UsageError
 
 EXIT_INPUT_ERROR = 2
 EXIT_CHECK_FAILED = 1
@@ -143,6 +143,9 @@ def main(argv: list[str] | None = None) -> int:
     except (SpecError, UsageError) as exc:
         print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
         return EXIT_INPUT_ERROR
+    except SimulationError as exc:
+        print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
     except BuildError as exc:
         print(f"ctgen {args.verb}: build failed: {exc}", file=sys.stderr)
         return EXIT_CHECK_FAILED

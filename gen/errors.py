@@ -31,5 +31,9 @@ class UsageError(Exception):
     """A bad command-line option value; printed as one line, exit status 2."""
 
 
+class SimulationError(Exception):
+    """The closed loop could not be completed (the state diverged); exit status 1."""
+
+
 class BuildError(Exception):
     """The C compiler or the runtime failed; carries the tool's own output."""

@@ -17,7 +17,10 @@ import numpy as np
 
 from gen import build, pipeline
 from gen import spec as spec_stage
-from gen.errors import BuildError, UsageError
+from gen.errors import BuildError, SimulationError, UsageError
+
+#: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
+EXIT_DIVERGED = 3
 
 #: Tracking errors are summarised after this many closed-loop time constants
 #: 1/(zeta wn): for the book's gains (wn = 10, zeta = 1) that is t >= 1 s, when an
@@ -140,6 +143,8 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions) ->
                               capture_output=True, text=True)
         if done.returncode == 2:
             raise UsageError(done.stderr.strip())
+        if done.returncode == EXIT_DIVERGED:
+            raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
         if done.returncode != 0:
             raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
         return parse_csv(csv_path.read_text())

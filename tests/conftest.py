@@ -49,6 +49,21 @@ def planar2_lib(planar2_dir):
     return build.load_library(planar2_dir, "planar2", validate.QUANTITIES)
 
 
+def assert_input_error(argv, capsys, message: str, output: Path) -> None:
+    """``ctgen argv`` is rejected as bad input: exit status 2 (returned, or raised by
+    argparse), one line on stderr containing ``message``, and ``output`` not written."""
+    from gen import cli
+
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+    assert not output.exists()
+
+
 def have(tool: str) -> bool:
     return shutil.which(tool) is not None
 

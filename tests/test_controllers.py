@@ -9,6 +9,7 @@ import pytest
 
 import reference_controllers as ref
 import reference_planar2 as book
+from conftest import assert_input_error
 from gen import build, cli
 from gen.controllers import CONTROLLER_QUANTITIES
 from gen.simulate import CONTROLLERS, parse_csv
@@ -160,13 +161,6 @@ def test_header_states_the_pid_stability_condition(planar2_dir):
     assert "stable (Routh-Hurwitz) if and only if kp > 0, kv > 0 and 0 < ki < kp kv" in header
 
 
-def _exit_status(argv) -> int:
-    try:
-        return cli.main(argv)
-    except SystemExit as exc:
-        return exc.code
-
-
 @pytest.mark.parametrize("argv, message", [
     (["--controller", "lqr"], "invalid choice"),
     (["--tau-max", "0"], "must be > 0"),
@@ -174,7 +168,15 @@ def _exit_status(argv) -> int:
 ])
 def test_bad_controller_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "x.csv"
-    assert _exit_status(["simulate", "planar2", *argv, "--csv", str(csv)]) == 2
+    assert_input_error(["simulate", "planar2", *argv, "--csv", str(csv)], capsys, message, csv)
+
+
+def test_divergence_is_one_line_exit_1_and_writes_nothing(tmp_path, capsys):
+    """ct_approx at Ts = 50 ms: the neglected couplings plus the hold destabilise the loop."""
+    csv = tmp_path / "x.csv"
+    argv = ["simulate", "planar2", "--controller", "ct_approx", "--timing", "sampled",
+            "--sample-period", "0.05", "--csv", str(csv)]
+    assert cli.main(argv) == 1
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and message in err
+    assert len(err.splitlines()) == 1 and "simulation diverged" in err
     assert not csv.exists()

@@ -7,6 +7,7 @@ import pytest
 from scipy.linalg import expm
 
 import reference_planar2 as book
+from conftest import assert_input_error
 from gen import cli
 from gen.simulate import SimulationOptions, run
 
@@ -131,14 +132,6 @@ def test_wn_zeta_is_kp_kv(tmp_path):
     assert a.read_bytes() == b.read_bytes()
 
 
-def _exit_status(argv) -> int:
-    """cli.main's status, whether it returns it or argparse exits with it."""
-    try:
-        return cli.main(argv)
-    except SystemExit as exc:
-        return exc.code
-
-
 @pytest.mark.parametrize("argv, message", [
     (["--timing", "sampled", "--sample-period", "0.0015"], "sample"),
     (["--kp", "1,2,3"], "expected 1 or 2 values"),
@@ -148,7 +141,4 @@ def _exit_status(argv) -> int:
 ])
 def test_bad_simulation_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "x.csv"
-    assert _exit_status(["simulate", "planar2", *argv, "--csv", str(csv)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and message in err
-    assert not csv.exists()
+    assert_input_error(["simulate", "planar2", *argv, "--csv", str(csv)], capsys, message, csv)

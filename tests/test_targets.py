@@ -9,7 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import have
+from conftest import assert_input_error, have
 from gen import cli, targets
 from gen.errors import BuildError
 from gen.simulate import parse_csv
@@ -190,23 +190,14 @@ def test_generated_folder_cross_compiles_for_cortex_m4f_with_cmake(generated, tm
     assert names and names <= {"sinf", "cosf", "sincosf"}
 
 
-def _exit_status(argv) -> int:
-    try:
-        return cli.main(argv)
-    except SystemExit as exc:
-        return exc.code
-
-
 @pytest.mark.parametrize("argv, message", [
     (["--target", "riscv"], "invalid choice"),
     (["--target", "cortex-m4f", "--run"], "no runner"),
     (["--target", "host", "--real", "half"], "invalid choice"),
 ])
 def test_bad_build_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
-    assert _exit_status(["build", "planar2", *argv, "-o", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and message in err
-    assert not (tmp_path / "out").exists()
+    out = tmp_path / "out"
+    assert_input_error(["build", "planar2", *argv, "-o", str(out)], capsys, message, out)
 
 
 def test_missing_toolchain_names_the_debian_packages():
