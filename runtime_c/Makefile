@@ -11,7 +11,8 @@
 #       -> $(BUILD_DIR)/ctgen_call: every generated function at seeded inputs
 #   make -C runtime_c firmware ROBOT=... GEN_DIR=... BUILD_DIR=...
 #       -> $(BUILD_DIR)/libctgen_<robot>_firmware.a: the generated code, the
-#          binding (controller table) and the trajectories, nothing that does I/O
+#          binding (controller table), the controller step, the trajectories,
+#          nothing that does I/O
 #
 # REAL=float builds everything, the generated code included, in single
 # precision. Objects go to BUILD_DIR only, never into the source tree.
@@ -44,7 +45,7 @@ ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
 DEPFLAGS = -MMD -MP
 
-RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c
+RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c controller_step.c
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
               $(BUILD_DIR)/robot/$(ROBOT).o
@@ -66,7 +67,8 @@ CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
 # What a controller needs on a target without an OS: no stdio, no malloc.
 FIRMWARE := $(BUILD_DIR)/libctgen_$(ROBOT)_firmware.a
 FIRMWARE_OBJS := $(BUILD_DIR)/robot/$(ROBOT).o $(BUILD_DIR)/robot/robot_binding.o \
-                 $(BUILD_DIR)/runtime/trajectory.o $(BUILD_DIR)/runtime/status.o
+                 $(BUILD_DIR)/runtime/controller_step.o $(BUILD_DIR)/runtime/trajectory.o \
+                 $(BUILD_DIR)/runtime/status.o
 
 .PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir
 .DEFAULT_GOAL := sim

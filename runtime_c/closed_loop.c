@@ -144,18 +144,6 @@ static ctgen_status stage_reference(const closed_loop *cl, ctgen_real t,
     return ctgen_trajectory_eval(cl->traj, t, buf);
 }
 
-void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq)
-{
-    int i;
-    for (i = 0; i < nq; ++i) {
-        if (tau[i] > tau_max[i]) {
-            tau[i] = tau_max[i];
-        } else if (tau[i] < -tau_max[i]) {
-            tau[i] = -tau_max[i];
-        }
-    }
-}
-
 /* The torque the actuators deliver: the law's command, saturated when the
  * configuration says so. */
 static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
@@ -242,27 +230,17 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 }
 
 /* A sample instant of the digital controller: read state and reference,
- * latch the torque, then advance z by forward Euler over Ts. */
+ * latch the torque, then advance z by forward Euler over Ts (the firmware
+ * step, ctgen_controller_step). */
 static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
                                 int advance_z, ctgen_real *x,
                                 const ctgen_reference *ref)
 {
-    ctgen_real zdot[CTGEN_MAX_NZ];
-    ctgen_status st;
-    int i;
-    if ((st = eval_torque(cl, t, x, ref, cl->held_tau)) != CTGEN_OK) {
-        return st;
-    }
-    if (cl->nz == 0 || !advance_z) {
-        return CTGEN_OK;
-    }
-    if ((st = eval_ctrl_state_deriv(cl, t, x, ref, zdot)) != CTGEN_OK) {
-        return st;
-    }
-    for (i = 0; i < cl->nz; ++i) {
-        x[2 * cl->nq + i] += ts * zdot[i];
-    }
-    return CTGEN_OK;
+    const int nq = cl->nq;
+    return ctgen_controller_step(cl->ctrl, t, advance_z ? ts : CTGEN_R(0), x,
+                                 x + nq, ref,
+                                 cl->cfg->saturate ? cl->cfg->tau_max : NULL,
+                                 x + 2 * nq, cl->held_tau);
 }
 
 /* Hand one row to the caller; tau is the torque applied from t on. */

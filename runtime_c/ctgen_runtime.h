@@ -514,9 +514,51 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
                             ctgen_row_fn row_fn, void *row_ctx,
                             ctgen_sim_result *result);
 
+/* ------------------------------------------------------------------ */
+/* Digital controller step (controller_step.c), for firmware           */
+/* ------------------------------------------------------------------ */
+
+/**
+ * One sample of a digital controller: tau = law(t, q, dq, z, ref), clipped
+ * to [-tau_max, tau_max] when tau_max is given, then z += ts * zdot (forward
+ * Euler, zdot evaluated before z moves). Call it every Ts and hold tau
+ * until the next call; ctgen_simulate's sampled timing does exactly this.
+ *
+ * Parameters
+ * ----------
+ * ctrl : const ctgen_controller*
+ *     The law (e.g. from ctgen_robot_controller).
+ * t : ctgen_real
+ *     Sample time [s].
+ * ts : ctgen_real
+ *     Sample period [s], >= 0; 0 leaves z unchanged.
+ * q, dq : const ctgen_real*
+ *     Measured state, length nq.
+ * ref : const ctgen_reference*
+ *     Reference at t.
+ * tau_max : const ctgen_real*
+ *     Torque limits [N m], length nq, > 0; NULL for none.
+ * z : ctgen_real*
+ *     Controller state, length n_state, advanced in place (zero it at
+ *     start); may be NULL when n_state == 0.
+ * tau : ctgen_real*
+ *     Output torque [N m], length nq.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_ARG, or CTGEN_ERR_CONTROLLER when the law fails.
+ */
+ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
+                                   ctgen_real ts, const ctgen_real *q,
+                                   const ctgen_real *dq,
+                                   const ctgen_reference *ref,
+                                   const ctgen_real *tau_max, ctgen_real *z,
+                                   ctgen_real *tau);
+
 /**
  * Clip tau to [-tau_max_i, tau_max_i] in place (torque saturation; used by
- * ctgen_simulate when cfg->saturate, and by firmware around any law).
+ * ctgen_simulate when cfg->saturate, and by ctgen_controller_step).
  *
  * Parameters
  * ----------

@@ -99,7 +99,7 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
     sizes = targets.library_sizes(target, built.firmware_library)
     print(f"cortex-m4f {real}: " + ", ".join(f"{k} {v.text}/{v.data}/{v.bss}" for k, v in sizes.items()))
     assert sizes["total"].text == sum(s.text for k, s in sizes.items() if k != "total") > 0
-    assert set(sizes) == {"planar2.o", "robot_binding.o", "trajectory.o", "status.o", "total"}
+    assert set(sizes) == {"planar2.o", "robot_binding.o", "controller_step.o", "trajectory.o", "status.o", "total"}
     calls = targets.external_calls(target, built.firmware_library)
     assert calls["other"] == []  # no libc: no memcpy, no printf, no malloc
     attributes = subprocess.run(["arm-none-eabi-readelf", "-A", str(built.firmware_library)],
@@ -204,3 +204,45 @@ def test_missing_toolchain_names_the_debian_packages():
     absent = targets.Target("nowhere", "no-such-gcc", "no-such-ar", (), (), None, "size", "gcc-nowhere")
     with pytest.raises(BuildError, match="no-such-gcc, no-such-ar not found .*apt-get install gcc-nowhere"):
         targets.require_tools(absent, run=False)
+
+
+def _readme_c_blocks():
+    import re
+
+    from conftest import REPO
+
+    return re.findall(r"```c\n(.*?)```", (REPO / "README.md").read_text(), re.DOTALL)
+
+
+@pytest.mark.parametrize("target", ["host", "cortex-m4f"])
+@pytest.mark.parametrize("real", targets.PRECISIONS)
+def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_path):
+    """The README's firmware snippet compiles strict against the firmware library's headers
+    and, with a main, links against the library alone (plus libm) for the host."""
+    toolchain = targets.TARGETS[target]
+    if not have(toolchain.cc):
+        pytest.skip(f"{toolchain.cc} not installed")
+    snippet = next(block for block in _readme_c_blocks() if "ctgen_controller_step" in block)
+    (tmp_path / "control.c").write_text(snippet)
+    built = _build(target, real, generated, tmp_path / "lib")
+    from gen import build as build_stage
+
+    defines = ["-DCTGEN_ROBOT=planar2", "-DCTGEN_ROBOT_UC=PLANAR2", '-DCTGEN_ROBOT_HEADER="planar2.h"',
+               f"-I{build_stage.runtime_dir()}", f"-I{generated}"]
+    if real == "float":
+        defines += ["-DCTGEN_REAL=float", "-Dcasadi_real=float"]
+    compile_ = [toolchain.cc, *targets.TARGET_WARNINGS, *toolchain.cflags, *defines, "-c", "control.c",
+                "-o", "control.o"]
+    done = subprocess.run(compile_, cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    if target == "host":
+        (tmp_path / "main.c").write_text(
+            '#include "robot_binding.h"\nint control_init(void);\n'
+            "int control_step(ctgen_real, const ctgen_real *, const ctgen_real *, const ctgen_reference *, ctgen_real *);\n"
+            "int main(void) {\n  ctgen_reference ref = {{0.1, 0.2}, {0, 0}, {0, 0}};\n"
+            "  ctgen_real q[2] = {0.1, 0.2}, dq[2] = {0, 0}, tau[2];\n"
+            "  return control_init() || control_step(0, q, dq, &ref, tau) || !(tau[0] > 0);\n}\n")
+        link = [toolchain.cc, *defines, "main.c", "control.o", str(built.firmware_library), "-lm", "-o", "app"]
+        done = subprocess.run(link, cwd=tmp_path, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        assert subprocess.run([str(tmp_path / "app")]).returncode == 0
