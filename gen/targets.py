@@ -2,10 +2,12 @@
 (``ctgen build SPEC --target NAME``), run it where a runner exists, report sizes.
 
 Targets: the host (``cc``, ``gcc``, ``clang``), ``aarch64-linux-gnu`` (statically linked,
-run under ``qemu-aarch64``) and ``cortex-m4f`` (``arm-none-eabi-gcc``, a static library of
-the generated functions, the controller table and the trajectories, with its
-text/data/bss sizes and a check that it calls nothing beyond libm and the compiler's
-own runtime). Every build uses the strict flags and ``REAL=double`` or ``float``.
+run under ``qemu-aarch64``) and ``cortex-m4f`` (``arm-none-eabi-gcc``: a freestanding static
+library of the generated functions, the controller table, the controller step and the
+trajectories, with its text/data/bss sizes and a check that it calls nothing beyond libm
+and the compiler's own runtime; and the simulator linked with newlib's semihosting
+library, run on QEMU's mps2-an386 Cortex-M4 board). Every build uses the strict flags and
+``REAL=double`` or ``float``.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from gen import build, pipeline
-from gen.errors import BuildError, UsageError
+from gen.errors import BuildError
 from gen.spec import RobotSpec
 from gen.validate import relative_error
 
@@ -29,11 +31,14 @@ TARGET_WARNINGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"
 #: -ffreestanding because there is no hosted C library (it also stops GCC turning copy
 #: and zeroing loops into memcpy/memset calls, which the firmware library must not make).
 CORTEX_M4F_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-ffreestanding")
-#: Two IEEE-754 double builds of the same C (no FMA contraction under -std=c99, the same
-#: libm algorithms) may differ in the last bits of a libm result; over a stable 5 s closed
-#: loop such differences stay near 1e-16, so 1e-12 relative to each column's size is a
-#: bound with four orders of margin that any real miscompilation would exceed.
-CROSS_RUN_RTOL = 1e-12
+#: Two IEEE-754 builds of the same C (no FMA contraction under -std=c99) differ only where
+#: their libm results do (newlib's sin is not glibc's): an ulp here and there, which the
+#: stable closed loop does not amplify. Relative to each column's size (e's to qr's, since
+#: e = qr - q), measured on Example 3.4-1: 0 for aarch64/glibc in both precisions; for the
+#: Cortex-M4F/newlib 6.2e-16 in double and 4.0e-7 in float. 1e-12 in double and 1e-4 in
+#: float (eps 6e-8: about 1700 ulps) leave wide margins that a miscompiled or wrongly
+#: typed build would not stay within.
+CROSS_RUN_RTOL = {"double": 1e-12, "float": 1e-4}
 #: Samples of the float-versus-double comparison of every generated function.
 PRECISION_SAMPLES = 200
 PRECISIONS = ("double", "float")
@@ -51,12 +56,17 @@ class Target:
     cflags, ldflags : tuple of str
         Target flags added to TARGET_WARNINGS, and link flags.
     runner : tuple of str
-        Command prefix that runs a target program on this machine; empty for the host,
-        None when programs cannot run here (firmware).
+        Command prefix that runs a target program on this machine; empty for the host.
     size_tool : str
         The binutils ``size`` of the toolchain.
     packages : str
-        Debian packages that provide the toolchain, for the error message.
+        Debian packages that provide the toolchain (and runner), for the error message.
+    startup : str
+        Start-up file of ``runtime_c`` linked first into the programs, or "".
+    semihosting : bool
+        The programs are bare-metal images: ``runner`` is a QEMU system emulator that
+        loads them with ``-kernel`` and passes argv and stdio by semihosting. The
+        firmware library is then freestanding and checked for libc calls.
     """
 
     name: str
@@ -64,14 +74,19 @@ class Target:
     ar: str
     cflags: tuple
     ldflags: tuple
-    runner: tuple | None
+    runner: tuple
     size_tool: str
     packages: str
+    startup: str = ""
+    semihosting: bool = False
 
-    @property
-    def hosted(self) -> bool:
-        """Programs (ctgen_sim, ctgen_call) can be built: there is a C library with stdio."""
-        return self.runner is not None
+    def command(self, program: Path, arguments: list) -> list:
+        """The command line that runs ``program arguments`` for this target here."""
+        if not self.semihosting:
+            return [*self.runner, str(program), *arguments]
+        # QEMU's option syntax: commas inside a value are written twice.
+        argv = ",".join(f"arg={a.replace(',', ',,')}" for a in [program.name, *arguments])
+        return [*self.runner, "-semihosting-config", f"enable=on,target=native,{argv}", "-kernel", str(program)]
 
 
 TARGETS = {
@@ -81,14 +96,18 @@ TARGETS = {
     "aarch64-linux-gnu": Target("aarch64-linux-gnu", "aarch64-linux-gnu-gcc", "aarch64-linux-gnu-ar", (),
                                 ("-static",), ("qemu-aarch64",), "aarch64-linux-gnu-size",
                                 "gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user"),
-    "cortex-m4f": Target("cortex-m4f", "arm-none-eabi-gcc", "arm-none-eabi-ar", CORTEX_M4F_FLAGS, (), None,
-                         "arm-none-eabi-size", "gcc-arm-none-eabi libnewlib-arm-none-eabi"),
+    "cortex-m4f": Target("cortex-m4f", "arm-none-eabi-gcc", "arm-none-eabi-ar", CORTEX_M4F_FLAGS,
+                         ("--specs=rdimon.specs", "-Wl,--section-start=.vectors=0x0"),
+                         ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
+                          "-serial", "none"),
+                         "arm-none-eabi-size", "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm",
+                         startup="startup_mps2_an386.c", semihosting=True),
 }
 
 
 def require_tools(target: Target, run: bool) -> None:
     """BuildError naming the Debian packages when a tool of ``target`` is missing."""
-    tools = [target.cc, target.ar, "make"] + (list(target.runner or ())[:1] if run else [])
+    tools = [target.cc, target.ar, "make"] + (list(target.runner)[:1] if run else [])
     missing = [t for t in tools if shutil.which(t) is None]
     if missing:
         raise BuildError(f"target {target.name}: {', '.join(missing)} not found "
@@ -118,24 +137,20 @@ class TargetBuild:
 
 
 def make_target(target: Target, real: str, generated_dir: Path, robot: str, folder: Path) -> TargetBuild:
-    """Build the firmware library (every target) and ctgen_sim, ctgen_call (hosted ones)."""
+    """Build the firmware library, ctgen_sim and ctgen_call for ``target`` in ``real``."""
     folder = Path(folder).resolve()
-    goals = ["firmware"] + (["sim", "call"] if target.hosted else [])
-    run_make(target, real, generated_dir, robot, folder, goals)
-    return TargetBuild(target, real, folder, robot)
-
-
-def run_make(target: Target, real: str, generated_dir: Path, robot: str, folder: Path, goals: list) -> None:
     cflags = " ".join((*TARGET_WARNINGS, *target.cflags))
+    startup = [f"STARTUP={build.runtime_dir() / target.startup}"] if target.startup else []
     build.run_tool(["make", "--no-print-directory", "-C", str(build.runtime_dir()), f"ROBOT={robot}",
                     f"GEN_DIR={Path(generated_dir).resolve()}", f"BUILD_DIR={folder}", f"CC={target.cc}",
                     f"AR={target.ar}", f"CFLAGS={cflags}", f"LDFLAGS={' '.join(target.ldflags)}",
-                    f"REAL={real}", *goals])
+                    f"REAL={real}", *startup, "firmware", "sim", "call"])
+    return TargetBuild(target, real, folder, robot)
 
 
 def run_program(built: TargetBuild, program: Path, arguments: list) -> str:
     """Run a program of ``built`` (under its runner) and return its standard output."""
-    command = [*built.target.runner, str(program), *arguments]
+    command = built.target.command(program, arguments)
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"{' '.join(command)} exited {done.returncode}: {done.stderr.strip()}")
@@ -205,24 +220,31 @@ def parse_call_output(text: str) -> dict:
     return {key: np.array(value) for key, value in rows.items()}
 
 
-def precision_errors(double_output: str, float_output: str) -> dict:
-    """Worst relative error of the float build per function and output port:
-    max over samples of max|y_float - y_double| / max(max|y_double|, SCALE_FLOOR)."""
-    reference, single = parse_call_output(double_output), parse_call_output(float_output)
-    if reference.keys() != single.keys():
-        raise BuildError("the float and double builds evaluated different functions")
-    return {key: max(relative_error(f, d) for f, d in zip(single[key], reference[key]))
+def call_differences(reference_output: str, other_output: str) -> dict:
+    """Worst relative difference of two ctgen_call runs (float against double, or a target
+    against the host) per function and output port: max over samples of
+    max|y_other - y_reference| / max(max|y_reference|, SCALE_FLOOR)."""
+    reference, other = parse_call_output(reference_output), parse_call_output(other_output)
+    if reference.keys() != other.keys():
+        raise BuildError("the two builds evaluated different functions")
+    return {key: max(relative_error(o, r) for o, r in zip(other[key], reference[key]))
             for key in reference}
 
 
 def column_relative_difference(csv_a: str, csv_b: str) -> tuple[float, int]:
-    """max |a - b| / max|b| per column, worst over columns; and the number of values."""
+    """max |a - b| / scale per column, worst over columns, and the number of values. The
+    scale is max|b| of the column, for e<i> that of qr<i>: e = qr - q is rounded relative
+    to the positions it is the difference of."""
     from gen.simulate import parse_csv
 
     a, b = parse_csv(csv_a), parse_csv(csv_b)
     if a.columns != b.columns or a.data.shape != b.data.shape:
         raise BuildError("the two runs logged different tables")
-    scale = np.maximum(np.abs(b.data).max(axis=0), np.finfo(float).tiny)
+    scale = np.abs(b.data).max(axis=0)
+    for i, name in enumerate(b.columns):
+        if name.startswith("e"):
+            scale[i] = np.abs(b.column("qr" + name[1:])).max()
+    scale = np.maximum(scale, np.finfo(float).tiny)
     return float((np.abs(a.data - b.data).max(axis=0) / scale).max()), int(a.data.size)
 
 
@@ -235,7 +257,7 @@ def _sizes_lines(built: TargetBuild) -> list[str]:
              f"  {'object':<22} {'text':>7} {'data':>6} {'bss':>6}"]
     for name, s in sizes.items():
         lines.append(f"  {name:<22} {s.text:>7} {s.data:>6} {s.bss:>6}")
-    if built.target.hosted:
+    if not built.target.semihosting:
         return lines  # a hosted C library provides memset and friends; nothing to check
     calls = external_calls(built.target, built.firmware_library)
     for kind in ("libm", "compiler runtime", "other"):
@@ -247,24 +269,34 @@ def _sizes_lines(built: TargetBuild) -> list[str]:
 
 
 def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> list[str]:
-    """Example 3.4-1 on the target and on the host reference build, CSVs compared."""
+    """Example 3.4-1 and every generated function on the target and on the host reference
+    build (same precision), compared. The CSV comes through stdout, which semihosting
+    carries too."""
     arguments = ["--controller", "ct_pd"]
-    target_csv, host_csv = csv_dir / f"{built.target.name}.csv", csv_dir / "host.csv"
-    run_program(built, built.simulator, [*arguments, "--csv", str(target_csv)])
-    if reference is not built:
-        run_program(reference, reference.simulator, [*arguments, "--csv", str(host_csv)])
-    where = f"under {' '.join(built.target.runner)}" if built.target.runner else "natively"
+    target_csv = csv_dir / f"{built.target.name}.csv"
+    target_csv.write_text(run_program(built, built.simulator, arguments))
+    where = f"under {built.target.runner[0]}" if built.target.runner else "natively"
     lines = [f"ran Example 3.4-1 ({built.real}) {where}: wrote {target_csv}"]
     if reference is built:
         return lines
-    worst, count = column_relative_difference(target_csv.read_text(), host_csv.read_text())
-    verdict = "ok" if worst <= CROSS_RUN_RTOL else "FAILED"
-    return lines + [f"{built.target.name} vs host CSV: worst relative difference {worst:.3e} over {count} "
-                    f"values (tolerance {CROSS_RUN_RTOL:g}) {verdict}"]
+    tolerance = CROSS_RUN_RTOL[built.real]
+    worst, count = column_relative_difference(target_csv.read_text(),
+                                              run_program(reference, reference.simulator, arguments))
+    verdict = "ok" if worst <= tolerance else "FAILED"
+    lines.append(f"{built.target.name} vs host CSV: worst relative difference {worst:.3e} over {count} "
+                 f"values (tolerance {tolerance:g}) {verdict}")
+    samples = [str(PRECISION_SAMPLES)]
+    differences = call_differences(run_program(reference, reference.caller, samples),
+                                   run_program(built, built.caller, samples))
+    (name, port), worst = max(differences.items(), key=lambda item: item[1])
+    verdict = "ok" if worst <= tolerance else "FAILED"
+    lines.append(f"{built.target.name} vs host, every generated function at {PRECISION_SAMPLES} inputs: "
+                 f"worst relative difference {worst:.3e} ({name}) {verdict}")
+    return lines
 
 
 def precision_report(double_build: TargetBuild, float_build: TargetBuild, samples: int) -> list[str]:
-    errors = precision_errors(run_program(double_build, double_build.caller, [str(samples)]),
+    errors = call_differences(run_program(double_build, double_build.caller, [str(samples)]),
                               run_program(float_build, float_build.caller, [str(samples)]))
     lines = [f"float vs double, {samples} seeded random inputs, worst relative error:"]
     lines += [f"  {name + ('' if port == 0 else f' (output {port})'):<28} {err:.3e}"
@@ -277,9 +309,6 @@ def build_command(args) -> int:
     from gen import spec as spec_stage
 
     target = TARGETS[args.target]
-    if args.run_on_target and not target.hosted:
-        raise UsageError(f"--run: target {target.name} has no runner here (it is firmware); "
-                         "use --target host or aarch64-linux-gnu")
     spec = spec_stage.load(args.spec, args.name)
     require_tools(target, args.run_on_target)
     out = Path(args.output) if args.output else Path("build") / spec.name / target.name
@@ -292,7 +321,8 @@ def build_command(args) -> int:
 def build_target(spec: RobotSpec, reference: str, target: Target, reals: tuple, out: Path, run: bool) -> list[str]:
     """Generate ``spec`` into ``out/<robot>``, build every precision in ``reals`` into
     ``out/<real>``; sizes for every build; with ``run``, the target against the host;
-    for float on a hosted target, the float-versus-double error of every function."""
+    for float on a target that runs (the host, or any with ``run``), the float-versus-double
+    error of every function, measured on that target."""
     sources = pipeline.generated_sources(spec, reference)
     generated = out / spec.name
     sources.write(generated)
@@ -306,7 +336,7 @@ def build_target(spec: RobotSpec, reference: str, target: Target, reals: tuple, 
             host = built if target.name == "host" else make_target(
                 TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
             lines += _run_lines(built, host, out / real)
-        if real == "float" and target.hosted:
+        if real == "float" and (run or not target.runner):
             double = make_target(target, "double", generated, spec.name, out / "double")
             lines += precision_report(double, built, PRECISION_SAMPLES)
     return lines

@@ -61,6 +61,10 @@ BENCH_OBJS += $(BUILD_DIR)/runtime/book_ct_planar2.o
 $(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_BOOK_PLANAR2
 endif
 TEST := $(BUILD_DIR)/test_runtime
+# STARTUP=file.c links a start-up file first into ctgen_sim and ctgen_call (bare-metal
+# targets: vector table, FPU on; see startup_mps2_an386.c).
+STARTUP ?=
+STARTUP_OBJ := $(if $(STARTUP),$(BUILD_DIR)/startup.o)
 CALL := $(BUILD_DIR)/ctgen_call
 CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
              $(BUILD_DIR)/robot/$(ROBOT).o
@@ -90,14 +94,18 @@ check-gen-dir:
 	@test -f '$(GEN_DIR)/$(ROBOT).c' && test -f '$(GEN_DIR)/$(ROBOT).h' || \
 	  { echo "runtime_c: no $(ROBOT).c/$(ROBOT).h in GEN_DIR=$(GEN_DIR)" >&2; exit 2; }
 
-$(SIM): $(ROBOT_OBJS) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(ROBOT_OBJS) $(LIB) $(LDLIBS)
+$(SIM): $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB) $(LDLIBS)
 
 $(BENCH): $(BENCH_OBJS) $(LIB)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(LIB) $(LDLIBS)
 
-$(CALL): $(CALL_OBJS)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(CALL_OBJS) $(LDLIBS)
+$(CALL): $(STARTUP_OBJ) $(CALL_OBJS)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(CALL_OBJS) $(LDLIBS)
+
+$(BUILD_DIR)/startup.o: $(STARTUP)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(CFLAGS) -c $< -o $@
 
 $(FIRMWARE): $(FIRMWARE_OBJS)
 	rm -f $@

@@ -66,7 +66,7 @@ def test_host_compilers_build_strict_and_agree(compiler, generated, host_builds,
     assert built.firmware_library.exists() and built.caller.exists()
     mine = _example_csv(built, tmp_path / "mine.csv")
     host = _example_csv(host_builds["double"], tmp_path / "host.csv")
-    assert _worst_column_relative(mine, host) <= targets.CROSS_RUN_RTOL
+    assert _worst_column_relative(mine, host) <= targets.CROSS_RUN_RTOL["double"]
 
 
 @_needs("aarch64-linux-gnu-gcc", "qemu-aarch64")
@@ -80,7 +80,7 @@ def test_aarch64_simulation_under_qemu_equals_host(generated, host_builds, tmp_p
     worst = _worst_column_relative(cross, host)
     print(f"aarch64 (qemu) vs host: worst column-relative difference {worst:.3e} over {cross.data.size} values")
     assert cross.data.shape == (5001, 11)
-    assert worst <= targets.CROSS_RUN_RTOL
+    assert worst <= targets.CROSS_RUN_RTOL["double"]
 
 
 @_needs("aarch64-linux-gnu-gcc", "qemu-aarch64")
@@ -112,6 +112,25 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
         assert "__aeabi_dmul" in calls["compiler runtime"] and {"sin", "cos"} <= set(calls["libm"])
 
 
+@_needs("arm-none-eabi-gcc", "qemu-system-arm")
+@pytest.mark.parametrize("real", targets.PRECISIONS)
+def test_cortex_m4f_simulation_on_qemu_mps2_equals_host(real, generated, host_builds, tmp_path):
+    """ctgen_sim linked with newlib (semihosting) runs on QEMU's Cortex-M4 board; its CSV
+    agrees with the host's of the same precision (libm differences only)."""
+    built = _build("cortex-m4f", real, generated, tmp_path / real)
+    cortex = parse_csv(targets.run_program(built, built.simulator, []))
+    host = _example_csv(host_builds[real], tmp_path / "host.csv")
+    assert cortex.data.shape == host.data.shape == (5001, 11)
+    worst = max(np.abs(cortex.block(g) - host.block(g)).max() / np.abs(host.block(g)).max()
+                for g in ("q", "dq", "tau"))
+    # e = qr - q: judged against the positions it is the difference of
+    worst = max(worst, np.abs(cortex.block("e") - host.block("e")).max() / np.abs(host.block("qr")).max())
+    print(f"cortex-m4f ({real}, qemu mps2-an386) vs host: worst relative difference {worst:.3e}")
+    assert worst <= targets.CROSS_RUN_RTOL[real]
+    if real == "float":
+        assert worst > 0  # newlib's sinf is not glibc's: a real second implementation ran
+
+
 @_needs("arm-none-eabi-gcc")
 def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
     assert cli.main(["build", "planar2", "--target", "cortex-m4f", "--real", "both", "-o", str(tmp_path)]) == 0
@@ -123,7 +142,7 @@ def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
 def test_float_build_of_every_function_is_close_to_double(host_builds, planar2_dir):
     double = targets.run_program(host_builds["double"], host_builds["double"].caller, ["200"])
     single = targets.run_program(host_builds["float"], host_builds["float"].caller, ["200"])
-    errors = targets.precision_errors(double, single)
+    errors = targets.call_differences(double, single)
     header = (planar2_dir / "planar2.h").read_text()
     functions = header.split("#define PLANAR2_FUNCTIONS(X) ")[1].splitlines()[0]
     assert {name for name, _ in errors} == {f"planar2_{q[2:-1]}" for q in functions.split()}
@@ -192,7 +211,6 @@ def test_generated_folder_cross_compiles_for_cortex_m4f_with_cmake(generated, tm
 
 @pytest.mark.parametrize("argv, message", [
     (["--target", "riscv"], "invalid choice"),
-    (["--target", "cortex-m4f", "--run"], "no runner"),
     (["--target", "host", "--real", "half"], "invalid choice"),
 ])
 def test_bad_build_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
