@@ -66,6 +66,9 @@ class SimulationOptions:
     q0: list | None = None
     dq0: list | None = None
     log_every: int = 1
+    #: The controller's own model: parameter name -> value, overriding the spec's nominal
+    #: values in every model-based law (a second parameter set); empty: the plant's.
+    ctrl_params: dict = field(default_factory=dict)
 
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints."""
@@ -134,12 +137,14 @@ def parse_csv(text: str) -> SimulationResult:
     return SimulationResult(columns, data.reshape(-1, len(columns)), text)
 
 
-def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions) -> SimulationResult:
-    """Build ``ctgen_sim`` for the generated robot and run it; return the logged run."""
+def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
+        extra: tuple = ()) -> SimulationResult:
+    """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
+    ``extra`` ctgen_sim arguments); return the logged run."""
     program = build.build_runtime_program(generated_dir, robot)
     with tempfile.TemporaryDirectory() as tmp:
         csv_path = Path(tmp) / "run.csv"
-        done = subprocess.run([str(program), *options.arguments(nq), "--csv", str(csv_path)],
+        done = subprocess.run([str(program), *options.arguments(nq), *extra, "--csv", str(csv_path)],
                               capture_output=True, text=True)
         if done.returncode == 2:
             raise UsageError(done.stderr.strip())
@@ -166,7 +171,8 @@ def summary(robot: str, result: SimulationResult, options: SimulationOptions) ->
         f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
         + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
         + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
-        f"{len(result.t)} rows",
+        f"{len(result.t)} rows"
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items())),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
         "worst |e|: the run ends before the transient does",
@@ -212,6 +218,17 @@ def _positive(text: str) -> float:
     return value
 
 
+def _assignment(text: str) -> tuple:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not sep or not name or not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a finite VALUE, got {text!r}")
+    return name, number
+
+
 def _positive_vector(text: str) -> list:
     values = _vector(text)
     if not all(v > 0 for v in values):
@@ -233,6 +250,9 @@ def add_simulation_options(parser: argparse.ArgumentParser) -> None:
                    help="constant disturbance torque tau_d, M qdd + N + tau_d = tau (N m, default 0)")
     g.add_argument("--disturbance-amp", type=_vector, help="amplitude of a sinusoidal tau_d (N m)")
     g.add_argument("--disturbance-period", type=_positive, help="period of the sinusoidal tau_d (s)")
+    g.add_argument("--ctrl-param", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="the controller's model uses VALUE for spec parameter NAME (repeatable): "
+                        "approximate computed torque from a second parameter set")
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine")
     g.add_argument("--amplitude", type=_vector, default=[0.1], help="sine amplitude (rad, default 0.1)")
@@ -284,15 +304,30 @@ def options_from_args(args) -> SimulationOptions:
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every,
+        log_every=args.log_every, ctrl_params=dict(args.ctrl_param),
     )
 
 
+def controller_parameter_arguments(spec, overrides: dict) -> list[str]:
+    """``--ctrl-p`` for ctgen_sim: the spec's nominal parameters in header order, with the
+    values of ``overrides`` for the names it gives."""
+    values = dict(spec.parameters)
+    unknown = sorted(set(overrides) - set(values))
+    if unknown:
+        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} "
+                         f"(it has {', '.join(values)})")
+    return ["--ctrl-p", ",".join(repr(float(overrides.get(k, v))) for k, v in spec.parameters)]
+
+
 def simulate_spec(reference: str, name: str | None, options: SimulationOptions):
-    """Load, generate (cached), build and simulate; return (spec, result)."""
+    """Load, generate (cached), build and simulate; return (spec, result). A controller
+    model of its own (``options.ctrl_params``) needs the parameters as a runtime input,
+    so that build is generated with ``--symbolic-params``."""
     spec = spec_stage.load(reference, name)
-    generated = pipeline.cached_generated_dir(spec, reference)
-    return spec, run(generated, spec.name, spec.nq, options)
+    own_model = bool(options.ctrl_params)
+    generated = pipeline.cached_generated_dir(spec, reference, symbolic_parameters=own_model)
+    extra = controller_parameter_arguments(spec, options.ctrl_params) if own_model else []
+    return spec, run(generated, spec.name, spec.nq, options, extra)
 
 
 def run_command(args) -> int:

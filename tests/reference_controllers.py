@@ -12,10 +12,18 @@ import numpy as np
 import reference_planar2 as book
 
 
-def law_torque(name, q, dq, z, qr, dqr, ddqr, kp, kv, ki):
-    """tau of controller ``name`` (the laws of Table 3.4-1), shape (2,)."""
+#: The book's arm: m1, m2 (kg), a1, a2 (m), g (m/s^2).
+NOMINAL = dict(m1=book.M1, m2=book.M2, a1=book.A1, a2=book.A2, g=book.GRAVITY)
+
+
+def law_torque(name, q, dq, z, qr, dqr, ddqr, kp, kv, ki, model=None):
+    """tau of controller ``name`` (the laws of Table 3.4-1), shape (2,); ``model`` overrides
+    parameters of NOMINAL in the controller's M, N, G (its own estimate of the arm)."""
+    p = {**NOMINAL, **(model or {})}
     e, de = qr - q, dqr - dq
-    M, N, G = book.inertia_matrix(q), book.nonlinear_terms(q, dq), book.gravity_terms(q)
+    M = book.inertia_matrix(q, p["m1"], p["m2"], p["a1"], p["a2"])
+    G = book.gravity_terms(q, p["m1"], p["m2"], p["a1"], p["a2"], p["g"])
+    N = book.velocity_terms(q, dq, p["m2"], p["a1"], p["a2"]) + G
     if name == "ct_pd":  # eq. (3.4-14)
         return M @ (ddqr + kv * de + kp * e) + N
     if name == "ct_pid":  # Fig. 3.4-6 with Ki
@@ -35,13 +43,14 @@ INTEGRAL_LAWS = ("ct_pid", "pid_joint")
 
 
 def closed_loop(name, x0, t_end, h, kp, kv, ki, timing="continuous", sample_period=None,
-                tau_max=None, disturbance=None):
+                tau_max=None, disturbance=None, model=None):
     """Fixed-step RK4 of M qdd + N + tau_d = tau under law ``name``, sine reference (5).
 
     x = [q, dq, z]; z (two entries, zero at t = 0) is integrated with the plant in
     continuous timing; in ``sampled`` timing the law runs at multiples of
     sample_period, its torque is held, and z += Ts e at each sample (forward Euler).
-    ``tau_max`` clips the torque; ``disturbance(t)`` gives tau_d. Returns the times
+    ``tau_max`` clips the torque; ``disturbance(t)`` gives tau_d; ``model`` is the
+    controller's parameter estimate (the plant keeps NOMINAL). Returns the times
     and the states [q, dq] at them.
     """
     steps = int(round(t_end / h))
@@ -54,7 +63,7 @@ def closed_loop(name, x0, t_end, h, kp, kv, ki, timing="continuous", sample_peri
         return tau if tau_max is None else np.clip(tau, -np.asarray(tau_max), np.asarray(tau_max))
 
     def torque(xs, ref):
-        return actuator(law_torque(name, xs[:2], xs[2:4], xs[4:], *ref, kp, kv, ki))
+        return actuator(law_torque(name, xs[:2], xs[2:4], xs[4:], *ref, kp, kv, ki, model))
 
     held = None
     states = [x[:4].copy()]

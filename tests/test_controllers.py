@@ -180,3 +180,23 @@ def test_divergence_is_one_line_exit_1_and_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "simulation diverged" in err
     assert not csv.exists()
+
+
+@pytest.mark.parametrize("name", ["ct_pd", "ct_approx"])
+def test_controller_model_from_a_second_parameter_set_matches_python(tmp_path, name):
+    """--ctrl-param: the law's M_hat, N_hat from m2 = 1.5 kg, a2 = 0.9 m while the plant keeps
+    the book's arm; the numpy loop uses the book's formulas at those values."""
+    result = _simulate(tmp_path, name, "--timing", "continuous", "--ctrl-param", "m2=1.5",
+                       "--ctrl-param", "a2=0.9")
+    model = dict(m2=1.5, a2=0.9)
+    t, x = ref.closed_loop(name, _start_on_trajectory(), 2.0, H, KP, KV, KI, model=model)
+    _assert_same_run(result, t, x)
+    exact = _simulate(tmp_path, name, "--timing", "continuous")
+    # the second parameter set was used: the error moves by far more than the 1e-10 agreement
+    assert np.abs(result.block("e") - exact.block("e")).max() > 1e-3
+
+
+def test_unknown_controller_parameter_is_one_line_exit_2(tmp_path, capsys):
+    csv = tmp_path / "x.csv"
+    assert_input_error(["simulate", "planar2", "--ctrl-param", "m9=1", "--csv", str(csv)], capsys,
+                       "has no parameter 'm9'", csv)
