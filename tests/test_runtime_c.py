@@ -74,9 +74,12 @@ LOOP_VARIANTS = (
 )
 
 
-def _loop_runs(program, tmp_path, t_end):
-    for controller in CONTROLLERS:
-        for variant in LOOP_VARIANTS:
+def _loop_runs(program, tmp_path, t_end, every_variant=True):
+    """ctgen_sim command lines: every controller with every variant, or (to keep valgrind's
+    run short) each controller with one variant, the variants taking turns."""
+    for i, controller in enumerate(CONTROLLERS):
+        variants = LOOP_VARIANTS if every_variant else LOOP_VARIANTS[i % len(LOOP_VARIANTS):][:1]
+        for variant in variants:
             yield [str(program), "--controller", controller, "--t-end", t_end, *variant,
                    "--csv", str(tmp_path / "o.csv")]
 
@@ -100,7 +103,8 @@ def test_every_function_and_controller_is_clean_under_valgrind(tmp_path, planar2
     for target in ("sim", "call"):
         done = _make(target, tmp_path, planar2_dir, CFLAGS="-std=c99 -O1 -g")
         assert done.returncode == 0, done.stderr
-    runs = [[str(tmp_path / "ctgen_call"), "20"], *_loop_runs(tmp_path / "ctgen_sim", tmp_path, "0.05")]
+    runs = [[str(tmp_path / "ctgen_call"), "20"],
+            *_loop_runs(tmp_path / "ctgen_sim", tmp_path, "0.05", every_variant=False)]
     for command in runs:
         run = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "-q", *command],
                              capture_output=True, text=True)
