@@ -78,16 +78,23 @@ def test_symbolic_params_header_lists_parameters(tmp_path, planar2_spec):
     assert " *   in  7  p       [5]" in header  # ct_pd's last input
 
 
+#: In single precision nothing may be computed in double: -Wdouble-promotion flags any
+#: float promoted to double (a double literal, a call of sin instead of sinf).
+PRECISION_FLAGS = {"double": [], "float": ["-Dcasadi_real=float", "-Wdouble-promotion"]}
+
+
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("symbolic", [False, True], ids=["numeric", "symbolic-params"])
-def test_generated_c_compiles_warning_free(compiler, symbolic, tmp_path, planar2_spec):
+@pytest.mark.parametrize("real", sorted(PRECISION_FLAGS))
+def test_generated_c_compiles_warning_free(compiler, symbolic, real, tmp_path, planar2_spec):
     if not have(compiler):
         pytest.skip(f"{compiler} not installed")
     sources = pipeline.generated_sources(planar2_spec, "planar2", symbolic_parameters=symbolic)
     sources.write(tmp_path)
     # the header must be usable on its own, from C and from C++-style strictness alike
     (tmp_path / "use.c").write_text('#include "planar2.h"\nint main(void) { return PLANAR2_NQ - 2; }\n')
-    flags = [*STRICT_FLAGS, "-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes"]
+    flags = [*STRICT_FLAGS, "-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes",
+             *PRECISION_FLAGS[real]]
     for source in ("planar2.c", "use.c"):
         done = subprocess.run([compiler, *flags, "-c", source, "-o", "/dev/null"], cwd=tmp_path,
                               capture_output=True, text=True)
@@ -130,3 +137,20 @@ def test_readme_c_example_compiles_against_the_generated_header(tmp_path, planar
     done = subprocess.run(["cc", *STRICT_FLAGS, "-Wconversion", "-I", str(planar2_dir), "-c", "control.c",
                            "-o", "/dev/null"], cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_float_build_calls_only_float_math(tmp_path, planar2_dir):
+    """With -Dcasadi_real=float the object references sinf/cosf, never sin/cos."""
+    done = subprocess.run(["cc", "-std=c99", "-O2", "-Dcasadi_real=float", "-c", "planar2.c", "-o",
+                           str(tmp_path / "f.o")], cwd=planar2_dir, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    undefined = subprocess.run(["nm", "-u", str(tmp_path / "f.o")], capture_output=True, text=True).stdout.split()
+    assert {"sinf", "cosf"} & set(undefined) and not {"sin", "cos", "sincos"} & set(undefined)
+
+
+def test_precision_generic_casts_literals_and_routes_math():
+    body = "static int f(void) {\n  a0=9.8000000000000007e+00;\n  a1=(2.*sin(a0));\n}\n"
+    text = emit.precision_generic("#include <math.h>\n" + emit._REAL_DEFAULT + body, "arm")
+    assert "a0=((casadi_real)9.8000000000000007e+00);" in text
+    assert "a1=(((casadi_real)2.)*ARM_SIN(a0));" in text
+    assert "#define ARM_SIN sinf\n#else\n#define ARM_SIN sin\n" in text
