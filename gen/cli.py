@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from gen import spec as spec_stage
-from gen.errors import BuildError, SpecError, UsageError
+from gen.errors import BuildError, SimulationError, SpecError, UsageError
 
 EXIT_INPUT_ERROR = 2
 EXIT_CHECK_FAILED = 1
@@ -108,8 +108,14 @@ def _bench(args) -> int:
     return 0
 
 
+def _build(args) -> int:
+    from gen import targets
+
+    return targets.build_command(args)
+
+
 def parser() -> argparse.ArgumentParser:
-    from gen import functions, simulate
+    from gen import functions, simulate, targets
 
     top = _Parser(prog="ctgen", description=__doc__.splitlines()[0].split(": ", 1)[1])
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=_Parser)
@@ -150,6 +156,18 @@ def parser() -> argparse.ArgumentParser:
                    help="only the generated functions: no other formulation, Pinocchio or generation timing")
     p.set_defaults(run=_bench)
 
+    p = verbs.add_parser("build", help="compile the generated C and the runtime for a target")
+    _add_spec(p)
+    p.add_argument("--target", required=True, choices=sorted(targets.TARGETS),
+                   help="host (cc), host-gcc, host-clang, aarch64-linux-gnu (run under qemu-aarch64), "
+                        "cortex-m4f (arm-none-eabi static library)")
+    p.add_argument("--real", choices=(*targets.PRECISIONS, "both"), default="double",
+                   help="casadi_real and ctgen_real: double (default), float, or both in turn")
+    p.add_argument("-o", "--output", metavar="DIR", help="output folder (default build/<robot>/<target>/)")
+    p.add_argument("--run", action="store_true", dest="run_on_target",
+                   help="run Example 3.4-1 on the target and compare its CSV with the host's")
+    p.set_defaults(run=_build)
+
     p = verbs.add_parser("derive", help="print the derived M, V, G, F, N")
     _add_spec(p)
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
@@ -164,6 +182,9 @@ def main(argv: list[str] | None = None) -> int:
     except (SpecError, UsageError) as exc:
         print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
         return EXIT_INPUT_ERROR
+    except SimulationError as exc:
+        print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
     except BuildError as exc:
         print(f"ctgen {args.verb}: build failed: {exc}", file=sys.stderr)
         return EXIT_CHECK_FAILED

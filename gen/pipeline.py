@@ -57,7 +57,7 @@ def generator_digest() -> str:
 
     h = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(path.read_bytes())
+        h.update(path.name.encode() + path.read_bytes())
     return h.hexdigest()
 
 

@@ -17,7 +17,10 @@ import numpy as np
 
 from gen import build, pipeline
 from gen import spec as spec_stage
-from gen.errors import BuildError, UsageError
+from gen.errors import BuildError, SimulationError, UsageError
+
+#: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
+EXIT_DIVERGED = 3
 
 #: Tracking errors are summarised after this many closed-loop time constants
 #: 1/(zeta wn): for the book's gains (wn = 10, zeta = 1) that is t >= 1 s, when an
@@ -25,8 +28,11 @@ from gen.errors import BuildError, UsageError
 TRANSIENT_TIME_CONSTANTS = 10.0
 
 TIMINGS = ("book", "continuous", "sampled")
+#: Laws with an integral state, which read ki.
+INTEGRAL_CONTROLLERS = ("ct_pid", "pid_joint")
 TRAJECTORIES = ("sine", "quintic")
-CONTROLLERS = ("ct_pd",)
+#: The laws of runtime_c/robot_binding.c's table (gen/controllers.py documents them).
+CONTROLLERS = ("ct_pd", "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx")
 
 
 @dataclass
@@ -39,6 +45,11 @@ class SimulationOptions:
     controller: str = "ct_pd"
     kp: list = field(default_factory=lambda: [100.0])
     kv: list = field(default_factory=lambda: [20.0])
+    ki: list = field(default_factory=lambda: [100.0])  # ct_pid, pid_joint only
+    tau_max: list | None = None  # torque saturation limits (N m); None: unlimited
+    disturbance: list = field(default_factory=lambda: [0.0])  # constant tau_d (N m)
+    disturbance_amp: list | None = None  # sinusoidal tau_d amplitude (N m) ...
+    disturbance_period: float | None = None  # ... and period (s)
     trajectory: str = "sine"
     amplitude: list = field(default_factory=lambda: [0.1])
     period: float = 2.0
@@ -55,6 +66,9 @@ class SimulationOptions:
     q0: list | None = None
     dq0: list | None = None
     log_every: int = 1
+    #: The controller's own model: parameter name -> value, overriding the spec's nominal
+    #: values in every model-based law (a second parameter set); empty: the plant's.
+    ctrl_params: dict = field(default_factory=dict)
 
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints."""
@@ -67,7 +81,15 @@ class SimulationOptions:
 
         args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
                 "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
-                "--traj", self.trajectory, "--log-every", str(self.log_every)]
+                "--ki", vec(self.ki), "--traj", self.trajectory, "--log-every", str(self.log_every),
+                "--disturbance", vec(self.disturbance)]
+        if self.tau_max is not None:
+            args += ["--tau-max", vec(self.tau_max)]
+        if (self.disturbance_amp is None) != (self.disturbance_period is None):
+            raise UsageError("--disturbance-amp and --disturbance-period go together")
+        if self.disturbance_amp is not None:
+            args += ["--disturbance-amp", vec(self.disturbance_amp),
+                     "--disturbance-period", repr(self.disturbance_period)]
         if self.sample_period is not None:
             args += ["--sample-period", repr(self.sample_period)]
         if self.trajectory == "sine":
@@ -115,15 +137,19 @@ def parse_csv(text: str) -> SimulationResult:
     return SimulationResult(columns, data.reshape(-1, len(columns)), text)
 
 
-def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions) -> SimulationResult:
-    """Build ``ctgen_sim`` for the generated robot and run it; return the logged run."""
+def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
+        extra: tuple = ()) -> SimulationResult:
+    """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
+    ``extra`` ctgen_sim arguments); return the logged run."""
     program = build.build_runtime_program(generated_dir, robot)
     with tempfile.TemporaryDirectory() as tmp:
         csv_path = Path(tmp) / "run.csv"
-        done = subprocess.run([str(program), *options.arguments(nq), "--csv", str(csv_path)],
+        done = subprocess.run([str(program), *options.arguments(nq), *extra, "--csv", str(csv_path)],
                               capture_output=True, text=True)
         if done.returncode == 2:
             raise UsageError(done.stderr.strip())
+        if done.returncode == EXIT_DIVERGED:
+            raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
         if done.returncode != 0:
             raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
         return parse_csv(csv_path.read_text())
@@ -143,8 +169,10 @@ def summary(robot: str, result: SimulationResult, options: SimulationOptions) ->
     tau = result.block("tau")
     lines = [
         f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
-        f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
-        f"{len(result.t)} rows",
+        + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
+        + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
+        f"{len(result.t)} rows"
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items())),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
         "worst |e|: the run ends before the transient does",
@@ -190,6 +218,24 @@ def _positive(text: str) -> float:
     return value
 
 
+def _assignment(text: str) -> tuple:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not sep or not name or not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a finite VALUE, got {text!r}")
+    return name, number
+
+
+def _positive_vector(text: str) -> list:
+    values = _vector(text)
+    if not all(v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be > 0, got {text!r}")
+    return values
+
+
 def add_simulation_options(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("controller")
     g.add_argument("--controller", choices=CONTROLLERS, default="ct_pd")
@@ -197,6 +243,16 @@ def add_simulation_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--kv", type=_vector, help="diagonal of Kv (default 20)")
     g.add_argument("--wn", type=_vector, help="natural frequency (rad/s): kp = wn^2, kv = 2 zeta wn")
     g.add_argument("--zeta", type=_vector, default=[1.0], help="damping ratio with --wn (default 1)")
+    g.add_argument("--ki", type=_vector, default=[100.0],
+                   help="diagonal of Ki for ct_pid (1/s^3, needs 0 < ki < kp kv) and pid_joint (default 100)")
+    g.add_argument("--tau-max", type=_positive_vector, help="torque saturation limits (N m, default none)")
+    g.add_argument("--disturbance", type=_vector, default=[0.0],
+                   help="constant disturbance torque tau_d, M qdd + N + tau_d = tau (N m, default 0)")
+    g.add_argument("--disturbance-amp", type=_vector, help="amplitude of a sinusoidal tau_d (N m)")
+    g.add_argument("--disturbance-period", type=_positive, help="period of the sinusoidal tau_d (s)")
+    g.add_argument("--ctrl-param", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="the controller's model uses VALUE for spec parameter NAME (repeatable): "
+                        "approximate computed torque from a second parameter set")
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine")
     g.add_argument("--amplitude", type=_vector, default=[0.1], help="sine amplitude (rad, default 0.1)")
@@ -241,19 +297,36 @@ def options_from_args(args) -> SimulationOptions:
     if args.sample_period is not None and args.timing != "sampled":
         raise UsageError("--sample-period needs --timing sampled")
     return SimulationOptions(
-        controller=args.controller, kp=kp, kv=kv, trajectory=args.trajectory,
+        controller=args.controller, kp=kp, kv=kv, ki=args.ki, tau_max=args.tau_max,
+        disturbance=args.disturbance, disturbance_amp=args.disturbance_amp,
+        disturbance_period=args.disturbance_period, trajectory=args.trajectory,
         amplitude=args.amplitude, period=args.period, phase=args.phase, offset=args.offset,
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every,
+        log_every=args.log_every, ctrl_params=dict(args.ctrl_param),
     )
 
 
+def controller_parameter_arguments(spec, overrides: dict) -> list[str]:
+    """``--ctrl-p`` for ctgen_sim: the spec's nominal parameters in header order, with the
+    values of ``overrides`` for the names it gives."""
+    values = dict(spec.parameters)
+    unknown = sorted(set(overrides) - set(values))
+    if unknown:
+        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} "
+                         f"(it has {', '.join(values)})")
+    return ["--ctrl-p", ",".join(repr(float(overrides.get(k, v))) for k, v in spec.parameters)]
+
+
 def simulate_spec(spec, reference: str, options: SimulationOptions):
-    """Generate (cached), build and simulate a loaded spec; return the logged run."""
-    generated = pipeline.cached_generated_dir(spec, reference)
-    return run(generated, spec.name, spec.nq, options)
+    """Generate (cached), build and simulate a loaded spec; return the logged run. A
+    controller model of its own (``options.ctrl_params``) needs the parameters as a
+    runtime input, so that build is generated with ``--symbolic-params``."""
+    own_model = bool(options.ctrl_params)
+    generated = pipeline.cached_generated_dir(spec, reference, symbolic_parameters=own_model)
+    extra = controller_parameter_arguments(spec, options.ctrl_params) if own_model else []
+    return run(generated, spec.name, spec.nq, options, extra)
 
 
 def run_command(args) -> int:

@@ -7,6 +7,12 @@
 #   make -C runtime_c check BUILD_DIR=...   -> builds and runs the unit tests
 #   make -C runtime_c check-sim ROBOT=... GEN_DIR=... BUILD_DIR=...
 #       -> builds ctgen_sim and runs tests/test_cli.sh against it
+#   make -C runtime_c call ROBOT=... GEN_DIR=... BUILD_DIR=...
+#       -> $(BUILD_DIR)/ctgen_call: every generated function at seeded inputs
+#   make -C runtime_c firmware ROBOT=... GEN_DIR=... BUILD_DIR=...
+#       -> $(BUILD_DIR)/libctgen_<robot>_firmware.a: the generated code, the
+#          binding (controller table), the controller step, the trajectories,
+#          nothing that does I/O
 #
 # REAL=float builds everything, the generated code included, in single
 # precision. Objects go to BUILD_DIR only, never into the source tree.
@@ -39,7 +45,7 @@ ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
 DEPFLAGS = -MMD -MP
 
-RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c
+RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c controller_step.c
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
               $(BUILD_DIR)/robot/$(ROBOT).o
@@ -55,14 +61,28 @@ BENCH_OBJS += $(BUILD_DIR)/runtime/book_ct_planar2.o
 $(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_BOOK_PLANAR2
 endif
 TEST := $(BUILD_DIR)/test_runtime
+# STARTUP=file.c links a start-up file first into ctgen_sim and ctgen_call (bare-metal
+# targets: vector table, FPU on; see startup_mps2_an386.c).
+STARTUP ?=
+STARTUP_OBJ := $(if $(STARTUP),$(BUILD_DIR)/startup.o)
+CALL := $(BUILD_DIR)/ctgen_call
+CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
+             $(BUILD_DIR)/robot/$(ROBOT).o
+# What a controller needs on a target without an OS: no stdio, no malloc.
+FIRMWARE := $(BUILD_DIR)/libctgen_$(ROBOT)_firmware.a
+FIRMWARE_OBJS := $(BUILD_DIR)/robot/$(ROBOT).o $(BUILD_DIR)/robot/robot_binding.o \
+                 $(BUILD_DIR)/runtime/controller_step.o $(BUILD_DIR)/runtime/trajectory.o \
+                 $(BUILD_DIR)/runtime/status.o
 
-.PHONY: all sim bench lib check check-sim clean check-gen-dir
+.PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir
 .DEFAULT_GOAL := sim
 
 all: sim lib check
 sim: $(SIM)
 bench: $(BENCH)
 lib: $(LIB)
+call: $(CALL)
+firmware: $(FIRMWARE)
 
 check: $(TEST)
 	$(TEST)
@@ -74,11 +94,22 @@ check-gen-dir:
 	@test -f '$(GEN_DIR)/$(ROBOT).c' && test -f '$(GEN_DIR)/$(ROBOT).h' || \
 	  { echo "runtime_c: no $(ROBOT).c/$(ROBOT).h in GEN_DIR=$(GEN_DIR)" >&2; exit 2; }
 
-$(SIM): $(ROBOT_OBJS) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(ROBOT_OBJS) $(LIB) $(LDLIBS)
+$(SIM): $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB) $(LDLIBS)
 
 $(BENCH): $(BENCH_OBJS) $(LIB)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(LIB) $(LDLIBS)
+
+$(CALL): $(STARTUP_OBJ) $(CALL_OBJS)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(CALL_OBJS) $(LDLIBS)
+
+$(BUILD_DIR)/startup.o: $(STARTUP)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(FIRMWARE): $(FIRMWARE_OBJS)
+	rm -f $@
+	$(AR) rcs $@ $^
 
 $(LIB): $(RUNTIME_OBJS)
 	rm -f $@

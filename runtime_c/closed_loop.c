@@ -13,6 +13,7 @@ typedef struct closed_loop {
     const ctgen_plant *plant;
     const ctgen_controller *ctrl;
     const ctgen_trajectory *traj;
+    const ctgen_sim_config *cfg;        /* saturation and disturbance */
     ctgen_timing timing;
     int nq;
     int nz;
@@ -48,7 +49,7 @@ static long rounded_ratio(ctgen_real num, ctgen_real den)
     if (!(ratio <= (ctgen_real)CTGEN_MAX_STEPS)) {
         return 0;
     }
-    n = (long)floor(ratio + CTGEN_R(0.5));
+    n = (long)ctgen_floor(ratio + CTGEN_R(0.5));
     return n >= 1 ? n : 0;
 }
 
@@ -64,7 +65,7 @@ static long sample_ratio(ctgen_real ts, ctgen_real h)
         return 0;
     }
     r = rounded_ratio(ts, h);
-    if (r < 1 || fabs(ts - (ctgen_real)r * h) > rtol * ts) {
+    if (r < 1 || ctgen_fabs(ts - (ctgen_real)r * h) > rtol * ts) {
         return 0;
     }
     return r;
@@ -75,11 +76,28 @@ static ctgen_real effective_sample_period(const ctgen_sim_config *cfg)
     return cfg->sample_period == 0 ? cfg->step : cfg->sample_period;
 }
 
+/* Limits positive when saturating; disturbance settings finite. */
+static int limits_and_disturbance_valid(const ctgen_sim_config *cfg)
+{
+    int i;
+    if (!ctgen_is_finite(cfg->dist_period) || cfg->dist_period < 0) {
+        return 0;
+    }
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        if ((cfg->saturate && !positive_finite(cfg->tau_max[i]))
+            || !ctgen_is_finite(cfg->dist_const[i])
+            || !ctgen_is_finite(cfg->dist_amp[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
                                     long *n_steps, long *steps_per_sample)
 {
     long n, r = 1;
-    if (cfg == NULL) {
+    if (cfg == NULL || !limits_and_disturbance_valid(cfg)) {
         return CTGEN_ERR_ARG;
     }
     if (!positive_finite(cfg->t_end) || !positive_finite(cfg->step)) {
@@ -126,6 +144,8 @@ static ctgen_status stage_reference(const closed_loop *cl, ctgen_real t,
     return ctgen_trajectory_eval(cl->traj, t, buf);
 }
 
+/* The torque the actuators deliver: the law's command, saturated when the
+ * configuration says so. */
 static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
                                 const ctgen_real *x, const ctgen_reference *ref,
                                 ctgen_real *tau)
@@ -134,7 +154,24 @@ static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
     if (cl->ctrl->torque(cl->ctrl->ctx, t, x, x + nq, x + 2 * nq, ref, tau) != 0) {
         return CTGEN_ERR_CONTROLLER;
     }
+    if (cl->cfg->saturate) {
+        ctgen_saturate(tau, cl->cfg->tau_max, nq);
+    }
     return CTGEN_OK;
+}
+
+/* tau - tau_d(t): what is left of the actuator torque after the
+ * disturbance, M qdd + N = tau - tau_d. Exact (tau itself) without one. */
+static void disturbed_torque(const closed_loop *cl, ctgen_real t,
+                             const ctgen_real *tau, ctgen_real *out)
+{
+    const ctgen_sim_config *cfg = cl->cfg;
+    const ctgen_real s = cfg->dist_period > 0
+        ? ctgen_sin(CTGEN_R(2) * CTGEN_PI * t / cfg->dist_period) : CTGEN_R(0);
+    int i;
+    for (i = 0; i < cl->nq; ++i) {
+        out[i] = tau[i] - (cfg->dist_const[i] + cfg->dist_amp[i] * s);
+    }
 }
 
 static ctgen_status eval_ctrl_state_deriv(const closed_loop *cl, ctgen_real t,
@@ -156,7 +193,7 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 {
     const closed_loop *cl = (const closed_loop *)ctx;
     const int nq = cl->nq;
-    ctgen_real tau_buf[CTGEN_MAX_NQ];
+    ctgen_real tau_buf[CTGEN_MAX_NQ], tau_plant[CTGEN_MAX_NQ];
     const ctgen_real *tau = cl->held_tau;
     ctgen_reference ref_buf;
     const ctgen_reference *ref = NULL;
@@ -175,7 +212,8 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
     for (i = 0; i < nq; ++i) {
         xdot[i] = x[nq + i];
     }
-    if (cl->plant->fd(cl->plant->ctx, x, x + nq, tau, xdot + nq) != 0) {
+    disturbed_torque(cl, t, tau, tau_plant);
+    if (cl->plant->fd(cl->plant->ctx, x, x + nq, tau_plant, xdot + nq) != 0) {
         return (int)CTGEN_ERR_PLANT;
     }
     if (cl->nz == 0) {
@@ -192,27 +230,17 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 }
 
 /* A sample instant of the digital controller: read state and reference,
- * latch the torque, then advance z by forward Euler over Ts. */
+ * latch the torque, then advance z by forward Euler over Ts (the firmware
+ * step, ctgen_controller_step). */
 static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
                                 int advance_z, ctgen_real *x,
                                 const ctgen_reference *ref)
 {
-    ctgen_real zdot[CTGEN_MAX_NZ];
-    ctgen_status st;
-    int i;
-    if ((st = eval_torque(cl, t, x, ref, cl->held_tau)) != CTGEN_OK) {
-        return st;
-    }
-    if (cl->nz == 0 || !advance_z) {
-        return CTGEN_OK;
-    }
-    if ((st = eval_ctrl_state_deriv(cl, t, x, ref, zdot)) != CTGEN_OK) {
-        return st;
-    }
-    for (i = 0; i < cl->nz; ++i) {
-        x[2 * cl->nq + i] += ts * zdot[i];
-    }
-    return CTGEN_OK;
+    const int nq = cl->nq;
+    return ctgen_controller_step(cl->ctrl, t, advance_z ? ts : CTGEN_R(0), x,
+                                 x + nq, ref,
+                                 cl->cfg->saturate ? cl->cfg->tau_max : NULL,
+                                 x + 2 * nq, cl->held_tau);
 }
 
 /* Hand one row to the caller; tau is the torque applied from t on. */
@@ -305,6 +333,7 @@ static void init_closed_loop(closed_loop *cl, const ctgen_sim_config *cfg,
     cl->plant = plant;
     cl->ctrl = ctrl;
     cl->traj = traj;
+    cl->cfg = cfg;
     cl->timing = cfg->timing;
     cl->nq = plant->nq;
     cl->nz = ctrl->n_state;

@@ -357,10 +357,14 @@ typedef struct ctgen_controller {
     void *ctx;                       /**< passed to both callbacks */
 } ctgen_controller;
 
-/** Diagonal PD gains, length nq: kp [1/s^2], kv [1/s]. */
+/** Diagonal gains, length nq. Computed-torque laws (ct_*): kp [1/s^2],
+ * kv [1/s], ki [1/s^3]; torque-level laws (pd_gravity, pd_joint,
+ * pid_joint): kp [N m/rad], kv [N m s/rad], ki [N m/(rad s)]. ki is read
+ * only by the laws with an integral term. */
 typedef struct ctgen_gains {
     ctgen_real kp[CTGEN_MAX_NQ];
     ctgen_real kv[CTGEN_MAX_NQ];
+    ctgen_real ki[CTGEN_MAX_NQ];
 } ctgen_gains;
 
 /* ------------------------------------------------------------------ */
@@ -392,6 +396,16 @@ typedef struct ctgen_sim_config {
     long log_every;            /**< log a row every this many steps, >= 1 */
     ctgen_real q0[CTGEN_MAX_NQ];  /**< initial positions [rad], length nq */
     ctgen_real dq0[CTGEN_MAX_NQ]; /**< initial velocities [rad/s], length nq */
+    /** Non-zero: every torque the controller commands is clipped to
+     * [-tau_max_i, tau_max_i] before it reaches the plant (and the log). */
+    int saturate;
+    ctgen_real tau_max[CTGEN_MAX_NQ]; /**< torque limits [N m], > 0 when saturate */
+    /** Disturbance tau_d(t) = dist_const + dist_amp sin(2 pi t / dist_period)
+     * [N m], entering the plant as M qdd + N + tau_d = tau (Lewis eq. 3.4-2);
+     * the sine term only when dist_period > 0. All zero by default. */
+    ctgen_real dist_const[CTGEN_MAX_NQ];
+    ctgen_real dist_amp[CTGEN_MAX_NQ];
+    ctgen_real dist_period;
 } ctgen_sim_config;
 
 /** One logged row; the pointers are valid only during the row callback. */
@@ -454,7 +468,9 @@ void ctgen_sim_config_default(ctgen_sim_config *cfg);
  *     CTGEN_OK; CTGEN_ERR_ARG for non-finite or non-positive t_end or h,
  *     fewer than 1 or more than CTGEN_MAX_STEPS steps, log_every < 1;
  *     CTGEN_ERR_SAMPLE_PERIOD when sampled and Ts is not a positive
- *     integer multiple of h within relative CTGEN_SAMPLE_RATIO_RTOL.
+ *     integer multiple of h within relative CTGEN_SAMPLE_RATIO_RTOL;
+ *     CTGEN_ERR_ARG for a torque limit that is not positive and finite
+ *     (when saturate) or a non-finite disturbance setting.
  */
 ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
                                     long *n_steps, long *steps_per_sample);
@@ -497,6 +513,63 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
                             const ctgen_trajectory *traj,
                             ctgen_row_fn row_fn, void *row_ctx,
                             ctgen_sim_result *result);
+
+/* ------------------------------------------------------------------ */
+/* Digital controller step (controller_step.c), for firmware           */
+/* ------------------------------------------------------------------ */
+
+/**
+ * One sample of a digital controller: tau = law(t, q, dq, z, ref), clipped
+ * to [-tau_max, tau_max] when tau_max is given, then z += ts * zdot (forward
+ * Euler, zdot evaluated before z moves). Call it every Ts and hold tau
+ * until the next call; ctgen_simulate's sampled timing does exactly this.
+ *
+ * Parameters
+ * ----------
+ * ctrl : const ctgen_controller*
+ *     The law (e.g. from ctgen_robot_controller).
+ * t : ctgen_real
+ *     Sample time [s].
+ * ts : ctgen_real
+ *     Sample period [s], >= 0; 0 leaves z unchanged.
+ * q, dq : const ctgen_real*
+ *     Measured state, length nq.
+ * ref : const ctgen_reference*
+ *     Reference at t.
+ * tau_max : const ctgen_real*
+ *     Torque limits [N m], length nq, > 0; NULL for none.
+ * z : ctgen_real*
+ *     Controller state, length n_state, advanced in place (zero it at
+ *     start); may be NULL when n_state == 0.
+ * tau : ctgen_real*
+ *     Output torque [N m], length nq.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_ARG, or CTGEN_ERR_CONTROLLER when the law fails.
+ */
+ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
+                                   ctgen_real ts, const ctgen_real *q,
+                                   const ctgen_real *dq,
+                                   const ctgen_reference *ref,
+                                   const ctgen_real *tau_max, ctgen_real *z,
+                                   ctgen_real *tau);
+
+/**
+ * Clip tau to [-tau_max_i, tau_max_i] in place (torque saturation; used by
+ * ctgen_simulate when cfg->saturate, and by ctgen_controller_step).
+ *
+ * Parameters
+ * ----------
+ * tau : ctgen_real*
+ *     Torques [N m], length nq, modified in place.
+ * tau_max : const ctgen_real*
+ *     Limits [N m], length nq, > 0.
+ * nq : int
+ *     Number of joints, 0..CTGEN_MAX_NQ.
+ */
+void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq);
 
 /* ------------------------------------------------------------------ */
 /* CSV output (csv.c)                                                  */

@@ -29,6 +29,19 @@ extern "C" {
 #define casadi_real double
 #endif
 
+/* ctgen: math in the precision of casadi_real (float or double), so that a float
+   build calls sinf() and no value passes through double. */
+#define PLANAR2_REAL_IS_FLOAT_float 1
+#define PLANAR2_REAL_IS_FLOAT_(t) PLANAR2_REAL_IS_FLOAT_##t
+#define PLANAR2_REAL_IS_FLOAT(t) PLANAR2_REAL_IS_FLOAT_(t)
+#if PLANAR2_REAL_IS_FLOAT(casadi_real)
+#define PLANAR2_COS cosf
+#define PLANAR2_SIN sinf
+#else
+#define PLANAR2_COS cos
+#define PLANAR2_SIN sin
+#endif
+
 #ifndef casadi_int
 #define casadi_int long long int
 #endif
@@ -36,6 +49,10 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -43,6 +60,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -80,13 +98,13 @@ static const casadi_int casadi_s1[3] = {2, 2, 1};
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2;
-  a0=3.;
+  a0=((casadi_real)3.);
   a1=arg[0]? arg[0][1] : 0;
-  a1=cos(a1);
-  a2=(2.*a1);
+  a1=PLANAR2_COS(a1);
+  a2=(((casadi_real)2.)*a1);
   a0=(a0+a2);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.;
+  a0=((casadi_real)1.);
   a1=(a1+a0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
@@ -170,20 +188,20 @@ CASADI_SYMBOL_EXPORT int planar2_M_work_bytes(casadi_int *sz_arg, casadi_int* sz
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a3=(a1+a2);
-  a3=cos(a3);
-  a1=cos(a1);
+  a3=PLANAR2_COS(a3);
+  a1=PLANAR2_COS(a1);
   a4=(a3+a1);
   a4=(a4+a1);
   a4=(a0*a4);
-  a2=sin(a2);
+  a2=PLANAR2_SIN(a2);
   a1=arg[1]? arg[1][1] : 0;
   a5=(a2*a1);
   a6=arg[1]? arg[1][0] : 0;
-  a7=(2.*a6);
+  a7=(((casadi_real)2.)*a6);
   a1=(a1+a7);
   a5=(a5*a1);
   a4=(a4-a5);
@@ -274,12 +292,12 @@ CASADI_SYMBOL_EXPORT int planar2_N_work_bytes(casadi_int *sz_arg, casadi_int* sz
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a2=(a1+a2);
-  a2=cos(a2);
-  a1=cos(a1);
+  a2=PLANAR2_COS(a2);
+  a1=PLANAR2_COS(a1);
   a3=(a2+a1);
   a3=(a3+a1);
   a3=(a0*a3);
@@ -366,7 +384,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[0]? arg[0][1] : 0;
-  a0=sin(a0);
+  a0=PLANAR2_SIN(a0);
   a1=arg[1]? arg[1][1] : 0;
   a2=(a0*a1);
   a2=(-a2);
@@ -378,7 +396,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0*a2);
   a0=(-a0);
   if (res[0]!=0) res[0][2]=a0;
-  a0=0.;
+  a0=((casadi_real)0.);
   if (res[0]!=0) res[0][3]=a0;
   return 0;
 }
@@ -462,30 +480,30 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[2]? arg[2][0] : 0;
-  a1=9.8000000000000007e+00;
+  a1=((casadi_real)9.8000000000000007e+00);
   a2=arg[0]? arg[0][0] : 0;
   a3=arg[0]? arg[0][1] : 0;
   a4=(a2+a3);
-  a4=cos(a4);
-  a2=cos(a2);
+  a4=PLANAR2_COS(a4);
+  a2=PLANAR2_COS(a2);
   a5=(a4+a2);
   a5=(a5+a2);
   a5=(a1*a5);
-  a2=sin(a3);
+  a2=PLANAR2_SIN(a3);
   a6=arg[1]? arg[1][1] : 0;
   a7=(a2*a6);
   a8=arg[1]? arg[1][0] : 0;
-  a9=(2.*a8);
+  a9=(((casadi_real)2.)*a8);
   a6=(a6+a9);
   a7=(a7*a6);
   a5=(a5-a7);
   a0=(a0-a5);
-  a5=3.;
-  a3=cos(a3);
-  a7=(2.*a3);
+  a5=((casadi_real)3.);
+  a3=PLANAR2_COS(a3);
+  a7=(((casadi_real)2.)*a3);
   a5=(a5+a7);
   a7=(a0/a5);
-  a6=1.;
+  a6=((casadi_real)1.);
   a3=(a3+a6);
   a3=(a3/a5);
   a9=arg[2]? arg[2][1] : 0;
@@ -587,31 +605,31 @@ CASADI_SYMBOL_EXPORT int planar2_fd_work_bytes(casadi_int *sz_arg, casadi_int* s
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=3.;
+  a00=((casadi_real)3.);
   a01=arg[0]? arg[0][1] : 0;
-  a02=cos(a01);
-  a03=(2.*a02);
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
   a00=(a00+a03);
   a03=arg[2]? arg[2][0] : 0;
   a00=(a00*a03);
-  a04=1.;
+  a04=((casadi_real)1.);
   a02=(a02+a04);
   a04=arg[2]? arg[2][1] : 0;
   a05=(a02*a04);
   a00=(a00+a05);
-  a05=9.8000000000000007e+00;
+  a05=((casadi_real)9.8000000000000007e+00);
   a06=arg[0]? arg[0][0] : 0;
   a07=(a06+a01);
-  a07=cos(a07);
-  a06=cos(a06);
+  a07=PLANAR2_COS(a07);
+  a06=PLANAR2_COS(a06);
   a08=(a07+a06);
   a08=(a08+a06);
   a08=(a05*a08);
-  a01=sin(a01);
+  a01=PLANAR2_SIN(a01);
   a06=arg[1]? arg[1][1] : 0;
   a09=(a01*a06);
   a10=arg[1]? arg[1][0] : 0;
-  a11=(2.*a10);
+  a11=(((casadi_real)2.)*a10);
   a06=(a06+a11);
   a09=(a09*a06);
   a08=(a08-a09);
@@ -708,12 +726,12 @@ CASADI_SYMBOL_EXPORT int planar2_id_work_bytes(casadi_int *sz_arg, casadi_int* s
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
-  a0=9.8000000000000007e+00;
+  a0=((casadi_real)9.8000000000000007e+00);
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[0]? arg[0][1] : 0;
   a3=(a1+a2);
-  a3=sin(a3);
-  a1=sin(a1);
+  a3=PLANAR2_SIN(a3);
+  a1=PLANAR2_SIN(a1);
   a4=(a3+a1);
   a4=(a4+a1);
   a4=(a0*a4);
@@ -724,9 +742,9 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][1]=a3;
   a3=arg[1]? arg[1][1] : 0;
   a4=arg[1]? arg[1][0] : 0;
-  a1=(2.*a4);
+  a1=(((casadi_real)2.)*a4);
   a1=(a3+a1);
-  a2=cos(a2);
+  a2=PLANAR2_COS(a2);
   a3=(a3*a2);
   a1=(a1*a3);
   a1=(a0+a1);
@@ -818,14 +836,14 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[0]? arg[0][1] : 0;
-  a0=sin(a0);
+  a0=PLANAR2_SIN(a0);
   a1=arg[1]? arg[1][1] : 0;
   a2=(a0*a1);
-  a3=(2.*a2);
+  a3=(((casadi_real)2.)*a2);
   a3=(-a3);
   if (res[0]!=0) res[0][0]=a3;
   a3=arg[1]? arg[1][0] : 0;
-  a3=(2.*a3);
+  a3=(((casadi_real)2.)*a3);
   a4=(a0*a3);
   if (res[0]!=0) res[0][1]=a4;
   a1=(a1+a3);
@@ -833,7 +851,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=(a1+a2);
   a1=(-a1);
   if (res[0]!=0) res[0][2]=a1;
-  a1=0.;
+  a1=((casadi_real)0.);
   if (res[0]!=0) res[0][3]=a1;
   return 0;
 }
@@ -916,10 +934,10 @@ CASADI_SYMBOL_EXPORT int planar2_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_in
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=3.;
+  a00=((casadi_real)3.);
   a01=arg[0]? arg[0][1] : 0;
-  a02=cos(a01);
-  a03=(2.*a02);
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
   a00=(a00+a03);
   a03=arg[4]? arg[4][0] : 0;
   a04=arg[6]? arg[6][0] : 0;
@@ -935,7 +953,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*a05);
   a03=(a03+a04);
   a00=(a00*a03);
-  a04=1.;
+  a04=((casadi_real)1.);
   a02=(a02+a04);
   a04=arg[4]? arg[4][1] : 0;
   a05=arg[6]? arg[6][1] : 0;
@@ -951,16 +969,16 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04+a05);
   a05=(a02*a04);
   a00=(a00+a05);
-  a05=9.8000000000000007e+00;
+  a05=((casadi_real)9.8000000000000007e+00);
   a08=(a07+a01);
-  a08=cos(a08);
-  a07=cos(a07);
+  a08=PLANAR2_COS(a08);
+  a07=PLANAR2_COS(a07);
   a10=(a08+a07);
   a10=(a10+a07);
   a10=(a05*a10);
-  a01=sin(a01);
+  a01=PLANAR2_SIN(a01);
   a07=(a01*a09);
-  a11=(2.*a06);
+  a11=(((casadi_real)2.)*a06);
   a09=(a09+a11);
   a07=(a07*a09);
   a10=(a10-a07);
@@ -1054,6 +1072,671 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pd_work(casadi_int *sz_arg, casadi_int* sz_r
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_ct_pid:(q[2],dq[2],qr[2],dqr[2],ddqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=((casadi_real)3.);
+  a01=arg[0]? arg[0][1] : 0;
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
+  a00=(a00+a03);
+  a03=arg[4]? arg[4][0] : 0;
+  a04=arg[7]? arg[7][0] : 0;
+  a05=arg[3]? arg[3][0] : 0;
+  a06=arg[1]? arg[1][0] : 0;
+  a05=(a05-a06);
+  a04=(a04*a05);
+  a03=(a03+a04);
+  a04=arg[6]? arg[6][0] : 0;
+  a05=arg[2]? arg[2][0] : 0;
+  a07=arg[0]? arg[0][0] : 0;
+  a05=(a05-a07);
+  a04=(a04*a05);
+  a03=(a03+a04);
+  a04=arg[8]? arg[8][0] : 0;
+  a08=arg[5]? arg[5][0] : 0;
+  a04=(a04*a08);
+  a03=(a03+a04);
+  a00=(a00*a03);
+  a04=((casadi_real)1.);
+  a02=(a02+a04);
+  a04=arg[4]? arg[4][1] : 0;
+  a08=arg[7]? arg[7][1] : 0;
+  a09=arg[3]? arg[3][1] : 0;
+  a10=arg[1]? arg[1][1] : 0;
+  a09=(a09-a10);
+  a08=(a08*a09);
+  a04=(a04+a08);
+  a08=arg[6]? arg[6][1] : 0;
+  a09=arg[2]? arg[2][1] : 0;
+  a09=(a09-a01);
+  a08=(a08*a09);
+  a04=(a04+a08);
+  a08=arg[8]? arg[8][1] : 0;
+  a11=arg[5]? arg[5][1] : 0;
+  a08=(a08*a11);
+  a04=(a04+a08);
+  a08=(a02*a04);
+  a00=(a00+a08);
+  a08=((casadi_real)9.8000000000000007e+00);
+  a11=(a07+a01);
+  a11=PLANAR2_COS(a11);
+  a07=PLANAR2_COS(a07);
+  a12=(a11+a07);
+  a12=(a12+a07);
+  a12=(a08*a12);
+  a01=PLANAR2_SIN(a01);
+  a07=(a01*a10);
+  a13=(((casadi_real)2.)*a06);
+  a10=(a10+a13);
+  a07=(a07*a10);
+  a12=(a12-a07);
+  a00=(a00+a12);
+  if (res[0]!=0) res[0][0]=a00;
+  a02=(a02*a03);
+  a02=(a02+a04);
+  a08=(a08*a11);
+  a06=casadi_sq(a06);
+  a01=(a01*a06);
+  a08=(a08+a01);
+  a02=(a02+a08);
+  if (res[0]!=0) res[0][1]=a02;
+  if (res[1]!=0) res[1][0]=a05;
+  if (res[1]!=0) res[1][1]=a09;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_pid_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_pid_n_in(void) { return 9;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_pid_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_ct_pid_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_pid_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "z";
+    case 6: return "kp";
+    case 7: return "kv";
+    case 8: return "ki";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_pid_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "dz";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_pid_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    case 8: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_pid_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pd_gravity:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[5]? arg[5][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=((casadi_real)9.8000000000000007e+00);
+  a2=arg[0]? arg[0][1] : 0;
+  a4=(a3+a2);
+  a4=PLANAR2_COS(a4);
+  a3=PLANAR2_COS(a3);
+  a5=(a4+a3);
+  a5=(a5+a3);
+  a5=(a1*a5);
+  a0=(a0+a5);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[5]? arg[5][1] : 0;
+  a5=arg[3]? arg[3][1] : 0;
+  a3=arg[1]? arg[1][1] : 0;
+  a5=(a5-a3);
+  a0=(a0*a5);
+  a5=arg[4]? arg[4][1] : 0;
+  a3=arg[2]? arg[2][1] : 0;
+  a3=(a3-a2);
+  a5=(a5*a3);
+  a0=(a0+a5);
+  a1=(a1*a4);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_gravity_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_gravity_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_gravity_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pd_gravity_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_gravity_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "kp";
+    case 5: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_gravity_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_gravity_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_gravity_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pd_joint:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3;
+  a0=arg[5]? arg[5][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[5]? arg[5][1] : 0;
+  a1=arg[3]? arg[3][1] : 0;
+  a2=arg[1]? arg[1][1] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[4]? arg[4][1] : 0;
+  a2=arg[2]? arg[2][1] : 0;
+  a3=arg[0]? arg[0][1] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pd_joint_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_joint_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pd_joint_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pd_joint_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_joint_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "kp";
+    case 5: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pd_joint_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_joint_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pd_joint_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pd_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_pid_joint:(q[2],dq[2],qr[2],dqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[6]? arg[6][0] : 0;
+  a1=arg[3]? arg[3][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1-a2);
+  a0=(a0*a1);
+  a1=arg[5]? arg[5][0] : 0;
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[7]? arg[7][0] : 0;
+  a3=arg[4]? arg[4][0] : 0;
+  a1=(a1*a3);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[6]? arg[6][1] : 0;
+  a1=arg[3]? arg[3][1] : 0;
+  a3=arg[1]? arg[1][1] : 0;
+  a1=(a1-a3);
+  a0=(a0*a1);
+  a1=arg[5]? arg[5][1] : 0;
+  a3=arg[2]? arg[2][1] : 0;
+  a4=arg[0]? arg[0][1] : 0;
+  a3=(a3-a4);
+  a1=(a1*a3);
+  a0=(a0+a1);
+  a1=arg[7]? arg[7][1] : 0;
+  a4=arg[4]? arg[4][1] : 0;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[1]!=0) res[1][0]=a2;
+  if (res[1]!=0) res[1][1]=a3;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_pid_joint_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pid_joint_n_in(void) { return 8;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_pid_joint_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_pid_joint_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pid_joint_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "z";
+    case 5: return "kp";
+    case 6: return "kv";
+    case 7: return "ki";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_pid_joint_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "dz";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pid_joint_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_pid_joint_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_ct_approx:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=((casadi_real)3.);
+  a1=arg[0]? arg[0][1] : 0;
+  a2=PLANAR2_COS(a1);
+  a2=(((casadi_real)2.)*a2);
+  a0=(a0+a2);
+  a2=arg[4]? arg[4][0] : 0;
+  a3=arg[6]? arg[6][0] : 0;
+  a4=arg[3]? arg[3][0] : 0;
+  a5=arg[1]? arg[1][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[5]? arg[5][0] : 0;
+  a4=arg[2]? arg[2][0] : 0;
+  a5=arg[0]? arg[0][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a0=(a0*a2);
+  a2=((casadi_real)9.8000000000000007e+00);
+  a3=(a5+a1);
+  a3=PLANAR2_COS(a3);
+  a5=PLANAR2_COS(a5);
+  a4=(a3+a5);
+  a4=(a4+a5);
+  a4=(a2*a4);
+  a0=(a0+a4);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[4]? arg[4][1] : 0;
+  a4=arg[6]? arg[6][1] : 0;
+  a5=arg[3]? arg[3][1] : 0;
+  a6=arg[1]? arg[1][1] : 0;
+  a5=(a5-a6);
+  a4=(a4*a5);
+  a0=(a0+a4);
+  a4=arg[5]? arg[5][1] : 0;
+  a5=arg[2]? arg[2][1] : 0;
+  a5=(a5-a1);
+  a4=(a4*a5);
+  a0=(a0+a4);
+  a2=(a2*a3);
+  a0=(a0+a2);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_approx_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_approx_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_approx_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_ct_approx_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_approx_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "qr";
+    case 3: return "dqr";
+    case 4: return "ddqr";
+    case 5: return "kp";
+    case 6: return "kv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_approx_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_approx_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_approx_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

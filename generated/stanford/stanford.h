@@ -255,11 +255,162 @@ int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define stanford_ct_pd_SZ_RES 1
 #define stanford_ct_pd_SZ_IW 0
 #define stanford_ct_pd_SZ_W 0
+/* stanford_ct_pid: PID computed torque (Lewis et al. Fig. 3.4-6, Table 3.4-1): tau = M(q) (ddqr + Kv e' + Kp e + Ki z) + N(q, dq), dz/dt = e. Error dynamics per joint: e''' + kv e'' + kp e' + ki e = 0, stable (Routh-Hurwitz) if and only if kp > 0, kv > 0 and 0 < ki < kp kv.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  ddqr    [6]      reference accelerations
+ *   in  5  z       [6]      controller state: integral of e = qr - q (rad s or m s)
+ *   in  6  kp      [6]      diagonal of Kp (1/s^2)
+ *   in  7  kv      [6]      diagonal of Kv (1/s)
+ *   in  8  ki      [6]      diagonal of Ki (1/s^3)
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 2053 SX instructions
+ */
+int stanford_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_ct_pid_checkout(void);
+void stanford_ct_pid_release(int mem);
+void stanford_ct_pid_incref(void);
+void stanford_ct_pid_decref(void);
+casadi_int stanford_ct_pid_n_in(void);
+casadi_int stanford_ct_pid_n_out(void);
+casadi_real stanford_ct_pid_default_in(casadi_int i);
+const char* stanford_ct_pid_name_in(casadi_int i);
+const char* stanford_ct_pid_name_out(casadi_int i);
+const casadi_int* stanford_ct_pid_sparsity_in(casadi_int i);
+const casadi_int* stanford_ct_pid_sparsity_out(casadi_int i);
+int stanford_ct_pid_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_ct_pid_SZ_ARG 9
+#define stanford_ct_pid_SZ_RES 2
+#define stanford_ct_pid_SZ_IW 0
+#define stanford_ct_pid_SZ_W 0
+/* stanford_pd_gravity: PD plus gravity (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e + G(q); no inertia or velocity terms, so tracking of a moving reference is only approximate (a set point is reached exactly).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  kp      [6]      diagonal of Kp (N m/rad)
+ *   in  5  kv      [6]      diagonal of Kv (N m s/rad)
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 219 SX instructions
+ */
+int stanford_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_pd_gravity_checkout(void);
+void stanford_pd_gravity_release(int mem);
+void stanford_pd_gravity_incref(void);
+void stanford_pd_gravity_decref(void);
+casadi_int stanford_pd_gravity_n_in(void);
+casadi_int stanford_pd_gravity_n_out(void);
+casadi_real stanford_pd_gravity_default_in(casadi_int i);
+const char* stanford_pd_gravity_name_in(casadi_int i);
+const char* stanford_pd_gravity_name_out(casadi_int i);
+const casadi_int* stanford_pd_gravity_sparsity_in(casadi_int i);
+const casadi_int* stanford_pd_gravity_sparsity_out(casadi_int i);
+int stanford_pd_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_pd_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_pd_gravity_SZ_ARG 6
+#define stanford_pd_gravity_SZ_RES 1
+#define stanford_pd_gravity_SZ_IW 0
+#define stanford_pd_gravity_SZ_W 0
+/* stanford_pd_joint: Independent joint PD, classical control without a model (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e; gravity leaves a steady error.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  kp      [6]      diagonal of Kp (N m/rad)
+ *   in  5  kv      [6]      diagonal of Kv (N m s/rad)
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 72 SX instructions
+ */
+int stanford_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_pd_joint_checkout(void);
+void stanford_pd_joint_release(int mem);
+void stanford_pd_joint_incref(void);
+void stanford_pd_joint_decref(void);
+casadi_int stanford_pd_joint_n_in(void);
+casadi_int stanford_pd_joint_n_out(void);
+casadi_real stanford_pd_joint_default_in(casadi_int i);
+const char* stanford_pd_joint_name_in(casadi_int i);
+const char* stanford_pd_joint_name_out(casadi_int i);
+const casadi_int* stanford_pd_joint_sparsity_in(casadi_int i);
+const casadi_int* stanford_pd_joint_sparsity_out(casadi_int i);
+int stanford_pd_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_pd_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_pd_joint_SZ_ARG 6
+#define stanford_pd_joint_SZ_RES 1
+#define stanford_pd_joint_SZ_IW 0
+#define stanford_pd_joint_SZ_W 0
+/* stanford_pid_joint: Independent joint PID, classical control without a model (Lewis et al. Table 3.4-1): tau = Kv e' + Kp e + Ki z, dz/dt = e; the integral removes the steady error of a constant load such as gravity at a set point.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  z       [6]      controller state: integral of e = qr - q (rad s or m s)
+ *   in  5  kp      [6]      diagonal of Kp (N m/rad)
+ *   in  6  kv      [6]      diagonal of Kv (N m s/rad)
+ *   in  7  ki      [6]      diagonal of Ki (N m/(rad s))
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
+ *   work: sz_arg 8, sz_res 2, sz_iw 0, sz_w 0; 102 SX instructions
+ */
+int stanford_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_pid_joint_checkout(void);
+void stanford_pid_joint_release(int mem);
+void stanford_pid_joint_incref(void);
+void stanford_pid_joint_decref(void);
+casadi_int stanford_pid_joint_n_in(void);
+casadi_int stanford_pid_joint_n_out(void);
+casadi_real stanford_pid_joint_default_in(casadi_int i);
+const char* stanford_pid_joint_name_in(casadi_int i);
+const char* stanford_pid_joint_name_out(casadi_int i);
+const casadi_int* stanford_pid_joint_sparsity_in(casadi_int i);
+const casadi_int* stanford_pid_joint_sparsity_out(casadi_int i);
+int stanford_pid_joint_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_pid_joint_SZ_ARG 8
+#define stanford_pid_joint_SZ_RES 2
+#define stanford_pid_joint_SZ_IW 0
+#define stanford_pid_joint_SZ_W 0
+/* stanford_ct_approx: Approximate computed torque (Lewis et al. Table 3.4-1): tau = M_hat (ddqr + Kv e' + Kp e) + N_hat with M_hat = diag(M(q)) and N_hat = G(q); the neglected terms act as a disturbance (eq. 3.4-27).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  ddqr    [6]      reference accelerations
+ *   in  5  kp      [6]      diagonal of Kp (1/s^2)
+ *   in  6  kv      [6]      diagonal of Kv (1/s)
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 874 SX instructions
+ */
+int stanford_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_ct_approx_checkout(void);
+void stanford_ct_approx_release(int mem);
+void stanford_ct_approx_incref(void);
+void stanford_ct_approx_decref(void);
+casadi_int stanford_ct_approx_n_in(void);
+casadi_int stanford_ct_approx_n_out(void);
+casadi_real stanford_ct_approx_default_in(casadi_int i);
+const char* stanford_ct_approx_name_in(casadi_int i);
+const char* stanford_ct_approx_name_out(casadi_int i);
+const casadi_int* stanford_ct_approx_sparsity_in(casadi_int i);
+const casadi_int* stanford_ct_approx_sparsity_out(casadi_int i);
+int stanford_ct_approx_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_ct_approx_SZ_ARG 7
+#define stanford_ct_approx_SZ_RES 1
+#define stanford_ct_approx_SZ_IW 0
+#define stanford_ct_approx_SZ_W 0
 void stanford_casadi_version(int* major, int* minor, int* patch);
 int stanford_casadi_int_size(void);
 int stanford_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
+
+/* Every function above as X(quantity), <r>_<quantity> being its C name. */
+#define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx)
 
 #endif /* STANFORD_H */
