@@ -77,6 +77,29 @@ def _bench(args) -> int:
     return 0
 
 
+def _audit(args) -> int:
+    from gen import audit
+
+    report = audit.run(spec_stage.load(args.spec, args.name))
+    print(report.text())
+    return 0 if report.consistent else EXIT_CHECK_FAILED
+
+
+def _derivatives(args) -> int:
+    from gen import derivatives
+
+    report = derivatives.compare(spec_stage.load(args.spec, args.name), args.spec, samples=args.samples,
+                                 seed=args.seed)
+    print(report.table())
+    return 0 if report.passed else EXIT_CHECK_FAILED
+
+
+def _robustness(args) -> int:
+    from gen import robustness
+
+    return robustness.run_command(args)
+
+
 def parser() -> argparse.ArgumentParser:
     from gen import simulate
 
@@ -115,6 +138,23 @@ def parser() -> argparse.ArgumentParser:
     _add_spec(p)
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
     p.set_defaults(run=_derive)
+
+    p = verbs.add_parser("audit", help="physical consistency of a model; exit 1 on an inconsistency")
+    _add_spec(p)
+    p.set_defaults(run=_audit)
+
+    p = verbs.add_parser("derivatives", help="Jacobians by sympy, CasADi AD, finite differences and generated C")
+    _add_spec(p)
+    p.add_argument("--samples", type=int, default=50, help="random states (default 50)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.set_defaults(run=_derivatives)
+
+    p = verbs.add_parser("robustness", help="Egeland (1986) inclusion regions, eigenvalues, sweeps")
+    _add_spec(p)
+    from gen import robustness
+
+    robustness.add_options(p)
+    p.set_defaults(run=_robustness)
     return top
 
 

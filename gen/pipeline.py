@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gen import derive, emit, functions, model
+from gen import derive, emit, functions, linearise, model
 from gen.spec import RobotSpec
 
 #: Arms up to this many joints get entry-wise trigonometric simplification before
@@ -14,9 +14,18 @@ SIMPLIFY_MAX_JOINTS = 3
 
 
 def dynamics(spec: RobotSpec) -> derive.Dynamics:
-    """Lagrange dynamics of ``spec``, simplified when the arm is small."""
-    dyn = derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
+    """Lagrange dynamics of ``spec`` (or its explicit model), simplified when the arm is small."""
+    dyn = raw_dynamics(spec)
     return derive.simplified(dyn) if spec.nq <= SIMPLIFY_MAX_JOINTS else dyn
+
+
+def raw_dynamics(spec: RobotSpec) -> derive.Dynamics:
+    """The dynamics of a chain by Lagrange, or of an explicit model as written."""
+    if spec.explicit is not None:
+        from gen import explicit
+
+        return explicit.dynamics(spec.explicit, tuple(spec.symbols.values()))
+    return derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
 
 
 def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool) -> str:
@@ -31,7 +40,7 @@ def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool
     symbolic = functions.symbolic_model(dynamics(spec), spec, symbolic_parameters)
     return emit.sources(
         spec,
-        functions.function_set(symbolic),
+        functions.function_set(symbolic) + linearise.function_set(symbolic),
         symbolic.parameter_names,
         regenerate_command(spec, reference, symbolic_parameters),
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from gen import derive, model
+from gen import derive, pipeline
 from gen.spec import RobotSpec
 
 
@@ -16,7 +16,7 @@ def _section(title: str, matrix: sp.Matrix, latex: bool) -> str:
 
 def dynamics_text(spec: RobotSpec, latex: bool = False) -> str:
     """M, V, G, F and N of ``spec`` in terms of q1..qn, dq1..dqn and the named parameters."""
-    dyn = derive.simplified(derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values())))
+    dyn = derive.simplified(pipeline.raw_dynamics(spec))
     header = (
         f"% {spec.name}: M(q) qdd + V(q, dq) + F(dq) + G(q) = tau\n"
         if latex

@@ -37,7 +37,7 @@ JOINT_TYPES = ("revolute", "prismatic")
 PLACEMENTS = ("dh", "mdh", "origin")
 DH_KEYS = ("a", "alpha", "d", "theta")
 
-_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints"}
+_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics"}
 _JOINT_KEYS = {
     "name", "type", "dh", "mdh", "origin", "axis",
     "mass", "com", "inertia", "viscous", "coulomb", "armature",
@@ -112,6 +112,9 @@ class RobotSpec:
         Gravitational acceleration in the base frame (m/s^2).
     joints : tuple of JointSpec
         Base to tip.
+    explicit : gen.explicit.ExplicitDynamics or None
+        The dynamics given directly (a ``[dynamics]`` table) instead of derived from a
+        chain; then ``joints`` carry only names and types and ``gravity`` is zero.
     """
 
     name: str
@@ -122,6 +125,7 @@ class RobotSpec:
     symbols: dict
     gravity: tuple
     joints: tuple
+    explicit: object = None
 
     @property
     def nq(self) -> int:
@@ -255,6 +259,8 @@ class _Validator:
         if not isinstance(description, str):
             self.fail("description", "must be a string")
         parameters = self.parameters(self.doc.get("parameters", {}))
+        if "dynamics" in self.doc:
+            return self.explicit_robot(name, description, digest, parameters)
         if "gravity" not in self.doc:
             self.fail("gravity", "missing (gravitational acceleration in the base frame, m/s^2)")
         gravity = self.vector(self.doc["gravity"], "gravity")
@@ -279,6 +285,19 @@ class _Validator:
             gravity=gravity,
             joints=joints,
         )
+
+    def explicit_robot(self, name: str, description: str, digest: str, parameters: tuple) -> RobotSpec:
+        """A spec with a ``[dynamics]`` table (gen/explicit.py): no chain, no gravity field."""
+        from gen import explicit
+
+        if "gravity" in self.doc:
+            self.fail("gravity", "not used with [dynamics]: write gravity into the model's n or V")
+        joints, ranges = explicit.parse_joints(self, self.doc.get("joints"))
+        model = explicit.parse_dynamics(self, self.doc["dynamics"], len(joints), ranges)
+        zero = sp.Integer(0)
+        return RobotSpec(name=name, description=description, source=self.source, digest=digest,
+                         parameters=parameters, symbols=dict(self.symbols), gravity=(zero, zero, zero),
+                         joints=joints, explicit=model)
 
     def parameters(self, table) -> tuple:
         table = self.table(table, "parameters")

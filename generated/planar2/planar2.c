@@ -36,6 +36,9 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -43,8 +46,10 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -75,6 +80,7 @@ CASADI_SYMBOL_EXPORT int planar2_casadi_real_size(void) { return (int) sizeof(ca
 
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
+static const casadi_int casadi_s2[3] = {4, 4, 1};
 
 /* planar2_M:(q[2])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1054,6 +1060,673 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pd_work(casadi_int *sz_arg, casadi_int* sz_r
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_dMu_dq:(q[2],u[2])->(dMu_dq[2x2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=arg[0]? arg[0][1] : 0;
+  a1=sin(a1);
+  a2=(-a1);
+  a2=(2.*a2);
+  a2=(a0*a2);
+  a3=arg[1]? arg[1][1] : 0;
+  a3=(a3*a1);
+  a2=(a2-a3);
+  if (res[0]!=0) res[0][2]=a2;
+  a0=(a0*a1);
+  a0=(-a0);
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_dMu_dq_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_dMu_dq_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_dMu_dq_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_dMu_dq_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_dMu_dq_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_dMu_dq_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_dMu_dq_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_dMu_dq_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "u";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_dMu_dq_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "dMu_dq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_dMu_dq_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_dMu_dq_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_dMu_dq_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_lin_A1:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A1[2x2]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16;
+  a00=9.8000000000000007e+00;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=arg[0]? arg[0][1] : 0;
+  a03=(a01+a02);
+  a03=sin(a03);
+  a01=sin(a01);
+  a04=(a03+a01);
+  a04=(a04+a01);
+  a04=(a00*a04);
+  a01=arg[6]? arg[6][0] : 0;
+  a05=(a01*a04);
+  a04=(a04-a05);
+  a05=arg[5]? arg[5][0] : 0;
+  a06=3.;
+  a07=cos(a02);
+  a08=(2.*a07);
+  a06=(a06+a08);
+  a08=(a05*a06);
+  a09=arg[3]? arg[3][0] : 0;
+  a08=(a08*a09);
+  a04=(a04-a08);
+  a08=(a04/a06);
+  a10=1.;
+  a11=(a07+a10);
+  a12=(a11/a06);
+  a00=(a00*a03);
+  a03=arg[6]? arg[6][1] : 0;
+  a13=(a03*a00);
+  a13=(a00-a13);
+  a14=arg[5]? arg[5][1] : 0;
+  a15=(a14*a11);
+  a15=(a15*a09);
+  a13=(a13-a15);
+  a04=(a12*a04);
+  a13=(a13-a04);
+  a04=casadi_sq(a12);
+  a04=(a04*a06);
+  a10=(a10-a04);
+  a13=(a13/a10);
+  a04=(a12*a13);
+  a08=(a08-a04);
+  if (res[0]!=0) res[0][0]=a08;
+  if (res[0]!=0) res[0][1]=a13;
+  a13=arg[1]? arg[1][1] : 0;
+  a08=arg[1]? arg[1][0] : 0;
+  a04=(2.*a08);
+  a04=(a13+a04);
+  a13=(a13*a07);
+  a04=(a04*a13);
+  a04=(a00+a04);
+  a01=(a01*a04);
+  a04=(a04-a01);
+  a01=arg[2]? arg[2][0] : 0;
+  a02=sin(a02);
+  a13=(-a02);
+  a13=(2.*a13);
+  a05=(a05*a13);
+  a05=(a01*a05);
+  a15=arg[2]? arg[2][1] : 0;
+  a09=arg[5]? arg[5][2] : 0;
+  a16=(a09*a02);
+  a16=(a15*a16);
+  a05=(a05-a16);
+  a04=(a04+a05);
+  a13=(a01*a13);
+  a15=(a15*a02);
+  a13=(a13-a15);
+  a04=(a04-a13);
+  a09=(a09*a11);
+  a11=arg[3]? arg[3][1] : 0;
+  a09=(a09*a11);
+  a04=(a04-a09);
+  a06=(a04/a06);
+  a08=casadi_sq(a08);
+  a08=(a08*a07);
+  a08=(a08-a00);
+  a03=(a03*a08);
+  a03=(a03-a08);
+  a14=(a14*a02);
+  a14=(a01*a14);
+  a03=(a03-a14);
+  a01=(a01*a02);
+  a03=(a03+a01);
+  a01=arg[5]? arg[5][3] : 0;
+  a01=(a01*a11);
+  a03=(a03-a01);
+  a04=(a12*a04);
+  a03=(a03-a04);
+  a03=(a03/a10);
+  a12=(a12*a03);
+  a06=(a06-a12);
+  if (res[0]!=0) res[0][2]=a06;
+  if (res[0]!=0) res[0][3]=a03;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A1_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A1_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A1_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A1_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_A1_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_A1_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_lin_A1_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_A1_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    case 3: return "kp";
+    case 4: return "kv";
+    case 5: return "mc_scale";
+    case 6: return "nc_scale";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_A1_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "A1";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_A1_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
+    case 6: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_A1_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_lin_A2:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A2[2x2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=sin(a00);
+  a02=arg[1]? arg[1][1] : 0;
+  a03=(a01*a02);
+  a04=(2.*a03);
+  a05=arg[6]? arg[6][0] : 0;
+  a06=(a05*a04);
+  a04=(a04-a06);
+  a06=arg[5]? arg[5][0] : 0;
+  a07=3.;
+  a00=cos(a00);
+  a08=(2.*a00);
+  a07=(a07+a08);
+  a06=(a06*a07);
+  a08=arg[4]? arg[4][0] : 0;
+  a06=(a06*a08);
+  a04=(a04-a06);
+  a06=(a04/a07);
+  a09=1.;
+  a00=(a00+a09);
+  a10=(a00/a07);
+  a11=arg[6]? arg[6][1] : 0;
+  a12=arg[1]? arg[1][0] : 0;
+  a12=(2.*a12);
+  a13=(a01*a12);
+  a11=(a11*a13);
+  a11=(a11-a13);
+  a13=arg[5]? arg[5][1] : 0;
+  a13=(a13*a00);
+  a13=(a13*a08);
+  a11=(a11-a13);
+  a04=(a10*a04);
+  a11=(a11-a04);
+  a04=casadi_sq(a10);
+  a04=(a04*a07);
+  a09=(a09-a04);
+  a11=(a11/a09);
+  a04=(a10*a11);
+  a06=(a06-a04);
+  if (res[0]!=0) res[0][0]=a06;
+  if (res[0]!=0) res[0][1]=a11;
+  a02=(a02+a12);
+  a02=(a02*a01);
+  a02=(a02+a03);
+  a05=(a05*a02);
+  a02=(a02-a05);
+  a05=arg[5]? arg[5][2] : 0;
+  a05=(a05*a00);
+  a00=arg[4]? arg[4][1] : 0;
+  a05=(a05*a00);
+  a02=(a02-a05);
+  a07=(a02/a07);
+  a05=arg[5]? arg[5][3] : 0;
+  a05=(a05*a00);
+  a02=(a10*a02);
+  a05=(a05+a02);
+  a05=(a05/a09);
+  a10=(a10*a05);
+  a07=(a07+a10);
+  if (res[0]!=0) res[0][2]=a07;
+  a05=(-a05);
+  if (res[0]!=0) res[0][3]=a05;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A2_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A2_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A2_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_A2_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_A2_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_A2_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_lin_A2_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_A2_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    case 3: return "kp";
+    case 4: return "kv";
+    case 5: return "mc_scale";
+    case 6: return "nc_scale";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_A2_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "A2";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_A2_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
+    case 6: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_A2_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_lin_F:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(F[4x4]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  a01=9.8000000000000007e+00;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=arg[0]? arg[0][1] : 0;
+  a04=(a02+a03);
+  a04=sin(a04);
+  a02=sin(a02);
+  a05=(a04+a02);
+  a05=(a05+a02);
+  a05=(a01*a05);
+  a02=arg[6]? arg[6][0] : 0;
+  a06=(a02*a05);
+  a05=(a05-a06);
+  a06=arg[5]? arg[5][0] : 0;
+  a07=3.;
+  a08=cos(a03);
+  a09=(2.*a08);
+  a07=(a07+a09);
+  a09=(a06*a07);
+  a10=arg[3]? arg[3][0] : 0;
+  a11=(a09*a10);
+  a05=(a05-a11);
+  a11=(a05/a07);
+  a12=1.;
+  a13=(a08+a12);
+  a14=(a13/a07);
+  a01=(a01*a04);
+  a04=arg[6]? arg[6][1] : 0;
+  a15=(a04*a01);
+  a15=(a01-a15);
+  a16=arg[5]? arg[5][1] : 0;
+  a17=(a16*a13);
+  a10=(a17*a10);
+  a15=(a15-a10);
+  a05=(a14*a05);
+  a15=(a15-a05);
+  a05=casadi_sq(a14);
+  a05=(a05*a07);
+  a05=(a12-a05);
+  a15=(a15/a05);
+  a10=(a14*a15);
+  a11=(a11-a10);
+  if (res[0]!=0) res[0][1]=a11;
+  if (res[0]!=0) res[0][2]=a00;
+  if (res[0]!=0) res[0][3]=a15;
+  if (res[0]!=0) res[0][4]=a12;
+  a03=sin(a03);
+  a15=arg[1]? arg[1][1] : 0;
+  a11=(a03*a15);
+  a10=(2.*a11);
+  a18=(a02*a10);
+  a10=(a10-a18);
+  a18=arg[4]? arg[4][0] : 0;
+  a09=(a09*a18);
+  a10=(a10-a09);
+  a09=(a10/a07);
+  a19=arg[1]? arg[1][0] : 0;
+  a20=(2.*a19);
+  a21=(a03*a20);
+  a22=(a04*a21);
+  a22=(a22-a21);
+  a17=(a17*a18);
+  a22=(a22-a17);
+  a10=(a14*a10);
+  a22=(a22-a10);
+  a22=(a22/a05);
+  a10=(a14*a22);
+  a09=(a09-a10);
+  if (res[0]!=0) res[0][5]=a09;
+  if (res[0]!=0) res[0][6]=a00;
+  if (res[0]!=0) res[0][7]=a22;
+  if (res[0]!=0) res[0][8]=a00;
+  a20=(a15+a20);
+  a15=(a15*a08);
+  a15=(a20*a15);
+  a15=(a01+a15);
+  a22=(a02*a15);
+  a15=(a15-a22);
+  a22=arg[2]? arg[2][0] : 0;
+  a09=(-a03);
+  a09=(2.*a09);
+  a06=(a06*a09);
+  a06=(a22*a06);
+  a10=arg[2]? arg[2][1] : 0;
+  a17=arg[5]? arg[5][2] : 0;
+  a18=(a17*a03);
+  a18=(a10*a18);
+  a06=(a06-a18);
+  a15=(a15+a06);
+  a09=(a22*a09);
+  a10=(a10*a03);
+  a09=(a09-a10);
+  a15=(a15-a09);
+  a17=(a17*a13);
+  a13=arg[3]? arg[3][1] : 0;
+  a09=(a17*a13);
+  a15=(a15-a09);
+  a09=(a15/a07);
+  a19=casadi_sq(a19);
+  a19=(a19*a08);
+  a19=(a19-a01);
+  a04=(a04*a19);
+  a04=(a04-a19);
+  a16=(a16*a03);
+  a16=(a22*a16);
+  a04=(a04-a16);
+  a22=(a22*a03);
+  a04=(a04+a22);
+  a22=arg[5]? arg[5][3] : 0;
+  a13=(a22*a13);
+  a04=(a04-a13);
+  a15=(a14*a15);
+  a04=(a04-a15);
+  a04=(a04/a05);
+  a15=(a14*a04);
+  a09=(a09-a15);
+  if (res[0]!=0) res[0][9]=a09;
+  if (res[0]!=0) res[0][10]=a00;
+  if (res[0]!=0) res[0][11]=a04;
+  if (res[0]!=0) res[0][12]=a00;
+  a20=(a20*a03);
+  a20=(a20+a11);
+  a02=(a02*a20);
+  a20=(a20-a02);
+  a02=arg[4]? arg[4][1] : 0;
+  a17=(a17*a02);
+  a20=(a20-a17);
+  a07=(a20/a07);
+  a22=(a22*a02);
+  a20=(a14*a20);
+  a22=(a22+a20);
+  a22=(a22/a05);
+  a14=(a14*a22);
+  a07=(a07+a14);
+  if (res[0]!=0) res[0][13]=a07;
+  if (res[0]!=0) res[0][14]=a12;
+  a22=(-a22);
+  if (res[0]!=0) res[0][15]=a22;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_F_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_F_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_F_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_lin_F_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_F_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_lin_F_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_lin_F_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_F_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    case 3: return "kp";
+    case 4: return "kv";
+    case 5: return "mc_scale";
+    case 6: return "nc_scale";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_lin_F_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "F";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_F_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
+    case 6: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_F_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_F_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

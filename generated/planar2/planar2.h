@@ -251,6 +251,117 @@ int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define planar2_ct_pd_SZ_RES 1
 #define planar2_ct_pd_SZ_IW 0
 #define planar2_ct_pd_SZ_W 0
+/* planar2_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  u       [2]      acceleration (rad/s^2 or m/s^2)
+ *   out 0  dMu_dq  [2x2]    Jacobian d(M(q) u)/dq, u held (N m / rad)
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 16 SX instructions
+ */
+int planar2_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_dMu_dq_checkout(void);
+void planar2_dMu_dq_release(int mem);
+void planar2_dMu_dq_incref(void);
+void planar2_dMu_dq_decref(void);
+casadi_int planar2_dMu_dq_n_in(void);
+casadi_int planar2_dMu_dq_n_out(void);
+casadi_real planar2_dMu_dq_default_in(casadi_int i);
+const char* planar2_dMu_dq_name_in(casadi_int i);
+const char* planar2_dMu_dq_name_out(casadi_int i);
+const casadi_int* planar2_dMu_dq_sparsity_in(casadi_int i);
+const casadi_int* planar2_dMu_dq_sparsity_out(casadi_int i);
+int planar2_dMu_dq_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_dMu_dq_SZ_ARG 2
+#define planar2_dMu_dq_SZ_RES 1
+#define planar2_dMu_dq_SZ_IW 0
+#define planar2_dMu_dq_SZ_W 0
+/* planar2_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
+ *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
+ *   out 0  A1      [2x2]    d(qdd)/dq of the closed loop (1/s^2)
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 93 SX instructions
+ */
+int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_lin_A1_checkout(void);
+void planar2_lin_A1_release(int mem);
+void planar2_lin_A1_incref(void);
+void planar2_lin_A1_decref(void);
+casadi_int planar2_lin_A1_n_in(void);
+casadi_int planar2_lin_A1_n_out(void);
+casadi_real planar2_lin_A1_default_in(casadi_int i);
+const char* planar2_lin_A1_name_in(casadi_int i);
+const char* planar2_lin_A1_name_out(casadi_int i);
+const casadi_int* planar2_lin_A1_sparsity_in(casadi_int i);
+const casadi_int* planar2_lin_A1_sparsity_out(casadi_int i);
+int planar2_lin_A1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_lin_A1_SZ_ARG 7
+#define planar2_lin_A1_SZ_RES 1
+#define planar2_lin_A1_SZ_IW 0
+#define planar2_lin_A1_SZ_W 0
+/* planar2_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
+ *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
+ *   out 0  A2      [2x2]    d(qdd)/d(dq) of the closed loop (1/s)
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 62 SX instructions
+ */
+int planar2_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_lin_A2_checkout(void);
+void planar2_lin_A2_release(int mem);
+void planar2_lin_A2_incref(void);
+void planar2_lin_A2_decref(void);
+casadi_int planar2_lin_A2_n_in(void);
+casadi_int planar2_lin_A2_n_out(void);
+casadi_real planar2_lin_A2_default_in(casadi_int i);
+const char* planar2_lin_A2_name_in(casadi_int i);
+const char* planar2_lin_A2_name_out(casadi_int i);
+const casadi_int* planar2_lin_A2_sparsity_in(casadi_int i);
+const casadi_int* planar2_lin_A2_sparsity_out(casadi_int i);
+int planar2_lin_A2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_lin_A2_SZ_ARG 7
+#define planar2_lin_A2_SZ_RES 1
+#define planar2_lin_A2_SZ_IW 0
+#define planar2_lin_A2_SZ_W 0
+/* planar2_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
+ *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
+ *   out 0  F       [4x4]    system matrix, states [q1, dq1, ..., qn, dqn]
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 139 SX instructions
+ */
+int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_lin_F_checkout(void);
+void planar2_lin_F_release(int mem);
+void planar2_lin_F_incref(void);
+void planar2_lin_F_decref(void);
+casadi_int planar2_lin_F_n_in(void);
+casadi_int planar2_lin_F_n_out(void);
+casadi_real planar2_lin_F_default_in(casadi_int i);
+const char* planar2_lin_F_name_in(casadi_int i);
+const char* planar2_lin_F_name_out(casadi_int i);
+const casadi_int* planar2_lin_F_sparsity_in(casadi_int i);
+const casadi_int* planar2_lin_F_sparsity_out(casadi_int i);
+int planar2_lin_F_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_lin_F_SZ_ARG 7
+#define planar2_lin_F_SZ_RES 1
+#define planar2_lin_F_SZ_IW 0
+#define planar2_lin_F_SZ_W 0
 void planar2_casadi_version(int* major, int* minor, int* patch);
 int planar2_casadi_int_size(void);
 int planar2_casadi_real_size(void);

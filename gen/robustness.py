@@ -1,0 +1,513 @@
+"""Robustness stage (``ctgen robustness``): Egeland's (1986) analysis, sweeps, JSON and plots.
+
+Two kinds of model error, as in the paper's section 5:
+
+compensation error
+    M_C = M, n_C = 0 (Delta n = n): the inclusion radii r_i of eq (42), worst case over
+    a box of joint velocities |dq_i| <= b at ddq = 0, swept along two families of
+    configurations of the last two joints (j, k) = (n-1, n): link k horizontal,
+    q_j + q_k = 0 with q_j from 30 to 150 deg (the paper's Fig. 2), and link j vertical,
+    q_j = 90 deg with q_j + q_k from -60 to 60 deg (Fig. 4); and at one point the disks,
+    the rigorous region and the exact eigenvalues in the complex plane (Fig. 3).
+inertia error
+    n_C = n (Delta n = 0), M_C = M with one entry scaled by alpha (M_C[1,1]) or the pair
+    M_C[j,k] = M_C[k,j] scaled by beta, at the point with dq = 0, ddq = 0; the range of
+    each factor over which three tests hold: the radii (r_i below the nominal decay rate
+    |sigma|, the paper's test), the rigorous region (r_i below the stability radius of
+    the nominal block, gen/gerschgorin.py) and the exact eigenvalues (all in Re < 0).
+
+A1 and A2 are evaluated by CasADi ``map`` over batches of the same Function that is
+emitted as ``<r>_lin_A1``/``<r>_lin_A2``; radii and eigenvalues are batched numpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from gen import functions, gerschgorin, linearise, pipeline
+from gen import spec as spec_stage
+from gen.errors import UsageError
+from gen.spec import RobotSpec
+
+#: Points per CasADi map call: large enough that the call overhead is negligible, small
+#: enough that a batch of 6x6 eigenproblems stays a few MB.
+BATCH = 16384
+#: Eigenvalues closer to the imaginary axis than this (1/s) count as not stable: LAPACK's
+#: rounding on matrices of norm ~1e3 is ~1e-12, so this separates a stable pole at the
+#: boundary from rounding, and is far below any decay rate of interest.
+EXACT_MARGIN = 1e-9
+#: Scale factors are scanned out to 1 +- this before a side is called unbounded (null).
+SCAN_LIMIT = 100.0
+#: Fine scan of the scale factor within 1 +- FINE_SPAN, in FINE_POINTS steps, then
+#: geometric steps to SCAN_LIMIT; boundaries are then bisected to BISECTION_STEPS halvings.
+FINE_SPAN = 2.0
+FINE_POINTS = 4000
+COARSE_POINTS = 400
+BISECTION_STEPS = 60
+#: The paper's configuration families (deg) for the last two joints j, k.
+HORIZONTAL_SWEEP = (30.0, 150.0)  # q_j, with q_j + q_k = 0
+VERTICAL_HOLD = 90.0  # q_j
+VERTICAL_SWEEP = (-60.0, 60.0)  # q_j + q_k
+DEFAULT_POINT = (60.0, -60.0)  # q_j, q_k (deg); the other joints 0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything one analysis depends on.
+
+    Attributes
+    ----------
+    kp, kv : numpy.ndarray, shape (n,)
+        Positive gains (1/s^2, 1/s); the paper's G = [-diag(kp) | -diag(kv)].
+    point : numpy.ndarray, shape (n,)
+        Operating point (rad).
+    velocity_bound : float
+        Half-width b of the velocity box |dq_i| <= b (rad/s).
+    velocity_grid : int
+        Points per axis of the velocity box (vertices included).
+    angle_step : float
+        Step of the sweeps (deg).
+    ratio : {"derived", "printed"}
+        Reading of eq (42), see gen/gerschgorin.py.
+    pair : tuple of int
+        The last two joints (0-based) the sweeps and beta act on.
+    """
+
+    kp: np.ndarray
+    kv: np.ndarray
+    point: np.ndarray
+    velocity_bound: float
+    velocity_grid: int
+    angle_step: float
+    ratio: str
+    pair: tuple
+
+
+class Progress:
+    """A one-line progress bar on stderr (only when stderr is a terminal)."""
+
+    WIDTH = 30
+
+    def __init__(self, label: str, total: int):
+        self.label, self.total, self.done = label, max(total, 1), 0
+        self.live = sys.stderr.isatty()
+
+    def advance(self, count: int) -> None:
+        self.done += count
+        if self.live:
+            filled = int(self.WIDTH * self.done / self.total)
+            sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.WIDTH - filled)}] "
+                             f"{100 * self.done / self.total:5.1f}%")
+            if self.done >= self.total:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+class LoopEvaluator:
+    """Batched A1, A2 of a robot's linearised closed loop (gen/linearise.py), numbers compiled in."""
+
+    def __init__(self, spec: RobotSpec):
+        model = functions.symbolic_model(pipeline.dynamics(spec), spec, symbolic_parameters=False)
+        loop = linearise.scaled_own_model(model)
+        self.n = model.nq
+        self.function = ca.Function("loop", [sx for _, sx in loop.inputs], [loop.A1, loop.A2])
+        self.inertia = ca.Function("M", [model.q], [model.M])
+        self._mapped: dict = {}
+        self.points = 0
+        self.seconds = 0.0
+
+    def evaluate(self, q, dq, kp, kv, mc_scale, nc_scale, progress: Progress | None = None):
+        """A1, A2 at N states, shape (N, n, n) each.
+
+        Parameters
+        ----------
+        q, dq : array_like, shape (N, n)
+            Operating points (rad, rad/s); ddq = 0.
+        kp, kv : array_like, shape (n,)
+        mc_scale : array_like, shape (N, n, n) or (n, n)
+        nc_scale : array_like, shape (n,)
+        """
+        q, dq = np.atleast_2d(q), np.atleast_2d(dq)
+        total, n = q.shape
+        mc = np.broadcast_to(np.asarray(mc_scale, float), (total, n, n))
+        A1 = np.empty((total, n, n))
+        A2 = np.empty((total, n, n))
+        start = time.perf_counter()
+        size = min(BATCH, total)
+        batched = self._mapped.setdefault(size, self.function.map(size) if size > 1 else self.function)
+        for begin in range(0, total, size):
+            end = min(begin + size, total)
+            pad = size - (end - begin)
+            qb = np.pad(q[begin:end], ((0, pad), (0, 0)), mode="edge").T
+            dqb = np.pad(dq[begin:end], ((0, pad), (0, 0)), mode="edge").T
+            # a batch of n x n inputs is their horizontal concatenation
+            mcb = np.pad(mc[begin:end], ((0, pad), (0, 0), (0, 0)), mode="edge").transpose(1, 0, 2).reshape(n, -1)
+            a1, a2 = batched(qb, dqb, np.zeros((n, size)), kp, kv, mcb, nc_scale)
+            A1[begin:end] = np.asarray(a1).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
+            A2[begin:end] = np.asarray(a2).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
+            if progress is not None:
+                progress.advance(end - begin)
+        self.seconds += time.perf_counter() - start
+        self.points += total
+        return A1, A2
+
+
+# -- compensation error: sweeps and the point ------------------------------------------
+
+
+def velocity_box(n: int, bound: float, per_axis: int) -> np.ndarray:
+    """Grid of the box |dq_i| <= bound with ``per_axis`` points per axis, shape (per_axis^n, n)."""
+    axis = np.linspace(-bound, bound, per_axis)
+    return np.array(np.meshgrid(*[axis] * n, indexing="ij")).reshape(n, -1).T
+
+
+def sweep_configurations(settings: Settings, family: str) -> tuple[np.ndarray, np.ndarray]:
+    """(swept angle in deg, joint positions in rad) of one configuration family."""
+    j, k = settings.pair
+    step = settings.angle_step
+    if family == "last_link_horizontal":
+        angle = np.arange(HORIZONTAL_SWEEP[0], HORIZONTAL_SWEEP[1] + step / 2, step)
+        qj, qk = angle, -angle
+    else:
+        angle = np.arange(VERTICAL_SWEEP[0], VERTICAL_SWEEP[1] + step / 2, step)
+        qj, qk = np.full_like(angle, VERTICAL_HOLD), angle - VERTICAL_HOLD
+    q = np.tile(settings.point, (len(angle), 1))
+    q[:, j], q[:, k] = np.radians(qj), np.radians(qk)
+    return angle, q
+
+
+@dataclass(frozen=True)
+class BoxResult:
+    """Worst case over the velocity box at each of several configurations.
+
+    Attributes
+    ----------
+    radius : numpy.ndarray, shape (m, n)
+        max over the box of r_i (1/s).
+    max_real : numpy.ndarray, shape (m,)
+        max over the box of the largest real part of an eigenvalue of F (1/s).
+    eigenvalues : numpy.ndarray, shape (m, box, 2n) complex
+    A1, A2 : numpy.ndarray, shape (m, box, n, n)
+    """
+
+    radius: np.ndarray
+    max_real: np.ndarray
+    eigenvalues: np.ndarray
+    A1: np.ndarray
+    A2: np.ndarray
+
+
+def worst_over_box(evaluator: LoopEvaluator, configurations: np.ndarray, settings: Settings,
+                   progress: Progress | None = None) -> BoxResult:
+    """No compensation (n_C = 0), M_C = M: radii and eigenvalues over the velocity box."""
+    n = evaluator.n
+    box = velocity_box(n, settings.velocity_bound, settings.velocity_grid)
+    m, b = len(configurations), len(box)
+    q = np.repeat(configurations, b, axis=0)
+    dq = np.tile(box, (m, 1))
+    A1, A2 = evaluator.evaluate(q, dq, settings.kp, settings.kv, np.ones((n, n)), np.zeros(n), progress)
+    r = gerschgorin.radii(A1, A2, settings.kp, settings.kv, settings.ratio).reshape(m, b, n)
+    eig = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).reshape(m, b, 2 * n)
+    return BoxResult(r.max(axis=1), eig.real.max(axis=(1, 2)), eig, A1.reshape(m, b, n, n), A2.reshape(m, b, n, n))
+
+
+# -- inertia error: stability ranges ------------------------------------------------------
+
+
+def scale_matrix(n: int, entries: tuple, factor) -> np.ndarray:
+    """mc_scale with ``factor`` at the (0-based) ``entries``, 1 elsewhere; shape (len(factor), n, n)."""
+    factor = np.atleast_1d(np.asarray(factor, float))
+    scale = np.ones((len(factor), n, n))
+    for i, j in entries:
+        scale[:, i, j] = factor
+    return scale
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """What the radii are compared with, per block (1/s): |sigma| and beta(B_i)."""
+
+    disk: np.ndarray
+    rigorous: np.ndarray
+
+    @staticmethod
+    def of(settings: Settings) -> Thresholds:
+        blocks = gerschgorin.nominal_blocks(settings.kp, settings.kv)
+        return Thresholds(gerschgorin.disk_threshold(settings.kp, settings.kv), gerschgorin.stability_radii(blocks))
+
+
+def inertia_test(evaluator: LoopEvaluator, settings: Settings, thresholds: Thresholds, entries: tuple,
+                 test: str, factor) -> np.ndarray:
+    """One of the three tests ("radius", "rigorous", "exact") at the point, per scale factor."""
+    n = evaluator.n
+    factor = np.atleast_1d(factor)
+    q = np.tile(settings.point, (len(factor), 1))
+    A1, A2 = evaluator.evaluate(q, np.zeros_like(q), settings.kp, settings.kv,
+                                scale_matrix(n, entries, factor), np.ones(n))
+    if test == "exact":
+        return gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).real.max(axis=-1) < -EXACT_MARGIN
+    r = gerschgorin.radii(A1, A2, settings.kp, settings.kv, settings.ratio)
+    return np.all(r < (thresholds.disk if test == "radius" else thresholds.rigorous), axis=-1)
+
+
+def scan_offsets() -> np.ndarray:
+    fine = np.linspace(0.0, FINE_SPAN, FINE_POINTS + 1)[1:]
+    coarse = np.geomspace(FINE_SPAN, SCAN_LIMIT, COARSE_POINTS + 1)[1:]
+    return np.concatenate([fine, coarse])
+
+
+def interval_side(test, direction: float) -> float | None:
+    """The first factor 1 + direction * d (d > 0) at which ``test`` fails, bisected; None if
+    it holds out to SCAN_LIMIT. ``test`` maps an array of factors to a bool array."""
+    offsets = scan_offsets()
+    holds = test(1 + direction * offsets)
+    failing = np.flatnonzero(~holds)
+    if failing.size == 0:
+        return None
+    k = failing[0]
+    good, bad = (offsets[k - 1] if k > 0 else 0.0), offsets[k]
+    for _ in range(BISECTION_STEPS):
+        middle = (good + bad) / 2
+        if test(np.array([1 + direction * middle]))[0]:
+            good = middle
+        else:
+            bad = middle
+    return float(1 + direction * (good + bad) / 2)
+
+
+def stability_ranges(evaluator: LoopEvaluator, settings: Settings, entries: tuple) -> dict:
+    """[low, high] of the scale factor for each test (None: unbounded within the scan)."""
+    out = {}
+    thresholds = Thresholds.of(settings)
+    for name in ("radius", "rigorous", "exact"):
+        def test(factor, name=name):
+            return inertia_test(evaluator, settings, thresholds, entries, name, factor)
+
+        if not test(np.array([1.0]))[0]:
+            out[name] = None  # fails with the exact model already
+            continue
+        out[name] = [interval_side(test, -1.0), interval_side(test, +1.0)]
+    return out
+
+
+def per_unit_matrices(evaluator: LoopEvaluator, settings: Settings, entries: tuple) -> dict:
+    """A1 - G1 and A2 - G2 per unit of (factor - 1): they are linear in the factor when
+    Delta n = 0, as the paper writes them; ``linearity`` is the check of that."""
+    n = evaluator.n
+    q = np.tile(settings.point, (3, 1))
+    A1, A2 = evaluator.evaluate(q, np.zeros_like(q), settings.kp, settings.kv,
+                                scale_matrix(n, entries, [1.0, 2.0, 0.0]), np.ones(n))
+    G1, G2 = -np.diag(settings.kp), -np.diag(settings.kv)
+    d1, d2 = A1[1] - G1, A2[1] - G2
+    linearity = float(max(np.abs(A1[2] - G1 + d1).max(), np.abs(A2[2] - G2 + d2).max()))
+    return {"A1_minus_G1_per_unit": d1.tolist(), "A2_minus_G2_per_unit": d2.tolist(),
+            "nominal_A1_minus_G1": (A1[0] - G1).tolist(), "linearity_residual": linearity}
+
+
+# -- the whole analysis ----------------------------------------------------------------------
+
+
+def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entries: tuple) -> dict:
+    """Everything ``ctgen robustness`` reports, as a JSON-ready dict (angles in deg unless
+    said, operating points in rad, radii and eigenvalues in 1/s)."""
+    evaluator = LoopEvaluator(spec)
+    n = evaluator.n
+    blocks = gerschgorin.nominal_blocks(settings.kp, settings.kv)
+    beta_radius = gerschgorin.stability_radii(blocks)
+    sigma = gerschgorin.nominal_eigenvalues(settings.kp, settings.kv)
+    box_size = settings.velocity_grid ** n
+    sweeps = {}
+    configurations = {f: sweep_configurations(settings, f) for f in ("last_link_horizontal", "second_link_vertical")}
+    total = sum(len(q) for _, q in configurations.values()) * box_size
+    progress = Progress("sweeps", total)
+    start = time.perf_counter()
+    for family, (angle, q) in configurations.items():
+        result = worst_over_box(evaluator, q, settings, progress)
+        sweeps[family] = {
+            "angle_deg": angle.tolist(),
+            "swept": "q_j (q_j + q_k = 0)" if family == "last_link_horizontal" else "q_j + q_k (q_j = 90 deg)",
+            "radius": result.radius.tolist(),
+            "max_radius": float(result.radius.max()),
+            "max_real_eigenvalue": result.max_real.tolist(),
+            "radius_test": bool(np.all(result.radius < gerschgorin.disk_threshold(settings.kp, settings.kv))),
+            "rigorous_test": bool(np.all(result.radius < beta_radius)),
+            "exact_test": bool(np.all(result.max_real < -EXACT_MARGIN)),
+        }
+    sweep_seconds = time.perf_counter() - start
+    at_point = worst_over_box(evaluator, settings.point[None, :], settings)
+    eig = at_point.eigenvalues[0]
+    inside = gerschgorin.in_rigorous_region(eig.ravel(), blocks, at_point.radius[0])
+    inertia = {
+        "point": settings.point.tolist(),
+        "compensation": "exact: n_C = n (Delta n = 0), dq = 0, ddq = 0",
+        "M": np.asarray(evaluator.inertia(settings.point)).tolist(),
+    }
+    for name, entries in (("alpha", alpha_entries), ("beta", beta_entries)):
+        inertia[name] = {"entries": [[i + 1, j + 1] for i, j in entries],
+                         **stability_ranges(evaluator, settings, entries),
+                         **per_unit_matrices(evaluator, settings, entries)}
+    return {
+        "robot": spec.name,
+        "gains": {"kp": settings.kp.tolist(), "kv": settings.kv.tolist(),
+                  "G1": (-settings.kp).tolist(), "G2": (-settings.kv).tolist()},
+        "ratio": settings.ratio,
+        "pair": [settings.pair[0] + 1, settings.pair[1] + 1],
+        "nominal_eigenvalues": [[[z.real, z.imag] for z in row] for row in sigma],
+        "disk_threshold": gerschgorin.disk_threshold(settings.kp, settings.kv).tolist(),
+        "stability_radius": beta_radius.tolist(),
+        "compensation_error": {
+            "compensation": "none: n_C = 0 (Delta n = n), M_C = M, ddq = 0",
+            "velocity_bound": settings.velocity_bound,
+            "velocity_grid": settings.velocity_grid,
+            "sweeps": sweeps,
+            "point": {
+                "q": settings.point.tolist(),
+                "radius": at_point.radius[0].tolist(),
+                "max_real_eigenvalue": float(at_point.max_real[0]),
+                "eigenvalues": [[z.real, z.imag] for z in eig.ravel()],
+                "all_eigenvalues_in_rigorous_region": bool(np.all(inside)),
+            },
+        },
+        "inertia_error": inertia,
+        "throughput": {"points": int(total), "seconds": sweep_seconds,
+                       "points_per_minute": total / sweep_seconds * 60 if sweep_seconds > 0 else None},
+    }
+
+
+# -- text, plots, command line -------------------------------------------------------------
+
+
+def _interval(value) -> str:
+    if value is None:
+        return "fails at the exact model"
+    low, high = value
+    return f"{'-inf' if low is None else f'{low:.4f}'} < s < {'inf' if high is None else f'{high:.4f}'}"
+
+
+def summary(result: dict) -> str:
+    """The figures ``ctgen robustness`` prints."""
+    comp = result["compensation_error"]
+    inertia = result["inertia_error"]
+    j, k = result["pair"]
+    lines = [
+        f"ctgen robustness {result['robot']}: Egeland (1986), kp = {result['gains']['kp']}, "
+        f"kv = {result['gains']['kv']}, eq (42) reading {result['ratio']}",
+        "nominal block eigenvalues sigma = " + ", ".join(
+            f"{complex(*z):.4g}" for z in result["nominal_eigenvalues"][0]) +
+        f"; disk test r_i < {result['disk_threshold'][0]:.4g}, rigorous test r_i < "
+        f"{result['stability_radius'][0]:.4g} (stability radius of the nominal block)",
+        f"compensation error (n_C = 0, M_C = M), worst case over |dq_i| <= {comp['velocity_bound']:g} rad/s "
+        f"({comp['velocity_grid']}^n grid):",
+    ]
+    for family, sweep in comp["sweeps"].items():
+        radius = np.array(sweep["radius"])
+        lines.append(
+            f"  {family:<22} {sweep['swept']:<22} {sweep['angle_deg'][0]:g}..{sweep['angle_deg'][-1]:g} deg: "
+            f"max r_i = " + ", ".join(f"{v:.3f}" for v in radius.max(axis=0)) +
+            f"; max Re(eig F) = {max(sweep['max_real_eigenvalue']):.3f}; tests radius/rigorous/exact: "
+            f"{'ok' if sweep['radius_test'] else 'FAIL'}/{'ok' if sweep['rigorous_test'] else 'FAIL'}/"
+            f"{'ok' if sweep['exact_test'] else 'FAIL'}")
+    point = comp["point"]
+    lines.append(f"  at q = {np.round(np.degrees(point['q']), 3).tolist()} deg: r_i = "
+                 + ", ".join(f"{v:.3f}" for v in point["radius"])
+                 + f", max Re(eig F) = {point['max_real_eigenvalue']:.3f}, every exact eigenvalue in the "
+                 f"rigorous region: {'yes' if point['all_eigenvalues_in_rigorous_region'] else 'NO'}")
+    lines.append(f"inertia error (n_C = n) at q = {np.round(np.degrees(inertia['point']), 3).tolist()} deg, "
+                 "M_C = M = " + np.array2string(np.array(inertia["M"]), precision=4, suppress_small=True)
+                 .replace("\n", ""))
+    for name in ("alpha", "beta"):
+        entry = inertia[name]
+        where = ", ".join(f"M_C[{i},{jj}]" for i, jj in entry["entries"])
+        lines.append(f"  {name} scales {where}:")
+        for test in ("radius", "rigorous", "exact"):
+            lines.append(f"    {test:<9} {_interval(entry[test])}")
+        lines.append("    A1 - G1 per unit of (s - 1): " + np.array2string(
+            np.array(entry["A1_minus_G1_per_unit"]), precision=2, suppress_small=True).replace("\n", ""))
+        lines.append("    A2 - G2 per unit of (s - 1): " + np.array2string(
+            np.array(entry["A2_minus_G2_per_unit"]), precision=2, suppress_small=True).replace("\n", ""))
+    t = result["throughput"]
+    if t["points_per_minute"]:
+        lines.append(f"sweeps: {t['points']} linearisations (A1, A2, radii, eigenvalues of F) in "
+                     f"{t['seconds']:.2f} s = {t['points_per_minute']:.3g} points per minute")
+    return "\n".join(lines)
+
+
+def _vector(text: str) -> list:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"non-finite value in {text!r}")
+    return values
+
+
+def add_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--kp", type=_vector, default=[100.0], help="diagonal of Kp, > 0 (default 100: G1 = -100 I)")
+    parser.add_argument("--kv", type=_vector, default=[20.0], help="diagonal of Kv, > 0 (default 20: G2 = -20 I)")
+    parser.add_argument("--point", type=_vector,
+                        help="operating point, deg, one per joint (default q_j = 60, q_k = -60 for the last "
+                             "two joints, others 0)")
+    parser.add_argument("--velocity-bound", type=float, default=1.0, help="box |dq_i| <= B rad/s (default 1)")
+    parser.add_argument("--velocity-grid", type=int, default=5, help="points per axis of the box (default 5)")
+    parser.add_argument("--angle-step", type=float, default=1.0, help="sweep step, deg (default 1)")
+    parser.add_argument("--ratio", choices=gerschgorin.RATIOS, default="derived",
+                        help="eq (42) velocity-term scaling: derived (default) or as printed")
+    parser.add_argument("--json", metavar="F", help="write every number as JSON")
+    parser.add_argument("--plot", metavar="DIR", help="write the PNG figures into DIR")
+
+
+def _per_joint(values: list, n: int, option: str) -> np.ndarray:
+    if len(values) == 1:
+        values = values * n
+    if len(values) != n:
+        raise UsageError(f"{option}: expected 1 or {n} values, got {len(values)}")
+    return np.array(values, dtype=float)
+
+
+def settings_from_args(args, n: int) -> Settings:
+    if n < 2:
+        raise UsageError("robustness needs at least two joints (the sweeps move the last two)")
+    kp, kv = _per_joint(args.kp, n, "--kp"), _per_joint(args.kv, n, "--kv")
+    if np.any(kp <= 0) or np.any(kv <= 0):
+        raise UsageError("--kp and --kv must be positive (the paper's G = [-Kp | -Kv])")
+    if not (math.isfinite(args.velocity_bound) and args.velocity_bound >= 0):
+        raise UsageError("--velocity-bound must be a finite number >= 0")
+    if args.velocity_grid < 2 and args.velocity_bound > 0:
+        raise UsageError("--velocity-grid must be at least 2 (the box's vertices)")
+    if not (math.isfinite(args.angle_step) and args.angle_step > 0):
+        raise UsageError("--angle-step must be a positive number of degrees")
+    pair = (n - 2, n - 1)
+    if args.point is None:
+        point = np.zeros(n)
+        point[list(pair)] = np.radians(DEFAULT_POINT)
+    else:
+        point = np.radians(_per_joint(args.point, n, "--point"))
+    grid = args.velocity_grid if args.velocity_bound > 0 else 1
+    return Settings(kp, kv, point, float(args.velocity_bound), grid, float(args.angle_step), args.ratio, pair)
+
+
+def run_command(args) -> int:
+    spec = spec_stage.load(args.spec, args.name)
+    settings = settings_from_args(args, spec.nq)
+    j, k = settings.pair
+    result = analyse(spec, settings, alpha_entries=((0, 0),), beta_entries=((j, k), (k, j)))
+    print(summary(result))
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
+        print(f"wrote {args.json}")
+    if args.plot:
+        from gen import robustness_plot
+
+        for path in robustness_plot.figures(result, Path(args.plot)):
+            print(f"wrote {path}")
+    return 0
