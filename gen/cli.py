@@ -34,7 +34,7 @@ def _generate(args) -> int:
 
     spec = spec_stage.load(args.spec, args.name)
     out = Path(args.output) if args.output else Path("generated") / spec.name
-    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params)
+    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params, args.model_error)
     for path in sources.write(out):
         print(path)
     return 0
@@ -115,6 +115,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="DIR", help="output folder (default generated/<robot>/)")
     p.add_argument("--symbolic-params", action="store_true",
                    help="keep the spec's parameters as a runtime input p of every function")
+    p.add_argument("--model-error", action="store_true",
+                   help="append model-error scales mc_ij, nc_i (nominal 1) to p, for mismatched controllers; "
+                        "implies --symbolic-params")
     p.set_defaults(run=_generate)
 
     p = verbs.add_parser("simulate", help="closed-loop simulation in the C runtime")

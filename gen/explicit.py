@@ -87,22 +87,14 @@ def parse_joints(validator, joints_doc) -> tuple:
     -------
     (joints, ranges) : tuple of JointSpec, tuple of (float, float)
     """
-    from gen.spec import JOINT_TYPES, JointSpec
+    from gen.spec import JointSpec
 
     if not isinstance(joints_doc, list) or not joints_doc:
         validator.fail("joints", "missing: give one [[joints]] entry (name, type) per joint")
     joints, ranges = [], []
     zero = sp.Integer(0)
     for index, doc in enumerate(joints_doc):
-        field = f"joints[{index}]"
-        doc = validator.table(doc, field)
-        validator.check_keys(doc, _JOINT_KEYS, field)
-        name = doc.get("name", f"q{index + 1}")
-        if not isinstance(name, str) or not name:
-            validator.fail(f"{field}.name", "must be a non-empty string")
-        kind = doc.get("type", "revolute")
-        if kind not in JOINT_TYPES:
-            validator.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
+        field, doc, name, kind = validator.joint_header(doc, index, _JOINT_KEYS, default_type="revolute")
         low, high = DEFAULT_RANGE
         if "range" in doc:
             low, high = (validator.nominal(e, f"{field}.range")

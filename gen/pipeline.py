@@ -28,25 +28,39 @@ def raw_dynamics(spec: RobotSpec) -> derive.Dynamics:
     return derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
 
 
-def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool) -> str:
+def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool, model_error: bool = False) -> str:
     """The command line a banner records; built-in names and file names, never full paths."""
     target = spec.name if spec.source.endswith("(built-in)") else Path(reference).name
     flags = " --symbolic-params" if symbolic_parameters else ""
+    flags += " --model-error" if model_error else ""
     return f"ctgen generate {target} --name {spec.name}{flags}"
 
 
-def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> emit.GeneratedSources:
-    """Derive, lower and emit the C sources for ``spec`` (nothing is written)."""
-    symbolic = functions.symbolic_model(dynamics(spec), spec, symbolic_parameters)
+def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
+                      model_error: bool = False) -> emit.GeneratedSources:
+    """Derive, lower and emit the C sources for ``spec`` (nothing is written).
+
+    ``model_error`` appends the scale parameters of gen/model_error.py and implies
+    ``symbolic_parameters``.
+    """
+    dyn = dynamics(spec)
+    command = regenerate_command(spec, reference, symbolic_parameters or model_error, model_error)
+    if model_error:
+        from gen.model_error import with_model_error
+
+        spec, dyn = with_model_error(spec, dyn)
+        symbolic_parameters = True
+    symbolic = functions.symbolic_model(dyn, spec, symbolic_parameters)
     return emit.sources(
         spec,
         functions.function_set(symbolic) + linearise.function_set(symbolic),
         symbolic.parameter_names,
-        regenerate_command(spec, reference, symbolic_parameters),
+        command,
     )
 
 
-def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False) -> Path:
+def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
+                         model_error: bool = False) -> Path:
     """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
     import hashlib
 
@@ -56,11 +70,16 @@ def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: b
     import gen
     from gen.build import cache_dir
 
+    # The generator's own source is part of the key: a changed function set must not be
+    # served from a cache filled by an older checkout of the same version.
+    generator = hashlib.sha256()
+    for source in sorted(Path(gen.__file__).parent.glob("*.py")):
+        generator.update(source.read_bytes())
     key = hashlib.sha256(
-        f"{spec.digest} {spec.name} {symbolic_parameters} {gen.__version__} "
-        f"{casadi.__version__} {sympy.__version__}".encode()
+        f"{spec.digest} {spec.name} {symbolic_parameters} {model_error} {gen.__version__} "
+        f"{casadi.__version__} {sympy.__version__} {generator.hexdigest()}".encode()
     ).hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     if not (folder / f"{spec.name}.h").exists():
-        generated_sources(spec, reference, symbolic_parameters).write(folder)
+        generated_sources(spec, reference, symbolic_parameters, model_error).write(folder)
     return folder

@@ -36,6 +36,7 @@ import numpy as np
 from gen import functions, gerschgorin, linearise, pipeline
 from gen import spec as spec_stage
 from gen.errors import UsageError
+from gen.simulate import _vector
 from gen.spec import RobotSpec
 
 #: Points per CasADi map call: large enough that the call overhead is negligible, small
@@ -439,16 +440,6 @@ def summary(result: dict) -> str:
         lines.append(f"sweeps: {t['points']} linearisations (A1, A2, radii, eigenvalues of F) in "
                      f"{t['seconds']:.2f} s = {t['points_per_minute']:.3g} points per minute")
     return "\n".join(lines)
-
-
-def _vector(text: str) -> list:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"non-finite value in {text!r}")
-    return values
 
 
 def add_options(parser: argparse.ArgumentParser) -> None:

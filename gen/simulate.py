@@ -55,6 +55,9 @@ class SimulationOptions:
     q0: list | None = None
     dq0: list | None = None
     log_every: int = 1
+    #: The controller's model, by parameter name: spec parameters and the model-error
+    #: scales of gen/model_error.py (mc_ij, nc_i); the plant keeps the nominal values.
+    ctrl_parameters: dict = field(default_factory=dict)
 
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints."""
@@ -115,12 +118,13 @@ def parse_csv(text: str) -> SimulationResult:
     return SimulationResult(columns, data.reshape(-1, len(columns)), text)
 
 
-def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions) -> SimulationResult:
+def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
+        extra_arguments: tuple = ()) -> SimulationResult:
     """Build ``ctgen_sim`` for the generated robot and run it; return the logged run."""
     program = build.build_runtime_program(generated_dir, robot)
     with tempfile.TemporaryDirectory() as tmp:
         csv_path = Path(tmp) / "run.csv"
-        done = subprocess.run([str(program), *options.arguments(nq), "--csv", str(csv_path)],
+        done = subprocess.run([str(program), *options.arguments(nq), *extra_arguments, "--csv", str(csv_path)],
                               capture_output=True, text=True)
         if done.returncode == 2:
             raise UsageError(done.stderr.strip())
@@ -180,6 +184,21 @@ def _vector(text: str) -> list:
     return values
 
 
+def _assignments(text: str) -> dict:
+    """``name=value,name=value`` -> dict, values finite numbers."""
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not sep or not name.strip() or not math.isfinite(number):
+            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {text!r}")
+        out[name.strip()] = number
+    return out
+
+
 def _positive(text: str) -> float:
     try:
         value = float(text)
@@ -195,6 +214,9 @@ def add_simulation_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--controller", choices=CONTROLLERS, default="ct_pd")
     g.add_argument("--kp", type=_vector, help="diagonal of Kp, one value or one per joint (default 100)")
     g.add_argument("--kv", type=_vector, help="diagonal of Kv (default 20)")
+    g.add_argument("--ctrl", type=_assignments, default={}, metavar="NAME=V,...",
+                   help="the controller's model differs from the plant: spec parameters and model-error "
+                        "scales mc_ij (M_C entries), nc_i (N_C rows; 0 = no compensation), e.g. mc_23=1.1")
     g.add_argument("--wn", type=_vector, help="natural frequency (rad/s): kp = wn^2, kv = 2 zeta wn")
     g.add_argument("--zeta", type=_vector, default=[1.0], help="damping ratio with --wn (default 1)")
     g = parser.add_argument_group("reference trajectory")
@@ -246,13 +268,31 @@ def options_from_args(args) -> SimulationOptions:
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every,
+        log_every=args.log_every, ctrl_parameters=args.ctrl,
     )
+
+
+def mismatch_arguments(spec, ctrl_parameters: dict) -> tuple:
+    """``--plant-p`` (nominal) and ``--ctrl-p`` (overridden) for a robot generated with
+    ``--model-error``; parameter order as gen/model_error.py appends them."""
+    from gen.model_error import scale_names
+
+    names = [k for k, _ in spec.parameters] + scale_names(spec.nq)
+    nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
+    unknown = sorted(set(ctrl_parameters) - set(names))
+    if unknown:
+        raise UsageError(f"--ctrl: unknown parameter {unknown[0]!r} (known: {', '.join(names)})")
+    ctrl = [ctrl_parameters.get(k, v) for k, v in zip(names, nominal)]
+    return ("--plant-p", ",".join(repr(v) for v in nominal), "--ctrl-p", ",".join(repr(float(v)) for v in ctrl))
 
 
 def simulate_spec(reference: str, name: str | None, options: SimulationOptions):
     """Load, generate (cached), build and simulate; return (spec, result)."""
     spec = spec_stage.load(reference, name)
+    if options.ctrl_parameters:
+        extra = mismatch_arguments(spec, options.ctrl_parameters)
+        generated = pipeline.cached_generated_dir(spec, reference, symbolic_parameters=True, model_error=True)
+        return spec, run(generated, spec.name, spec.nq, options, extra)
     generated = pipeline.cached_generated_dir(spec, reference)
     return spec, run(generated, spec.name, spec.nq, options)
 

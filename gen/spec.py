@@ -316,16 +316,22 @@ class _Validator:
             out.append((key, float(value)))
         return tuple(out)
 
-    def joint(self, doc, index: int) -> JointSpec:
+    def joint_header(self, doc, index: int, allowed: set, default_type: str | None = None) -> tuple:
+        """(field, table, name, type) of ``[[joints]]`` entry ``index``, checked; shared by
+        chain specs and explicit-dynamics specs (gen/explicit.py)."""
         field = f"joints[{index}]"
         doc = self.table(doc, field)
-        self.check_keys(doc, _JOINT_KEYS, field)
+        self.check_keys(doc, allowed, field)
         name = doc.get("name", f"q{index + 1}")
         if not isinstance(name, str) or not name:
             self.fail(f"{field}.name", "must be a non-empty string")
-        kind = doc.get("type")
+        kind = doc.get("type", default_type)
         if kind not in JOINT_TYPES:
             self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
+        return field, doc, name, kind
+
+    def joint(self, doc, index: int) -> JointSpec:
+        field, doc, name, kind = self.joint_header(doc, index, _JOINT_KEYS)
 
         given = [p for p in PLACEMENTS if p in doc]
         if len(given) != 1:

@@ -1,0 +1,118 @@
+"""Explicit-dynamics specs: the [dynamics] table gives the same Dynamics the chain path does."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import reference_egeland3 as paper
+from conftest import ctgen_env
+from gen import pipeline, spec
+from gen.errors import SpecError
+from gen.explicit import potential_from_gravity
+
+# Two evaluations of the same closed-form expressions in double precision.
+SAME_FORMULA_TOLERANCE = 1e-12
+
+
+def _numeric(matrix, dyn, spec_, q, dq=None):
+    values = {**spec_.parameter_values, **dict(zip(dyn.q, q))}
+    if dq is not None:
+        values.update(dict(zip(dyn.dq, dq)))
+    return np.array(matrix.subs(values).evalf(), dtype=float)
+
+
+@pytest.mark.parametrize("name,corrected", [("egeland3", False), ("egeland3c", True)])
+def test_egeland_specs_are_the_paper_equations(name, corrected):
+    robot = spec.load(name)
+    dyn = pipeline.raw_dynamics(robot)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
+        np.testing.assert_allclose(_numeric(dyn.M, dyn, robot, q), paper.inertia(q, corrected),
+                                   rtol=SAME_FORMULA_TOLERANCE, atol=SAME_FORMULA_TOLERANCE)
+        # ctgen's N is minus the paper's n (M qdd + N = tau versus M qdd = n + tau)
+        np.testing.assert_allclose(_numeric(dyn.N, dyn, robot, q, dq).ravel(), -paper.nonlinear(q, dq, corrected),
+                                   rtol=SAME_FORMULA_TOLERANCE, atol=1e-10)
+
+
+LAGRANGIAN_PLANAR2 = b'''
+name = "lagrange2"
+[parameters]
+m1 = 1.0
+m2 = 1.0
+a1 = 1.0
+a2 = 1.0
+g = 9.8
+[[joints]]
+name = "theta1"
+[[joints]]
+name = "theta2"
+[dynamics]
+form = "lagrangian"
+# point masses at the link tips, typed from the positions x = a1 c1 + a2 c12, y = a1 s1 + a2 s12
+T = "m1/2*a1**2*dq1**2 + m2/2*(a1**2*dq1**2 + a2**2*(dq1 + dq2)**2 + 2*a1*a2*cos(q2)*dq1*(dq1 + dq2))"
+V = "m1*g*a1*sin(q1) + m2*g*(a1*sin(q1) + a2*sin(q1 + q2))"
+'''
+
+
+def test_lagrangian_form_gives_the_chain_dynamics_of_planar2():
+    explicit = pipeline.raw_dynamics(spec.parse(LAGRANGIAN_PLANAR2, "lagrange2.toml"))
+    chain = pipeline.raw_dynamics(spec.load("planar2"))
+    for a, b in ((explicit.M, chain.M), (explicit.N, chain.N), (explicit.G, chain.G)):
+        assert (a - b).applyfunc(lambda e: sp.simplify(sp.expand_trig(e))) == sp.zeros(*a.shape)
+
+
+def test_potential_from_gravity_integrates_a_gradient():
+    q = sp.Matrix(sp.symbols("q1:4", real=True))
+    P = 3 * sp.sin(q[1]) + 2 * sp.sin(q[1] + q[2]) + q[0] * 0
+    G = sp.Matrix([P.diff(v) for v in q])
+    assert sp.simplify(potential_from_gravity(G, q) - P) == 0
+
+
+MASS_MATRIX = '''
+name = "bad"
+[parameters]
+a = 1.0
+[[joints]]
+name = "j1"
+[[joints]]
+name = "j2"
+[dynamics]
+form = "mass_matrix"
+convention = "M qdd + N = tau"
+M = [["a", 0], [0, "a"]]
+N = ["0", "a*dq1"]
+'''
+
+
+@pytest.mark.parametrize("edit,field", [
+    (("convention = \"M qdd + N = tau\"", "convention = \"M qdd = tau + N\""), "dynamics.convention"),
+    (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"), "dynamics.M"),
+    (("N = [\"0\", \"a*dq1\"]", "n = [\"0\", \"a*dq1\"]"), "dynamics.n"),
+    (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a*dq1\", 0], [0, \"a\"]]"), "dynamics.M[0][0]"),
+    (("a = 1.0", "q1 = 1.0"), "parameters.q1"),
+    (("form = \"mass_matrix\"", "form = \"mass_matrix\"\nextra = 1"), "dynamics.extra"),
+    (("name = \"bad\"", "name = \"bad\"\ngravity = [0, 0, -9.8]"), "gravity"),
+    (("N = [\"0\", \"a*dq1\"]", "N = [\"0\", \"b*dq1\"]"), "dynamics.N[1]"),
+])
+def test_bad_explicit_specs_name_the_field(edit, field):
+    text = MASS_MATRIX.replace(*edit)
+    with pytest.raises(SpecError) as raised:
+        spec.parse(text.encode(), "bad.toml")
+    assert raised.value.field == field
+
+
+def test_bad_explicit_spec_on_the_command_line_is_one_line_exit_2(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(MASS_MATRIX.replace("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"))
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "gen", "generate", str(path), "-o", str(out)],
+                          capture_output=True, text=True, env=ctgen_env())
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "bad.toml: dynamics.M:" in done.stderr
+    assert not out.exists()
