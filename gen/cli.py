@@ -64,6 +64,9 @@ def _validate(args) -> int:
     from gen import validate
 
     spec = spec_stage.load(args.spec, args.name)
+    if spec.explicit is not None:
+        raise UsageError(f"{spec.source}: validate checks a kinematic chain against Newton-Euler, and an "
+                         "explicit-dynamics spec has none; use ctgen audit and ctgen derivatives")
     report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
     return 0 if report.passed else EXIT_CHECK_FAILED

@@ -196,29 +196,37 @@ class BoxResult:
         max over the box of r_i (1/s).
     max_real : numpy.ndarray, shape (m,)
         max over the box of the largest real part of an eigenvalue of F (1/s).
-    eigenvalues : numpy.ndarray, shape (m, box, 2n) complex
-    A1, A2 : numpy.ndarray, shape (m, box, n, n)
+    eigenvalues : numpy.ndarray, shape (m, box, 2n) complex, or None
+        Every eigenvalue, when asked for (memory grows with the sweep).
     """
 
     radius: np.ndarray
     max_real: np.ndarray
-    eigenvalues: np.ndarray
-    A1: np.ndarray
-    A2: np.ndarray
+    eigenvalues: np.ndarray | None
 
 
 def worst_over_box(evaluator: LoopEvaluator, configurations: np.ndarray, settings: Settings,
-                   progress: Progress | None = None) -> BoxResult:
-    """No compensation (n_C = 0), M_C = M: radii and eigenvalues over the velocity box."""
+                   progress: Progress | None = None, keep_eigenvalues: bool = False) -> BoxResult:
+    """No compensation (n_C = 0), M_C = M: radii and eigenvalues over the velocity box,
+    a batch of configurations at a time so that memory stays bounded."""
     n = evaluator.n
     box = velocity_box(n, settings.velocity_bound, settings.velocity_grid)
-    m, b = len(configurations), len(box)
-    q = np.repeat(configurations, b, axis=0)
-    dq = np.tile(box, (m, 1))
-    A1, A2 = evaluator.evaluate(q, dq, settings.kp, settings.kv, np.ones((n, n)), np.zeros(n), progress)
-    r = gerschgorin.radii(A1, A2, settings.kp, settings.kv, settings.ratio).reshape(m, b, n)
-    eig = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).reshape(m, b, 2 * n)
-    return BoxResult(r.max(axis=1), eig.real.max(axis=(1, 2)), eig, A1.reshape(m, b, n, n), A2.reshape(m, b, n, n))
+    b = len(box)
+    per_chunk = max(1, BATCH // b)
+    radius, max_real, eigenvalues = [], [], []
+    for start in range(0, len(configurations), per_chunk):
+        chunk = configurations[start:start + per_chunk]
+        m = len(chunk)
+        A1, A2 = evaluator.evaluate(np.repeat(chunk, b, axis=0), np.tile(box, (m, 1)), settings.kp, settings.kv,
+                                    np.ones((n, n)), np.zeros(n), progress)
+        r = gerschgorin.radii(A1, A2, settings.kp, settings.kv, settings.ratio).reshape(m, b, n)
+        eig = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).reshape(m, b, 2 * n)
+        radius.append(r.max(axis=1))
+        max_real.append(eig.real.max(axis=(1, 2)))
+        if keep_eigenvalues:
+            eigenvalues.append(eig)
+    return BoxResult(np.concatenate(radius), np.concatenate(max_real),
+                     np.concatenate(eigenvalues) if keep_eigenvalues else None)
 
 
 # -- inertia error: stability ranges ------------------------------------------------------
@@ -344,7 +352,8 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
             "exact_test": bool(np.all(result.max_real < -EXACT_MARGIN)),
         }
     sweep_seconds = time.perf_counter() - start
-    at_point = worst_over_box(evaluator, settings.point[None, :], settings)
+    casadi_seconds = evaluator.seconds
+    at_point = worst_over_box(evaluator, settings.point[None, :], settings, keep_eigenvalues=True)
     eig = at_point.eigenvalues[0]
     inside = gerschgorin.in_rigorous_region(eig.ravel(), blocks, at_point.radius[0])
     inertia = {
@@ -380,7 +389,9 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
         },
         "inertia_error": inertia,
         "throughput": {"points": int(total), "seconds": sweep_seconds,
-                       "points_per_minute": total / sweep_seconds * 60 if sweep_seconds > 0 else None},
+                       "points_per_minute": total / sweep_seconds * 60 if sweep_seconds > 0 else None,
+                       "linearisation_seconds": casadi_seconds,
+                       "linearisation_points_per_minute": total / casadi_seconds * 60 if casadi_seconds > 0 else None},
     }
 
 
@@ -438,7 +449,8 @@ def summary(result: dict) -> str:
     t = result["throughput"]
     if t["points_per_minute"]:
         lines.append(f"sweeps: {t['points']} linearisations (A1, A2, radii, eigenvalues of F) in "
-                     f"{t['seconds']:.2f} s = {t['points_per_minute']:.3g} points per minute")
+                     f"{t['seconds']:.2f} s = {t['points_per_minute']:.3g} points per minute "
+                     f"(CasADi map of A1, A2 alone: {t['linearisation_points_per_minute']:.3g} per minute)")
     return "\n".join(lines)
 
 
