@@ -24,6 +24,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT_ERROR, f"{self.prog}: {message}\n")
 
 
+def _add_samples(parser, default: int):
+    parser.add_argument("--samples", type=int, default=default, help=f"random states (default {default})")
+    parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+
+
 def _add_spec(parser):
     parser.add_argument("spec", metavar="SPEC", help="built-in robot name (e.g. planar2) or path to a .toml spec")
     parser.add_argument("--name", help="override the robot name, the prefix of every C symbol")
@@ -131,8 +136,7 @@ def parser() -> argparse.ArgumentParser:
 
     p = verbs.add_parser("validate", help="generated C against independent numeric references")
     _add_spec(p)
-    p.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    _add_samples(p, 200)
     p.set_defaults(run=_validate)
 
     p = verbs.add_parser("bench", help="ns per call of each generated function, timed in C")
@@ -151,8 +155,7 @@ def parser() -> argparse.ArgumentParser:
 
     p = verbs.add_parser("derivatives", help="Jacobians by sympy, CasADi AD, finite differences and generated C")
     _add_spec(p)
-    p.add_argument("--samples", type=int, default=50, help="random states (default 50)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    _add_samples(p, 50)
     p.set_defaults(run=_derivatives)
 
     p = verbs.add_parser("robustness", help="Egeland (1986) inclusion regions, eigenvalues, sweeps")

@@ -17,7 +17,6 @@ disagreement of every pair, relative to the size of the reference (gen/validate.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from itertools import combinations
 
 import casadi as ca
@@ -26,33 +25,12 @@ import sympy as sp
 
 from gen import build, functions, linearise, pipeline
 from gen.spec import RobotSpec
-from gen.validate import EXACT_TOLERANCE, FD_STEP, FD_TOLERANCE, Check, relative_error
+from gen.validate import EXACT_TOLERANCE, FD_STEP, FD_TOLERANCE, Check, Report, relative_error
 
 JACOBIANS = ("dN_dq", "dN_ddq", "dMu_dq")
 #: Model error at the random states of the F comparison: M_C entries scaled by up to this
 #: much either way, N_C rows by a factor in [0, 1] (0: no compensation).
 MC_SCALE_SPREAD = 0.3
-
-
-@dataclass
-class DerivativeReport:
-    robot: str
-    samples: int
-    pairs: list = field(default_factory=list)
-
-    @property
-    def passed(self) -> bool:
-        return all(p.passed for p in self.pairs)
-
-    def table(self) -> str:
-        lines = [f"ctgen derivatives {self.robot}: {self.samples} seeded random states, worst relative "
-                 "disagreement of each pair",
-                 f"{'quantity':<8} {'pair':<26} {'worst':>10} {'tolerance':>10}  result"]
-        for p in self.pairs:
-            lines.append(f"{p.quantity:<8} {p.reference:<26} {p.worst:>10.3e} "
-                         f"{p.tolerance:>10.0e}  {'ok' if p.passed else 'FAIL'}")
-        lines.append("all pairs agree" if self.passed else "SOME PAIRS DISAGREE")
-        return "\n".join(lines)
 
 
 def _tolerance(first: str, second: str) -> float:
@@ -153,12 +131,13 @@ class Routes:
         return F
 
 
-def compare(spec: RobotSpec, reference: str, samples: int = 50, seed: int = 1) -> DerivativeReport:
-    """Compare every route pairwise at ``samples`` seeded random states."""
+def compare(spec: RobotSpec, reference: str, samples: int = 50, seed: int = 1) -> Report:
+    """Compare every route pairwise at ``samples`` seeded random states; one Check per
+    (quantity, pair), its reference naming the pair (e.g. ``sympy vs c``)."""
     routes = Routes(spec, reference)
     n = routes.n
     rng = np.random.default_rng(seed)
-    report = DerivativeReport(spec.name, samples)
+    report = Report(spec.name, samples)
     results = {}
 
     def record(quantity, values: dict):
@@ -200,5 +179,5 @@ def compare(spec: RobotSpec, reference: str, samples: int = 50, seed: int = 1) -
             "fd": routes.difference_F(*args),
             "c": np.asarray(routes.library["lin_F"](*args)[0]),
         })
-    report.pairs = list(results.values())
+    report.checks = list(results.values())
     return report

@@ -14,7 +14,7 @@ from gen import derivatives, spec
 def test_all_routes_agree_on_planar2():
     report = derivatives.compare(spec.load("planar2"), "planar2", samples=5, seed=3)
     assert report.passed, report.table()
-    pairs = {(p.quantity, p.reference) for p in report.pairs}
+    pairs = {(p.quantity, p.reference) for p in report.checks}
     assert ("dMu_dq", "ad-fwd vs ad-rev") in pairs and ("lin_F", "fd vs c") in pairs
     assert len(pairs) == 3 * 10 + 6
 
@@ -42,4 +42,4 @@ def test_command_on_egeland3(tmp_path):
     done = subprocess.run([sys.executable, "-m", "gen", "derivatives", "egeland3", "--samples", "5"], cwd=tmp_path,
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "all pairs agree" in done.stdout and "lin_F    fd vs c" in done.stdout
+    assert "all checks passed" in done.stdout and "lin_F    fd vs c" in done.stdout
