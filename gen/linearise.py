@@ -106,20 +106,43 @@ def closed_loop(model: SymbolicModel, M_C: ca.SX, N_C: ca.SX, extra_inputs: list
     return ClosedLoop(inputs, A1, A2, system_matrix(A1, A2))
 
 
-def scaled_own_model(model: SymbolicModel) -> ClosedLoop:
-    """The closed loop whose controller uses the robot's own model, scaled (module doc)."""
+def scaled_controller(model: SymbolicModel, base_M: ca.SX, base_N: ca.SX, extra: list) -> ClosedLoop:
+    """The closed loop with M_C = mc_scale .* base_M, N_C = nc_scale .* base_N (inputs)."""
     n = model.nq
     mc_scale = ca.SX.sym("mc_scale", n, n)
     nc_scale = ca.SX.sym("nc_scale", n)
-    extra = [(Port("mc_scale", n, n, "elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)"), mc_scale),
-             (_vector("nc_scale", n, "scale of each row of N_C = nc_scale .* N (1: exact, 0: none)"), nc_scale)]
-    M_own, N_own = model.M, model.N
-    if model.p is not None:
-        pc = ca.SX.sym("pc", model.p.shape[0])
-        own = ca.Function("own", [model.q, model.dq, model.p], [model.M, model.N])
-        M_own, N_own = own(model.q, model.dq, pc)
-        extra.append((_vector("pc", model.p.shape[0], "the controller's parameters, in the order of p"), pc))
-    return closed_loop(model, mc_scale * M_own, nc_scale * N_own, extra)
+    scales = [(Port("mc_scale", n, n, "elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)"), mc_scale),
+              (_vector("nc_scale", n, "scale of each row of N_C = nc_scale .* N (1: exact, 0: none)"), nc_scale)]
+    return closed_loop(model, mc_scale * base_M, nc_scale * base_N, scales + extra)
+
+
+def scaled_own_model(model: SymbolicModel) -> ClosedLoop:
+    """The closed loop whose controller uses the robot's own model, scaled (module doc)."""
+    if model.p is None:
+        return scaled_controller(model, model.M, model.N, [])
+    pc = ca.SX.sym("pc", model.p.shape[0])
+    own = ca.Function("own", [model.q, model.dq, model.p], [model.M, model.N])
+    base_M, base_N = own(model.q, model.dq, pc)
+    return scaled_controller(model, base_M, base_N,
+                             [(_vector("pc", model.p.shape[0], "the controller's parameters, in the order of p"), pc)])
+
+
+def scaled_other_model(model: SymbolicModel, controller: SymbolicModel) -> ClosedLoop:
+    """The closed loop whose controller uses another robot's model (same joints), scaled.
+
+    Raises
+    ------
+    ValueError
+        If the two models have different numbers of joints or either keeps symbolic
+        parameters (the analysis compiles both sets of numbers in).
+    """
+    if controller.nq != model.nq:
+        raise ValueError(f"the controller's model has {controller.nq} joints, the plant {model.nq}")
+    if model.p is not None or controller.p is not None:
+        raise ValueError("a second spec as the controller's model needs numeric parameters")
+    other = ca.Function("other", [controller.q, controller.dq], [controller.M, controller.N])
+    base_M, base_N = other(model.q, model.dq)
+    return scaled_controller(model, base_M, base_N, [])
 
 
 # -- one builder per emitted quantity --------------------------------------------------

@@ -114,11 +114,22 @@ class Progress:
 
 
 class LoopEvaluator:
-    """Batched A1, A2 of a robot's linearised closed loop (gen/linearise.py), numbers compiled in."""
+    """Batched A1, A2 of a robot's linearised closed loop (gen/linearise.py), numbers compiled in.
 
-    def __init__(self, spec: RobotSpec):
+    The controller's model is the robot's own, or ``controller``'s (a second spec with the
+    same joints), in either case scaled by mc_scale and nc_scale.
+    """
+
+    def __init__(self, spec: RobotSpec, controller: RobotSpec | None = None):
         model = functions.symbolic_model(pipeline.dynamics(spec), spec, symbolic_parameters=False)
-        loop = linearise.scaled_own_model(model)
+        if controller is None:
+            loop = linearise.scaled_own_model(model)
+        else:
+            other = functions.symbolic_model(pipeline.dynamics(controller), controller, symbolic_parameters=False)
+            try:
+                loop = linearise.scaled_other_model(model, other)
+            except ValueError as exc:
+                raise UsageError(f"--controller-spec {controller.source}: {exc}") from None
         self.n = model.nq
         self.function = ca.Function("loop", [sx for _, sx in loop.inputs], [loop.A1, loop.A2])
         self.inertia = ca.Function("M", [model.q], [model.M])
@@ -302,7 +313,7 @@ def stability_ranges(evaluator: LoopEvaluator, settings: Settings, entries: tupl
             return inertia_test(evaluator, settings, thresholds, entries, name, factor)
 
         if not test(np.array([1.0]))[0]:
-            out[name] = None  # fails with the exact model already
+            out[name] = None  # fails with the unscaled controller model already
             continue
         out[name] = [interval_side(test, -1.0), interval_side(test, +1.0)]
     return out
@@ -325,10 +336,13 @@ def per_unit_matrices(evaluator: LoopEvaluator, settings: Settings, entries: tup
 # -- the whole analysis ----------------------------------------------------------------------
 
 
-def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entries: tuple) -> dict:
+def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entries: tuple,
+            controller: RobotSpec | None = None) -> dict:
     """Everything ``ctgen robustness`` reports, as a JSON-ready dict (angles in deg unless
-    said, operating points in rad, radii and eigenvalues in 1/s)."""
-    evaluator = LoopEvaluator(spec)
+    said, operating points in rad, radii and eigenvalues in 1/s). ``controller``: a second
+    spec whose model the controller uses (M_C, N_C before alpha, beta and n_C = 0)."""
+    evaluator = LoopEvaluator(spec, controller)
+    own = controller is None
     n = evaluator.n
     blocks = gerschgorin.nominal_blocks(settings.kp, settings.kv)
     beta_radius = gerschgorin.stability_radii(blocks)
@@ -358,7 +372,8 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
     inside = gerschgorin.in_rigorous_region(eig.ravel(), blocks, at_point.radius[0])
     inertia = {
         "point": settings.point.tolist(),
-        "compensation": "exact: n_C = n (Delta n = 0), dq = 0, ddq = 0",
+        "compensation": ("exact: n_C = n (Delta n = 0)" if own else f"n_C = N of {controller.name}")
+                        + ", dq = 0, ddq = 0",
         "M": np.asarray(evaluator.inertia(settings.point)).tolist(),
     }
     for name, entries in (("alpha", alpha_entries), ("beta", beta_entries)):
@@ -367,6 +382,7 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
                          **per_unit_matrices(evaluator, settings, entries)}
     return {
         "robot": spec.name,
+        "controller_model": spec.name if own else controller.name,
         "gains": {"kp": settings.kp.tolist(), "kv": settings.kv.tolist(),
                   "G1": (-settings.kp).tolist(), "G2": (-settings.kv).tolist()},
         "ratio": settings.ratio,
@@ -375,7 +391,8 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
         "disk_threshold": gerschgorin.disk_threshold(settings.kp, settings.kv).tolist(),
         "stability_radius": beta_radius.tolist(),
         "compensation_error": {
-            "compensation": "none: n_C = 0 (Delta n = n), M_C = M, ddq = 0",
+            "compensation": "none: n_C = 0 (Delta n = n), M_C = " + ("M" if own else f"M of {controller.name}")
+                            + ", ddq = 0",
             "velocity_bound": settings.velocity_bound,
             "velocity_grid": settings.velocity_grid,
             "sweeps": sweeps,
@@ -400,7 +417,7 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
 
 def _interval(value) -> str:
     if value is None:
-        return "fails at the exact model"
+        return "fails at s = 1 already"
     low, high = value
     return f"{'-inf' if low is None else f'{low:.4f}'} < s < {'inf' if high is None else f'{high:.4f}'}"
 
@@ -417,7 +434,7 @@ def summary(result: dict) -> str:
             f"{complex(*z):.4g}" for z in result["nominal_eigenvalues"][0]) +
         f"; disk test r_i < {result['disk_threshold'][0]:.4g}, rigorous test r_i < "
         f"{result['stability_radius'][0]:.4g} (stability radius of the nominal block)",
-        f"compensation error (n_C = 0, M_C = M), worst case over |dq_i| <= {comp['velocity_bound']:g} rad/s "
+        f"compensation error ({comp['compensation']}), worst case over |dq_i| <= {comp['velocity_bound']:g} rad/s "
         f"({comp['velocity_grid']}^n grid):",
     ]
     for family, sweep in comp["sweeps"].items():
@@ -433,8 +450,8 @@ def summary(result: dict) -> str:
                  + ", ".join(f"{v:.3f}" for v in point["radius"])
                  + f", max Re(eig F) = {point['max_real_eigenvalue']:.3f}, every exact eigenvalue in the "
                  f"rigorous region: {'yes' if point['all_eigenvalues_in_rigorous_region'] else 'NO'}")
-    lines.append(f"inertia error (n_C = n) at q = {np.round(np.degrees(inertia['point']), 3).tolist()} deg, "
-                 "M_C = M = " + np.array2string(np.array(inertia["M"]), precision=4, suppress_small=True)
+    lines.append(f"inertia error ({inertia['compensation']}) at q = "
+                 f"{np.round(np.degrees(inertia['point']), 3).tolist()} deg, M = " + np.array2string(np.array(inertia["M"]), precision=4, suppress_small=True)
                  .replace("\n", ""))
     for name in ("alpha", "beta"):
         entry = inertia[name]
@@ -465,6 +482,8 @@ def add_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--angle-step", type=float, default=1.0, help="sweep step, deg (default 1)")
     parser.add_argument("--ratio", choices=gerschgorin.RATIOS, default="derived",
                         help="eq (42) velocity-term scaling: derived (default) or as printed")
+    parser.add_argument("--controller-spec", metavar="SPEC",
+                        help="the controller's model is this spec's (same joints), before alpha and beta")
     parser.add_argument("--json", metavar="F", help="write every number as JSON")
     parser.add_argument("--plot", metavar="DIR", help="write the PNG figures into DIR")
 
@@ -503,7 +522,8 @@ def run_command(args) -> int:
     spec = spec_stage.load(args.spec, args.name)
     settings = settings_from_args(args, spec.nq)
     j, k = settings.pair
-    result = analyse(spec, settings, alpha_entries=((0, 0),), beta_entries=((j, k), (k, j)))
+    controller = spec_stage.load(args.controller_spec) if args.controller_spec else None
+    result = analyse(spec, settings, alpha_entries=((0, 0),), beta_entries=((j, k), (k, j)), controller=controller)
     print(summary(result))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1) + "\n")

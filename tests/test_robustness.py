@@ -113,3 +113,34 @@ def test_interval_side_bisects_a_known_boundary():
     assert robustness.interval_side(lambda s: s < 1.2345, +1.0) == pytest.approx(1.2345, abs=BOUNDARY_TOLERANCE)
     assert robustness.interval_side(lambda s: s > -3.5, -1.0) == pytest.approx(-3.5, abs=BOUNDARY_TOLERANCE)
     assert robustness.interval_side(lambda s: np.ones_like(s, dtype=bool), +1.0) is None
+
+
+def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_path):
+    """Two routes to the same mismatch: planar2's controller believing m2 = 1.5 kg, once as a
+    second spec (--controller-spec) and once as the controller's parameters pc."""
+    from test_linearise import _loop
+
+    heavy = tmp_path / "heavy.toml"
+    text = (spec.resolve("planar2")[1]).decode().replace("m2 = 1.0", "m2 = 1.5").replace('name = "planar2"',
+                                                                                         'name = "heavy"')
+    heavy.write_text(text)
+    evaluator = robustness.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
+    f, s = _loop("planar2", True)
+    p = np.array([v for _, v in s.parameters])
+    pc = p.copy()
+    pc[[k for k, _ in s.parameters].index("m2")] = 1.5
+    rng = np.random.default_rng(8)
+    q, dq = rng.uniform(-2, 2, (4, 2)), rng.uniform(-1, 1, (4, 2))
+    kp, kv = np.full(2, 100.0), np.full(2, 20.0)
+    A1, A2 = evaluator.evaluate(q, dq, kp, kv, np.ones((2, 2)), np.array([1.0, 0.5]))
+    for k in range(4):
+        a1, a2, _ = (np.asarray(x) for x in f(q[k], dq[k], np.zeros(2), kp, kv, np.ones((2, 2)),
+                                              np.array([1.0, 0.5]), pc, p))
+        np.testing.assert_allclose(A1[k], a1, rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(A2[k], a2, rtol=1e-12, atol=1e-10)
+
+
+def test_controller_spec_with_other_joints_is_exit_2(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "gen", "robustness", "egeland3c", "--controller-spec", "planar2"],
+                          cwd=tmp_path, capture_output=True, text=True, env=ctgen_env())
+    assert done.returncode == 2 and "2 joints, the plant 3" in done.stderr and done.stderr.count("\n") == 1
