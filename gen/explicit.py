@@ -187,10 +187,16 @@ def parse_dynamics(validator, table, n: int, ranges: tuple) -> ExplicitDynamics:
     return ExplicitDynamics(form, convention, M, vector, None, None, ranges, q, dq)
 
 
+#: Joint state at which expressions are checked finite: generic values, so that a model
+#: singular only at special angles (1/sin(q2) at 0, say) is not rejected.
+PROBE_STATE = 0.3
+
+
 def _expression_in(validator, value, field: str, variables: dict) -> sp.Expr:
-    """validator.expression, with the joint variables set to 0 for the finiteness check."""
+    """validator.expression, with the joint variables at PROBE_STATE (distinct multiples)
+    for the finiteness check."""
     saved = dict(validator.values)
-    validator.values.update({s: 0.0 for s in variables.values()})
+    validator.values.update({s: PROBE_STATE * (k + 1) for k, s in enumerate(variables.values())})
     try:
         return validator.expression(value, field)
     finally:

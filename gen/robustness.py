@@ -121,6 +121,9 @@ class LoopEvaluator:
     """
 
     def __init__(self, spec: RobotSpec, controller: RobotSpec | None = None):
+        if controller is not None and controller.nq != spec.nq:
+            raise UsageError(f"--controller-spec {controller.source}: the controller's model has {controller.nq} "
+                             f"joints, the plant {spec.nq}")
         model = functions.symbolic_model(pipeline.dynamics(spec), spec, symbolic_parameters=False)
         if controller is None:
             loop = linearise.scaled_own_model(model)
