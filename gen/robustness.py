@@ -339,23 +339,15 @@ def per_unit_matrices(evaluator: LoopEvaluator, settings: Settings, entries: tup
 # -- the whole analysis ----------------------------------------------------------------------
 
 
-def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entries: tuple,
-            controller: RobotSpec | None = None) -> dict:
-    """Everything ``ctgen robustness`` reports, as a JSON-ready dict (angles in deg unless
-    said, operating points in rad, radii and eigenvalues in 1/s). ``controller``: a second
-    spec whose model the controller uses (M_C, N_C before alpha, beta and n_C = 0)."""
-    evaluator = LoopEvaluator(spec, controller)
-    own = controller is None
-    n = evaluator.n
+def compensation_error(evaluator: LoopEvaluator, settings: Settings, model: str) -> tuple[dict, int, float, float]:
+    """n_C = 0: the two sweeps and the point; returns (section, points, seconds, CasADi seconds)."""
     blocks = gerschgorin.nominal_blocks(settings.kp, settings.kv)
-    beta_radius = gerschgorin.stability_radii(blocks)
-    sigma = gerschgorin.nominal_eigenvalues(settings.kp, settings.kv)
-    box_size = settings.velocity_grid ** n
-    sweeps = {}
+    thresholds = Thresholds.of(settings)
     configurations = {f: sweep_configurations(settings, f) for f in ("last_link_horizontal", "second_link_vertical")}
-    total = sum(len(q) for _, q in configurations.values()) * box_size
+    total = sum(len(q) for _, q in configurations.values()) * settings.velocity_grid ** evaluator.n
     progress = Progress("sweeps", total)
-    start = time.perf_counter()
+    start, casadi_before = time.perf_counter(), evaluator.seconds
+    sweeps = {}
     for family, (angle, q) in configurations.items():
         result = worst_over_box(evaluator, q, settings, progress)
         sweeps[family] = {
@@ -364,25 +356,62 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
             "radius": result.radius.tolist(),
             "max_radius": float(result.radius.max()),
             "max_real_eigenvalue": result.max_real.tolist(),
-            "radius_test": bool(np.all(result.radius < gerschgorin.disk_threshold(settings.kp, settings.kv))),
-            "rigorous_test": bool(np.all(result.radius < beta_radius)),
+            "radius_test": bool(np.all(result.radius < thresholds.disk)),
+            "rigorous_test": bool(np.all(result.radius < thresholds.rigorous)),
             "exact_test": bool(np.all(result.max_real < -EXACT_MARGIN)),
         }
-    sweep_seconds = time.perf_counter() - start
-    casadi_seconds = evaluator.seconds
+    seconds, casadi_seconds = time.perf_counter() - start, evaluator.seconds - casadi_before
     at_point = worst_over_box(evaluator, settings.point[None, :], settings, keep_eigenvalues=True)
-    eig = at_point.eigenvalues[0]
-    inside = gerschgorin.in_rigorous_region(eig.ravel(), blocks, at_point.radius[0])
-    inertia = {
+    eig = at_point.eigenvalues[0].ravel()
+    section = {
+        "compensation": f"none: n_C = 0 (Delta n = n), M_C = {model}, ddq = 0",
+        "velocity_bound": settings.velocity_bound,
+        "velocity_grid": settings.velocity_grid,
+        "sweeps": sweeps,
+        "point": {
+            "q": settings.point.tolist(),
+            "radius": at_point.radius[0].tolist(),
+            "max_real_eigenvalue": float(at_point.max_real[0]),
+            "eigenvalues": [[z.real, z.imag] for z in eig],
+            "all_eigenvalues_in_rigorous_region": bool(np.all(
+                gerschgorin.in_rigorous_region(eig, blocks, at_point.radius[0]))),
+        },
+    }
+    return section, total, seconds, casadi_seconds
+
+
+def inertia_error(evaluator: LoopEvaluator, settings: Settings, compensation: str, alpha_entries: tuple,
+                  beta_entries: tuple) -> dict:
+    """Delta n = 0 (or the controller spec's N): stability ranges in alpha and beta."""
+    section = {
         "point": settings.point.tolist(),
-        "compensation": ("exact: n_C = n (Delta n = 0)" if own else f"n_C = N of {controller.name}")
-                        + ", dq = 0, ddq = 0",
+        "compensation": f"{compensation}, dq = 0, ddq = 0",
         "M": np.asarray(evaluator.inertia(settings.point)).tolist(),
     }
     for name, entries in (("alpha", alpha_entries), ("beta", beta_entries)):
-        inertia[name] = {"entries": [[i + 1, j + 1] for i, j in entries],
+        section[name] = {"entries": [[i + 1, j + 1] for i, j in entries],
                          **stability_ranges(evaluator, settings, entries),
                          **per_unit_matrices(evaluator, settings, entries)}
+    return section
+
+
+def _per_minute(points: int, seconds: float) -> float | None:
+    return points / seconds * 60 if seconds > 0 else None
+
+
+def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entries: tuple,
+            controller: RobotSpec | None = None) -> dict:
+    """Everything ``ctgen robustness`` reports, as a JSON-ready dict (angles in deg unless
+    said, operating points in rad, radii and eigenvalues in 1/s). ``controller``: a second
+    spec whose model the controller uses (M_C, N_C before alpha, beta and n_C = 0)."""
+    evaluator = LoopEvaluator(spec, controller)
+    own = controller is None
+    thresholds = Thresholds.of(settings)
+    sigma = gerschgorin.nominal_eigenvalues(settings.kp, settings.kv)
+    compensation, points, seconds, casadi_seconds = compensation_error(
+        evaluator, settings, "M" if own else f"M of {controller.name}")
+    inertia = inertia_error(evaluator, settings, "exact: n_C = n (Delta n = 0)" if own else
+                            f"n_C = N of {controller.name}", alpha_entries, beta_entries)
     return {
         "robot": spec.name,
         "controller_model": spec.name if own else controller.name,
@@ -391,27 +420,13 @@ def analyse(spec: RobotSpec, settings: Settings, alpha_entries: tuple, beta_entr
         "ratio": settings.ratio,
         "pair": [settings.pair[0] + 1, settings.pair[1] + 1],
         "nominal_eigenvalues": [[[z.real, z.imag] for z in row] for row in sigma],
-        "disk_threshold": gerschgorin.disk_threshold(settings.kp, settings.kv).tolist(),
-        "stability_radius": beta_radius.tolist(),
-        "compensation_error": {
-            "compensation": "none: n_C = 0 (Delta n = n), M_C = " + ("M" if own else f"M of {controller.name}")
-                            + ", ddq = 0",
-            "velocity_bound": settings.velocity_bound,
-            "velocity_grid": settings.velocity_grid,
-            "sweeps": sweeps,
-            "point": {
-                "q": settings.point.tolist(),
-                "radius": at_point.radius[0].tolist(),
-                "max_real_eigenvalue": float(at_point.max_real[0]),
-                "eigenvalues": [[z.real, z.imag] for z in eig.ravel()],
-                "all_eigenvalues_in_rigorous_region": bool(np.all(inside)),
-            },
-        },
+        "disk_threshold": thresholds.disk.tolist(),
+        "stability_radius": thresholds.rigorous.tolist(),
+        "compensation_error": compensation,
         "inertia_error": inertia,
-        "throughput": {"points": int(total), "seconds": sweep_seconds,
-                       "points_per_minute": total / sweep_seconds * 60 if sweep_seconds > 0 else None,
+        "throughput": {"points": int(points), "seconds": seconds, "points_per_minute": _per_minute(points, seconds),
                        "linearisation_seconds": casadi_seconds,
-                       "linearisation_points_per_minute": total / casadi_seconds * 60 if casadi_seconds > 0 else None},
+                       "linearisation_points_per_minute": _per_minute(points, casadi_seconds)},
     }
 
 
