@@ -24,34 +24,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT_ERROR, f"{self.prog}: {message}\n")
 
 
-def _lock(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    try:
-        number = float(value)
-    except ValueError:
-        number = float("nan")
-    if not sep or not name or number != number or abs(number) == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite VALUE, got {text!r}")
-    return name, number
+def _add_samples(parser, default: int):
+    parser.add_argument("--samples", type=int, default=default, help=f"random states (default {default})")
+    parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
 
 
 def _add_spec(parser):
+    from gen import simulate
+
     parser.add_argument("spec", metavar="SPEC",
                         help="built-in robot name (e.g. planar2), or path to a .toml spec or a .urdf")
     parser.add_argument("--name", help="override the robot name, the prefix of every C symbol")
     urdf = parser.add_argument_group("URDF input")
     urdf.add_argument("--base", metavar="LINK", help="first link of the chain (default: the root)")
     urdf.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the end of the longest chain)")
-    urdf.add_argument("--lock", metavar="JOINT=VALUE", type=_lock, action="append", default=[],
+    urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=simulate.assignments, action="append", default=[],
                       help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
     urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
+
+
+def _locks(args) -> dict:
+    return {name: value for given in args.lock for name, value in given.items()}
 
 
 def load_spec(args):
     """The spec named on the command line, with a URDF's chain selection."""
     from gen import urdf
 
-    selection = urdf.ChainSelection(base=args.base, tip=args.tip, locks=dict(args.lock),
+    selection = urdf.ChainSelection(base=args.base, tip=args.tip, locks=_locks(args),
                                     friction=not args.no_friction)
     return spec_stage.load(args.spec, args.name, selection)
 
@@ -61,7 +61,8 @@ def _generate(args) -> int:
 
     spec = load_spec(args)
     out = Path(args.output) if args.output else Path("generated") / spec.name
-    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params, args.control_law)
+    sources = pipeline.generated_sources(spec, args.spec, args.symbolic_params, args.control_law,
+                                         args.model_error)
     for path in sources.write(out):
         print(path)
     return 0
@@ -91,9 +92,12 @@ def _validate(args) -> int:
     from gen import validate
 
     spec = load_spec(args)
+    if spec.explicit is not None:
+        raise UsageError(f"{spec.source}: validate checks a kinematic chain against Newton-Euler, and an "
+                         "explicit-dynamics spec has none; use ctgen audit and ctgen derivatives")
     if args.against == "pinocchio":
         report = validate.validate_against_pinocchio(spec, samples=args.samples, seed=args.seed,
-                                                     locks=dict(args.lock))
+                                                     locks=_locks(args))
     else:
         report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
@@ -114,6 +118,29 @@ def _build(args) -> int:
     return targets.build_command(args)
 
 
+def _audit(args) -> int:
+    from gen import audit
+
+    report = audit.run(load_spec(args))
+    print(report.text())
+    return 0 if report.consistent else EXIT_CHECK_FAILED
+
+
+def _derivatives(args) -> int:
+    from gen import derivatives
+
+    report = derivatives.compare(load_spec(args), args.spec, samples=args.samples,
+                                 seed=args.seed)
+    print(report.table())
+    return 0 if report.passed else EXIT_CHECK_FAILED
+
+
+def _robustness(args) -> int:
+    from gen import robustness
+
+    return robustness.run_command(args)
+
+
 def parser() -> argparse.ArgumentParser:
     from gen import functions, simulate, targets
 
@@ -132,6 +159,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--control-law", choices=("auto", *functions.CONTROL_LAWS), default=functions.DEFAULT_CONTROL_LAW,
                    help="formulation of id, ct_pd and N: recursive Newton-Euler, Lagrange's M a + N, "
                         "or auto (default), the one with fewer operations")
+    p.add_argument("--model-error", action="store_true",
+                   help="append model-error scales mc_ij, nc_i (nominal 1) to p, for mismatched controllers; "
+                        "implies --symbolic-params")
     p.set_defaults(run=_generate)
 
     p = verbs.add_parser("simulate", help="closed-loop simulation in the C runtime")
@@ -142,11 +172,10 @@ def parser() -> argparse.ArgumentParser:
 
     p = verbs.add_parser("validate", help="generated C against independent numeric references")
     _add_spec(p)
-    p.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
+    _add_samples(p, 200)
     p.add_argument("--against", choices=("references", "pinocchio"), default="references",
                    help="ctgen's own references (Newton-Euler, identities, finite differences; default) "
                         "or Pinocchio's algorithms (needs the pin wheel)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.set_defaults(run=_validate)
 
     p = verbs.add_parser("bench", help="ns per call of each generated function, timed in C")
@@ -172,6 +201,22 @@ def parser() -> argparse.ArgumentParser:
     _add_spec(p)
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
     p.set_defaults(run=_derive)
+
+    p = verbs.add_parser("audit", help="physical consistency of a model; exit 1 on an inconsistency")
+    _add_spec(p)
+    p.set_defaults(run=_audit)
+
+    p = verbs.add_parser("derivatives", help="Jacobians by sympy, CasADi AD, finite differences and generated C")
+    _add_spec(p)
+    _add_samples(p, 50)
+    p.set_defaults(run=_derivatives)
+
+    p = verbs.add_parser("robustness", help="Egeland (1986) inclusion regions, eigenvalues, sweeps")
+    _add_spec(p)
+    from gen import robustness
+
+    robustness.add_options(p)
+    p.set_defaults(run=_robustness)
     return top
 
 

@@ -81,8 +81,9 @@ class SympyAlgebra:
     eye = staticmethod(sp.eye)
     sign = staticmethod(sp.sign)
 
-    def __init__(self, n: int):
-        self.q, self.dq = joint_symbols(n)
+    def __init__(self, n: int, symbols: tuple | None = None):
+        """Joint symbols q, dq: ``symbols`` if given, else q1..qn, dq1..dqn."""
+        self.q, self.dq = symbols if symbols is not None else joint_symbols(n)
 
     @staticmethod
     def constant(value):

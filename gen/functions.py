@@ -130,8 +130,9 @@ def symbolic_model(dyn: Dynamics, chain, spec: RobotSpec, symbolic_parameters: b
     ----------
     dyn : Dynamics
         From :func:`gen.derive.lagrange` in sympy.
-    chain : gen.model.Chain
-        The chain ``dyn`` was derived from (for the Newton-Euler formulation).
+    chain : gen.model.Chain or None
+        The chain ``dyn`` was derived from, for the Newton-Euler formulation; None for an
+        explicit model, which then takes the Lagrange formulation only.
     spec : RobotSpec
         Supplies the robot name and the nominal parameter values.
     symbolic_parameters : bool

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import sympy as sp
 
-from gen import derive, emit, functions, model
+from gen import derive, emit, functions, linearise, model
+from gen.errors import SpecError
 from gen.spec import RobotSpec
 
 #: Arms up to this many joints whose inertia matrix comes out of sympy small (at most
@@ -18,43 +20,98 @@ SYMPY_MAX_JOINTS = 3
 SYMPY_MAX_OPS = 1000
 
 
+def raw_dynamics(spec: RobotSpec) -> derive.Dynamics:
+    """The dynamics in sympy: of a chain by Lagrange, or of an explicit model as written."""
+    if spec.explicit is not None:
+        from gen import explicit
+
+        return explicit.dynamics(spec.explicit, tuple(spec.symbols.values()))
+    return derive.lagrange(model.chain_from_spec(spec), tuple(spec.symbols.values()))
+
+
+def is_small(dyn: derive.Dynamics) -> bool:
+    """Whether sympy can afford to simplify ``dyn`` (see SYMPY_MAX_OPS)."""
+    return dyn.nq <= SYMPY_MAX_JOINTS and sum(sp.count_ops(e) for e in dyn.M) <= SYMPY_MAX_OPS
+
+
+def dynamics(spec: RobotSpec) -> derive.Dynamics:
+    """The sympy dynamics of ``spec``, simplified entry by entry when small."""
+    dyn = raw_dynamics(spec)
+    return derive.simplified(dyn) if is_small(dyn) else dyn
+
+
 def symbolic_model(spec: RobotSpec, symbolic_parameters: bool = False,
                    control_law: str = functions.DEFAULT_CONTROL_LAW) -> functions.SymbolicModel:
-    """The lowered dynamics: through sympy for small arms, directly in SX for large ones."""
+    """The lowered dynamics: through sympy for small arms and explicit models, directly in
+    SX for large chains.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    symbolic_parameters : bool
+        Keep the spec's parameters as the runtime input p.
+    control_law : {"auto", "newton-euler", "lagrange"}
+        Formulation of id, ct_pd and N; an explicit model has no chain, so no Newton-Euler
+        form, and uses Lagrange's.
+    """
+    if spec.explicit is not None:
+        return functions.symbolic_model(dynamics(spec), None, spec, symbolic_parameters, "lagrange")
     chain = model.chain_from_spec(spec)
     if spec.nq <= SYMPY_MAX_JOINTS:
         raw = derive.lagrange(chain, tuple(spec.symbols.values()))
-        if sum(sp.count_ops(e) for e in raw.M) <= SYMPY_MAX_OPS:
+        if is_small(raw):
             return functions.symbolic_model(derive.simplified(raw), chain, spec, symbolic_parameters, control_law)
     return functions.symbolic_model_sx(chain, spec, symbolic_parameters, control_law)
 
 
+def model_error_model(spec: RobotSpec) -> tuple[RobotSpec, functions.SymbolicModel]:
+    """The spec with the model-error scales of gen/model_error.py appended to its
+    parameters, and its lowered dynamics with the scales applied (parameters symbolic).
+
+    The scales multiply entries of sympy's M and N, so the Lagrange formulation is used
+    and the arm must be small enough for sympy.
+    """
+    from gen.model_error import with_model_error
+
+    dyn = dynamics(spec)
+    if not is_small(dyn):
+        raise SpecError(spec.source, "", "--model-error scales the entries of sympy's M and N and "
+                                         f"needs a small arm (at most {SYMPY_MAX_JOINTS} joints)")
+    extended, scaled = with_model_error(spec, dyn)
+    chain = None if spec.explicit is not None else model.chain_from_spec(spec)
+    return extended, functions.symbolic_model(scaled, chain, extended, True, "lagrange")
+
+
 def regenerate_command(spec: RobotSpec, reference: str, symbolic_parameters: bool,
-                       control_law: str = functions.DEFAULT_CONTROL_LAW) -> str:
+                       control_law: str = functions.DEFAULT_CONTROL_LAW, model_error: bool = False) -> str:
     """The command line a banner records; built-in names and file names, never full paths."""
     target = spec.name if spec.source.endswith("(built-in)") else Path(reference).name
     flags = "".join(f" {option}" for option in spec.load_options)
     flags += " --symbolic-params" if symbolic_parameters else ""
+    flags += " --model-error" if model_error else ""
     flags += f" --control-law {control_law}" if control_law != functions.DEFAULT_CONTROL_LAW else ""
     return f"ctgen generate {target} --name {spec.name}{flags}"
 
 
 def generated_sources(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
-                      control_law: str = functions.DEFAULT_CONTROL_LAW) -> emit.GeneratedSources:
+                      control_law: str = functions.DEFAULT_CONTROL_LAW,
+                      model_error: bool = False) -> emit.GeneratedSources:
     """Derive, lower and emit the C sources for ``spec`` (nothing is written)."""
-    symbolic = symbolic_model(spec, symbolic_parameters, control_law)
+    command = regenerate_command(spec, reference, symbolic_parameters or model_error, control_law, model_error)
+    if model_error:
+        spec, symbolic = model_error_model(spec)
+    else:
+        symbolic = symbolic_model(spec, symbolic_parameters, control_law)
     return emit.sources(
         spec,
-        functions.function_set(symbolic),
+        functions.function_set(symbolic) + linearise.function_set(symbolic),
         symbolic.parameter_names,
-        regenerate_command(spec, reference, symbolic_parameters, control_law),
+        command,
     )
 
 
 def generator_digest() -> str:
     """SHA-256 of the generator's own sources, so a changed generator never reuses old output."""
-    import hashlib
-
     h = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
         h.update(path.name.encode() + path.read_bytes())
@@ -62,21 +119,18 @@ def generator_digest() -> str:
 
 
 def cached_generated_dir(spec: RobotSpec, reference: str, symbolic_parameters: bool = False,
-                         control_law: str = functions.DEFAULT_CONTROL_LAW) -> Path:
-    """Generate ``spec`` into the build cache (once per spec, options and tool versions)."""
-    import hashlib
-
+                         control_law: str = functions.DEFAULT_CONTROL_LAW, model_error: bool = False) -> Path:
+    """Generate ``spec`` into the build cache (once per spec, options and generator sources)."""
     import casadi
-    import sympy
 
     import gen
     from gen.build import cache_dir
 
     key = hashlib.sha256(
-        f"{spec.digest} {spec.name} {symbolic_parameters} {control_law} {gen.__version__} "
-        f"{casadi.__version__} {sympy.__version__} {generator_digest()}".encode()
+        f"{spec.digest} {spec.name} {symbolic_parameters} {control_law} {model_error} {gen.__version__} "
+        f"{casadi.__version__} {sp.__version__} {generator_digest()}".encode()
     ).hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     if not (folder / f"{spec.name}.h").exists():
-        generated_sources(spec, reference, symbolic_parameters, control_law).write(folder)
+        generated_sources(spec, reference, symbolic_parameters, control_law, model_error).write(folder)
     return folder

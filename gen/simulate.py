@@ -66,8 +66,9 @@ class SimulationOptions:
     q0: list | None = None
     dq0: list | None = None
     log_every: int = 1
-    #: The controller's own model: parameter name -> value, overriding the spec's nominal
-    #: values in every model-based law (a second parameter set); empty: the plant's.
+    #: The controller's own model, by parameter name: spec parameters (a second parameter
+    #: set) and the model-error scales of gen/model_error.py (mc_ij on entries of M_C, nc_i
+    #: on rows of N_C); the plant keeps the nominal values. Empty: the plant's model.
     ctrl_params: dict = field(default_factory=dict)
 
     def arguments(self, nq: int) -> list[str]:
@@ -208,6 +209,21 @@ def _vector(text: str) -> list:
     return values
 
 
+def assignments(text: str) -> dict:
+    """``name=value,name=value`` -> dict, values finite numbers."""
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not sep or not name.strip() or not math.isfinite(number):
+            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {text!r}")
+        out[name.strip()] = number
+    return out
+
+
 def _positive(text: str) -> float:
     try:
         value = float(text)
@@ -216,17 +232,6 @@ def _positive(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
     return value
-
-
-def _assignment(text: str) -> tuple:
-    name, sep, value = text.partition("=")
-    try:
-        number = float(value)
-    except ValueError:
-        number = math.nan
-    if not sep or not name or not math.isfinite(number):
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a finite VALUE, got {text!r}")
-    return name, number
 
 
 def _positive_vector(text: str) -> list:
@@ -250,9 +255,10 @@ def add_simulation_options(parser: argparse.ArgumentParser) -> None:
                    help="constant disturbance torque tau_d, M qdd + N + tau_d = tau (N m, default 0)")
     g.add_argument("--disturbance-amp", type=_vector, help="amplitude of a sinusoidal tau_d (N m)")
     g.add_argument("--disturbance-period", type=_positive, help="period of the sinusoidal tau_d (s)")
-    g.add_argument("--ctrl-param", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
-                   help="the controller's model uses VALUE for spec parameter NAME (repeatable): "
-                        "approximate computed torque from a second parameter set")
+    g.add_argument("--ctrl-param", type=assignments, action="append", default=[], metavar="NAME=VALUE[,...]",
+                   help="the controller's model differs from the plant's (repeatable): a spec parameter "
+                        "(a second parameter set), or a model-error scale mc_ij (entry of M_C) or nc_i "
+                        "(row of N_C; 0 = no compensation), e.g. mc_23=1.1")
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine")
     g.add_argument("--amplitude", type=_vector, default=[0.1], help="sine amplitude (rad, default 0.1)")
@@ -304,28 +310,40 @@ def options_from_args(args) -> SimulationOptions:
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every, ctrl_params=dict(args.ctrl_param),
+        log_every=args.log_every, ctrl_params={k: v for d in args.ctrl_param for k, v in d.items()},
     )
 
 
-def controller_parameter_arguments(spec, overrides: dict) -> list[str]:
-    """``--ctrl-p`` for ctgen_sim: the spec's nominal parameters in header order, with the
-    values of ``overrides`` for the names it gives."""
-    values = dict(spec.parameters)
-    unknown = sorted(set(overrides) - set(values))
+def controller_arguments(spec, overrides: dict, with_scales: bool) -> list[str]:
+    """``--plant-p`` (nominal) and ``--ctrl-p`` (with ``overrides``) for ctgen_sim, in the
+    order of the generated p: the spec's parameters, then, for a ``--model-error`` build,
+    the scales of gen/model_error.py (nominal 1)."""
+    from gen.model_error import scale_names
+
+    names = [k for k, _ in spec.parameters] + (scale_names(spec.nq) if with_scales else [])
+    nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
+    unknown = sorted(set(overrides) - set(names))
     if unknown:
-        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} "
-                         f"(it has {', '.join(values)})")
-    return ["--ctrl-p", ",".join(repr(float(overrides.get(k, v))) for k, v in spec.parameters)]
+        known = ", ".join([k for k, _ in spec.parameters] + scale_names(spec.nq))
+        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} (known: {known})")
+    ctrl = [overrides.get(k, v) for k, v in zip(names, nominal)]
+    return ["--plant-p", ",".join(repr(float(v)) for v in nominal), "--ctrl-p", ",".join(repr(float(v)) for v in ctrl)]
 
 
 def simulate_spec(spec, reference: str, options: SimulationOptions):
-    """Generate (cached), build and simulate a loaded spec; return the logged run. A
-    controller model of its own (``options.ctrl_params``) needs the parameters as a
-    runtime input, so that build is generated with ``--symbolic-params``."""
-    own_model = bool(options.ctrl_params)
-    generated = pipeline.cached_generated_dir(spec, reference, symbolic_parameters=own_model)
-    extra = controller_parameter_arguments(spec, options.ctrl_params) if own_model else []
+    """Generate (cached), build and simulate a loaded spec; return the logged run.
+
+    A controller model of its own (``options.ctrl_params``) needs the parameters as a
+    runtime input: the build is generated with ``--symbolic-params``, or with
+    ``--model-error`` when a model-error scale is named.
+    """
+    if not options.ctrl_params:
+        return run(pipeline.cached_generated_dir(spec, reference), spec.name, spec.nq, options)
+    from gen.model_error import scale_names
+
+    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
+    generated = pipeline.cached_generated_dir(spec, reference, symbolic_parameters=True, model_error=with_scales)
+    extra = controller_arguments(spec, options.ctrl_params, with_scales)
     return run(generated, spec.name, spec.nq, options, extra)
 
 

@@ -37,7 +37,7 @@ JOINT_TYPES = ("revolute", "prismatic")
 PLACEMENTS = ("dh", "mdh", "origin")
 DH_KEYS = ("a", "alpha", "d", "theta")
 
-_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints"}
+_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics"}
 _JOINT_KEYS = {
     "name", "type", "dh", "mdh", "origin", "axis",
     "mass", "com", "inertia", "viscous", "coulomb", "armature",
@@ -124,6 +124,9 @@ class RobotSpec:
         Base to tip.
     load_options : tuple of str
         Command-line options that reproduce this load (a URDF's --base, --tip, --lock).
+    explicit : gen.explicit.ExplicitDynamics or None
+        The dynamics given directly (a ``[dynamics]`` table) instead of derived from a
+        chain; then ``joints`` carry only names and types and ``gravity`` is zero.
     """
 
     name: str
@@ -135,6 +138,7 @@ class RobotSpec:
     gravity: tuple
     joints: tuple
     load_options: tuple = ()
+    explicit: object = None
 
     @property
     def nq(self) -> int:
@@ -293,6 +297,8 @@ class _Validator:
         if not isinstance(description, str):
             self.fail("description", "must be a string")
         parameters = self.parameters(self.doc.get("parameters", {}))
+        if "dynamics" in self.doc:
+            return self.explicit_robot(name, description, digest, parameters)
         if "gravity" not in self.doc:
             self.fail("gravity", "missing (gravitational acceleration in the base frame, m/s^2)")
         gravity = self.vector(self.doc["gravity"], "gravity")
@@ -318,6 +324,19 @@ class _Validator:
             joints=joints,
         )
 
+    def explicit_robot(self, name: str, description: str, digest: str, parameters: tuple) -> RobotSpec:
+        """A spec with a ``[dynamics]`` table (gen/explicit.py): no chain, no gravity field."""
+        from gen import explicit
+
+        if "gravity" in self.doc:
+            self.fail("gravity", "not used with [dynamics]: write gravity into the model's n or V")
+        joints, ranges = explicit.parse_joints(self, self.doc.get("joints"))
+        model = explicit.parse_dynamics(self, self.doc["dynamics"], len(joints), ranges)
+        zero = sp.Integer(0)
+        return RobotSpec(name=name, description=description, source=self.source, digest=digest,
+                         parameters=parameters, symbols=dict(self.symbols), gravity=(zero, zero, zero),
+                         joints=joints, explicit=model)
+
     def parameters(self, table) -> tuple:
         table = self.table(table, "parameters")
         out = []
@@ -335,16 +354,22 @@ class _Validator:
             out.append((key, float(value)))
         return tuple(out)
 
-    def joint(self, doc, index: int) -> JointSpec:
+    def joint_header(self, doc, index: int, allowed: set, default_type: str | None = None) -> tuple:
+        """(field, table, name, type) of ``[[joints]]`` entry ``index``, checked; shared by
+        chain specs and explicit-dynamics specs (gen/explicit.py)."""
         field = f"joints[{index}]"
         doc = self.table(doc, field)
-        self.check_keys(doc, _JOINT_KEYS, field)
+        self.check_keys(doc, allowed, field)
         name = doc.get("name", f"q{index + 1}")
         if not isinstance(name, str) or not name:
             self.fail(f"{field}.name", "must be a non-empty string")
-        kind = doc.get("type")
+        kind = doc.get("type", default_type)
         if kind not in JOINT_TYPES:
             self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
+        return field, doc, name, kind
+
+    def joint(self, doc, index: int) -> JointSpec:
+        field, doc, name, kind = self.joint_header(doc, index, _JOINT_KEYS)
 
         given = [p for p in PLACEMENTS if p in doc]
         if len(given) != 1:

@@ -306,10 +306,10 @@ def precision_report(double_build: TargetBuild, float_build: TargetBuild, sample
 
 def build_command(args) -> int:
     """``ctgen build SPEC --target NAME [--real double|float|both] [-o DIR] [--run]``."""
-    from gen import spec as spec_stage
+    from gen.cli import load_spec
 
     target = TARGETS[args.target]
-    spec = spec_stage.load(args.spec, args.name)
+    spec = load_spec(args)
     require_tools(target, args.run_on_target)
     out = Path(args.output) if args.output else Path("build") / spec.name / target.name
     reals = PRECISIONS if args.real == "both" else (args.real,)

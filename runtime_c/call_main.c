@@ -20,9 +20,9 @@
 #include "robot_binding.h"
 
 #define CALL_DEFAULT_SAMPLES 200L
-/* Largest port: an NQ x NQ matrix or the parameter vector. */
-#define CALL_MAX_PORT (CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ > CTGEN_ROBOT_NP \
-                       ? CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ : CTGEN_ROBOT_NP)
+/* Largest port: the 2NQ x 2NQ closed-loop matrix lin_F or the parameter vector. */
+#define CALL_MAX_PORT (4 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ > CTGEN_ROBOT_NP \
+                       ? 4 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ : CTGEN_ROBOT_NP)
 #define CALL_MAX_PORTS 16
 
 typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw,

@@ -73,7 +73,7 @@ def closed_loop(x0, t_end, h, timing="book", kp=100.0, kv=20.0, sample_period=No
     steps = int(round(t_end / h))
     per_sample = 1 if sample_period is None else int(round(sample_period / h))
     x = np.array(x0, dtype=float)
-    times, states, torques = [0.0], [x.copy()], []
+    times, states = [0.0], [x.copy()]
     tau_held = None
     for k in range(steps):
         t = k * h
