@@ -77,7 +77,7 @@ class BenchReport:
                      f"{'Pinocchio C++ crba':<26} {self.pinocchio_ns['crba']:>9.1f}",
                      f"Pinocchio rnea / generated ct_pd, time ratio = {rnea / ct:.2f}; "
                      f"Pinocchio crba / generated M = {self.pinocchio_ns['crba'] / self.ns_per_call[f'{self.robot}_M']:.2f} "
-                     f"(same state; rnea and id differ by {self.pinocchio_difference:.1e} N m)"]
+                     f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         if self.generation_seconds:
@@ -103,23 +103,23 @@ def source_sizes(c_text: str) -> dict:
     return sizes
 
 
-def object_sizes(object_file: Path, robot: str, names) -> dict:
-    """Bytes of machine code per function (the CasADi body plus its exported wrappers)."""
+def object_sizes(object_file: Path, c_text: str, names) -> dict:
+    """Bytes of machine code per function: its CasADi body (``<robot>_f<k>``, which the
+    C text's comment line names) plus its exported wrappers."""
     listing = build.run_tool(["nm", "-S", "--size-sort", str(object_file)])
     symbols = {}
     for line in listing.splitlines():
         parts = line.split()
         if len(parts) == 4 and parts[2] in "tT":
             symbols[parts[3]] = int(parts[1], 16)
-    bodies = {}
+    bodies = dict(re.findall(r"^/\* (\w+):\(.*\)->\(.*\) \*/\nstatic int casadi_(f\d+)\(", c_text, re.MULTILINE))
+    robot_prefix = {name: name[: name.index("_") + 1] for name in names}
+    sizes = {}
     for name in names:
-        bodies[name] = sum(size for symbol, size in symbols.items()
-                           if symbol == name or symbol.startswith(name + "_"))
-    # the CasADi body functions are <robot>_f<k>, in the order the functions were added
-    casadi_bodies = sorted((s for s in symbols if re.fullmatch(rf"{robot}_f\d+", s)), key=lambda s: int(s.split("_f")[-1]))
-    for name, body in zip(names, casadi_bodies):
-        bodies[name] += symbols[body]
-    return bodies
+        body = robot_prefix[name] + bodies.get(name, "")
+        sizes[name] = symbols.get(body, 0) + sum(size for symbol, size in symbols.items()
+                                                 if symbol == name or symbol.startswith(name + "_"))
+    return sizes
 
 
 def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool) -> tuple[dict, dict]:
@@ -209,7 +209,11 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
         raise BuildError(f"pinocchio_bench exited {done.returncode}: {done.stderr.strip()}")
     figures = {name: float(value) for name, value, _ in (line.split(",") for line in done.stdout.split())}
     report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"]}
-    report.pinocchio_difference = abs(figures["pinocchio_rnea_tau0"] - id_at_u[0])
+    # Pinocchio has no joint friction: add ctgen's F(dq) to its torque before comparing
+    from gen.rnea import NewtonEuler
+
+    friction = NewtonEuler(spec).friction_terms(state["dq"])
+    report.pinocchio_difference = abs(figures["pinocchio_rnea_tau0"] + friction[0] - id_at_u[0])
 
 
 def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
@@ -243,7 +247,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         obj = Path(tmp) / f"{spec.name}.o"
         build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", str(Path(generated_dir) / f"{spec.name}.c"),
                         "-o", str(obj)])
-        report.object_bytes = object_sizes(obj, spec.name, list(report.ns_per_call))
+        report.object_bytes = object_sizes(obj, c_text, list(report.ns_per_call))
     if not compare:
         return report
     other = "lagrange" if law == "newton-euler" else "newton-euler"

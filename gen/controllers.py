@@ -73,7 +73,7 @@ def computed_torque_pid_function(model: SymbolicModel) -> GeneratedFunction:
     ports, e, de, ddqr = _reference_ports(model, with_acceleration=True)
     z_port, z = _integral_port(n)
     gains, kp, kv, ki = _gain_ports(n, _ACCELERATION_GAINS, integral=True)
-    tau = ca.mtimes(model.M, ddqr + kv * de + kp * e + ki * z) + model.N
+    tau = model.inverse_dynamics(ddqr + kv * de + kp * e + ki * z)  # the chosen formulation, as ct_pd
     return _make(model, "ct_pid", [*ports, z_port, *gains], [(_tau(n), tau), (_dz(n), e)],
                  "PID computed torque (Lewis et al. Fig. 3.4-6, Table 3.4-1): "
                  "tau = M(q) (ddqr + Kv e' + Kp e + Ki z) + N(q, dq), dz/dt = e." + _PID_STABILITY)

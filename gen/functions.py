@@ -154,12 +154,15 @@ def symbolic_model_sx(chain, spec: RobotSpec, symbolic_parameters: bool,
     """Derive the dynamics of ``chain`` by Lagrange's equations directly in CasADi SX.
 
     The same formulas as the sympy derivation (:func:`gen.derive.lagrange`), evaluated on
-    SX graphs: nothing is expanded, so 7-joint arms derive in seconds.
+    SX graphs: nothing is expanded, so 7-joint arms derive in seconds. The emitted C is
+    the same Christoffel matrix computed as 1/2 dV/d(dq) of the Newton-Euler V, which is
+    exact and far smaller (:func:`gen.newton_euler.coriolis_matrix`).
     """
     q, dq, p, names, bindings = _inputs(spec, chain.nq, symbolic_parameters)
     algebra = derive.CasadiAlgebra(q, dq, bindings)
     dyn = derive.lagrange(chain, tuple(spec.symbols.values()), algebra)
-    return _assemble(spec, chain, algebra, p, names, (dyn.M, dyn.C, dyn.G, dyn.N), control_law)
+    C = newton_euler.coriolis_matrix(chain, algebra)
+    return _assemble(spec, chain, algebra, p, names, (dyn.M, C, dyn.G, dyn.N), control_law)
 
 
 # -- building blocks ----------------------------------------------------------------

@@ -68,7 +68,7 @@ def _inertia_times(body: _Body, w: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
     return ca.mtimes(body.inertia, w) + ca.cross(body.com, h), h
 
 
-def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True) -> ca.SX:
+def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True, friction: bool = True) -> ca.SX:
     """tau = M(q) qdd + V(q, dq) + F(dq) + G(q) by the recursive Newton-Euler algorithm.
 
     Parameters
@@ -78,8 +78,8 @@ def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True) ->
         Holds q and dq (SX, shape (n, 1)) and lowers the chain's constants and motions.
     qdd : casadi.SX, shape (n, 1)
         Joint accelerations, or an SX expression such as ddq_r + Kv edot + Kp e.
-    gravity : bool
-        Include G(q).
+    gravity, friction : bool
+        Include G(q), and F(dq) with the armature term.
 
     Returns
     -------
@@ -118,10 +118,23 @@ def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True) ->
         body = bodies[i]
         moment, force = forces[i]
         tau[i] = ca.dot(body.axis, moment if body.revolute else force)
-        tau[i] += body.armature * qdd[i] + body.viscous * dq[i] + body.coulomb * ca.sign(dq[i])
+        if friction:
+            tau[i] += body.armature * qdd[i] + body.viscous * dq[i] + body.coulomb * ca.sign(dq[i])
         if i > 0:
             E, offset = frames[i]
             force_parent = ca.mtimes(E.T, force)
             forces[i - 1][0] += ca.mtimes(E.T, moment) + ca.cross(offset, force_parent)
             forces[i - 1][1] += force_parent
     return ca.vertcat(*tau)
+
+
+def coriolis_matrix(chain: Chain, algebra) -> ca.SX:
+    """The Christoffel Coriolis matrix as C = 1/2 dV/d(dq), V = RNEA(q, dq, 0) without gravity.
+
+    V_k = sum_ij c_ijk dq_i dq_j with Christoffel symbols c_ijk symmetric in i and j, so
+    dV_k/d(dq_l) = 2 sum_i c_ilk dq_i = 2 C_kl exactly: AD of the O(n) recursion costs
+    O(n^2), where the symbolic sums over derivatives of M cost O(n^3) (Panda: 22000 SX
+    instructions against a few thousand).
+    """
+    V = inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), gravity=False, friction=False)
+    return ca.jacobian(V, algebra.dq) / 2

@@ -61,3 +61,20 @@ def test_auto_takes_the_formulation_with_fewer_instructions():
             counts[law] = functions.computed_torque_pd_function(model).function.n_instructions()
         assert min(counts, key=counts.get) == expected
         assert pipeline.symbolic_model(robot).control_law == expected
+
+
+def test_coriolis_from_newton_euler_is_the_christoffel_matrix():
+    """C = 1/2 dV/d(dq) of the Newton-Euler V equals the Christoffel sums over dM/dq (sympy)."""
+    from gen import derive, model, newton_euler
+
+    robot = ROBOTS["spatial3"]
+    chain = model.chain_from_spec(robot)
+    q, dq, _, _, bindings = functions._inputs(robot, chain.nq, False)
+    algebra = derive.CasadiAlgebra(q, dq, bindings)
+    christoffel = derive.lagrange(chain, (), algebra).C
+    from_rnea = newton_euler.coriolis_matrix(chain, algebra)
+    f = ca.Function("C", [q, dq], [christoffel, from_rnea])
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        a, b = (np.asarray(v) for v in f(*rng.uniform(-2, 2, (2, chain.nq))))
+        assert np.abs(a - b).max() < FORMULATIONS_AGREE * max(np.abs(a).max(), 1.0)

@@ -108,7 +108,7 @@ int stanford_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 7652 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1970 SX instructions
  */
 int stanford_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_C_checkout(void);
@@ -267,7 +267,7 @@ int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 2053 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 682 SX instructions
  */
 int stanford_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_pid_checkout(void);
