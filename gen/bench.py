@@ -111,7 +111,9 @@ def object_sizes(object_file: Path, c_text: str, names) -> dict:
     for line in listing.splitlines():
         parts = line.split()
         if len(parts) == 4 and parts[2] in "tT":
-            symbols[parts[3]] = int(parts[1], 16)
+            # gcc renames the bodies it specialises: panda_f3.constprop.0.isra.0
+            name = parts[3].split(".")[0]
+            symbols[name] = symbols.get(name, 0) + int(parts[1], 16)
     bodies = dict(re.findall(r"^/\* (\w+):\(.*\)->\(.*\) \*/\nstatic int casadi_(f\d+)\(", c_text, re.MULTILINE))
     robot_prefix = {name: name[: name.index("_") + 1] for name in names}
     sizes = {}
