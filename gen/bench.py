@@ -181,7 +181,7 @@ def build_pinocchio_bench(prefix: Path) -> Path:
     """Compile runtime_c/pinocchio_bench once per wheel version (minutes, GBs of memory)."""
     source = build.runtime_dir() / "pinocchio_bench"
     version = importlib.metadata.version("pin")
-    key = build._digest(sorted(source.iterdir()), [version, str(prefix)])
+    key = build.content_digest(sorted(source.iterdir()), [version, str(prefix)])
     folder = build.cache_dir() / "pinocchio_bench" / key
     program = folder / "pinocchio_bench"
     if not program.exists():

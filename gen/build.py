@@ -48,7 +48,8 @@ def compiler() -> str:
     return os.environ.get("CC", "cc")
 
 
-def _digest(files: list[Path], extra: list[str]) -> str:
+def content_digest(files: list[Path], extra: list[str]) -> str:
+    """SHA-256 (shortened) of the files' names and contents and of extra strings: a cache key."""
     h = hashlib.sha256()
     for path in sorted(files):
         h.update(path.name.encode())
@@ -73,7 +74,7 @@ def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
     """Compile ``<generated_dir>/<robot>.c`` into a cached shared library; return its path."""
     source = Path(generated_dir) / f"{robot}.c"
     all_flags = [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags]
-    key = _digest([source], [compiler(), *all_flags])
+    key = content_digest([source], [compiler(), *all_flags])
     target = cache_dir() / "lib" / key / f"lib{robot}.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -104,7 +105,7 @@ def build_runtime_program(
     sources = sorted(runtime.glob("*.c")) + sorted(runtime.glob("*.h")) + [runtime / "Makefile"]
     sources += [generated_dir / f"{robot}.c", generated_dir / f"{robot}.h"]
     extra = [compiler(), program, *(f"{k}={v}" for k, v in sorted(variables.items()))]
-    build = cache_dir() / "runtime" / _digest(sources, extra)
+    build = cache_dir() / "runtime" / content_digest(sources, extra)
     target = build / program
     if not target.exists():
         build.mkdir(parents=True, exist_ok=True)
