@@ -84,7 +84,7 @@ class SymbolicModel:
 #: Formulations of ``id``, ``ct_pd`` and ``N``. The default, ``auto``, takes the one whose
 #: computed-torque law has fewer SX instructions, i.e. fewer operations in the C: the
 #: simplified Lagrange closed form for small arms (planar2: 58 against 65), recursive
-#: Newton-Euler, whose graph grows as O(n) rather than O(n^3), for real arms (Panda: 1219
+#: Newton-Euler, whose graph grows as O(n) rather than O(n^3), for real arms (Panda: 1145
 #: against 23975). ``ctgen bench`` times both.
 CONTROL_LAWS = ("newton-euler", "lagrange")
 DEFAULT_CONTROL_LAW = "auto"

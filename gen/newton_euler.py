@@ -62,10 +62,19 @@ def _bodies(chain: Chain, constant) -> list[_Body]:
     return bodies
 
 
-def _inertia_times(body: _Body, w: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """Spatial inertia times the motion (w, v): (Ic w + c x h, h) with h = m (v + w x c)."""
-    h = body.mass * (v + ca.cross(w, body.com))
-    return ca.mtimes(body.inertia, w) + ca.cross(body.com, h), h
+def _body_force(body: _Body, w: ca.SX, v: ca.SX, alpha: ca.SX, accel: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
+
+    Computed through the centre of mass, which takes about ten fewer operations per body
+    than the spatial-inertia products: the classical acceleration of the origin is
+    accel + w x v, that of the centre of mass adds alpha x c + w x (w x c); then
+    force = m a_c and moment = Ic alpha + w x Ic w + c x force (Euler's equations).
+    """
+    c = body.com
+    a_com = accel + ca.cross(w, v) + ca.cross(alpha, c) + ca.cross(w, ca.cross(w, c))
+    force = body.mass * a_com
+    moment = ca.mtimes(body.inertia, alpha) + ca.cross(w, ca.mtimes(body.inertia, w)) + ca.cross(c, force)
+    return moment, force
 
 
 def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True, friction: bool = True) -> ca.SX:
@@ -109,9 +118,7 @@ def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True, fr
             v_new = v_new + s_dq
             accel_new = accel_new + body.axis * qdd[i] + ca.cross(w_new, s_dq)
         w, v, alpha, accel = w_new, v_new, alpha_new, accel_new
-        n_a, f_a = _inertia_times(body, alpha, accel)
-        n_v, f_v = _inertia_times(body, w, v)
-        forces.append([n_a + ca.cross(w, n_v) + ca.cross(v, f_v), f_a + ca.cross(w, f_v)])
+        forces.append(list(_body_force(body, w, v, alpha, accel)))
         frames.append((E, offset))
     tau = [None] * n
     for i in reversed(range(n)):

@@ -61,7 +61,7 @@ int puma560_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  N       [6]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 609 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 554 SX instructions
  */
 int puma560_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_N_checkout(void);
@@ -108,7 +108,7 @@ int puma560_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2208 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1829 SX instructions
  */
 int puma560_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_C_checkout(void);
@@ -133,7 +133,7 @@ int puma560_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1864 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1809 SX instructions
  */
 int puma560_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_fd_checkout(void);
@@ -158,7 +158,7 @@ int puma560_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 644 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 589 SX instructions
  */
 int puma560_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_id_checkout(void);
@@ -182,7 +182,7 @@ int puma560_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [6x6]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2766 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2458 SX instructions
  */
 int puma560_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_dq_checkout(void);
@@ -206,7 +206,7 @@ int puma560_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [6x6]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2170 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1794 SX instructions
  */
 int puma560_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_ddq_checkout(void);
@@ -235,7 +235,7 @@ int puma560_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 705 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 650 SX instructions
  */
 int puma560_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pd_checkout(void);
@@ -267,7 +267,7 @@ int puma560_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 735 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 680 SX instructions
  */
 int puma560_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pid_checkout(void);
@@ -436,7 +436,7 @@ int puma560_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 13645 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 13337 SX instructions
  */
 int puma560_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A1_checkout(void);
@@ -465,7 +465,7 @@ int puma560_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4278 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3903 SX instructions
  */
 int puma560_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A2_checkout(void);
@@ -494,7 +494,7 @@ int puma560_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 16211 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 15582 SX instructions
  */
 int puma560_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_F_checkout(void);
