@@ -58,9 +58,9 @@ def symbolic_model(spec: RobotSpec, symbolic_parameters: bool = False,
         return functions.symbolic_model(dynamics(spec), None, spec, symbolic_parameters, "lagrange")
     chain = model.chain_from_spec(spec)
     if spec.nq <= SYMPY_MAX_JOINTS:
-        raw = derive.lagrange(chain, tuple(spec.symbols.values()))
-        if is_small(raw):
-            return functions.symbolic_model(derive.simplified(raw), chain, spec, symbolic_parameters, control_law)
+        dyn = dynamics(spec)
+        if is_small(dyn):
+            return functions.symbolic_model(dyn, chain, spec, symbolic_parameters, control_law)
     return functions.symbolic_model_sx(chain, spec, symbolic_parameters, control_law)
 
 

@@ -183,8 +183,8 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
 
 
 #: Pinocchio and ctgen are independent double-precision implementations of different
-#: algorithms (ABA against an LDL^T solve, for instance), and URDF angles within 1e-10 of
-#: k pi/2 are snapped by ctgen: 1e-9 relative is the agreement the issue asks for.
+#: algorithms (ABA against an LDL^T solve, for instance), and ctgen snaps URDF angles within
+#: 30 ulps of k pi/2: 1e-9 relative is the agreement the issue asks for.
 PINOCCHIO_TOLERANCE = 1e-9
 
 
