@@ -1,7 +1,7 @@
-"""``python -m gen`` is ``ctgen``."""
+"""``python -m ctgen`` is ``ctgen``."""
 
 import sys
 
-from gen.cli import main
+from ctgen.commands import main
 
 sys.exit(main())

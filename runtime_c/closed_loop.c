@@ -5,6 +5,7 @@
  * The integrated state is x = [q; dq; z], z the controller's own state (an
  * integral term, say; empty for computed-torque PD).
  */
+#include "ctgen_defaults.h"
 #include "ctgen_math.h"
 
 /* Everything the right-hand side needs during one step. Lives on the
@@ -29,8 +30,8 @@ void ctgen_sim_config_default(ctgen_sim_config *cfg)
     }
     *cfg = zero;
     cfg->timing = CTGEN_TIMING_BOOK;
-    cfg->t_end = CTGEN_R(5);
-    cfg->step = CTGEN_R(0.001);
+    cfg->t_end = CTGEN_R(CTGEN_DEFAULT_T_END);
+    cfg->step = CTGEN_R(CTGEN_DEFAULT_STEP);
     cfg->sample_period = 0;
     cfg->log_every = 1;
 }

@@ -1,8 +1,9 @@
 /*
- * robot_binding.c -- wraps the generated <r>_fd and the control laws
- * <r>_ct_pd, <r>_ct_pid, <r>_pd_gravity, <r>_pd_joint, <r>_pid_joint and
- * <r>_ct_approx (CasADi calling convention) as the runtime's plant and
- * torque-law callbacks. No libc calls, so it links into firmware.
+ * robot_binding.c -- wraps the generated <r>_fd and every control law the
+ * generated header lists in <R>_CONTROLLERS(X) (CasADi calling convention)
+ * as the runtime's plant and torque-law callbacks. The list of laws lives
+ * in ctgen's catalog (ctgen.codegen.laws) only; this file knows none by
+ * name. No libc calls, so it links into firmware.
  */
 
 #include "robot_binding.h"
@@ -14,23 +15,17 @@
 /* With --symbolic-params every generated function takes p as its last
  * input, right after its documented ones. */
 #define CTGEN_FD_N_ARGS 3
-#define CTGEN_CT_PD_N_ARGS 7
-#define CTGEN_CT_PID_N_ARGS 9
-#define CTGEN_PD_GRAVITY_N_ARGS 6
-#define CTGEN_PD_JOINT_N_ARGS 6
-#define CTGEN_PID_JOINT_N_ARGS 8
-#define CTGEN_CT_APPROX_N_ARGS 7
 
-/* Each law's documented inputs plus p fit its CasADi argument array. */
+/* The documented inputs of a law: q, dq, qr, dqr, [ddqr], [z], kp, kv, [ki]. */
+#define CTGEN_LAW_N_ARGS(with_ddqr, with_integral) (6 + (with_ddqr) + 2 * (with_integral))
+
+/* Each function's documented inputs plus p fit its CasADi argument array. */
 #define CTGEN_CHECK_ARGS(f, n) \
     typedef char CTGEN_CAT(ctgen_check_args_, f)[CTGEN_FN_SIZE(f, _SZ_ARG) >= (n) + (CTGEN_ROBOT_NP > 0) ? 1 : -1]
 CTGEN_CHECK_ARGS(fd, CTGEN_FD_N_ARGS);
-CTGEN_CHECK_ARGS(ct_pd, CTGEN_CT_PD_N_ARGS);
-CTGEN_CHECK_ARGS(ct_pid, CTGEN_CT_PID_N_ARGS);
-CTGEN_CHECK_ARGS(pd_gravity, CTGEN_PD_GRAVITY_N_ARGS);
-CTGEN_CHECK_ARGS(pd_joint, CTGEN_PD_JOINT_N_ARGS);
-CTGEN_CHECK_ARGS(pid_joint, CTGEN_PID_JOINT_N_ARGS);
-CTGEN_CHECK_ARGS(ct_approx, CTGEN_CT_APPROX_N_ARGS);
+#define CTGEN_CHECK_LAW_ARGS(f, with_ddqr, with_integral) \
+    CTGEN_CHECK_ARGS(f, CTGEN_LAW_N_ARGS(with_ddqr, with_integral));
+CTGEN_ROBOT_CONTROLLERS(CTGEN_CHECK_LAW_ARGS)
 
 #if CTGEN_ROBOT_NP > 0
 static const ctgen_real nominal_params[CTGEN_ROBOT_NP] = CTGEN_UC(_P_NOMINAL);
@@ -200,72 +195,28 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
     void *ctx, ctgen_real t, const ctgen_real *q, const ctgen_real *dq,     \
     const ctgen_real *z, const ctgen_reference *ref
 
-/* tau = <r>_ct_pd(q, dq, qr, dqr, ddqr, kp, kv[, ctrl_p]). */
-static int robot_ct_pd(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(ct_pd, 1, 0, tau, NULL);
-}
+/* Two callbacks per law f: robot_f, the torque (output 0), and robot_f_dz,
+ * the derivative of the integral state (output 1; used only by laws that
+ * have that state, the table below references it for the others too so
+ * that no static function is unused). */
+#define CTGEN_DEFINE_LAW(f, with_ddqr, with_integral)                         \
+    static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        (void)t;                                                            \
+        CTGEN_CALL_LAW(f, with_ddqr, with_integral, tau, NULL);             \
+    }                                                                       \
+    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_LAW_PARAMS,        \
+                                                    ctgen_real *dz)         \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        (void)t;                                                            \
+        CTGEN_CALL_LAW(f, with_ddqr, with_integral, NULL, dz);              \
+    }
+CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
 
-/* tau = <r>_ct_approx(q, dq, qr, dqr, ddqr, kp, kv[, ctrl_p]). */
-static int robot_ct_approx(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(ct_approx, 1, 0, tau, NULL);
-}
-
-/* tau = <r>_pd_gravity(q, dq, qr, dqr, kp, kv[, ctrl_p]). */
-static int robot_pd_gravity(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(pd_gravity, 0, 0, tau, NULL);
-}
-
-/* tau = <r>_pd_joint(q, dq, qr, dqr, kp, kv[, p]). */
-static int robot_pd_joint(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(pd_joint, 0, 0, tau, NULL);
-}
-
-/* tau, dz = <r>_ct_pid(q, dq, qr, dqr, ddqr, z, kp, kv, ki[, ctrl_p]):
- * the torque callback takes output 0, the state callback output 1. */
-static int robot_ct_pid(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(ct_pid, 1, 1, tau, NULL);
-}
-
-static int robot_ct_pid_dz(CTGEN_LAW_PARAMS, ctgen_real *dz)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(ct_pid, 1, 1, NULL, dz);
-}
-
-/* tau, dz = <r>_pid_joint(q, dq, qr, dqr, z, kp, kv, ki[, p]). */
-static int robot_pid_joint(CTGEN_LAW_PARAMS, ctgen_real *tau)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(pid_joint, 0, 1, tau, NULL);
-}
-
-static int robot_pid_joint_dz(CTGEN_LAW_PARAMS, ctgen_real *dz)
-{
-    ctgen_robot *robot = (ctgen_robot *)ctx;
-    (void)t;
-    CTGEN_CALL_LAW(pid_joint, 0, 1, NULL, dz);
-}
-
-/* The controllers this binding knows. A new law is one wrapper above and
- * one row here; wrap the row in #ifdef <r>_<law>_SZ_ARG when not every
- * robot is generated with it. */
+/* The controllers this binding knows: one row per entry of the generated
+ * header's <R>_CONTROLLERS(X). */
 typedef struct controller_entry {
     const char *name;
     int n_state;
@@ -273,14 +224,10 @@ typedef struct controller_entry {
     ctgen_ctrl_state_fn state_deriv;
 } controller_entry;
 
-static const controller_entry controllers[] = {
-    {"ct_pd", 0, robot_ct_pd, NULL},
-    {"ct_pid", CTGEN_ROBOT_NQ, robot_ct_pid, robot_ct_pid_dz},
-    {"pd_gravity", 0, robot_pd_gravity, NULL},
-    {"pd_joint", 0, robot_pd_joint, NULL},
-    {"pid_joint", CTGEN_ROBOT_NQ, robot_pid_joint, robot_pid_joint_dz},
-    {"ct_approx", 0, robot_ct_approx, NULL},
-};
+#define CTGEN_LAW_ROW(f, with_ddqr, with_integral)                            \
+    {CTGEN_STR(f), (with_integral) ? CTGEN_ROBOT_NQ : 0, CTGEN_CAT(robot_, f), \
+     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL},
+static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)};
 
 #define N_CONTROLLERS ((int)(sizeof controllers / sizeof controllers[0]))
 

@@ -4,8 +4,9 @@
  * Compile every file that includes this header with
  *   -DCTGEN_ROBOT=planar2 -DCTGEN_ROBOT_UC=PLANAR2 -DCTGEN_ROBOT_HEADER='"planar2.h"'
  * (the Makefile does). The generated header gives <R>_NQ, <R>_NP,
- * <R>_P_NOMINAL (when <R>_NP > 0), the functions <r>_fd, <r>_ct_pd, ... and
- * CasADi's <r>_<f>_SZ_ARG/_SZ_RES/_SZ_IW/_SZ_W work sizes.
+ * <R>_P_NOMINAL (when <R>_NP > 0), the functions <r>_fd, <r>_ct_pd, ...,
+ * CasADi's <r>_<f>_SZ_ARG/_SZ_RES/_SZ_IW/_SZ_W work sizes, and the list of
+ * control laws <R>_CONTROLLERS(X), from which the binding is built.
  *
  * The work vectors CasADi needs live in a ctgen_robot that the caller
  * allocates (static or on the stack), so there is no global mutable state
@@ -32,6 +33,9 @@
 
 #define CTGEN_ROBOT_NQ CTGEN_UC(_NQ)
 #define CTGEN_ROBOT_NP CTGEN_UC(_NP)
+/* CTGEN_ROBOT_CONTROLLERS(X) -> PLANAR2_CONTROLLERS(X): X(name, takes ddqr,
+ * has the integral state z) for every generated control law. */
+#define CTGEN_ROBOT_CONTROLLERS(X) CTGEN_UC(_CONTROLLERS)(X)
 
 /* C forbids zero-length arrays; CasADi reports 0 for unused work. */
 #define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
@@ -57,14 +61,11 @@ typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1
 
 /** One bound robot: CasADi work vectors plus the parameters and gains the
  * callbacks pass. Initialise with ctgen_robot_init before use. */
+#define CTGEN_LAW_WORK(f, with_ddqr, with_integral) CTGEN_FN_WORK(f) f##_work;
 typedef struct ctgen_robot {
     CTGEN_FN_WORK(fd) fd_work;
-    CTGEN_FN_WORK(ct_pd) ct_pd_work;
-    CTGEN_FN_WORK(ct_pid) ct_pid_work;
-    CTGEN_FN_WORK(pd_gravity) pd_gravity_work;
-    CTGEN_FN_WORK(pd_joint) pd_joint_work;
-    CTGEN_FN_WORK(pid_joint) pid_joint_work;
-    CTGEN_FN_WORK(ct_approx) ct_approx_work;
+    /** One work area per control law of <R>_CONTROLLERS. */
+    CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_WORK)
     /** Parameters of the simulated arm (passed to fd), length NP. */
     ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Parameters the controller believes (passed to ct_pd), length NP;
@@ -163,14 +164,10 @@ int ctgen_robot_controller_count(void);
 const char *ctgen_robot_controller_name(int i);
 
 /**
- * Build a controller by name, e = qr - q, e' = dqr - dq, z = integral of e:
- *   "ct_pd"      tau = M (ddqr + kv e' + kp e) + N
- *   "ct_pid"     tau = M (ddqr + kv e' + kp e + ki z) + N, n_state = NQ
- *   "pd_gravity" tau = kv e' + kp e + G
- *   "pd_joint"   tau = kv e' + kp e
- *   "pid_joint"  tau = kv e' + kp e + ki z, n_state = NQ
- *   "ct_approx"  tau = diag(M) (ddqr + kv e' + kp e) + G
- * (products entry-wise; the generated header documents each law).
+ * Build a controller by name: any law of the generated header's
+ * <R>_CONTROLLERS(X), e.g. "ct_pd", tau = M (ddqr + kv e' + kp e) + N with
+ * e = qr - q, e' = dqr - dq (the header documents each law; a law with an
+ * integral state z has n_state = NQ).
  *
  * Parameters
  * ----------

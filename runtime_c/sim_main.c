@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ctgen_defaults.h"
 #include "ctgen_math.h"
 #include "robot_binding.h"
 
@@ -29,16 +30,6 @@ enum {
 #define CLI_MAX_VALUES \
     (CTGEN_ROBOT_NP > CTGEN_MAX_NQ ? CTGEN_ROBOT_NP : CTGEN_MAX_NQ)
 
-/* Default trajectory of the book's Example 3.4-1 and a default quintic. */
-#define DEFAULT_AMP 0.1
-#define DEFAULT_PERIOD 2.0
-#define DEFAULT_Q_START 0.0
-#define DEFAULT_Q_END 0.5
-#define DEFAULT_MOVE_TIME 1.0
-#define DEFAULT_KP 100.0
-#define DEFAULT_KV 20.0
-/* Integral gain of ct_pid / pid_joint; ct_pid needs 0 < ki < kp kv = 2000. */
-#define DEFAULT_KI 100.0
 
 typedef enum opt_id {
     OPT_T_END, OPT_STEP, OPT_TIMING, OPT_SAMPLE_PERIOD, OPT_CONTROLLER,
@@ -346,12 +337,12 @@ static int build_sine(const raw_args *raw, int nq, ctgen_trajectory *traj)
 {
     static const opt_id quintic_only[] = {OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME};
     ctgen_real amp[CTGEN_MAX_NQ], phase[CTGEN_MAX_NQ], offset[CTGEN_MAX_NQ];
-    ctgen_real period = CTGEN_R(DEFAULT_PERIOD);
+    ctgen_real period = CTGEN_R(CTGEN_DEFAULT_PERIOD);
     int i, rc;
     for (i = 0; i < nq; ++i) {
-        amp[i] = CTGEN_R(DEFAULT_AMP);
+        amp[i] = CTGEN_R(CTGEN_DEFAULT_AMP);
         phase[i] = (ctgen_real)i * CTGEN_PI / CTGEN_R(2);
-        offset[i] = 0;
+        offset[i] = CTGEN_R(CTGEN_DEFAULT_OFFSET);
     }
     if ((rc = reject_foreign(raw, quintic_only, 3, "quintic")) != 0
         || (rc = parse_vector(raw, OPT_AMP, nq, 1, amp)) != 0
@@ -370,11 +361,11 @@ static int build_quintic(const raw_args *raw, int nq, ctgen_trajectory *traj)
 {
     static const opt_id sine_only[] = {OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET};
     ctgen_real q_start[CTGEN_MAX_NQ], q_end[CTGEN_MAX_NQ];
-    ctgen_real move_time = CTGEN_R(DEFAULT_MOVE_TIME);
+    ctgen_real move_time = CTGEN_R(CTGEN_DEFAULT_MOVE_TIME);
     int i, rc;
     for (i = 0; i < nq; ++i) {
-        q_start[i] = CTGEN_R(DEFAULT_Q_START);
-        q_end[i] = CTGEN_R(DEFAULT_Q_END);
+        q_start[i] = CTGEN_R(CTGEN_DEFAULT_Q_START);
+        q_end[i] = CTGEN_R(CTGEN_DEFAULT_Q_END);
     }
     if ((rc = reject_foreign(raw, sine_only, 4, "sine")) != 0
         || (rc = parse_vector(raw, OPT_Q_START, nq, 1, q_start)) != 0
@@ -438,9 +429,9 @@ static int build_gains(const raw_args *raw, int nq, ctgen_gains *gains)
 {
     int i, rc;
     for (i = 0; i < nq; ++i) {
-        gains->kp[i] = CTGEN_R(DEFAULT_KP);
-        gains->kv[i] = CTGEN_R(DEFAULT_KV);
-        gains->ki[i] = CTGEN_R(DEFAULT_KI);
+        gains->kp[i] = CTGEN_R(CTGEN_DEFAULT_KP);
+        gains->kv[i] = CTGEN_R(CTGEN_DEFAULT_KV);
+        gains->ki[i] = CTGEN_R(CTGEN_DEFAULT_KI);
     }
     if ((rc = parse_vector(raw, OPT_KP, nq, 1, gains->kp)) != 0
         || (rc = parse_vector(raw, OPT_KV, nq, 1, gains->kv)) != 0

@@ -255,7 +255,7 @@ int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define stanford_ct_pd_SZ_RES 1
 #define stanford_ct_pd_SZ_IW 0
 #define stanford_ct_pd_SZ_W 0
-/* stanford_ct_pid: PID computed torque (Lewis et al. Fig. 3.4-6, Table 3.4-1): tau = M(q) (ddqr + Kv e' + Kp e + Ki z) + N(q, dq), dz/dt = e. Error dynamics per joint: e''' + kv e'' + kp e' + ki e = 0, stable (Routh-Hurwitz) if and only if kp > 0, kv > 0 and 0 < ki < kp kv.
+/* stanford_ct_pid: PID computed torque (Lewis et al. Fig. 3.4-6, Table 3.4-1): tau = M(q) (ddqr + Kv e' + Kp e + Ki z) + N(q, dq), dz/dt = e, by recursive Newton-Euler with the acceleration replaced. Error dynamics per joint: e''' + kv e'' + kp e' + ki e = 0, stable (Routh-Hurwitz) if and only if kp > 0, kv > 0 and 0 < ki < kp kv.
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qr      [6]      reference positions
@@ -427,7 +427,7 @@ int stanford_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_dMu_dq_SZ_RES 1
 #define stanford_dMu_dq_SZ_IW 0
 #define stanford_dMu_dq_SZ_W 0
-/* stanford_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+/* stanford_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
@@ -456,7 +456,7 @@ int stanford_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_lin_A1_SZ_RES 1
 #define stanford_lin_A1_SZ_IW 0
 #define stanford_lin_A1_SZ_W 0
-/* stanford_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+/* stanford_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
@@ -485,7 +485,7 @@ int stanford_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_lin_A2_SZ_RES 1
 #define stanford_lin_A2_SZ_IW 0
 #define stanford_lin_A2_SZ_W 0
-/* stanford_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (gen/linearise.py).
+/* stanford_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
@@ -523,5 +523,9 @@ int stanford_casadi_real_size(void);
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
 #define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+
+/* Every control law above as X(name, takes ddqr, has the integral state z),
+ * <r>_<name> being its C name. */
+#define STANFORD_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1) X(pd_gravity, 0, 0) X(pd_joint, 0, 0) X(pid_joint, 0, 1) X(ct_approx, 1, 0)
 
 #endif /* STANFORD_H */

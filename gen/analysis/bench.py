@@ -1,0 +1,266 @@
+"""Analysis, bench: ns per call of every generated function, timed in a C loop (``ctgen bench``).
+
+The timing loop is C (``runtime_c/bench_main.c``, -O3); Python only builds it, runs it and
+formats the figures. In the same run, side by side at the same state:
+
+- the other formulation of the control law (Newton-Euler or Lagrange), so the default's
+  choice is visible;
+- for the textbook's planar arm, the book's hand-written computed-torque law;
+- where the ``pin`` wheel and its build dependencies are installed, Pinocchio's C++
+  ``rnea`` and ``crba`` on the same model (``runtime_c/pinocchio_bench``, built once per
+  wheel version and cached).
+
+It also reports what the code costs: the time from spec to compiled object, and the C
+source and object size of every function.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import re
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ctgen.codegen.pipeline import GenerationOptions, generate
+from ctgen.common.errors import BuildError
+from ctgen.common.files import write_folder
+from ctgen.run import build
+from ctgen.run.cache import cache_dir, cached_generation, content_digest
+from ctgen.spec.types import RobotSpec
+
+#: -O3 as a user's release build would; no -march=native so figures compare across machines.
+BENCH_CFLAGS = "-std=c99 -O3 -Wall -Wextra -Werror -pedantic"
+#: The other formulation is compiled and timed only up to this many SX instructions in all:
+#: the Panda's Lagrange set (300,000, 8 MB of C) takes gcc -O3 over five minutes, and its
+#: instruction counts already say how it compares.
+OTHER_FORMULATION_TIMING_MAX = 60000
+
+
+@dataclass
+class BenchReport:
+    robot: str
+    calls: int
+    formulation: str
+    ns_per_call: dict  # C function name -> ns
+    instructions: dict  # C function name -> SX instruction count
+    source_bytes: dict = field(default_factory=dict)  # C function name -> bytes of C
+    object_bytes: dict = field(default_factory=dict)  # C function name -> bytes of -O3 code
+    generation_seconds: dict = field(default_factory=dict)  # stage -> s
+    other_formulation: dict = field(default_factory=dict)  # "ct_pd"/"id" -> (ns, instructions)
+    book_ns: float | None = None
+    book_difference: float | None = None
+    pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba" -> ns
+    pinocchio_difference: float | None = None
+    pinocchio_note: str = ""
+
+    def table(self) -> str:
+        rows = [f"{self.robot}: best of 5 runs of up to {self.calls} calls (about 20 ms) each, -O3; "
+                f"formulation {self.formulation}",
+                f"{'function':<26} {'ns/call':>9} {'SX instr.':>10} {'C bytes':>10} {'object bytes':>13}"]
+        for name, ns in self.ns_per_call.items():
+            rows.append(f"{name:<26} {ns:>9.1f} {self.instructions.get(name, 0):>10d} "
+                        f"{self.source_bytes.get(name, 0):>10d} {self.object_bytes.get(name, 0):>13d}")
+        ct = self.ns_per_call[f"{self.robot}_ct_pd"]
+        for quantity, (ns, count) in self.other_formulation.items():
+            other = "lagrange" if self.formulation == "newton-euler" else "newton-euler"
+            timed = f"{ns:>9.1f}" if ns is not None else f"{'-':>9}"
+            rows.append(f"{quantity + ' (' + other + ')':<26} {timed} {count:>10d}")
+        if self.book_ns is not None:
+            rows += [f"{'book_ct_planar2 (hand)':<26} {self.book_ns:>9.1f}",
+                     f"generated ct_pd / hand-written book law, time ratio = {ct / self.book_ns:.2f} "
+                     f"(same state; torques differ by {self.book_difference:.1e} N m)"]
+        if self.pinocchio_ns:
+            rnea = self.pinocchio_ns["rnea"]
+            rows += [f"{'Pinocchio C++ rnea':<26} {rnea:>9.1f}",
+                     f"{'Pinocchio C++ crba':<26} {self.pinocchio_ns['crba']:>9.1f}",
+                     f"Pinocchio rnea / generated ct_pd, time ratio = {rnea / ct:.2f}; "
+                     f"Pinocchio crba / generated M = {self.pinocchio_ns['crba'] / self.ns_per_call[f'{self.robot}_M']:.2f} "
+                     f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
+        elif self.pinocchio_note:
+            rows.append(f"Pinocchio C++: {self.pinocchio_note}")
+        if self.generation_seconds:
+            g = self.generation_seconds
+            rows.append(f"spec to compiled C: {sum(g.values()):.2f} s (load {g['load']:.2f} s, derive and "
+                        f"emit {g['derive']:.2f} s, compile -O3 {g['compile']:.2f} s)")
+        return "\n".join(rows)
+
+
+def source_sizes(c_text: str) -> dict:
+    """Bytes of C per exported function: its body and everything CasADi emits beside it."""
+    starts = [(m.start(), m.group(1)) for m in re.finditer(r"^/\* (\w+):\(.*\)->\(.*\) \*/$", c_text, re.MULTILINE)]
+    sizes = {}
+    for k, (start, name) in enumerate(starts):
+        end = starts[k + 1][0] if k + 1 < len(starts) else len(c_text)
+        sizes[name] = end - start
+    return sizes
+
+
+def object_sizes(object_file: Path, c_text: str, names) -> dict:
+    """Bytes of machine code per function: its CasADi body (``<robot>_f<k>``, which the
+    C text's comment line names) plus its exported wrappers."""
+    listing = build.run_tool(["nm", "-S", "--size-sort", str(object_file)])
+    symbols = {}
+    for line in listing.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2] in "tT":
+            # gcc renames the bodies it specialises: panda_f3.constprop.0.isra.0
+            name = parts[3].split(".")[0]
+            symbols[name] = symbols.get(name, 0) + int(parts[1], 16)
+    bodies = dict(re.findall(r"^/\* (\w+):\(.*\)->\(.*\) \*/\nstatic int casadi_(f\d+)\(", c_text, re.MULTILINE))
+    robot_prefix = {name: name[: name.index("_") + 1] for name in names}
+    sizes = {}
+    for name in names:
+        body = robot_prefix[name] + bodies.get(name, "")
+        sizes[name] = symbols.get(body, 0) + sum(size for symbol, size in symbols.items()
+                                                 if symbol == name or symbol.startswith(name + "_"))
+    return sizes
+
+
+def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool) -> tuple[dict, dict]:
+    variables = {"CFLAGS": BENCH_CFLAGS, "BENCH_BOOK": "yes" if book else "no"}
+    program = build.build_runtime_program(generated_dir, robot, "ctgen_bench", variables)
+    done = subprocess.run([str(program), str(calls)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BuildError(f"ctgen_bench exited {done.returncode}: {done.stderr.strip()}")
+    figures, state = {}, {}
+    for line in done.stdout.strip().splitlines():
+        kind, name, value = line.split(",")
+        if kind == "state":
+            state[name] = np.array([float(v) for v in value.split()])
+        else:
+            figures[kind] = float(name)
+    return figures, state
+
+
+def is_book_planar2(spec: RobotSpec) -> bool:
+    """True for the built-in textbook arm, the one the hand-written law is written for."""
+    from ctgen import spec as spec_stage
+
+    return spec.source.endswith("(built-in)") and spec.digest == spec_stage.load("planar2").digest
+
+
+def generation_times(load) -> dict:
+    """Seconds to load the spec, derive and emit its C, and compile it at -O3, all afresh.
+
+    Parameters
+    ----------
+    load : callable
+        Loads the spec again (no caches are involved).
+    """
+    start = time.perf_counter()
+    spec = load()
+    loaded = time.perf_counter()
+    code = generate(spec)
+    derived = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        write_folder(Path(tmp), code.files)
+        build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", f"{spec.name}.c", "-o", f"{spec.name}.o"],
+                       cwd=Path(tmp))
+    compiled = time.perf_counter()
+    return {"load": loaded - start, "derive": derived - loaded, "compile": compiled - derived}
+
+
+def pinocchio_prefix() -> Path | None:
+    """The ``cmeel.prefix`` of the installed ``pin`` wheel, if its headers can build C++."""
+    try:
+        prefix = Path(str(importlib.metadata.distribution("pin").locate_file("cmeel.prefix")))
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    return prefix if (prefix / "include" / "eigen3").exists() else None
+
+
+def build_pinocchio_bench(prefix: Path) -> Path:
+    """Compile runtime_c/pinocchio_bench once per wheel version (minutes, GBs of memory)."""
+    source = build.runtime_dir() / "pinocchio_bench"
+    version = importlib.metadata.version("pin")
+    key = content_digest(sorted(source.iterdir()), [version, str(prefix)])
+    folder = cache_dir() / "pinocchio_bench" / key
+    program = folder / "pinocchio_bench"
+    if not program.exists():
+        build.run_tool(["cmake", "-S", str(source), "-B", str(folder), f"-DCMAKE_PREFIX_PATH={prefix}",
+                        "-DCMAKE_BUILD_TYPE=Release"])
+        build.run_tool(["cmake", "--build", str(folder)])
+    return program
+
+
+def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:
+    """Time Pinocchio's rnea (at the ct_pd acceleration) and crba; fill them into ``report``."""
+    prefix = pinocchio_prefix()
+    if prefix is None:
+        report.pinocchio_note = ("not timed: needs the pin wheel with C++ build dependencies "
+                                 "(pip install pin cmeel-eigen 'cmeel-urdfdom-headers==3.0.0')")
+        return
+    from ctgen.analysis import pinocchio_reference  # needs the pin wheel
+
+    reference = pinocchio_reference.reference_for(spec)
+    u = state["ddqr"] + state["kv"] * (state["dqr"] - state["dq"]) + state["kp"] * (state["qdd"] - state["q"])
+    program = build_pinocchio_bench(prefix)
+    with tempfile.TemporaryDirectory() as tmp:
+        model_file = Path(tmp) / "model.txt"
+        pinocchio_reference.write_model_text(reference.model, model_file, state["q"], state["dq"], u)
+        done = subprocess.run([str(program), str(model_file), str(calls)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BuildError(f"pinocchio_bench exited {done.returncode}: {done.stderr.strip()}")
+    figures = {name: float(value) for name, value, _ in (line.split(",") for line in done.stdout.split())}
+    report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"]}
+    # Pinocchio has no joint friction: add ctgen's F(dq) to its torque before comparing
+    from ctgen.analysis.rnea import NewtonEuler
+
+    friction = NewtonEuler(spec).friction_terms(state["dq"])
+    report.pinocchio_difference = abs(figures["pinocchio_rnea_tau0"] + friction[0] - id_at_u[0])
+
+
+def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
+        compare: bool = True, load=None) -> BenchReport:
+    """Build ``ctgen_bench`` for ``spec`` and time every function, with the comparisons above.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    calls : int
+        Calls per timed repetition.
+    generated_dir : Path, optional
+        Generated code to time; generated into the build cache by default.
+    compare : bool
+        Also time the other formulation and Pinocchio.
+    load : callable, optional
+        Reloads the spec; when given, the time from spec to compiled C is measured too.
+    """
+    folder, code = cached_generation(spec)
+    if generated_dir is None:
+        generated_dir = folder
+    book = is_book_planar2(spec)
+    figures, state = _run_bench(generated_dir, spec.name, calls, book)
+    c_text = (Path(generated_dir) / f"{spec.name}.c").read_text()
+    report = BenchReport(spec.name, calls, code.formulation,
+                         {k: v for k, v in figures.items() if k.startswith(spec.name)},
+                         {f.name: f.instructions for f in code.functions}, source_sizes(c_text))
+    report.book_ns = figures.get("book_ct_planar2")
+    report.book_difference = figures.get("book_vs_generated_max_abs_diff")
+    with tempfile.TemporaryDirectory() as tmp:
+        obj = Path(tmp) / f"{spec.name}.o"
+        build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", str(Path(generated_dir) / f"{spec.name}.c"),
+                        "-o", str(obj)])
+        report.object_bytes = object_sizes(obj, c_text, list(report.ns_per_call))
+    if not compare:
+        return report
+    other = "lagrange" if code.formulation == "newton-euler" else "newton-euler"
+    other_dir, other_code = cached_generation(spec, GenerationOptions(formulation=other))
+    other_figures = {}
+    if sum(other_code.instructions.values()) <= OTHER_FORMULATION_TIMING_MAX:
+        other_figures, _ = _run_bench(other_dir, spec.name, calls, False)
+    for quantity in ("ct_pd", "id"):
+        report.other_formulation[quantity] = (other_figures.get(f"{spec.name}_{quantity}"),
+                                              other_code.instructions[quantity])
+    lib = build.load_library(generated_dir, spec.name, ["ct_pd"])
+    id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
+    pinocchio_figures(spec, state, calls, report, id_at_u)
+    if load is not None:
+        report.generation_seconds = generation_times(load)
+    return report
+

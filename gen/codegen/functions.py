@@ -1,0 +1,106 @@
+"""Codegen, functions: the dynamics quantities ctgen emits, one builder per quantity.
+
+M, N, G, C, fd, id and the Jacobians of N, each a :class:`~ctgen.codegen.ports.GeneratedFunction`
+built from a :class:`~ctgen.dynamics.symbolic.SymbolicModel`. The control laws are in
+:mod:`ctgen.codegen.laws`, the linearised closed loop in :mod:`ctgen.codegen.linearise`;
+:func:`ctgen.codegen.pipeline.function_set` lists them all in header order.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, tau_port, vector
+from ctgen.dynamics.symbolic import SymbolicModel
+
+
+def ldl_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """Solve A x = b for a symmetric positive definite A by an unrolled LDL^T factorisation.
+
+    Unrolled, the factorisation costs about n^3/6 multiply-adds and no square roots,
+    and the generated code has no branches or pivoting (M is positive definite).
+    """
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+def formulation_text(model: SymbolicModel) -> str:
+    """How id, ct_pd and N are computed, for the header."""
+    if model.formulation == "lagrange":
+        return "M and N of the Lagrange derivation"
+    return "recursive Newton-Euler with the acceleration replaced"
+
+
+# -- one builder per emitted quantity --------------------------------------------------
+
+
+def inertia_matrix_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    return make_function(model, "M", [(q_port(n), model.q)],
+                 [(Port("M", n, n, "inertia matrix, symmetric positive definite (kg m^2)"), model.M)],
+                 "Inertia matrix M(q).")
+
+
+def nonlinear_terms_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    return make_function(model, "N", [(q_port(n), model.q), (dq_port(n), model.dq)],
+                 [(vector("N", n, "N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)"), model.N)],
+                 "Nonlinear term N(q, dq) of M(q) qdd + N(q, dq) = tau.")
+
+
+def gravity_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    return make_function(model, "G", [(q_port(n), model.q)],
+                 [(vector("G", n, "gravity torques (N m or N)"), model.G)],
+                 "Gravity term G(q).")
+
+
+def coriolis_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    return make_function(model, "C", [(q_port(n), model.q), (dq_port(n), model.dq)],
+                 [(Port("C", n, n, "Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew"), model.C)],
+                 "Coriolis/centrifugal matrix C(q, dq).")
+
+
+def forward_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    tau = ca.SX.sym("tau", n)
+    qdd = ldl_solve(model.M, tau - model.N)
+    return make_function(model, "fd", [(q_port(n), model.q), (dq_port(n), model.dq),
+                               (tau_port(n), tau)],
+                 [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
+                 "Forward dynamics: qdd = M(q)^-1 (tau - N(q, dq)), by an unrolled LDL^T solve.")
+
+
+def inverse_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    qdd = ca.SX.sym("qdd", n)
+    return make_function(model, "id", [(q_port(n), model.q), (dq_port(n), model.dq),
+                               (vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
+                 [(tau_port(n), model.inverse_dynamics(qdd))],
+                 f"Inverse dynamics: tau = M(q) qdd + N(q, dq), by {formulation_text(model)}.")
+
+
+def nonlinear_jacobian_functions(model: SymbolicModel) -> list[GeneratedFunction]:
+    n = model.nq
+    ports = [(q_port(n), model.q), (dq_port(n), model.dq)]
+    return [
+        make_function(model, "dN_dq", ports,
+              [(Port("dN_dq", n, n, "Jacobian dN/dq, entry (i, j) = dN_i/dq_j"), ca.jacobian(model.N, model.q))],
+              "Jacobian of N with respect to q (CasADi AD of the lowered N)."),
+        make_function(model, "dN_ddq", ports,
+              [(Port("dN_ddq", n, n, "Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)"), ca.jacobian(model.N, model.dq))],
+              "Jacobian of N with respect to dq (CasADi AD of the lowered N)."),
+    ]

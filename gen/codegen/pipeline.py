@@ -1,0 +1,244 @@
+"""Codegen, pipeline: a spec and one GenerationOptions value in, the generated code and
+what is known about it (formulation, instruction counts, parameters, work sizes) out.
+
+spec -> :func:`ctgen.dynamics.symbolic.derive` (once) -> symbolic models -> the function
+set (dynamics, control laws, linearisation) -> :func:`ctgen.codegen.emit.sources`.
+Nothing is written until :meth:`GeneratedCode.write`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from ctgen.codegen import emit, functions, laws, linearise
+from ctgen.codegen.ports import GeneratedFunction, Port
+from ctgen.common.errors import UsageError
+from ctgen.common.files import write_folder
+from ctgen.dynamics.symbolic import FORMULATIONS, SymbolicModel, derive, symbolic_models
+from ctgen.spec.types import RobotSpec
+
+#: ``auto`` takes the formulation whose computed-torque law has fewer SX instructions,
+#: i.e. fewer operations in the C: the simplified Lagrange closed form for small arms
+#: (planar2: 58 against 65), recursive Newton-Euler, whose graph grows as O(n) rather than
+#: O(n^3), for real arms (Panda: 1145 against 23975). ``ctgen bench`` times both.
+AUTO = "auto"
+FORMULATION_CHOICES = (AUTO, *FORMULATIONS)
+
+
+@dataclass(frozen=True)
+class GenerationOptions:
+    """Everything besides the spec that decides the generated code.
+
+    Attributes
+    ----------
+    symbolic_parameters : bool
+        Keep the spec's parameters as the runtime input ``p`` (last input of every
+        function) instead of compiling the numbers in.
+    formulation : {"auto", "newton-euler", "lagrange"}
+        How ``id``, ``ct_pd`` and ``N`` are computed; ``auto`` (default) takes the one
+        with fewer operations.
+    model_error : bool
+        Append model-error scales ``mc_ij``, ``nc_i`` (nominal 1) to ``p``, for
+        mismatched controllers; implies ``symbolic_parameters``.
+    """
+
+    symbolic_parameters: bool = False
+    formulation: str = AUTO
+    model_error: bool = False
+
+    def __post_init__(self):
+        if self.formulation not in FORMULATION_CHOICES:
+            raise ValueError(f"formulation must be one of {', '.join(FORMULATION_CHOICES)}, "
+                             f"got {self.formulation!r}")
+
+    @property
+    def has_parameter_input(self) -> bool:
+        """Whether the functions take ``p``."""
+        return self.symbolic_parameters or self.model_error
+
+    def flags(self) -> tuple[str, ...]:
+        """The ``ctgen generate`` options that give these options."""
+        out = ("--symbolic-params",) if self.has_parameter_input else ()
+        out += ("--model-error",) if self.model_error else ()
+        return out + (("--formulation", self.formulation) if self.formulation != AUTO else ())
+
+
+@dataclass(frozen=True)
+class FunctionInfo:
+    """One generated function as data: name, ports, size and work.
+
+    Attributes
+    ----------
+    quantity : str
+        ``M``, ``ct_pd``, ...; the C name is ``<robot>_<quantity>``.
+    name : str
+    inputs, outputs : tuple of Port
+    instructions : int
+        SX instructions (about the operations in the C).
+    work : dict
+        CasADi's work sizes ``{"arg", "res", "iw", "w"}``.
+    """
+
+    quantity: str
+    name: str
+    inputs: tuple
+    outputs: tuple
+    instructions: int
+    work: dict
+
+
+#: Name of the data file the build cache keeps beside generated code (:meth:`GeneratedCode.manifest`).
+MANIFEST = "ctgen-generation.json"
+# The banner line that names the spec a generated header came from.
+_SPEC_LINE = re.compile(r"^ \* Spec: .*, sha256 ([0-9a-f]{64})$", re.MULTILINE)
+
+
+@dataclass(frozen=True)
+class GeneratedCode:
+    """What :func:`generate` produced for one spec and one GenerationOptions.
+
+    Attributes
+    ----------
+    robot : str
+    spec_digest : str
+    options : GenerationOptions
+    formulation : {"newton-euler", "lagrange"}
+        The formulation chosen (``auto`` resolved).
+    parameters : tuple of (str, float)
+        Entries of ``p`` with nominal values, in order; empty when compiled in.
+    functions : tuple of FunctionInfo
+        In header order.
+    files : dict of str to str
+        File name -> text (empty when rebuilt from a manifest).
+    """
+
+    robot: str
+    spec_digest: str
+    options: GenerationOptions
+    formulation: str
+    parameters: tuple
+    functions: tuple
+    files: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.parameters)
+
+    @property
+    def quantities(self) -> tuple[str, ...]:
+        return tuple(f.quantity for f in self.functions)
+
+    @property
+    def instructions(self) -> dict:
+        """``{quantity: SX instructions}``."""
+        return {f.quantity: f.instructions for f in self.functions}
+
+    def function(self, quantity: str) -> FunctionInfo:
+        for info in self.functions:
+            if info.quantity == quantity:
+                return info
+        raise KeyError(quantity)
+
+    def write(self, folder: Path | str, force: bool = False) -> list[Path]:
+        """Write every file into ``folder`` atomically; return the paths.
+
+        Raises
+        ------
+        UsageError
+            If ``folder`` already holds ``<robot>.h`` generated from a different spec
+            (another spec digest), or a file of that name that ctgen did not generate,
+            unless ``force``.
+        """
+        folder = Path(folder)
+        if not force:
+            check_overwrite(folder / f"{self.robot}.h", self.spec_digest)
+        return write_folder(folder, self.files)
+
+    def manifest(self) -> dict:
+        """Everything but the file texts, as JSON-ready data (see :func:`from_manifest`)."""
+        data = asdict(self)
+        data.pop("files")
+        return data
+
+
+def from_manifest(data: dict) -> GeneratedCode:
+    """The GeneratedCode of :meth:`GeneratedCode.manifest`, without file texts."""
+    infos = tuple(FunctionInfo(f["quantity"], f["name"], tuple(Port(**p) for p in f["inputs"]),
+                               tuple(Port(**p) for p in f["outputs"]), f["instructions"], f["work"])
+                  for f in data["functions"])
+    return GeneratedCode(data["robot"], data["spec_digest"], GenerationOptions(**data["options"]),
+                         data["formulation"], tuple(tuple(p) for p in data["parameters"]), infos)
+
+
+def check_overwrite(header: Path, digest: str) -> None:
+    """UsageError unless ``header`` is absent or was generated from the spec ``digest``."""
+    if not header.exists():
+        return
+    found = _SPEC_LINE.search(header.read_text(encoding="utf-8", errors="replace")[:2000])
+    if found is None:
+        raise UsageError(f"{header}: exists and was not generated by ctgen; refusing to overwrite "
+                         "it (pass --force to replace it)")
+    if found.group(1) != digest:
+        raise UsageError(f"{header.parent}: holds code generated from another spec (sha256 "
+                         f"{found.group(1)[:12]}..., this one {digest[:12]}...); refusing to "
+                         "overwrite it (pass --force, or choose another folder with -o)")
+
+
+def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
+    """Every function ctgen emits for one robot, in header order: the dynamics, the
+    control laws of the catalog, then the derivatives and the linearised closed loop."""
+    return [
+        functions.inertia_matrix_function(model),
+        functions.nonlinear_terms_function(model),
+        functions.gravity_function(model),
+        functions.coriolis_function(model),
+        functions.forward_dynamics_function(model),
+        functions.inverse_dynamics_function(model),
+        *functions.nonlinear_jacobian_functions(model),
+        *laws.law_functions(model),
+        *linearise.linearisation_functions(model),
+    ]
+
+
+def law_size(model: SymbolicModel) -> int:
+    """SX instructions of the model's ct_pd, the figure ``auto`` minimises."""
+    return laws.law_function(model, laws.law("ct_pd")).function.n_instructions()
+
+
+def symbolic_model(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> SymbolicModel:
+    """The lowered dynamics ``generate`` would emit, ``auto`` resolved (derived once)."""
+    wanted = FORMULATIONS if options.formulation == AUTO else (options.formulation,)
+    candidates = symbolic_models(derive(spec), options.symbolic_parameters, options.model_error, wanted)
+    return min(candidates, key=law_size) if len(candidates) > 1 else candidates[0]
+
+
+def regenerate_command(spec: RobotSpec, options: GenerationOptions) -> str:
+    """The command line a banner records; built-in names and file names, never full paths."""
+    flags = "".join(f" {option}" for option in (*spec.load_options, *options.flags()))
+    return f"ctgen generate {Path(spec.reference).name} --name {spec.name}{flags}"
+
+
+def generate(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> GeneratedCode:
+    """Derive, lower and emit the C of ``spec`` (nothing is written).
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        From :func:`ctgen.spec.load`.
+    options : GenerationOptions
+
+    Returns
+    -------
+    GeneratedCode
+        The files' texts and, as data, the formulation chosen, the parameters and every
+        function's ports, instruction count and work sizes.
+    """
+    model = symbolic_model(spec, options)
+    generated = function_set(model)
+    parameters = tuple(zip(model.parameter_names, model.parameter_nominal))
+    emitted = emit.sources(spec, generated, parameters, regenerate_command(spec, options))
+    infos = tuple(FunctionInfo(f.quantity, f.function.name(), f.inputs, f.outputs,
+                               f.function.n_instructions(), emitted.work[f.quantity]) for f in generated)
+    return GeneratedCode(spec.name, spec.digest, options, model.formulation, parameters, infos, emitted.files)

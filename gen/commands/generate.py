@@ -1,0 +1,53 @@
+"""Commands, generate: ``ctgen generate SPEC [-o DIR] [--name NAME] [--symbolic-params] ...``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ctgen.codegen.pipeline import AUTO, FORMULATION_CHOICES, GenerationOptions, generate
+from ctgen.commands import options
+
+HELP = "emit the C for a robot spec"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    options.add_spec_arguments(parser)
+    parser.add_argument("-o", "--output", metavar="DIR", help="output folder (default generated/<robot>/)")
+    add_generation_arguments(parser)
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite DIR even when it holds code generated from another spec")
+
+
+def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of GenerationOptions (generate; also accepted where code is generated)."""
+    parser.add_argument("--symbolic-params", action="store_true",
+                        help="keep the spec's parameters as a runtime input p of every function")
+    parser.add_argument("--formulation", choices=FORMULATION_CHOICES, default=None,
+                        help="how id, ct_pd and N are computed: recursive Newton-Euler, Lagrange's M a + N, "
+                             "or auto (default), the one with fewer operations")
+    parser.add_argument("--control-law", choices=FORMULATION_CHOICES, default=None, dest="control_law",
+                        help=argparse.SUPPRESS)  # the old name of --formulation, deprecated
+    parser.add_argument("--model-error", action="store_true",
+                        help="append model-error scales mc_ij, nc_i (nominal 1) to p, for mismatched controllers; "
+                             "implies --symbolic-params")
+
+
+def generation_options(args) -> GenerationOptions:
+    formulation = args.formulation
+    if args.control_law is not None:
+        print(f"ctgen {args.verb}: --control-law is deprecated and will be removed; use --formulation",
+              file=sys.stderr)
+        formulation = formulation or args.control_law
+    return GenerationOptions(symbolic_parameters=args.symbolic_params, formulation=formulation or AUTO,
+                             model_error=args.model_error)
+
+
+def run(args) -> int:
+    spec = options.load_spec(args)
+    out = Path(args.output) if args.output else Path("generated") / spec.name
+    code = generate(spec, generation_options(args))
+    for path in code.write(out, force=args.force):
+        print(path)
+    return 0

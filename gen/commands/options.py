@@ -1,0 +1,131 @@
+"""Commands, options: the option types and option groups that several verbs share.
+
+Input errors (a bad spec, a bad option value) print one line on stderr and exit with
+status 2 (:class:`Parser`, and :func:`ctgen.commands.main` for errors found later).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ctgen import spec as spec_stage
+from ctgen.spec.types import ChainSelection, RobotSpec
+
+EXIT_INPUT_ERROR = 2
+EXIT_CHECK_FAILED = 1
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the project's convention: one line on stderr, exit status 2."""
+
+    def error(self, message):
+        self.exit(EXIT_INPUT_ERROR, f"{self.prog}: {message}\n")
+
+
+# -- option types ---------------------------------------------------------------------------
+
+
+def vector(text: str) -> list:
+    """``1.5`` or ``1,2,3`` -> list of finite floats."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"non-finite value in {text!r}")
+    return values
+
+
+def positive_vector(text: str) -> list:
+    values = vector(text)
+    if not all(v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be > 0, got {text!r}")
+    return values
+
+
+def positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
+def assignments(text: str) -> dict:
+    """``name=value,name=value`` -> dict, values finite numbers."""
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not sep or not name.strip() or not math.isfinite(number):
+            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {text!r}")
+        out[name.strip()] = number
+    return out
+
+
+def merged(dicts: list) -> dict:
+    """The dicts of a repeatable ``assignments`` option as one (later values win)."""
+    return {k: v for d in dicts for k, v in d.items()}
+
+
+# -- option groups --------------------------------------------------------------------------
+
+
+def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
+    """SPEC, --name and the URDF chain selection (every verb but demo)."""
+    parser.add_argument("spec", metavar="SPEC",
+                        help="built-in robot name (e.g. planar2), or path to a .toml spec or a .urdf")
+    parser.add_argument("--name", help="override the robot name, the prefix of every C symbol")
+    urdf = parser.add_argument_group("URDF input")
+    urdf.add_argument("--base", metavar="LINK", help="first link of the chain (default: the root)")
+    urdf.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the end of the longest chain)")
+    urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=assignments, action="append", default=[],
+                      help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
+    urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
+
+
+def selection(args) -> ChainSelection:
+    return ChainSelection(base=args.base, tip=args.tip, locks=merged(args.lock), friction=not args.no_friction)
+
+
+def load_spec(args) -> RobotSpec:
+    """The spec named on the command line, with a URDF's chain selection."""
+    return spec_stage.load(args.spec, args.name, selection(args))
+
+
+def add_samples(parser: argparse.ArgumentParser, default: int) -> None:
+    parser.add_argument("--samples", type=positive_int, default=default, help=f"random states (default {default})")
+    parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+
+
+def add_outputs(parser: argparse.ArgumentParser, csv: str | None = None, plot: str | None = None) -> None:
+    csv_default = f" (default {csv})" if csv else ""
+    plot_default = f" (default {plot})" if plot else ""
+    parser.add_argument("--csv", metavar="F", default=csv, help=f"write the logged run as CSV{csv_default}")
+    parser.add_argument("--plot", metavar="F", default=plot, help=f"write a PNG of errors and torques{plot_default}")

@@ -1,0 +1,106 @@
+"""Commands, simulate: ``ctgen simulate SPEC [options] [--csv F] [--plot F]``."""
+
+from __future__ import annotations
+
+import argparse
+
+from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
+from ctgen.commands import options
+from ctgen.common.errors import UsageError
+from ctgen.run.example import example_3_4_1
+from ctgen.run.simulate import TIMINGS, TRAJECTORIES, SimulationOptions, simulate_spec, summary, write_outputs
+
+HELP = "closed-loop simulation in the C runtime"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    options.add_spec_arguments(parser)
+    add_simulation_arguments(parser)
+    options.add_outputs(parser)
+
+
+def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
+    book = example_3_4_1()
+    laws = "; ".join(f"{law.name}: {law.law}" for law in CONTROL_LAWS)
+    g = parser.add_argument_group("controller")
+    g.add_argument("--controller", choices=[law.name for law in CONTROL_LAWS], default=DEFAULT_LAW,
+                   help=f"control law (default {DEFAULT_LAW}), e = qr - q, z = integral of e: {laws}")
+    g.add_argument("--kp", type=options.vector, help=f"diagonal of Kp, one value or one per joint (default {book.kp:g})")
+    g.add_argument("--kv", type=options.vector, help=f"diagonal of Kv (default {book.kv:g})")
+    g.add_argument("--wn", type=options.vector, help="natural frequency (rad/s): kp = wn^2, kv = 2 zeta wn")
+    g.add_argument("--zeta", type=options.vector, default=[1.0], help="damping ratio with --wn (default 1)")
+    g.add_argument("--ki", type=options.vector, default=[book.ki],
+                   help=f"diagonal of Ki for ct_pid (1/s^3, needs 0 < ki < kp kv) and pid_joint (default {book.ki:g})")
+    g.add_argument("--tau-max", type=options.positive_vector, help="torque saturation limits (N m, default none)")
+    g.add_argument("--disturbance", type=options.vector, default=[0.0],
+                   help="constant disturbance torque tau_d, M qdd + N + tau_d = tau (N m, default 0)")
+    g.add_argument("--disturbance-amp", type=options.vector, help="amplitude of a sinusoidal tau_d (N m)")
+    g.add_argument("--disturbance-period", type=options.positive, help="period of the sinusoidal tau_d (s)")
+    g.add_argument("--ctrl-param", type=options.assignments, action="append", default=[], metavar="NAME=VALUE[,...]",
+                   help="the controller's model differs from the plant's (repeatable): a spec parameter "
+                        "(a second parameter set), or a model-error scale mc_ij (entry of M_C) or nc_i "
+                        "(row of N_C; 0 = no compensation), e.g. mc_23=1.1")
+    g = parser.add_argument_group("reference trajectory")
+    g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine",
+                   help="sine: qr_i = offset_i + amplitude_i sin(2 pi t / period + phase_i) (default); "
+                        "quintic: rest-to-rest from --q-start to --q-end in --move-time")
+    g.add_argument("--amplitude", type=options.vector, default=[book.amp], help=f"sine amplitude (rad, default {book.amp:g})")
+    g.add_argument("--period", type=options.positive, default=book.period, help=f"sine period (s, default {book.period:g})")
+    g.add_argument("--phase", type=options.vector, help="sine phase (rad, default (i-1) pi/2)")
+    g.add_argument("--offset", type=options.vector, default=[book.offset], help=f"sine offset (rad, default {book.offset:g})")
+    g.add_argument("--q-start", type=options.vector, default=[book.q_start],
+                   help=f"quintic start position (default {book.q_start:g})")
+    g.add_argument("--q-end", type=options.vector, default=[book.q_end], help=f"quintic end position (default {book.q_end:g})")
+    g.add_argument("--move-time", type=options.positive, default=book.move_time,
+                   help=f"quintic move duration (s, default {book.move_time:g})")
+    g = parser.add_argument_group("simulation")
+    g.add_argument("--duration", type=options.positive, default=book.t_end, help=f"simulated time (s, default {book.t_end:g})")
+    g.add_argument("--step", type=options.positive, default=book.step, help=f"RK4 step (s, default {book.step:g})")
+    g.add_argument("--timing", choices=TIMINGS, default="book",
+                   help="book: reference held over each step (TRESP); continuous: exact; "
+                        "sampled: digital controller with zero-order hold at --sample-period")
+    g.add_argument("--sample-period", type=options.positive, help="controller period Ts for --timing sampled")
+    g.add_argument("--start", choices=("trajectory", "zero"), default="trajectory",
+                   help="initial state on the reference (default) or at rest at q = 0")
+    g.add_argument("--q0", type=options.vector, help="initial positions (overrides --start)")
+    g.add_argument("--dq0", type=options.vector, help="initial velocities (overrides --start)")
+    g.add_argument("--log-every", type=options.positive_int, default=1, help="log every k-th step (default 1)")
+
+
+def simulation_options(args) -> SimulationOptions:
+    """The SimulationOptions the command line gives."""
+    if args.wn is not None and (args.kp is not None or args.kv is not None):
+        raise UsageError("--wn/--zeta and --kp/--kv are alternatives; give one pair")
+    defaults = SimulationOptions()
+    if args.wn is not None:
+        wn, zeta = args.wn, args.zeta
+        if len(zeta) == 1:
+            zeta = zeta * len(wn)
+        if len(wn) == 1:
+            wn = wn * len(zeta)
+        kp = [w * w for w in wn]
+        kv = [2 * z * w for z, w in zip(zeta, wn)]
+    else:
+        kp, kv = args.kp or defaults.kp, args.kv or defaults.kv
+    if args.sample_period is not None and args.timing != "sampled":
+        raise UsageError("--sample-period needs --timing sampled")
+    return SimulationOptions(
+        controller=args.controller, kp=kp, kv=kv, ki=args.ki, tau_max=args.tau_max,
+        disturbance=args.disturbance, disturbance_amp=args.disturbance_amp,
+        disturbance_period=args.disturbance_period, trajectory=args.trajectory,
+        amplitude=args.amplitude, period=args.period, phase=args.phase, offset=args.offset,
+        q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
+        duration=args.duration, step=args.step, timing=args.timing,
+        sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
+        log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param),
+    )
+
+
+def run(args) -> int:
+    settings = simulation_options(args)
+    spec = options.load_spec(args)
+    result = simulate_spec(spec, settings)
+    print(summary(spec.name, result, settings))
+    for path in write_outputs(result, spec.name, args.csv, args.plot):
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,216 @@
+"""Dynamics, symbolic: the one place that decides sympy or SX, derives a spec once and
+returns its dynamics as CasADi SX expressions, ready for code generation.
+
+Small arms (at most SYMPY_MAX_JOINTS joints whose sympy M has at most SYMPY_MAX_OPS
+operations) and explicit-dynamics specs are derived in sympy, simplified entry by entry
+and lowered to SX: about a second for planar arms, and compact code. Every other chain is
+derived with the same formulas directly in SX (:class:`~ctgen.dynamics.algebra.CasadiAlgebra`),
+where nothing is expanded: simplifying a spatial 3-joint arm with tilted axes (M of 16000
+operations) would take minutes. A 2- or 3-joint chain too large to simplify is lowered as
+derived, so no spec is ever derived twice.
+
+Two formulations of the inverse dynamics id, and hence of ct_pd and N, can be built on
+one derivation (:data:`FORMULATIONS`): recursive Newton-Euler, whose graph grows as O(n),
+and Lagrange's M a + N. Choosing between them by the size of the generated law is code
+generation's business (:func:`ctgen.codegen.pipeline.generate`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import sympy as sp
+
+from ctgen.common.errors import SpecError
+from ctgen.dynamics import explicit as explicit_dynamics
+from ctgen.dynamics import newton_euler
+from ctgen.dynamics.algebra import CasadiAlgebra
+from ctgen.dynamics.chain import Chain, chain_from_spec
+from ctgen.dynamics.lagrange import Dynamics, lagrange, simplified
+from ctgen.dynamics.lower import lower_matrices
+from ctgen.dynamics.model_error import with_model_error
+from ctgen.spec.types import RobotSpec
+
+#: Arms up to this many joints are derived in sympy first (see the module docstring).
+SYMPY_MAX_JOINTS = 3
+#: ... and simplified when their M has at most this many operations (sympy count_ops).
+SYMPY_MAX_OPS = 1000
+
+#: Formulations of ``id``, ``ct_pd`` and ``N``: recursive Newton-Euler, or M a + N from the
+#: Lagrange expressions.
+FORMULATIONS = ("newton-euler", "lagrange")
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """A spec derived once.
+
+    Attributes
+    ----------
+    spec : RobotSpec
+    chain : Chain or None
+        The kinematic chain; None for an explicit-dynamics spec.
+    sympy : Dynamics or None
+        The sympy dynamics, simplified when small; None when the chain is derived in SX.
+    simplified : bool
+        Whether ``sympy`` was simplified (small enough, see SYMPY_MAX_OPS).
+    """
+
+    spec: RobotSpec
+    chain: Chain | None
+    sympy: Dynamics | None
+    simplified: bool
+
+
+@dataclass(frozen=True)
+class SymbolicModel:
+    """The lowered dynamics: SX inputs and the SX expressions of M, C, G and N.
+
+    Attributes
+    ----------
+    robot : str
+    q, dq : casadi.SX, shape (n, 1)
+    p : casadi.SX or None
+        The runtime parameter vector, or None when the numbers are compiled in.
+    parameter_names : tuple of str
+        Names of the entries of p, in order (empty when p is None).
+    parameter_nominal : tuple of float
+        Their nominal values (the spec's, and 1 for model-error scales).
+    M, C : casadi.SX, shape (n, n)
+        Inertia matrix and Christoffel Coriolis matrix.
+    G : casadi.SX, shape (n, 1)
+    N : casadi.SX, shape (n, 1)
+        By the model's formulation.
+    inverse_dynamics : callable
+        SX acceleration (n, 1) -> SX torque M a + N, by the formulation.
+    formulation : {"newton-euler", "lagrange"}
+    chain : Chain or None
+        The chain behind it (None for explicit dynamics), for further chain algorithms.
+    algebra : CasadiAlgebra
+        Lowers the chain's constants with the same parameter bindings.
+    """
+
+    robot: str
+    q: ca.SX
+    dq: ca.SX
+    p: ca.SX | None
+    parameter_names: tuple
+    parameter_nominal: tuple
+    M: ca.SX
+    C: ca.SX
+    G: ca.SX
+    N: ca.SX
+    inverse_dynamics: Callable
+    formulation: str
+    chain: Chain | None
+    algebra: CasadiAlgebra
+
+    @property
+    def nq(self) -> int:
+        return self.q.shape[0]
+
+
+def sympy_dynamics(spec: RobotSpec) -> Dynamics:
+    """The dynamics in sympy, unsimplified: of a chain by Lagrange, of an explicit model as written."""
+    if spec.explicit is not None:
+        return explicit_dynamics.dynamics(spec.explicit, tuple(spec.symbols.values()))
+    return lagrange(chain_from_spec(spec), tuple(spec.symbols.values()))
+
+
+def is_small(dyn: Dynamics) -> bool:
+    """Whether sympy can afford to simplify ``dyn`` (see SYMPY_MAX_OPS)."""
+    return dyn.nq <= SYMPY_MAX_JOINTS and sum(sp.count_ops(e) for e in dyn.M) <= SYMPY_MAX_OPS
+
+
+def display_dynamics(spec: RobotSpec) -> Dynamics:
+    """The sympy dynamics of any spec, simplified when small (``ctgen derive`` prints it)."""
+    dyn = sympy_dynamics(spec)
+    return simplified(dyn) if is_small(dyn) else dyn
+
+
+def derive(spec: RobotSpec) -> Derivation:
+    """Derive ``spec`` once, in sympy or in SX (module docstring)."""
+    if spec.explicit is None and spec.nq > SYMPY_MAX_JOINTS:
+        return Derivation(spec, chain_from_spec(spec), None, False)
+    chain = None if spec.explicit is not None else chain_from_spec(spec)
+    dyn = (explicit_dynamics.dynamics(spec.explicit, tuple(spec.symbols.values())) if chain is None
+           else lagrange(chain, tuple(spec.symbols.values())))
+    small = is_small(dyn)
+    return Derivation(spec, chain, simplified(dyn) if small else dyn, small)
+
+
+def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool):
+    """SX inputs q, dq, p, the names and nominal values of p's entries, and each parameter
+    symbol's binding (an entry of p, or its number)."""
+    q = ca.SX.sym("q", n)
+    dq = ca.SX.sym("dq", n)
+    if symbolic_parameters and parameters:
+        p = ca.SX.sym("p", len(parameters))
+        bindings = {symbols[name]: p[i] for i, (name, _) in enumerate(parameters)}
+        return q, dq, p, tuple(k for k, _ in parameters), tuple(v for _, v in parameters), bindings
+    return q, dq, None, (), (), {symbols[name]: value for name, value in parameters}
+
+
+def _model(spec, chain, algebra, p, names, nominal, lagrange_terms, formulation: str) -> SymbolicModel:
+    """Combine Lagrange's M, C, G, N with one formulation of inverse dynamics."""
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
+    M, C, G, N_lagrange = lagrange_terms
+    if formulation == "lagrange":
+        def inverse(a):
+            return ca.mtimes(M, a) + N_lagrange
+        N = N_lagrange
+    else:
+        def inverse(a):
+            return newton_euler.inverse_dynamics(chain, algebra, a)
+        N = inverse(ca.SX.zeros(chain.nq, 1))
+    return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
+                         formulation, chain, algebra)
+
+
+def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,
+                    formulations: tuple) -> list[SymbolicModel]:
+    """The lowered dynamics of ``derivation``, one model per formulation asked for.
+
+    Parameters
+    ----------
+    derivation : Derivation
+        From :func:`derive`.
+    symbolic_parameters : bool
+        Keep the spec's parameters as the runtime input ``p`` instead of compiling them in.
+    model_error : bool
+        Append the model-error scales of :mod:`ctgen.dynamics.model_error` to p (implies
+        symbolic parameters); needs the sympy derivation of a small arm.
+    formulations : tuple of str
+        Entries of :data:`FORMULATIONS`. An explicit model has no chain, hence no
+        Newton-Euler form: it is given the Lagrange formulation whatever is asked.
+
+    Raises
+    ------
+    SpecError
+        ``model_error`` for an arm that is not small.
+    """
+    spec, chain, dyn = derivation.spec, derivation.chain, derivation.sympy
+    if chain is None:
+        formulations = ("lagrange",)
+    parameters, symbols = spec.parameters, spec.symbols
+    if model_error:
+        if dyn is None or not derivation.simplified:
+            raise SpecError(spec.source, "", "--model-error scales the entries of sympy's M and N and "
+                                             f"needs a small arm (at most {SYMPY_MAX_JOINTS} joints)")
+        parameters, symbols, dyn = with_model_error(spec, dyn)
+        symbolic_parameters = True
+    q, dq, p, names, nominal, bindings = _inputs(parameters, symbols, spec.nq, symbolic_parameters)
+    algebra = CasadiAlgebra(q, dq, bindings)
+    if dyn is not None:
+        joint_bindings = {**bindings, **{dyn.q[i]: q[i] for i in range(spec.nq)},
+                          **{dyn.dq[i]: dq[i] for i in range(spec.nq)}}
+        terms = lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings)
+    else:
+        sx = lagrange(chain, tuple(spec.symbols.values()), algebra)
+        # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
+        # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
+        terms = (sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N)
+    return [_model(spec, chain, algebra, p, names, nominal, terms, f) for f in formulations]

@@ -1,0 +1,241 @@
+"""Run, simulate: the closed loop in the C runtime (``ctgen simulate``, ``ctgen demo``).
+
+Python only chooses options, builds ``runtime_c/`` with the generated robot and reads the
+CSV the C program writes; all integration happens in C.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
+from ctgen.codegen.pipeline import GenerationOptions
+from ctgen.common.errors import BuildError, SimulationError, UsageError
+from ctgen.common.files import write_text
+from ctgen.dynamics.model_error import scale_names
+from ctgen.run import build
+from ctgen.run.cache import cached_generation
+from ctgen.run.example import example_3_4_1
+from ctgen.spec.types import RobotSpec
+
+#: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
+EXIT_DIVERGED = 3
+
+#: Tracking errors are summarised after this many closed-loop time constants
+#: 1/(zeta wn): for the book's gains (wn = 10, zeta = 1) that is t >= 1 s, when an
+#: initial error has decayed by e^-10 (times the (1 + wn t) factor of a double pole).
+TRANSIENT_TIME_CONSTANTS = 10.0
+
+TIMINGS = ("book", "continuous", "sampled")
+TRAJECTORIES = ("sine", "quintic")
+#: The laws ``--controller`` takes: the catalog's (ctgen.codegen.laws).
+CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
+#: Laws with an integral state, which read ki.
+INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
+
+
+def _example(name: str):
+    """A default from Example 3.4-1 (ctgen.run.example), as a dataclass field factory."""
+    return field(default_factory=lambda: getattr(example_3_4_1(), name))
+
+
+def _example_vector(name: str):
+    return field(default_factory=lambda: [getattr(example_3_4_1(), name)])
+
+
+@dataclass
+class SimulationOptions:
+    """Everything that defines one closed-loop run; vectors have one entry per joint.
+
+    Defaults are the textbook's Example 3.4-1 (ctgen.run.example). Gains are in the
+    units of the law (ctgen.codegen.laws); torques in N m, times in s, angles in rad.
+    """
+
+    controller: str = DEFAULT_LAW
+    kp: list = _example_vector("kp")
+    kv: list = _example_vector("kv")
+    ki: list = _example_vector("ki")  # ct_pid, pid_joint only
+    tau_max: list | None = None  # torque saturation limits (N m); None: unlimited
+    disturbance: list = field(default_factory=lambda: [0.0])  # constant tau_d (N m)
+    disturbance_amp: list | None = None  # sinusoidal tau_d amplitude (N m) ...
+    disturbance_period: float | None = None  # ... and period (s)
+    trajectory: str = "sine"
+    amplitude: list = _example_vector("amp")
+    period: float = _example("period")
+    phase: list | None = None  # default (i - 1) pi / 2: sin for joint 1, cos for joint 2
+    offset: list = _example_vector("offset")
+    q_start: list = _example_vector("q_start")
+    q_end: list = _example_vector("q_end")
+    move_time: float = _example("move_time")
+    duration: float = _example("t_end")
+    step: float = _example("step")
+    timing: str = "book"
+    sample_period: float | None = None
+    start: str = "trajectory"  # or "zero", or explicit q0/dq0
+    q0: list | None = None
+    dq0: list | None = None
+    log_every: int = 1
+    #: The controller's own model, by parameter name: spec parameters (a second parameter
+    #: set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on entries of
+    #: M_C, nc_i on rows of N_C); the plant keeps the nominal values. Empty: the plant's model.
+    ctrl_params: dict = field(default_factory=dict)
+
+    def arguments(self, nq: int) -> list[str]:
+        """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints."""
+
+        def vec(values) -> str:
+            values = list(values)
+            if len(values) not in (1, nq):
+                raise UsageError(f"expected 1 or {nq} values, got {len(values)}: {values}")
+            return ",".join(repr(float(v)) for v in values)
+
+        args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
+                "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
+                "--ki", vec(self.ki), "--traj", self.trajectory, "--log-every", str(self.log_every),
+                "--disturbance", vec(self.disturbance)]
+        if self.tau_max is not None:
+            args += ["--tau-max", vec(self.tau_max)]
+        if (self.disturbance_amp is None) != (self.disturbance_period is None):
+            raise UsageError("--disturbance-amp and --disturbance-period go together")
+        if self.disturbance_amp is not None:
+            args += ["--disturbance-amp", vec(self.disturbance_amp),
+                     "--disturbance-period", repr(self.disturbance_period)]
+        if self.sample_period is not None:
+            args += ["--sample-period", repr(self.sample_period)]
+        if self.trajectory == "sine":
+            phase = self.phase if self.phase is not None else [i * math.pi / 2 for i in range(nq)]
+            args += ["--amp", vec(self.amplitude), "--period", repr(self.period),
+                     "--phase", vec(phase), "--offset", vec(self.offset)]
+        else:
+            args += ["--q-start", vec(self.q_start), "--q-end", vec(self.q_end), "--move-time", repr(self.move_time)]
+        if self.start == "zero":
+            args += ["--q0", vec([0.0]), "--dq0", vec([0.0])]
+        if self.q0 is not None:
+            args += ["--q0", vec(self.q0)]
+        if self.dq0 is not None:
+            args += ["--dq0", vec(self.dq0)]
+        return args
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Logged closed-loop run: one row per logged step, columns as in DESIGN.md."""
+
+    columns: tuple
+    data: np.ndarray
+    csv_text: str
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def block(self, prefix: str) -> np.ndarray:
+        """All joints of one quantity, shape (rows, nq): ``block("e")`` is e1..en."""
+        n = sum(1 for c in self.columns if c.startswith("tau"))
+        return np.column_stack([self.column(f"{prefix}{i + 1}") for i in range(n)])
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.column("t")
+
+
+def parse_csv(text: str) -> SimulationResult:
+    lines = text.strip().splitlines()
+    columns = tuple(lines[0].split(","))
+    data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return SimulationResult(columns, data.reshape(-1, len(columns)), text)
+
+
+def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
+        extra: tuple = ()) -> SimulationResult:
+    """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
+    ``extra`` ctgen_sim arguments); return the logged run."""
+    program = build.build_runtime_program(generated_dir, robot)
+    with tempfile.TemporaryDirectory() as tmp:
+        csv_path = Path(tmp) / "run.csv"
+        done = subprocess.run([str(program), *options.arguments(nq), *extra, "--csv", str(csv_path)],
+                              capture_output=True, text=True)
+        if done.returncode == 2:
+            raise UsageError(done.stderr.strip())
+        if done.returncode == EXIT_DIVERGED:
+            raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
+        if done.returncode != 0:
+            raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
+        return parse_csv(csv_path.read_text())
+
+
+def transient_time(options: SimulationOptions) -> float:
+    """End of the start-up transient: TRANSIENT_TIME_CONSTANTS / min(zeta wn)."""
+    decay = min(kv / 2 for kv in options.kv)  # zeta wn = kv / 2 for s^2 + kv s + kp
+    return TRANSIENT_TIME_CONSTANTS / decay
+
+
+def summary(robot: str, result: SimulationResult, options: SimulationOptions) -> str:
+    """A few lines: worst tracking error after the transient and the torque ranges."""
+    t0 = transient_time(options)
+    after = result.t >= t0
+    errors = np.abs(result.block("e")[after])
+    tau = result.block("tau")
+    lines = [
+        f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
+        + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
+        + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
+        f"{len(result.t)} rows"
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items())),
+        f"worst |e| for t >= {t0:g} s: " + ", ".join(
+            f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
+        "worst |e|: the run ends before the transient does",
+        "torque range: " + ", ".join(
+            f"tau{i + 1} [{tau[:, i].min():.4g}, {tau[:, i].max():.4g}]" for i in range(tau.shape[1])),
+    ]
+    return "\n".join(lines)
+
+
+def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None) -> list[str]:
+    """Write the CSV and the PNG of errors and torques (each atomically); return their names."""
+    written = []
+    if csv:
+        write_text(csv, result.csv_text)
+        written.append(csv)
+    if plot:
+        from ctgen.run import plot as plotting  # matplotlib only when a plot is asked for
+
+        plotting.errors_and_torques(result, robot, Path(plot))
+        written.append(plot)
+    return written
+
+
+def controller_arguments(spec: RobotSpec, overrides: dict, with_scales: bool) -> list[str]:
+    """``--plant-p`` (nominal) and ``--ctrl-p`` (with ``overrides``) for ctgen_sim, in the
+    order of the generated p: the spec's parameters, then, for a ``--model-error`` build,
+    the scales of ctgen.dynamics.model_error (nominal 1)."""
+    names = [k for k, _ in spec.parameters] + (scale_names(spec.nq) if with_scales else [])
+    nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
+    unknown = sorted(set(overrides) - set(names))
+    if unknown:
+        known = ", ".join([k for k, _ in spec.parameters] + scale_names(spec.nq))
+        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} (known: {known})")
+    ctrl = [overrides.get(k, v) for k, v in zip(names, nominal)]
+    return ["--plant-p", ",".join(repr(float(v)) for v in nominal), "--ctrl-p", ",".join(repr(float(v)) for v in ctrl)]
+
+
+def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
+    """Generate (cached), build and simulate a loaded spec; return the logged run.
+
+    A controller model of its own (``options.ctrl_params``) needs the parameters as a
+    runtime input: the build is generated with symbolic parameters, and with the
+    model-error scales when one of them is named.
+    """
+    if not options.ctrl_params:
+        folder, _ = cached_generation(spec)
+        return run(folder, spec.name, spec.nq, options)
+    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
+    folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
+    return run(folder, spec.name, spec.nq, options, tuple(controller_arguments(spec, options.ctrl_params, with_scales)))
+
+

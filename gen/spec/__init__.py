@@ -1,0 +1,61 @@
+"""Spec stage: load and validate a robot description (TOML chain, URDF chain or explicit
+dynamics) into a :class:`RobotSpec`; :func:`load` is the one entry point.
+
+Every problem is a :class:`ctgen.common.errors.SpecError` naming the file, the field and
+what is wrong.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from ctgen.common.errors import SpecError
+from ctgen.spec import toml, urdf
+from ctgen.spec.types import ChainSelection, JointSpec, RobotSpec
+
+__all__ = ["ChainSelection", "JointSpec", "RobotSpec", "builtin_robots", "load", "parse"]
+
+#: TOML text of a spec (tests and the Python API build specs from strings).
+parse = toml.parse
+
+
+def builtin_robots() -> list[str]:
+    """Names of the specs shipped in ``gen/robots/``."""
+    folder = resources.files("ctgen.robots")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load(reference: str, name: str | None = None, selection: ChainSelection | None = None) -> RobotSpec:
+    """Load and validate a spec.
+
+    Parameters
+    ----------
+    reference : str
+        A built-in robot name (``planar2``), a path to a ``.toml`` spec or to a ``.urdf``.
+    name : str, optional
+        Overrides the spec's ``name`` (the C prefix).
+    selection : ChainSelection, optional
+        For a URDF: base and tip links, locked joints, friction on or off.
+
+    Raises
+    ------
+    SpecError
+        If nothing can be read there, or the spec is invalid.
+    """
+    path = Path(reference)
+    if path.suffix.lower() == ".urdf":
+        return urdf.load(reference, selection or ChainSelection(), name)
+    if selection is not None and selection != ChainSelection():
+        raise SpecError(reference, "", "--base, --tip and --lock apply to URDF input only")
+    if path.suffix.lower() == ".toml" or path.exists():
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise SpecError(reference, "", f"cannot read spec: {exc.strerror}") from None
+        return toml.parse(data, reference, name, reference)
+    if reference in builtin_robots():
+        data = (resources.files("ctgen.robots") / f"{reference}.toml").read_bytes()
+        return toml.parse(data, f"{reference} (built-in)", name, reference)
+    known = ", ".join(builtin_robots())
+    raise SpecError(reference, "", f"no such spec file or built-in robot (built-in: {known})")

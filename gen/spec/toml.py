@@ -1,0 +1,280 @@
+"""Spec, TOML: validate every field of a robot spec written in TOML, return a RobotSpec.
+
+A spec describes a serial chain of revolute and prismatic joints. Each ``[[joints]]``
+entry places one joint on the previous link (a standard or modified Denavit-Hartenberg
+row, or an origin ``xyz``/``rpy`` plus an ``axis`` as in URDF) and describes the link
+the joint moves: mass, centre of mass, inertia about the centre of mass, and the joint's
+friction and rotor inertia. Any number may be written as an expression of the named
+``[parameters]``. See ``gen/robots/planar2.toml`` for a commented example and
+docs/spec-formats.md for the full reference. A ``[dynamics]`` table instead of a chain
+is read by :mod:`ctgen.spec.explicit`.
+
+Every problem is reported as a :class:`ctgen.common.errors.SpecError` naming the file,
+the field and what is wrong; nothing downstream runs on an invalid spec.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import tomllib
+
+import numpy as np
+import sympy as sp
+
+from ctgen.common.errors import SpecError
+from ctgen.spec import explicit  # noqa: F401 (parse_joints, parse_dynamics)
+from ctgen.spec.expressions import number_to_sympy, parse_expression
+from ctgen.spec.types import JOINT_TYPES, ROBOT_NAME, JointSpec, RobotSpec, inertia_problem
+
+PLACEMENTS = ("dh", "mdh", "origin")
+DH_KEYS = ("a", "alpha", "d", "theta")
+
+_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics"}
+_JOINT_KEYS = {
+    "name", "type", "dh", "mdh", "origin", "axis",
+    "mass", "com", "inertia", "viscous", "coulomb", "armature",
+}
+_ORIGIN_KEYS = {"xyz", "rpy"}
+_INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+
+
+def parse(data: bytes, source: str, name: str | None = None, reference: str | None = None) -> RobotSpec:
+    """Validate the bytes of a TOML spec.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's contents.
+    source : str
+        Where they came from, for messages (``planar2 (built-in)`` or a path).
+    name : str, optional
+        Overrides the spec's ``name`` (the C prefix).
+    reference : str, optional
+        What names the spec on the command line (default ``source``).
+    """
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise SpecError(source, "", "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(source, "", f"malformed TOML: {exc}") from None
+    validator = _Validator(source, doc)
+    return validator.robot(hashlib.sha256(data).hexdigest(), name, reference or source)
+
+
+class _Validator:
+    """Walks one parsed TOML document, turning fields into sympy and checking them."""
+
+    def __init__(self, source: str, doc: dict):
+        self.source = source
+        self.doc = doc
+        self.symbols: dict[str, sp.Symbol] = {}
+        self.values: dict[sp.Symbol, float] = {}
+
+    def fail(self, field: str, problem: str):
+        raise SpecError(self.source, field, problem)
+
+    def check_keys(self, table: dict, allowed: set, field: str):
+        for key in table:
+            if key not in allowed:
+                where = f"{field}.{key}" if field else key
+                self.fail(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def table(self, value, field: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(field, f"must be a table, got {type(value).__name__}")
+        return value
+
+    # -- numbers --------------------------------------------------------------------
+
+    def expression(self, value, field: str) -> sp.Expr:
+        """A number or an expression string, checked finite at the nominal parameters."""
+        if isinstance(value, bool):
+            self.fail(field, "must be a number or an expression string, got a boolean")
+        if isinstance(value, (int, float)):
+            if not math.isfinite(value):
+                self.fail(field, f"must be a finite number, got {value}")
+            expr = number_to_sympy(value)
+        elif isinstance(value, str):
+            expr = parse_expression(value, self.symbols, self.source, field)
+        else:
+            self.fail(field, f"must be a number or an expression string, got {type(value).__name__}")
+        self.nominal(expr, field)
+        return expr
+
+    def nominal(self, expr: sp.Expr, field: str) -> float:
+        """The value of ``expr`` at the nominal parameters; it must be a finite real."""
+        try:
+            value = complex(expr.subs(self.values))
+        except (TypeError, ValueError):
+            self.fail(field, f"does not evaluate to a number: {expr}")
+        if value.imag != 0 or not math.isfinite(value.real):
+            self.fail(field, f"is not a finite real number at the nominal parameters: {expr}")
+        return value.real
+
+    def vector(self, value, field: str, length: int = 3) -> tuple:
+        if not isinstance(value, list) or len(value) != length:
+            self.fail(field, f"must be a list of {length} numbers")
+        return tuple(self.expression(v, f"{field}[{i}]") for i, v in enumerate(value))
+
+    # -- sections -------------------------------------------------------------------
+
+    def robot(self, digest: str, name_override: str | None, reference: str) -> RobotSpec:
+        self.check_keys(self.doc, _TOP_KEYS, "")
+        name = name_override if name_override is not None else self.doc.get("name")
+        if name is None:
+            self.fail("name", "missing (the robot's name, a lower-case C identifier)")
+        if not isinstance(name, str) or not ROBOT_NAME.match(name):
+            self.fail("name", f"must be a lower-case C identifier like 'planar2', got {name!r}")
+        description = self.doc.get("description", "")
+        if not isinstance(description, str):
+            self.fail("description", "must be a string")
+        parameters = self.parameters(self.doc.get("parameters", {}))
+        if "dynamics" in self.doc:
+            return self.explicit_robot(name, description, digest, reference, parameters)
+        if "gravity" not in self.doc:
+            self.fail("gravity", "missing (gravitational acceleration in the base frame, m/s^2)")
+        gravity = self.vector(self.doc["gravity"], "gravity")
+        joints_doc = self.doc.get("joints")
+        if not isinstance(joints_doc, list) or not joints_doc:
+            self.fail("joints", "missing: give at least one [[joints]] entry")
+        joints = tuple(self.joint(j, i) for i, j in enumerate(joints_doc))
+        names = [j.name for j in joints]
+        for i, joint_name in enumerate(names):
+            if names.index(joint_name) != i:
+                self.fail(f"joints[{i}].name", f"duplicate joint name {joint_name!r}")
+        placements = {j.placement for j in joints}
+        if len(placements) > 1:
+            self.fail("joints", f"all joints must use one placement, got {sorted(placements)}")
+        return RobotSpec(
+            name=name,
+            description=description,
+            source=self.source,
+            digest=digest,
+            reference=reference,
+            parameters=parameters,
+            symbols=dict(self.symbols),
+            gravity=gravity,
+            joints=joints,
+        )
+
+    def explicit_robot(self, name: str, description: str, digest: str, reference: str,
+                       parameters: tuple) -> RobotSpec:
+        """A spec with a ``[dynamics]`` table (ctgen.spec.explicit): no chain, no gravity field."""
+        if "gravity" in self.doc:
+            self.fail("gravity", "not used with [dynamics]: write gravity into the model's n or V")
+        joints, ranges = explicit.parse_joints(self, self.doc.get("joints"))
+        model = explicit.parse_dynamics(self, self.doc["dynamics"], len(joints), ranges)
+        zero = sp.Integer(0)
+        return RobotSpec(name=name, description=description, source=self.source, digest=digest,
+                         reference=reference, parameters=parameters, symbols=dict(self.symbols), gravity=(zero, zero, zero),
+                         joints=joints, explicit=model)
+
+    def parameters(self, table) -> tuple:
+        table = self.table(table, "parameters")
+        out = []
+        for key, value in table.items():
+            field = f"parameters.{key}"
+            if not re.match(r"^[A-Za-z][A-Za-z0-9_]*$", key) or key in ("pi",):
+                self.fail(field, "parameter names must be identifiers that start with a letter, other than 'pi'")
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                self.fail(field, f"must be a number, got {type(value).__name__}")
+            if not math.isfinite(value):
+                self.fail(field, f"must be a finite number, got {value}")
+            symbol = sp.Symbol(key, real=True)
+            self.symbols[key] = symbol
+            self.values[symbol] = float(value)
+            out.append((key, float(value)))
+        return tuple(out)
+
+    def joint_header(self, doc, index: int, allowed: set, default_type: str | None = None) -> tuple:
+        """(field, table, name, type) of ``[[joints]]`` entry ``index``, checked; shared by
+        chain specs and explicit-dynamics specs (ctgen.spec.explicit)."""
+        field = f"joints[{index}]"
+        doc = self.table(doc, field)
+        self.check_keys(doc, allowed, field)
+        name = doc.get("name", f"q{index + 1}")
+        if not isinstance(name, str) or not name:
+            self.fail(f"{field}.name", "must be a non-empty string")
+        kind = doc.get("type", default_type)
+        if kind not in JOINT_TYPES:
+            self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
+        return field, doc, name, kind
+
+    def joint(self, doc, index: int) -> JointSpec:
+        field, doc, name, kind = self.joint_header(doc, index, _JOINT_KEYS)
+
+        given = [p for p in PLACEMENTS if p in doc]
+        if len(given) != 1:
+            self.fail(field, "give exactly one placement: dh, mdh, or origin (with axis)")
+        placement = given[0]
+        dh = origin_xyz = origin_rpy = None
+        if placement in ("dh", "mdh"):
+            if "axis" in doc:
+                self.fail(f"{field}.axis", f"not allowed with {placement}: the axis is z")
+            table = self.table(doc[placement], f"{field}.{placement}")
+            self.check_keys(table, set(DH_KEYS), f"{field}.{placement}")
+            for key in DH_KEYS:
+                if key not in table:
+                    self.fail(f"{field}.{placement}.{key}", "missing")
+            dh = {k: self.expression(table[k], f"{field}.{placement}.{k}") for k in DH_KEYS}
+            axis = (sp.Integer(0), sp.Integer(0), sp.Integer(1))
+        else:
+            table = self.table(doc["origin"], f"{field}.origin")
+            self.check_keys(table, _ORIGIN_KEYS, f"{field}.origin")
+            origin_xyz = self.vector(table.get("xyz", [0, 0, 0]), f"{field}.origin.xyz")
+            origin_rpy = self.vector(table.get("rpy", [0, 0, 0]), f"{field}.origin.rpy")
+            if "axis" not in doc:
+                self.fail(f"{field}.axis", "missing (required with origin)")
+            axis = self.vector(doc["axis"], f"{field}.axis")
+            length = math.sqrt(sum(self.nominal(a, f"{field}.axis") ** 2 for a in axis))
+            if length < 1e-12:
+                self.fail(f"{field}.axis", "has zero length")
+
+        if "mass" not in doc:
+            self.fail(f"{field}.mass", "missing (link mass in kg; 0 for a massless link)")
+        mass = self.expression(doc["mass"], f"{field}.mass")
+        if self.nominal(mass, f"{field}.mass") < 0:
+            self.fail(f"{field}.mass", f"must be >= 0, got {self.nominal(mass, field)}")
+        com = self.vector(doc.get("com", [0, 0, 0]), f"{field}.com")
+        inertia = self.inertia(doc.get("inertia"), f"{field}.inertia")
+
+        scalars = {}
+        for key in ("viscous", "coulomb", "armature"):
+            scalars[key] = self.expression(doc.get(key, 0), f"{field}.{key}")
+            if self.nominal(scalars[key], f"{field}.{key}") < 0:
+                self.fail(f"{field}.{key}", "must be >= 0")
+        return JointSpec(
+            name=name, type=kind, placement=placement, dh=dh,
+            origin_xyz=origin_xyz, origin_rpy=origin_rpy, axis=axis,
+            mass=mass, com=com, inertia=inertia, **scalars,
+        )
+
+    def inertia(self, value, field: str) -> sp.Matrix:
+        """A 3x3 list or an ``{ixx, iyy, izz, ixy, ixz, iyz}`` table; zero if absent."""
+        if value is None:
+            return sp.zeros(3, 3)
+        if isinstance(value, dict):
+            self.check_keys(value, set(_INERTIA_KEYS), field)
+            e = {k: self.expression(value.get(k, 0), f"{field}.{k}") for k in _INERTIA_KEYS}
+            matrix = sp.Matrix([
+                [e["ixx"], e["ixy"], e["ixz"]],
+                [e["ixy"], e["iyy"], e["iyz"]],
+                [e["ixz"], e["iyz"], e["izz"]],
+            ])
+        elif isinstance(value, list) and len(value) == 3 and all(
+            isinstance(row, list) and len(row) == 3 for row in value
+        ):
+            matrix = sp.Matrix(
+                [[self.expression(v, f"{field}[{i}][{j}]") for j, v in enumerate(row)]
+                 for i, row in enumerate(value)]
+            )
+        else:
+            self.fail(field, "must be a 3x3 list of lists or a table {ixx, iyy, izz, ixy, ixz, iyz}")
+        numeric = np.array([[self.nominal(v, field) for v in row] for row in matrix.tolist()])
+        problem = inertia_problem(numeric)
+        if problem:
+            self.fail(field, problem)
+        return matrix

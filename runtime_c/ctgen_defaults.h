@@ -1,0 +1,29 @@
+/*
+ * ctgen_defaults.h -- Lewis, Dawson and Abdallah, Example 3.4-1, as the
+ * defaults of the simulator: written here once and read from here by the C
+ * runtime (ctgen_sim, ctgen_sim_config_default) and by ctgen's Python side
+ * (ctgen simulate, ctgen demo, ctgen robustness; ctgen.run.example reads
+ * the #define lines below, one "name value" pair each).
+ *
+ * Two-link arm tracking theta1_d = 0.1 sin(2 pi t / 2), theta2_d = 0.1
+ * cos(2 pi t / 2) (phase (i-1) pi/2) with kp = 100, kv = 20 (wn = 10,
+ * zeta = 1), RK4 at h = 1 ms from 0 to 5 s.
+ */
+#ifndef CTGEN_DEFAULTS_H
+#define CTGEN_DEFAULTS_H
+
+#define CTGEN_DEFAULT_T_END 5.0
+#define CTGEN_DEFAULT_STEP 0.001
+#define CTGEN_DEFAULT_KP 100.0
+#define CTGEN_DEFAULT_KV 20.0
+/* Integral gain of ct_pid / pid_joint; ct_pid needs 0 < ki < kp kv = 2000. */
+#define CTGEN_DEFAULT_KI 100.0
+#define CTGEN_DEFAULT_AMP 0.1
+#define CTGEN_DEFAULT_PERIOD 2.0
+#define CTGEN_DEFAULT_OFFSET 0.0
+/* A default rest-to-rest quintic move. */
+#define CTGEN_DEFAULT_Q_START 0.0
+#define CTGEN_DEFAULT_Q_END 0.5
+#define CTGEN_DEFAULT_MOVE_TIME 1.0
+
+#endif /* CTGEN_DEFAULTS_H */
