@@ -27,7 +27,7 @@ def private_cache(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def planar2_spec():
-    from gen import spec
+    from ctgen import spec
 
     return spec.load("planar2")
 
@@ -35,16 +35,17 @@ def planar2_spec():
 @pytest.fixture(scope="session")
 def planar2_dir(planar2_spec, tmp_path_factory):
     """planar2 generated afresh by the pipeline in this session (not the committed copy)."""
-    from gen import pipeline
+    from ctgen.codegen import pipeline
 
     folder = tmp_path_factory.mktemp("gen") / "planar2"
-    pipeline.generated_sources(planar2_spec, "planar2").write(folder)
+    pipeline.generate(planar2_spec).write(folder)
     return folder
 
 
 @pytest.fixture(scope="session")
 def planar2_lib(planar2_dir):
-    from gen import build, validate
+    from ctgen.analysis import validate
+    from ctgen.run import build
 
     return build.load_library(planar2_dir, "planar2", validate.QUANTITIES)
 
@@ -52,10 +53,10 @@ def planar2_lib(planar2_dir):
 def assert_input_error(argv, capsys, message: str, output: Path) -> None:
     """``ctgen argv`` is rejected as bad input: exit status 2 (returned, or raised by
     argparse), one line on stderr containing ``message``, and ``output`` not written."""
-    from gen import cli
+    from ctgen import commands
 
     try:
-        status = cli.main(argv)
+        status = commands.main(argv)
     except SystemExit as exc:
         status = exc.code
     assert status == 2
@@ -69,11 +70,9 @@ def have(tool: str) -> bool:
 
 
 def ctgen_env() -> dict:
-    """Environment for ``python -m gen`` subprocesses: the source tree first on the path,
-    so the tests exercise this checkout whether or not it is installed."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH", "")) if p)
-    return env
+    """Environment for ``python -m ctgen`` subprocesses: this process's, with its private
+    build cache (the tests run against the installed package, as a user would)."""
+    return dict(os.environ)
 
 
 def robot_data(relative: str) -> str:

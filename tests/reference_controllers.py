@@ -8,9 +8,7 @@ nothing here imports ctgen. e = qr - q, e' = dqr - dq, z = integral of e.
 from __future__ import annotations
 
 import numpy as np
-
 import reference_planar2 as book
-
 
 #: The book's arm: m1, m2 (kg), a1, a2 (m), g (m/s^2).
 NOMINAL = dict(m1=book.M1, m2=book.M2, a1=book.A1, a2=book.A2, g=book.GRAVITY)

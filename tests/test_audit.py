@@ -7,9 +7,9 @@ import sys
 
 import pytest
 import sympy as sp
-
 from conftest import ctgen_env
-from gen import audit, spec
+from ctgen import spec
+from ctgen.analysis import audit
 
 J11, J22, J23, J33, M2, M3 = sp.symbols("J11 J22 J23 J33 M2 M3", real=True)
 q1, q2, q3 = sp.symbols("q1:4", real=True)
@@ -91,7 +91,7 @@ def test_asymmetric_inertia_is_found():
 
 @pytest.mark.parametrize("robot,status", [("egeland3", 1), ("egeland3c", 0)])
 def test_command_exit_status(robot, status, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "audit", robot], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "ctgen", "audit", robot], capture_output=True, text=True,
                           env=ctgen_env(), cwd=tmp_path)
     assert done.returncode == status, done.stderr
     assert ("3 inconsistent term(s)" if status else "model is consistent") in done.stdout

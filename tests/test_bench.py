@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from gen import bench, spec, validate
+from ctgen import spec
+from ctgen.analysis import bench, validate
 
 
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
@@ -21,8 +22,8 @@ def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
 def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_dir, monkeypatch):
     monkeypatch.setattr(bench, "pinocchio_prefix", lambda: None)  # the C++ build is minutes long
     report = bench.run(planar2_spec, calls=500, generated_dir=planar2_dir, load=lambda: spec.load("planar2"))
-    assert report.control_law == "lagrange"
-    assert set(report.other_law) == {"ct_pd", "id"} and report.other_law["ct_pd"][1] > 0
+    assert report.formulation == "lagrange"
+    assert set(report.other_formulation) == {"ct_pd", "id"} and report.other_formulation["ct_pd"][1] > 0
     assert set(report.generation_seconds) == {"load", "derive", "compile"}
     table = report.table()
     assert "ct_pd (newton-euler)" in table and "spec to compiled C" in table
@@ -30,12 +31,12 @@ def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_
 
 
 def test_bench_of_another_robot_has_no_book_row(tmp_path):
-    from gen import pipeline
+    from ctgen.codegen import pipeline
 
     arm = spec.parse(b'name = "one"\ngravity = [0, 0, -9.8]\n[[joints]]\ntype = "revolute"\n'
                      b'dh = {a = 1, alpha = 0, d = 0, theta = 0}\nmass = 1\n', "one.toml")
     assert not bench.is_book_planar2(arm)
-    pipeline.generated_sources(arm, "one.toml").write(tmp_path)
+    pipeline.generate(arm).write(tmp_path)
     report = bench.run(arm, calls=500, generated_dir=tmp_path, compare=False)
     assert "one_ct_pd" in report.ns_per_call and report.book_ns is None
 

@@ -7,11 +7,11 @@ import subprocess
 import sys
 
 from conftest import ctgen_env
-from gen import cli
+from ctgen import commands
 
 
 def _ctgen(args, cwd):
-    return subprocess.run([sys.executable, "-m", "gen", *args], cwd=cwd, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "ctgen", *args], cwd=cwd, capture_output=True, text=True,
                           env=ctgen_env())
 
 
@@ -45,17 +45,17 @@ def test_generate_defaults_to_generated_robot(tmp_path, capsys):
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:
-        assert cli.main(["generate", "planar2", "--name", "arm2"]) == 0
+        assert commands.main(["generate", "planar2", "--name", "arm2"]) == 0
     finally:
         os.chdir(cwd)
     assert sorted(p.name for p in (tmp_path / "generated" / "arm2").iterdir()) == ["CMakeLists.txt", "arm2.c", "arm2.h"]
 
 
 def test_derive_prints_readable_and_latex(capsys):
-    assert cli.main(["derive", "planar2"]) == 0
+    assert commands.main(["derive", "planar2"]) == 0
     text = capsys.readouterr().out
     assert "M =" in text and "cos(q2)" in text and "G =" in text
-    assert cli.main(["derive", "planar2", "--latex"]) == 0
+    assert commands.main(["derive", "planar2", "--latex"]) == 0
     assert "\\cos{\\left(q_{2} \\right)}" in capsys.readouterr().out
 
 

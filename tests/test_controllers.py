@@ -1,4 +1,4 @@
-"""The controller family (gen/controllers.py): each generated law against the book's
+"""The catalog of control laws (ctgen.codegen.laws): each generated law against the book's
 formula in numpy, and each closed loop in the C runtime against an independent Python
 simulation of the same law; the error bound (3.4-31) under a bounded disturbance."""
 
@@ -6,15 +6,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import reference_controllers as ref
 import reference_planar2 as book
 from conftest import assert_input_error
-from gen import build, cli
-from gen.controllers import CONTROLLER_QUANTITIES
-from gen.simulate import CONTROLLERS, parse_csv
+from ctgen import commands
+from ctgen.codegen.laws import law_names
+from ctgen.run import build
+from ctgen.run.simulate import parse_csv
 
-ALL_LAWS = ("ct_pd", *CONTROLLER_QUANTITIES)
+ALL_LAWS = law_names()
 KP, KV, KI = 100.0, 20.0, 100.0
 H = 1e-3
 #: Generated law and numpy formula evaluate the same expression in double precision:
@@ -26,8 +26,20 @@ SAME_FORMULA = 1e-12
 SAME_SCHEME = 1e-10
 
 
-def test_every_law_is_simulable():
-    assert set(CONTROLLERS) == set(ALL_LAWS)
+def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
+    """ctgen_sim's controller table comes from the header's <R>_CONTROLLERS X-macro: its
+    list of known laws (printed for an unknown one) is the catalog, in catalog order."""
+    import subprocess
+
+    program = build.build_runtime_program(planar2_dir, "planar2")
+    done = subprocess.run([str(program), "--controller", "nonesuch", "--t-end", "0.01"], capture_output=True, text=True)
+    assert done.returncode == 2
+    known = done.stderr.split("known:")[1].split()
+    assert tuple(known) == ALL_LAWS
+    header = (planar2_dir / "planar2.h").read_text()
+    # ct_pid takes ddqr and has the integral state; pd_joint takes neither (Table 3.4-1)
+    assert "#define PLANAR2_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1)" in header
+    assert "X(pd_joint, 0, 0)" in header and "X(pid_joint, 0, 1)" in header
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +72,7 @@ def _simulate(tmp_path, name, *options):
     csv = tmp_path / f"{name}.csv"
     argv = ["simulate", "planar2", "--controller", name, "--kp", str(KP), "--kv", str(KV),
             "--ki", str(KI), "--duration", "2", "--csv", str(csv), *options]
-    assert cli.main(argv) == 0
+    assert commands.main(argv) == 0
     return parse_csv(csv.read_text())
 
 
@@ -176,7 +188,7 @@ def test_divergence_is_one_line_exit_1_and_writes_nothing(tmp_path, capsys):
     csv = tmp_path / "x.csv"
     argv = ["simulate", "planar2", "--controller", "ct_approx", "--timing", "sampled",
             "--sample-period", "0.05", "--csv", str(csv)]
-    assert cli.main(argv) == 1
+    assert commands.main(argv) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "simulation diverged" in err
     assert not csv.exists()

@@ -6,13 +6,13 @@ import subprocess
 import sys
 
 import numpy as np
-
 from conftest import ctgen_env
-from gen import derivatives, spec
+from ctgen import spec
+from ctgen.analysis import derivatives
 
 
 def test_all_routes_agree_on_planar2():
-    report = derivatives.compare(spec.load("planar2"), "planar2", samples=5, seed=3)
+    report = derivatives.compare(spec.load("planar2"), samples=5, seed=3)
     assert report.passed, report.table()
     pairs = {(p.quantity, p.reference) for p in report.checks}
     assert ("dMu_dq", "ad-fwd vs ad-rev") in pairs and ("lin_F", "fd vs c") in pairs
@@ -28,7 +28,7 @@ def test_central_difference_of_a_known_function():
 
 
 def test_a_disagreeing_pair_fails():
-    from gen.validate import Check
+    from ctgen.common.verification import Check
 
     result = Check("dN_dq", "sympy vs c", derivatives._tolerance("sympy", "c"))
     result.record(1e-9)
@@ -39,7 +39,7 @@ def test_a_disagreeing_pair_fails():
 
 
 def test_command_on_egeland3(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "derivatives", "egeland3", "--samples", "5"], cwd=tmp_path,
+    done = subprocess.run([sys.executable, "-m", "ctgen", "derivatives", "egeland3", "--samples", "5"], cwd=tmp_path,
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 0, done.stdout + done.stderr
     assert "all checks passed" in done.stdout and "lin_F    fd vs c" in done.stdout

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import sympy as sp
-
-from gen import derive, model, spec
-from gen.rnea import NewtonEuler
+from ctgen import spec
+from ctgen.analysis.rnea import NewtonEuler
+from ctgen.dynamics import chain as model
+from ctgen.dynamics import lagrange as derive
 
 
 def _book_planar2(symbols, q, dq):

@@ -7,10 +7,11 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO, ctgen_env, have
-from gen import emit, pipeline, spec
-from gen.build import STRICT_FLAGS
+from ctgen import spec
+from ctgen.codegen import emit, pipeline
+from ctgen.common.files import write_folder
+from ctgen.run.build import STRICT_FLAGS
 
 GENERATED = REPO / "generated"
 
@@ -29,9 +30,9 @@ def test_committed_generated_is_what_the_generator_emits_now(robot, tmp_path):
     header = (GENERATED / robot / f"{robot}.h").read_text()
     command = re.search(r"Regenerate: ctgen generate (.+)\n", header).group(1).split()
     out = tmp_path / robot
-    from gen import cli
+    from ctgen import commands
 
-    assert cli.main(["generate", *command, "-o", str(out)]) == 0
+    assert commands.main(["generate", *command, "-o", str(out)]) == 0
     committed = sorted(p.name for p in (GENERATED / robot).iterdir())
     assert sorted(p.name for p in out.iterdir()) == committed
     for name in committed:
@@ -44,7 +45,7 @@ def test_output_does_not_depend_on_hash_seed(tmp_path):
     for seed in ("1", "12345"):
         out = tmp_path / seed
         env = dict(ctgen_env(), PYTHONHASHSEED=seed)
-        subprocess.run([sys.executable, "-m", "gen", "generate", "planar2", "--symbolic-params", "-o", str(out)],
+        subprocess.run([sys.executable, "-m", "ctgen", "generate", "planar2", "--symbolic-params", "-o", str(out)],
                        check=True, env=env, capture_output=True)
         outputs.append({p.name: p.read_bytes() for p in out.iterdir()})
     assert outputs[0] == outputs[1]
@@ -69,7 +70,7 @@ def test_header_defines_sizes_and_documents_every_function(planar2_dir):
 
 
 def test_symbolic_params_header_lists_parameters(tmp_path, planar2_spec):
-    sources = pipeline.generated_sources(planar2_spec, "planar2", symbolic_parameters=True)
+    sources = pipeline.generate(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=True))
     header = sources.files["planar2.h"]
     assert "#define PLANAR2_NP 5\n" in header
     assert "#define PLANAR2_P_NOMINAL {1.0, 1.0, 1.0, 1.0, 9.8}\n" in header
@@ -88,7 +89,7 @@ PRECISION_FLAGS = {"double": [], "float": ["-Dcasadi_real=float", "-Wdouble-prom
 def test_generated_c_compiles_warning_free(compiler, symbolic, real, tmp_path, planar2_spec):
     if not have(compiler):
         pytest.skip(f"{compiler} not installed")
-    sources = pipeline.generated_sources(planar2_spec, "planar2", symbolic_parameters=symbolic)
+    sources = pipeline.generate(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=symbolic))
     sources.write(tmp_path)
     # the header must be usable on its own, from C and from C++-style strictness alike
     (tmp_path / "use.c").write_text('#include "planar2.h"\nint main(void) { return PLANAR2_NQ - 2; }\n')
@@ -104,9 +105,8 @@ def test_write_is_all_or_nothing(tmp_path):
     class Exploding(str):
         pass
 
-    sources = emit.GeneratedSources({"a.c": "int a;\n", "b.h": object()})  # b.h cannot be written
     with pytest.raises(TypeError):
-        sources.write(tmp_path / "out")
+        write_folder(tmp_path / "out", {"a.c": "int a;\n", "b.h": object()})  # b.h cannot be written
     assert not (tmp_path / "out").exists()
     assert [p.name for p in tmp_path.iterdir()] == []
 
@@ -122,7 +122,7 @@ def test_unused_argument_fix_is_applied():
 
 def test_spec_name_prefixes_every_exported_symbol(tmp_path):
     robot = spec.load("planar2", name="arm7")
-    text = pipeline.generated_sources(robot, "planar2").files["arm7.c"]
+    text = pipeline.generate(robot).files["arm7.c"]
     exported = re.findall(r"^CASADI_SYMBOL_EXPORT [\w ]+?\**\s*(\w+)\(", text, re.MULTILINE)
     assert exported and all(name.startswith("arm7_") for name in exported)
     defined = re.findall(r"^(?:static )?\w[\w ]*\**\s+(\w+)\([^;]*\{", text, re.MULTILINE)

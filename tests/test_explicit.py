@@ -7,13 +7,13 @@ import sys
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference_egeland3 as paper
+import sympy as sp
 from conftest import ctgen_env
-from gen import pipeline, spec
-from gen.errors import SpecError
-from gen.explicit import potential_from_gravity
+from ctgen import spec
+from ctgen.common.errors import SpecError
+from ctgen.dynamics.explicit import potential_from_gravity
+from ctgen.dynamics.symbolic import sympy_dynamics
 
 # Two evaluations of the same closed-form expressions in double precision.
 SAME_FORMULA_TOLERANCE = 1e-12
@@ -29,7 +29,7 @@ def _numeric(matrix, dyn, spec_, q, dq=None):
 @pytest.mark.parametrize("name,corrected", [("egeland3", False), ("egeland3c", True)])
 def test_egeland_specs_are_the_paper_equations(name, corrected):
     robot = spec.load(name)
-    dyn = pipeline.raw_dynamics(robot)
+    dyn = sympy_dynamics(robot)
     rng = np.random.default_rng(4)
     for _ in range(5):
         q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
@@ -61,8 +61,8 @@ V = "m1*g*a1*sin(q1) + m2*g*(a1*sin(q1) + a2*sin(q1 + q2))"
 
 
 def test_lagrangian_form_gives_the_chain_dynamics_of_planar2():
-    explicit = pipeline.raw_dynamics(spec.parse(LAGRANGIAN_PLANAR2, "lagrange2.toml"))
-    chain = pipeline.raw_dynamics(spec.load("planar2"))
+    explicit = sympy_dynamics(spec.parse(LAGRANGIAN_PLANAR2, "lagrange2.toml"))
+    chain = sympy_dynamics(spec.load("planar2"))
     for a, b in ((explicit.M, chain.M), (explicit.N, chain.N), (explicit.G, chain.G)):
         assert (a - b).applyfunc(lambda e: sp.simplify(sp.expand_trig(e))) == sp.zeros(*a.shape)
 
@@ -111,7 +111,7 @@ def test_bad_explicit_spec_on_the_command_line_is_one_line_exit_2(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(MASS_MATRIX.replace("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"))
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "gen", "generate", str(path), "-o", str(out)],
+    done = subprocess.run([sys.executable, "-m", "ctgen", "generate", str(path), "-o", str(out)],
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "bad.toml: dynamics.M:" in done.stderr

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-
-from gen import functions, pipeline
+from ctgen.codegen import functions, pipeline
 
 
 def test_ldl_solve_matches_numpy_on_random_spd_matrices():
@@ -22,11 +21,12 @@ def test_ldl_solve_matches_numpy_on_random_spd_matrices():
 
 
 def test_function_set_names_ports_and_order(planar2_spec):
-    model = pipeline.symbolic_model(planar2_spec, symbolic_parameters=False)
-    fset = functions.function_set(model)
+    model = pipeline.symbolic_model(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=False))
+    fset = pipeline.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd",
-                                                  "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx")]
+                                                  "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
+                                                      "dMu_dq", "lin_A1", "lin_A2", "lin_F")]
     for f in fset:
         assert f.function.name_in() == [p.name for p in f.inputs]
         assert f.function.name_out() == [p.name for p in f.outputs]
@@ -35,7 +35,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
 
 
 def test_symbolic_model_keeps_parameters_as_input(planar2_spec):
-    model = pipeline.symbolic_model(planar2_spec, symbolic_parameters=True)
+    model = pipeline.symbolic_model(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=True))
     assert model.parameter_names == ("m1", "m2", "a1", "a2", "g")
     M = functions.inertia_matrix_function(model).function
     assert M.name_in() == ["q", "p"]

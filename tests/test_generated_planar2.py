@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import reference_planar2 as book
 
 #: Generated C and the numpy transcription compute the same closed forms in double
@@ -84,9 +83,10 @@ def test_ports_are_dense_and_named(planar2_lib):
 
 def test_symbolic_params_take_p_last(tmp_path, planar2_spec):
     """With --symbolic-params the numbers are an input: heavier links change M as eq. (1) says."""
-    from gen import build, pipeline
+    from ctgen.codegen import pipeline
+    from ctgen.run import build
 
-    pipeline.generated_sources(planar2_spec, "planar2", symbolic_parameters=True).write(tmp_path)
+    pipeline.generate(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=True)).write(tmp_path)
     lib = build.load_library(tmp_path, "planar2", ["M", "N", "ct_pd"])
     assert lib["M"].input_names == ["q", "p"]
     rng = np.random.default_rng(9)

@@ -7,9 +7,9 @@ import functools
 import casadi as ca
 import numpy as np
 import pytest
-
 import reference_planar2 as book
-from gen import linearise, pipeline, spec
+from ctgen import spec
+from ctgen.codegen import linearise, pipeline
 
 # Closed forms versus an LDL^T solve of a well-conditioned 2x2 or 3x3: rounding only.
 ROUNDING_TOLERANCE = 1e-9
@@ -18,7 +18,7 @@ ROUNDING_TOLERANCE = 1e-9
 @functools.lru_cache(maxsize=None)
 def _loop(robot: str, symbolic: bool = False):
     s = spec.load(robot)
-    model = pipeline.symbolic_model(s, symbolic_parameters=symbolic)
+    model = pipeline.symbolic_model(s, pipeline.GenerationOptions(symbolic_parameters=symbolic))
     loop = linearise.scaled_own_model(model)
     inputs = [sx for _, sx in loop.inputs] + ([model.p] if model.p is not None else [])
     return ca.Function("loop", inputs, [loop.A1, loop.A2, loop.F]), s

@@ -5,8 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import sympy as sp
-
-from gen.lower import Lowering, lower_matrices
+from ctgen.dynamics.lower import Lowering, lower_matrices
 
 
 def test_lowering_evaluates_like_sympy():

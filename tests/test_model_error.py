@@ -7,12 +7,14 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
-
 from conftest import ctgen_env
-from gen import gerschgorin, pipeline, robustness, simulate, spec
-from gen.errors import SpecError
-from gen.model_error import scale_names, with_model_error
+from ctgen import spec
+from ctgen.analysis import gerschgorin, robustness
+from ctgen.common.errors import SpecError
+from ctgen.dynamics.model_error import scale_names, with_model_error
+from ctgen.dynamics.symbolic import sympy_dynamics
+from ctgen.run import simulate
+from scipy.linalg import expm
 
 POINT = np.radians([0.0, 60.0, -60.0])
 #: Initial error (rad) small enough that the linearisation predicts the nonlinear loop
@@ -23,12 +25,12 @@ LINEAR_AGREEMENT = 2e-2
 
 def test_scales_multiply_entries_and_rows():
     s = spec.load("egeland3c")
-    dyn = pipeline.raw_dynamics(s)
-    extended, scaled = with_model_error(s, dyn)
-    names = [k for k, _ in extended.parameters]
+    dyn = sympy_dynamics(s)
+    parameters, symbols, scaled = with_model_error(s, dyn)
+    names = [k for k, _ in parameters]
     assert names[-9:] == scale_names(3) == ["mc_11", "mc_12", "mc_13", "mc_22", "mc_23", "mc_33",
                                             "nc_1", "nc_2", "nc_3"]
-    values = {**extended.parameter_values, extended.symbols["mc_23"]: 1.3, extended.symbols["nc_2"]: 0.0}
+    values = {**{symbols[k]: v for k, v in parameters}, symbols["mc_23"]: 1.3, symbols["nc_2"]: 0.0}
     at = {**values, **dict(zip(dyn.q, POINT)), **dict(zip(dyn.dq, [0.5, -0.2, 0.9]))}
     M0, M1 = (np.array(m.subs(at).evalf(), dtype=float) for m in (dyn.M, scaled.M))
     N0, N1 = (np.array(v.subs(at).evalf(), dtype=float).ravel() for v in (dyn.N, scaled.N))
@@ -42,8 +44,8 @@ def test_scale_names_may_not_clash_with_parameters():
             b'form = "mass_matrix"\nconvention = "M qdd + N = tau"\nM = [["mc_11"]]\nN = ["0"]\n')
     clash = spec.parse(text, "clash.toml")
     with pytest.raises(SpecError):
-        with_model_error(clash, pipeline.raw_dynamics(clash))
-    assert with_model_error(s, pipeline.raw_dynamics(s))[0].parameters[-1] == ("nc_2", 1.0)
+        with_model_error(clash, sympy_dynamics(clash))
+    assert with_model_error(s, sympy_dynamics(s))[0][-1] == ("nc_2", 1.0)
 
 
 @pytest.mark.parametrize("beta,duration", [(1.3, 2.0), (1.45, 0.8)])
@@ -54,7 +56,7 @@ def test_c_simulation_of_a_mismatched_loop_follows_the_linearisation(beta, durat
     options = simulate.SimulationOptions(
         kp=[100.0], kv=[20.0], amplitude=[0.0], offset=list(POINT), q0=list(POINT + INITIAL_ERROR), dq0=[0.0],
         duration=duration, timing="continuous", ctrl_params={"mc_23": beta})
-    result = simulate.simulate_spec(spec.load("egeland3c"), "egeland3c", options)
+    result = simulate.simulate_spec(spec.load("egeland3c"), options)
     evaluator = robustness.LoopEvaluator(spec.load("egeland3c"))
     mc = np.ones((3, 3))
     mc[1, 2] = mc[2, 1] = beta
@@ -71,6 +73,6 @@ def test_c_simulation_of_a_mismatched_loop_follows_the_linearisation(beta, durat
 
 
 def test_unknown_controller_parameter_is_exit_2(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "simulate", "egeland3c", "--ctrl-param", "mass=2"], cwd=tmp_path,
+    done = subprocess.run([sys.executable, "-m", "ctgen", "simulate", "egeland3c", "--ctrl-param", "mass=2"], cwd=tmp_path,
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2 and "no parameter 'mass'" in done.stderr and done.stderr.count("\n") == 1

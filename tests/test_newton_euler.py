@@ -5,10 +5,13 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-
 from conftest import PANDA, UR5, robot_data
-from gen import functions, pipeline, spec, urdf
-from gen.rnea import NewtonEuler
+from ctgen import spec
+from ctgen.analysis.rnea import NewtonEuler
+from ctgen.codegen import pipeline
+from ctgen.dynamics import symbolic
+from ctgen.dynamics.algebra import CasadiAlgebra
+from ctgen.dynamics.symbolic import FORMULATIONS
 from test_derive import SPATIAL_ARM
 
 #: Two formulations of the same dynamics in double precision (the issue asks 1e-10).
@@ -20,7 +23,7 @@ def _robots():
     yield "spatial3", spec.parse(SPATIAL_ARM, "spatial3.toml")
     yield "puma560", spec.load("puma560")
     yield "stanford", spec.load("stanford")
-    yield "panda", spec.load(robot_data(PANDA), selection=urdf.ChainSelection(tip="panda_hand"))
+    yield "panda", spec.load(robot_data(PANDA), selection=spec.ChainSelection(tip="panda_hand"))
     yield "ur5", spec.load(robot_data(UR5))
 
 
@@ -28,8 +31,8 @@ ROBOTS = dict(_robots())
 
 
 def _inverse_dynamics(robot, law):
-    model = pipeline.symbolic_model(robot, control_law=law)
-    assert model.control_law == law
+    model = pipeline.symbolic_model(robot, pipeline.GenerationOptions(formulation=law))
+    assert model.formulation == law
     qdd = ca.SX.sym("qdd", robot.nq)
     return ca.Function("id", [model.q, model.dq, qdd], [model.inverse_dynamics(qdd), model.N])
 
@@ -56,21 +59,23 @@ def test_auto_takes_the_formulation_with_fewer_instructions():
     for name, expected in (("planar2", "lagrange"), ("panda", "newton-euler")):
         robot = ROBOTS[name]
         counts = {}
-        for law in functions.CONTROL_LAWS:
-            model = pipeline.symbolic_model(robot, control_law=law)
-            counts[law] = functions.computed_torque_pd_function(model).function.n_instructions()
+        for law in FORMULATIONS:
+            model = pipeline.symbolic_model(robot, pipeline.GenerationOptions(formulation=law))
+            counts[law] = pipeline.law_size(model)
         assert min(counts, key=counts.get) == expected
-        assert pipeline.symbolic_model(robot).control_law == expected
+        assert pipeline.symbolic_model(robot).formulation == expected
 
 
 def test_coriolis_from_newton_euler_is_the_christoffel_matrix():
     """C = 1/2 dV/d(dq) of the Newton-Euler V equals the Christoffel sums over dM/dq (sympy)."""
-    from gen import derive, model, newton_euler
+    from ctgen.dynamics import chain as model
+    from ctgen.dynamics import lagrange as derive
+    from ctgen.dynamics import newton_euler
 
     robot = ROBOTS["spatial3"]
     chain = model.chain_from_spec(robot)
-    q, dq, _, _, bindings = functions._inputs(robot, chain.nq, False)
-    algebra = derive.CasadiAlgebra(q, dq, bindings)
+    q, dq, _, _, _, bindings = symbolic._inputs(robot.parameters, robot.symbols, chain.nq, False)
+    algebra = CasadiAlgebra(q, dq, bindings)
     christoffel = derive.lagrange(chain, (), algebra).C
     from_rnea = newton_euler.coriolis_matrix(chain, algebra)
     f = ca.Function("C", [q, dq], [christoffel, from_rnea])

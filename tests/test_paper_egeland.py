@@ -8,21 +8,18 @@ table cannot silently go stale.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pytest
-
 import reference_egeland3 as paper
-from gen import robustness, spec
+from ctgen import spec
+from ctgen.analysis import robustness
 
 POINT = np.radians([0.0, 60.0, -60.0])
 
 
 def _analysis(robot):
-    args = argparse.Namespace(kp=[100.0], kv=[20.0], point=None, velocity_bound=1.0, velocity_grid=5,
-                              angle_step=1.0, ratio="derived")
-    settings = robustness.settings_from_args(args, 3)
+    settings = robustness.make_settings(3, [100.0], [20.0], velocity_bound=1.0, velocity_grid=5,
+                                        angle_step=1.0, ratio="derived")
     return robustness.analyse(spec.load(robot), settings, ((0, 0),), ((1, 2), (2, 1)))
 
 

@@ -6,13 +6,13 @@ from dataclasses import replace
 
 import pytest
 import sympy as sp
-
 from conftest import PANDA, UR5, robot_data
-from gen import cli, spec, urdf, validate
+from ctgen import commands, spec
+from ctgen.analysis import validate
 
 
 def _panda():
-    return spec.load(robot_data(PANDA), selection=urdf.ChainSelection(tip="panda_hand"))
+    return spec.load(robot_data(PANDA), selection=spec.ChainSelection(tip="panda_hand"))
 
 
 @pytest.mark.parametrize("name, samples", [("panda", 1000), ("ur5", 1000), ("puma560", 200), ("stanford", 200),
@@ -36,12 +36,12 @@ def test_a_wrong_mass_is_caught():
 
 
 def test_locked_joint_matches_pinocchio_reduced_model():
-    robot = spec.load(robot_data(UR5), selection=urdf.ChainSelection(locks={"elbow_joint": 0.3}))
+    robot = spec.load(robot_data(UR5), selection=spec.ChainSelection(locks={"elbow_joint": 0.3}))
     report = validate.validate_against_pinocchio(robot, samples=100, locks={"elbow_joint": 0.3})
     assert report.passed, report.table()
 
 
 def test_validate_against_pinocchio_verb(capsys):
-    assert cli.main(["validate", robot_data(UR5), "--against", "pinocchio", "--samples", "20"]) == 0
+    assert commands.main(["validate", robot_data(UR5), "--against", "pinocchio", "--samples", "20"]) == 0
     out = capsys.readouterr().out
     assert "Pinocchio crba" in out and "all checks passed" in out

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-
 import reference_planar2 as book
-from gen import spec
-from gen.rnea import NewtonEuler
+from ctgen import spec
+from ctgen.analysis.rnea import NewtonEuler
 
 
 def test_planar2_newton_euler_equals_equation_1(planar2_spec):

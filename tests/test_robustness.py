@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-
 from conftest import ctgen_env
-from gen import build, pipeline, robustness, spec
+from ctgen import spec
+from ctgen.analysis import robustness
+from ctgen.run import build
+from ctgen.run.cache import cached_generation
 
 # Boundaries are bisected to 2^-60 of a bracket of width <= 5e-4: far below this.
 BOUNDARY_TOLERANCE = 1e-9
@@ -20,9 +21,8 @@ M22, M23, M33 = 18.1 + 8.0 + 6.67, 4.0 + 6.67, 6.67
 
 
 def _settings(n, grid=2, step=30.0):
-    args = argparse.Namespace(kp=[100.0], kv=[20.0], point=None, velocity_bound=1.0, velocity_grid=grid,
-                              angle_step=step, ratio="derived")
-    return robustness.settings_from_args(args, n)
+    return robustness.make_settings(n, [100.0], [20.0], velocity_bound=1.0, velocity_grid=grid,
+                                    angle_step=step, ratio="derived")
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_beta_ranges_against_closed_forms(egeland3c_result):
 
 def test_exact_eigenvalues_are_numpys_eigenvalues_of_the_generated_F(egeland3c_result):
     result, s, settings = egeland3c_result
-    library = build.load_library(pipeline.cached_generated_dir(s, "egeland3c"), s.name, ("lin_F",))
+    library = build.load_library(cached_generation(s)[0], s.name, ("lin_F",))
     box = robustness.velocity_box(3, settings.velocity_bound, settings.velocity_grid)
     expected = []
     for dq in box:
@@ -90,7 +90,7 @@ def test_json_has_the_documented_fields(egeland3c_result):
 
 @pytest.mark.parametrize("robot", ["egeland3", "planar2"])
 def test_command_writes_json_and_figures(robot, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "robustness", robot, "--json", "out.json", "--plot", "out",
+    done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", robot, "--json", "out.json", "--plot", "out",
                            "--velocity-grid", "2", "--angle-step", "30"], cwd=tmp_path, capture_output=True,
                           text=True, env=ctgen_env())
     assert done.returncode == 0, done.stderr
@@ -103,7 +103,7 @@ def test_command_writes_json_and_figures(robot, tmp_path):
 
 @pytest.mark.parametrize("options", [["--kp", "-100"], ["--point", "1,2"], ["--velocity-grid", "1"]])
 def test_bad_options_are_one_line_exit_2(options, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "robustness", "egeland3", *options, "--json", "x.json"],
+    done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", "egeland3", *options, "--json", "x.json"],
                           cwd=tmp_path, capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
     assert not (tmp_path / "x.json").exists()
@@ -121,7 +121,7 @@ def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_pa
     from test_linearise import _loop
 
     heavy = tmp_path / "heavy.toml"
-    text = (spec.resolve("planar2")[1]).decode().replace("m2 = 1.0", "m2 = 1.5").replace('name = "planar2"',
+    text = spec.builtin_text("planar2").decode().replace("m2 = 1.0", "m2 = 1.5").replace('name = "planar2"',
                                                                                          'name = "heavy"')
     heavy.write_text(text)
     evaluator = robustness.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
@@ -141,6 +141,6 @@ def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_pa
 
 
 def test_controller_spec_with_other_joints_is_exit_2(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "gen", "robustness", "egeland3c", "--controller-spec", "planar2"],
+    done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", "egeland3c", "--controller-spec", "planar2"],
                           cwd=tmp_path, capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2 and "2 joints, the plant 3" in done.stderr and done.stderr.count("\n") == 1

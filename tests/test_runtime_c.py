@@ -5,10 +5,9 @@ from __future__ import annotations
 import subprocess
 
 import pytest
-
 from conftest import have
-from gen import build
-from gen.simulate import CONTROLLERS
+from ctgen.run import build
+from ctgen.run.simulate import CONTROLLERS
 
 STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
 SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
-
 import reference_planar2 as book
 from conftest import assert_input_error
-from gen import cli
-from gen.simulate import SimulationOptions, run
+from ctgen import commands
+from ctgen.run.simulate import SimulationOptions, run
+from scipy.linalg import expm
 
 KP, KV = 100.0, 20.0
 H = 1e-3
@@ -116,7 +115,7 @@ def test_quintic_move_ends_at_rest_on_target(planar2_dir):
 
 def test_simulate_verb_writes_csv_and_plot(tmp_path, capsys):
     csv, png = tmp_path / "run.csv", tmp_path / "run.png"
-    status = cli.main(["simulate", "planar2", "--wn", "10", "--duration", "1", "--csv", str(csv),
+    status = commands.main(["simulate", "planar2", "--wn", "10", "--duration", "1", "--csv", str(csv),
                        "--plot", str(png)])
     assert status == 0
     out = capsys.readouterr().out
@@ -127,8 +126,8 @@ def test_simulate_verb_writes_csv_and_plot(tmp_path, capsys):
 
 def test_wn_zeta_is_kp_kv(tmp_path):
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
-    assert cli.main(["simulate", "planar2", "--wn", "10", "--zeta", "1", "--duration", "0.2", "--csv", str(a)]) == 0
-    assert cli.main(["simulate", "planar2", "--kp", "100", "--kv", "20", "--duration", "0.2", "--csv", str(b)]) == 0
+    assert commands.main(["simulate", "planar2", "--wn", "10", "--zeta", "1", "--duration", "0.2", "--csv", str(a)]) == 0
+    assert commands.main(["simulate", "planar2", "--kp", "100", "--kv", "20", "--duration", "0.2", "--csv", str(b)]) == 0
     assert a.read_bytes() == b.read_bytes()
 
 

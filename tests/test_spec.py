@@ -7,10 +7,11 @@ import sys
 
 import pytest
 import sympy as sp
-
 from conftest import INVALID_SPECS, ctgen_env
-from gen import cli, derive, model, spec
-from gen.errors import SpecError
+from ctgen import commands, spec
+from ctgen.common.errors import SpecError
+from ctgen.dynamics import chain as model
+from ctgen.dynamics import lagrange as derive
 
 PLANAR2_MDH = b"""
 name = "planar2_mdh"
@@ -123,7 +124,7 @@ def test_the_invalid_spec_suite_covers_the_issue():
 @pytest.mark.parametrize("path", INVALID, ids=[p.stem for p in INVALID])
 def test_invalid_spec_is_one_line_exit_2_nothing_written(path, tmp_path, capsys):
     out = tmp_path / "out"
-    status = cli.main(["generate", str(path), "-o", str(out)])
+    status = commands.main(["generate", str(path), "-o", str(out)])
     captured = capsys.readouterr()
     assert status == 2
     assert captured.out == ""
@@ -136,7 +137,7 @@ def test_invalid_spec_is_one_line_exit_2_nothing_written(path, tmp_path, capsys)
 
 def test_invalid_spec_from_a_real_process_has_no_traceback(tmp_path):
     path = INVALID_SPECS / "negative_mass.toml"
-    done = subprocess.run([sys.executable, "-m", "gen", "generate", str(path), "-o", str(tmp_path / "o")],
+    done = subprocess.run([sys.executable, "-m", "ctgen", "generate", str(path), "-o", str(tmp_path / "o")],
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 2
     assert "Traceback" not in done.stderr

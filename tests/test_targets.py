@@ -8,11 +8,11 @@ import subprocess
 
 import numpy as np
 import pytest
-
 from conftest import assert_input_error, have
-from gen import cli, targets
-from gen.errors import BuildError
-from gen.simulate import parse_csv
+from ctgen import commands
+from ctgen.common.errors import BuildError
+from ctgen.run import targets
+from ctgen.run.simulate import parse_csv
 
 #: float has eps = 6.0e-8. The worst function is fd, whose LDL^T solve amplifies rounding
 #: by about cond(M) (below 40 for planar2) over a few dozen flops; 1e-4 bounds that with
@@ -29,10 +29,10 @@ def _needs(*tools):
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory, planar2_spec):
-    from gen import pipeline
+    from ctgen.codegen import pipeline
 
     folder = tmp_path_factory.mktemp("targets") / "planar2"
-    pipeline.generated_sources(planar2_spec, "planar2").write(folder)
+    pipeline.generate(planar2_spec).write(folder)
     return folder
 
 
@@ -85,7 +85,7 @@ def test_aarch64_simulation_under_qemu_equals_host(generated, host_builds, tmp_p
 
 @_needs("aarch64-linux-gnu-gcc", "qemu-aarch64")
 def test_build_verb_runs_aarch64_and_reports_the_comparison(tmp_path, capsys):
-    assert cli.main(["build", "planar2", "--target", "aarch64-linux-gnu", "--run", "-o", str(tmp_path)]) == 0
+    assert commands.main(["build", "planar2", "--target", "aarch64-linux-gnu", "--run", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "under qemu-aarch64" in out
     assert "aarch64-linux-gnu vs host CSV: worst relative difference" in out and out.rstrip().endswith("ok")
@@ -133,7 +133,7 @@ def test_cortex_m4f_simulation_on_qemu_mps2_equals_host(real, generated, host_bu
 
 @_needs("arm-none-eabi-gcc")
 def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
-    assert cli.main(["build", "planar2", "--target", "cortex-m4f", "--real", "both", "-o", str(tmp_path)]) == 0
+    assert commands.main(["build", "planar2", "--target", "cortex-m4f", "--real", "both", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.count("  total ") == 2 and "(float)" in out and "(double)" in out
     assert "calls into other: (none)" in out
@@ -243,7 +243,7 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
     snippet = next(block for block in _readme_c_blocks() if "ctgen_controller_step" in block)
     (tmp_path / "control.c").write_text(snippet)
     built = _build(target, real, generated, tmp_path / "lib")
-    from gen import build as build_stage
+    from ctgen.run import build as build_stage
 
     defines = ["-DCTGEN_ROBOT=planar2", "-DCTGEN_ROBOT_UC=PLANAR2", '-DCTGEN_ROBOT_HEADER="planar2.h"',
                f"-I{build_stage.runtime_dir()}", f"-I{generated}"]

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
-
 from conftest import PANDA, UR5, robot_data
-from gen import cli, spec, urdf
-from gen.errors import SpecError
-from gen.rnea import NewtonEuler
+from ctgen import commands, spec
+from ctgen.analysis.rnea import NewtonEuler
+from ctgen.common.errors import SpecError
+from ctgen.spec import urdf
 
 
 def _panda(**selection):
-    return spec.load(robot_data(PANDA), selection=urdf.ChainSelection(tip="panda_hand", **selection))
+    return spec.load(robot_data(PANDA), selection=spec.ChainSelection(tip="panda_hand", **selection))
 
 
 def test_panda_chain_with_hand_and_fingers_merged():
@@ -42,7 +42,7 @@ def test_default_tip_is_ambiguous_for_the_panda_and_unique_for_the_ur5():
 
 def test_no_friction_and_locks():
     assert float(_panda(friction=False).joints[0].viscous) == 0
-    ur5 = spec.load(robot_data(UR5), selection=urdf.ChainSelection(locks={"elbow_joint": 0.3}))
+    ur5 = spec.load(robot_data(UR5), selection=spec.ChainSelection(locks={"elbow_joint": 0.3}))
     assert [j.name for j in ur5.joints] == ["shoulder_pan_joint", "shoulder_lift_joint", "wrist_1_joint",
                                            "wrist_2_joint", "wrist_3_joint"]
 
@@ -123,9 +123,9 @@ def test_urdf_errors_name_the_element(extra, field, message):
 
 def test_urdf_selection_errors():
     with pytest.raises(SpecError, match="no link named 'hand'"):
-        spec.load(robot_data(PANDA), selection=urdf.ChainSelection(tip="hand"))
+        spec.load(robot_data(PANDA), selection=spec.ChainSelection(tip="hand"))
     with pytest.raises(SpecError, match="no joint named 'elbow'"):
-        spec.load(robot_data(UR5), selection=urdf.ChainSelection(locks={"elbow": 0.0}))
+        spec.load(robot_data(UR5), selection=spec.ChainSelection(locks={"elbow": 0.0}))
     with pytest.raises(SpecError, match="malformed XML"):
         urdf.parse(b"<robot><link></robot>", "broken.urdf")
 
@@ -134,7 +134,7 @@ def test_urdf_error_on_the_command_line_is_one_line_exit_2(tmp_path, capsys):
     bad = tmp_path / "bad.urdf"
     bad.write_text(TWO_LINKS.format(extra='<link name="x"/><joint name="f" type="floating">'
                                           '<parent link="tool"/><child link="x"/></joint>'))
-    assert cli.main(["generate", str(bad), "-o", str(tmp_path / "out")]) == 2
+    assert commands.main(["generate", str(bad), "-o", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.urdf: joint[f]: floating joints are not supported" in err[0]
     assert not (tmp_path / "out").exists()
@@ -142,7 +142,7 @@ def test_urdf_error_on_the_command_line_is_one_line_exit_2(tmp_path, capsys):
 
 def test_generate_panda_from_the_command_line(tmp_path, capsys):
     out = tmp_path / "panda"
-    assert cli.main(["generate", robot_data(PANDA), "--tip", "panda_hand", "-o", str(out)]) == 0
+    assert commands.main(["generate", robot_data(PANDA), "--tip", "panda_hand", "-o", str(out)]) == 0
     header = (out / "panda.h").read_text()
     assert "#define PANDA_NQ 7" in header
     assert "Regenerate: ctgen generate panda.urdf --name panda --tip panda_hand" in header

@@ -49,29 +49,29 @@ def formulation_text(model: SymbolicModel) -> str:
 def inertia_matrix_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     return make_function(model, "M", [(q_port(n), model.q)],
-                 [(Port("M", n, n, "inertia matrix, symmetric positive definite (kg m^2)"), model.M)],
-                 "Inertia matrix M(q).")
+                         [(Port("M", n, n, "inertia matrix, symmetric positive definite (kg m^2)"), model.M)],
+                         "Inertia matrix M(q).")
 
 
 def nonlinear_terms_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     return make_function(model, "N", [(q_port(n), model.q), (dq_port(n), model.dq)],
-                 [(vector("N", n, "N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)"), model.N)],
-                 "Nonlinear term N(q, dq) of M(q) qdd + N(q, dq) = tau.")
+                         [(vector("N", n, "N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)"), model.N)],
+                         "Nonlinear term N(q, dq) of M(q) qdd + N(q, dq) = tau.")
 
 
 def gravity_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     return make_function(model, "G", [(q_port(n), model.q)],
-                 [(vector("G", n, "gravity torques (N m or N)"), model.G)],
-                 "Gravity term G(q).")
+                         [(vector("G", n, "gravity torques (N m or N)"), model.G)],
+                         "Gravity term G(q).")
 
 
 def coriolis_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     return make_function(model, "C", [(q_port(n), model.q), (dq_port(n), model.dq)],
-                 [(Port("C", n, n, "Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew"), model.C)],
-                 "Coriolis/centrifugal matrix C(q, dq).")
+                         [(Port("C", n, n, "Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew"), model.C)],
+                         "Coriolis/centrifugal matrix C(q, dq).")
 
 
 def forward_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
@@ -79,18 +79,18 @@ def forward_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
     tau = ca.SX.sym("tau", n)
     qdd = ldl_solve(model.M, tau - model.N)
     return make_function(model, "fd", [(q_port(n), model.q), (dq_port(n), model.dq),
-                               (tau_port(n), tau)],
-                 [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
-                 "Forward dynamics: qdd = M(q)^-1 (tau - N(q, dq)), by an unrolled LDL^T solve.")
+                                       (tau_port(n), tau)],
+                         [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
+                         "Forward dynamics: qdd = M(q)^-1 (tau - N(q, dq)), by an unrolled LDL^T solve.")
 
 
 def inverse_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     qdd = ca.SX.sym("qdd", n)
     return make_function(model, "id", [(q_port(n), model.q), (dq_port(n), model.dq),
-                               (vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
-                 [(tau_port(n), model.inverse_dynamics(qdd))],
-                 f"Inverse dynamics: tau = M(q) qdd + N(q, dq), by {formulation_text(model)}.")
+                                       (vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
+                         [(tau_port(n), model.inverse_dynamics(qdd))],
+                         f"Inverse dynamics: tau = M(q) qdd + N(q, dq), by {formulation_text(model)}.")
 
 
 def nonlinear_jacobian_functions(model: SymbolicModel) -> list[GeneratedFunction]:
@@ -98,9 +98,9 @@ def nonlinear_jacobian_functions(model: SymbolicModel) -> list[GeneratedFunction
     ports = [(q_port(n), model.q), (dq_port(n), model.dq)]
     return [
         make_function(model, "dN_dq", ports,
-              [(Port("dN_dq", n, n, "Jacobian dN/dq, entry (i, j) = dN_i/dq_j"), ca.jacobian(model.N, model.q))],
-              "Jacobian of N with respect to q (CasADi AD of the lowered N)."),
+                      [(Port("dN_dq", n, n, "Jacobian dN/dq, entry (i, j) = dN_i/dq_j"), ca.jacobian(model.N, model.q))],
+                      "Jacobian of N with respect to q (CasADi AD of the lowered N)."),
         make_function(model, "dN_ddq", ports,
-              [(Port("dN_ddq", n, n, "Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)"), ca.jacobian(model.N, model.dq))],
-              "Jacobian of N with respect to dq (CasADi AD of the lowered N)."),
+                      [(Port("dN_ddq", n, n, "Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)"), ca.jacobian(model.N, model.dq))],
+                      "Jacobian of N with respect to dq (CasADi AD of the lowered N)."),
     ]

@@ -154,10 +154,10 @@ def inertia_product_jacobian_function(model: SymbolicModel) -> GeneratedFunction
     n = model.nq
     u = ca.SX.sym("u", n)
     return make_function(model, "dMu_dq", [(q_port(n), model.q), (vector("u", n, "acceleration (rad/s^2 or m/s^2)"), u)],
-                 [(Port("dMu_dq", n, n, "Jacobian d(M(q) u)/dq, u held (N m / rad)"),
-                   ca.jacobian(ca.mtimes(model.M, u), model.q))],
-                 "Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the "
-                 "controller's parameters it is d(M_C u)/dq.")
+                         [(Port("dMu_dq", n, n, "Jacobian d(M(q) u)/dq, u held (N m / rad)"),
+                           ca.jacobian(ca.mtimes(model.M, u), model.q))],
+                         "Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the "
+                         "controller's parameters it is d(M_C u)/dq.")
 
 
 def closed_loop_functions(model: SymbolicModel) -> list[GeneratedFunction]:
@@ -167,15 +167,15 @@ def closed_loop_functions(model: SymbolicModel) -> list[GeneratedFunction]:
     cite = "Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise)."
     return [
         make_function(model, "lin_A1", loop.inputs,
-              [(Port("A1", n, n, "d(qdd)/dq of the closed loop (1/s^2)"), loop.A1)],
-              "A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, "
-              "M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): " + cite),
+                      [(Port("A1", n, n, "d(qdd)/dq of the closed loop (1/s^2)"), loop.A1)],
+                      "A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, "
+                      "M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): " + cite),
         make_function(model, "lin_A2", loop.inputs,
-              [(Port("A2", n, n, "d(qdd)/d(dq) of the closed loop (1/s)"), loop.A2)],
-              "A2 = M^-1 (d(dn)/d(dq) - M_C Kv): " + cite),
+                      [(Port("A2", n, n, "d(qdd)/d(dq) of the closed loop (1/s)"), loop.A2)],
+                      "A2 = M^-1 (d(dn)/d(dq) - M_C Kv): " + cite),
         make_function(model, "lin_F", loop.inputs,
-              [(Port("F", 2 * n, 2 * n, "system matrix, states [q1, dq1, ..., qn, dqn]"), loop.F)],
-              "F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): " + cite),
+                      [(Port("F", 2 * n, 2 * n, "system matrix, states [q1, dq1, ..., qn, dqn]"), loop.F)],
+                      "F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): " + cite),
     ]
 
 

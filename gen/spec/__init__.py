@@ -14,7 +14,7 @@ from ctgen.common.errors import SpecError
 from ctgen.spec import toml, urdf
 from ctgen.spec.types import ChainSelection, JointSpec, RobotSpec
 
-__all__ = ["ChainSelection", "JointSpec", "RobotSpec", "builtin_robots", "load", "parse"]
+__all__ = ["ChainSelection", "JointSpec", "RobotSpec", "builtin_robots", "builtin_text", "load", "parse"]
 
 #: TOML text of a spec (tests and the Python API build specs from strings).
 parse = toml.parse
@@ -24,6 +24,11 @@ def builtin_robots() -> list[str]:
     """Names of the specs shipped in ``gen/robots/``."""
     folder = resources.files("ctgen.robots")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> bytes:
+    """The TOML of a built-in spec, e.g. to start a spec of one's own from it."""
+    return (resources.files("ctgen.robots") / f"{name}.toml").read_bytes()
 
 
 def load(reference: str, name: str | None = None, selection: ChainSelection | None = None) -> RobotSpec:
@@ -55,7 +60,6 @@ def load(reference: str, name: str | None = None, selection: ChainSelection | No
             raise SpecError(reference, "", f"cannot read spec: {exc.strerror}") from None
         return toml.parse(data, reference, name, reference)
     if reference in builtin_robots():
-        data = (resources.files("ctgen.robots") / f"{reference}.toml").read_bytes()
-        return toml.parse(data, f"{reference} (built-in)", name, reference)
+        return toml.parse(builtin_text(reference), f"{reference} (built-in)", name, reference)
     known = ", ".join(builtin_robots())
     raise SpecError(reference, "", f"no such spec file or built-in robot (built-in: {known})")
