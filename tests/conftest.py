@@ -85,4 +85,6 @@ def robot_data(relative: str) -> str:
 
 
 PANDA = "panda_description/urdf/panda.urdf"
+#: Two revolute joints, the smallest arm of example-robot-data.
+DOUBLE_PENDULUM = "double_pendulum_description/urdf/double_pendulum_simple.urdf"
 UR5 = "ur_description/urdf/ur5_robot.urdf"

@@ -37,7 +37,11 @@ def _inverse_dynamics(robot, law):
     return ca.Function("id", [model.q, model.dq, qdd], [model.inverse_dynamics(qdd), model.N])
 
 
-@pytest.mark.parametrize("name", ROBOTS)
+#: The 6- and 7-joint arms, whose Lagrange form is large: behind the slow marker.
+LARGE = ("puma560", "stanford", "panda", "ur5")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in LARGE else n for n in ROBOTS])
 def test_newton_euler_equals_lagrange_and_numpy_rnea(name):
     robot = ROBOTS[name]
     newton_euler = _inverse_dynamics(robot, "newton-euler")

@@ -140,6 +140,7 @@ def test_urdf_error_on_the_command_line_is_one_line_exit_2(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_generate_panda_from_the_command_line(tmp_path, capsys):
     out = tmp_path / "panda"
     assert commands.main(["generate", robot_data(PANDA), "--tip", "panda_hand", "-o", str(out)]) == 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from ctgen import spec
 from ctgen.analysis import validate
 from ctgen.codegen import pipeline
@@ -15,6 +17,7 @@ def test_planar2_validates(planar2_spec, planar2_dir):
     assert quantities == set(validate.QUANTITIES)
 
 
+@pytest.mark.slow
 def test_builtin_dh_arms_validate():
     for name in ("puma560", "stanford"):
         report = validate.validate(spec.load(name), samples=50)

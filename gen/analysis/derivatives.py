@@ -26,7 +26,14 @@ import sympy as sp
 from ctgen.analysis.gerschgorin import interleave
 from ctgen.codegen import linearise
 from ctgen.codegen.pipeline import symbolic_model
-from ctgen.common.verification import EXACT_TOLERANCE, FD_TOLERANCE, Check, Report, central_difference, relative_error
+from ctgen.common.verification import (
+    EXACT_TOLERANCE,
+    FD_TOLERANCE,
+    Check,
+    Report,
+    central_difference,
+    relative_error,
+)
 from ctgen.dynamics.symbolic import sympy_dynamics
 from ctgen.run import build
 from ctgen.run.cache import cached_generation

@@ -17,9 +17,9 @@ from pathlib import Path
 import casadi as ca
 import sympy
 
-from ctgen.common.version import __version__
 from ctgen.codegen.laws import controller_list_macro
 from ctgen.codegen.ports import GeneratedFunction
+from ctgen.common.version import __version__
 from ctgen.spec.types import RobotSpec
 
 # CasADi's function bodies take (arg, res, iw, w, mem) whether or not they use them.

@@ -10,7 +10,15 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, tau_port, vector
+from ctgen.codegen.ports import (
+    GeneratedFunction,
+    Port,
+    dq_port,
+    make_function,
+    q_port,
+    tau_port,
+    vector,
+)
 from ctgen.dynamics.symbolic import SymbolicModel
 
 

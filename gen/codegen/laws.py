@@ -21,7 +21,14 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ctgen.codegen.functions import formulation_text
-from ctgen.codegen.ports import GeneratedFunction, dq_port, make_function, q_port, tau_port, vector
+from ctgen.codegen.ports import (
+    GeneratedFunction,
+    dq_port,
+    make_function,
+    q_port,
+    tau_port,
+    vector,
+)
 from ctgen.dynamics.symbolic import SymbolicModel
 
 #: Gains of the outer loop of computed torque act on accelerations (kp, kv, ki) ...

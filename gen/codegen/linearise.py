@@ -34,7 +34,14 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ctgen.codegen.functions import ldl_solve
-from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, vector
+from ctgen.codegen.ports import (
+    GeneratedFunction,
+    Port,
+    dq_port,
+    make_function,
+    q_port,
+    vector,
+)
 from ctgen.dynamics.symbolic import SymbolicModel
 
 

@@ -6,7 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from ctgen.codegen.pipeline import AUTO, FORMULATION_CHOICES, GenerationOptions, generate
+from ctgen.codegen.pipeline import (
+    AUTO,
+    FORMULATION_CHOICES,
+    GenerationOptions,
+    generate,
+)
 from ctgen.commands import options
 
 HELP = "emit the C for a robot spec"

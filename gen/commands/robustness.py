@@ -48,7 +48,9 @@ def run(args) -> int:
         write_text(args.json, json.dumps(result, indent=1) + "\n")
         print(f"wrote {args.json}")
     if args.plot:
-        from ctgen.analysis import robustness_plot  # matplotlib only when figures are asked for
+        from ctgen.analysis import (
+            robustness_plot,  # matplotlib only when figures are asked for
+        )
 
         for path in robustness_plot.figures(result, Path(args.plot)):
             print(f"wrote {path}")

@@ -8,7 +8,14 @@ from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.run.example import example_3_4_1
-from ctgen.run.simulate import TIMINGS, TRAJECTORIES, SimulationOptions, simulate_spec, summary, write_outputs
+from ctgen.run.simulate import (
+    TIMINGS,
+    TRAJECTORIES,
+    SimulationOptions,
+    simulate_spec,
+    summary,
+    write_outputs,
+)
 
 HELP = "closed-loop simulation in the C runtime"
 

@@ -18,7 +18,15 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ctgen.common.geometry import homogeneous, rotation_about, rotation_rpy, rotation_x, rotation_z, translation, unit
+from ctgen.common.geometry import (
+    homogeneous,
+    rotation_about,
+    rotation_rpy,
+    rotation_x,
+    rotation_z,
+    translation,
+    unit,
+)
 from ctgen.spec.types import JointSpec, RobotSpec
 
 

@@ -155,7 +155,13 @@ def friction_terms(chain: Chain, algebra) -> object:
     return F
 
 
-def lagrange(chain: Chain, parameters: tuple, algebra=None) -> Dynamics:
+def link_inertia(chain: Chain, algebra) -> tuple[list, object]:
+    """The first step of :func:`lagrange`: every link's kinematics and M(q)."""
+    links = link_kinematics(chain, algebra)
+    return links, inertia_matrix(chain, links, algebra)
+
+
+def lagrange(chain: Chain, parameters: tuple, algebra=None, first_step: tuple | None = None) -> Dynamics:
     """Derive the dynamics of ``chain`` by Lagrange's equations.
 
     Parameters
@@ -166,11 +172,13 @@ def lagrange(chain: Chain, parameters: tuple, algebra=None) -> Dynamics:
         The spec's parameter symbols, recorded in the result in spec order.
     algebra : SympyAlgebra or CasadiAlgebra, optional
         Where to compute; sympy (exact expressions) by default.
+    first_step : (links, M), optional
+        :func:`link_inertia` already computed in ``algebra`` (the derivation continues
+        from it rather than computing it again).
     """
     algebra = algebra or SympyAlgebra(chain.nq)
     q, dq = algebra.q, algebra.dq
-    links = link_kinematics(chain, algebra)
-    M = inertia_matrix(chain, links, algebra)
+    links, M = first_step if first_step is not None else link_inertia(chain, algebra)
     C = coriolis_matrix(M, algebra)
     V = C @ dq
     G, potential = gravity_terms(chain, links, algebra)

@@ -6,8 +6,11 @@ operations) and explicit-dynamics specs are derived in sympy, simplified entry b
 and lowered to SX: about a second for planar arms, and compact code. Every other chain is
 derived with the same formulas directly in SX (:class:`~ctgen.dynamics.algebra.CasadiAlgebra`),
 where nothing is expanded: simplifying a spatial 3-joint arm with tilted axes (M of 16000
-operations) would take minutes. A 2- or 3-joint chain too large to simplify is lowered as
-derived, so no spec is ever derived twice.
+operations) would take minutes, and lowering its unsimplified sympy form gives larger C
+than the SX derivation (C 1985 SX instructions against 766). Which way a chain of up to
+SYMPY_MAX_JOINTS joints goes is decided by the size of its sympy M, the derivation's first
+step (0.4 s of the spatial arm's 2 s): a small M is carried on to C, G and F, a large one
+is the only thing computed twice.
 
 Two formulations of the inverse dynamics id, and hence of ct_pd and N, can be built on
 one derivation (:data:`FORMULATIONS`): recursive Newton-Euler, whose graph grows as O(n),
@@ -26,9 +29,9 @@ import sympy as sp
 from ctgen.common.errors import SpecError
 from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics import newton_euler
-from ctgen.dynamics.algebra import CasadiAlgebra
+from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
-from ctgen.dynamics.lagrange import Dynamics, lagrange, simplified
+from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
 from ctgen.dynamics.lower import lower_matrices
 from ctgen.dynamics.model_error import with_model_error
 from ctgen.spec.types import RobotSpec
@@ -54,6 +57,7 @@ class Derivation:
         The kinematic chain; None for an explicit-dynamics spec.
     sympy : Dynamics or None
         The sympy dynamics, simplified when small; None when the chain is derived in SX.
+        An explicit model is always in sympy, simplified only when small.
     simplified : bool
         Whether ``sympy`` was simplified (small enough, see SYMPY_MAX_OPS).
     """
@@ -119,26 +123,32 @@ def sympy_dynamics(spec: RobotSpec) -> Dynamics:
     return lagrange(chain_from_spec(spec), tuple(spec.symbols.values()))
 
 
-def is_small(dyn: Dynamics) -> bool:
-    """Whether sympy can afford to simplify ``dyn`` (see SYMPY_MAX_OPS)."""
-    return dyn.nq <= SYMPY_MAX_JOINTS and sum(sp.count_ops(e) for e in dyn.M) <= SYMPY_MAX_OPS
+def is_small_inertia(M: sp.Matrix) -> bool:
+    """Whether sympy can afford to simplify dynamics with this M (see SYMPY_MAX_OPS)."""
+    return M.shape[0] <= SYMPY_MAX_JOINTS and sum(sp.count_ops(e) for e in M) <= SYMPY_MAX_OPS
 
 
 def display_dynamics(spec: RobotSpec) -> Dynamics:
     """The sympy dynamics of any spec, simplified when small (``ctgen derive`` prints it)."""
     dyn = sympy_dynamics(spec)
-    return simplified(dyn) if is_small(dyn) else dyn
+    return simplified(dyn) if is_small_inertia(dyn.M) else dyn
 
 
 def derive(spec: RobotSpec) -> Derivation:
     """Derive ``spec`` once, in sympy or in SX (module docstring)."""
-    if spec.explicit is None and spec.nq > SYMPY_MAX_JOINTS:
-        return Derivation(spec, chain_from_spec(spec), None, False)
-    chain = None if spec.explicit is not None else chain_from_spec(spec)
-    dyn = (explicit_dynamics.dynamics(spec.explicit, tuple(spec.symbols.values())) if chain is None
-           else lagrange(chain, tuple(spec.symbols.values())))
-    small = is_small(dyn)
-    return Derivation(spec, chain, simplified(dyn) if small else dyn, small)
+    parameters = tuple(spec.symbols.values())
+    if spec.explicit is not None:
+        dyn = explicit_dynamics.dynamics(spec.explicit, parameters)
+        small = is_small_inertia(dyn.M)
+        return Derivation(spec, None, simplified(dyn) if small else dyn, small)
+    chain = chain_from_spec(spec)
+    if spec.nq > SYMPY_MAX_JOINTS:
+        return Derivation(spec, chain, None, False)
+    algebra = SympyAlgebra(chain.nq)
+    first_step = link_inertia(chain, algebra)
+    if not is_small_inertia(first_step[1]):
+        return Derivation(spec, chain, None, False)
+    return Derivation(spec, chain, simplified(lagrange(chain, parameters, algebra, first_step)), True)
 
 
 def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool):

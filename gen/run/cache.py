@@ -16,9 +16,15 @@ from pathlib import Path
 import casadi
 import sympy
 
-from ctgen.common.version import __version__
-from ctgen.codegen.pipeline import MANIFEST, GeneratedCode, GenerationOptions, from_manifest, generate
+from ctgen.codegen.pipeline import (
+    MANIFEST,
+    GeneratedCode,
+    GenerationOptions,
+    from_manifest,
+    generate,
+)
 from ctgen.common.files import write_folder, write_text
+from ctgen.common.version import __version__
 from ctgen.spec.types import RobotSpec
 
 

@@ -203,7 +203,9 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
         write_text(csv, result.csv_text)
         written.append(csv)
     if plot:
-        from ctgen.run import plot as plotting  # matplotlib only when a plot is asked for
+        from ctgen.run import (
+            plot as plotting,  # matplotlib only when a plot is asked for
+        )
 
         plotting.errors_and_torques(result, robot, Path(plot))
         written.append(plot)

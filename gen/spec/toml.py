@@ -26,7 +26,13 @@ import sympy as sp
 from ctgen.common.errors import SpecError
 from ctgen.spec import explicit  # noqa: F401 (parse_joints, parse_dynamics)
 from ctgen.spec.expressions import number_to_sympy, parse_expression
-from ctgen.spec.types import JOINT_TYPES, ROBOT_NAME, JointSpec, RobotSpec, inertia_problem
+from ctgen.spec.types import (
+    JOINT_TYPES,
+    ROBOT_NAME,
+    JointSpec,
+    RobotSpec,
+    inertia_problem,
+)
 
 PLACEMENTS = ("dh", "mdh", "origin")
 DH_KEYS = ("a", "alpha", "d", "theta")

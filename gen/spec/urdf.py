@@ -25,9 +25,21 @@ import numpy as np
 import sympy as sp
 
 from ctgen.common.errors import SpecError
-from ctgen.common.geometry import homogeneous, rotation_about, rotation_rpy, translation, unit
+from ctgen.common.geometry import (
+    homogeneous,
+    rotation_about,
+    rotation_rpy,
+    translation,
+    unit,
+)
 from ctgen.spec.expressions import number_to_sympy
-from ctgen.spec.types import ROBOT_NAME, ChainSelection, JointSpec, RobotSpec, inertia_problem
+from ctgen.spec.types import (
+    ROBOT_NAME,
+    ChainSelection,
+    JointSpec,
+    RobotSpec,
+    inertia_problem,
+)
 
 #: URDF angles this close to k pi/2 (rad), some 30 ulps, are snapped to it: a file that
 #: prints pi/2 to double precision (1.5707963267948966) means it exactly, and the exact
