@@ -1,4 +1,4 @@
-"""Stage 3: the Lagrange derivation against the textbook and against rigid-body identities."""
+"""Dynamics, Lagrange (ctgen.dynamics.lagrange): the derivation against the textbook and against rigid-body identities."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Stage 6: generated files are reproducible, documented and compile warning-free."""
+"""Codegen, emit (ctgen.codegen.emit): generated files are reproducible, documented and compile warning-free."""
 
 from __future__ import annotations
 

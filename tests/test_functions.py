@@ -1,4 +1,4 @@
-"""Stage 5: building blocks of the CasADi function set."""
+"""Codegen, functions (ctgen.codegen.functions): building blocks of the CasADi function set."""
 
 from __future__ import annotations
 

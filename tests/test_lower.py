@@ -1,4 +1,4 @@
-"""Stage 4: sympy to CasADi SX, numerically exact and with shared subexpressions."""
+"""Dynamics, lower (ctgen.dynamics.lower): sympy to CasADi SX, numerically exact and with shared subexpressions."""
 
 from __future__ import annotations
 

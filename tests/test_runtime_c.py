@@ -32,7 +32,7 @@ def test_runtime_unit_tests_pass_warning_free(compiler, tmp_path):
 
 
 #: In single precision nothing may pass through double: the generated code casts its
-#: literals and calls sinf() (gen/emit.py precision_generic), the runtime uses ctgen_sin.
+#: literals and calls sinf() (ctgen.codegen.emit.precision_generic), the runtime uses ctgen_sin.
 FLOAT_EXTRA = " -Wdouble-promotion"
 
 

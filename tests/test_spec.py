@@ -1,4 +1,4 @@
-"""Stage 1: loading and validating specs, including every invalid spec under specs_invalid/."""
+"""Spec (ctgen.spec): loading and validating specs, including every invalid spec under specs_invalid/."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Targets (gen/targets.py): host gcc/clang, aarch64 under qemu against the host,
+"""Targets (ctgen.run.targets): host gcc/clang, aarch64 under qemu against the host,
 Cortex-M4F static libraries in double and float, the float-versus-double error of every
 generated function, and the generated CMakeLists.txt used by add_subdirectory."""
 

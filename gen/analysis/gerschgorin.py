@@ -1,6 +1,6 @@
 """Analysis, inclusion regions: block Gerschgorin radii, rigorous regions, eigenvalues.
 
-Pure numpy on the linearised closed loop of :mod:`gen.linearise` (A1, A2, F), batched
+Pure numpy on the linearised closed loop of :mod:`ctgen.codegen.linearise` (A1, A2, F), batched
 over any leading axes. Notation of Egeland (1986): the nominal loop has the 2x2 blocks
 (F_nom)_ii = [[0, 1], [g_i1, g_i2]] with g_i1 = -kp_i, g_i2 = -kv_i, and the paper scales
 each block by T_i = diag(1, |g_i1|^(1/2)) (eq 35).

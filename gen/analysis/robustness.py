@@ -14,7 +14,7 @@ inertia error
     M_C[j,k] = M_C[k,j] scaled by beta, at the point with dq = 0, ddq = 0; the range of
     each factor over which three tests hold: the radii (r_i below the nominal decay rate
     |sigma|, the paper's test), the rigorous region (r_i below the stability radius of
-    the nominal block, gen/gerschgorin.py) and the exact eigenvalues (all in Re < 0).
+    the nominal block, ctgen.analysis.gerschgorin) and the exact eigenvalues (all in Re < 0).
 
 A1 and A2 are evaluated by CasADi ``map`` over batches of the same Function that is
 emitted as ``<r>_lin_A1``/``<r>_lin_A2``; radii and eigenvalues are batched numpy.
@@ -76,7 +76,7 @@ class Settings:
     angle_step : float
         Step of the sweeps (deg).
     ratio : {"derived", "printed"}
-        Reading of eq (42), see gen/gerschgorin.py.
+        Reading of eq (42), see ctgen.analysis.gerschgorin.
     pair : tuple of int
         The last two joints (0-based) the sweeps and beta act on.
     """
