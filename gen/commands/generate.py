@@ -10,6 +10,7 @@ from ctgen.codegen.pipeline import (
     AUTO,
     FORMULATION_CHOICES,
     GenerationOptions,
+    check_overwrite,
     generate,
 )
 from ctgen.commands import options
@@ -52,6 +53,8 @@ def generation_options(args) -> GenerationOptions:
 def run(args) -> int:
     spec = options.load_spec(args)
     out = Path(args.output) if args.output else Path("generated") / spec.name
+    if not args.force:
+        check_overwrite(out, spec.name, spec.digest)  # before the work, so a refusal is quick
     code = generate(spec, generation_options(args))
     for path in code.write(out, force=args.force):
         print(path)

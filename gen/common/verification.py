@@ -57,7 +57,8 @@ class Report:
 
     @property
     def passed(self) -> bool:
-        return all(c.passed for c in self.checks)
+        """Every check passed; a report that checked nothing has not passed."""
+        return bool(self.checks) and all(c.passed for c in self.checks)
 
     def to_dict(self) -> dict:
         """Every check as JSON-ready data (``ctgen derivatives --json``)."""

@@ -58,7 +58,8 @@ def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
     """Compile ``<generated_dir>/<robot>.c`` into a cached shared library; return its path."""
     source = Path(generated_dir) / f"{robot}.c"
     all_flags = [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags]
-    key = content_digest([source], [compiler(), *all_flags])
+    # the .c includes its header: both are inputs of the build
+    key = content_digest([source, source.with_suffix(".h")], [compiler(), *all_flags])
     target = cache_dir() / "lib" / key / f"lib{robot}.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)

@@ -33,14 +33,21 @@ def cache_dir() -> Path:
     return Path(root)
 
 
+def _framed(h, data: bytes) -> None:
+    """Feed ``data`` to the hash with its length first, so that no two different
+    sequences of items hash alike ("ab" + "c" is not "a" + "bc")."""
+    h.update(len(data).to_bytes(8, "little"))
+    h.update(data)
+
+
 def content_digest(files: list[Path], extra: list[str]) -> str:
     """SHA-256 (shortened) of the files' names and contents and of extra strings: a cache key."""
     h = hashlib.sha256()
     for path in sorted(files):
-        h.update(path.name.encode())
-        h.update(path.read_bytes())
+        _framed(h, path.name.encode())
+        _framed(h, path.read_bytes())
     for item in extra:
-        h.update(item.encode())
+        _framed(h, item.encode())
     return h.hexdigest()[:20]
 
 
@@ -49,7 +56,8 @@ def generator_digest() -> str:
     package = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for path in sorted(package.rglob("*.py")) + sorted((package / "codegen" / "templates").iterdir()):
-        h.update(str(path.relative_to(package)).encode() + path.read_bytes())
+        _framed(h, str(path.relative_to(package)).encode())
+        _framed(h, path.read_bytes())
     return h.hexdigest()
 
 
@@ -63,10 +71,11 @@ def cached_generation(spec: RobotSpec, options: GenerationOptions = GenerationOp
     code : GeneratedCode
         Its data (without the file texts when it came from the cache).
     """
-    key = hashlib.sha256(
-        f"{spec.digest} {spec.name} {options} {__version__} {casadi.__version__} {sympy.__version__} "
-        f"{generator_digest()}".encode()
-    ).hexdigest()[:20]
+    h = hashlib.sha256()
+    for item in (spec.digest, spec.name, repr(options), __version__, casadi.__version__, sympy.__version__,
+                 generator_digest()):
+        _framed(h, item.encode())
+    key = h.hexdigest()[:20]
     folder = cache_dir() / "generated" / key
     manifest = folder / MANIFEST
     if manifest.exists():

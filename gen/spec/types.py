@@ -7,6 +7,7 @@ an explicit-dynamics spec; numbers are exact sympy expressions of the named para
 from __future__ import annotations
 
 import re
+import shlex
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -150,9 +151,9 @@ class ChainSelection:
 
     def options(self) -> tuple:
         """The command-line options that make this selection."""
-        out = [f"--base {self.base}"] if self.base else []
-        out += [f"--tip {self.tip}"] if self.tip else []
-        out += [f"--lock {k}={v!r}" for k, v in sorted(self.locks.items())]
+        out = [f"--base {shlex.quote(self.base)}"] if self.base else []
+        out += [f"--tip {shlex.quote(self.tip)}"] if self.tip else []
+        out += [f"--lock {shlex.quote(f'{k}={v!r}')}" for k, v in sorted(self.locks.items())]
         return tuple(out) + (() if self.friction else ("--no-friction",))
 
     def describe(self) -> str:
