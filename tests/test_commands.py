@@ -122,9 +122,6 @@ def test_derivatives_json(tmp_path, capsys):
     assert {c["quantity"] for c in data["checks"]} >= {"dN_dq", "dN_ddq"}
 
 
-@pytest.mark.xfail(strict=True, raises=FileExistsError,
-                   reason="-o naming an existing file: write_folder's mkdir raises FileExistsError, which "
-                          "commands.main does not catch (a traceback instead of one line and exit 2)")
 def test_generate_into_a_path_that_is_a_file_is_bad_input(tmp_path, capsys):
     target = tmp_path / "taken"
     target.write_text("mine")
@@ -141,9 +138,6 @@ def test_generate_over_a_folder_named_like_the_header_is_bad_input(tmp_path, cap
     assert sorted(p.name for p in tmp_path.iterdir()) == ["planar2.h"]
 
 
-@pytest.mark.xfail(strict=True, raises=IsADirectoryError,
-                   reason="with --force, write_folder moves CMakeLists.txt and planar2.c in before the rename "
-                          "of planar2.h onto a folder fails: a traceback and a half-written output folder")
 def test_a_forced_generate_that_fails_writes_nothing(tmp_path, capsys):
     (tmp_path / "planar2.h").mkdir()
     status = _main(["generate", "planar2", "-o", str(tmp_path), "--force"])

@@ -138,8 +138,6 @@ def test_booleans_are_not_numbers():
 PARSE_TIME_LIMIT = 5.0
 
 
-@pytest.mark.xfail(strict=True, reason="a tower of powers is evaluated exactly: '9**9**9' (a 370-million-digit "
-                                       "integer) runs for minutes instead of being refused as bad input")
 def test_a_tower_of_powers_is_refused_promptly():
     script = ("import sympy as sp\n"
               "from ctgen.common.errors import SpecError\n"

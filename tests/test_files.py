@@ -103,3 +103,63 @@ def test_write_folder_failure_creates_no_folder(tmp_path):
     with pytest.raises(TypeError):
         files.write_folder(tmp_path / "arm", {"a.c": "x", "b.h": None})
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the folder swap of write_folder ------------------------------------------------------
+
+
+def test_write_folder_keeps_the_other_files_of_the_folder(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "sub").mkdir()
+    (out / "sub" / "x").write_text("deep")
+    (out / "a.c").write_text("old")
+    files.write_folder(out, {"a.c": "new\n", "b.h": "b\n"})
+    assert (out / "a.c").read_text() == "new\n" and (out / "b.h").read_text() == "b\n"
+    assert (out / "notes.txt").read_text() == "mine" and (out / "sub" / "x").read_text() == "deep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging or old copy left
+
+
+def test_a_failed_write_leaves_the_old_set_whole(tmp_path):
+    out = tmp_path / "out"
+    files.write_folder(out, {"a.c": "1\n", "b.h": "1\n"})
+    with pytest.raises(TypeError):
+        files.write_folder(out, {"a.c": "2\n", "b.h": object()})
+    assert (out / "a.c").read_text() == "1\n" and (out / "b.h").read_text() == "1\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_kill_between_the_renames_is_repaired_by_the_next_write(tmp_path):
+    """Killed after the old folder was renamed away and before the new one came in: the
+    folder is missing, its contents wait under the old-prefix name, a stage is half done."""
+    out = tmp_path / "out"
+    old = tmp_path / f"{files.OLD_PREFIX}out-abc123"
+    old.mkdir()
+    (old / "a.c").write_text("before\n")
+    (old / "keep.txt").write_text("mine")
+    stage = tmp_path / f"{files.STAGE_PREFIX}out-def456"
+    stage.mkdir()
+    (stage / "a.c").write_text("trunc")
+    files.recover(out)
+    assert (out / "a.c").read_text() == "before\n" and (out / "keep.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    files.write_folder(out, {"a.c": "after\n"})
+    assert (out / "a.c").read_text() == "after\n" and (out / "keep.txt").read_text() == "mine"
+
+
+def test_a_folder_in_the_way_of_a_file_is_never_deleted(tmp_path):
+    out = tmp_path / "out"
+    (out / "b.h").mkdir(parents=True)
+    (out / "b.h" / "inside").write_text("x")
+    with pytest.raises(IsADirectoryError):
+        files.write_folder(out, {"a.c": "1\n", "b.h": "1\n"})
+    assert (out / "b.h" / "inside").read_text() == "x" and not (out / "a.c").exists()
+
+
+def test_a_file_where_the_folder_should_be_is_refused(tmp_path):
+    target = tmp_path / "out"
+    target.write_text("a file")
+    with pytest.raises(NotADirectoryError):
+        files.write_folder(target, {"a.c": "1\n"})
+    assert target.read_text() == "a file"

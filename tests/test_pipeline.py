@@ -182,9 +182,6 @@ def _code_outside_comments(c_text: str) -> str:
     return re.sub(r"//[^\n]*", "", re.sub(r"/\*.*?\*/", "", c_text, flags=re.DOTALL))
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="a spec's description and joint names reach the header's comments unescaped: "
-                          "'*/' in them ends the comment and the rest compiles as C")
 def test_text_from_the_spec_never_becomes_code(tmp_path):
     # DESIGN.md: "Text from an input (names, descriptions) never becomes code".
     text = spec_stage.builtin_text("planar2").decode()

@@ -88,7 +88,8 @@ def test_build_verb_runs_aarch64_and_reports_the_comparison(tmp_path, capsys):
     assert commands.main(["build", "planar2", "--target", "aarch64-linux-gnu", "--run", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "under qemu-aarch64" in out
-    assert "aarch64-linux-gnu vs host CSV: worst relative difference" in out and out.rstrip().endswith("ok")
+    assert "aarch64-linux-gnu vs host CSV (host-reference-double.csv): worst relative difference" in out
+    assert out.rstrip().endswith("ok") and (tmp_path / "double" / "host-reference-double.csv").exists()
 
 
 @_needs("arm-none-eabi-gcc")
@@ -264,3 +265,29 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
         done = subprocess.run(link, cwd=tmp_path, capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
         assert subprocess.run([str(tmp_path / "app")]).returncode == 0
+
+
+def _run_csv(rows) -> str:
+    header = "t,q1,q2,dq1,dq2,qr1,qr2,e1,e2,tau1,tau2"
+    return "\n".join([header, *(",".join(repr(v) for v in row) for row in rows)]) + "\n"
+
+
+def test_a_torque_near_zero_is_judged_against_the_arms_torques():
+    """UR3 on the Cortex-M4F in float: joint 6's torque peaks at 1.8e-5 N m while the
+    others are ~10 N m; a difference of 8.9e-9 N m there is rounding, not a failure."""
+    host = [[0.0, 0.1, 0.2, 0.0, 0.0, 0.1, 0.2, 0.0, 0.0, 10.0, 1.8e-5],
+            [0.001, 0.1, 0.2, 0.01, 0.0, 0.1, 0.2, 0.0, 0.0, 10.5, 1.7e-5]]
+    target = [row[:] for row in host]
+    target[1][10] += 8.9e-9
+    worst, column, count = targets.column_relative_difference(_run_csv(target), _run_csv(host))
+    assert column == "tau2" and count == 22
+    assert worst == pytest.approx(8.9e-9 / 10.5, rel=1e-6)  # against max |tau| of the arm
+    assert worst < targets.CROSS_RUN_RTOL["float"]
+
+
+def test_an_error_column_is_judged_against_the_positions():
+    host = [[0.0, 1.0, 2.0, 0.0, 0.0, 1.0, 2.0, 1e-9, 0.0, 1.0, 1.0]]
+    target = [row[:] for row in host]
+    target[0][7] = 2e-9
+    worst, column, _ = targets.column_relative_difference(_run_csv(target), _run_csv(host))
+    assert column == "e1" and worst == pytest.approx(1e-9 / 2.0)

@@ -67,7 +67,7 @@ def _two_links(extra=""):
 
 def test_fixed_link_merges_by_the_parallel_axis_theorem():
     robot = _two_links()
-    assert robot.name == "two_link_arm_" and robot.nq == 1
+    assert robot.name == "two_link_arm" and robot.nq == 1  # "Two-Link Arm!": runs of others as one _
     joint = robot.joints[0]
     assert joint.lower is None  # continuous
     assert float(joint.viscous) == 0.2 and float(joint.coulomb) == 0.05

@@ -57,6 +57,16 @@ HORIZONTAL_SWEEP = (30.0, 150.0)  # q_j, with q_j + q_k = 0
 VERTICAL_HOLD = 90.0  # q_j
 VERTICAL_SWEEP = (-60.0, 60.0)  # q_j + q_k
 DEFAULT_POINT = (60.0, -60.0)  # q_j, q_k (deg); the other joints 0
+#: Most linearisations one analysis may ask for (sweeps times the velocity grid): about
+#: ten minutes on two cores for a 3-joint arm (5e6 per minute), an hour and more for 6
+#: joints; larger grids are refused before any work rather than run out of time or memory.
+MAX_POINTS = 5e7
+#: Largest operating-point angle (deg) and velocity bound (rad/s): beyond any joint's
+#: motion, and far from where sin, cos and the products of the linearisation lose meaning.
+MAX_ANGLE_DEG = 1e4
+MAX_VELOCITY = 1e4
+#: Largest gain: kp = wn^2 of a loop at 10^4.5 rad/s, beyond any servo; kv^2 + kp stays finite.
+MAX_GAIN = 1e9
 
 
 @dataclass(frozen=True)
@@ -456,12 +466,23 @@ def make_settings(n: int, kp: list, kv: list, point_deg: list | None = None, vel
     kp, kv = _per_joint(kp, n, "--kp"), _per_joint(kv, n, "--kv")
     if np.any(kp <= 0) or np.any(kv <= 0):
         raise UsageError("--kp and --kv must be positive (the paper's G = [-Kp | -Kv])")
+    if np.any(kp > MAX_GAIN) or np.any(kv > MAX_GAIN):
+        raise UsageError(f"--kp and --kv must be at most {MAX_GAIN:g} (their squares enter the radii)")
     if not (math.isfinite(velocity_bound) and velocity_bound >= 0):
         raise UsageError("--velocity-bound must be a finite number >= 0")
     if velocity_grid < 2 and velocity_bound > 0:
         raise UsageError("--velocity-grid must be at least 2 (the box's vertices)")
     if not (math.isfinite(angle_step) and angle_step > 0):
         raise UsageError("--angle-step must be a positive number of degrees")
+    if velocity_bound > MAX_VELOCITY:
+        raise UsageError(f"--velocity-bound must be at most {MAX_VELOCITY:g} rad/s")
+    grid = velocity_grid if velocity_bound > 0 else 1
+    angles = sum(math.floor((high - low) / angle_step) + 1 for low, high in (HORIZONTAL_SWEEP, VERTICAL_SWEEP))
+    points = float(angles) * float(grid) ** n
+    if points > MAX_POINTS:
+        raise UsageError(f"--angle-step {angle_step:g} and --velocity-grid {velocity_grid} ask for {points:.3g} "
+                         f"linearisations ({angles} angles x {grid}^{n} velocities); at most {MAX_POINTS:g}: "
+                         "take a larger --angle-step or a smaller --velocity-grid")
     if ratio not in gerschgorin.RATIOS:
         raise UsageError(f"--ratio must be one of {', '.join(gerschgorin.RATIOS)}")
     pair = (n - 2, n - 1)
@@ -469,8 +490,10 @@ def make_settings(n: int, kp: list, kv: list, point_deg: list | None = None, vel
         point = np.zeros(n)
         point[list(pair)] = np.radians(DEFAULT_POINT)
     else:
-        point = np.radians(_per_joint(point_deg, n, "--point"))
-    grid = velocity_grid if velocity_bound > 0 else 1
+        degrees = _per_joint(point_deg, n, "--point")
+        if not np.all(np.abs(degrees) <= MAX_ANGLE_DEG):
+            raise UsageError(f"--point: every angle must be at most {MAX_ANGLE_DEG:g} deg in magnitude")
+        point = np.radians(degrees)
     return Settings(kp, kv, point, float(velocity_bound), grid, float(angle_step), ratio, pair)
 
 

@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 
 from ctgen.analysis import gerschgorin
-from ctgen.common.files import staged
 
 #: Pixels per unit of the complex-plane grid on which the rigorous region is contoured.
 REGION_GRID = 600
@@ -36,8 +35,7 @@ def radius_figure(sweep: dict, threshold: float, rigorous: float, title: str, xl
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    with staged(path) as temporary:
-        fig.savefig(temporary, dpi=120, format="png")
+    fig.savefig(path, dpi=120, format="png")
     plt.close(fig)
     return path
 
@@ -75,15 +73,19 @@ def region_figure(result: dict, path: Path) -> Path:
                  f"q = {q} deg", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    with staged(path) as temporary:
-        fig.savefig(temporary, dpi=120, format="png")
+    fig.savefig(path, dpi=120, format="png")
     plt.close(fig)
     return path
 
 
-def figures(result: dict, folder: Path) -> list[Path]:
-    """Write the three figures into ``folder``; return their paths."""
-    folder.mkdir(parents=True, exist_ok=True)
+#: The figures of :func:`figures`, by file name, in the paper's order.
+FIGURE_NAMES = ("fig2_radius_link_horizontal.png", "fig3_inclusion_region.png", "fig4_radius_link_vertical.png")
+
+
+def figures(result: dict, paths: list) -> list[Path]:
+    """Write the three figures (FIGURE_NAMES, in that order) at ``paths``, directly (the
+    caller stages them, see ctgen.common.files); return the paths."""
+    horizontal, region, vertical = (Path(p) for p in paths)
     sweeps = result["compensation_error"]["sweeps"]
     j, k = result["pair"]
     threshold, rigorous = result["disk_threshold"][0], result["stability_radius"][0]
@@ -91,9 +93,9 @@ def figures(result: dict, folder: Path) -> list[Path]:
     return [
         radius_figure(sweeps["last_link_horizontal"], threshold, rigorous,
                       f"{robot}: radius, n_C = 0, link {k} horizontal (q{j} + q{k} = 0) (paper Fig. 2)",
-                      f"q{j} (deg)", folder / "fig2_radius_link_horizontal.png"),
-        region_figure(result, folder / "fig3_inclusion_region.png"),
+                      f"q{j} (deg)", horizontal),
+        region_figure(result, region),
         radius_figure(sweeps["second_link_vertical"], threshold, rigorous,
                       f"{robot}: radius, n_C = 0, link {j} vertical (q{j} = 90 deg) (paper Fig. 4)",
-                      f"q{j} + q{k} (deg)", folder / "fig4_radius_link_vertical.png"),
+                      f"q{j} + q{k} (deg)", vertical),
     ]

@@ -9,6 +9,7 @@ problem, with no traceback.
 from __future__ import annotations
 
 import sys
+import warnings
 
 from ctgen.commands import (
     audit,
@@ -22,8 +23,9 @@ from ctgen.commands import (
     simulate,
     validate,
 )
-from ctgen.commands.options import EXIT_CHECK_FAILED, EXIT_INPUT_ERROR, Parser
+from ctgen.commands.options import EXIT_CHECK_FAILED, EXIT_INPUT_ERROR, EXIT_INTERRUPTED, Parser
 from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
+from ctgen.common.text import one_line
 
 #: Every verb, in the order ``ctgen --help`` lists them.
 VERBS = {
@@ -53,16 +55,30 @@ def parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            # numpy's overflow and invalid-value warnings mean the input was out of range:
+            # an error with one line, not a warning beside a normal exit
+            warnings.simplefilter("error", RuntimeWarning)
+            return args.run(args)
+    except RuntimeWarning as exc:
+        print(one_line(f"ctgen {args.verb}: numerical trouble ({exc}): an input is out of range"), file=sys.stderr)
+        return EXIT_INPUT_ERROR
     except (SpecError, UsageError) as exc:
-        print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
+        print(one_line(f"ctgen {args.verb}: {exc}"), file=sys.stderr)
         return EXIT_INPUT_ERROR
     except SimulationError as exc:
-        print(f"ctgen {args.verb}: {exc}", file=sys.stderr)
+        print(one_line(f"ctgen {args.verb}: {exc}"), file=sys.stderr)
         return EXIT_CHECK_FAILED
     except BuildError as exc:
         print(f"ctgen {args.verb}: build failed: {exc}", file=sys.stderr)
         return EXIT_CHECK_FAILED
+    except OSError as exc:  # an output that cannot be written: a full disk, no permission, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(one_line(f"ctgen {args.verb}: {where}{exc.strerror or exc}"), file=sys.stderr)
+        return EXIT_INPUT_ERROR
+    except KeyboardInterrupt:
+        print(f"ctgen {args.verb}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ def run(args) -> int:
     target = targets.TARGETS[args.target]
     spec = options.load_spec(args)
     targets.require_tools(target, args.run_on_target)
-    out = Path(args.output) if args.output else Path("build") / spec.name / target.name
+    out = options.check_output_folder(args.output or str(Path("build") / spec.name / target.name), "-o")
     reals = targets.PRECISIONS if args.real == "both" else (args.real,)
     lines = targets.build_target(spec, target, reals, out, args.run_on_target)
     print("\n".join(lines))

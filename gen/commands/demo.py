@@ -19,11 +19,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     """planar2 under PD computed torque with the book's gains and reference (ctgen.run.example)."""
+    options.check_outputs(args)
     settings = SimulationOptions()
     print("ctgen demo: Lewis et al. Example 3.4-1, PD computed torque on the two-link planar arm")
     spec = spec_stage.load("planar2")
     result = simulate_spec(spec, settings)
-    print(summary(spec.name, result, settings))
+    print(summary(spec, result, settings))
     for path in write_outputs(result, spec.name, args.csv, args.plot):
         print(f"wrote {path}")
     return 0

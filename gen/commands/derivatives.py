@@ -19,6 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    if args.json:
+        options.check_output_file(args.json, "--json")
     report = derivatives.compare(options.load_spec(args), samples=args.samples, seed=args.seed)
     print(report.table())
     if args.json:

@@ -52,7 +52,7 @@ def generation_options(args) -> GenerationOptions:
 
 def run(args) -> int:
     spec = options.load_spec(args)
-    out = Path(args.output) if args.output else Path("generated") / spec.name
+    out = options.check_output_folder(args.output or str(Path("generated") / spec.name), "-o")
     if not args.force:
         check_overwrite(out, spec.name, spec.digest)  # before the work, so a refusal is quick
     code = generate(spec, generation_options(args))

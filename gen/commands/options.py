@@ -8,12 +8,19 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+from pathlib import Path
 
 from ctgen import spec as spec_stage
+from ctgen.common.errors import UsageError
+from ctgen.common.text import quoted
+from ctgen.spec.expressions import magnitude_problem
 from ctgen.spec.types import ChainSelection, RobotSpec
 
 EXIT_INPUT_ERROR = 2
 EXIT_CHECK_FAILED = 1
+#: Ctrl-C: the shell's convention, 128 + SIGINT.
+EXIT_INTERRUPTED = 130
 
 
 class Parser(argparse.ArgumentParser):
@@ -31,16 +38,16 @@ def vector(text: str) -> list:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {quoted(text)}") from None
     if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"non-finite value in {text!r}")
+        raise argparse.ArgumentTypeError(f"non-finite value in {quoted(text)}")
     return values
 
 
 def positive_vector(text: str) -> list:
     values = vector(text)
     if not all(v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"every value must be > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"every value must be > 0, got {quoted(text)}")
     return values
 
 
@@ -49,9 +56,9 @@ def finite(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a number: {quoted(text)}") from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {quoted(text)}")
     return value
 
 
@@ -59,7 +66,7 @@ def positive(text: str) -> float:
     """One finite number > 0."""
     value = finite(text)
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {quoted(text)}")
     return value
 
 
@@ -67,9 +74,9 @@ def positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not an integer: {quoted(text)}") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {quoted(text)}")
     return value
 
 
@@ -83,7 +90,10 @@ def assignments(text: str) -> dict:
         except ValueError:
             number = math.nan
         if not sep or not name.strip() or not math.isfinite(number):
-            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {quoted(text)}")
+        problem = magnitude_problem(number)
+        if problem:
+            raise argparse.ArgumentTypeError(f"{quoted(name.strip())}: {problem}")
         out[name.strip()] = number
     return out
 
@@ -128,3 +138,52 @@ def add_outputs(parser: argparse.ArgumentParser, csv: str | None = None, plot: s
     plot_default = f" (default {plot})" if plot else ""
     parser.add_argument("--csv", metavar="F", default=csv, help=f"write the logged run as CSV{csv_default}")
     parser.add_argument("--plot", metavar="F", default=plot, help=f"write a PNG of errors and torques{plot_default}")
+
+
+# -- output paths, checked before any work ---------------------------------------------------
+
+
+def _writable_folder(folder: Path) -> bool:
+    return os.access(folder, os.W_OK | os.X_OK)
+
+
+def check_output_file(path: str, option: str, suffixes: tuple = ()) -> Path:
+    """UsageError unless a file can be written at ``path`` (its folder exists and is
+    writable, it is not a folder, and it ends in one of ``suffixes`` if given)."""
+    target = Path(path)
+    if target.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: is a folder, not a file")
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {quoted(path)}: must end in {' or '.join(suffixes)}")
+    folder = target.parent
+    if not folder.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: the folder {quoted(str(folder))} does not exist")
+    if not _writable_folder(folder):
+        raise UsageError(f"{option} {quoted(path)}: the folder {quoted(str(folder))} is not writable")
+    return target
+
+
+def check_output_folder(path: str, option: str) -> Path:
+    """UsageError unless ``path`` is a writable folder or can be made one (its nearest
+    existing ancestor is a writable folder)."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: exists and is not a folder")
+    ancestor = target
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: {quoted(str(ancestor))} is a file, not a folder")
+    if not _writable_folder(ancestor):
+        raise UsageError(f"{option} {quoted(path)}: {quoted(str(ancestor))} is not writable")
+    return target
+
+
+def check_outputs(args) -> None:
+    """The --csv (any name) and --plot (a .png) of simulate and demo."""
+    if args.csv:
+        check_output_file(args.csv, "--csv")
+    if args.plot:
+        check_output_file(args.plot, "--plot", (".png",))
+    if args.csv and args.plot and Path(args.csv).resolve() == Path(args.plot).resolve():
+        raise UsageError("--csv and --plot name the same file")

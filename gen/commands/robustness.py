@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from ctgen import spec as spec_stage
 from ctgen.analysis import gerschgorin, robustness
 from ctgen.commands import options
-from ctgen.common.files import write_text
+from ctgen.analysis import robustness_plot
+from ctgen.analysis.robustness_plot import FIGURE_NAMES
+from ctgen.common.files import staged_all
 from ctgen.run.example import example_3_4_1
 
 HELP = "Egeland (1986) inclusion regions, eigenvalues, sweeps"
@@ -37,6 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    if args.json:
+        options.check_output_file(args.json, "--json")
+    figure_paths = []
+    if args.plot:
+        folder = options.check_output_folder(args.plot, "--plot")
+        figure_paths = [folder / name for name in FIGURE_NAMES]
     spec = options.load_spec(args)
     settings = robustness.make_settings(spec.nq, args.kp, args.kv, args.point, args.velocity_bound,
                                         args.velocity_grid, args.angle_step, args.ratio)
@@ -44,14 +51,12 @@ def run(args) -> int:
     alpha, beta = robustness.default_entries(settings)
     result = robustness.analyse(spec, settings, alpha_entries=alpha, beta_entries=beta, controller=controller)
     print(robustness.summary(result))
-    if args.json:
-        write_text(args.json, json.dumps(result, indent=1) + "\n")
-        print(f"wrote {args.json}")
-    if args.plot:
-        from ctgen.analysis import (
-            robustness_plot,  # matplotlib only when figures are asked for
-        )
-
-        for path in robustness_plot.figures(result, Path(args.plot)):
-            print(f"wrote {path}")
+    outputs = ([args.json] if args.json else []) + [str(p) for p in figure_paths]
+    with staged_all(outputs) as temporaries:  # the JSON and the figures together, or none
+        if args.json:
+            temporaries[0].write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+        if figure_paths:
+            robustness_plot.figures(result, temporaries[len(outputs) - len(figure_paths):])
+    for path in outputs:
+        print(f"wrote {path}")
     return 0

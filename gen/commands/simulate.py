@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import (
+    MAX_LOG_MB,
     TIMINGS,
     TRAJECTORIES,
     SimulationOptions,
+    limit_violations,
     simulate_spec,
     summary,
     write_outputs,
@@ -72,6 +75,8 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--q0", type=options.vector, help="initial positions (overrides --start)")
     g.add_argument("--dq0", type=options.vector, help="initial velocities (overrides --start)")
     g.add_argument("--log-every", type=options.positive_int, default=1, help="log every k-th step (default 1)")
+    g.add_argument("--large-output", action="store_true",
+                   help=f"allow a logged run larger than {MAX_LOG_MB:g} MB (it is held in memory)")
 
 
 def simulation_options(args) -> SimulationOptions:
@@ -99,15 +104,18 @@ def simulation_options(args) -> SimulationOptions:
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param),
+        log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param), large_output=args.large_output,
     )
 
 
 def run(args) -> int:
+    options.check_outputs(args)
     settings = simulation_options(args)
     spec = options.load_spec(args)
     result = simulate_spec(spec, settings)
-    print(summary(spec.name, result, settings))
+    print(summary(spec, result, settings))
+    for line in limit_violations(spec, result):
+        print(f"ctgen simulate: warning: {line}", file=sys.stderr)
     for path in write_outputs(result, spec.name, args.csv, args.plot):
         print(f"wrote {path}")
     return 0

@@ -2,36 +2,56 @@
 
 A file is written under a temporary name in its own folder and renamed into place only
 when complete, so a failure (an exception, a full disk, a killed process) never leaves a
-half-written file, and an existing file at that path survives it unchanged.
+half-written file, and an existing file at that path survives it unchanged. A folder of
+generated files is replaced as a whole (:func:`write_folder`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+#: Prefixes of ctgen's own temporary entries beside an output folder; only these are ever
+#: cleaned up, so nothing of the user's is touched.
+STAGE_PREFIX = ".ctgen-stage-"
+OLD_PREFIX = ".ctgen-old-"
+
+
+@contextlib.contextmanager
+def staged_all(paths) -> Iterator[list[Path]]:
+    """Temporary paths beside each of ``paths`` (same suffixes), renamed into place together.
+
+    Write every output at its temporary path inside the block; when the block ends
+    normally they are all renamed to their real paths, when it raises they are all
+    removed, so several outputs of one command appear together or not at all.
+    """
+    paths = [Path(p) for p in paths]
+    temporaries = []
+    try:
+        for path in paths:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+            os.close(handle)
+            temporaries.append(Path(name))
+        yield temporaries
+        for temporary, path in zip(temporaries, paths):
+            os.replace(temporary, path)
+    finally:
+        for temporary in temporaries:
+            temporary.unlink(missing_ok=True)
+
 
 @contextlib.contextmanager
 def staged(path: Path | str) -> Iterator[Path]:
-    """A temporary path beside ``path`` (same suffix) that becomes ``path`` on success.
-
-    Write the file at the yielded path, for example with ``matplotlib``'s ``savefig``;
-    when the block ends normally it is renamed to ``path``, when it raises it is removed.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(handle)
-    temporary = Path(name)
-    try:
+    """:func:`staged_all` for one path: write at the yielded path (for example with
+    ``matplotlib``'s ``savefig``); it becomes ``path`` only if the block succeeds."""
+    with staged_all([path]) as (temporary,):
         yield temporary
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
 
 
 def write_text(path: Path | str, text: str) -> Path:
@@ -41,23 +61,79 @@ def write_text(path: Path | str, text: str) -> Path:
     return Path(path)
 
 
-def write_folder(folder: Path | str, files: Mapping[str, str]) -> list[Path]:
-    """Write every ``{name: text}`` into ``folder``, all staged before any is moved in.
+def _leftovers(folder: Path, prefix: str) -> list[Path]:
+    return sorted(folder.parent.glob(f"{prefix}{folder.name}-*"))
 
-    The files are written into a fresh temporary folder beside ``folder`` first, so a
-    failure while writing leaves ``folder`` as it was; then each is renamed into place.
+
+def recover(folder: Path) -> None:
+    """Undo what a process killed inside :func:`write_folder` left beside ``folder``.
+
+    A half-built staging folder is deleted. If the kill came between the two renames of
+    the swap, ``folder`` is missing and its previous contents wait under the old-prefix
+    name: they are put back. Any other old copy is deleted.
     """
     folder = Path(folder)
+    for stale in _leftovers(folder, STAGE_PREFIX):
+        shutil.rmtree(stale, ignore_errors=True)
+    old = _leftovers(folder, OLD_PREFIX)
+    if old and not folder.exists():
+        old[-1].rename(folder)
+        old = old[:-1]
+    for stale in old:
+        shutil.rmtree(stale, ignore_errors=True)
+
+
+def write_folder(folder: Path | str, files: Mapping[str, str]) -> list[Path]:
+    """Put ``{name: text}`` into ``folder`` as one swap: the old set or the new, never a mix.
+
+    A staging folder beside ``folder`` receives a copy of whatever else ``folder`` holds
+    and the new files; then ``folder`` is renamed away, the staging folder renamed in and
+    the old copy deleted. A failure before the swap leaves ``folder`` untouched; a process
+    killed during it leaves what :func:`recover` (run first by the next call) repairs.
+
+    Raises
+    ------
+    NotADirectoryError
+        If ``folder`` exists and is not a folder.
+    IsADirectoryError
+        If one of the files' names is a folder in ``folder`` (never deleted, even to overwrite).
+    OSError
+        When the files cannot be written (nothing changes then).
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "exists and is not a folder", str(folder))
+    for name in files:
+        if (folder / name).is_dir():
+            raise IsADirectoryError(errno.EISDIR, "is a folder, where a file would be written", str(folder / name))
     folder.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    recover(folder)
+    staging = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{folder.name}-", dir=folder.parent))
     try:
+        if folder.exists():
+            for entry in folder.iterdir():
+                if entry.name in files:
+                    continue
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.copytree(entry, staging / entry.name, symlinks=True)
+                else:
+                    shutil.copy2(entry, staging / entry.name, follow_symlinks=False)
         for name, text in sorted(files.items()):
             (staging / name).write_text(text, encoding="utf-8", newline="\n")
-        folder.mkdir(exist_ok=True)
-        written = []
-        for name in sorted(files):
-            (staging / name).replace(folder / name)
-            written.append(folder / name)
-        return written
+        os.chmod(staging, 0o777 & ~_umask())
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=f"{OLD_PREFIX}{folder.name}-", dir=folder.parent))
+            os.replace(folder, old)  # replaces the empty placeholder
+            os.replace(staging, folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(staging, folder)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+    return [folder / name for name in sorted(files)]
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

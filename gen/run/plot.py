@@ -6,14 +6,13 @@ from pathlib import Path
 
 import matplotlib
 
-from ctgen.common.files import staged
-
 matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 
 
 def errors_and_torques(result, robot: str, path: Path) -> None:
-    """Two stacked panels against time: e_i = qr_i - q_i (rad) and tau_i (N m)."""
+    """Two stacked panels against time: e_i = qr_i - q_i (rad) and tau_i (N m), as a PNG
+    at ``path`` (written directly: the caller stages it, see ctgen.common.files)."""
     errors, torques = result.block("e"), result.block("tau")
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i in range(errors.shape[1]):
@@ -27,6 +26,5 @@ def errors_and_torques(result, robot: str, path: Path) -> None:
         axes.grid(True, alpha=0.3)
         axes.legend(loc="upper right")
     fig.tight_layout()
-    with staged(path) as temporary:
-        fig.savefig(temporary, dpi=110, format="png", metadata={"Software": None})
+    fig.savefig(path, dpi=110, format="png", metadata={"Software": None})
     plt.close(fig)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import subprocess
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import numpy as np
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import BuildError, SimulationError, UsageError
-from ctgen.common.files import write_text
+from ctgen.common.files import staged_all
 from ctgen.dynamics.model_error import scale_names
 from ctgen.run import build
 from ctgen.run.cache import cached_generation
@@ -31,6 +30,12 @@ EXIT_DIVERGED = 3
 #: 1/(zeta wn): for the book's gains (wn = 10, zeta = 1) that is t >= 1 s, when an
 #: initial error has decayed by e^-10 (times the (1 + wn t) factor of a double pole).
 TRANSIENT_TIME_CONSTANTS = 10.0
+
+#: Largest magnitude of any option value (gains, angles, torques): far beyond any arm's,
+#: and small enough that products of a few of them stay far from overflow.
+MAX_MAGNITUDE = 1e12
+#: The logged run is read back into memory for the summary: a larger one needs --large-output.
+MAX_LOG_MB = 500.0
 
 TIMINGS = ("book", "continuous", "sampled")
 TRAJECTORIES = ("sine", "quintic")
@@ -85,14 +90,54 @@ class SimulationOptions:
     #: set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on entries of
     #: M_C, nc_i on rows of N_C); the plant keeps the nominal values. Empty: the plant's model.
     ctrl_params: dict = field(default_factory=dict)
+    #: Allow a logged run larger than MAX_LOG_MB.
+    large_output: bool = False
+
+    def check(self, nq: int) -> None:
+        """UsageError, naming the option, for a value no closed loop of ``nq`` joints can
+        run with (MAX_MAGNITUDE, MAX_LOG_MB, stable gains; ctgen_sim checks the rest)."""
+        def each(name: str, values) -> list:
+            values = [float(v) for v in values]
+            if len(values) not in (1, nq):
+                raise UsageError(f"--{name}: expected 1 or {nq} values, got {len(values)}")
+            if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
+                raise UsageError(f"--{name}: every value must be finite and at most {MAX_MAGNITUDE:g} in magnitude")
+            return values * (nq if len(values) == 1 else 1)
+
+        kp, kv = each("kp", self.kp), each("kv", self.kv)
+        if min(kp) <= 0 or min(kv) <= 0:
+            raise UsageError("--kp and --kv must be > 0: the error dynamics e'' + kv e' + kp e = 0 "
+                             "are stable only for positive gains")
+        law = next(law for law in CONTROL_LAWS if law.name == self.controller)
+        if law.integral:
+            ki = each("ki", self.ki)
+            if min(ki) <= 0:
+                raise UsageError(f"--ki must be > 0 for {law.name}")
+            if law.name == "ct_pid" and any(i >= p * v for i, p, v in zip(ki, kp, kv)):
+                raise UsageError("--ki: ct_pid is stable only for 0 < ki < kp kv (Routh-Hurwitz on "
+                                 "e''' + kv e'' + kp e' + ki e = 0)")
+        for name in ("disturbance", "amplitude", "offset", "q_start", "q_end"):
+            each(name.replace("_", "-"), getattr(self, name))
+        for name in ("tau_max", "disturbance_amp", "phase", "q0", "dq0"):
+            if getattr(self, name) is not None:
+                each(name.replace("_", "-"), getattr(self, name))
+        if self.step > self.duration:
+            raise UsageError(f"--step {self.step:g} s is longer than --duration {self.duration:g} s")
+        megabytes = self.log_bytes(nq) / 1e6
+        if megabytes > MAX_LOG_MB and not self.large_output:
+            raise UsageError(f"the logged run would be about {megabytes:.0f} MB (at most {MAX_LOG_MB:g} MB): "
+                             "log fewer rows with --log-every, or pass --large-output")
+
+    def log_bytes(self, nq: int) -> float:
+        """About how many bytes of CSV the run logs (rows of 1 + 5 nq numbers of ~24 characters)."""
+        rows = self.duration / self.step / self.log_every + 1
+        return rows * (1 + 5 * nq) * 24
 
     def arguments(self, nq: int) -> list[str]:
-        """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints."""
+        """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints (checked)."""
+        self.check(nq)
 
         def vec(values) -> str:
-            values = list(values)
-            if len(values) not in (1, nq):
-                raise UsageError(f"expected 1 or {nq} values, got {len(values)}: {values}")
             return ",".join(repr(float(v)) for v in values)
 
         args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
@@ -154,19 +199,20 @@ def parse_csv(text: str) -> SimulationResult:
 def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
         extra: tuple = ()) -> SimulationResult:
     """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
-    ``extra`` ctgen_sim arguments); return the logged run."""
+    ``extra`` ctgen_sim arguments); return the logged run.
+
+    The CSV comes through a pipe (ctgen_sim's standard output), so no temporary file is
+    left behind whatever happens to either process.
+    """
     program = build.build_runtime_program(generated_dir, robot)
-    with tempfile.TemporaryDirectory() as tmp:
-        csv_path = Path(tmp) / "run.csv"
-        done = subprocess.run([str(program), *options.arguments(nq), *extra, "--csv", str(csv_path)],
-                              capture_output=True, text=True)
-        if done.returncode == 2:
-            raise UsageError(done.stderr.strip())
-        if done.returncode == EXIT_DIVERGED:
-            raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
-        if done.returncode != 0:
-            raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
-        return parse_csv(csv_path.read_text())
+    done = subprocess.run([str(program), *options.arguments(nq), *extra], capture_output=True, text=True)
+    if done.returncode == 2:
+        raise UsageError(done.stderr.strip().removeprefix("ctgen_sim: "))
+    if done.returncode == EXIT_DIVERGED:
+        raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
+    if done.returncode != 0:
+        raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
+    return parse_csv(done.stdout)
 
 
 def transient_time(options: SimulationOptions) -> float:
@@ -175,8 +221,10 @@ def transient_time(options: SimulationOptions) -> float:
     return TRANSIENT_TIME_CONSTANTS / decay
 
 
-def summary(robot: str, result: SimulationResult, options: SimulationOptions) -> str:
-    """A few lines: worst tracking error after the transient and the torque ranges."""
+def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions) -> str:
+    """A few lines: worst tracking error after the transient, the torque ranges and, for an
+    arm with joint or effort limits, how many rows went beyond them."""
+    robot = spec.name
     t0 = transient_time(options)
     after = result.t >= t0
     errors = np.abs(result.block("e")[after])
@@ -193,23 +241,58 @@ def summary(robot: str, result: SimulationResult, options: SimulationOptions) ->
         "torque range: " + ", ".join(
             f"tau{i + 1} [{tau[:, i].min():.4g}, {tau[:, i].max():.4g}]" for i in range(tau.shape[1])),
     ]
+    if any(j.lower is not None or j.effort is not None for j in spec.joints):
+        outside, above = _outside_limits(spec, result)
+        lines.append(f"limits: reference outside a joint's range in {int(outside.any(axis=1).sum())} rows, "
+                     f"torque above an effort limit in {int(above.any(axis=1).sum())} rows")
     return "\n".join(lines)
 
 
-def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None) -> list[str]:
-    """Write the CSV and the PNG of errors and torques (each atomically); return their names."""
-    written = []
-    if csv:
-        write_text(csv, result.csv_text)
-        written.append(csv)
-    if plot:
-        from ctgen.run import (
-            plot as plotting,  # matplotlib only when a plot is asked for
-        )
+def _outside_limits(spec: RobotSpec, result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean (rows, nq) masks: the reference outside a joint's range, the torque above
+    its effort limit (False for joints without such limits)."""
+    reference, torque = result.block("qr"), result.block("tau")
+    outside = np.zeros(reference.shape, dtype=bool)
+    above = np.zeros(torque.shape, dtype=bool)
+    for i, joint in enumerate(spec.joints):
+        if joint.lower is not None and joint.upper is not None:
+            outside[:, i] = (reference[:, i] < joint.lower) | (reference[:, i] > joint.upper)
+        if joint.effort is not None:
+            above[:, i] = np.abs(torque[:, i]) > joint.effort
+    return outside, above
 
-        plotting.errors_and_torques(result, robot, Path(plot))
-        written.append(plot)
-    return written
+
+def limit_violations(spec: RobotSpec, result: SimulationResult) -> list[str]:
+    """What the run did beyond the arm's own limits (a URDF's <limit>), one line per joint
+    and kind with the number of logged rows: users run the default sine on arms whose
+    joints cannot follow it."""
+    outside, above = _outside_limits(spec, result)
+    rows, lines = len(result.t), []
+    for i, joint in enumerate(spec.joints):
+        unit, effort_unit = ("rad", "N m") if joint.type == "revolute" else ("m", "N")
+        if outside[:, i].any():
+            lines.append(f"the reference leaves joint {i + 1}'s range [{joint.lower:g}, {joint.upper:g}] "
+                         f"{unit} in {int(outside[:, i].sum())} of {rows} rows")
+        if above[:, i].any():
+            lines.append(f"the torque of joint {i + 1} exceeds its effort limit {joint.effort:g} "
+                         f"{effort_unit} in {int(above[:, i].sum())} of {rows} rows")
+    return lines
+
+
+def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None) -> list[str]:
+    """Write the CSV and the PNG of errors and torques, both or neither (each atomically);
+    return their names."""
+    outputs = [path for path in (csv, plot) if path]
+    with staged_all(outputs) as temporaries:
+        staged = dict(zip(outputs, temporaries))
+        if csv:
+            staged[csv].write_text(result.csv_text, encoding="utf-8", newline="\n")
+        if plot:
+            # matplotlib is imported only when a plot is asked for
+            from ctgen.run import plot as plotting
+
+            plotting.errors_and_torques(result, robot, staged[plot])
+    return outputs
 
 
 def controller_arguments(spec: RobotSpec, overrides: dict, with_scales: bool) -> list[str]:

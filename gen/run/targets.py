@@ -36,9 +36,9 @@ TARGET_WARNINGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"
 CORTEX_M4F_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-ffreestanding")
 #: Two IEEE-754 builds of the same C (no FMA contraction under -std=c99) differ only where
 #: their libm results do (newlib's sin is not glibc's): an ulp here and there, which the
-#: stable closed loop does not amplify. Relative to each column's size (e's to qr's, since
-#: e = qr - q), measured on Example 3.4-1: 0 for aarch64/glibc in both precisions; for the
-#: Cortex-M4F/newlib 6.2e-16 in double and 4.0e-7 in float. 1e-12 in double and 1e-4 in
+#: stable closed loop does not amplify. Relative to the size of each quantity over all
+#: joints (column_relative_difference), measured on Example 3.4-1: 0 for aarch64/glibc in
+#: both precisions; for the Cortex-M4F/newlib 6.2e-16 in double and 4.0e-7 in float. 1e-12 in double and 1e-4 in
 #: float (eps 6e-8: about 1700 ulps) leave wide margins that a miscompiled or wrongly
 #: typed build would not stay within.
 CROSS_RUN_RTOL = {"double": 1e-12, "float": 1e-4}
@@ -234,19 +234,39 @@ def call_differences(reference_output: str, other_output: str) -> dict:
             for key in reference}
 
 
-def column_relative_difference(csv_a: str, csv_b: str) -> tuple[float, int]:
-    """max |a - b| / scale per column, worst over columns, and the number of values. The
-    scale is max|b| of the column, for e<i> that of qr<i>: e = qr - q is rounded relative
-    to the positions it is the difference of."""
+#: Columns of a logged run compared on a common scale (DESIGN.md's CSV columns): each
+#: quantity's columns share one, and e<i> = qr<i> - q<i> is rounded relative to the
+#: positions it is the difference of, so it shares the positions' scale.
+COLUMN_GROUPS = (("t",), ("q", "qr", "e"), ("dq",), ("tau",))
+
+
+def _group(column: str) -> str:
+    prefix = column.rstrip("0123456789")
+    for group in COLUMN_GROUPS:
+        if prefix in group:
+            return group[0]
+    return column
+
+
+def column_relative_difference(csv_a: str, csv_b: str) -> tuple[float, str, int]:
+    """Worst max|a - b| / scale over the columns of two logged runs, the column where it
+    is, and the number of values compared.
+
+    The scale of a column is that of its quantity over every joint and the whole run
+    (:data:`COLUMN_GROUPS`: max |q|, |qr| together for positions and errors, max |dq| for
+    velocities, max |tau| of all joints for torques), so that a joint whose torque stays
+    near zero is judged against the arm's torques, not against its own rounding.
+    """
     a, b = parse_csv(csv_a), parse_csv(csv_b)
     if a.columns != b.columns or a.data.shape != b.data.shape:
         raise BuildError("the two runs logged different tables")
-    scale = np.abs(b.data).max(axis=0)
-    for i, name in enumerate(b.columns):
-        if name.startswith("e"):
-            scale[i] = np.abs(b.column("qr" + name[1:])).max()
-    scale = np.maximum(scale, np.finfo(float).tiny)
-    return float((np.abs(a.data - b.data).max(axis=0) / scale).max()), int(a.data.size)
+    magnitude = np.abs(b.data).max(axis=0)
+    groups = [_group(c) for c in b.columns]
+    group_scale = {g: max(m for m, h in zip(magnitude, groups) if h == g) for g in set(groups)}
+    scale = np.maximum(np.array([group_scale[g] for g in groups]), np.finfo(float).tiny)
+    relative = np.abs(a.data - b.data).max(axis=0) / scale
+    worst = int(np.argmax(relative))
+    return float(relative[worst]), b.columns[worst], int(a.data.size)
 
 
 # -- ctgen build --------------------------------------------------------------------------
@@ -281,11 +301,12 @@ def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> lis
     if reference is built:
         return lines
     tolerance = CROSS_RUN_RTOL[built.real]
-    worst, count = column_relative_difference(target_csv.read_text(),
-                                              run_program(reference, reference.simulator, arguments))
+    host_csv = csv_dir / f"host-reference-{built.real}.csv"  # kept beside the target's, to compare by hand
+    write_text(host_csv, run_program(reference, reference.simulator, arguments))
+    worst, column, count = column_relative_difference(target_csv.read_text(), host_csv.read_text())
     verdict = "ok" if worst <= tolerance else "FAILED"
-    lines.append(f"{built.target.name} vs host CSV: worst relative difference {worst:.3e} over {count} "
-                 f"values (tolerance {tolerance:g}) {verdict}")
+    lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e} "
+                 f"in column {column} over {count} values (tolerance {tolerance:g}) {verdict}")
     samples = [str(PRECISION_SAMPLES)]
     differences = call_differences(run_program(reference, reference.caller, samples),
                                    run_program(built, built.caller, samples))

@@ -18,20 +18,22 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+import sys
 import tomllib
 
 import numpy as np
 import sympy as sp
 
 from ctgen.common.errors import SpecError
+from ctgen.common.text import DESCRIPTION_MAX, identifier_problem, quoted, shown, text_problem
 from ctgen.spec import explicit  # noqa: F401 (parse_joints, parse_dynamics)
-from ctgen.spec.expressions import number_to_sympy, parse_expression
+from ctgen.spec.expressions import magnitude_problem, number_to_sympy, parse_expression
 from ctgen.spec.types import (
     JOINT_TYPES,
-    ROBOT_NAME,
     JointSpec,
     RobotSpec,
     inertia_problem,
+    parameter_name_problem,
 )
 
 PLACEMENTS = ("dh", "mdh", "origin")
@@ -61,11 +63,22 @@ def parse(data: bytes, source: str, name: str | None = None, reference: str | No
         What names the spec on the command line (default ``source``).
     """
     try:
-        doc = tomllib.loads(data.decode("utf-8"))
+        text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise SpecError(source, "", "not UTF-8 text") from None
+    try:
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(source, "", f"malformed TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per level of nested arrays and inline tables
+        field, depth = _deepest_nesting(text)
+        raise SpecError(source, field, f"arrays or inline tables nested {depth} deep, too deep to read "
+                                       "(a spec nests at most 3: a matrix in a table)") from None
+    except ValueError as exc:  # int() refuses a literal of more than sys.get_int_max_str_digits()
+        if "digits" not in str(exc):
+            raise SpecError(source, "", f"malformed TOML: {quoted(str(exc), 60)}") from None
+        raise SpecError(source, _long_integer_field(text), "malformed TOML: an integer literal of more than "
+                        f"{sys.get_int_max_str_digits()} digits (far beyond double precision)") from None
     validator = _Validator(source, doc)
     return validator.robot(hashlib.sha256(data).hexdigest(), name, reference or source)
 
@@ -85,7 +98,7 @@ class _Validator:
     def check_keys(self, table: dict, allowed: set, field: str):
         for key in table:
             if key not in allowed:
-                where = f"{field}.{key}" if field else key
+                where = f"{field}.{shown(key)}" if field else shown(key)
                 self.fail(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
 
     def table(self, value, field: str) -> dict:
@@ -96,28 +109,34 @@ class _Validator:
     # -- numbers --------------------------------------------------------------------
 
     def expression(self, value, field: str) -> sp.Expr:
-        """A number or an expression string, checked finite at the nominal parameters."""
+        """A number or an expression string, checked finite and in range (see
+        ctgen.spec.expressions.magnitude_problem) at the nominal parameters."""
         if isinstance(value, bool):
             self.fail(field, "must be a number or an expression string, got a boolean")
         if isinstance(value, (int, float)):
-            if not math.isfinite(value):
-                self.fail(field, f"must be a finite number, got {value}")
+            problem = magnitude_problem(value)
+            if problem:
+                self.fail(field, problem)
             expr = number_to_sympy(value)
         elif isinstance(value, str):
-            expr = parse_expression(value, self.symbols, self.source, field)
+            expr = parse_expression(value, self.symbols, self.source, field, self.values)
         else:
             self.fail(field, f"must be a number or an expression string, got {type(value).__name__}")
         self.nominal(expr, field)
         return expr
 
     def nominal(self, expr: sp.Expr, field: str) -> float:
-        """The value of ``expr`` at the nominal parameters; it must be a finite real."""
+        """The value of ``expr`` at the nominal parameters; it must be a finite real within
+        the range of ctgen.spec.expressions.magnitude_problem."""
         try:
             value = complex(expr.subs(self.values))
-        except (TypeError, ValueError):
-            self.fail(field, f"does not evaluate to a number: {expr}")
+        except (TypeError, ValueError, OverflowError):
+            self.fail(field, f"does not evaluate to a number: {_printed(expr)}")
         if value.imag != 0 or not math.isfinite(value.real):
-            self.fail(field, f"is not a finite real number at the nominal parameters: {expr}")
+            self.fail(field, f"is not a finite real number at the nominal parameters: {_printed(expr)}")
+        problem = magnitude_problem(value.real)
+        if problem:
+            self.fail(field, problem if expr.is_Number else f"{problem} at the nominal parameters")
         return value.real
 
     def vector(self, value, field: str, length: int = 3) -> tuple:
@@ -132,11 +151,13 @@ class _Validator:
         name = name_override if name_override is not None else self.doc.get("name")
         if name is None:
             self.fail("name", "missing (the robot's name, a lower-case C identifier)")
-        if not isinstance(name, str) or not ROBOT_NAME.match(name):
-            self.fail("name", f"must be a lower-case C identifier like 'planar2', got {name!r}")
+        problem = identifier_problem(name)
+        if problem:
+            self.fail("--name" if name_override is not None else "name", problem)
         description = self.doc.get("description", "")
-        if not isinstance(description, str):
-            self.fail("description", "must be a string")
+        problem = text_problem(description, DESCRIPTION_MAX)
+        if problem:
+            self.fail("description", problem)
         parameters = self.parameters(self.doc.get("parameters", {}))
         if "dynamics" in self.doc:
             return self.explicit_robot(name, description, digest, reference, parameters)
@@ -150,7 +171,7 @@ class _Validator:
         names = [j.name for j in joints]
         for i, joint_name in enumerate(names):
             if names.index(joint_name) != i:
-                self.fail(f"joints[{i}].name", f"duplicate joint name {joint_name!r}")
+                self.fail(f"joints[{i}].name", f"duplicate joint name {quoted(joint_name)}")
         placements = {j.placement for j in joints}
         if len(placements) > 1:
             self.fail("joints", f"all joints must use one placement, got {sorted(placements)}")
@@ -182,13 +203,15 @@ class _Validator:
         table = self.table(table, "parameters")
         out = []
         for key, value in table.items():
-            field = f"parameters.{key}"
-            if not re.match(r"^[A-Za-z][A-Za-z0-9_]*$", key) or key in ("pi",):
-                self.fail(field, "parameter names must be identifiers that start with a letter, other than 'pi'")
+            field = f"parameters.{shown(key)}"
+            problem = parameter_name_problem(key)
+            if problem:
+                self.fail(field, problem)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 self.fail(field, f"must be a number, got {type(value).__name__}")
-            if not math.isfinite(value):
-                self.fail(field, f"must be a finite number, got {value}")
+            problem = magnitude_problem(value)
+            if problem:
+                self.fail(field, problem)
             symbol = sp.Symbol(key, real=True)
             self.symbols[key] = symbol
             self.values[symbol] = float(value)
@@ -204,6 +227,9 @@ class _Validator:
         name = doc.get("name", f"q{index + 1}")
         if not isinstance(name, str) or not name:
             self.fail(f"{field}.name", "must be a non-empty string")
+        problem = text_problem(name)
+        if problem:
+            self.fail(f"{field}.name", problem)
         kind = doc.get("type", default_type)
         if kind not in JOINT_TYPES:
             self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
@@ -284,3 +310,65 @@ class _Validator:
         if problem:
             self.fail(field, problem)
         return matrix
+
+
+def _printed(expr: sp.Expr) -> str:
+    """An expression for a one-line message: quoted, cut short, never the whole of a huge one."""
+    try:
+        return quoted(str(expr))
+    except ValueError:  # an integer of more digits than Python prints
+        return "(an expression too large to print)"
+
+
+def _field_at(text: str, offset: int) -> str:
+    """Roughly the dotted field of the value at ``offset`` of TOML ``text``, for a message
+    about a file tomllib could not read: the last ``[table]`` or ``[[array]]`` header before
+    it (an array with its index) and the last ``key =`` line."""
+    before = text[:offset]
+    table, index = "", None
+    for header in re.finditer(r"^[ \t]*(\[\[?)[ \t]*([^\]\n]+?)[ \t]*\]", before, re.MULTILINE):
+        name = header.group(2)
+        if header.group(1) == "[[":
+            index = 0 if name != table or index is None else index + 1
+        else:
+            index = None
+        table = name
+    keys = re.findall(r"^[ \t]*([A-Za-z0-9_\-.\"' ]+?)[ \t]*=", before, re.MULTILINE)
+    key = keys[-1].strip() if keys else ""
+    prefix = shown(table) if index is None else f"{shown(table)}[{index}]"
+    return ".".join(part for part in (prefix if table else "", shown(key) if key else "") if part)
+
+
+def _deepest_nesting(text: str) -> tuple[str, int]:
+    """(field, depth) of the most deeply nested array or inline table of TOML ``text``:
+    brackets counted outside strings and comments."""
+    depth = deepest = 0
+    at = 0
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch == "#":
+            i = text.find("\n", i)
+            i = n if i < 0 else i
+            continue
+        if ch in "\"'":
+            quote = ch * 3 if text.startswith(ch * 3, i) else ch
+            j = i + len(quote)
+            while j < n and not text.startswith(quote, j) and not (len(quote) == 1 and text[j] == "\n"):
+                j += 2 if ch == '"' and text[j] == "\\" else 1
+            i = j + len(quote)
+            continue
+        if ch in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest, at = depth, i
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+        i += 1
+    return _field_at(text, at), deepest
+
+
+def _long_integer_field(text: str) -> str:
+    """The field of the first integer literal of TOML ``text`` too long for int()."""
+    match = re.search(r"[0-9_]{1000,}", text)
+    return _field_at(text, match.start()) if match else ""

@@ -13,14 +13,24 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from ctgen.common.text import C_KEYWORDS, NAME_MAX, quoted
+
 #: Tolerance on inertia checks (kg m^2), relative to the largest principal moment: the
 #: triangle inequality holds with equality for thin rods and planar bodies, so printed
 #: values may violate it by rounding.
 INERTIA_RELATIVE_TOLERANCE = 1e-9
 
 JOINT_TYPES = ("revolute", "prismatic")
-#: A robot name: the prefix of every emitted C symbol (see :func:`identifier_problem`).
-ROBOT_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+#: A parameter name: an identifier that starts with a letter (a sympy symbol, a header entry).
+PARAMETER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: The joint variables of every derivation (:func:`joint_symbols`) and their companions,
+#: for every index: a parameter called ``q2`` would be the same sympy symbol as the second
+#: joint angle, and the link length would silently become the angle.
+JOINT_VARIABLE = re.compile(r"(?:q|dq|ddq|tau)[0-9]+")
+#: The names the generated functions give their inputs (ctgen.codegen.laws, functions,
+#: linearise; the spec stage cannot import them): a parameter must not be mistaken for one.
+PORT_NAMES = frozenset({"q", "dq", "qr", "dqr", "ddqr", "kp", "kv", "ki", "z", "u", "qdd", "ddq", "tau",
+                        "p", "pc", "mc_scale", "nc_scale"})
 
 
 @dataclass(frozen=True)
@@ -84,8 +94,11 @@ class RobotSpec:
     Attributes
     ----------
     name : str
-        Lower-case C identifier, the prefix of every generated symbol.
+        Lower-case C identifier, the prefix of every generated symbol (validated by
+        :func:`ctgen.common.text.identifier_problem`).
     description : str
+        Free text (no control or format characters, see
+        :func:`ctgen.common.text.text_problem`); emitted only through c_comment.
     source : str
         Where it came from, for messages: ``planar2 (built-in)`` or the path as given.
     reference : str
@@ -150,15 +163,42 @@ class ChainSelection:
     friction: bool = True
 
     def options(self) -> tuple:
-        """The command-line options that make this selection."""
-        out = [f"--base {shlex.quote(self.base)}"] if self.base else []
-        out += [f"--tip {shlex.quote(self.tip)}"] if self.tip else []
-        out += [f"--lock {shlex.quote(f'{k}={v!r}')}" for k, v in sorted(self.locks.items())]
+        """The command-line options that make this selection, quoted for a POSIX shell
+        (a banner prints them; ctgen.codegen.emit escapes the whole command for C)."""
+        out = [_option("--base", self.base)] if self.base else []
+        out += [_option("--tip", self.tip)] if self.tip else []
+        out += [_option("--lock", f"{k}={v!r}") for k, v in sorted(self.locks.items())]
         return tuple(out) + (() if self.friction else ("--no-friction",))
 
     def describe(self) -> str:
         locks = ",".join(f"{k}={v!r}" for k, v in sorted(self.locks.items()))
         return f"base={self.base} tip={self.tip} locks={locks} friction={self.friction}"
+
+
+def _option(flag: str, value: str) -> str:
+    """``--flag VALUE``, shell-quoted; ``--flag=VALUE`` when VALUE starts with '-', which
+    argparse would otherwise take for an option."""
+    return f"{flag}={shlex.quote(value)}" if value.startswith("-") else f"{flag} {shlex.quote(value)}"
+
+
+def parameter_name_problem(name: str) -> str | None:
+    """Why ``name`` cannot name a spec parameter, or None if it can: an identifier that
+    starts with a letter, at most 128 characters, not ``pi``, not a joint variable
+    (JOINT_VARIABLE), not an input of a generated function (PORT_NAMES), not a C keyword."""
+    if not PARAMETER_NAME.fullmatch(name) or len(name) > NAME_MAX:
+        return (f"parameter names must be identifiers that start with a letter (at most {NAME_MAX} "
+                f"characters), got {quoted(name)}")
+    if name == "pi":
+        return "'pi' is the constant pi; name the parameter otherwise"
+    if JOINT_VARIABLE.fullmatch(name):
+        return (f"{name!r} is reserved: q<i>, dq<i>, ddq<i> and tau<i> are the joint variables; "
+                "rename the parameter")
+    if name in PORT_NAMES:
+        return (f"{name!r} is reserved: it names an input of the generated functions "
+                f"({', '.join(sorted(PORT_NAMES))}); rename the parameter")
+    if name in C_KEYWORDS:
+        return f"{name!r} is reserved: a C keyword; rename the parameter"
+    return None
 
 
 def joint_symbols(n: int) -> tuple[sp.Matrix, sp.Matrix]:
@@ -173,15 +213,20 @@ def inertia_problem(inertia: np.ndarray) -> str | None:
 
     It must be symmetric and positive semi-definite, and its principal moments must
     satisfy the triangle inequality (each at most the sum of the other two), which every
-    real mass distribution does.
+    real mass distribution does. The spec readers bound the entries first
+    (ctgen.spec.expressions.MAX_MAGNITUDE); an overflow is reported, never warned about.
     """
-    scale = max(np.abs(inertia).max(), 1e-300)
-    tolerance = INERTIA_RELATIVE_TOLERANCE * scale
-    if np.abs(inertia - inertia.T).max() > tolerance:
-        return "is not symmetric"
-    moments = np.linalg.eigvalsh(inertia)
-    if moments[0] < -tolerance:
-        return f"is not positive semi-definite (principal moments {moments.tolist()})"
-    if moments[0] + moments[1] < moments[2] - tolerance:
-        return f"violates the triangle inequality of principal moments {moments.tolist()}"
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):  # underflow is harmless here
+            scale = max(np.abs(inertia).max(), 1e-300)
+            tolerance = INERTIA_RELATIVE_TOLERANCE * scale
+            if np.abs(inertia - inertia.T).max() > tolerance:
+                return "is not symmetric"
+            moments = np.linalg.eigvalsh(inertia)
+            if moments[0] < -tolerance:
+                return f"is not positive semi-definite (principal moments {moments.tolist()})"
+            if moments[0] + moments[1] < moments[2] - tolerance:
+                return f"violates the triangle inequality of principal moments {moments.tolist()}"
+    except (FloatingPointError, np.linalg.LinAlgError) as exc:
+        return f"cannot be checked in double precision ({exc}): its entries are out of range"
     return None

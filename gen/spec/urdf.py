@@ -32,9 +32,9 @@ from ctgen.common.geometry import (
     translation,
     unit,
 )
-from ctgen.spec.expressions import number_to_sympy
+from ctgen.common.text import identifier_problem, quoted, shown, text_problem
+from ctgen.spec.expressions import magnitude_problem, number_to_sympy
 from ctgen.spec.types import (
-    ROBOT_NAME,
     ChainSelection,
     JointSpec,
     RobotSpec,
@@ -50,6 +50,10 @@ ANGLE_SNAP = 1e-14
 #: URDF does not say where gravity points; this is ROS's and Pinocchio's convention (m/s^2, -z).
 URDF_GRAVITY = -9.81
 MOVING = ("revolute", "continuous", "prismatic")
+#: A number in a URDF attribute: a decimal as XML Schema's double writes it (what URDF
+#: parsers in C++ read). Python's float() also takes '1_000', 'nan', 'infinity' and
+#: non-ASCII digits, which other tools would read differently or not at all.
+URDF_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 UNSUPPORTED = ("floating", "planar")
 
 
@@ -77,9 +81,11 @@ class _Joint:
 
 
 def robot_name(text: str) -> str:
-    """A URDF ``<robot name>`` as a C identifier: lower case, other characters as ``_``."""
-    name = re.sub(r"[^a-z0-9_]", "_", text.lower())
-    return name if re.match(r"^[a-z]", name) else f"r_{name}"
+    """A URDF ``<robot name>`` as a C identifier: lower case, each run of other characters
+    (underscores included) as one ``_``, none at either end, ``r_`` before a leading digit:
+    ``"Panda (v2)"`` is ``panda_v2``. Empty when the name has no ASCII letter or digit."""
+    name = re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
+    return f"r_{name}" if name[:1].isdigit() else name
 
 
 def snap_angle(value: float) -> sp.Expr:
@@ -100,14 +106,28 @@ class _Reader:
     def fail(self, where: str, problem: str):
         raise SpecError(self.source, where, problem)
 
-    def numbers(self, element: ET.Element | None, attribute: str, where: str, default: str) -> list[float]:
+    def numbers(self, element: ET.Element | None, attribute: str, where: str, default: str,
+                count: int | None = None) -> list[float]:
+        """The numbers of a space-separated attribute (``count`` of them if given), each
+        finite and in range (ctgen.spec.expressions.magnitude_problem)."""
+        field = f"{where}@{attribute}"
         text = default if element is None else element.get(attribute, default)
-        try:
-            values = [float(v) for v in text.split()]
-        except ValueError:
-            self.fail(f"{where}@{attribute}", f"not a list of numbers: {text!r}")
-        if not all(math.isfinite(v) for v in values):
-            self.fail(f"{where}@{attribute}", f"must be finite, got {text!r}")
+        values = []
+        for token in text.split():
+            try:
+                value = float(token)
+            except ValueError:
+                value = None
+            if value is not None and not math.isfinite(value):
+                self.fail(field, f"must be finite, got {quoted(text)}")
+            if value is None or not URDF_NUMBER.fullmatch(token):
+                self.fail(field, f"not a list of numbers: {quoted(text)}")
+            problem = magnitude_problem(value)
+            if problem:
+                self.fail(field, problem)
+            values.append(value)
+        if count is not None and len(values) != count:
+            self.fail(field, f"needs {count} numbers, got {len(values)}: {quoted(text)}")
         return values
 
     def number(self, element: ET.Element | None, attribute: str, where: str, default: float | None) -> float | None:
@@ -115,23 +135,37 @@ class _Reader:
             return default
         values = self.numbers(element, attribute, where, "")
         if len(values) != 1:
-            self.fail(f"{where}@{attribute}", "must be one number")
+            self.fail(f"{where}@{attribute}", f"must be one number, got {len(values)}")
         return values[0]
 
     def origin(self, element: ET.Element | None, where: str) -> sp.Matrix:
         """Trans(xyz) Rot(rpy) of an ``<origin>`` element (identity when absent)."""
-        xyz = self.numbers(element, "xyz", f"{where}.origin", "0 0 0")
-        rpy = self.numbers(element, "rpy", f"{where}.origin", "0 0 0")
-        if len(xyz) != 3 or len(rpy) != 3:
-            self.fail(f"{where}.origin", "xyz and rpy need 3 numbers each")
+        xyz = self.numbers(element, "xyz", f"{where}.origin", "0 0 0", count=3)
+        rpy = self.numbers(element, "rpy", f"{where}.origin", "0 0 0", count=3)
         return translation(*(number_to_sympy(v) for v in xyz)) * homogeneous(
             rotation_rpy(*(snap_angle(v) for v in rpy)))
+
+    def names(self, tag: str) -> dict:
+        """``{name: element}`` of every ``<link>`` or ``<joint>``, each with a usable name
+        (ctgen.common.text.text_problem) that no other element of its kind has."""
+        out = {}
+        for index, element in enumerate(self.root.findall(tag)):
+            name = element.get("name")
+            if name is None:
+                self.fail(tag, f"<{tag}> number {index + 1} (in file order) has no name attribute")
+            problem = text_problem(name) or ("is empty" if not name else None)
+            if problem:
+                self.fail(f"{tag}@name", f"<{tag}> number {index + 1} (in file order): {problem}")
+            if name in out:
+                self.fail(f"{tag}[{shown(name)}]", f"two <{tag}> elements are named {quoted(name)}")
+            out[name] = element
+        return out
 
     def inertial(self, link: ET.Element) -> _Inertial | None:
         element = link.find("inertial")
         if element is None:
             return None
-        where = f"link[{link.get('name')}].inertial"
+        where = f"link[{shown(link.get('name'))}].inertial"
         mass = self.number(element.find("mass"), "value", f"{where}.mass", None)
         if mass is None:
             self.fail(f"{where}.mass", "missing")
@@ -153,14 +187,14 @@ class _Reader:
 
     def joint(self, element: ET.Element, friction: bool) -> _Joint:
         name = element.get("name")
-        where = f"joint[{name}]"
+        where = f"joint[{shown(name)}]"
         kind = element.get("type")
         if kind in UNSUPPORTED:
             self.fail(where, f"{kind} joints are not supported (serial chains of revolute and prismatic joints)")
         if kind not in (*MOVING, "fixed"):
             self.fail(f"{where}@type", f"unknown joint type {kind!r}")
         parent, child = element.find("parent"), element.find("child")
-        if parent is None or child is None:
+        if parent is None or child is None or parent.get("link") is None or child.get("link") is None:
             self.fail(where, "needs a <parent link> and a <child link>")
         axis = self.numbers(element.find("axis"), "xyz", f"{where}.axis", "1 0 0")
         if len(axis) != 3:
@@ -226,28 +260,36 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
     if root.tag != "robot":
         raise SpecError(source, "", f"not a URDF: the root element is <{root.tag}>, not <robot>")
     reader = _Reader(source, root)
-    links = {link.get("name"): link for link in root.findall("link")}
-    joints = [reader.joint(j, selection.friction) for j in root.findall("joint")]
+    robot_label = root.get("name")
+    if robot_label is None:
+        if name is None:
+            reader.fail("robot@name", "missing; give the <robot> a name, or choose one with --name")
+        robot_label = name
+    problem = text_problem(robot_label)
+    if problem:
+        reader.fail("robot@name", problem)
+    links = reader.names("link")
+    joints = [reader.joint(j, selection.friction) for j in reader.names("joint").values()]
     by_child: dict[str, _Joint] = {}
     for j in joints:
         for end in (j.parent, j.child):
             if end not in links:
-                reader.fail(f"joint[{j.name}]", f"refers to a link {end!r} that is not defined")
+                reader.fail(f"joint[{shown(j.name)}]", f"refers to a link {quoted(end)} that is not defined")
         if j.child in by_child:
-            reader.fail(f"link[{j.child}]", "has two parent joints: closed kinematic loops are not supported")
+            reader.fail(f"link[{shown(j.child)}]", "has two parent joints: closed kinematic loops are not supported")
         by_child[j.child] = j
     children: dict[str, list[_Joint]] = {}
     for j in joints:
         children.setdefault(j.parent, []).append(j)
     roots = [name_ for name_ in links if name_ not in by_child]
     if len(roots) != 1:
-        reader.fail("", f"expected one root link, found {sorted(roots)}")
+        reader.fail("", f"expected one root link, found {len(roots)}: {quoted(', '.join(sorted(roots)))}")
     base = selection.base or roots[0]
     if base not in links:
-        reader.fail("--base", f"no link named {base!r}")
+        reader.fail("--base", f"no link named {quoted(base)}")
     for locked in selection.locks:
         if locked not in {j.name for j in joints}:
-            reader.fail("--lock", f"no joint named {locked!r}")
+            reader.fail("--lock", f"no joint named {quoted(locked)}")
 
     def moving_paths(link: str) -> list[tuple[tuple, str]]:
         """(moving, unlocked joints from link down, leaf) for every leaf below link."""
@@ -270,22 +312,22 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
         if len(chains) > 1:
             leaves = ", ".join(sorted(leaf for _, leaf in paths))
             reader.fail("--tip", f"several chains have {longest} moving joints; choose one with --tip "
-                                 f"(leaves: {leaves})")
+                                 f"(leaves: {quoted(leaves, 400)})")
         tip = sorted(leaf for p, leaf in paths if p in chains)[0]
     if tip not in links:
-        reader.fail("--tip", f"no link named {tip!r}")
+        reader.fail("--tip", f"no link named {quoted(tip)}")
     path = []  # joints from base to tip
     link = tip
     while link != base:
         if link not in by_child:
-            reader.fail("--tip", f"link {tip!r} is not below the base {base!r}")
+            reader.fail("--tip", f"link {quoted(tip)} is not below the base {quoted(base)}")
         path.append(by_child[link])
         link = by_child[link].parent
     path.reverse()
     on_chain = {j.name for j in path}
     moving = [j for j in path if j.type in MOVING and j.name not in selection.locks]
     if not moving:
-        reader.fail("--tip", f"no moving joint between {base!r} and {tip!r}")
+        reader.fail("--tip", f"no moving joint between {quoted(base)} and {quoted(tip)}")
 
     def rigid_transform(j: _Joint) -> sp.Matrix:
         """A fixed or locked joint as the constant transform parent -> child."""
@@ -304,7 +346,7 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
             if j.name in on_chain and j.type in MOVING and j.name not in selection.locks:
                 continue  # the chain's next moving joint starts a new body
             if j.type in UNSUPPORTED:
-                reader.fail(f"joint[{j.name}]", f"{j.type} joints are not supported")
+                reader.fail(f"joint[{shown(j.name)}]", f"{j.type} joints are not supported")
             parts += attached(j.child, pose @ _numeric(rigid_transform(j)))
         return parts
 
@@ -314,10 +356,18 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
         if j not in moving:
             before = before * rigid_transform(j)
             continue
-        body = _combine(attached(j.child, np.eye(4)))
-        where = f"joint[{j.name}]"
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise"):
+                body = _combine(attached(j.child, np.eye(4)))
+        except FloatingPointError as exc:
+            reader.fail(f"link[{shown(j.child)}].inertial", f"merging the inertials of its body overflows ({exc})")
+        where = f"joint[{shown(j.name)}]"
         if body is None:
-            reader.fail(f"link[{j.child}]", f"moves with {where} but no link of its body has an <inertial>")
+            reader.fail(f"link[{shown(j.child)}]", f"moves with {where} but no link of its body has an <inertial>")
+        for quantity, entries in (("mass", [body.mass]), ("com", body.com), ("inertia", body.inertia.ravel())):
+            problem = next(filter(None, (magnitude_problem(float(v)) for v in entries)), None)
+            if problem:
+                reader.fail(f"link[{shown(j.child)}].inertial", f"the merged body's {quantity} {problem}")
         out.append(JointSpec(
             name=j.name, type="prismatic" if j.type == "prismatic" else "revolute", placement="matrix",
             dh=None, origin_xyz=None, origin_rpy=None,
@@ -330,12 +380,20 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
         ))
         before = sp.eye(4)
     digest = hashlib.sha256(data + selection.describe().encode()).hexdigest()
-    identifier = name if name is not None else robot_name(root.get("name", "robot"))
-    if not ROBOT_NAME.match(identifier):
-        raise SpecError(source, "name", f"must be a lower-case C identifier, got {identifier!r}")
+    if name is not None:
+        problem = identifier_problem(name)
+        if problem:
+            reader.fail("--name", problem)
+        identifier = name
+    else:
+        identifier = robot_name(robot_label)
+        problem = identifier_problem(identifier) if identifier else "has no ASCII letter or digit"
+        if problem:
+            derived = "" if identifier == robot_label else f" as a C identifier is {identifier!r}, which"
+            reader.fail("robot@name", f"{quoted(robot_label)}{derived} {problem}; choose a name with --name")
     return RobotSpec(
         name=identifier,
-        description=f"{root.get('name')} from {Path(source).name}, chain {base} -> {tip}",
+        description=f"{robot_label} from {Path(source).name}, chain {base} -> {tip}",
         source=source, digest=digest, reference=source, parameters=(), symbols={},
         gravity=(sp.Integer(0), sp.Integer(0), number_to_sympy(URDF_GRAVITY)), joints=tuple(out),
         load_options=selection.options(),

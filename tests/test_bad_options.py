@@ -1,0 +1,157 @@
+"""Bad command-line values and unwritable outputs: one line on stderr, exit status 2,
+nothing written, an existing output unchanged; outputs of one command appear together."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import ctgen_env
+from ctgen import commands
+
+
+def _rejected(argv, capsys, message: str) -> str:
+    try:
+        status = commands.main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        status = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1, err
+    assert message in err[0], err[0]
+    return err[0]
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--kv", "0"], "--kp and --kv must be > 0"),
+    (["--wn", "0"], "--kp and --kv must be > 0"),
+    (["--kp", "-1"], "--kp and --kv must be > 0"),
+    (["--zeta", "0", "--wn", "10"], "--kp and --kv must be > 0"),
+    (["--controller", "ct_pid", "--ki", "3000"], "0 < ki < kp kv"),  # kp kv = 2000
+    (["--controller", "pid_joint", "--ki", "0"], "--ki must be > 0"),
+    (["--step", "10"], "--step 10 s is longer than --duration 5 s"),
+    (["--duration", "1e6"], "--log-every"),  # 1e9 rows of CSV
+    (["--amplitude", "1e308"], "--amplitude: every value must be finite"),
+    (["--kp", "1,2,3"], "--kp: expected 1 or 2 values"),
+    (["--ctrl-param", "m2=1e-320"], "subnormal"),
+    (["--ctrl-param", "nonesuch=1"], "no parameter 'nonesuch'"),
+])
+def test_simulate_refuses_values_no_loop_can_run_with(options, message, tmp_path, capsys):
+    csv = tmp_path / "run.csv"
+    _rejected(["simulate", "planar2", "--csv", str(csv), *options], capsys, message)
+    assert not csv.exists()
+
+
+def test_a_large_run_may_be_forced_or_thinned(tmp_path, capsys):
+    # 2e6 rows would be ~530 MB: refused; logging every 1000th step brings it to 0.5 MB
+    _rejected(["simulate", "planar2", "--duration", "2000"], capsys, "--large-output")
+    assert commands.main(["simulate", "planar2", "--duration", "2000", "--log-every", "1000",
+                          "--csv", str(tmp_path / "thin.csv")]) == 0
+    assert len((tmp_path / "thin.csv").read_text().splitlines()) == 2002  # header + rows at 0, 1, ..., 2000 s
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["validate", "planar2", "--samples", "0"], "must be at least 1"),
+    (["derivatives", "planar2", "--samples", "0"], "must be at least 1"),
+    (["bench", "planar2", "--calls", "0"], "must be at least 1"),
+    (["robustness", "egeland3", "--velocity-grid", "100000"], "linearisations"),
+    (["robustness", "egeland3", "--angle-step", "1e-6"], "linearisations"),
+    (["robustness", "egeland3", "--point", "1e308"], "--point: every angle must be at most"),
+    (["robustness", "egeland3", "--kp", "1e308"], "--kp and --kv must be at most"),
+    (["robustness", "egeland3", "--velocity-bound", "1e308"], "--velocity-bound must be at most"),
+])
+def test_other_verbs_refuse_values_that_check_nothing_or_never_finish(argv, message, capsys):
+    start = time.perf_counter()
+    _rejected(argv, capsys, message)
+    assert time.perf_counter() - start < 20  # refused before any work (generation included)
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
+    a_file = tmp_path / "file"
+    a_file.write_text("mine")
+    cases = [
+        (["simulate", "planar2", "--csv", str(tmp_path / "missing" / "x.csv")], "does not exist"),
+        (["simulate", "planar2", "--csv", str(tmp_path)], "is a folder"),
+        (["simulate", "planar2", "--plot", str(tmp_path / "x.jpg")], "must end in .png"),
+        (["simulate", "planar2", "--csv", str(tmp_path / "x.png"), "--plot", str(tmp_path / "x.png")], "same file"),
+        (["demo", "--csv", str(a_file / "x.csv")], "does not exist"),
+        (["generate", "planar2", "-o", str(a_file)], "exists and is not a folder"),
+        (["build", "planar2", "--target", "host", "-o", str(a_file / "sub")], "is a file, not a folder"),
+        (["robustness", "egeland3", "--json", str(tmp_path / "no" / "r.json")], "does not exist"),
+        (["robustness", "egeland3", "--plot", str(a_file)], "exists and is not a folder"),
+        (["derivatives", "planar2", "--json", str(tmp_path)], "is a folder"),
+    ]
+    for argv, message in cases:
+        start = time.perf_counter()
+        _rejected(argv, capsys, message)
+        assert time.perf_counter() - start < 5, argv  # no generation, no compilation first
+    assert a_file.read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_csv_and_plot_appear_together_or_not_at_all(tmp_path, capsys, monkeypatch):
+    from ctgen.run import plot
+
+    csv, png = tmp_path / "run.csv", tmp_path / "run.png"
+    csv.write_text("the previous run\n")
+
+    def broken(result, robot, path):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(plot, "errors_and_torques", broken)
+    status = commands.main(["simulate", "planar2", "--duration", "0.1", "--csv", str(csv), "--plot", str(png)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "No space left on device" in err[0]
+    assert csv.read_text() == "the previous run\n" and not png.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv"]  # no temporary left
+
+
+def test_robustness_json_and_figures_appear_together(tmp_path, capsys, monkeypatch):
+    from ctgen.analysis import robustness_plot
+
+    def broken(result, paths):
+        raise OSError(28, "No space left on device", str(paths[0]))
+
+    monkeypatch.setattr(robustness_plot, "figures", broken)
+    status = commands.main(["robustness", "egeland3", "--velocity-grid", "2", "--angle-step", "30",
+                            "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "figs")])
+    assert status == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "r.json").exists()
+    assert not (tmp_path / "figs").exists() or not any((tmp_path / "figs").iterdir())
+
+
+def test_ctrl_c_is_one_line_and_status_130(tmp_path):
+    """A sweep of some 2 million linearisations, interrupted after a few seconds."""
+    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "20"],
+                               cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert err.strip().splitlines() == ["ctgen robustness: interrupted"]
+
+
+LIMITED_ARM = """<robot name="limited">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01"/></inertial></link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-0.05" upper="0.05" effort="5" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_limits_of_the_arm_are_reported(tmp_path, capsys):
+    """The default sine (0.1 rad) leaves a +-0.05 rad range; holding 2 kg at 0.5 m against
+    gravity takes 2 * 9.81 * 0.5 = 9.8 N m > the 5 N m effort limit."""
+    path = tmp_path / "limited.urdf"
+    path.write_text(LIMITED_ARM)
+    assert commands.main(["simulate", str(path), "--duration", "1"]) == 0
+    captured = capsys.readouterr()
+    assert "limits: reference outside a joint's range in" in captured.out
+    warnings = captured.err.strip().splitlines()
+    assert len(warnings) == 2
+    assert "leaves joint 1's range [-0.05, 0.05] rad" in warnings[0]
+    assert "exceeds its effort limit 5 N m" in warnings[1]
