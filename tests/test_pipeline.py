@@ -199,3 +199,19 @@ def test_text_from_the_spec_never_becomes_code(tmp_path):
     code = pipeline.generate(robot)
     for name in ("planar2.h", "planar2.c"):
         assert "injected" not in _code_outside_comments(code.files[name]), name
+
+
+def test_an_edited_spec_regenerates_in_place(tmp_path):
+    """The user story: a payload changes, the spec is edited and generated again into the
+    same folder. Same file, new contents: allowed without --force."""
+    path = tmp_path / "arm.toml"
+    original = spec_stage.builtin_text("planar2").decode()
+    path.write_text(original)
+    out = tmp_path / "out"
+    first = pipeline.generate(spec_stage.load(str(path)))
+    first.write(out)
+    path.write_text(original.replace("m2 = 1.0", "m2 = 1.5"))
+    second = pipeline.generate(spec_stage.load(str(path)))
+    assert second.spec_digest != first.spec_digest and second.spec_source == first.spec_source == "arm.toml"
+    second.write(out)
+    assert (out / "planar2.h").read_text() == second.files["planar2.h"]

@@ -13,6 +13,7 @@ from ctgen.codegen.pipeline import (
     check_overwrite,
     generate,
 )
+from ctgen.codegen.emit import banner_source
 from ctgen.commands import options
 
 HELP = "emit the C for a robot spec"
@@ -27,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of GenerationOptions (generate; also accepted where code is generated)."""
+    """The options of GenerationOptions."""
     parser.add_argument("--symbolic-params", action="store_true",
                         help="keep the spec's parameters as a runtime input p of every function")
     parser.add_argument("--formulation", choices=FORMULATION_CHOICES, default=None,
@@ -54,7 +55,7 @@ def run(args) -> int:
     spec = options.load_spec(args)
     out = Path(args.output) if args.output else Path("generated") / spec.name
     if not args.force:
-        check_overwrite(out, spec.name, spec.digest)  # before the work, so a refusal is quick
+        check_overwrite(out, spec.name, spec.digest, banner_source(spec))  # before the work: a quick refusal
     code = generate(spec, generation_options(args))
     for path in code.write(out, force=args.force):
         print(path)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from ctgen.common.errors import SpecError
+from ctgen.common.errors import SpecError, UsageError
 from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics import newton_euler
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
@@ -40,6 +40,9 @@ from ctgen.spec.types import RobotSpec
 SYMPY_MAX_JOINTS = 3
 #: ... and simplified when their M has at most this many operations (sympy count_ops).
 SYMPY_MAX_OPS = 1000
+#: ``ctgen derive`` prints arms whose sympy M has at most this many operations: a spatial
+#: 3-joint arm (16000) prints in seconds, a Puma 560 (110000) would take sympy hours.
+DISPLAY_MAX_OPS = 50000
 
 #: Formulations of ``id``, ``ct_pd`` and ``N``: recursive Newton-Euler, or M a + N from the
 #: Lagrange expressions.
@@ -129,8 +132,26 @@ def is_small_inertia(M: sp.Matrix) -> bool:
 
 
 def display_dynamics(spec: RobotSpec) -> Dynamics:
-    """The sympy dynamics of any spec, simplified when small (``ctgen derive`` prints it)."""
-    dyn = sympy_dynamics(spec)
+    """The sympy dynamics of a spec small enough to print, simplified when small
+    (``ctgen derive``).
+
+    Raises
+    ------
+    UsageError
+        When M alone has more than DISPLAY_MAX_OPS operations: its Christoffel symbols
+        would take sympy hours and the print would be unreadable.
+    """
+    if spec.explicit is not None:
+        dyn = sympy_dynamics(spec)
+    else:
+        chain = chain_from_spec(spec)
+        algebra = SympyAlgebra(chain.nq)
+        first_step = link_inertia(chain, algebra)
+        size = sum(sp.count_ops(e) for e in first_step[1])
+        if size > DISPLAY_MAX_OPS:
+            raise UsageError(f"{spec.source}: M alone has {size} operations in sympy (at most {DISPLAY_MAX_OPS} "
+                             "are printed); ctgen bench gives the size of the generated code instead")
+        dyn = lagrange(chain, tuple(spec.symbols.values()), algebra, first_step)
     return simplified(dyn) if is_small_inertia(dyn.M) else dyn
 
 
