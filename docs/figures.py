@@ -57,12 +57,16 @@ class Figure:
         Regular expressions whose matches are replaced by ``...`` before comparing.
     needs : tuple of str
         Programs the command needs; without them ``--check`` skips the figure.
+    status : int or None
+        The exit status the command must end with (2 for the bad-input figures); None
+        allows 0 and 1 (a check that reports a failure is still a figure).
     """
 
     argv: tuple
     deterministic: bool = True
     volatile: tuple = ()
     needs: tuple = ()
+    status: int | None = None
 
 
 _SECONDS = r"[0-9.]+ s\b"
@@ -114,6 +118,14 @@ FIGURES = {
     "build-cortex-m4f-run": Figure(("build", "planar2", "--target", "cortex-m4f", "--real", "both", "--run", "-o",
                                     "build/m4f"), needs=("arm-none-eabi-gcc", "qemu-system-arm")),
     "validate-puma560-pinocchio": Figure(("validate", "puma560", "--against", "pinocchio", "--samples", "300")),
+    "bad-missing-mass": Figure(("generate", "{repo}/tests/specs_invalid/missing_mass.toml"), status=2),
+    "bad-code-in-expression": Figure(("generate", "{repo}/tests/specs_invalid/code_in_expression.toml"), status=2),
+    "bad-comment-injection": Figure(("generate", "{repo}/tests/specs_invalid/comment_injection.toml"), status=2),
+    "bad-reserved-parameter": Figure(("generate", "{repo}/tests/specs_invalid/reserved_parameter.toml"), status=2),
+    "bad-power-tower": Figure(("generate", "{repo}/tests/specs_invalid/power_tower.toml"), status=2),
+    "bad-gains": Figure(("simulate", "planar2", "--controller", "ct_pid", "--ki", "3000"), status=2),
+    "bad-output-folder": Figure(("simulate", "planar2", "--csv", "missing/run.csv"), status=2),
+    "bad-robustness-grid": Figure(("robustness", "egeland3", "--velocity-grid", "100"), status=2),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),
@@ -130,22 +142,23 @@ def robots_folder() -> str:
 
 
 def shown_command(figure: Figure) -> str:
-    words = [a.replace("{robots}", "$ROBOTS") for a in figure.argv]
+    words = [a.replace("{robots}", "$ROBOTS").replace("{repo}/", "") for a in figure.argv]
     return "ctgen " + " ".join(w if w.startswith("$ROBOTS") else shlex.quote(w) for w in words)
 
 
 def run(figure: Figure) -> str:
     """The command's console text: ``$ command`` then what it printed (stdout, stderr)."""
     argv = [a.replace("{robots}", robots_folder()) if "{robots}" in a else a for a in figure.argv]
+    argv = [a.replace("{repo}", str(ROOT)) for a in argv]
     with tempfile.TemporaryDirectory() as cwd:
         done = subprocess.run([sys.executable, "-m", "ctgen", *argv], cwd=cwd, capture_output=True, text=True,
                               env={**os.environ, "COLUMNS": "100"})
     output = done.stdout + done.stderr
     # Paths a command prints in full (ctgen build does) name the temporary folder the
     # command ran in, a new one every run: show them relative to it, as the reader's are.
-    for folder in {os.path.realpath(cwd), cwd}:
+    for folder in {os.path.realpath(cwd), cwd, str(ROOT)}:
         output = output.replace(folder + os.sep, "")
-    if done.returncode not in (0, 1):
+    if (done.returncode not in (0, 1)) if figure.status is None else (done.returncode != figure.status):
         raise RuntimeError(f"{shown_command(figure)} exited {done.returncode}:\n{output}")
     return f"$ {shown_command(figure)}\n{output}"
 

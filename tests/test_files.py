@@ -163,3 +163,12 @@ def test_a_file_where_the_folder_should_be_is_refused(tmp_path):
     with pytest.raises(NotADirectoryError):
         files.write_folder(target, {"a.c": "1\n"})
     assert target.read_text() == "a file"
+
+
+def test_a_killed_write_leaves_nothing_for_long(tmp_path):
+    """A process killed while writing run.csv leaves .run.csv.XXXXXXXX.csv; the next write
+    of run.csv removes it (and nothing else)."""
+    (tmp_path / ".run.csv.k1llEd_1.csv").write_text("trunc")
+    (tmp_path / ".other.csv.abcdefgh.csv").write_text("not ours to touch")
+    files.write_text(tmp_path / "run.csv", "t\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.csv.abcdefgh.csv", "run.csv"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import glob
 import os
 import shutil
 import tempfile
@@ -35,6 +36,7 @@ def staged_all(paths) -> Iterator[list[Path]]:
     try:
         for path in paths:
             path.parent.mkdir(parents=True, exist_ok=True)
+            _remove_stale_temporaries(path)
             handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
             os.close(handle)
             temporaries.append(Path(name))
@@ -44,6 +46,13 @@ def staged_all(paths) -> Iterator[list[Path]]:
     finally:
         for temporary in temporaries:
             temporary.unlink(missing_ok=True)
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Delete what a killed process left of an earlier staged write of ``path``: the
+    temporaries are named ``.<name>.<8 random characters><suffix>`` (tempfile.mkstemp)."""
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.{'?' * 8}{glob.escape(path.suffix)}"):
+        stale.unlink(missing_ok=True)
 
 
 @contextlib.contextmanager

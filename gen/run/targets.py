@@ -305,8 +305,9 @@ def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> lis
     write_text(host_csv, run_program(reference, reference.simulator, arguments))
     worst, column, count = column_relative_difference(target_csv.read_text(), host_csv.read_text())
     verdict = "ok" if worst <= tolerance else "FAILED"
-    lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e} "
-                 f"in column {column} over {count} values (tolerance {tolerance:g}) {verdict}")
+    where = f" in column {column}" if worst > 0 else ""
+    lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
+                 f"{where} over {count} values (tolerance {tolerance:g}) {verdict}")
     samples = [str(PRECISION_SAMPLES)]
     differences = call_differences(run_program(reference, reference.caller, samples),
                                    run_program(built, built.caller, samples))
