@@ -212,3 +212,14 @@ def test_an_edited_spec_regenerates_in_place(tmp_path):
     assert second.spec_digest != first.spec_digest and second.spec_source == first.spec_source == "arm.toml"
     second.write(out)
     assert (out / "planar2.h").read_text() == second.files["planar2.h"]
+
+
+def test_a_copy_of_the_same_spec_may_regenerate_the_folder(tmp_path):
+    """Same contents under another file name: the same spec digest, so not another spec."""
+    text = spec_stage.builtin_text("planar2")
+    (tmp_path / "a.toml").write_bytes(text)
+    (tmp_path / "b.toml").write_bytes(text)
+    out = tmp_path / "out"
+    pipeline.generate(spec_stage.load(str(tmp_path / "a.toml"))).write(out)
+    pipeline.generate(spec_stage.load(str(tmp_path / "b.toml"))).write(out)
+    assert "Spec: b.toml" in (out / "planar2.h").read_text()

@@ -50,6 +50,8 @@ ANGLE_SNAP = 1e-14
 #: URDF does not say where gravity points; this is ROS's and Pinocchio's convention (m/s^2, -z).
 URDF_GRAVITY = -9.81
 MOVING = ("revolute", "continuous", "prismatic")
+#: Links a URDF may have: whole humanoids in example-robot-data have about 100.
+MAX_LINKS = 1000
 #: A number in a URDF attribute: a decimal as XML Schema's double writes it (what URDF
 #: parsers in C++ read). Python's float() also takes '1_000', 'nan', 'infinity' and
 #: non-ASCII digits, which other tools would read differently or not at all.
@@ -281,9 +283,24 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
     children: dict[str, list[_Joint]] = {}
     for j in joints:
         children.setdefault(j.parent, []).append(j)
+    if len(links) > MAX_LINKS:
+        reader.fail("", f"has {len(links)} links, more than the {MAX_LINKS} ctgen reads (an arm has tens)")
     roots = [name_ for name_ in links if name_ not in by_child]
     if len(roots) != 1:
         reader.fail("", f"expected one root link, found {len(roots)}: {quoted(', '.join(sorted(roots)))}")
+    # One parent per link: a link that does not lead up to the root lies on a closed loop.
+    reaches_root = {roots[0]}
+    for start in links:
+        trail = []
+        link = start
+        while link not in reaches_root:
+            if link in trail:
+                loop = trail[trail.index(link):]
+                reader.fail(f"link[{shown(link)}]", f"lies on a closed kinematic loop ({quoted(' -> '.join(loop))}), "
+                                                    "which is not supported")
+            trail.append(link)
+            link = by_child[link].parent
+        reaches_root.update(trail)
     base = selection.base or roots[0]
     if base not in links:
         reader.fail("--base", f"no link named {quoted(base)}")
@@ -292,14 +309,17 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
             reader.fail("--lock", f"no joint named {quoted(locked)}")
 
     def moving_paths(link: str) -> list[tuple[tuple, str]]:
-        """(moving, unlocked joints from link down, leaf) for every leaf below link."""
-        below = children.get(link, [])
-        if not below:
-            return [((), link)]
-        out = []
-        for j in below:
-            step = (j.name,) if j.type in MOVING and j.name not in selection.locks else ()
-            out += [(step + p, leaf) for p, leaf in moving_paths(j.child)]
+        """(moving, unlocked joints from link down, leaf) for every leaf below link; a walk
+        with its own stack, so a deep tree cannot exhaust Python's."""
+        out, stack = [], [(link, ())]
+        while stack:
+            here, steps = stack.pop()
+            below = children.get(here, [])
+            if not below:
+                out.append((steps, here))
+            for j in reversed(below):
+                step = (j.name,) if j.type in MOVING and j.name not in selection.locks else ()
+                stack.append((j.child, steps + step))
         return out
 
     tip = selection.tip
