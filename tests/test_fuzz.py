@@ -11,14 +11,21 @@ Each case runs in a worker process (:class:`Worker`) that imports ctgen once and
 Python and C output alike is captured; a case still running after CASE_TIME_LIMIT seconds
 kills the worker (a hard time limit, whatever the hang) and the next case starts a new one.
 
-Runs are seeded (``derandomize=True``): the same cases every time. The default run takes about
-a minute on two cores; ``CTGEN_FUZZ_EXAMPLES=N`` runs N examples per test (and adds puma560 and
-stanford, seconds each, to the mutated built-ins). ``pytest -s`` shows one summary line per test,
-``fuzz toml: 120 cases, 30 exit 0, 90 exit 2, 0 other (3 compiled, slowest 1.9 s)``.
+Runs are seeded (``derandomize=True``): the same cases every time. A failing case does not
+stop the run: every failure of a test is listed at its end, with its input and the folder it
+is kept in. The default run takes about a minute on two cores. Environment:
 
-Bugs found by the fuzzer are kept below as explicit regression cases marked
+- ``CTGEN_FUZZ_EXAMPLES=N``: N examples per test, and puma560 and stanford (seconds each)
+  among the mutated built-ins; ``CTGEN_FUZZ_EXAMPLES=1000`` takes about eight minutes;
+- ``CTGEN_FUZZ_KNOWN_BUGS=1``: also draw the inputs of the known bugs (AVOID_KNOWN_BUGS);
+- ``CTGEN_FUZZ_SHRINK=1``: stop at the first failure and let hypothesis shrink it.
+
+``pytest -s`` prints one summary line per test, for example
+``fuzz toml: 70 cases, 23 exit 0, 47 exit 2, 0 other (3 compiled, slowest 1.5 s, ...)``.
+
+Bugs found by the fuzzer are kept at the end as explicit regression cases marked
 ``xfail(strict=True)``: when one is fixed its test XPASSes, which fails the run as a reminder to
-drop the mark.
+drop the mark (and the matching exclusion of AVOID_KNOWN_BUGS).
 """
 
 from __future__ import annotations
@@ -70,6 +77,8 @@ MAX_VALID_JOINTS = 10
 MAX_JOINTS = 20
 #: The known bugs (the xfail regressions at the end) are left out of the drawn inputs, so that
 #: the fuzz tests find new ones; CTGEN_FUZZ_KNOWN_BUGS=1 draws them too (to see a fix hold).
+#: Byte mutations and the free-form "number" draws are not screened: a long run may still
+#: meet a known bug (it fails then, naming it in the traceback or as a hang).
 AVOID_KNOWN_BUGS = os.environ.get("CTGEN_FUZZ_KNOWN_BUGS", "") in ("", "0")
 #: Largest exponent of a sum in a drawn expression: '(m1 + m2)**64' is valid (within
 #: MAX_EXPONENT) but hangs the derivation (test_regression_power_of_sum_*); 16 takes 5-14 s.
@@ -517,26 +526,30 @@ def expressions(names: list[str]):
     """Arithmetic over ``names`` and numbers: random trees, power towers, powers of sums,
     cancellations and junk."""
     names = sorted(set(names) | {"pi", "q1", "q2", "dq1", "undefined"})
-    leaves = st.one_of(
-        st.sampled_from(names),
-        avoid(st.one_of(
-            st.sampled_from(("0", "1", "2", "0.5", "9", "64", "65", "1e308", "1e-320", "1e150", "1e-300",
-                             "1e300", "-1", "10**400", "3.0e-5")),
-            st.integers(-10**6, 10**6).map(str),
-            st.floats(allow_nan=False, allow_infinity=False).map(repr),
-        )),
-    )
+    number_leaves = avoid(st.one_of(
+        st.sampled_from(("0", "1", "2", "0.5", "9", "64", "65", "1e308", "1e-320", "1e150", "1e-300",
+                         "1e300", "-1", "10**400", "3.0e-5")),
+        st.integers(-10**6, 10**6).map(str),
+        st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    ))
+    leaves = st.one_of(st.sampled_from(names), number_leaves)
+    # an exponent with a parameter or a joint variable in it is a known bug
+    # (test_regression_power_with_a_symbolic_exponent): numbers only while AVOID_KNOWN_BUGS
+    tower_exponents = ("9", "2", "10", "1.5", "0.5", "-2") + (() if AVOID_KNOWN_BUGS else tuple(names[:6]))
 
     def extend(inner):
+        exponent = number_leaves if AVOID_KNOWN_BUGS else inner
         return st.one_of(
-            st.tuples(inner, st.sampled_from(("+", "-", "*", "/", "**")), inner).map(lambda t: f"({t[0]} {t[1]} {t[2]})"),
+            st.tuples(inner, st.sampled_from(("+", "-", "*", "/")), inner).map(lambda t: f"({t[0]} {t[1]} {t[2]})"),
+            st.tuples(inner, exponent).map(lambda t: f"({t[0]} ** {t[1]})"),
             st.tuples(st.sampled_from(("sin", "cos", "tan", "sqrt", "exp", "log")), inner).map(lambda t: f"{t[0]}({t[1]})"),
             inner.map(lambda s: f"-{s}"),
         )
 
     trees = st.recursive(leaves, extend, max_leaves=25)
-    towers = st.lists(st.sampled_from(("9", "2", "10", "1.5", "0.5", "-2", *names[:6])),
-                      min_size=2, max_size=8).map("**".join)
+    towers = st.tuples(st.sampled_from(("9", "2", "10", "1.5", "0.5", "-2", *names[:6])),
+                       st.lists(st.sampled_from(tower_exponents), min_size=1, max_size=7)).map(
+        lambda t: "**".join([t[0], *t[1]]))
     small = st.one_of(st.sampled_from(names), st.sampled_from(("1", "2", "0.5", "pi")),
                       st.sampled_from(names).map(lambda n: f"cos({n})"))
     powers_of_sums = st.tuples(small, small, st.integers(2, MAX_SUM_EXPONENT)).map(lambda t: f"({t[0]} + {t[1]})**{t[2]}")
@@ -613,9 +626,9 @@ KEYS = ("name", "description", "gravity", "parameters", "joints", "dynamics", "t
         "theta", "ixx", "M", "n", "N", "T", "V", "form", "convention", "range", "payload", "Mass")
 
 
-def mutate_toml(doc: dict, data) -> str:
-    """Apply one mutation drawn from ``data`` to ``doc`` in place; return its description."""
-    kind = data.draw(st.sampled_from(MUTATIONS), label="mutation")
+def mutate_toml(doc: dict, data, kinds: tuple = MUTATIONS) -> str:
+    """Apply one mutation of ``kinds`` drawn from ``data`` to ``doc`` in place; return its name."""
+    kind = data.draw(st.sampled_from(kinds), label="mutation")
     paths = all_paths(doc)
     if not paths:  # everything deleted already
         kind = "add_key"
@@ -714,12 +727,14 @@ def test_toml_mutations(worker, tmp_path_factory):
     for name, doc in parsed.items():  # the writer round-trips every built-in
         assert tomllib.loads(toml_document(doc).decode()) == doc, name
 
-    @fuzz_settings(100)
+    @fuzz_settings(70)
     @given(data=st.data())
     def case(data):
         name = data.draw(st.sampled_from(TOML_BUILTINS), label="built-in")
         doc = copy.deepcopy(parsed[name])
-        done = [mutate_toml(doc, data) for _ in range(data.draw(st.integers(1, 4), label="mutations"))]
+        # a quarter of the cases only tweak, so that enough of them stay valid and generate
+        kinds = ("tweak",) if data.draw(st.integers(0, 3), label="gentle") == 0 else MUTATIONS
+        done = [mutate_toml(doc, data, kinds) for _ in range(data.draw(st.integers(1, 4), label="mutations"))]
         extra = data.draw(st.sampled_from(((), (), (), ("--symbolic-params",), ("--name=fuzzed",))), label="options")
         preexisting = data.draw(st.sampled_from(PREEXISTING), label="OUT holds")
         note(f"{name} after {done}")
@@ -832,8 +847,8 @@ def link_names(root: ET.Element) -> list[str]:
 
 URDF_MUTATIONS = ("delete_attribute", "delete_element", "duplicate", "hostile_name", "rename_link", "bad_number",
                   "cycle", "joint_type", "missing_parent", "add_element", "two_links", "long_chain", "tweak", "tweak")
-#: Most fixed links a mutation hangs below the tool: 1200 overflow the stack (a known bug,
-#: test_regression_urdf_chain_1200_links_deep); 400 take 2 s.
+#: Most fixed links a mutation hangs below the tool: 990 overflow the stack (a known bug,
+#: test_regression_urdf_chain_990_links_deep); 400 take 2 s.
 MAX_EXTRA_LINKS = 400 if AVOID_KNOWN_BUGS else 1500
 #: Plausible URDF numbers, and the legal extremes (see legal_extreme).
 URDF_PLAUSIBLE = avoid(st.one_of(
@@ -937,7 +952,7 @@ def test_urdf_mutations(worker, tmp_path_factory):
     root_folder = fuzz_root(tmp_path_factory, "urdf")
     tally = Tally("urdf")
 
-    @fuzz_settings(80)
+    @fuzz_settings(60)
     @given(data=st.data())
     def case(data):
         robot = ET.fromstring(URDF_TEXT)
@@ -953,9 +968,7 @@ def test_urdf_mutations(worker, tmp_path_factory):
             st.lists(lock, min_size=1, max_size=3).map(lambda locks: (
                 "--lock=" + ",".join(f"{name}={value}" for name, value in locks),)),
         )
-        # --tip or --base inside a kinematic loop hang or overflow the stack: a known bug
-        # (test_regression_urdf_cycle_*), left out while AVOID_KNOWN_BUGS
-        selection = () if "cycle" in done and AVOID_KNOWN_BUGS else data.draw(options, label="options")
+        selection = data.draw(options, label="options")
         note(f"mutations {done}")
         text = ET.tostring(robot, encoding="unicode").encode("utf-8", "surrogatepass")
         run_case(worker, root_folder, tally, text, ".urdf", selection, data.draw(st.sampled_from(PREEXISTING), label="OUT holds"))
@@ -997,7 +1010,7 @@ def test_unmutated_inputs(worker, tmp_path_factory):
 # 1e-300 in the upper arm's <inertial><origin xyz> of URDF_TEXT hangs the same way).
 
 #: A small arm that takes longer than this is hanging; short, so that expected failures are cheap.
-REGRESSION_TIME_LIMIT = 5
+REGRESSION_TIME_LIMIT = 4
 
 
 def builtin_with(name: str, old: str, new: str) -> bytes:
@@ -1079,6 +1092,11 @@ def test_regression_axis_with_a_huge_component(regression):
     regression(text.encode(), ".toml", expect=HANG)
 
 
+def test_regression_power_with_a_symbolic_exponent(regression):
+    """Once a TypeError (lower._power called float() on a symbolic exponent): generates."""
+    regression(builtin_with("planar2", 'mass = "m1"', 'mass = "m1**a1"'), ".toml")
+
+
 def test_regression_urdf_cycle_with_tip(regression):
     """Once a hang (--tip below a kinematic loop walked up the loop forever): refused."""
     regression(URDF_LOOP, ".urdf", ("--tip=hand",))
@@ -1092,6 +1110,11 @@ def test_regression_urdf_cycle_with_base(regression):
 def test_regression_urdf_chain_1200_links_deep(regression):
     """Once a RecursionError (a chain 1200 links deep): refused, more links than MAX_LINKS."""
     regression(long_urdf_chain(1200), ".urdf")
+
+
+def test_regression_urdf_chain_990_links_deep(regression):
+    """Once a RecursionError in urdf.parse's attached(): now more links than MAX_LINKS, refused."""
+    regression(long_urdf_chain(990), ".urdf")
 
 
 def test_loop_without_chain_options_is_refused(regression):

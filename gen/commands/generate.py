@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ctgen.codegen.emit import banner_source
 from ctgen.codegen.pipeline import (
     AUTO,
     FORMULATION_CHOICES,
@@ -13,7 +14,6 @@ from ctgen.codegen.pipeline import (
     check_overwrite,
     generate,
 )
-from ctgen.codegen.emit import banner_source
 from ctgen.commands import options
 
 HELP = "emit the C for a robot spec"

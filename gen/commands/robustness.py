@@ -6,10 +6,9 @@ import argparse
 import json
 
 from ctgen import spec as spec_stage
-from ctgen.analysis import gerschgorin, robustness
-from ctgen.commands import options
-from ctgen.analysis import robustness_plot
+from ctgen.analysis import gerschgorin, robustness, robustness_plot
 from ctgen.analysis.robustness_plot import FIGURE_NAMES
+from ctgen.commands import options
 from ctgen.common.files import staged_all
 from ctgen.run.example import example_3_4_1
 

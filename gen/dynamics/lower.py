@@ -79,7 +79,7 @@ class Lowering:
                 product = product * a
             return product
         if node.is_Pow:
-            return _power(args[0], node.exp)
+            return _power(args[0], node.exp, args[1])
         if node.func in _UNARY:
             return _UNARY[node.func](args[0])
         if node.func == sp.atan2:
@@ -96,8 +96,9 @@ class Lowering:
         return out
 
 
-def _power(base: ca.SX, exponent: sp.Expr) -> ca.SX:
-    """base**exponent with small integer and half-integer powers as multiplications."""
+def _power(base: ca.SX, exponent: sp.Expr, lowered_exponent: ca.SX) -> ca.SX:
+    """base**exponent with small integer and half-integer powers as multiplications; a
+    symbolic exponent (a parameter, say) as CasADi's power of the lowered exponent."""
     if exponent == 2:
         return base * base  # CasADi prints this as casadi_sq(x)
     if exponent == -1:
@@ -111,7 +112,9 @@ def _power(base: ca.SX, exponent: sp.Expr) -> ca.SX:
         for _ in range(abs(int(exponent)) - 1):
             result = result * base
         return result if exponent > 0 else 1 / result
-    return base ** float(exponent)
+    if exponent.is_Number:
+        return base ** float(exponent)
+    return base ** lowered_exponent
 
 
 def lower_matrices(

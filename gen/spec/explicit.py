@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ctgen.common.text import quoted
 from ctgen.spec.types import JointSpec, joint_symbols
 
 FORMS = ("mass_matrix", "lagrangian")
@@ -131,7 +132,7 @@ def parse_dynamics(validator, table, n: int, ranges: tuple) -> ExplicitDynamics:
     variables = {str(s): s for s in (*q, *dq)}
     form = table.get("form")
     if form not in FORMS:
-        validator.fail("dynamics.form", f"must be one of {', '.join(FORMS)}, got {form!r}")
+        validator.fail("dynamics.form", f"must be one of {', '.join(FORMS)}, got {quoted(str(form))}")
     allowed = {"mass_matrix": {"form", "convention", "M", "n", "N"}, "lagrangian": {"form", "T", "V"}}[form]
     for key in sorted(set(table) - allowed):
         validator.fail(f"dynamics.{key}", f"not used by form {form!r} (it takes {', '.join(sorted(allowed - {'form'}))})")
@@ -165,7 +166,7 @@ def parse_dynamics(validator, table, n: int, ranges: tuple) -> ExplicitDynamics:
     convention = table.get("convention")
     if convention not in CONVENTIONS:
         choices = " or ".join(repr(c) for c in CONVENTIONS)
-        validator.fail("dynamics.convention", f"must be {choices}, got {convention!r}")
+        validator.fail("dynamics.convention", f"must be {choices}, got {quoted(str(convention))}")
     key = CONVENTIONS[convention]
     other = "N" if key == "n" else "n"
     if other in table:

@@ -232,7 +232,8 @@ class _Validator:
             self.fail(f"{field}.name", problem)
         kind = doc.get("type", default_type)
         if kind not in JOINT_TYPES:
-            self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
+            shown_kind = quoted(kind) if isinstance(kind, str) else quoted(repr(kind))
+            self.fail(f"{field}.type", f"must be one of {', '.join(JOINT_TYPES)}, got {shown_kind}")
         return field, doc, name, kind
 
     def joint(self, doc, index: int) -> JointSpec:

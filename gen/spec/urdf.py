@@ -50,8 +50,9 @@ ANGLE_SNAP = 1e-14
 #: URDF does not say where gravity points; this is ROS's and Pinocchio's convention (m/s^2, -z).
 URDF_GRAVITY = -9.81
 MOVING = ("revolute", "continuous", "prismatic")
-#: Links a URDF may have: whole humanoids in example-robot-data have about 100.
-MAX_LINKS = 1000
+#: Links a URDF may have: whole humanoids in example-robot-data have about 100, and the
+#: rigid bodies below a link are gathered recursively, well within Python's stack at this.
+MAX_LINKS = 500
 #: A number in a URDF attribute: a decimal as XML Schema's double writes it (what URDF
 #: parsers in C++ read). Python's float() also takes '1_000', 'nan', 'infinity' and
 #: non-ASCII digits, which other tools would read differently or not at all.
@@ -194,7 +195,7 @@ class _Reader:
         if kind in UNSUPPORTED:
             self.fail(where, f"{kind} joints are not supported (serial chains of revolute and prismatic joints)")
         if kind not in (*MOVING, "fixed"):
-            self.fail(f"{where}@type", f"unknown joint type {kind!r}")
+            self.fail(f"{where}@type", f"unknown joint type {quoted(kind)}")
         parent, child = element.find("parent"), element.find("child")
         if parent is None or child is None or parent.get("link") is None or child.get("link") is None:
             self.fail(where, "needs a <parent link> and a <child link>")
