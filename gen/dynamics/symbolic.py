@@ -126,9 +126,21 @@ def sympy_dynamics(spec: RobotSpec) -> Dynamics:
     return lagrange(chain_from_spec(spec), tuple(spec.symbols.values()))
 
 
+def operation_count(M: sp.Matrix) -> int:
+    """Operations in the entries of a sympy matrix (sympy's count_ops), the size measure."""
+    return sum(sp.count_ops(e) for e in M)
+
+
 def is_small_inertia(M: sp.Matrix) -> bool:
     """Whether sympy can afford to simplify dynamics with this M (see SYMPY_MAX_OPS)."""
-    return M.shape[0] <= SYMPY_MAX_JOINTS and sum(sp.count_ops(e) for e in M) <= SYMPY_MAX_OPS
+    return M.shape[0] <= SYMPY_MAX_JOINTS and operation_count(M) <= SYMPY_MAX_OPS
+
+
+def _sympy_first_step(chain: Chain) -> tuple[SympyAlgebra, tuple]:
+    """The sympy algebra of ``chain`` and the Lagrange derivation's first step in it (the
+    links and M), which decides how the derivation goes on."""
+    algebra = SympyAlgebra(chain.nq)
+    return algebra, link_inertia(chain, algebra)
 
 
 def display_dynamics(spec: RobotSpec) -> Dynamics:
@@ -145,9 +157,8 @@ def display_dynamics(spec: RobotSpec) -> Dynamics:
         dyn = sympy_dynamics(spec)
     else:
         chain = chain_from_spec(spec)
-        algebra = SympyAlgebra(chain.nq)
-        first_step = link_inertia(chain, algebra)
-        size = sum(sp.count_ops(e) for e in first_step[1])
+        algebra, first_step = _sympy_first_step(chain)
+        size = operation_count(first_step[1])
         if size > DISPLAY_MAX_OPS:
             raise UsageError(f"{spec.source}: M alone has {size} operations in sympy (at most {DISPLAY_MAX_OPS} "
                              "are printed); ctgen bench gives the size of the generated code instead")
@@ -157,19 +168,18 @@ def display_dynamics(spec: RobotSpec) -> Dynamics:
 
 def derive(spec: RobotSpec) -> Derivation:
     """Derive ``spec`` once, in sympy or in SX (module docstring)."""
-    parameters = tuple(spec.symbols.values())
     if spec.explicit is not None:
-        dyn = explicit_dynamics.dynamics(spec.explicit, parameters)
+        dyn = sympy_dynamics(spec)
         small = is_small_inertia(dyn.M)
         return Derivation(spec, None, simplified(dyn) if small else dyn, small)
     chain = chain_from_spec(spec)
     if spec.nq > SYMPY_MAX_JOINTS:
         return Derivation(spec, chain, None, False)
-    algebra = SympyAlgebra(chain.nq)
-    first_step = link_inertia(chain, algebra)
+    algebra, first_step = _sympy_first_step(chain)
     if not is_small_inertia(first_step[1]):
         return Derivation(spec, chain, None, False)
-    return Derivation(spec, chain, simplified(lagrange(chain, parameters, algebra, first_step)), True)
+    dyn = lagrange(chain, tuple(spec.symbols.values()), algebra, first_step)
+    return Derivation(spec, chain, simplified(dyn), True)
 
 
 def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool):

@@ -295,19 +295,21 @@ def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> lis
     carries too."""
     arguments = ["--controller", "ct_pd"]
     target_csv = csv_dir / f"{built.target.name}.csv"
-    write_text(target_csv, run_program(built, built.simulator, arguments))
+    target_text = run_program(built, built.simulator, arguments)
+    write_text(target_csv, target_text)
     where = f"under {built.target.runner[0]}" if built.target.runner else "natively"
     lines = [f"ran Example 3.4-1 ({built.real}) {where}: wrote {target_csv}"]
     if reference is built:
         return lines
     tolerance = CROSS_RUN_RTOL[built.real]
     host_csv = csv_dir / f"host-reference-{built.real}.csv"  # kept beside the target's, to compare by hand
-    write_text(host_csv, run_program(reference, reference.simulator, arguments))
-    worst, column, count = column_relative_difference(target_csv.read_text(), host_csv.read_text())
+    host_text = run_program(reference, reference.simulator, arguments)
+    write_text(host_csv, host_text)
+    worst, column, count = column_relative_difference(target_text, host_text)
     verdict = "ok" if worst <= tolerance else "FAILED"
-    where = f" in column {column}" if worst > 0 else ""
+    in_column = f" in column {column}" if worst > 0 else ""
     lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
-                 f"{where} over {count} values (tolerance {tolerance:g}) {verdict}")
+                 f"{in_column} over {count} values (tolerance {tolerance:g}) {verdict}")
     samples = [str(PRECISION_SAMPLES)]
     differences = call_differences(run_program(reference, reference.caller, samples),
                                    run_program(built, built.caller, samples))
