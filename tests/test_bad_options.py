@@ -123,8 +123,9 @@ def test_robustness_json_and_figures_appear_together(tmp_path, capsys, monkeypat
 
 
 def test_ctrl_c_is_one_line_and_status_130(tmp_path):
-    """A sweep of some 2 million linearisations, interrupted after a few seconds."""
-    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "20"],
+    """A sweep of some 15 million linearisations (minutes on two cores, so it cannot end
+    first on a fast machine), interrupted after a few seconds."""
+    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "40"],
                                cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(8)
     process.send_signal(signal.SIGINT)
