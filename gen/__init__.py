@@ -13,6 +13,7 @@ from ctgen.api import (
     GeneratedCode,
     GeneratedLibrary,
     GenerationOptions,
+    Payload,
     Report,
     Robot,
     RobustnessResult,
@@ -23,5 +24,5 @@ from ctgen.api import (
 )
 from ctgen.common.version import __version__
 
-__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Report", "Robot", "RobustnessResult",
+__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
            "SimulationOptions", "SimulationResult", "__version__", "builtin_robots", "load"]

@@ -35,9 +35,10 @@ from ctgen.run.build import GeneratedLibrary, load_library
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import SimulationOptions, SimulationResult, simulate_spec
+from ctgen.spec.payload import Payload
 from ctgen.spec.types import ChainSelection, RobotSpec
 
-__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Report", "Robot", "RobustnessResult",
+__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
            "SimulationOptions", "SimulationResult", "builtin_robots", "load"]
 
 
@@ -47,7 +48,7 @@ def builtin_robots() -> list[str]:
 
 
 def load(reference: str, name: str | None = None, base: str | None = None, tip: str | None = None,
-         locks: dict | None = None, friction: bool = True) -> Robot:
+         locks: dict | None = None, friction: bool = True, payload: Payload | tuple | list | None = None) -> Robot:
     """Load and validate a robot spec.
 
     Parameters
@@ -62,6 +63,9 @@ def load(reference: str, name: str | None = None, base: str | None = None, tip: 
         URDF only: joints held at a value (rad or m).
     friction : bool
         URDF only: read ``<dynamics damping friction>``.
+    payload : Payload or sequence of 1, 4 or 10 floats, optional
+        Merged into a body, replacing the spec's ``[payload]``: ``Payload(mass, com,
+        inertia, link)``, or the numbers of ``--payload`` (mass, com, inertia; on the last body).
 
     Raises
     ------
@@ -69,7 +73,9 @@ def load(reference: str, name: str | None = None, base: str | None = None, tip: 
         For any problem with the file, naming the file, the field and the problem.
     """
     selection = ChainSelection(base=base, tip=tip, locks=dict(locks or {}), friction=friction)
-    return Robot(spec_stage.load(reference, name, selection))
+    if payload is not None and not isinstance(payload, Payload):
+        payload = Payload.from_values(payload)
+    return Robot(spec_stage.load(reference, name, selection, payload))
 
 
 @dataclass(frozen=True)

@@ -186,10 +186,23 @@ class PinocchioReference:
         return self.data.dtau_dq.copy(), self.data.dtau_dv.copy()
 
 
+def with_payload(model, spec: RobotSpec):
+    """``model`` (read from the URDF file, without ``spec``'s payload) with the payload
+    appended to its body by Pinocchio's own inertia algebra (appendBodyToJoint)."""
+    pin = _pin()
+    payload = spec.payload
+    joint = model.getJointId(payload.link)
+    model.appendBodyToJoint(joint, pin.Inertia(payload.mass, np.array(payload.com, float), payload.inertia_matrix),
+                            pin.SE3.Identity())
+    return model
+
+
 def reference_for(spec: RobotSpec, locks: dict | None = None) -> PinocchioReference:
-    """Pinocchio's model of ``spec``: from the URDF file for URDF input, else from the spec."""
+    """Pinocchio's model of ``spec``: from the URDF file for URDF input (with the spec's
+    payload appended), else from the spec."""
     if spec.source.lower().endswith(".urdf"):
-        return PinocchioReference(model_from_urdf(spec.source, spec, locks or {}))
+        model = model_from_urdf(spec.source, spec, locks or {})
+        return PinocchioReference(with_payload(model, spec) if spec.payload is not None else model)
     return PinocchioReference(model_from_spec(spec))
 
 

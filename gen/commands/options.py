@@ -15,6 +15,7 @@ from ctgen import spec as spec_stage
 from ctgen.common.errors import UsageError
 from ctgen.common.text import quoted
 from ctgen.spec.expressions import magnitude_problem
+from ctgen.spec.payload import Payload, parse_option
 from ctgen.spec.types import ChainSelection, RobotSpec
 
 EXIT_INPUT_ERROR = 2
@@ -98,6 +99,19 @@ def assignments(text: str) -> dict:
     return out
 
 
+def payload(text: str) -> Payload:
+    """``MASS[,CX,CY,CZ[,IXX,IYY,IZZ,IXY,IXZ,IYZ]]`` -> Payload (checked when attached)."""
+    try:
+        return parse_option(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: What ``--payload`` and ``--plant-payload`` take, for their help texts.
+PAYLOAD_HELP = ("MASS[,CX,CY,CZ[,IXX,IYY,IZZ,IXY,IXZ,IYZ]]: kg; centre of mass in the body's frame (m, "
+                "default 0); inertia about that centre (kg m^2, default 0)")
+
+
 def merged(dicts: list) -> dict:
     """The dicts of a repeatable ``assignments`` option as one (later values win)."""
     return {k: v for d in dicts for k, v in d.items()}
@@ -117,15 +131,29 @@ def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
     urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=assignments, action="append", default=[],
                       help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
     urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
+    group = parser.add_argument_group("payload")
+    group.add_argument("--payload", type=payload, metavar="MASS[,...]",
+                       help=f"a payload merged into a body (replaces the spec's [payload]): {PAYLOAD_HELP}")
+    group.add_argument("--payload-link", metavar="NAME",
+                       help="the body carrying --payload: a joint's name or a URDF link (default the last moving body)")
 
 
 def selection(args) -> ChainSelection:
     return ChainSelection(base=args.base, tip=args.tip, locks=merged(args.lock), friction=not args.no_friction)
 
 
+def payload_argument(args) -> Payload | None:
+    """The --payload of the command line on its --payload-link, or None."""
+    if args.payload is None:
+        if args.payload_link is not None:
+            raise UsageError("--payload-link needs --payload")
+        return None
+    return Payload(args.payload.mass, args.payload.com, args.payload.inertia, args.payload_link)
+
+
 def load_spec(args) -> RobotSpec:
-    """The spec named on the command line, with a URDF's chain selection."""
-    return spec_stage.load(args.spec, args.name, selection(args))
+    """The spec named on the command line, with a URDF's chain selection and a payload."""
+    return spec_stage.load(args.spec, args.name, selection(args), payload_argument(args))
 
 
 def add_samples(parser: argparse.ArgumentParser, default: int) -> None:

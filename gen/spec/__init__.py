@@ -7,14 +7,17 @@ what is wrong.
 
 from __future__ import annotations
 
+import shlex
 from importlib import resources
 from pathlib import Path
 
 from ctgen.common.errors import SpecError
+from ctgen.spec import payload as payloads
 from ctgen.spec import toml, urdf
+from ctgen.spec.payload import Payload
 from ctgen.spec.types import ChainSelection, JointSpec, RobotSpec
 
-__all__ = ["ChainSelection", "JointSpec", "RobotSpec", "builtin_robots", "builtin_text", "load", "parse"]
+__all__ = ["ChainSelection", "JointSpec", "Payload", "RobotSpec", "builtin_robots", "builtin_text", "load", "parse"]
 
 #: TOML text of a spec (tests and the Python API build specs from strings).
 parse = toml.parse
@@ -31,7 +34,15 @@ def builtin_text(name: str) -> bytes:
     return (resources.files("ctgen.robots") / f"{name}.toml").read_bytes()
 
 
-def load(reference: str, name: str | None = None, selection: ChainSelection | None = None) -> RobotSpec:
+def payload_options(payload: Payload) -> tuple[str, ...]:
+    """The command-line options that give ``payload`` (``--payload``, ``--payload-link``),
+    quoted for a POSIX shell."""
+    out = (f"--payload {payload.option()}",)
+    return out + ((f"--payload-link {shlex.quote(payload.link)}",) if payload.link is not None else ())
+
+
+def load(reference: str, name: str | None = None, selection: ChainSelection | None = None,
+         payload: Payload | None = None) -> RobotSpec:
     """Load and validate a spec.
 
     Parameters
@@ -42,6 +53,8 @@ def load(reference: str, name: str | None = None, selection: ChainSelection | No
         Overrides the spec's ``name`` (the C prefix).
     selection : ChainSelection, optional
         For a URDF: base and tip links, locked joints, friction on or off.
+    payload : Payload, optional
+        Merged into its body (ctgen.spec.payload), replacing a ``[payload]`` of the spec.
 
     Raises
     ------
@@ -49,8 +62,10 @@ def load(reference: str, name: str | None = None, selection: ChainSelection | No
         If nothing can be read there, or the spec is invalid.
     """
     path = Path(reference)
+    options = payload_options(payload) if payload is not None else ()
     if path.suffix.lower() == ".urdf":
-        return urdf.load(reference, selection or ChainSelection(), name)
+        robot = urdf.load(reference, selection or ChainSelection(), name)
+        return payloads.attach(robot, payload, reference, "--payload", options) if payload is not None else robot
     if selection is not None and selection != ChainSelection():
         raise SpecError(reference, "", "--base, --tip and --lock apply to URDF input only")
     if path.suffix.lower() == ".toml" or path.exists():
@@ -58,8 +73,8 @@ def load(reference: str, name: str | None = None, selection: ChainSelection | No
             data = path.read_bytes()
         except OSError as exc:
             raise SpecError(reference, "", f"cannot read spec: {exc.strerror}") from None
-        return toml.parse(data, reference, name, reference)
+        return toml.parse(data, reference, name, reference, payload, options)
     if reference in builtin_robots():
-        return toml.parse(builtin_text(reference), f"{reference} (built-in)", name, reference)
+        return toml.parse(builtin_text(reference), f"{reference} (built-in)", name, reference, payload, options)
     known = ", ".join(builtin_robots())
     raise SpecError(reference, "", f"no such spec file or built-in robot (built-in: {known})")

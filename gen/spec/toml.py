@@ -26,7 +26,10 @@ import sympy as sp
 
 from ctgen.common.errors import SpecError
 from ctgen.common.text import DESCRIPTION_MAX, identifier_problem, quoted, shown, text_problem
-from ctgen.spec import explicit  # noqa: F401 (parse_joints, parse_dynamics)
+from ctgen.spec import (
+    explicit,  # noqa: F401 (parse_joints, parse_dynamics)
+    payload,
+)
 from ctgen.spec.expressions import magnitude_problem, number_to_sympy, parse_expression
 from ctgen.spec.types import (
     JOINT_TYPES,
@@ -39,7 +42,8 @@ from ctgen.spec.types import (
 PLACEMENTS = ("dh", "mdh", "origin")
 DH_KEYS = ("a", "alpha", "d", "theta")
 
-_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics"}
+_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics", "payload"}
+_PAYLOAD_KEYS = {"mass", "com", "inertia", "link"}
 _JOINT_KEYS = {
     "name", "type", "dh", "mdh", "origin", "axis",
     "mass", "com", "inertia", "viscous", "coulomb", "armature",
@@ -48,7 +52,8 @@ _ORIGIN_KEYS = {"xyz", "rpy"}
 _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 
 
-def parse(data: bytes, source: str, name: str | None = None, reference: str | None = None) -> RobotSpec:
+def parse(data: bytes, source: str, name: str | None = None, reference: str | None = None,
+          payload_override: payload.Payload | None = None, payload_options: tuple = ()) -> RobotSpec:
     """Validate the bytes of a TOML spec.
 
     Parameters
@@ -61,6 +66,9 @@ def parse(data: bytes, source: str, name: str | None = None, reference: str | No
         Overrides the spec's ``name`` (the C prefix).
     reference : str, optional
         What names the spec on the command line (default ``source``).
+    payload_override : Payload, optional
+        Replaces the spec's ``[payload]`` (``--payload``); ``payload_options`` are the
+        command-line options that give it.
     """
     try:
         text = data.decode("utf-8")
@@ -80,7 +88,12 @@ def parse(data: bytes, source: str, name: str | None = None, reference: str | No
         raise SpecError(source, _long_integer_field(text), "malformed TOML: an integer literal of more than "
                         f"{sys.get_int_max_str_digits()} digits (far beyond double precision)") from None
     validator = _Validator(source, doc)
-    return validator.robot(hashlib.sha256(data).hexdigest(), name, reference or source)
+    robot = validator.robot(hashlib.sha256(data).hexdigest(), name, reference or source)
+    if payload_override is not None:
+        return payload.attach(robot, payload_override, source, "--payload", payload_options)
+    if "payload" in doc:
+        return payload.attach(robot, validator.payload(doc["payload"]), source, "payload")
+    return robot
 
 
 class _Validator:
@@ -284,6 +297,24 @@ class _Validator:
             origin_xyz=origin_xyz, origin_rpy=origin_rpy, axis=axis,
             mass=mass, com=com, inertia=inertia, **scalars,
         )
+
+    def payload(self, doc) -> payload.Payload:
+        """The ``[payload]`` table: mass (required), com, inertia (as a link's), link (a
+        joint's name); numbers may be expressions, taken at the nominal parameters."""
+        doc = self.table(doc, "payload")
+        self.check_keys(doc, _PAYLOAD_KEYS, "payload")
+        if "mass" not in doc:
+            self.fail("payload.mass", "missing (the payload's mass in kg)")
+        mass = self.nominal(self.expression(doc["mass"], "payload.mass"), "payload.mass")
+        com = [self.nominal(c, f"payload.com[{i}]")
+               for i, c in enumerate(self.vector(doc.get("com", [0, 0, 0]), "payload.com"))]
+        matrix = self.inertia(doc.get("inertia"), "payload.inertia")
+        numbers = np.array([[self.nominal(v, "payload.inertia") for v in row] for row in matrix.tolist()])
+        link = doc.get("link")
+        if link is not None and (not isinstance(link, str) or not link):
+            self.fail("payload.link", "must be the name of a joint (the body that joint moves)")
+        inertia = (numbers[0, 0], numbers[1, 1], numbers[2, 2], numbers[0, 1], numbers[0, 2], numbers[1, 2])
+        return payload.Payload(mass, tuple(com), tuple(float(v) for v in inertia), link)
 
     def inertia(self, value, field: str) -> sp.Matrix:
         """A 3x3 list or an ``{ixx, iyy, izz, ixy, ixz, iyz}`` table; zero if absent."""

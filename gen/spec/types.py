@@ -65,6 +65,8 @@ class JointSpec:
         URDF input, where fixed joints merged into a link compose into one transform).
     lower, upper, effort, velocity : float or None
         Position limits (rad or m), effort limit (N m or N) and velocity limit, if known.
+    link : str or None
+        The name of the body it moves where the input names bodies (a URDF's child link).
     """
 
     name: str
@@ -85,6 +87,7 @@ class JointSpec:
     upper: float | None = None
     effort: float | None = None
     velocity: float | None = None
+    link: str | None = None
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,9 @@ class RobotSpec:
     explicit : ctgen.spec.explicit.ExplicitDynamics or None
         The dynamics given directly (a ``[dynamics]`` table) instead of derived from a
         chain; then ``joints`` carry only names and types and ``gravity`` is zero.
+    payload : ctgen.spec.payload.Payload or None
+        The payload merged into a body (its ``link`` the joint's name), whose numbers are the
+        parameters ``payload_mass``, ``payload_cx``, ... (see ctgen.spec.payload).
     """
 
     name: str
@@ -132,6 +138,7 @@ class RobotSpec:
     joints: tuple
     load_options: tuple = ()
     explicit: object = None
+    payload: object = None
 
     @property
     def nq(self) -> int:

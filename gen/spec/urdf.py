@@ -397,7 +397,7 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
             inertia=sp.Matrix(3, 3, [number_to_sympy(float(v)) for v in body.inertia.ravel()]),
             viscous=number_to_sympy(j.damping), coulomb=number_to_sympy(j.friction),
             armature=sp.Integer(0), origin_matrix=before * j.origin,
-            lower=j.lower, upper=j.upper, effort=j.effort, velocity=j.velocity,
+            lower=j.lower, upper=j.upper, effort=j.effort, velocity=j.velocity, link=j.child,
         ))
         before = sp.eye(4)
     digest = hashlib.sha256(data + selection.describe().encode()).hexdigest()
