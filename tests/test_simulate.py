@@ -141,3 +141,56 @@ def test_wn_zeta_is_kp_kv(tmp_path):
 def test_bad_simulation_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "x.csv"
     assert_input_error(["simulate", "planar2", *argv, "--csv", str(csv)], capsys, message, csv)
+
+
+# -- the plant's own parameters (--plant-param, --plant-payload) -------------------------------
+
+#: A run with a p input against the compiled-in run: the same equations with the numbers
+#: read from p instead of folded in, so the two C programs round differently; the
+#: difference stays at rounding accumulated over 5000 steps.
+SAME_MODEL = 1e-12
+#: Worst |e| after the transient when plant and controller agree: the book timing's
+#: reference hold, (h/2) |dqr| = 1.57e-4 rad (README of runtime_c).
+HELD_REFERENCE_ERROR = 2e-4
+
+
+def _worst_error(result, after=1.0):
+    return float(np.abs(result.block("e")[result.t >= after]).max())
+
+
+def test_plant_param_equal_to_the_controllers_is_the_nominal_run():
+    from ctgen import spec
+    from ctgen.run.simulate import simulate_spec
+
+    nominal = simulate_spec(spec.load("planar2"), SimulationOptions())
+    same = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.0}))
+    assert np.max(np.abs(same.data - nominal.data)) < SAME_MODEL
+    heavier = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.5}))
+    assert _worst_error(nominal) < HELD_REFERENCE_ERROR < 10 * HELD_REFERENCE_ERROR < _worst_error(heavier)
+
+
+def test_a_plant_payload_at_the_tip_is_a_heavier_tip_mass():
+    """planar2's link 2 is a point mass m2 at its frame's origin: a point payload there is
+    physically the same arm as m2 + payload (an independent formulation of the plant)."""
+    from ctgen import Payload, spec
+    from ctgen.run.simulate import simulate_spec
+
+    robot = spec.load("planar2")
+    loaded = simulate_spec(robot, SimulationOptions(plant_payload=Payload(0.5)))
+    heavier = simulate_spec(robot, SimulationOptions(plant_params={"m2": 1.5}))
+    assert np.max(np.abs(loaded.data - heavier.data)) < SAME_MODEL
+    # the controller that knows the payload tracks as the nominal loop does
+    known = simulate_spec(robot, SimulationOptions(plant_payload=Payload(0.5), ctrl_params={"payload_mass": 0.5}))
+    assert _worst_error(known) < HELD_REFERENCE_ERROR < 10 * HELD_REFERENCE_ERROR < _worst_error(loaded)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--plant-param", "m9=1"], "--plant-param: planar2 has no parameter 'm9' (known: m1, m2, a1, a2, g)"),
+    (["--plant-param", "mc_11=1"], "model-error scales are the controller's"),
+    (["--plant-param", "payload_mass=1"], "no parameter 'payload_mass'"),
+    (["--plant-payload", "1,2"], "expected 1, 4 or 10 numbers"),
+    (["--plant-payload", "-1"], "--plant-payload.mass: must be >= 0"),
+])
+def test_bad_plant_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
+    csv = tmp_path / "run.csv"
+    assert_input_error(["simulate", "planar2", "--csv", str(csv), *argv], capsys, message, csv)

@@ -50,6 +50,13 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
                    help="the controller's model differs from the plant's (repeatable): a spec parameter "
                         "(a second parameter set), or a model-error scale mc_ij (entry of M_C) or nc_i "
                         "(row of N_C; 0 = no compensation), e.g. mc_23=1.1")
+    g = parser.add_argument_group("plant")
+    g.add_argument("--plant-param", type=options.assignments, action="append", default=[], metavar="NAME=VALUE[,...]",
+                   help="the simulated plant differs from the controller's model (repeatable): a spec parameter, "
+                        "payload ones included (payload_mass, payload_cx, ...); the controller keeps the spec's")
+    g.add_argument("--plant-payload", type=options.payload, metavar="MASS[,...]",
+                   help="the plant carries this payload, on the spec's payload body (else the last), which the "
+                        f"controller does not know (it keeps the spec's payload, or none): {options.PAYLOAD_HELP}")
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine",
                    help="sine: qr_i = offset_i + amplitude_i sin(2 pi t / period + phase_i) (default); "
@@ -104,7 +111,8 @@ def simulation_options(args) -> SimulationOptions:
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
-        log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param), large_output=args.large_output,
+        log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param),
+        plant_params=options.merged(args.plant_param), plant_payload=args.plant_payload, large_output=args.large_output,
     )
 
 

@@ -21,6 +21,7 @@ from ctgen.dynamics.model_error import scale_names
 from ctgen.run import build
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
+from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
 from ctgen.spec.types import RobotSpec
 
 #: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
@@ -90,6 +91,13 @@ class SimulationOptions:
     #: set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on entries of
     #: M_C, nc_i on rows of N_C); the plant keeps the nominal values. Empty: the plant's model.
     ctrl_params: dict = field(default_factory=dict)
+    #: The simulated plant's own values of spec parameters (payload ones included), by name;
+    #: the controller keeps the spec's. Empty: the spec's values.
+    plant_params: dict = field(default_factory=dict)
+    #: The plant's payload (its numbers; the body is the spec's payload's, else the last):
+    #: the plant-side values of payload_mass, payload_cx, ...; plant_params override them.
+    #: A spec without a payload is given one of nominal zero, which the controller keeps.
+    plant_payload: Payload | None = None
     #: Allow a logged run larger than MAX_LOG_MB.
     large_output: bool = False
 
@@ -234,7 +242,9 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
         + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
         f"{len(result.t)} rows"
-        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items())),
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
+        + (f", plant payload {options.plant_payload.option()}" if options.plant_payload else "")
+        + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant_params.items())),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
         "worst |e|: the run ends before the transient does",
@@ -295,32 +305,67 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
     return outputs
 
 
-def controller_arguments(spec: RobotSpec, overrides: dict, with_scales: bool) -> list[str]:
-    """``--plant-p`` (nominal) and ``--ctrl-p`` (with ``overrides``) for ctgen_sim, in the
-    order of the generated p: the spec's parameters, then, for a ``--model-error`` build,
-    the scales of ctgen.dynamics.model_error (nominal 1)."""
+def parameter_arguments(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: dict, with_scales: bool) -> list[str]:
+    """``--plant-p`` and ``--ctrl-p`` for ctgen_sim, in the order of the generated p: the
+    spec's parameters, then, for a ``--model-error`` build, the scales of
+    ctgen.dynamics.model_error (nominal 1); each side's overrides replace nominal values.
+
+    Raises
+    ------
+    UsageError
+        Naming the option, for a name that is not a parameter of the spec (or, on the
+        controller's side, a model-error scale), with the names there are.
+    """
     names = [k for k, _ in spec.parameters] + (scale_names(spec.nq) if with_scales else [])
     nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
-    unknown = sorted(set(overrides) - set(names))
-    if unknown:
-        known = ", ".join([k for k, _ in spec.parameters] + scale_names(spec.nq))
-        raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} (known: {known})")
-    ctrl = [overrides.get(k, v) for k, v in zip(names, nominal)]
-    return ["--plant-p", ",".join(repr(float(v)) for v in nominal), "--ctrl-p", ",".join(repr(float(v)) for v in ctrl)]
+    spec_names = [k for k, _ in spec.parameters]
+    for option, overrides, known in (("--ctrl-param", ctrl_overrides, spec_names + scale_names(spec.nq)),
+                                     ("--plant-param", plant_overrides, spec_names)):
+        unknown = sorted(set(overrides) - set(known))
+        if unknown:
+            extra = (" (model-error scales are the controller's: --ctrl-param)"
+                     if unknown[0] in scale_names(spec.nq) else "")
+            listed = ", ".join(known) if known else "none; a payload adds payload_mass, ... (--payload)"
+            raise UsageError(f"{option}: {spec.name} has no parameter {unknown[0]!r}{extra} (known: {listed})")
+
+    def vector(overrides: dict) -> str:
+        return ",".join(repr(float(overrides.get(k, v))) for k, v in zip(names, nominal))
+
+    return ["--plant-p", vector(plant_overrides), "--ctrl-p", vector(ctrl_overrides)]
+
+
+def plant_overrides(spec: RobotSpec, options: SimulationOptions) -> dict:
+    """The plant's parameter values by name: its payload's numbers, then plant_params."""
+    payload = dict(zip(PAYLOAD_PARAMETERS, options.plant_payload.values)) if options.plant_payload else {}
+    return {**payload, **options.plant_params}
+
+
+def simulation_spec(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
+    """The spec a run generates from: ``spec``, with a payload of nominal zero on its last
+    body when the plant has a payload and the spec none (so that p has its entries)."""
+    if options.plant_payload is None or spec.payload is not None:
+        return spec
+    return attach(spec, zero_payload(spec), spec.source, "--plant-payload")
 
 
 def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
     """Generate (cached), build and simulate a loaded spec; return the logged run.
 
-    A controller model of its own (``options.ctrl_params``) needs the parameters as a
-    runtime input: the build is generated with symbolic parameters, and with the
-    model-error scales when one of them is named.
+    A controller model of its own (``options.ctrl_params``) or a plant of its own
+    (``plant_params``, ``plant_payload``) needs the parameters as a runtime input: the
+    build is generated with symbolic parameters, and with the model-error scales when one
+    of them is named.
     """
-    if not options.ctrl_params:
+    problem = options.plant_payload.problem() if options.plant_payload is not None else None
+    if problem:
+        raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
+    if not (options.ctrl_params or options.plant_params or options.plant_payload):
         folder, _ = cached_generation(spec)
         return run(folder, spec.name, spec.nq, options)
+    spec = simulation_spec(spec, options)
     with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
+    arguments = parameter_arguments(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
     folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
-    return run(folder, spec.name, spec.nq, options, tuple(controller_arguments(spec, options.ctrl_params, with_scales)))
+    return run(folder, spec.name, spec.nq, options, tuple(arguments))
 
 
