@@ -45,10 +45,10 @@ ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
 DEPFLAGS = -MMD -MP
 
-RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c controller_step.c
+RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c controller_step.c noise.c
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
-              $(BUILD_DIR)/robot/$(ROBOT).o
+              $(BUILD_DIR)/robot/sample_file.o $(BUILD_DIR)/robot/$(ROBOT).o
 LIB := $(BUILD_DIR)/libctgen_runtime.a
 SIM := $(BUILD_DIR)/ctgen_sim
 BENCH := $(BUILD_DIR)/ctgen_bench

@@ -19,6 +19,7 @@
 #ifndef CTGEN_RUNTIME_H
 #define CTGEN_RUNTIME_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #ifdef __cplusplus
@@ -98,7 +99,8 @@ typedef struct ctgen_reference {
 
 typedef enum ctgen_trajectory_kind {
     CTGEN_TRAJ_SINE = 0,   /**< qr_i = offset_i + amp_i sin(2 pi t / period + phase_i) */
-    CTGEN_TRAJ_QUINTIC     /**< rest-to-rest quintic move q_start -> q_end */
+    CTGEN_TRAJ_QUINTIC,    /**< rest-to-rest quintic move q_start -> q_end */
+    CTGEN_TRAJ_SAMPLES     /**< a table of samples (t, qr, dqr, ddqr), interpolated */
 } ctgen_trajectory_kind;
 
 /** Parameters of the sine trajectory. Arrays of length nq. */
@@ -116,6 +118,16 @@ typedef struct ctgen_quintic_params {
     ctgen_real move_time;             /**< duration of the move [s], > 0 */
 } ctgen_quintic_params;
 
+/** A reference given as samples, in memory the caller owns (on firmware a
+ * const table in flash): sample k's joint i is at [k * nq + i]. */
+typedef struct ctgen_samples {
+    long n;                 /**< number of samples, >= 1 */
+    const ctgen_real *t;    /**< n times [s], finite, strictly increasing */
+    const ctgen_real *qr;   /**< n x nq positions [rad] */
+    const ctgen_real *dqr;  /**< n x nq velocities [rad/s] */
+    const ctgen_real *ddqr; /**< n x nq accelerations [rad/s^2] */
+} ctgen_samples;
+
 /** A reference trajectory; build it with ctgen_trajectory_init_*. Only
  * the member named by `kind` is meaningful. */
 typedef struct ctgen_trajectory {
@@ -123,6 +135,7 @@ typedef struct ctgen_trajectory {
     int nq;
     ctgen_sine_params sine;
     ctgen_quintic_params quintic;
+    ctgen_samples samples;
 } ctgen_trajectory;
 
 /**
@@ -178,6 +191,34 @@ ctgen_status ctgen_trajectory_init_quintic(ctgen_trajectory *traj, int nq,
                                            const ctgen_real *q_start,
                                            const ctgen_real *q_end,
                                            ctgen_real move_time);
+
+/**
+ * Build a trajectory that follows samples (t_k, qr_k, dqr_k, ddqr_k).
+ * Between t_k and t_k+1 each joint follows the quintic polynomial that
+ * matches qr, dqr and ddqr at both samples (quintic Hermite interpolation):
+ * qr, dqr and ddqr are the polynomial and its derivatives, so the reference
+ * is consistent (dqr is the derivative of qr), twice continuously
+ * differentiable, equal to the samples at the sample times, and exact for
+ * polynomials up to degree five; the error is O(dt^6). Before t_0 and after
+ * t_n-1 the reference is held at the first or last sample's qr, with dqr =
+ * ddqr = 0. The arrays are not copied: they must outlive the trajectory.
+ *
+ * Parameters
+ * ----------
+ * traj : ctgen_trajectory*
+ *     Output.
+ * nq : int
+ *     Number of joints, 1..CTGEN_MAX_NQ.
+ * samples : const ctgen_samples*
+ *     The table: n >= 1, every value finite, t strictly increasing.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_trajectory_init_samples(ctgen_trajectory *traj, int nq,
+                                           const ctgen_samples *samples);
 
 /**
  * Evaluate a trajectory and its analytic derivatives at time t.
@@ -570,6 +611,104 @@ ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
  *     Number of joints, 0..CTGEN_MAX_NQ.
  */
 void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq);
+
+/* ------------------------------------------------------------------ */
+/* Measurement noise (noise.c)                                         */
+/* ------------------------------------------------------------------ */
+
+/** A seeded pseudo-random generator (SplitMix64, Steele, Lea and Flood
+ * 2014): 64 bits of state, owned by the caller; the same seed gives the
+ * same integers on every platform. */
+typedef struct ctgen_rng {
+    uint64_t state;
+} ctgen_rng;
+
+/** Start a generator from a seed (any value). */
+void ctgen_rng_seed(ctgen_rng *rng, uint64_t seed);
+
+/** The next 64 pseudo-random bits. */
+uint64_t ctgen_rng_next(ctgen_rng *rng);
+
+/** A uniform number in the open interval (0, 1), from the top 53 bits
+ * (24 in float builds) of the next draw: (k + 1/2) / 2^53. */
+ctgen_real ctgen_rng_uniform(ctgen_rng *rng);
+
+/** A standard normal number by Box-Muller, sqrt(-2 ln u1) cos(2 pi u2),
+ * from two uniforms (the sine companion is not kept, so a draw depends only
+ * on the state). The integers are the same everywhere; the normal follows
+ * the platform's log, sqrt and cos, correct to an ulp or so. */
+ctgen_real ctgen_rng_gaussian(ctgen_rng *rng);
+
+/** Gaussian measurement noise on q, dq and tau: standard deviations per
+ * joint, and a seed. The noise of sample k (t = k h) is a pure function of
+ * (seed, k): the same in the log and in the feedback, whatever else is
+ * drawn or how often. */
+typedef struct ctgen_noise {
+    uint64_t seed;
+    int nq;
+    ctgen_real std_q[CTGEN_MAX_NQ];   /**< [rad], >= 0 */
+    ctgen_real std_dq[CTGEN_MAX_NQ];  /**< [rad/s], >= 0 */
+    ctgen_real std_tau[CTGEN_MAX_NQ]; /**< [N m], >= 0 */
+} ctgen_noise;
+
+/**
+ * Set up noise. Any of the std arrays may be NULL (no noise there).
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, CTGEN_ERR_NQ, or CTGEN_ERR_ARG for a NULL noise or a std
+ *     that is negative or not finite.
+ */
+ctgen_status ctgen_noise_init(ctgen_noise *noise, int nq, uint64_t seed,
+                              const ctgen_real *std_q, const ctgen_real *std_dq,
+                              const ctgen_real *std_tau);
+
+/**
+ * The noise of sample k: a generator seeded from (seed, k) draws nq normals
+ * for q, then nq for dq, then nq for tau (always all three, so that one
+ * channel's noise does not depend on whether another is on), each scaled
+ * by its standard deviation. Outputs of length nq; any may be NULL.
+ */
+void ctgen_noise_at(const ctgen_noise *noise, long k, ctgen_real *n_q,
+                    ctgen_real *n_dq, ctgen_real *n_tau);
+
+/** A row filter: adds the noise of row->step to the logged q, dq and tau
+ * and hands the row on; e stays the true tracking error qr - q. */
+typedef struct ctgen_noisy_log {
+    const ctgen_noise *noise;
+    ctgen_row_fn row_fn;  /**< where the noisy rows go */
+    void *row_ctx;
+} ctgen_noisy_log;
+
+/** Row callback for ctgen_simulate (ctx is a ctgen_noisy_log*); returns
+ * what the wrapped callback returns. */
+int ctgen_noisy_log_row(void *ctx, const ctgen_log_row *row);
+
+/** A controller that sees measured positions and velocities, q + n_q and
+ * dq + n_dq, where the noise is sampled on the grid t_k = k step and held
+ * between samples (the noise of sample floor(t / step + 1/4), so that RK4's
+ * stages in [t_k, t_k+1) read sample k's). */
+typedef struct ctgen_noisy_feedback {
+    const ctgen_noise *noise;
+    const ctgen_controller *inner;
+    ctgen_real step;  /**< sample grid [s], > 0: the simulation step */
+} ctgen_noisy_feedback;
+
+/**
+ * Wrap a controller so that it sees noisy feedback. fb holds the wrapped
+ * controller's context and must outlive out; so must inner and noise.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK, or CTGEN_ERR_ARG for NULL arguments, mismatched nq or a step
+ *     that is not positive and finite.
+ */
+ctgen_status ctgen_noisy_controller(ctgen_noisy_feedback *fb,
+                                    const ctgen_controller *inner,
+                                    const ctgen_noise *noise, ctgen_real step,
+                                    ctgen_controller *out);
 
 /* ------------------------------------------------------------------ */
 /* CSV output (csv.c)                                                  */

@@ -18,6 +18,7 @@
 #include "ctgen_defaults.h"
 #include "ctgen_math.h"
 #include "robot_binding.h"
+#include "sample_file.h"
 
 #define PROGRAM "ctgen_sim"
 
@@ -36,7 +37,8 @@ typedef enum opt_id {
     OPT_KP, OPT_KV, OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
     OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME, OPT_Q0, OPT_DQ0, OPT_PLANT_P,
     OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, OPT_KI, OPT_TAU_MAX, OPT_DIST,
-    OPT_DIST_AMP, OPT_DIST_PERIOD, N_OPTS
+    OPT_DIST_AMP, OPT_DIST_PERIOD, OPT_NOISE_Q, OPT_NOISE_DQ, OPT_NOISE_TAU,
+    OPT_SEED, OPT_NOISY_FEEDBACK, OPT_TRAJ_FILE, N_OPTS
 } opt_id;
 
 typedef struct option_spec {
@@ -73,6 +75,12 @@ static const option_spec options[N_OPTS] = {
     {"disturbance", "V", "constant disturbance torque tau_d [N m] (default 0)"},
     {"disturbance-amp", "V", "amplitude of a sinusoidal disturbance [N m] (needs --disturbance-period)"},
     {"disturbance-period", "S", "period of the sinusoidal disturbance [s], > 0"},
+    {"noise-q", "V", "std of Gaussian noise on the logged q [rad], >= 0 (default 0)"},
+    {"noise-dq", "V", "std of Gaussian noise on the logged dq [rad/s], >= 0 (default 0)"},
+    {"noise-tau", "V", "std of Gaussian noise on the logged tau [N m], >= 0 (default 0)"},
+    {"seed", "N", "seed of the noise, an integer in [0, 2^64) (default 1)"},
+    {"noisy-feedback", "0|1", "1: the controller sees the noisy q and dq too (default 0: the true state)"},
+    {"traj-file", "FILE", "--traj csv: samples t,qr1..,dqr1..,ddqr1.. ('-': standard input)"},
 };
 
 /* Raw option text from pass one; NULL when not given. */
@@ -90,6 +98,10 @@ typedef struct sim_request {
     int plant_p_given, ctrl_p_given;
     ctgen_real plant_p[CLI_MAX_VALUES];
     ctgen_real ctrl_p[CLI_MAX_VALUES];
+    int noisy;                  /* a --noise-* option was given */
+    int noisy_feedback;
+    ctgen_noise noise;
+    ctgen_sample_table samples; /* --traj csv; freed by main */
 } sim_request;
 
 /* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
@@ -379,16 +391,106 @@ static int build_quintic(const raw_args *raw, int nq, ctgen_trajectory *traj)
     return 0;
 }
 
-static int build_trajectory(const raw_args *raw, int nq, ctgen_trajectory *traj)
+/* --traj csv --traj-file FILE: the samples, read into req->samples. */
+static int build_samples(const raw_args *raw, int nq, sim_request *req)
+{
+    static const opt_id others[] = {OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
+                                    OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME};
+    char message[512];
+    ctgen_samples view;
+    int rc;
+    if ((rc = reject_foreign(raw, others, 7, "sine or quintic")) != 0) {
+        return rc;
+    }
+    if (raw->value[OPT_TRAJ_FILE] == NULL) {
+        return option_error(OPT_TRAJ_FILE, "--traj csv needs --traj-file FILE");
+    }
+    if (ctgen_sample_table_read(raw->value[OPT_TRAJ_FILE], nq, &req->samples, message,
+                                sizeof message) != 0) {
+        return option_error(OPT_TRAJ_FILE, "%s", message);
+    }
+    view = ctgen_sample_table_view(&req->samples);
+    if (ctgen_trajectory_init_samples(&req->traj, nq, &view) != CTGEN_OK) {
+        return option_error(OPT_TRAJ_FILE, "invalid samples");
+    }
+    return 0;
+}
+
+static int build_trajectory(const raw_args *raw, int nq, sim_request *req)
 {
     const char *kind = raw->value[OPT_TRAJ];
+    if ((kind == NULL || strcmp(kind, "csv") != 0) && raw->value[OPT_TRAJ_FILE] != NULL) {
+        return option_error(OPT_TRAJ_FILE, "only used with --traj csv");
+    }
     if (kind == NULL || strcmp(kind, "sine") == 0) {
-        return build_sine(raw, nq, traj);
+        return build_sine(raw, nq, &req->traj);
     }
     if (strcmp(kind, "quintic") == 0) {
-        return build_quintic(raw, nq, traj);
+        return build_quintic(raw, nq, &req->traj);
     }
-    return option_error(OPT_TRAJ, "expected sine or quintic, got '%s'", kind);
+    if (strcmp(kind, "csv") == 0) {
+        return build_samples(raw, nq, req);
+    }
+    return option_error(OPT_TRAJ, "expected sine, quintic or csv, got '%s'", kind);
+}
+
+/* --seed: a decimal integer in [0, 2^64). */
+static int parse_seed(const raw_args *raw, uint64_t *out)
+{
+    const char *s = raw->value[OPT_SEED];
+    uint64_t v = 0;
+    const char *c;
+    if (s == NULL) {
+        return 0;
+    }
+    for (c = s; *c != '\0'; ++c) {
+        const uint64_t digit = (uint64_t)(*c - '0');
+        if (*c < '0' || *c > '9' || v > (UINT64_MAX - digit) / 10) {
+            return option_error(OPT_SEED, "expected an integer in [0, 2^64), got '%s'", s);
+        }
+        v = 10 * v + digit;
+    }
+    if (c == s) {
+        return option_error(OPT_SEED, "empty");
+    }
+    *out = v;
+    return 0;
+}
+
+/* --noise-q/--noise-dq/--noise-tau, --seed, --noisy-feedback. */
+static int build_noise(const raw_args *raw, int nq, sim_request *req)
+{
+    static const opt_id stds[] = {OPT_NOISE_Q, OPT_NOISE_DQ, OPT_NOISE_TAU};
+    ctgen_real values[3][CTGEN_MAX_NQ];
+    uint64_t seed = 1;
+    const char *feedback = raw->value[OPT_NOISY_FEEDBACK];
+    int g, i, rc;
+    for (g = 0; g < 3; ++g) {
+        for (i = 0; i < nq; ++i) {
+            values[g][i] = 0;
+        }
+        if ((rc = parse_vector(raw, stds[g], nq, 1, values[g])) != 0) {
+            return rc;
+        }
+        for (i = 0; i < nq; ++i) {
+            if (values[g][i] < 0) {
+                return option_error(stds[g], "a standard deviation must be >= 0, got %g",
+                                    (double)values[g][i]);
+            }
+        }
+        req->noisy |= raw->value[stds[g]] != NULL;
+    }
+    if ((rc = parse_seed(raw, &seed)) != 0) {
+        return rc;
+    }
+    if (feedback != NULL && strcmp(feedback, "0") != 0 && strcmp(feedback, "1") != 0) {
+        return option_error(OPT_NOISY_FEEDBACK, "expected 0 or 1, got '%s'", feedback);
+    }
+    req->noisy_feedback = feedback != NULL && strcmp(feedback, "1") == 0;
+    if (ctgen_noise_init(&req->noise, nq, seed, values[0], values[1], values[2]) != CTGEN_OK) {
+        return option_error(OPT_NOISE_Q, "invalid noise settings");
+    }
+    return 0;
 }
 
 /* Default start: on the trajectory, so the error starts at zero. */
@@ -542,7 +644,8 @@ static int build_request(const raw_args *raw, sim_request *req)
     if ((rc = build_config(raw, &req->cfg)) != 0
         || (rc = parse_controller(raw, &req->controller)) != 0
         || (rc = build_gains(raw, nq, &req->gains)) != 0
-        || (rc = build_trajectory(raw, nq, &req->traj)) != 0
+        || (rc = build_trajectory(raw, nq, req)) != 0
+        || (rc = build_noise(raw, nq, req)) != 0
         || (rc = build_initial_state(raw, nq, req)) != 0
         || (rc = parse_params(raw, OPT_PLANT_P, req->plant_p, &req->plant_p_given)) != 0
         || (rc = parse_params(raw, OPT_CTRL_P, req->ctrl_p, &req->ctrl_p_given)) != 0) {
@@ -619,17 +722,33 @@ static int close_output(output *out, int ok)
 static int run(const sim_request *req)
 {
     ctgen_robot robot;
-    ctgen_controller ctrl;
+    ctgen_controller law, ctrl;
+    ctgen_noisy_feedback feedback;
+    ctgen_noisy_log noisy_log;
     ctgen_plant plant;
     ctgen_csv_writer writer;
     ctgen_sim_result result;
+    ctgen_row_fn row_fn = ctgen_csv_write_row;
+    void *row_ctx = &writer;
     output out;
     ctgen_status st;
     int rc;
 
     memset(&result, 0, sizeof result);
-    if ((rc = setup_robot(req, &robot, &ctrl)) != 0) {
+    if ((rc = setup_robot(req, &robot, &law)) != 0) {
         return rc;
+    }
+    ctrl = law;
+    if (req->noisy_feedback
+        && ctgen_noisy_controller(&feedback, &law, &req->noise, req->cfg.step, &ctrl) != CTGEN_OK) {
+        return option_error(OPT_NOISY_FEEDBACK, "cannot wrap the controller");
+    }
+    if (req->noisy) {
+        noisy_log.noise = &req->noise;
+        noisy_log.row_fn = ctgen_csv_write_row;
+        noisy_log.row_ctx = &writer;
+        row_fn = ctgen_noisy_log_row;
+        row_ctx = &noisy_log;
     }
     plant = ctgen_robot_plant(&robot);
     if ((rc = open_output(req->csv_path, &out)) != 0) {
@@ -638,7 +757,7 @@ static int run(const sim_request *req)
     st = ctgen_csv_begin(&writer, out.stream, plant.nq);
     if (st == CTGEN_OK) {
         st = ctgen_simulate(&req->cfg, &plant, &ctrl, &req->traj,
-                            ctgen_csv_write_row, &writer, &result);
+                            row_fn, row_ctx, &result);
     }
     if (close_output(&out, st == CTGEN_OK) != 0) {
         fprintf(stderr, PROGRAM ": cannot write '%s'\n",
@@ -668,8 +787,10 @@ int main(int argc, char **argv)
     if (rc != 0 || done) {
         return rc;
     }
-    if ((rc = build_request(&raw, &req)) != 0) {
-        return rc;
+    rc = build_request(&raw, &req);
+    if (rc == 0) {
+        rc = run(&req);
     }
-    return run(&req);
+    ctgen_sample_table_free(&req.samples);
+    return rc;
 }

@@ -60,7 +60,11 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("reference trajectory")
     g.add_argument("--trajectory", choices=TRAJECTORIES, default="sine",
                    help="sine: qr_i = offset_i + amplitude_i sin(2 pi t / period + phase_i) (default); "
-                        "quintic: rest-to-rest from --q-start to --q-end in --move-time")
+                        "quintic: rest-to-rest from --q-start to --q-end in --move-time; "
+                        "csv: the samples of --trajectory-file")
+    g.add_argument("--trajectory-file", metavar="F",
+                   help="CSV of samples t, qr<i>, dqr<i>, ddqr<i> (what ctgen excite writes), interpolated by "
+                        "quintic Hermite and held at the last sample; --duration defaults to its last t")
     g.add_argument("--amplitude", type=options.vector, default=[book.amp], help=f"sine amplitude (rad, default {book.amp:g})")
     g.add_argument("--period", type=options.positive, default=book.period, help=f"sine period (s, default {book.period:g})")
     g.add_argument("--phase", type=options.vector, help="sine phase (rad, default (i-1) pi/2)")
@@ -71,7 +75,8 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--move-time", type=options.positive, default=book.move_time,
                    help=f"quintic move duration (s, default {book.move_time:g})")
     g = parser.add_argument_group("simulation")
-    g.add_argument("--duration", type=options.positive, default=book.t_end, help=f"simulated time (s, default {book.t_end:g})")
+    g.add_argument("--duration", type=options.positive,
+                   help=f"simulated time (s, default {book.t_end:g}, or a CSV trajectory's last t)")
     g.add_argument("--step", type=options.positive, default=book.step, help=f"RK4 step (s, default {book.step:g})")
     g.add_argument("--timing", choices=TIMINGS, default="book",
                    help="book: reference held over each step (TRESP); continuous: exact; "
@@ -82,6 +87,14 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--q0", type=options.vector, help="initial positions (overrides --start)")
     g.add_argument("--dq0", type=options.vector, help="initial velocities (overrides --start)")
     g.add_argument("--log-every", type=options.positive_int, default=1, help="log every k-th step (default 1)")
+    g = parser.add_argument_group("measurement noise")
+    g.add_argument("--noise-q", type=options.vector, metavar="STD",
+                   help="std of Gaussian noise on the logged q (rad; one value or one per joint)")
+    g.add_argument("--noise-dq", type=options.vector, metavar="STD", help="std of noise on the logged dq (rad/s)")
+    g.add_argument("--noise-tau", type=options.vector, metavar="STD", help="std of noise on the logged tau (N m)")
+    g.add_argument("--seed", type=int, default=1, help="seed of the noise (integer in [0, 2^64), default 1)")
+    g.add_argument("--noisy-feedback", action="store_true",
+                   help="the controller sees the noisy q and dq too (default: the loop runs on the true state)")
     g.add_argument("--large-output", action="store_true",
                    help=f"allow a logged run larger than {MAX_LOG_MB:g} MB (it is held in memory)")
 
@@ -103,16 +116,19 @@ def simulation_options(args) -> SimulationOptions:
         kp, kv = args.kp or defaults.kp, args.kv or defaults.kv
     if args.sample_period is not None and args.timing != "sampled":
         raise UsageError("--sample-period needs --timing sampled")
+    duration = args.duration if args.duration is not None or args.trajectory == "csv" else defaults.duration
     return SimulationOptions(
         controller=args.controller, kp=kp, kv=kv, ki=args.ki, tau_max=args.tau_max,
         disturbance=args.disturbance, disturbance_amp=args.disturbance_amp,
         disturbance_period=args.disturbance_period, trajectory=args.trajectory,
         amplitude=args.amplitude, period=args.period, phase=args.phase, offset=args.offset,
         q_start=args.q_start, q_end=args.q_end, move_time=args.move_time,
-        duration=args.duration, step=args.step, timing=args.timing,
+        duration=duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
         log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param),
-        plant_params=options.merged(args.plant_param), plant_payload=args.plant_payload, large_output=args.large_output,
+        plant_params=options.merged(args.plant_param), plant_payload=args.plant_payload,
+        trajectory_file=args.trajectory_file, noise_q=args.noise_q, noise_dq=args.noise_dq, noise_tau=args.noise_tau,
+        seed=args.seed, noisy_feedback=args.noisy_feedback, large_output=args.large_output,
     )
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import subprocess
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import BuildError, SimulationError, UsageError
 from ctgen.common.files import staged_all
 from ctgen.dynamics.model_error import scale_names
-from ctgen.run import build
+from ctgen.run import build, reference_csv
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
@@ -39,7 +39,9 @@ MAX_MAGNITUDE = 1e12
 MAX_LOG_MB = 500.0
 
 TIMINGS = ("book", "continuous", "sampled")
-TRAJECTORIES = ("sine", "quintic")
+TRAJECTORIES = ("sine", "quintic", "csv")
+#: Largest seed of the noise generator (ctgen_sim reads an unsigned 64-bit integer).
+MAX_SEED = 2**64 - 1
 #: The laws ``--controller`` takes: the catalog's (ctgen.codegen.laws).
 CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
 #: Laws with an integral state, which read ki.
@@ -79,7 +81,7 @@ class SimulationOptions:
     q_start: list = _example_vector("q_start")
     q_end: list = _example_vector("q_end")
     move_time: float = _example("move_time")
-    duration: float = _example("t_end")
+    duration: float | None = _example("t_end")  # None: a CSV trajectory's last t
     step: float = _example("step")
     timing: str = "book"
     sample_period: float | None = None
@@ -98,6 +100,18 @@ class SimulationOptions:
     #: the plant-side values of payload_mass, payload_cx, ...; plant_params override them.
     #: A spec without a payload is given one of nominal zero, which the controller keeps.
     plant_payload: Payload | None = None
+    #: ``trajectory = "csv"``: the file of samples t, qr<i>, dqr<i>, ddqr<i>
+    #: (ctgen.run.reference_csv), interpolated by quintic Hermite, held after the end.
+    trajectory_file: str | None = None
+    #: Standard deviations of Gaussian noise added to the logged q (rad), dq (rad/s) and
+    #: tau (N m): one value or one per joint; None is none. Seeded by ``seed``.
+    noise_q: list | None = None
+    noise_dq: list | None = None
+    noise_tau: list | None = None
+    seed: int = 1
+    #: The controller sees the noisy q and dq (else the loop runs on the true state and
+    #: only the log is noisy).
+    noisy_feedback: bool = False
     #: Allow a logged run larger than MAX_LOG_MB.
     large_output: bool = False
 
@@ -129,6 +143,13 @@ class SimulationOptions:
         for name in ("tau_max", "disturbance_amp", "phase", "q0", "dq0"):
             if getattr(self, name) is not None:
                 each(name.replace("_", "-"), getattr(self, name))
+        for name in ("noise_q", "noise_dq", "noise_tau"):
+            if getattr(self, name) is not None and min(each(name.replace("_", "-"), getattr(self, name))) < 0:
+                raise UsageError(f"--{name.replace('_', '-')}: a standard deviation must be >= 0")
+        if not (isinstance(self.seed, int) and 0 <= self.seed <= MAX_SEED):
+            raise UsageError(f"--seed: must be an integer in [0, 2^64), got {self.seed!r}")
+        if (self.trajectory == "csv") != (self.trajectory_file is not None):
+            raise UsageError("--trajectory csv and --trajectory-file F go together")
         if self.step > self.duration:
             raise UsageError(f"--step {self.step:g} s is longer than --duration {self.duration:g} s")
         megabytes = self.log_bytes(nq) / 1e6
@@ -165,8 +186,15 @@ class SimulationOptions:
             phase = self.phase if self.phase is not None else [i * math.pi / 2 for i in range(nq)]
             args += ["--amp", vec(self.amplitude), "--period", repr(self.period),
                      "--phase", vec(phase), "--offset", vec(self.offset)]
-        else:
+        elif self.trajectory == "quintic":
             args += ["--q-start", vec(self.q_start), "--q-end", vec(self.q_end), "--move-time", repr(self.move_time)]
+        else:
+            args += ["--traj-file", "-"]  # the table comes on standard input (reference_input)
+        for option, values in (("--noise-q", self.noise_q), ("--noise-dq", self.noise_dq),
+                               ("--noise-tau", self.noise_tau)):
+            if values is not None:
+                args += [option, vec(values)]
+        args += ["--seed", str(self.seed), "--noisy-feedback", "1" if self.noisy_feedback else "0"]
         if self.start == "zero":
             args += ["--q0", vec([0.0]), "--dq0", vec([0.0])]
         if self.q0 is not None:
@@ -204,16 +232,35 @@ def parse_csv(text: str) -> SimulationResult:
     return SimulationResult(columns, data.reshape(-1, len(columns)), text)
 
 
+def with_reference(options: SimulationOptions, nq: int) -> tuple[SimulationOptions, str | None]:
+    """The options with a duration, and the table of a CSV reference trajectory for
+    ctgen_sim's standard input (the file read and validated, ctgen.run.reference_csv;
+    None for the other trajectories). A CSV trajectory's last t is the default duration."""
+    if (options.trajectory == "csv") != (options.trajectory_file is not None):
+        raise UsageError("--trajectory csv and --trajectory-file F go together")
+    if options.trajectory_file is None:
+        if options.duration is None:
+            raise UsageError("--duration: needed unless --trajectory csv gives one")
+        return options, None
+    samples = reference_csv.read(options.trajectory_file, nq)
+    return (replace(options, duration=samples.end) if options.duration is None else options), samples.table_text()
+
+
 def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
-        extra: tuple = ()) -> SimulationResult:
+        extra: tuple = (), table: str | None = None) -> SimulationResult:
     """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
     ``extra`` ctgen_sim arguments); return the logged run.
 
-    The CSV comes through a pipe (ctgen_sim's standard output), so no temporary file is
-    left behind whatever happens to either process.
+    The CSV comes through a pipe (ctgen_sim's standard output), and a CSV trajectory's
+    samples through another (its standard input; ``table``, or read from
+    ``options.trajectory_file``), so no temporary file is left behind whatever happens to
+    either process.
     """
+    if table is None:
+        options, table = with_reference(options, nq)
+    arguments = options.arguments(nq)
     program = build.build_runtime_program(generated_dir, robot)
-    done = subprocess.run([str(program), *options.arguments(nq), *extra], capture_output=True, text=True)
+    done = subprocess.run([str(program), *arguments, *extra], input=table or "", capture_output=True, text=True)
     if done.returncode == 2:
         raise UsageError(done.stderr.strip().removeprefix("ctgen_sim: "))
     if done.returncode == EXIT_DIVERGED:
@@ -240,7 +287,8 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
     lines = [
         f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
         + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
-        + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
+        + f"timing {options.timing}, step {options.step:g} s, "
+        f"0 to {options.duration if options.duration is not None else float(result.t[-1]):g} s, "
         f"{len(result.t)} rows"
         + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
         + (f", plant payload {options.plant_payload.option()}" if options.plant_payload else "")
@@ -359,13 +407,15 @@ def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResu
     problem = options.plant_payload.problem() if options.plant_payload is not None else None
     if problem:
         raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
+    options, table = with_reference(options, spec.nq)  # bad input is found before any work
+    options.check(spec.nq)
     if not (options.ctrl_params or options.plant_params or options.plant_payload):
         folder, _ = cached_generation(spec)
-        return run(folder, spec.name, spec.nq, options)
+        return run(folder, spec.name, spec.nq, options, table=table)
     spec = simulation_spec(spec, options)
     with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
     arguments = parameter_arguments(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
     folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
-    return run(folder, spec.name, spec.nq, options, tuple(arguments))
+    return run(folder, spec.name, spec.nq, options, tuple(arguments), table)
 
 
