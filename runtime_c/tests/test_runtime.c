@@ -699,9 +699,97 @@ static void test_status_strings(tally *tl)
     CHECK(tl, strcmp(ctgen_status_string(CTGEN_OK), "success") == 0);
 }
 
+/* ------------------------------------------------------------------ */
+/* Sampled references and noise                                        */
+/* ------------------------------------------------------------------ */
+
+/* A quintic per joint, p(t) = sum c_j t^j, and its derivatives. */
+static void quintic_at(const double *c, double t, double *p, double *v, double *a)
+{
+    *p = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+    *v = c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])));
+    *a = 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5]));
+}
+
+/* Quintic Hermite interpolation is exact for quintics, consistent (dqr, ddqr
+ * the derivatives of qr), and held at the end samples outside them. */
+static void test_samples(tally *tl)
+{
+    static const double coef[2][6] = {{0.1, -0.3, 0.5, 0.2, -0.4, 0.15},
+                                      {-0.2, 0.7, -0.1, 0.3, 0.05, -0.08}};
+    static const double times[4] = {0.0, 0.3, 0.55, 1.2};
+    ctgen_real t[4], qr[8], dqr[8], ddqr[8];
+    ctgen_samples s;
+    ctgen_trajectory traj;
+    ctgen_reference ref;
+    double p, v, a;
+    int k, i;
+    const double tol = sizeof(ctgen_real) == sizeof(float) ? 1e-4 : 1e-12;
+    for (k = 0; k < 4; ++k) {
+        t[k] = R(times[k]);
+        for (i = 0; i < 2; ++i) {
+            quintic_at(coef[i], times[k], &p, &v, &a);
+            qr[2 * k + i] = R(p);
+            dqr[2 * k + i] = R(v);
+            ddqr[2 * k + i] = R(a);
+        }
+    }
+    s.n = 4;
+    s.t = t;
+    s.qr = qr;
+    s.dqr = dqr;
+    s.ddqr = ddqr;
+    CHECK(tl, ctgen_trajectory_init_samples(&traj, 2, &s) == CTGEN_OK);
+    for (k = 0; k <= 24; ++k) {
+        const double tk = 1.2 * k / 24.0;
+        CHECK(tl, ctgen_trajectory_eval(&traj, R(tk), &ref) == CTGEN_OK);
+        for (i = 0; i < 2; ++i) {
+            quintic_at(coef[i], tk, &p, &v, &a);
+            CHECK_CLOSE(tl, ref.qr[i], p, tol, "samples: qr of a quintic");
+            CHECK_CLOSE(tl, ref.dqr[i], v, tol, "samples: dqr of a quintic");
+            CHECK_CLOSE(tl, ref.ddqr[i], a, 100 * tol, "samples: ddqr of a quintic");
+        }
+    }
+    check_derivatives(tl, &traj, 0.41, 1e-3, sizeof(ctgen_real) == sizeof(float) ? 1e-2 : 1e-5);
+    CHECK(tl, ctgen_trajectory_eval(&traj, R(5), &ref) == CTGEN_OK);
+    CHECK(tl, ref.qr[1] == qr[7] && ref.dqr[1] == 0 && ref.ddqr[1] == 0);
+    CHECK(tl, ctgen_trajectory_eval(&traj, R(-1), &ref) == CTGEN_OK);
+    CHECK(tl, ref.qr[0] == qr[0] && ref.dqr[0] == 0);
+    t[2] = t[1];  /* not increasing */
+    CHECK(tl, ctgen_trajectory_init_samples(&traj, 2, &s) == CTGEN_ERR_ARG);
+    t[2] = R(0.55);
+    s.n = 0;
+    CHECK(tl, ctgen_trajectory_init_samples(&traj, 2, &s) == CTGEN_ERR_ARG);
+}
+
+/* SplitMix64 against the reference implementation's published outputs
+ * (Vigna, prng.di.unimi.it/splitmix64.c: seed 0 starts e220a8397b1dcdaf,
+ * 6e789e6aa1b965f4, 06c45d188009454f); noise per sample reproducible. */
+static void test_noise(tally *tl)
+{
+    ctgen_rng rng;
+    ctgen_noise noise;
+    ctgen_real std[2] = {R(0.5), R(2)}, a[2], b[2], c[2];
+    ctgen_rng_seed(&rng, 0);
+    CHECK(tl, ctgen_rng_next(&rng) == UINT64_C(0xe220a8397b1dcdaf));
+    CHECK(tl, ctgen_rng_next(&rng) == UINT64_C(0x6e789e6aa1b965f4));
+    CHECK(tl, ctgen_rng_next(&rng) == UINT64_C(0x06c45d188009454f));
+    CHECK(tl, ctgen_rng_uniform(&rng) > 0 && ctgen_rng_uniform(&rng) < 1);
+    CHECK(tl, ctgen_noise_init(&noise, 2, 42, std, NULL, std) == CTGEN_OK);
+    ctgen_noise_at(&noise, 7, a, NULL, NULL);
+    ctgen_noise_at(&noise, 7, b, c, NULL);
+    CHECK(tl, a[0] == b[0] && a[1] == b[1] && c[0] == 0 && c[1] == 0);
+    ctgen_noise_at(&noise, 8, c, NULL, NULL);
+    CHECK(tl, c[0] != a[0]);
+    std[1] = R(-1);
+    CHECK(tl, ctgen_noise_init(&noise, 2, 42, std, NULL, NULL) == CTGEN_ERR_ARG);
+}
+
 int main(void)
 {
     tally tl = {0, 0};
+    test_samples(&tl);
+    test_noise(&tl);
     test_sine(&tl);
     test_quintic(&tl);
     test_rk4(&tl);
