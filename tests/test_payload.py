@@ -159,11 +159,10 @@ def test_spec_payload_table_and_the_option_agree(tmp_path):
     assert option.load_options == ("--payload 2.0,0.25,0.0,0.0,0.015,0.015,0.03,0.0,0.0,0.0",)
 
 
-def test_generate_records_the_payload_in_the_banner(tmp_path, capsys):
-    out = tmp_path / "gen"
-    assert commands.main(["generate", "planar2", "-o", str(out), "--payload", "0.5,0.1,0,0"]) == 0
-    header = (out / "planar2.h").read_text()
-    assert "--payload 0.5,0.1,0.0,0.0" in header
+def test_the_banner_regenerates_with_the_payload(planar2_loaded):
+    folder, _ = cached_generation(planar2_loaded)
+    header = (folder / "planar2.h").read_text()
+    assert f"ctgen generate planar2 --name planar2 --payload {_payload(TIP_LOAD).option()}" in header
 
 
 @pytest.mark.parametrize("argv, message", [
