@@ -165,6 +165,9 @@ def test_plant_param_equal_to_the_controllers_is_the_nominal_run():
     nominal = simulate_spec(spec.load("planar2"), SimulationOptions())
     same = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.0}))
     assert np.max(np.abs(same.data - nominal.data)) < SAME_MODEL
+    # in the one build with p, plant and controller given the same values are one run, bit for bit
+    controller_side = simulate_spec(spec.load("planar2"), SimulationOptions(ctrl_params={"m2": 1.0}))
+    assert same.csv_text == controller_side.csv_text
     heavier = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.5}))
     assert _worst_error(nominal) < HELD_REFERENCE_ERROR < 10 * HELD_REFERENCE_ERROR < _worst_error(heavier)
 
