@@ -31,6 +31,7 @@ from ctgen.codegen.pipeline import GeneratedCode, GenerationOptions, generate
 from ctgen.common.verification import Report
 from ctgen.dynamics.lagrange import Dynamics
 from ctgen.dynamics.symbolic import display_dynamics
+from ctgen.run import mujoco_plant
 from ctgen.run.build import GeneratedLibrary, load_library
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
@@ -137,9 +138,17 @@ class Robot:
         folder, code = cached_generation(self.spec, options)
         return load_library(Path(folder), self.spec.name, code.quantities)
 
-    def simulate(self, options: SimulationOptions | None = None) -> SimulationResult:
-        """The closed loop in the C runtime; default options are Example 3.4-1's."""
-        return simulate_spec(self.spec, options if options is not None else SimulationOptions())
+    def simulate(self, options: SimulationOptions | None = None, plant: str = "runtime",
+                 integrator: str = "rk4") -> SimulationResult:
+        """The closed loop in the C runtime, or with ``plant="mujoco"`` MuJoCo's physics as
+        the plant (``integrator``: rk4, euler, implicit, implicitfast; needs the mujoco
+        extra); default options are Example 3.4-1's."""
+        options = options if options is not None else SimulationOptions()
+        if plant == "mujoco":
+            return mujoco_plant.simulate(self.spec, options, integrator)
+        if plant != "runtime":
+            raise ValueError(f"plant must be 'runtime' or 'mujoco', got {plant!r}")
+        return simulate_spec(self.spec, options)
 
     def validate(self, samples: int = 200, seed: int = 1) -> Report:
         """Every generated function against ctgen's independent references."""

@@ -20,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import unicodedata
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -411,6 +412,17 @@ def test_c_comment_leaves_plain_text_and_escapes_everything_else():
     assert set(escaped) <= set(map(chr, range(0x20, 0x7F))) - set("*/?")
     # every backslash starts an escape, so none can splice a line or be a trigraph's result
     assert not re.search(r"\\(?!x[0-9a-f]{2}|u[0-9a-f]{4}|U[0-9a-f]{8})", escaped)
+
+
+def test_xml_attribute_keeps_any_text_inside_its_attribute():
+    """Every Unicode character: the escaped text is one well-formed attribute whose value,
+    as an XML parser reads it, is the input, with the characters XML cannot carry at all
+    written as c_comment's escapes."""
+    every = "".join(chr(c) for c in range(0x110000) if not 0xD800 <= c <= 0xDFFF)
+    value = ET.fromstring(f'<a b="{text.xml_attribute(every)}"/>').get("b")
+    legal = {"\t", "\n", "\r"} | {ch for ch in every if text._xml_char(ch)}
+    assert value == "".join(ch if ch in legal else text.c_comment(ch) for ch in every)
+    assert text.xml_attribute('x"/><injected/>&amp;') == "x&quot;/&gt;&lt;injected/&gt;&amp;amp;"
 
 
 def test_quoted_is_one_short_line():

@@ -18,6 +18,7 @@ from ctgen.commands import (
     demo,
     derivatives,
     derive,
+    export,
     generate,
     robustness,
     simulate,
@@ -30,7 +31,7 @@ from ctgen.common.text import one_line
 #: Every verb, in the order ``ctgen --help`` lists them.
 VERBS = {
     "demo": demo, "generate": generate, "simulate": simulate, "validate": validate, "bench": bench,
-    "derive": derive, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
+    "derive": derive, "export": export, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
 }
 
 DESCRIPTION = (

@@ -8,6 +8,7 @@ import sys
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
+from ctgen.run import mujoco_plant
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import (
     MAX_LOG_MB,
@@ -20,7 +21,9 @@ from ctgen.run.simulate import (
     write_outputs,
 )
 
-HELP = "closed-loop simulation in the C runtime"
+HELP = "closed-loop simulation in the C runtime (or with MuJoCo as the plant)"
+#: ``--plant`` choices: ctgen's C runtime, or MuJoCo's physics (ctgen.run.mujoco_plant).
+PLANTS = ("runtime", "mujoco")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,6 +80,12 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--log-every", type=options.positive_int, default=1, help="log every k-th step (default 1)")
     g.add_argument("--large-output", action="store_true",
                    help=f"allow a logged run larger than {MAX_LOG_MB:g} MB (it is held in memory)")
+    g.add_argument("--plant", choices=PLANTS, default="runtime",
+                   help="runtime: the arm integrated by the C runtime (default); mujoco: MuJoCo's physics "
+                        "as the plant, the generated controller called at every integrator stage "
+                        "(needs pip install 'ctgen[mujoco]')")
+    g.add_argument("--mujoco-integrator", choices=tuple(mujoco_plant.INTEGRATORS),
+                   help="MuJoCo's integrator with --plant mujoco (default rk4, the runtime's)")
 
 
 def simulation_options(args) -> SimulationOptions:
@@ -111,9 +120,16 @@ def simulation_options(args) -> SimulationOptions:
 def run(args) -> int:
     options.check_outputs(args)
     settings = simulation_options(args)
+    if args.plant != "mujoco" and args.mujoco_integrator is not None:
+        raise UsageError("--mujoco-integrator needs --plant mujoco")
     spec = options.load_spec(args)
-    result = simulate_spec(spec, settings)
-    print(summary(spec, result, settings))
+    if args.plant == "mujoco":
+        integrator = args.mujoco_integrator or "rk4"
+        result = mujoco_plant.simulate(spec, settings, integrator)
+        print(summary(spec, result, settings, mujoco_plant.plant_label(integrator)))
+    else:
+        result = simulate_spec(spec, settings)
+        print(summary(spec, result, settings))
     for line in limit_violations(spec, result):
         print(f"ctgen simulate: warning: {line}", file=sys.stderr)
     for path in write_outputs(result, spec.name, args.csv, args.plot):

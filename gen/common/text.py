@@ -15,6 +15,13 @@ its header, the CMakeLists.txt and error messages only through these functions:
   target: validated, never escaped;
 - :func:`text_problem` for names and descriptions at load time: no control, format
   (bidi overrides) or line-break characters, a bounded length;
+- :func:`xml_attribute` for text inside a double-quoted XML attribute value (the MJCF
+  of ``ctgen export``, names MuJoCo reads): ``&``, ``<``, ``>``, ``"`` and ``'`` as
+  entities, tab, newline and carriage return as character references (a parser would
+  otherwise normalise them to spaces), and every character XML 1.0 cannot carry at all
+  (other control characters, lone surrogates, U+FFFE, U+FFFF) as ``\\xHH``/``\\uXXXX``
+  text as :func:`c_comment` writes it, so no input can end the attribute, open an element
+  or make the document malformed;
 - :func:`quoted` and :func:`shown` to cite an offending input in a one-line message.
 """
 
@@ -75,6 +82,30 @@ def c_comment(text: str) -> str:
             out.append(f"\\u{code:04x}")
         else:
             out.append(f"\\U{code:08x}")
+    return "".join(out)
+
+
+#: The entity or character reference of each character that XML attribute text must escape.
+_XML_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&apos;",
+                "\t": "&#9;", "\n": "&#10;", "\r": "&#13;"}
+
+
+def _xml_char(ch: str) -> bool:
+    """Whether XML 1.0 can carry ``ch`` at all (its production Char, less what is escaped)."""
+    code = ord(ch)
+    return (0x20 <= code <= 0xD7FF or 0xE000 <= code <= 0xFFFD or 0x10000 <= code <= 0x10FFFF)
+
+
+def xml_attribute(text: str) -> str:
+    """``text`` made safe inside a double-quoted XML attribute value (module doc)."""
+    out = []
+    for ch in text:
+        if ch in _XML_ESCAPES:
+            out.append(_XML_ESCAPES[ch])
+        elif _xml_char(ch):
+            out.append(ch)
+        else:
+            out.append(c_comment(ch))
     return "".join(out)
 
 

@@ -221,9 +221,10 @@ def transient_time(options: SimulationOptions) -> float:
     return TRANSIENT_TIME_CONSTANTS / decay
 
 
-def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions) -> str:
+def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions, plant: str = "") -> str:
     """A few lines: worst tracking error after the transient, the torque ranges and, for an
-    arm with joint or effort limits, how many rows went beyond them."""
+    arm with joint or effort limits, how many rows went beyond them. ``plant`` names a
+    plant other than the C runtime's (ctgen.run.mujoco_plant) at the end of the first line."""
     robot = spec.name
     t0 = transient_time(options)
     after = result.t >= t0
@@ -234,7 +235,8 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
         + f"timing {options.timing}, step {options.step:g} s, 0 to {options.duration:g} s, "
         f"{len(result.t)} rows"
-        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items())),
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
+        + (f", plant {plant}" if plant else ""),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
         "worst |e|: the run ends before the transient does",
@@ -295,32 +297,44 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
     return outputs
 
 
-def controller_arguments(spec: RobotSpec, overrides: dict, with_scales: bool) -> list[str]:
-    """``--plant-p`` (nominal) and ``--ctrl-p`` (with ``overrides``) for ctgen_sim, in the
-    order of the generated p: the spec's parameters, then, for a ``--model-error`` build,
-    the scales of ctgen.dynamics.model_error (nominal 1)."""
+def controller_parameters(spec: RobotSpec, overrides: dict, with_scales: bool) -> tuple[list, list]:
+    """The plant's (nominal) and the controller's (with ``overrides``) parameter vectors p,
+    in the order of the generated p: the spec's parameters, then, for a ``--model-error``
+    build, the scales of ctgen.dynamics.model_error (nominal 1)."""
     names = [k for k, _ in spec.parameters] + (scale_names(spec.nq) if with_scales else [])
     nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
     unknown = sorted(set(overrides) - set(names))
     if unknown:
         known = ", ".join([k for k, _ in spec.parameters] + scale_names(spec.nq))
         raise UsageError(f"--ctrl-param: {spec.name} has no parameter {unknown[0]!r} (known: {known})")
-    ctrl = [overrides.get(k, v) for k, v in zip(names, nominal)]
-    return ["--plant-p", ",".join(repr(float(v)) for v in nominal), "--ctrl-p", ",".join(repr(float(v)) for v in ctrl)]
+    return [float(v) for v in nominal], [float(overrides.get(k, v)) for k, v in zip(names, nominal)]
+
+
+def controller_arguments(spec: RobotSpec, overrides: dict, with_scales: bool) -> list[str]:
+    """``--plant-p`` (nominal) and ``--ctrl-p`` (with ``overrides``) for ctgen_sim
+    (:func:`controller_parameters`)."""
+    nominal, ctrl = controller_parameters(spec, overrides, with_scales)
+    return ["--plant-p", ",".join(repr(v) for v in nominal), "--ctrl-p", ",".join(repr(v) for v in ctrl)]
+
+
+def controller_code(spec: RobotSpec, options: SimulationOptions) -> tuple[Path, bool]:
+    """The generated code (in the build cache) the run's controller is compiled from, and
+    whether it takes p, with the model-error scales when one of them is named.
+
+    A controller model of its own (``options.ctrl_params``) needs the parameters as a
+    runtime input: the code is generated with symbolic parameters then.
+    """
+    if not options.ctrl_params:
+        return cached_generation(spec)[0], False
+    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
+    folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
+    return folder, with_scales
 
 
 def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
-    """Generate (cached), build and simulate a loaded spec; return the logged run.
-
-    A controller model of its own (``options.ctrl_params``) needs the parameters as a
-    runtime input: the build is generated with symbolic parameters, and with the
-    model-error scales when one of them is named.
-    """
+    """Generate (cached), build and simulate a loaded spec in the C runtime; return the
+    logged run (the controller's own model: :func:`controller_code`)."""
+    folder, with_scales = controller_code(spec, options)
     if not options.ctrl_params:
-        folder, _ = cached_generation(spec)
         return run(folder, spec.name, spec.nq, options)
-    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
-    folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
     return run(folder, spec.name, spec.nq, options, tuple(controller_arguments(spec, options.ctrl_params, with_scales)))
-
-

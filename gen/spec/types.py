@@ -119,6 +119,10 @@ class RobotSpec:
     explicit : ctgen.spec.explicit.ExplicitDynamics or None
         The dynamics given directly (a ``[dynamics]`` table) instead of derived from a
         chain; then ``joints`` carry only names and types and ``gravity`` is zero.
+    selection : ChainSelection or None
+        For a URDF, the chain selection it was read with (which joints move, which are
+        locked at what value, friction on or off), so that a second reader of the same
+        file (MuJoCo, ctgen.run.mujoco_plant) can be given the same arm; None otherwise.
     """
 
     name: str
@@ -132,6 +136,7 @@ class RobotSpec:
     joints: tuple
     load_options: tuple = ()
     explicit: object = None
+    selection: ChainSelection | None = None
 
     @property
     def nq(self) -> int:

@@ -243,6 +243,19 @@ def _numeric(matrix: sp.Matrix) -> np.ndarray:
     return np.array(matrix.evalf(), dtype=float)
 
 
+def read_xml(data: bytes, source: str) -> ET.Element:
+    """The ``<robot>`` element of URDF bytes, by the one parser ctgen reads URDFs with
+    (ElementTree: no external entities or DTDs are fetched); SpecError when the bytes are
+    not XML or not a URDF. ctgen.codegen.mjcf reads the file again through this."""
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise SpecError(source, "", f"malformed XML: {exc}") from None
+    if root.tag != "robot":
+        raise SpecError(source, "", f"not a URDF: the root element is <{root.tag}>, not <robot>")
+    return root
+
+
 def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection(), name: str | None = None) -> RobotSpec:
     """Turn URDF bytes into a RobotSpec for the selected chain.
 
@@ -256,12 +269,7 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
     name : str, optional
         Overrides the robot name.
     """
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError as exc:
-        raise SpecError(source, "", f"malformed XML: {exc}") from None
-    if root.tag != "robot":
-        raise SpecError(source, "", f"not a URDF: the root element is <{root.tag}>, not <robot>")
+    root = read_xml(data, source)
     reader = _Reader(source, root)
     robot_label = root.get("name")
     if robot_label is None:
@@ -417,7 +425,7 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
         description=f"{robot_label} from {Path(source).name}, chain {base} -> {tip}",
         source=source, digest=digest, reference=source, parameters=(), symbols={},
         gravity=(sp.Integer(0), sp.Integer(0), number_to_sympy(URDF_GRAVITY)), joints=tuple(out),
-        load_options=selection.options(),
+        load_options=selection.options(), selection=selection,
     )
 
 

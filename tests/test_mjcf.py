@@ -1,0 +1,141 @@
+"""Codegen, MJCF: the arms ctgen writes or prepares for MuJoCo are the arms ctgen derives.
+
+MuJoCo (the ``mujoco`` wheel, a test dependency) is the independent reference here: its
+composite-rigid-body M (``mj_fullM``) and recursive bias forces (``qfrc_bias``) of the
+exported MJCF, or of a URDF read by MuJoCo's own parser, against the generated M and N.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import DOUBLE_PENDULUM, UR5, robot_data
+from test_hostile_names import CORPUS, toml_string
+
+from ctgen import spec
+from ctgen.codegen import mjcf
+from ctgen.common.errors import SpecError
+from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
+from ctgen.run import build
+from ctgen.run.cache import cached_generation
+
+mujoco = pytest.importorskip("mujoco")
+from ctgen.run.mujoco_plant import mujoco_arm
+
+#: MuJoCo and the generated C are two exact formulations in double precision; the floors
+#: MIN_MASS and MIN_INERTIA (point masses, the Puma's massless link 1) add at most about
+#: 1e-14 relative, so the rounding tolerance holds.
+MUJOCO_TOLERANCE = EXACT_TOLERANCE
+SAMPLES = 50
+
+
+def worst_errors(robot: spec.RobotSpec) -> tuple[float, float]:
+    """Worst relative errors of the generated M and N against MuJoCo's at seeded states."""
+    arm = mujoco_arm(robot, 1e-3)
+    folder, _ = cached_generation(robot)
+    lib = build.load_library(folder, robot.name, ["M", "N"])
+    worst_m = worst_n = 0.0
+    for q, dq, _, _ in random_states(robot.nq, SAMPLES, seed=1):
+        M, bias = arm.terms(q, dq)
+        worst_m = max(worst_m, relative_error(lib.M(q), M))
+        worst_n = max(worst_n, relative_error(lib.N(q, dq), bias))
+    return worst_m, worst_n
+
+
+@pytest.mark.parametrize("name", ["planar2", "puma560", "stanford"])
+def test_every_built_in_chain_agrees_with_mujoco(name):
+    worst_m, worst_n = worst_errors(spec.load(name))
+    assert worst_m < MUJOCO_TOLERANCE and worst_n < MUJOCO_TOLERANCE, (worst_m, worst_n)
+
+
+def test_a_wrong_mass_in_the_mjcf_is_caught():
+    """The comparison can fail: MuJoCo's model of a link 10 % heavier disagrees."""
+    robot = spec.load("planar2")
+    arm = mujoco_arm(robot, 1e-3, parameters={"m2": 1.1})
+    lib = build.load_library(cached_generation(robot)[0], robot.name, ["M"])
+    q = np.array([0.3, -0.7])
+    assert relative_error(lib.M(q), arm.terms(q, np.zeros(2))[0]) > 0.01
+
+
+def test_a_locked_urdf_joint_is_fixed_at_its_value():
+    """UR5 with the elbow locked at 0.3 rad: the copy MuJoCo reads has the elbow fixed
+    with the lock folded into its origin, and the arm is ctgen's 5-joint chain."""
+    robot = spec.load(robot_data(UR5), selection=spec.ChainSelection(locks={"elbow_joint": 0.3}, friction=False))
+    worst_m, worst_n = worst_errors(robot)
+    assert robot.nq == 5 and worst_m < MUJOCO_TOLERANCE and worst_n < MUJOCO_TOLERANCE, (worst_m, worst_n)
+
+
+def test_friction_damping_and_armature_map_to_mujoco_joints():
+    text = spec.builtin_text("planar2").decode().replace(
+        'mass = "m2"', 'mass = "m2"\nviscous = 0.25\ncoulomb = 0.5\narmature = 0.125')
+    path_spec = spec.toml.parse(text.encode(), "planar2_friction.toml", None, "planar2_friction.toml")
+    model = mujoco.MjModel.from_xml_string(mjcf.chain_mjcf(path_spec, 1e-3))
+    joint = model.joint("theta2")
+    assert model.dof_damping[joint.dofadr[0]] == 0.25
+    assert model.dof_frictionloss[joint.dofadr[0]] == 0.5
+    assert model.dof_armature[joint.dofadr[0]] == 0.125
+
+
+def test_urdf_friction_follows_the_selection(tmp_path):
+    """A URDF's <dynamics damping friction> reach MuJoCo's damping and frictionloss as
+    MuJoCo's parser reads them, and --no-friction drops them from the copy it reads."""
+    path = tmp_path / "pendulum.urdf"
+    path.write_bytes(re.sub(rb"<dynamics[^>]*>", b'<dynamics damping="0.25" friction="0.5"/>',
+                            Path(robot_data(DOUBLE_PENDULUM)).read_bytes()))
+    for friction in (True, False):
+        robot = spec.load(str(path), selection=spec.ChainSelection(friction=friction))
+        model = mujoco_arm(robot, 1e-3).model
+        assert list(model.dof_damping) == [0.25 * friction] * 2
+        assert list(model.dof_frictionloss) == [0.5 * friction] * 2
+        root = ET.fromstring(mjcf.prepared_urdf(robot, keep_collision=False))
+        assert root.find("link/visual") is None and root.find("link/collision") is None
+        assert root.find("mujoco/compiler").get("balanceinertia") == "false"
+
+
+def test_a_urdf_changed_after_loading_is_refused(tmp_path):
+    path = tmp_path / "arm.urdf"
+    path.write_bytes(Path(robot_data(DOUBLE_PENDULUM)).read_bytes())
+    robot = spec.load(str(path))
+    path.write_bytes(path.read_bytes().replace(b"<mass value=\"", b"<mass value=\"1"))
+    with pytest.raises(SpecError, match="changed since ctgen read it"):
+        mjcf.prepared_urdf(robot, keep_collision=False)
+
+
+def test_explicit_dynamics_have_no_bodies():
+    with pytest.raises(SpecError, match=r"\[dynamics\].*no bodies"):
+        mjcf.chain_mjcf(spec.load("egeland3"), 1e-3)
+
+
+@pytest.mark.parametrize("entry", [e for e in CORPUS if e.clean], ids=lambda e: e.id)
+def test_hostile_joint_names_reach_mujoco_intact(entry):
+    """Every legal joint name of the hostile corpus is written through xml_attribute:
+    MuJoCo's parser reads the document and gives back exactly that name."""
+    text = spec.builtin_text("planar2").decode().replace('name = "theta2"', f"name = {toml_string(entry.text)}")
+    robot = spec.toml.parse(text.encode(), "hostile.toml", None, "hostile.toml")
+    document = mjcf.chain_mjcf(robot, 1e-3)
+    model = mujoco.MjModel.from_xml_string(document)
+    assert model.joint(1).name == entry.text
+    assert len(ET.fromstring(document).findall(".//body")) == 2
+
+
+def test_quaternions_are_the_rotations():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        rotation, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        rotation *= np.sign(np.linalg.det(rotation))
+        w, x, y, z = mjcf._quaternion(rotation)
+        back = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        assert np.abs(back - rotation).max() < 1e-14
+
+
+def test_parameters_of_the_plant_change_the_mjcf_only_where_named():
+    robot = spec.load("planar2")
+    assert mjcf.chain_mjcf(robot, 1e-3, {"m2": 1.0}) == mjcf.chain_mjcf(robot, 1e-3)
+    with pytest.raises(SpecError, match="no parameter 'mass'"):
+        mjcf.chain_mjcf(robot, 1e-3, {"mass": 2.0})
