@@ -371,15 +371,16 @@ class ClosedLoop:
         mujoco.mj_step(self.arm.model, data)
         if self.failure is not None:
             raise self.failure
-        if self.stage != self.stages:
-            raise BuildError(f"MuJoCo {mujoco.__version__} called the controller {self.stage} times in a step, "
-                             f"not {self.stages}: its integrator is not the one this loop is written for")
         bad = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
-        # MuJoCo resets the state after a bad acceleration: its warning counters tell
+        # MuJoCo resets the state after a bad acceleration (and evaluates it once more):
+        # its warning counters tell
         if (not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
                 or any(data.warning[int(w)].number for w in bad)):
             raise SimulationError(f"simulation diverged: the state became non-finite in the step from "
                                   f"t = {k * self.h:.17g} s (step {k + 1} of {steps})")
+        if self.stage != self.stages:
+            raise BuildError(f"MuJoCo {mujoco.__version__} called the controller {self.stage} times in a step, "
+                             f"not {self.stages}: its integrator is not the one this loop is written for")
         self._advance_integral()
 
     def run(self) -> SimulationResult:

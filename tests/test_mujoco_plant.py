@@ -1,0 +1,159 @@
+"""Run, MuJoCo plant: the generated controller with MuJoCo's physics as the plant, against
+the C runtime's own closed loop, and MuJoCo's M and N of URDF arms against the generated ones.
+
+MuJoCo is an implementation of rigid-body dynamics and RK4 that no one here wrote; with the
+same integrator and step, the two closed loops may differ only by rounding.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+from conftest import PANDA, UR5, assert_input_error, robot_data
+
+from ctgen import commands, spec
+from ctgen.common.errors import SimulationError
+from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
+from ctgen.run import build
+from ctgen.run.cache import cached_generation
+from ctgen.run.simulate import SimulationOptions, simulate_spec, summary
+
+pytest.importorskip("mujoco")
+from ctgen.run import mujoco_plant
+
+#: The two plants run the same RK4 on the same dynamics in a different order of
+#: operations: rounding (1e-16 per step) accumulated over a few thousand steps of a stable
+#: loop stays far below this (measured: 3e-16 on planar2, 1e-14 with saturation).
+SAME_LOOP = 1e-9
+#: A controller 30 % wrong about link 2's mass tracks a hundred times worse than the right one.
+WRONG_MODEL_GROWTH = 100.0
+
+
+def _panda():
+    return spec.load(robot_data(PANDA), selection=spec.ChainSelection(tip="panda_hand", friction=False))
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return _panda()
+
+
+def _agreement(robot, options: SimulationOptions) -> tuple[float, np.ndarray, np.ndarray]:
+    """Worst difference of the tracking errors (and of the positions, which move by the
+    whole trajectory) of the two plants over the run, rad; and both runs' errors."""
+    runtime = simulate_spec(robot, options)
+    mujoco = mujoco_plant.simulate(robot, options)
+    assert mujoco.columns == runtime.columns
+    np.testing.assert_array_equal(mujoco.t, runtime.t)
+    worst = max(np.abs(mujoco.block(name) - runtime.block(name)).max() for name in ("e", "q"))
+    return float(worst), runtime.block("e"), mujoco.block("e")
+
+
+@pytest.mark.parametrize("settings", [
+    {}, {"timing": "continuous", "controller": "ct_pid", "q0": [0.05, -0.05]},
+    {"timing": "sampled", "sample_period": 0.005, "controller": "ct_pid"},
+    {"timing": "continuous", "controller": "pid_joint", "tau_max": [30.0, 10.0], "disturbance": [0.5],
+     "disturbance_amp": [1.0], "disturbance_period": 0.3},
+    {"trajectory": "quintic", "controller": "ct_approx", "start": "zero"},
+], ids=["book", "continuous-pid", "sampled-pid", "saturated-disturbed", "quintic"])
+def test_example_3_4_1_in_mujoco_is_the_runtime_loop(planar2_spec, settings):
+    worst, runtime, _ = _agreement(planar2_spec, SimulationOptions(**settings))
+    assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-6, worst
+
+
+def test_damping_and_armature_are_the_same_in_both_plants():
+    text = spec.builtin_text("planar2").decode().replace('mass = "m2"', 'mass = "m2"\nviscous = 0.4\narmature = 0.2')
+    robot = spec.toml.parse(text.encode(), "damped.toml", None, "damped.toml")
+    worst, _, _ = _agreement(robot, SimulationOptions(controller="pd_gravity"))
+    assert worst < SAME_LOOP, worst
+
+
+def test_a_wrong_controller_model_grows_the_same_error_in_both_plants(planar2_spec):
+    nominal, _, _ = _agreement(planar2_spec, SimulationOptions(duration=3.0))
+    worst, runtime, mujoco = _agreement(planar2_spec, SimulationOptions(duration=3.0, ctrl_params={"m2": 1.3}))
+    right = simulate_spec(planar2_spec, SimulationOptions(duration=3.0)).block("e")
+    assert worst < SAME_LOOP and nominal < SAME_LOOP, (worst, nominal)
+    assert np.abs(mujoco[1000:]).max() > WRONG_MODEL_GROWTH * np.abs(right[1000:]).max()
+
+
+def test_another_integrator_is_another_loop(planar2_spec):
+    """--mujoco-integrator euler runs MuJoCo's semi-implicit Euler: the arm still tracks,
+    but the loop is no longer the runtime's RK4."""
+    options = SimulationOptions(duration=2.0)
+    runtime = simulate_spec(planar2_spec, options).block("e")
+    euler = mujoco_plant.simulate(planar2_spec, options, "euler").block("e")
+    assert SAME_LOOP < np.abs(euler - runtime).max() < 1e-3
+
+
+def test_divergence_is_reported_in_the_runtimes_words(planar2_spec, capsys):
+    """RK4 at h = 10 ms cannot integrate a 1e4 rad/s loop: the errors explode (the
+    runtime's grow past 1e30 rad). MuJoCo calls |qacc| > 1e10 divergence, resets its
+    state and warns; that is one line and exit status 1, as the runtime's divergence is."""
+    options = SimulationOptions(kp=[1e8], kv=[2e4], step=0.01, duration=3.0)
+    assert np.abs(simulate_spec(planar2_spec, options).block("e")).max() > 1e30
+    with pytest.raises(SimulationError, match="diverged: the state became non-finite in the step from t = "):
+        mujoco_plant.simulate(planar2_spec, options)
+    assert commands.main(["simulate", "planar2", "--plant", "mujoco", "--kp", "1e8", "--kv", "2e4",
+                          "--step", "0.01", "--duration", "3"]) == 1
+    assert len(capsys.readouterr().err.splitlines()) == 1
+
+
+def test_the_command_prints_the_runtime_summary_with_the_plant_named(planar2_spec, tmp_path, capsys):
+    assert commands.main(["simulate", "planar2", "--plant", "mujoco", "--duration", "2",
+                          "--csv", str(tmp_path / "m.csv")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    options = SimulationOptions(duration=2.0)
+    expected = summary(planar2_spec, simulate_spec(planar2_spec, options), options).splitlines()
+    assert out[0] == expected[0] + f", plant MuJoCo {sys.modules['mujoco'].__version__} rk4"
+    assert out[1:3] == expected[1:3]
+    assert (tmp_path / "m.csv").read_text().splitlines()[0] == "t,q1,q2,dq1,dq2,qr1,qr2,e1,e2,tau1,tau2"
+
+
+def test_without_mujoco_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
+    assert_input_error(["simulate", "planar2", "--plant", "mujoco", "--csv", str(tmp_path / "m.csv")], capsys,
+                       "pip install 'ctgen[mujoco]'", tmp_path / "m.csv")
+
+
+def test_the_integrator_option_needs_the_mujoco_plant(tmp_path, capsys):
+    assert_input_error(["simulate", "planar2", "--mujoco-integrator", "euler", "--csv", str(tmp_path / "m.csv")],
+                       capsys, "needs --plant mujoco", tmp_path / "m.csv")
+
+
+def _worst_terms(robot) -> tuple[float, float]:
+    arm = mujoco_plant.mujoco_arm(robot, 1e-3)
+    lib = build.load_library(cached_generation(robot)[0], robot.name, ["M", "N"])
+    worst = [0.0, 0.0]
+    for q, dq, _, _ in random_states(robot.nq, 50, seed=2):
+        M, bias = arm.terms(q, dq)
+        worst = [max(worst[0], relative_error(lib.M(q), M)), max(worst[1], relative_error(lib.N(q, dq), bias))]
+    return worst[0], worst[1]
+
+
+def test_ur5_from_its_urdf_agrees_with_mujoco():
+    worst = _worst_terms(spec.load(robot_data(UR5), selection=spec.ChainSelection(friction=False)))
+    assert max(worst) < EXACT_TOLERANCE, worst
+
+
+def test_a_rotated_base_turns_gravity_into_mujocos_world():
+    """--base upper_arm_link: the UR5's upper arm is pitched 90 deg in the URDF's root, so
+    ctgen's gravity (-z of the base link) is another direction in MuJoCo's world."""
+    robot = spec.load(robot_data(UR5), selection=spec.ChainSelection(base="upper_arm_link", friction=False))
+    gravity = mujoco_plant.mujoco_arm(robot, 1e-3).model.opt.gravity
+    assert abs(gravity[2]) < 9.0  # not the root's -z
+    worst = _worst_terms(robot)
+    assert max(worst) < EXACT_TOLERANCE, worst
+
+
+@pytest.mark.slow
+def test_panda_from_its_urdf_agrees_with_mujoco(panda):
+    worst = _worst_terms(panda)
+    assert max(worst) < EXACT_TOLERANCE, worst
+
+
+@pytest.mark.slow
+def test_panda_trajectory_in_mujoco_is_the_runtime_loop(panda):
+    worst, runtime, _ = _agreement(panda, SimulationOptions())
+    assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-6, worst
