@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import sys
+
+import pytest
+
 from ctgen import spec
 from ctgen.analysis import bench, validate
 
@@ -46,3 +50,22 @@ def test_source_sizes_split_the_file_by_function():
     sizes = bench.source_sizes(text)
     assert sizes == {"r_M": len("/* r_M:(q[2])->(M[2x2]) */\nbody one\n"),
                      "r_N": len("/* r_N:(q[2],dq[2])->(N[2]) */\nbody two\n")}
+
+
+def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatch):
+    """Steps per second of the same loop in the C runtime and with MuJoCo as the plant,
+    side by side; without the mujoco wheel, the row says why it is missing."""
+    pytest.importorskip("mujoco")
+    monkeypatch.setattr(bench, "RUNTIME_LOOP_STEPS", 2000)
+    monkeypatch.setattr(bench, "MUJOCO_LOOP_STEPS", 50)
+    report = bench.BenchReport("planar2", 1, "lagrange", {}, {})
+    bench.closed_loop_figures(planar2_spec, report)
+    assert set(report.closed_loop) == {"runtime", "mujoco", "mujoco physics"}
+    assert all(rate > 0 for rate in report.closed_loop.values())
+    rows = report.closed_loop_rows()
+    assert "C runtime" in rows[0] and "C runtime / MuJoCo = " in rows[1]
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    missing = bench.BenchReport("planar2", 1, "lagrange", {}, {})
+    bench.closed_loop_figures(planar2_spec, missing)
+    assert set(missing.closed_loop) == {"runtime"}
+    assert "pip install 'ctgen[mujoco]'" in missing.closed_loop_rows()[1]

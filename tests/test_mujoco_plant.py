@@ -72,7 +72,7 @@ def test_damping_and_armature_are_the_same_in_both_plants():
 
 def test_a_wrong_controller_model_grows_the_same_error_in_both_plants(planar2_spec):
     nominal, _, _ = _agreement(planar2_spec, SimulationOptions(duration=3.0))
-    worst, runtime, mujoco = _agreement(planar2_spec, SimulationOptions(duration=3.0, ctrl_params={"m2": 1.3}))
+    worst, _, mujoco = _agreement(planar2_spec, SimulationOptions(duration=3.0, ctrl_params={"m2": 1.3}))
     right = simulate_spec(planar2_spec, SimulationOptions(duration=3.0)).block("e")
     assert worst < SAME_LOOP and nominal < SAME_LOOP, (worst, nominal)
     assert np.abs(mujoco[1000:]).max() > WRONG_MODEL_GROWTH * np.abs(right[1000:]).max()

@@ -8,7 +8,10 @@ formats the figures. In the same run, side by side at the same state:
 - for the textbook's planar arm, the book's hand-written computed-torque law;
 - where the ``pin`` wheel and its build dependencies are installed, Pinocchio's C++
   ``rnea`` and ``crba`` on the same model (``runtime_c/pinocchio_bench``, built once per
-  wheel version and cached).
+  wheel version and cached);
+- closed-loop steps per second of the same law (ct_pd, book timing, RK4 at the default
+  step) in the C runtime and with MuJoCo as the plant (ctgen.run.mujoco_plant), and of
+  MuJoCo's physics alone, where the mujoco wheel is installed.
 
 It also reports what the code costs: the time from spec to compiled object, and the C
 source and object size of every function.
@@ -27,9 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from ctgen.codegen.pipeline import GenerationOptions, generate
-from ctgen.common.errors import BuildError
+from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
-from ctgen.run import build
+from ctgen.run import build, mujoco_plant
+from ctgen.run import simulate as simulation
 from ctgen.run.cache import cache_dir, cached_generation, content_digest
 from ctgen.spec.types import RobotSpec
 
@@ -39,6 +43,12 @@ BENCH_CFLAGS = "-std=c99 -O3 -Wall -Wextra -Werror -pedantic"
 #: the Panda's Lagrange set (300,000, 8 MB of C) takes gcc -O3 over five minutes, and its
 #: instruction counts already say how it compares.
 OTHER_FORMULATION_TIMING_MAX = 60000
+#: Closed-loop steps timed in each plant (best of CLOSED_LOOP_REPEATS runs): the C runtime
+#: runs about a million steps a second, the MuJoCo loop, which calls the controller from
+#: Python at every RK4 stage, some ten thousand, so each gets a run of a few tenths of a second.
+RUNTIME_LOOP_STEPS = 200000
+MUJOCO_LOOP_STEPS = 2000
+CLOSED_LOOP_REPEATS = 3
 
 
 @dataclass
@@ -57,6 +67,23 @@ class BenchReport:
     pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba" -> ns
     pinocchio_difference: float | None = None
     pinocchio_note: str = ""
+    closed_loop: dict = field(default_factory=dict)  # "runtime"/"mujoco"/"mujoco physics" -> steps/s
+    closed_loop_note: str = ""
+
+    def closed_loop_rows(self) -> list[str]:
+        """Closed-loop steps per second in the C runtime and with MuJoCo as the plant."""
+        if not self.closed_loop:
+            return [f"closed loop: {self.closed_loop_note}"] if self.closed_loop_note else []
+        runtime = self.closed_loop["runtime"]
+        rows = [f"closed loop ct_pd, book timing, RK4 at the default step: C runtime {runtime:,.0f} steps/s"]
+        if "mujoco" in self.closed_loop:
+            mujoco = self.closed_loop["mujoco"]
+            rows.append(f"closed loop with MuJoCo as the plant: {mujoco:,.0f} steps/s (C runtime / MuJoCo "
+                        f"= {runtime / mujoco:.1f}); MuJoCo's physics alone, torque held: "
+                        f"{self.closed_loop['mujoco physics']:,.0f} steps/s")
+        else:
+            rows.append(f"closed loop with MuJoCo as the plant: {self.closed_loop_note}")
+        return rows
 
     def table(self) -> str:
         rows = [f"{self.robot}: best of 5 runs of up to {self.calls} calls (about 20 ms) each, -O3; "
@@ -83,6 +110,7 @@ class BenchReport:
                      f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
+        rows += self.closed_loop_rows()
         if self.generation_seconds:
             g = self.generation_seconds
             rows.append(f"spec to compiled C: {sum(g.values()):.2f} s (load {g['load']:.2f} s, derive and "
@@ -215,6 +243,46 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
     report.pinocchio_difference = abs(figures["pinocchio_rnea_tau0"] + friction[0] - id_at_u[0])
 
 
+def _best_rate(steps: int, run_once) -> float:
+    """Steps per second of the fastest of CLOSED_LOOP_REPEATS runs of ``run_once()``."""
+    best = float("inf")
+    for _ in range(CLOSED_LOOP_REPEATS):
+        start = time.perf_counter()
+        run_once()
+        best = min(best, time.perf_counter() - start)
+    return steps / best
+
+
+def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
+    """Closed-loop steps per second of ct_pd in the C runtime (ctgen_sim, two rows logged)
+    and with MuJoCo as the plant, then MuJoCo's mj_step alone with the initial torque held
+    (what the plant costs without the controller calls from Python); into ``report``."""
+    options = simulation.SimulationOptions()
+    runtime = simulation.SimulationOptions(duration=RUNTIME_LOOP_STEPS * options.step, log_every=RUNTIME_LOOP_STEPS)
+    folder, _ = cached_generation(spec)
+    simulation.run(folder, spec.name, spec.nq, runtime)  # builds ctgen_sim once, outside the timing
+    report.closed_loop["runtime"] = _best_rate(RUNTIME_LOOP_STEPS, lambda: simulation.run(
+        folder, spec.name, spec.nq, runtime))
+    try:
+        arm = mujoco_plant.mujoco_arm(spec, options.step)
+    except (UsageError, SpecError) as exc:
+        report.closed_loop_note = f"not timed: {exc}"
+        return
+    mujoco = simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS)
+    loop = mujoco_plant.closed_loop(spec, mujoco)  # model and controller built outside the timing
+    report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, loop.run)
+    start = mujoco_plant.simulate(spec, simulation.SimulationOptions(duration=options.step))
+    data = arm.mujoco.MjData(arm.model)
+    data.qpos[arm.qpos], data.qvel[arm.dofs] = start.block("q")[0], start.block("dq")[0]
+    data.qfrc_applied[arm.dofs] = start.block("tau")[0]
+
+    def physics():
+        for _ in range(MUJOCO_LOOP_STEPS):
+            arm.mujoco.mj_step(arm.model, data)
+
+    report.closed_loop["mujoco physics"] = _best_rate(MUJOCO_LOOP_STEPS, physics)
+
+
 def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         compare: bool = True, load=None) -> BenchReport:
     """Build ``ctgen_bench`` for ``spec`` and time every function, with the comparisons above.
@@ -260,6 +328,8 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     lib = build.load_library(generated_dir, spec.name, ["ct_pd"])
     id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
     pinocchio_figures(spec, state, calls, report, id_at_u)
+    if spec.explicit is None:
+        closed_loop_figures(spec, report)
     if load is not None:
         report.generation_seconds = generation_times(load)
     return report

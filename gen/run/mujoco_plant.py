@@ -295,17 +295,25 @@ class ClosedLoop:
         self.dist_const = _vector(options.disturbance, nq)
         self.dist_amp = _vector(options.disturbance_amp, nq) if options.disturbance_amp is not None else np.zeros(nq)
         self.dist_period = options.disturbance_period or 0.0
-        self.z = np.zeros(nq)
-        self.zdot = [np.zeros(nq) for _ in range(self.stages)]
+        mujoco = arm.mujoco
+        self.bad = [int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                     mujoco.mjtWarning.mjWARN_BADQACC)]
+        self._reset()
+
+    def _reset(self) -> None:
+        """The controller's state at t = 0: no integral, nothing held, no failure."""
+        self.z = np.zeros(self.nq)
+        self.zdot = [np.zeros(self.nq) for _ in range(self.stages)]
         self.held_reference = None
-        self.held_tau = np.zeros(nq)
+        self.held_tau = np.zeros(self.nq)
         self.stage = 0
         self.failure = None
 
     def disturbance(self, t: float) -> np.ndarray:
         """tau_d(t) (runtime_c/closed_loop.c disturbed_torque)."""
-        s = math.sin(2 * math.pi * t / self.dist_period) if self.dist_period > 0 else 0.0
-        return self.dist_const + self.dist_amp * s
+        if self.dist_period == 0:
+            return self.dist_const
+        return self.dist_const + self.dist_amp * math.sin(2 * math.pi * t / self.dist_period)
 
     def control(self, model, data) -> None:
         """mjcb_control: the torque at one integrator stage, into qfrc_applied."""
@@ -371,11 +379,10 @@ class ClosedLoop:
         mujoco.mj_step(self.arm.model, data)
         if self.failure is not None:
             raise self.failure
-        bad = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
         # MuJoCo resets the state after a bad acceleration (and evaluates it once more):
         # its warning counters tell
-        if (not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
-                or any(data.warning[int(w)].number for w in bad)):
+        if (not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+                or any(data.warning[w].number for w in self.bad)):
             raise SimulationError(f"simulation diverged: the state became non-finite in the step from "
                                   f"t = {k * self.h:.17g} s (step {k + 1} of {steps})")
         if self.stage != self.stages:
@@ -387,6 +394,7 @@ class ClosedLoop:
         """The whole run; the logged rows with the runtime's columns."""
         mujoco = self.arm.mujoco
         steps, per_sample = step_counts(self.options)
+        self._reset()
         data = mujoco.MjData(self.arm.model)
         self._initial_state(data)
         rows = []
@@ -416,9 +424,9 @@ def plant_label(integrator: str) -> str:
     return f"MuJoCo {mujoco_module().__version__} {integrator}"
 
 
-def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> SimulationResult:
-    """The closed loop of ``options`` with MuJoCo as the plant; the logged run, with the
-    columns and numbers of the C runtime's (ctgen.run.simulate.run).
+def closed_loop(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> ClosedLoop:
+    """The closed loop of ``options`` with MuJoCo as the plant, built (model compiled,
+    controller loaded from the build cache) and ready to :meth:`ClosedLoop.run` (again).
 
     Parameters
     ----------
@@ -436,4 +444,10 @@ def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4
     function = build.load_library(folder, spec.name, [options.controller])[options.controller]
     p = controller_parameters(spec, options.ctrl_params, with_scales)[1] if options.ctrl_params else None
     controller = Controller(function.bound(), options.controller, options, spec.nq, p)
-    return ClosedLoop(arm, controller, options, spec.nq).run()
+    return ClosedLoop(arm, controller, options, spec.nq)
+
+
+def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> SimulationResult:
+    """The logged run of :func:`closed_loop`, with the columns and numbers of the C
+    runtime's (ctgen.run.simulate.run)."""
+    return closed_loop(spec, options, integrator).run()
