@@ -17,39 +17,30 @@ from conftest import DOUBLE_PENDULUM, UR5, robot_data
 from test_hostile_names import CORPUS, toml_string
 
 from ctgen import spec
+from ctgen.analysis import validate
 from ctgen.codegen import mjcf
 from ctgen.common.errors import SpecError
-from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
+from ctgen.common.verification import EXACT_TOLERANCE, relative_error
 from ctgen.run import build
 from ctgen.run.cache import cached_generation
 
 mujoco = pytest.importorskip("mujoco")
 from ctgen.run.mujoco_plant import mujoco_arm
 
-#: MuJoCo and the generated C are two exact formulations in double precision; the floors
-#: MIN_MASS and MIN_INERTIA (point masses, the Puma's massless link 1) add at most about
-#: 1e-14 relative, so the rounding tolerance holds.
-MUJOCO_TOLERANCE = EXACT_TOLERANCE
-SAMPLES = 50
-
 
 def worst_errors(robot: spec.RobotSpec) -> tuple[float, float]:
-    """Worst relative errors of the generated M and N against MuJoCo's at seeded states."""
-    arm = mujoco_arm(robot, 1e-3)
-    folder, _ = cached_generation(robot)
-    lib = build.load_library(folder, robot.name, ["M", "N"])
-    worst_m = worst_n = 0.0
-    for q, dq, _, _ in random_states(robot.nq, SAMPLES, seed=1):
-        M, bias = arm.terms(q, dq)
-        worst_m = max(worst_m, relative_error(lib.M(q), M))
-        worst_n = max(worst_n, relative_error(lib.N(q, dq), bias))
-    return worst_m, worst_n
+    """Worst relative errors of the generated M and N against MuJoCo's at 50 seeded states
+    (``validate --against mujoco``, whose report must pass: id, fd and G too)."""
+    report = validate.validate_against_mujoco(robot, samples=50)
+    assert report.passed, report.table()
+    worst = {c.quantity: c.worst for c in report.checks}
+    return worst["M"], worst["N"]
 
 
 @pytest.mark.parametrize("name", ["planar2", "puma560", "stanford"])
 def test_every_built_in_chain_agrees_with_mujoco(name):
     worst_m, worst_n = worst_errors(spec.load(name))
-    assert worst_m < MUJOCO_TOLERANCE and worst_n < MUJOCO_TOLERANCE, (worst_m, worst_n)
+    assert worst_m < EXACT_TOLERANCE and worst_n < EXACT_TOLERANCE, (worst_m, worst_n)
 
 
 def test_a_wrong_mass_in_the_mjcf_is_caught():
@@ -66,7 +57,7 @@ def test_a_locked_urdf_joint_is_fixed_at_its_value():
     with the lock folded into its origin, and the arm is ctgen's 5-joint chain."""
     robot = spec.load(robot_data(UR5), selection=spec.ChainSelection(locks={"elbow_joint": 0.3}, friction=False))
     worst_m, worst_n = worst_errors(robot)
-    assert robot.nq == 5 and worst_m < MUJOCO_TOLERANCE and worst_n < MUJOCO_TOLERANCE, (worst_m, worst_n)
+    assert robot.nq == 5 and worst_m < EXACT_TOLERANCE and worst_n < EXACT_TOLERANCE, (worst_m, worst_n)
 
 
 def test_friction_damping_and_armature_map_to_mujoco_joints():

@@ -14,10 +14,9 @@ import pytest
 from conftest import PANDA, UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
+from ctgen.analysis import validate
 from ctgen.common.errors import SimulationError
-from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
-from ctgen.run import build
-from ctgen.run.cache import cached_generation
+from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.run.simulate import SimulationOptions, simulate_spec, summary
 
 pytest.importorskip("mujoco")
@@ -123,13 +122,10 @@ def test_the_integrator_option_needs_the_mujoco_plant(tmp_path, capsys):
 
 
 def _worst_terms(robot) -> tuple[float, float]:
-    arm = mujoco_plant.mujoco_arm(robot, 1e-3)
-    lib = build.load_library(cached_generation(robot)[0], robot.name, ["M", "N"])
-    worst = [0.0, 0.0]
-    for q, dq, _, _ in random_states(robot.nq, 50, seed=2):
-        M, bias = arm.terms(q, dq)
-        worst = [max(worst[0], relative_error(lib.M(q), M)), max(worst[1], relative_error(lib.N(q, dq), bias))]
-    return worst[0], worst[1]
+    report = validate.validate_against_mujoco(robot, samples=50, seed=2)
+    assert report.passed, report.table()
+    worst = {c.quantity: c.worst for c in report.checks}
+    return worst["M"], worst["N"]
 
 
 def test_ur5_from_its_urdf_agrees_with_mujoco():

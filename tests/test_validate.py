@@ -45,3 +45,30 @@ def test_central_difference_of_a_closed_form():
     J = central_difference(f, x)
     exact = np.array([[np.cos(0.4) * 1.3, np.sin(0.4)], [0.0, 3 * 1.3**2]])
     assert np.max(np.abs(J - exact)) < 1e-9
+
+
+def test_validate_against_mujoco_verb(capsys):
+    pytest.importorskip("mujoco")
+    from ctgen import commands
+
+    assert commands.main(["validate", "planar2", "--against", "mujoco", "--samples", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "MuJoCo mj_fullM" in out and "MuJoCo mj_inverse" in out and "all checks passed" in out
+
+
+def test_mujoco_reads_the_urdf_itself_and_catches_a_wrong_reading():
+    """A spec whose link 2 is 10 % heavier than its URDF says (as a misreading would give)
+    fails against MuJoCo, which reads the file with its own parser."""
+    from dataclasses import replace
+
+    import sympy as sp
+    from conftest import DOUBLE_PENDULUM, robot_data
+
+    pytest.importorskip("mujoco")
+    robot = spec.load(robot_data(DOUBLE_PENDULUM))
+    joints = list(robot.joints)
+    joints[1] = replace(joints[1], mass=joints[1].mass * sp.Rational(11, 10))
+    # the digest stays (MuJoCo's copy is checked against it); the name keeps its cache entry apart
+    report = validate.validate_against_mujoco(replace(robot, name="tampered", joints=tuple(joints)), samples=5)
+    assert {"M", "G", "id"} <= {c.quantity for c in report.checks if not c.passed}
+    assert validate.validate_against_mujoco(robot, samples=5).passed

@@ -295,7 +295,8 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     generated_dir : Path, optional
         Generated code to time; generated into the build cache by default.
     compare : bool
-        Also time the other formulation and Pinocchio.
+        Also time the other formulation and Pinocchio (the closed loop in both plants is
+        timed either way; MuJoCo needs a chain, not explicit dynamics).
     load : callable, optional
         Reloads the spec; when given, the time from spec to compiled C is measured too.
     """
@@ -315,6 +316,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", str(Path(generated_dir) / f"{spec.name}.c"),
                         "-o", str(obj)])
         report.object_bytes = object_sizes(obj, c_text, list(report.ns_per_call))
+    closed_loop_figures(spec, report)
     if not compare:
         return report
     other = "lagrange" if code.formulation == "newton-euler" else "newton-euler"
@@ -328,8 +330,6 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     lib = build.load_library(generated_dir, spec.name, ["ct_pd"])
     id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
     pinocchio_figures(spec, state, calls, report, id_at_u)
-    if spec.explicit is None:
-        closed_loop_figures(spec, report)
     if load is not None:
         report.generation_seconds = generation_times(load)
     return report

@@ -24,7 +24,7 @@ from ctgen.common.verification import (
     relative_error,
     solve_error,
 )
-from ctgen.run import build
+from ctgen.run import build, mujoco_plant
 from ctgen.run.cache import cached_generation
 from ctgen.spec.types import RobotSpec
 
@@ -143,4 +143,42 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
         dN_dq, dN_ddq = reference.dN(q, dq)
         checks["dN_dq"].record(relative_error(lib["dN_dq"](q, dq)[0], dN_dq))
         checks["dN_ddq"].record(relative_error(lib["dN_ddq"](q, dq)[0], dN_ddq))
+    return Report(spec.name, samples, list(checks.values()))
+
+
+#: MuJoCo's CRBA and RNE and the generated C are exact formulations in double precision
+#: (the MIN_MASS/MIN_INERTIA floors of ctgen.codegen.mjcf add 1e-14 at most): rounding.
+MUJOCO_TOLERANCE = EXACT_TOLERANCE
+#: Forward dynamics is a linear solve on both sides, whose forward error grows with cond(M)
+#: (1e4 on wrists with small inertias): the Pinocchio tolerance.
+MUJOCO_SOLVE_TOLERANCE = PINOCCHIO_TOLERANCE
+
+
+def validate_against_mujoco(spec: RobotSpec, samples: int = 200, seed: int = 1) -> Report:
+    """M, N, G, id and fd of the generated C against MuJoCo's on the same arm: the
+    exported MJCF of a chain spec, a URDF through MuJoCo's own parser
+    (ctgen.run.mujoco_plant). Friction off on both sides (MuJoCo's frictionloss is a
+    constraint, not ctgen's Fc sign(dq)); armature on both."""
+    from ctgen.analysis import pinocchio_reference
+
+    arm = mujoco_plant.mujoco_arm(spec, 1e-3).without_friction()
+    with_friction = any(j.viscous != 0 or j.coulomb != 0 for j in spec.joints)
+    # an arm without friction keeps its own cache entry (the Panda's C is generated once)
+    folder, _ = cached_generation(pinocchio_reference.without_friction(spec) if with_friction else spec)
+    lib = build.load_library(folder, spec.name, ("M", "N", "G", "fd", "id"))
+    checks = {
+        "M": Check("M", "MuJoCo mj_fullM", MUJOCO_TOLERANCE),
+        "N": Check("N", "MuJoCo qfrc_bias", MUJOCO_TOLERANCE),
+        "G": Check("G", "MuJoCo qfrc_bias at dq = 0", MUJOCO_TOLERANCE),
+        "id": Check("id", "MuJoCo mj_inverse", MUJOCO_TOLERANCE),
+        "fd": Check("fd", "MuJoCo mj_forward qacc", MUJOCO_SOLVE_TOLERANCE),
+    }
+    zero = np.zeros(spec.nq)
+    for q, dq, qdd, tau in random_states(spec.nq, samples, seed):
+        M, bias = arm.terms(q, dq)
+        checks["M"].record(relative_error(lib.M(q), M))
+        checks["N"].record(relative_error(lib.N(q, dq), bias))
+        checks["G"].record(relative_error(lib.G(q), arm.terms(q, zero)[1]))
+        checks["id"].record(relative_error(lib.id(q, dq, qdd), arm.inverse(q, dq, qdd)))
+        checks["fd"].record(relative_error(lib.fd(q, dq, tau), arm.forward(q, dq, tau)))
     return Report(spec.name, samples, list(checks.values()))

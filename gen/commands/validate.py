@@ -1,4 +1,4 @@
-"""Commands, validate: ``ctgen validate SPEC [--samples N] [--seed S] [--against pinocchio]``."""
+"""Commands, validate: ``ctgen validate SPEC [--samples N] [--seed S] [--against pinocchio|mujoco]``."""
 
 from __future__ import annotations
 
@@ -14,9 +14,10 @@ HELP = "generated C against independent numeric references"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     options.add_spec_arguments(parser)
     options.add_samples(parser, 200)
-    parser.add_argument("--against", choices=("references", "pinocchio"), default="references",
-                        help="ctgen's own references (Newton-Euler, identities, finite differences; default) "
-                             "or Pinocchio's algorithms (needs the pin wheel)")
+    parser.add_argument("--against", choices=("references", "pinocchio", "mujoco"), default="references",
+                        help="ctgen's own references (Newton-Euler, identities, finite differences; default), "
+                             "Pinocchio's algorithms (needs the pin wheel) or MuJoCo's (M, N, G, id, fd of the "
+                             "exported MJCF or of the URDF; needs ctgen[mujoco])")
 
 
 def run(args) -> int:
@@ -27,6 +28,8 @@ def run(args) -> int:
     if args.against == "pinocchio":
         report = validate.validate_against_pinocchio(spec, samples=args.samples, seed=args.seed,
                                                      locks=options.merged(args.lock))
+    elif args.against == "mujoco":
+        report = validate.validate_against_mujoco(spec, samples=args.samples, seed=args.seed)
     else:
         report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())

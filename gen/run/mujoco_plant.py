@@ -131,6 +131,29 @@ class MujocoArm:
         self.mujoco.mj_fullM(self.model, d, full)
         return full[np.ix_(self.dofs, self.dofs)], d.qfrc_bias[self.dofs].copy()
 
+    def forward(self, q, dq, tau) -> np.ndarray:
+        """MuJoCo's forward dynamics: qacc (nq,) at (q, dq) under joint torques tau."""
+        d = self.data
+        d.qpos[self.qpos], d.qvel[self.dofs], d.qfrc_applied[self.dofs] = q, dq, tau
+        self.mujoco.mj_forward(self.model, d)
+        d.qfrc_applied[:] = 0
+        return d.qacc[self.dofs].copy()
+
+    def inverse(self, q, dq, qdd) -> np.ndarray:
+        """MuJoCo's inverse dynamics (``mj_inverse``): the joint torques (nq,) that give
+        qdd at (q, dq), passive forces (damping) subtracted as MuJoCo does."""
+        d = self.data
+        d.qpos[self.qpos], d.qvel[self.dofs], d.qacc[self.dofs] = q, dq, qdd
+        self.mujoco.mj_inverse(self.model, d)
+        return d.qfrc_inverse[self.dofs].copy()
+
+    def without_friction(self) -> MujocoArm:
+        """This arm with joint damping and frictionloss set to 0 (armature kept), as
+        ctgen's frictionless code for comparisons of the rigid-body terms."""
+        self.model.dof_damping[:] = 0
+        self.model.dof_frictionloss[:] = 0
+        return self
+
 
 def model_spec(spec: RobotSpec, step: float, integrator: str = "rk4", parameters: dict | None = None):
     """The ``mujoco.MjSpec`` of ``spec`` and what it draws: the exported MJCF of a chain
