@@ -73,6 +73,8 @@ _SECONDS = r"[0-9.]+ s\b"
 #: The sweep timing of ``ctgen robustness`` (an example from one machine, not compared).
 _THROUGHPUT = (r"in [0-9.]+ s = [0-9.e+]+ points per minute \(CasADi map of A1, A2 "
                r"alone: [0-9.e+]+ per minute\)")
+#: The MuJoCo version in a summary's plant (any 4.x gives the same loop to rounding).
+_MUJOCO = r"MuJoCo [0-9]+\.[0-9]+\.[0-9]+"
 FIGURES = {
     "demo": Figure(("demo",)),
     "derive-planar2": Figure(("derive", "planar2")),
@@ -126,7 +128,29 @@ FIGURES = {
     "bad-gains": Figure(("simulate", "planar2", "--controller", "ct_pid", "--ki", "3000"), status=2),
     "bad-output-folder": Figure(("simulate", "planar2", "--csv", "missing/run.csv"), status=2),
     "bad-robustness-grid": Figure(("robustness", "egeland3", "--velocity-grid", "100"), status=2),
+    "simulate-planar2": Figure(("simulate", "planar2")),
+    "simulate-planar2-mujoco": Figure(("simulate", "planar2", "--plant", "mujoco"), volatile=(_MUJOCO,)),
+    "simulate-sampled-mujoco": Figure(("simulate", "planar2", "--timing", "sampled", "--sample-period", "0.005",
+                                       "--plant", "mujoco"), volatile=(_MUJOCO,)),
+    "simulate-ctrl-param-runtime": Figure(("simulate", "planar2", "--ctrl-param", "m2=1.3")),
+    "simulate-ctrl-param-mujoco": Figure(("simulate", "planar2", "--ctrl-param", "m2=1.3", "--plant", "mujoco"),
+                                         volatile=(_MUJOCO,)),
+    "simulate-planar2-mujoco-euler": Figure(("simulate", "planar2", "--plant", "mujoco", "--mujoco-integrator",
+                                             "euler"), volatile=(_MUJOCO,)),
+    "simulate-panda": Figure(("simulate", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand")),
+    "simulate-panda-mujoco": Figure(("simulate", "{robots}/panda_description/urdf/panda.urdf", "--tip",
+                                     "panda_hand", "--plant", "mujoco"), volatile=(_MUJOCO,)),
+    "export-planar2": Figure(("export", "planar2", "--mjcf", "planar2.xml")),
+    "validate-planar2-mujoco": Figure(("validate", "planar2", "--against", "mujoco", "--samples", "50")),
+    "validate-puma560-mujoco": Figure(("validate", "puma560", "--against", "mujoco", "--samples", "50")),
+    "validate-stanford-mujoco": Figure(("validate", "stanford", "--against", "mujoco", "--samples", "50")),
+    "validate-ur5-mujoco": Figure(("validate", "{robots}/ur_description/urdf/ur5_robot.urdf", "--no-friction",
+                                   "--against", "mujoco", "--samples", "50")),
+    "validate-panda-mujoco": Figure(("validate", "{robots}/panda_description/urdf/panda.urdf", "--tip",
+                                     "panda_hand", "--against", "mujoco", "--samples", "50")),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
+    "bench-panda-quick": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand",
+                                 "--quick"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),
 }
