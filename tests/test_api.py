@@ -85,6 +85,16 @@ def test_simulate_ends_at_the_duration(robot):
     assert run.columns[:1] == ("t",)
 
 
+def test_simulate_with_mujoco_as_the_plant(robot):
+    pytest.importorskip("mujoco")
+    options = ctgen.SimulationOptions(duration=0.5)
+    mujoco, runtime = robot.simulate(options, plant="mujoco"), robot.simulate(options)
+    assert mujoco.columns == runtime.columns
+    assert np.abs(mujoco.block("q") - runtime.block("q")).max() < 1e-9  # the same loop (test_mujoco_plant.py)
+    with pytest.raises(ValueError, match="plant must be"):
+        robot.simulate(options, plant="bullet")
+
+
 def test_validate_passes(robot):
     report = robot.validate(samples=10)
     assert isinstance(report, ctgen.Report)
