@@ -23,6 +23,9 @@ MJCF of a chain spec (:func:`ctgen.codegen.mjcf.chain_mjcf`, which takes a param
 its own: the plant's parameters enter there) or the URDF itself through MuJoCo's parser
 (:func:`ctgen.codegen.mjcf.prepared_urdf`; a payload would be a body added to the
 ``MjSpec``). mujoco is an optional dependency: ``pip install 'ctgen[mujoco]'``.
+
+MuJoCo's callbacks are global to the process: one MuJoCo closed loop runs at a time (the
+previous callback is put back after each run).
 """
 
 from __future__ import annotations
