@@ -276,9 +276,10 @@ def transient_time(options: SimulationOptions) -> float:
     return TRANSIENT_TIME_CONSTANTS / decay
 
 
-def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions) -> str:
+def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions, plant: str = "") -> str:
     """A few lines: worst tracking error after the transient, the torque ranges and, for an
-    arm with joint or effort limits, how many rows went beyond them."""
+    arm with joint or effort limits, how many rows went beyond them. ``plant`` names a
+    plant other than the C runtime's (ctgen.run.mujoco_plant) at the end of the first line."""
     robot = spec.name
     t0 = transient_time(options)
     after = result.t >= t0
@@ -292,7 +293,8 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         f"{len(result.t)} rows"
         + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
         + (f", plant payload {options.plant_payload.option()}" if options.plant_payload else "")
-        + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant_params.items())),
+        + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant_params.items()))
+        + (f", plant {plant}" if plant else ""),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
         "worst |e|: the run ends before the transient does",
@@ -353,9 +355,10 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
     return outputs
 
 
-def parameter_arguments(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: dict, with_scales: bool) -> list[str]:
-    """``--plant-p`` and ``--ctrl-p`` for ctgen_sim, in the order of the generated p: the
-    spec's parameters, then, for a ``--model-error`` build, the scales of
+def parameter_vectors(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: dict,
+                      with_scales: bool) -> tuple[tuple, tuple]:
+    """The plant's and the controller's parameter vectors p, in the order of the generated
+    p: the spec's parameters, then, for a ``--model-error`` build, the scales of
     ctgen.dynamics.model_error (nominal 1); each side's overrides replace nominal values.
 
     Raises
@@ -376,10 +379,10 @@ def parameter_arguments(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: 
             listed = ", ".join(known) if known else "none; a payload adds payload_mass, ... (--payload)"
             raise UsageError(f"{option}: {spec.name} has no parameter {unknown[0]!r}{extra} (known: {listed})")
 
-    def vector(overrides: dict) -> str:
-        return ",".join(repr(float(overrides.get(k, v))) for k, v in zip(names, nominal))
+    def vector(overrides: dict) -> tuple:
+        return tuple(float(overrides.get(k, v)) for k, v in zip(names, nominal))
 
-    return ["--plant-p", vector(plant_overrides), "--ctrl-p", vector(ctrl_overrides)]
+    return vector(plant_overrides), vector(ctrl_overrides)
 
 
 def plant_overrides(spec: RobotSpec, options: SimulationOptions) -> dict:
@@ -396,26 +399,65 @@ def simulation_spec(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
     return attach(spec, zero_payload(spec), spec.source, "--plant-payload")
 
 
-def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
-    """Generate (cached), build and simulate a loaded spec; return the logged run.
+@dataclass(frozen=True)
+class RunCode:
+    """The generated code one run compiles its controller (and the runtime's plant) from.
+
+    Attributes
+    ----------
+    spec : RobotSpec
+        The spec generated from (:func:`simulation_spec`).
+    folder : Path
+        The generated code in the build cache.
+    plant_p, ctrl_p : tuple of float or None
+        The plant's and the controller's parameter vectors p, or None when the numbers
+        are compiled in (neither side has values of its own).
+    """
+
+    spec: RobotSpec
+    folder: Path
+    plant_p: tuple | None = None
+    ctrl_p: tuple | None = None
+
+    def arguments(self) -> tuple[str, ...]:
+        """``--plant-p`` and ``--ctrl-p`` for ctgen_sim (none with compiled-in numbers)."""
+        if self.plant_p is None:
+            return ()
+        return ("--plant-p", ",".join(repr(v) for v in self.plant_p),
+                "--ctrl-p", ",".join(repr(v) for v in self.ctrl_p))
+
+
+def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
+    """Generate (cached) the code of a run.
 
     A controller model of its own (``options.ctrl_params``) or a plant of its own
     (``plant_params``, ``plant_payload``) needs the parameters as a runtime input: the
-    build is generated with symbolic parameters, and with the model-error scales when one
-    of them is named.
+    code is generated with symbolic parameters then, and with the model-error scales when
+    one of them is named.
     """
+    if not (options.ctrl_params or options.plant_params or options.plant_payload):
+        return RunCode(spec, cached_generation(spec)[0])
+    spec = simulation_spec(spec, options)
+    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
+    plant_p, ctrl_p = parameter_vectors(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
+    folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
+    return RunCode(spec, folder, plant_p, ctrl_p)
+
+
+def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None]:
+    """``options`` checked for ``spec`` before any work, with the reference table of a CSV
+    trajectory read (:func:`with_reference`)."""
     problem = options.plant_payload.problem() if options.plant_payload is not None else None
     if problem:
         raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
-    options, table = with_reference(options, spec.nq)  # bad input is found before any work
+    options, table = with_reference(options, spec.nq)
     options.check(spec.nq)
-    if not (options.ctrl_params or options.plant_params or options.plant_payload):
-        folder, _ = cached_generation(spec)
-        return run(folder, spec.name, spec.nq, options, table=table)
-    spec = simulation_spec(spec, options)
-    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
-    arguments = parameter_arguments(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
-    folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
-    return run(folder, spec.name, spec.nq, options, tuple(arguments), table)
+    return options, table
 
 
+def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
+    """Generate (cached), build and simulate a loaded spec in the C runtime; return the
+    logged run (the parameters of both sides: :func:`run_code`)."""
+    options, table = checked_options(spec, options)  # bad input is found before any work
+    code = run_code(spec, options)
+    return run(code.folder, spec.name, spec.nq, options, code.arguments(), table)

@@ -197,16 +197,23 @@ def attach(spec: RobotSpec, payload: Payload, source: str, field: str, options: 
     joints = list(spec.joints)
     joints[index] = merged_body(joints[index], s[0], sp.Matrix(s[1:4]), inertia)
     link = joints[index].name
-    described = f"payload {link} {payload.option()}"
+    payload = replace(payload, link=link)
     return replace(
         spec,
         joints=tuple(joints),
         parameters=spec.parameters + tuple(zip(PAYLOAD_PARAMETERS, payload.values)),
         symbols={**spec.symbols, **symbols},
-        digest=hashlib.sha256((spec.digest + described).encode()).hexdigest(),
+        digest=digest_with_payload(spec.digest, payload),
         load_options=spec.load_options + tuple(options),
-        payload=replace(payload, link=link),
+        payload=payload,
     )
+
+
+def digest_with_payload(digest: str, payload: Payload) -> str:
+    """The digest of a spec (``digest`` without its payload) with ``payload`` attached
+    (its ``link`` resolved to a joint's name): a second reader of the spec's file
+    (ctgen.codegen.mjcf) checks the file against it."""
+    return hashlib.sha256((digest + f"payload {payload.link} {payload.option()}").encode()).hexdigest()
 
 
 def zero_payload(spec: RobotSpec) -> Payload:

@@ -125,6 +125,10 @@ class RobotSpec:
     payload : ctgen.spec.payload.Payload or None
         The payload merged into a body (its ``link`` the joint's name), whose numbers are the
         parameters ``payload_mass``, ``payload_cx``, ... (see ctgen.spec.payload).
+    selection : ChainSelection or None
+        For a URDF, the chain selection it was read with (which joints move, which are
+        locked at what value, friction on or off), so that a second reader of the same
+        file (MuJoCo, ctgen.run.mujoco_plant) can be given the same arm; None otherwise.
     """
 
     name: str
@@ -139,6 +143,7 @@ class RobotSpec:
     load_options: tuple = ()
     explicit: object = None
     payload: object = None
+    selection: ChainSelection | None = None
 
     @property
     def nq(self) -> int:
