@@ -14,7 +14,7 @@ from ctgen.codegen.laws import law_names
 from ctgen.run import build
 from ctgen.run.simulate import parse_csv
 
-ALL_LAWS = law_names()
+ALL_LAWS = law_names("joint")
 KP, KV, KI = 100.0, 20.0, 100.0
 H = 1e-3
 #: Generated law and numpy formula evaluate the same expression in double precision:

@@ -20,13 +20,22 @@ def test_ldl_solve_matches_numpy_on_random_spd_matrices():
             np.testing.assert_allclose(np.asarray(f(spd, rhs)).ravel(), np.linalg.solve(spd, rhs), rtol=1e-12)
 
 
+def test_ldl_solve_takes_several_right_hand_sides():
+    A, B = ca.SX.sym("A", 3, 3), ca.SX.sym("B", 3, 2)
+    f = ca.Function("solve", [A, B], [functions.ldl_solve(A, B)])
+    R = np.random.default_rng(1).normal(size=(3, 3))
+    spd, rhs = R @ R.T + 3 * np.eye(3), np.arange(6.0).reshape(3, 2)
+    np.testing.assert_allclose(np.asarray(f(spd, rhs)), np.linalg.solve(spd, rhs), rtol=1e-12)
+
+
 def test_function_set_names_ports_and_order(planar2_spec):
     model = pipeline.symbolic_model(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=False))
     fset = pipeline.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
-                                                 ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd",
+                                                 ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq",
+                                                  "fk", "J", "Jdot_dq", "Lambda", "ct_pd",
                                                   "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
-                                                      "dMu_dq", "lin_A1", "lin_A2", "lin_F")]
+                                                  "ct_task", "osc", "dMu_dq", "lin_A1", "lin_A2", "lin_F")]
     for f in fset:
         assert f.function.name_in() == [p.name for p in f.inputs]
         assert f.function.name_out() == [p.name for p in f.outputs]

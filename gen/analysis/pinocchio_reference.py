@@ -5,7 +5,10 @@ crba for M, nonLinearEffects for N, computeGeneralizedGravity for G, rnea, aba a
 computeRNEADerivatives. Its model comes from the URDF file itself (Pinocchio's own
 parser; joints ctgen does not treat as moving are locked with buildReducedModel), or, for
 a TOML spec, is assembled here from the spec's numbers with DH transforms written afresh
-in numpy. Pinocchio ignores joint friction, so comparisons use friction-free code.
+in numpy, with one frame per FrameSpec (each link's and the tool's). Frames are compared
+through framesForwardKinematics, getFrameJacobian and getFrameClassicalAcceleration, both
+in LOCAL_WORLD_ALIGNED coordinates. Pinocchio ignores joint friction, so comparisons use
+friction-free code.
 """
 
 from __future__ import annotations
@@ -105,7 +108,8 @@ def model_from_spec(spec: RobotSpec):
     model = pin.Model()
     parent = 0
     armature = []
-    for joint, (placement, body) in zip(spec.joints, _placements(pin, spec)):
+    placements = _placements(pin, spec)
+    for joint, (placement, body) in zip(spec.joints, placements):
         axis = np.array([_value(a, spec) for a in joint.axis])
         axis /= np.linalg.norm(axis)
         joint_model = _joint_model(pin, joint.type, axis)
@@ -116,6 +120,11 @@ def model_from_spec(spec: RobotSpec):
         armature.append(_value(joint.armature, spec))
     model.armature = np.array(armature)
     model.gravity = pin.Motion(np.array([_value(g, spec) for g in spec.gravity]), np.zeros(3))
+    for frame in spec.frames:
+        m = np.array(frame.offset.subs(spec.parameter_values).evalf(), dtype=float)
+        offset = _se3(pin, m[:3, :3], m[:3, 3])
+        placement = offset if frame.body < 0 else placements[frame.body][1] * offset
+        model.addFrame(pin.Frame(frame.name, frame.body + 1, placement, pin.FrameType.OP_FRAME))
     return model
 
 
@@ -178,6 +187,22 @@ class PinocchioReference:
 
     def fd(self, q, dq, tau):
         return self.pin.aba(self.model, self.data, self.config(q), np.asarray(dq, float), np.asarray(tau, float)).copy()
+
+    def frame(self, name: str, q, dq):
+        """(p, R, J, a) of frame ``name``: position and rotation in the world frame, the
+        6 x n Jacobian and the classical acceleration at ddq = 0, both LOCAL_WORLD_ALIGNED."""
+        pin, model, data = self.pin, self.model, self.data
+        fid = model.getFrameId(name)
+        if fid >= model.nframes:
+            raise KeyError(name)
+        x, v = self.config(q), np.asarray(dq, float)
+        pin.forwardKinematics(model, data, x, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        pose = data.oMf[fid]
+        pin.computeJointJacobians(model, data, x)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        a = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        return pose.translation.copy(), pose.rotation.copy(), J.copy(), a.copy()
 
     def dN(self, q, dq):
         """(dN/dq, dN/ddq) from computeRNEADerivatives at zero acceleration."""

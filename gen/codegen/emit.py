@@ -155,7 +155,7 @@ def precision_generic(c_text: str, robot: str) -> str:
 
 def _port_line(direction: str, index: int, port) -> str:
     shape = f"[{port.rows}]" if port.cols == 1 else f"[{port.rows}x{port.cols}]"
-    return f" *   {direction} {index}  {port.name:<7} {shape:<8} {port.doc}\n"
+    return f" *   {direction} {index:<2} {port.name:<7} {shape:<8} {port.doc}\n"
 
 
 def work_sizes(casadi_header: str, name: str) -> dict:
@@ -303,7 +303,7 @@ def sources(spec: RobotSpec, functions: list[GeneratedFunction], parameters: tup
         + header_preamble(spec, parameters)
         + document_header(casadi_header, functions)
         + "\n" + function_list_macro(robot, functions)
-        + "\n" + controller_list_macro(robot)
+        + "\n" + controller_list_macro(robot, tuple(f.quantity for f in functions))
         + f"\n#endif /* {guard} */\n"
     )
     c_text = precision_generic(tighten_linkage(silence_unused_arguments(c_text), robot), robot)

@@ -23,10 +23,11 @@ from ctgen.dynamics.symbolic import SymbolicModel
 
 
 def ldl_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """Solve A x = b for a symmetric positive definite A by an unrolled LDL^T factorisation.
+    """Solve A X = B for a symmetric positive definite A by an unrolled LDL^T factorisation.
 
     Unrolled, the factorisation costs about n^3/6 multiply-adds and no square roots,
-    and the generated code has no branches or pivoting (M is positive definite).
+    and the generated code has no branches or pivoting (M is positive definite). B may
+    have several columns; A is factorised once for all of them.
     """
     n = A.shape[0]
     L = [[None] * n for _ in range(n)]
@@ -35,13 +36,16 @@ def ldl_solve(A: ca.SX, b: ca.SX) -> ca.SX:
         d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
-    y = [None] * n
-    for i in range(n):
-        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
-    x = [None] * n
-    for i in reversed(range(n)):
-        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
-    return ca.vertcat(*x)
+    columns = []
+    for c in range(b.shape[1]):
+        y = [None] * n
+        for i in range(n):
+            y[i] = b[i, c] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+        x = [None] * n
+        for i in reversed(range(n)):
+            x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)
 
 
 def formulation_text(model: SymbolicModel) -> str:

@@ -1,16 +1,24 @@
 """Codegen, laws: the catalog of control laws, one record per law, ``ct_pd`` included.
 
-The computed-torque-like family of Lewis et al. Table 3.4-1 / Fig. 3.4-6. Every law
-tracks a reference (qr, dqr, ddqr) with the error e = qr - q and e' = dqr - dq; gains are
-the diagonals of Kp, Kv, Ki as vectors. The laws with an integral term take the
-controller state z = integral of e as an explicit input and return its derivative dz = e,
-so the caller owns the integrator (z += Ts dz in a digital controller).
+The joint-space laws are the computed-torque-like family of Lewis et al. Table 3.4-1 /
+Fig. 3.4-6. Every one tracks a reference (qr, dqr, ddqr) with the error e = qr - q and
+e' = dqr - dq; gains are the diagonals of Kp, Kv, Ki as vectors. The laws with an
+integral term take the controller state z = integral of e as an explicit input and
+return its derivative dz = e, so the caller owns the integrator (z += Ts dz in a digital
+controller).
 
-:data:`CONTROL_LAWS` is the only list of laws: the generated functions, the header's
-``<R>_CONTROLLERS(X)`` X-macro (from which the C runtime's binding builds its table),
-``ctgen simulate --controller`` and the docs all come from it. A record's ports follow
-from its flags, in this order: q, dq, qr, dqr, [ddqr], [z], kp, kv, [ki], then p with
-symbolic parameters.
+The task-space laws (``space = "task"``) track a pose of the tip frame: position pr,
+rotation Rr, twist dxr and acceleration ddxr (6-vectors, linear then angular, base
+coordinates), with the task error e_x = [pr - p; rotation vector of Rr R^T] over the task
+rows of :func:`ctgen.codegen.kinematics.task_rows`, and hold a posture qr in the null
+space. They exist for every chain (not for explicit dynamics).
+
+:data:`CONTROL_LAWS` is the only list of laws, joint and task: the generated functions,
+the header's ``<R>_CONTROLLERS(X)`` (joint laws) and ``<R>_TASK_CONTROLLERS(X)`` (task
+laws) X-macros, from which the C runtime's binding builds its one table, ``ctgen simulate
+--controller`` and the docs all come from it. A joint law's ports follow from its flags,
+in this order: q, dq, qr, dqr, [ddqr], [z], kp, kv, [ki]; a task law's are
+:data:`TASK_PORTS`; then p with symbolic parameters.
 """
 
 from __future__ import annotations
@@ -20,9 +28,11 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ctgen.codegen.functions import formulation_text
+from ctgen.codegen.functions import formulation_text, ldl_solve
+from ctgen.codegen.kinematics import frame_kinematics, has_kinematics, rotation_vector, task_rows, task_rows_text
 from ctgen.codegen.ports import (
     GeneratedFunction,
+    Port,
     dq_port,
     make_function,
     q_port,
@@ -57,6 +67,30 @@ class LawTerms:
 
 
 @dataclass(frozen=True)
+class TaskTerms:
+    """The SX quantities a task-space law's torque is written in, over the task rows.
+
+    Attributes
+    ----------
+    model : SymbolicModel
+    J : casadi.SX, shape (m, n)
+        The task rows of the tip's geometric Jacobian.
+    acceleration : casadi.SX, shape (m, 1)
+        ddx_r + Kv (dx_r - J dq) + Kp e_x - J' dq: the joint-space part J ddq must equal.
+    posture : casadi.SX, shape (n, 1)
+        The null-space posture acceleration kp_null (qr - q) - kv_null dq.
+    damping : casadi.SX
+        lambda of the damped least-squares inverse (m or rad scale; 0 for the exact one).
+    """
+
+    model: SymbolicModel
+    J: ca.SX
+    acceleration: ca.SX
+    posture: ca.SX
+    damping: ca.SX
+
+
+@dataclass(frozen=True)
 class ControlLaw:
     """One control law.
 
@@ -75,7 +109,9 @@ class ControlLaw:
     doc : str
         The header's paragraph; ``{formulation}`` is replaced by how id is computed.
     torque : callable
-        LawTerms -> SX torque (n, 1).
+        LawTerms (joint laws) or TaskTerms (task laws) -> SX torque (n, 1).
+    space : {"joint", "task"}
+        What the law tracks: a joint reference, or a pose of the tip frame.
     """
 
     name: str
@@ -85,6 +121,7 @@ class ControlLaw:
     law: str
     doc: str
     torque: Callable[[LawTerms], ca.SX]
+    space: str = "joint"
 
 
 def approximate_model(model: SymbolicModel) -> tuple[ca.SX, ca.SX]:
@@ -102,6 +139,38 @@ def _approximate_torque(t: LawTerms) -> ca.SX:
     m_hat, n_hat = approximate_model(t.model)
     return ca.mtimes(m_hat, t.ddqr + t.kv * t.de + t.kp * t.e) + n_hat
 
+
+def _damped_solve(t: TaskTerms, b: ca.SX) -> ca.SX:
+    """(J J^T + lambda^2 I)^-1 b: the damped least-squares core, m x m, by LDL^T."""
+    m = t.J.shape[0]
+    return ldl_solve(ca.mtimes(t.J, t.J.T) + t.damping * t.damping * ca.SX.eye(m), b)
+
+
+def _resolved_acceleration_torque(t: TaskTerms) -> ca.SX:
+    """tau = M (J# a + (I - J# J) ddq_0) + N with J# = J^T (J J^T + lambda^2 I)^-1."""
+    task = ca.mtimes(t.J.T, _damped_solve(t, t.acceleration))
+    null = t.posture - ca.mtimes(t.J.T, _damped_solve(t, ca.mtimes(t.J, t.posture)))
+    return t.model.inverse_dynamics(task + null)
+
+
+def _operational_space_torque(t: TaskTerms) -> ca.SX:
+    """tau = J^T F + (I - J^T Jbar^T) M ddq_0, F = Lambda (a + J M^-1 N) = Lambda a + mu + p,
+    Jbar = M^-1 J^T Lambda; with Jbar^T M ddq_0 = Lambda J ddq_0 this is
+    J^T Lambda (a + J M^-1 N - J ddq_0) + M ddq_0, Lambda = (J M^-1 J^T + lambda^2 I)^-1."""
+    M, N, J = t.model.M, t.model.N, t.J
+    m = J.shape[0]
+    solved = ldl_solve(M, ca.horzcat(J.T, N))  # M^-1 [J^T, N]
+    inverse_inertia = ca.mtimes(J, solved[:, :m]) + t.damping * t.damping * ca.SX.eye(m)
+    force = ldl_solve(inverse_inertia, t.acceleration + ca.mtimes(J, solved[:, m]) - ca.mtimes(J, t.posture))
+    return ca.mtimes(J.T, force) + ca.mtimes(M, t.posture)
+
+
+_TASK_DOC = (
+    " The task error is e_x = [pr - p; rotation vector of Rr R^T] (base coordinates; the rotation "
+    "vector because it is the angle-axis error itself, its rate is w_r - w to first order, and it "
+    "is what the CSV logs), over the task rows {rows}; the posture term ddq_0 = kp_null (qr - q) - "
+    "kv_null dq acts in the null space of J only. With the exact model, lambda = 0 and J of full "
+    "row rank the task error obeys e'' + Kv e' + Kp e = 0 in position (rotation: to first order).")
 
 CONTROL_LAWS = (
     ControlLaw(
@@ -143,14 +212,34 @@ CONTROL_LAWS = (
         "tau = M_hat (ddqr + Kv e' + Kp e) + N_hat with M_hat = diag(M(q)) and "
         "N_hat = G(q); the neglected terms act as a disturbance (eq. 3.4-27).",
         _approximate_torque),
+    ControlLaw(
+        "ct_task", True, False, ACCELERATION_GAINS,
+        "tau = M (J# (ddxr + Kv e_x' + Kp e_x - J' dq) + (I - J# J) ddq_0) + N, J# damped least squares",
+        "Task-space computed torque, resolved acceleration control (Luh, Walker and Paul 1980): "
+        "tau = M(q) (J# (ddxr + Kv (dxr - J dq) + Kp e_x - J' dq) + (I - J# J) ddq_0) + N(q, dq), "
+        "J# = J^T (J J^T + lambda^2 I)^-1 (damped least squares: bounded at a singularity), by "
+        "{formulation}." + _TASK_DOC,
+        _resolved_acceleration_torque, "task"),
+    ControlLaw(
+        "osc", True, False, ACCELERATION_GAINS,
+        "tau = J^T (Lambda (ddxr + Kv e_x' + Kp e_x) + mu + p) + (I - J^T Jbar^T) M ddq_0",
+        "Operational-space control (Khatib 1987): tau = J^T F + (I - J^T Jbar^T) M(q) ddq_0, "
+        "F = Lambda (ddxr + Kv (dxr - J dq) + Kp e_x) + mu + p, Lambda = (J M^-1 J^T + lambda^2 I)^-1, "
+        "mu + p = Lambda (J M^-1 N - J' dq) (Coriolis, gravity and friction seen at the tip), "
+        "Jbar = M^-1 J^T Lambda (the dynamically consistent inverse)." + _TASK_DOC,
+        _operational_space_torque, "task"),
 )
+
+#: The inputs of every task-space law, in order (then p with symbolic parameters).
+TASK_PORTS = ("q", "dq", "pr", "Rr", "dxr", "ddxr", "qr", "kp", "kv", "kp_null", "kv_null", "damping")
 
 #: The law ``ctgen simulate`` and the demo use unless told otherwise (Example 3.4-1).
 DEFAULT_LAW = "ct_pd"
 
 
-def law_names() -> tuple[str, ...]:
-    return tuple(law.name for law in CONTROL_LAWS)
+def law_names(space: str | None = None) -> tuple[str, ...]:
+    """Names of the catalog's laws, of one ``space`` ("joint" or "task") if given."""
+    return tuple(law.name for law in CONTROL_LAWS if space in (None, law.space))
 
 
 def law(name: str) -> ControlLaw:
@@ -164,6 +253,8 @@ def law(name: str) -> ControlLaw:
 def law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunction:
     """The generated function of one law: its ports from the record's flags, its torque
     (and dz = e for a law with an integral state)."""
+    if control_law.space == "task":
+        return task_law_function(model, control_law)
     n = model.nq
     qr, dqr, ddqr = ca.SX.sym("qr", n), ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
     z = ca.SX.sym("z", n)
@@ -189,16 +280,57 @@ def law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunc
     return make_function(model, control_law.name, inputs, outputs, doc)
 
 
+def task_law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunction:
+    """The generated function of a task-space law (ports :data:`TASK_PORTS`)."""
+    n = model.nq
+    rows = task_rows(model)
+    tip = frame_kinematics(model, model.chain.tip)
+    pr, Rr = ca.SX.sym("pr", 3), ca.SX.sym("Rr", 3, 3)
+    dxr, ddxr, kp, kv = (ca.SX.sym(name, 6) for name in ("dxr", "ddxr", "kp", "kv"))
+    qr, kp_null, kv_null = ca.SX.sym("qr", n), ca.SX.sym("kp_null", n), ca.SX.sym("kv_null", n)
+    damping = ca.SX.sym("damping")
+    p_unit, v_unit, _ = control_law.gain_units
+    inputs = [(q_port(n), model.q), (dq_port(n), model.dq),
+              (vector("pr", 3, f"reference position of the tip frame ({model.chain.tip}) in the base frame (m)"), pr),
+              (Port("Rr", 3, 3, "reference rotation of the tip frame, column-major like fk's R"), Rr),
+              (vector("dxr", 6, "reference twist: velocity (m/s) then angular velocity (rad/s), base coordinates"), dxr),
+              (vector("ddxr", 6, "reference acceleration (m/s^2, rad/s^2), base coordinates"), ddxr),
+              (vector("qr", n, "null-space posture (rad or m)"), qr),
+              (vector("kp", 6, f"diagonal of Kp on x, y, z, rx, ry, rz ({p_unit}); rows outside the task unused"), kp),
+              (vector("kv", 6, f"diagonal of Kv ({v_unit})"), kv),
+              (vector("kp_null", n, f"posture stiffness ({p_unit})"), kp_null),
+              (vector("kv_null", n, f"posture damping ({v_unit})"), kv_null),
+              (vector("damping", 1, "lambda of the damped least-squares inverse (m); 0: exact inverse"), damping)]
+    error = ca.vertcat(pr - tip.position, rotation_vector(ca.mtimes(Rr, tip.rotation.T)))
+    twist = ca.mtimes(tip.jacobian, model.dq)
+    acceleration = ddxr + kv * (dxr - twist) + kp * error - tip.drift
+    rows = list(rows)
+    terms = TaskTerms(model, tip.jacobian[rows, :], acceleration[rows], kp_null * (qr - model.q) - kv_null * model.dq,
+                      damping)
+    doc = control_law.doc.format(formulation=formulation_text(model), rows=task_rows_text(tuple(rows)))
+    return make_function(model, control_law.name, inputs, [(tau_port(n), control_law.torque(terms))], doc)
+
+
 def law_functions(model: SymbolicModel) -> list[GeneratedFunction]:
-    """Every law of the catalog, in catalog order."""
-    return [law_function(model, control_law) for control_law in CONTROL_LAWS]
+    """Every law of the catalog that ``model`` has, in catalog order (no task law
+    without a chain)."""
+    return [law_function(model, c) for c in CONTROL_LAWS if c.space == "joint" or has_kinematics(model)]
 
 
-def controller_list_macro(robot: str) -> str:
-    """``#define <R>_CONTROLLERS(X) X(ct_pd, 1, 0) ...``: every law as X(name, takes ddqr,
-    has an integral state), in catalog order, for C code that binds them all (the
-    runtime's robot_binding.c builds its controller table from it)."""
-    entries = " ".join(f"X({c.name}, {int(c.reference_acceleration)}, {int(c.integral)})" for c in CONTROL_LAWS)
-    return ("/* Every control law above as X(name, takes ddqr, has the integral state z),\n"
+def controller_list_macro(robot: str, quantities: tuple) -> str:
+    """``#define <R>_CONTROLLERS(X) X(ct_pd, 1, 0) ...``: every joint law as X(name, takes
+    ddqr, has an integral state), and ``<R>_TASK_CONTROLLERS(X) X(ct_task) X(osc)`` every
+    task law among ``quantities`` (the emitted ones; empty for explicit dynamics), in
+    catalog order, for C code that binds them all (the runtime's robot_binding.c builds
+    its controller table from them)."""
+    upper = robot.upper()
+    entries = " ".join(f"X({c.name}, {int(c.reference_acceleration)}, {int(c.integral)})"
+                       for c in CONTROL_LAWS if c.space == "joint")
+    tasks = " ".join(f"X({c.name})" for c in CONTROL_LAWS if c.space == "task" and c.name in quantities)
+    return ("/* Every joint-space control law above as X(name, takes ddqr, has the integral state z),\n"
             " * <r>_<name> being its C name. */\n"
-            f"#define {robot.upper()}_CONTROLLERS(X) {entries}\n")
+            f"#define {upper}_CONTROLLERS(X) {entries}\n"
+            "/* Every task-space control law above as X(name); they all take the inputs of <r>_ct_task.\n"
+            " * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */\n"
+            f"#define {upper}_TASK_CONTROLLERS(X){' ' if tasks else ''}{tasks}\n"
+            f"#define {upper}_HAS_KINEMATICS {int('fk' in quantities)}\n")

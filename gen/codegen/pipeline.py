@@ -13,7 +13,7 @@ import shlex
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ctgen.codegen import emit, functions, laws, linearise
+from ctgen.codegen import emit, functions, kinematics, laws, linearise
 from ctgen.codegen.ports import GeneratedFunction, Port
 from ctgen.common.errors import UsageError
 from ctgen.common.files import write_folder
@@ -43,13 +43,19 @@ class GenerationOptions:
     model_error : bool
         Append model-error scales ``mc_ij``, ``nc_i`` (nominal 1) to ``p``, for
         mismatched controllers; implies ``symbolic_parameters``.
+    frames : tuple of str
+        Frames besides the tip to emit ``fk_<frame>``, ``J_<frame>``, ``Jdot_dq_<frame>``
+        for (``--frame``), duplicates dropped, in the order given.
     """
 
     symbolic_parameters: bool = False
     formulation: str = AUTO
     model_error: bool = False
+    frames: tuple = ()
 
     def __post_init__(self):
+        # a manifest gives a list; one spelling per meaning (and per cache entry)
+        object.__setattr__(self, "frames", tuple(dict.fromkeys(self.frames)))
         if self.formulation not in FORMULATION_CHOICES:
             raise ValueError(f"formulation must be one of {', '.join(FORMULATION_CHOICES)}, "
                              f"got {self.formulation!r}")
@@ -61,7 +67,8 @@ class GenerationOptions:
         """The ``ctgen generate`` options that give these options."""
         out = ("--symbolic-params",) if self.symbolic_parameters else ()
         out += ("--model-error",) if self.model_error else ()
-        return out + (("--formulation", self.formulation) if self.formulation != AUTO else ())
+        out += ("--formulation", self.formulation) if self.formulation != AUTO else ()
+        return out + tuple(part for frame in self.frames for part in ("--frame", frame))
 
 
 @dataclass(frozen=True)
@@ -206,9 +213,10 @@ def check_overwrite(folder: Path, robot: str, digest: str, source: str) -> None:
                              "overwrite it (pass --force, or choose another folder with -o)")
 
 
-def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
+def function_set(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunction]:
     """Every function ctgen emits for one robot, in header order: the dynamics, the
-    control laws of the catalog, then the derivatives and the linearised closed loop."""
+    kinematics of the tip and of ``frames``, the control laws of the catalog, then the
+    derivatives and the linearised closed loop."""
     return [
         functions.inertia_matrix_function(model),
         functions.nonlinear_terms_function(model),
@@ -217,6 +225,7 @@ def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
         functions.forward_dynamics_function(model),
         functions.inverse_dynamics_function(model),
         *functions.nonlinear_jacobian_functions(model),
+        *kinematics.kinematics_functions(model, frames),
         *laws.law_functions(model),
         *linearise.linearisation_functions(model),
     ]
@@ -255,8 +264,9 @@ def generate(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) 
         The files' texts and, as data, the formulation chosen, the parameters and every
         function's ports, instruction count and work sizes.
     """
+    kinematics.check_frames(spec, options.frames)
     model = symbolic_model(spec, options)
-    generated = function_set(model)
+    generated = function_set(model, options.frames)
     parameters = tuple(zip(model.parameter_names, model.parameter_nominal))
     emitted = emit.sources(spec, generated, parameters, regenerate_command(spec, options))
     infos = tuple(FunctionInfo(f.quantity, f.function.name(), f.inputs, f.outputs,

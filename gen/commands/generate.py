@@ -36,6 +36,10 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
                              "or auto (default), the one with fewer operations")
     parser.add_argument("--control-law", choices=FORMULATION_CHOICES, default=None, dest="control_law",
                         help=argparse.SUPPRESS)  # the old name of --formulation, deprecated
+    parser.add_argument("--frame", action="append", default=[], metavar="LINK",
+                        help="also emit <r>_fk_LINK, <r>_J_LINK, <r>_Jdot_dq_LINK for this frame (repeatable): a "
+                             "URDF link (fixed frames such as a flange or TCP included), a TOML joint's name or its "
+                             "[tool]; the tip frame's functions are always there")
     parser.add_argument("--model-error", action="store_true",
                         help="append model-error scales mc_ij, nc_i (nominal 1) to p, for mismatched controllers; "
                              "implies --symbolic-params")
@@ -48,7 +52,7 @@ def generation_options(args) -> GenerationOptions:
               file=sys.stderr)
         formulation = formulation or args.control_law
     return GenerationOptions(symbolic_parameters=args.symbolic_params, formulation=formulation or AUTO,
-                             model_error=args.model_error)
+                             model_error=args.model_error, frames=tuple(args.frame))
 
 
 def run(args) -> int:

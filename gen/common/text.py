@@ -13,6 +13,8 @@ its header, the CMakeLists.txt and error messages only through these functions:
   is recoverable;
 - :func:`identifier_problem` for the robot name, the prefix of every C symbol and CMake
   target: validated, never escaped;
+- :func:`frame_name_problem` for a frame name that becomes part of a C function name
+  (``<robot>_fk_<frame>``): validated, never escaped;
 - :func:`text_problem` for names and descriptions at load time: no control, format
   (bidi overrides) or line-break characters, a bounded length;
 - :func:`quoted` and :func:`shown` to cite an offending input in a one-line message.
@@ -97,6 +99,25 @@ def identifier_problem(name: str) -> str | None:
     if name in C_KEYWORDS or name in CMAKE_RESERVED or name in RUNTIME_RESERVED or name.startswith(RESERVED_PREFIXES):
         return ("is reserved (a C keyword, a CMake target name, a name of the C runtime or a prefix of "
                 f"CasADi's or ctgen's own symbols): {quoted(name)}")
+    return None
+
+
+#: A frame name in a C name (``<robot>_fk_<frame>``): letters (either case), digits and
+#: single underscores between them, as CasADi requires inside function names.
+FRAME_NAME = re.compile(r"[A-Za-z0-9]+(?:_[A-Za-z0-9]+)*")
+
+
+def frame_name_problem(name: str) -> str | None:
+    """Why ``name`` cannot name a generated frame function (``<robot>_fk_<name>``, ...),
+    or None if it can: letters, digits and single underscores between them, at most
+    ROBOT_NAME_MAX characters."""
+    if not isinstance(name, str):
+        return f"must be a string, got {type(name).__name__}"
+    if not FRAME_NAME.fullmatch(name):
+        return ("cannot be part of a C function name: letters, digits and single underscores "
+                f"between them, like 'panda_hand' or 'tool0'; {quoted(name)} " + _identifier_rule_broken(name.lower()))
+    if len(name) > ROBOT_NAME_MAX:
+        return f"is longer than {ROBOT_NAME_MAX} characters: {quoted(name)}"
     return None
 
 

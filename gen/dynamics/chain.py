@@ -73,6 +73,10 @@ class Chain:
     gravity : sympy.Matrix, shape (3, 1)
     viscous, coulomb, armature : tuple of sympy.Expr
         Per-joint friction coefficients and reflected rotor inertia.
+    frames : tuple of ctgen.spec.types.FrameSpec
+        The frames kinematics can be generated for, each on a link (or the base).
+    tip : str or None
+        The name of the tip frame.
     """
 
     joints: tuple
@@ -81,10 +85,46 @@ class Chain:
     viscous: tuple
     coulomb: tuple
     armature: tuple
+    frames: tuple = ()
+    tip: str | None = None
 
     @property
     def nq(self) -> int:
         return len(self.joints)
+
+
+@dataclass(frozen=True)
+class JointFrame:
+    """Where joint i and its link are, in the base frame, in some algebra's matrices.
+
+    Attributes
+    ----------
+    axis : (3, 1)
+        The joint's unit axis in base coordinates.
+    origin : (3, 1)
+        The origin of the joint frame (a point of the axis), base frame (m).
+    link : (4, 4)
+        The pose of the link frame (after B_i) in the base frame.
+    """
+
+    axis: object
+    origin: object
+    link: object
+
+
+def joint_frames(chain: Chain, algebra) -> list[JointFrame]:
+    """Forward kinematics of every joint and link of ``chain``, base to tip, in ``algebra``
+    (:mod:`ctgen.dynamics.algebra`: sympy or SX); the one place that multiplies the
+    chain's transforms, shared by the dynamics and the generated kinematics."""
+    q, c = algebra.q, algebra.constant
+    frame = algebra.eye(4)
+    out = []
+    for i, joint in enumerate(chain.joints):
+        joint_frame = frame @ c(joint.before)
+        axis = joint_frame[:3, :3] @ c(joint.axis)
+        frame = joint_frame @ algebra.motion(joint, q[i]) @ c(joint.after)
+        out.append(JointFrame(axis, joint_frame[:3, 3], frame))
+    return out
 
 
 def joint_motion(joint: Joint, q) -> sp.Matrix:
@@ -120,4 +160,6 @@ def chain_from_spec(spec: RobotSpec) -> Chain:
         viscous=tuple(j.viscous for j in spec.joints),
         coulomb=tuple(j.coulomb for j in spec.joints),
         armature=tuple(j.armature for j in spec.joints),
+        frames=spec.frames,
+        tip=spec.tip_frame,
     )

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ctgen.dynamics.algebra import SympyAlgebra
-from ctgen.dynamics.chain import Chain
+from ctgen.dynamics.chain import Chain, joint_frames
 
 
 @dataclass(frozen=True)
@@ -79,24 +79,21 @@ class LinkKinematics:
 
 def link_kinematics(chain: Chain, algebra) -> list[LinkKinematics]:
     """Forward kinematics and geometric Jacobians of every link's centre of mass."""
-    n, q, c = chain.nq, algebra.q, algebra.constant
-    frame = algebra.eye(4)
-    axes, origins, out = [], [], []
-    for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
-        joint_frame = frame @ c(joint.before)
-        axes.append(joint_frame[:3, :3] @ c(joint.axis))
-        origins.append(joint_frame[:3, 3])
-        frame = joint_frame @ algebra.motion(joint, q[i]) @ c(joint.after)
+    n, c = chain.nq, algebra.constant
+    frames = joint_frames(chain, algebra)
+    out = []
+    for i, link in enumerate(chain.links):
+        frame = frames[i].link
         rotation = frame[:3, :3]
         com = rotation @ c(link.com) + frame[:3, 3]
         jv = algebra.zeros(3, n)
         jw = algebra.zeros(3, n)
         for j in range(i + 1):
             if chain.joints[j].kind == "revolute":
-                jv[:, j] = algebra.cross(axes[j], com - origins[j])
-                jw[:, j] = axes[j]
+                jv[:, j] = algebra.cross(frames[j].axis, com - frames[j].origin)
+                jw[:, j] = frames[j].axis
             else:
-                jv[:, j] = axes[j]
+                jv[:, j] = frames[j].axis
         out.append(LinkKinematics(rotation, com, jv, jw))
     return out
 

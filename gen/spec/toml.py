@@ -25,11 +25,20 @@ import numpy as np
 import sympy as sp
 
 from ctgen.common.errors import SpecError
-from ctgen.common.text import DESCRIPTION_MAX, identifier_problem, quoted, shown, text_problem
+from ctgen.common.geometry import homogeneous, rotation_rpy, translation
+from ctgen.common.text import (
+    DESCRIPTION_MAX,
+    frame_name_problem,
+    identifier_problem,
+    quoted,
+    shown,
+    text_problem,
+)
 from ctgen.spec import explicit  # noqa: F401 (parse_joints, parse_dynamics)
 from ctgen.spec.expressions import magnitude_problem, number_to_sympy, parse_expression
 from ctgen.spec.types import (
     JOINT_TYPES,
+    FrameSpec,
     JointSpec,
     RobotSpec,
     inertia_problem,
@@ -39,12 +48,15 @@ from ctgen.spec.types import (
 PLACEMENTS = ("dh", "mdh", "origin")
 DH_KEYS = ("a", "alpha", "d", "theta")
 
-_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics"}
+_TOP_KEYS = {"name", "description", "gravity", "parameters", "joints", "dynamics", "tool"}
 _JOINT_KEYS = {
     "name", "type", "dh", "mdh", "origin", "axis",
     "mass", "com", "inertia", "viscous", "coulomb", "armature",
 }
 _ORIGIN_KEYS = {"xyz", "rpy"}
+_TOOL_KEYS = {"name", "xyz", "rpy"}
+#: The frame name of a ``[tool]`` table without a ``name``.
+DEFAULT_TOOL = "tool"
 _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 
 
@@ -160,6 +172,8 @@ class _Validator:
             self.fail("description", problem)
         parameters = self.parameters(self.doc.get("parameters", {}))
         if "dynamics" in self.doc:
+            if "tool" in self.doc:
+                self.fail("tool", "not used with [dynamics]: an explicit model has no chain to attach a tool to")
             return self.explicit_robot(name, description, digest, reference, parameters)
         if "gravity" not in self.doc:
             self.fail("gravity", "missing (gravitational acceleration in the base frame, m/s^2)")
@@ -175,6 +189,11 @@ class _Validator:
         placements = {j.placement for j in joints}
         if len(placements) > 1:
             self.fail("joints", f"all joints must use one placement, got {sorted(placements)}")
+        frames = tuple(FrameSpec(j.name, i, sp.eye(4)) for i, j in enumerate(joints))
+        tip = joints[-1].name
+        if "tool" in self.doc:
+            tool = self.tool(self.doc["tool"], len(joints) - 1, names)
+            frames, tip = frames + (tool,), tool.name
         return RobotSpec(
             name=name,
             description=description,
@@ -185,7 +204,27 @@ class _Validator:
             symbols=dict(self.symbols),
             gravity=gravity,
             joints=joints,
+            frames=frames,
+            tip_frame=tip,
         )
+
+    def tool(self, table, body: int, joint_names: list) -> FrameSpec:
+        """The ``[tool]`` table: a frame ``name`` (default DEFAULT_TOOL, part of a C name: it
+        names ``<r>_fk_<name>``, see frame_name_problem) at ``xyz`` (m), ``rpy`` (rad, URDF's roll-pitch-yaw) in the
+        last link's frame."""
+        table = self.table(table, "tool")
+        self.check_keys(table, _TOOL_KEYS, "tool")
+        name = table.get("name", DEFAULT_TOOL)
+        if not isinstance(name, str):
+            self.fail("tool.name", f"must be a string, got {type(name).__name__}")
+        problem = frame_name_problem(name)
+        if problem:
+            self.fail("tool.name", problem)
+        if name in joint_names:
+            self.fail("tool.name", f"{quoted(name)} already names a joint's frame; name the tool otherwise")
+        xyz = self.vector(table.get("xyz", [0, 0, 0]), "tool.xyz")
+        rpy = self.vector(table.get("rpy", [0, 0, 0]), "tool.rpy")
+        return FrameSpec(name, body, translation(*xyz) * homogeneous(rotation_rpy(*rpy)))
 
     def explicit_robot(self, name: str, description: str, digest: str, reference: str,
                        parameters: tuple) -> RobotSpec:

@@ -30,7 +30,8 @@ JOINT_VARIABLE = re.compile(r"(?:q|dq|ddq|tau)[0-9]+")
 #: The names the generated functions give their inputs (ctgen.codegen.laws, functions,
 #: linearise; the spec stage cannot import them): a parameter must not be mistaken for one.
 PORT_NAMES = frozenset({"q", "dq", "qr", "dqr", "ddqr", "kp", "kv", "ki", "z", "u", "qdd", "ddq", "tau",
-                        "p", "pc", "mc_scale", "nc_scale"})
+                        "p", "pc", "mc_scale", "nc_scale", "pr", "Rr", "dxr", "ddxr", "kp_null", "kv_null",
+                        "damping"})
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,28 @@ class JointSpec:
 
 
 @dataclass(frozen=True)
+class FrameSpec:
+    """A frame rigidly attached to a link of the chain (or to the base), for kinematics.
+
+    Attributes
+    ----------
+    name : str
+        A joint's name (TOML: the frame of the link that joint moves), a URDF link's
+        name, or the ``[tool]`` frame's name. Text checked by
+        :func:`ctgen.common.text.text_problem`; it becomes part of a C name only after
+        :func:`ctgen.common.text.identifier_problem` (``--frame``).
+    body : int
+        Index of the joint whose link carries it (0-based), or -1 for the base.
+    offset : sympy.Matrix, shape (4, 4)
+        The frame in that link's frame (the frame after the joint's B transform), m and rad.
+    """
+
+    name: str
+    body: int
+    offset: sp.Matrix
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     """A validated robot spec.
 
@@ -119,6 +142,11 @@ class RobotSpec:
     explicit : ctgen.spec.explicit.ExplicitDynamics or None
         The dynamics given directly (a ``[dynamics]`` table) instead of derived from a
         chain; then ``joints`` carry only names and types and ``gravity`` is zero.
+    frames : tuple of FrameSpec
+        Every frame kinematics can be generated for (none for explicit dynamics).
+    tip_frame : str or None
+        The name of the frame ``<r>_fk``, ``<r>_J`` and the task-space laws are about:
+        the ``[tool]`` frame, else the last joint's link (TOML); the ``--tip`` link (URDF).
     """
 
     name: str
@@ -132,10 +160,19 @@ class RobotSpec:
     joints: tuple
     load_options: tuple = ()
     explicit: object = None
+    frames: tuple = ()
+    tip_frame: str | None = None
 
     @property
     def nq(self) -> int:
         return len(self.joints)
+
+    def frame(self, name: str) -> FrameSpec:
+        """The frame called ``name``; KeyError if there is none."""
+        for frame in self.frames:
+            if frame.name == name:
+                return frame
+        raise KeyError(name)
 
     @property
     def parameter_values(self) -> dict:

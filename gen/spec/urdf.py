@@ -36,6 +36,7 @@ from ctgen.common.text import identifier_problem, quoted, shown, text_problem
 from ctgen.spec.expressions import magnitude_problem, number_to_sympy
 from ctgen.spec.types import (
     ChainSelection,
+    FrameSpec,
     JointSpec,
     RobotSpec,
     inertia_problem,
@@ -400,6 +401,7 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
             lower=j.lower, upper=j.upper, effort=j.effort, velocity=j.velocity,
         ))
         before = sp.eye(4)
+    frames = _frames(base, children, [j.name for j in moving], rigid_transform)
     digest = hashlib.sha256(data + selection.describe().encode()).hexdigest()
     if name is not None:
         problem = identifier_problem(name)
@@ -418,7 +420,27 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
         source=source, digest=digest, reference=source, parameters=(), symbols={},
         gravity=(sp.Integer(0), sp.Integer(0), number_to_sympy(URDF_GRAVITY)), joints=tuple(out),
         load_options=selection.options(),
+        frames=frames, tip_frame=tip,
     )
+
+
+def _frames(base: str, children: dict, moving: list, rigid_transform) -> tuple:
+    """Every link below ``base`` as a FrameSpec: on the body of the nearest moving joint
+    above it (-1: the base), with the exact transforms of the fixed and locked joints
+    between (a tool flange or TCP merged away for dynamics stays a frame). A walk with its
+    own stack, like the chain's."""
+    body_of = {name: index for index, name in enumerate(moving)}
+    out, stack = [], [(base, -1, sp.eye(4))]
+    while stack:
+        link, body, offset = stack.pop()
+        out.append(FrameSpec(link, body, offset))
+        for j in reversed(children.get(link, [])):
+            if j.name in body_of:
+                # the joint's child frame is its moved frame (placement "matrix": B = I)
+                stack.append((j.child, body_of[j.name], sp.eye(4)))
+            else:
+                stack.append((j.child, body, offset * rigid_transform(j)))
+    return tuple(out)
 
 
 def load(path: str, selection: ChainSelection = ChainSelection(), name: str | None = None) -> RobotSpec:

@@ -521,8 +521,12 @@ int egeland3_casadi_real_size(void);
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
 #define EGELAND3_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
 
-/* Every control law above as X(name, takes ddqr, has the integral state z),
+/* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
 #define EGELAND3_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1) X(pd_gravity, 0, 0) X(pd_joint, 0, 0) X(pid_joint, 0, 1) X(ct_approx, 1, 0)
+/* Every task-space control law above as X(name); they all take the inputs of <r>_ct_task.
+ * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
+#define EGELAND3_TASK_CONTROLLERS(X)
+#define EGELAND3_HAS_KINEMATICS 0
 
 #endif /* EGELAND3_H */

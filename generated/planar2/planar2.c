@@ -57,7 +57,13 @@ extern "C" {
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
+#define casadi_f22 CASADI_PREFIX(f22)
+#define casadi_f23 CASADI_PREFIX(f23)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -68,6 +74,11 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -98,7 +109,12 @@ CASADI_SYMBOL_EXPORT int planar2_casadi_real_size(void) { return (int) sizeof(ca
 
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
-static const casadi_int casadi_s2[3] = {4, 4, 1};
+static const casadi_int casadi_s2[3] = {3, 1, 1};
+static const casadi_int casadi_s3[3] = {3, 3, 1};
+static const casadi_int casadi_s4[3] = {6, 2, 1};
+static const casadi_int casadi_s5[3] = {6, 1, 1};
+static const casadi_int casadi_s6[3] = {1, 1, 1};
+static const casadi_int casadi_s7[3] = {4, 4, 1};
 
 /* planar2_M:(q[2])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -936,8 +952,495 @@ CASADI_SYMBOL_EXPORT int planar2_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* planar2_ct_pd:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+/* planar2_fk:(q[2])->(pos[3],R[3x3]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=PLANAR2_COS(a0);
+  a2=arg[0]? arg[0][1] : 0;
+  a3=PLANAR2_COS(a2);
+  a4=(a1*a3);
+  a0=PLANAR2_SIN(a0);
+  a2=PLANAR2_SIN(a2);
+  a5=(a0*a2);
+  a4=(a4-a5);
+  a5=(a4+a1);
+  if (res[0]!=0) res[0][0]=a5;
+  a3=(a0*a3);
+  a1=(a1*a2);
+  a2=(a3+a1);
+  a0=(a2+a0);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=((casadi_real)0.);
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[1]!=0) res[1][0]=a4;
+  if (res[1]!=0) res[1][1]=a2;
+  if (res[1]!=0) res[1][2]=a0;
+  a1=(a1+a3);
+  a1=(-a1);
+  if (res[1]!=0) res[1][3]=a1;
+  if (res[1]!=0) res[1][4]=a4;
+  if (res[1]!=0) res[1][5]=a0;
+  if (res[1]!=0) res[1][6]=a0;
+  if (res[1]!=0) res[1][7]=a0;
+  a0=((casadi_real)1.);
+  if (res[1]!=0) res[1][8]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_fk_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_fk_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_fk_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_fk_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_fk_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pos";
+    case 1: return "R";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_fk_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_fk_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_J:(q[2])->(J[6x2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=PLANAR2_SIN(a0);
+  a2=arg[0]? arg[0][1] : 0;
+  a3=PLANAR2_COS(a2);
+  a4=(a1*a3);
+  a0=PLANAR2_COS(a0);
+  a2=PLANAR2_SIN(a2);
+  a5=(a0*a2);
+  a4=(a4+a5);
+  a5=(a4+a1);
+  a5=(-a5);
+  if (res[0]!=0) res[0][0]=a5;
+  a3=(a0*a3);
+  a1=(a1*a2);
+  a3=(a3-a1);
+  a0=(a3+a0);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=((casadi_real)0.);
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[0]!=0) res[0][4]=a0;
+  a1=((casadi_real)1.);
+  if (res[0]!=0) res[0][5]=a1;
+  a4=(-a4);
+  if (res[0]!=0) res[0][6]=a4;
+  if (res[0]!=0) res[0][7]=a3;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a0;
+  if (res[0]!=0) res[0][11]=a1;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_J_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_J_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_J_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_J_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_J_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_J_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_J_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_J_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_J_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_J_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_J_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_Jdot_dq:(q[2],dq[2])->(a[6]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=arg[0]? arg[0][1] : 0;
+  a2=PLANAR2_COS(a1);
+  a3=arg[0]? arg[0][0] : 0;
+  a4=PLANAR2_COS(a3);
+  a5=(a2*a4);
+  a1=PLANAR2_SIN(a1);
+  a3=PLANAR2_SIN(a3);
+  a6=(a1*a3);
+  a5=(a5-a6);
+  a6=(a5+a4);
+  a6=(a0*a6);
+  a7=arg[1]? arg[1][1] : 0;
+  a5=(a7*a5);
+  a6=(a6+a5);
+  a6=(a6*a0);
+  a5=(a4*a2);
+  a8=(a3*a1);
+  a5=(a5-a8);
+  a8=(a0*a5);
+  a5=(a7*a5);
+  a8=(a8+a5);
+  a8=(a8*a7);
+  a6=(a6+a8);
+  a6=(-a6);
+  if (res[0]!=0) res[0][0]=a6;
+  a6=(a2*a3);
+  a8=(a1*a4);
+  a6=(a6+a8);
+  a8=(a6+a3);
+  a8=(a0*a8);
+  a6=(a7*a6);
+  a8=(a8+a6);
+  a8=(a8*a0);
+  a4=(a4*a1);
+  a3=(a3*a2);
+  a4=(a4+a3);
+  a0=(a0*a4);
+  a4=(a7*a4);
+  a0=(a0+a4);
+  a0=(a0*a7);
+  a8=(a8+a0);
+  a8=(-a8);
+  if (res[0]!=0) res[0][1]=a8;
+  a8=((casadi_real)0.);
+  if (res[0]!=0) res[0][2]=a8;
+  if (res[0]!=0) res[0][3]=a8;
+  if (res[0]!=0) res[0][4]=a8;
+  if (res[0]!=0) res[0][5]=a8;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Jdot_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Jdot_dq_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Jdot_dq_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Jdot_dq_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Jdot_dq_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_Jdot_dq_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_Jdot_dq_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_Jdot_dq_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_Jdot_dq_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_Jdot_dq_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "a";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_Jdot_dq_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_Jdot_dq_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Jdot_dq_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_Lambda:(q[2])->(Lambda[2x2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=PLANAR2_SIN(a00);
+  a02=arg[0]? arg[0][1] : 0;
+  a03=PLANAR2_COS(a02);
+  a04=(a01*a03);
+  a00=PLANAR2_COS(a00);
+  a02=PLANAR2_SIN(a02);
+  a05=(a00*a02);
+  a04=(a04+a05);
+  a05=(a04+a01);
+  a06=((casadi_real)3.);
+  a07=(((casadi_real)2.)*a03);
+  a06=(a06+a07);
+  a07=(a05/a06);
+  a08=((casadi_real)1.);
+  a09=(a03+a08);
+  a09=(a09/a06);
+  a10=(a09*a05);
+  a10=(a10-a04);
+  a11=casadi_sq(a09);
+  a11=(a11*a06);
+  a08=(a08-a11);
+  a10=(a10/a08);
+  a11=(a09*a10);
+  a07=(a07+a11);
+  a05=(a05*a07);
+  a04=(a04*a10);
+  a05=(a05-a04);
+  a04=(((casadi_real)1.)/a05);
+  a03=(a00*a03);
+  a01=(a01*a02);
+  a03=(a03-a01);
+  a10=(a03*a10);
+  a00=(a03+a00);
+  a07=(a00*a07);
+  a10=(a10-a07);
+  a10=(a10/a05);
+  a06=(a00/a06);
+  a07=(a09*a00);
+  a07=(a03-a07);
+  a07=(a07/a08);
+  a09=(a09*a07);
+  a06=(a06-a09);
+  a00=(a00*a06);
+  a03=(a03*a07);
+  a00=(a00+a03);
+  a03=casadi_sq(a10);
+  a03=(a03*a05);
+  a00=(a00-a03);
+  a03=(a10/a00);
+  a10=(a10*a03);
+  a04=(a04+a10);
+  if (res[0]!=0) res[0][0]=a04;
+  a03=(-a03);
+  if (res[0]!=0) res[0][1]=a03;
+  if (res[0]!=0) res[0][2]=a03;
+  a00=(((casadi_real)1.)/a00);
+  if (res[0]!=0) res[0][3]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Lambda_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Lambda_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Lambda_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_Lambda_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_Lambda_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_Lambda_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_Lambda_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_Lambda_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_Lambda_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Lambda";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_Lambda_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_Lambda_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_ct_pd:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=((casadi_real)3.);
@@ -1002,7 +1505,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd_checkout(void) {
@@ -1086,7 +1589,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* planar2_ct_pid:(q[2],dq[2],qr[2],dqr[2],ddqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
@@ -1162,7 +1665,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pid_checkout(void) {
@@ -1252,7 +1755,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pid_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_pd_gravity:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=arg[5]? arg[5][0] : 0;
@@ -1293,7 +1796,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_gravity_checkout(void) {
@@ -1375,7 +1878,7 @@ CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* planar2_pd_joint:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[5]? arg[5][0] : 0;
@@ -1406,7 +1909,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_joint_checkout(void) {
@@ -1488,7 +1991,7 @@ CASADI_SYMBOL_EXPORT int planar2_pd_joint_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* planar2_pid_joint:(q[2],dq[2],qr[2],dqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[6]? arg[6][0] : 0;
@@ -1529,7 +2032,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pid_joint_checkout(void) {
@@ -1617,7 +2120,7 @@ CASADI_SYMBOL_EXPORT int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* planar2_ct_approx:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=((casadi_real)3.);
@@ -1667,7 +2170,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_approx_checkout(void) {
@@ -1750,8 +2253,563 @@ CASADI_SYMBOL_EXPORT int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
+/* planar2_ct_task:(q[2],dq[2],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[2],kp[6],kv[6],kp_null[2],kv_null[2],damping)->(tau[2]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=((casadi_real)3.);
+  a01=arg[0]? arg[0][1] : 0;
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
+  a00=(a00+a03);
+  a03=arg[0]? arg[0][0] : 0;
+  a04=PLANAR2_COS(a03);
+  a05=(a04*a02);
+  a06=PLANAR2_SIN(a03);
+  a07=PLANAR2_SIN(a01);
+  a08=(a06*a07);
+  a05=(a05-a08);
+  a08=(a05+a04);
+  a09=arg[5]? arg[5][1] : 0;
+  a10=arg[8]? arg[8][1] : 0;
+  a11=arg[4]? arg[4][1] : 0;
+  a12=arg[1]? arg[1][0] : 0;
+  a13=(a08*a12);
+  a14=arg[1]? arg[1][1] : 0;
+  a15=(a05*a14);
+  a13=(a13+a15);
+  a11=(a11-a13);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  a10=arg[7]? arg[7][1] : 0;
+  a11=arg[2]? arg[2][1] : 0;
+  a13=(a06*a02);
+  a15=(a04*a07);
+  a16=(a13+a15);
+  a17=(a16+a06);
+  a11=(a11-a17);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  a10=(a02*a06);
+  a11=(a07*a04);
+  a10=(a10+a11);
+  a11=(a10+a06);
+  a11=(a12*a11);
+  a10=(a14*a10);
+  a11=(a11+a10);
+  a11=(a11*a12);
+  a15=(a15+a13);
+  a13=(a12*a15);
+  a15=(a14*a15);
+  a13=(a13+a15);
+  a13=(a13*a14);
+  a11=(a11+a13);
+  a09=(a09+a11);
+  a11=(a08*a17);
+  a13=(a05*a16);
+  a11=(a11+a13);
+  a13=casadi_sq(a17);
+  a15=casadi_sq(a16);
+  a13=(a13+a15);
+  a15=arg[11]? arg[11][0] : 0;
+  a15=casadi_sq(a15);
+  a13=(a13+a15);
+  a11=(a11/a13);
+  a10=arg[5]? arg[5][0] : 0;
+  a18=arg[8]? arg[8][0] : 0;
+  a19=arg[4]? arg[4][0] : 0;
+  a20=(a17*a12);
+  a21=(a16*a14);
+  a20=(a20+a21);
+  a19=(a19+a20);
+  a18=(a18*a19);
+  a10=(a10+a18);
+  a18=arg[7]? arg[7][0] : 0;
+  a19=arg[2]? arg[2][0] : 0;
+  a19=(a19-a08);
+  a18=(a18*a19);
+  a10=(a10+a18);
+  a18=(a02*a04);
+  a06=(a07*a06);
+  a18=(a18-a06);
+  a06=(a18+a04);
+  a06=(a12*a06);
+  a18=(a14*a18);
+  a06=(a06+a18);
+  a06=(a06*a12);
+  a18=(a12*a05);
+  a19=(a14*a05);
+  a18=(a18+a19);
+  a18=(a18*a14);
+  a06=(a06+a18);
+  a10=(a10+a06);
+  a06=(a11*a10);
+  a09=(a09+a06);
+  a06=casadi_sq(a08);
+  a18=casadi_sq(a05);
+  a06=(a06+a18);
+  a06=(a06+a15);
+  a15=casadi_sq(a11);
+  a15=(a15*a13);
+  a06=(a06-a15);
+  a09=(a09/a06);
+  a15=(a08*a09);
+  a10=(a10/a13);
+  a18=(a11*a09);
+  a10=(a10+a18);
+  a18=(a17*a10);
+  a15=(a15-a18);
+  a18=arg[9]? arg[9][0] : 0;
+  a19=arg[6]? arg[6][0] : 0;
+  a19=(a19-a03);
+  a18=(a18*a19);
+  a19=arg[10]? arg[10][0] : 0;
+  a19=(a19*a12);
+  a18=(a18-a19);
+  a19=(a08*a18);
+  a20=arg[9]? arg[9][1] : 0;
+  a21=arg[6]? arg[6][1] : 0;
+  a21=(a21-a01);
+  a20=(a20*a21);
+  a21=arg[10]? arg[10][1] : 0;
+  a21=(a21*a14);
+  a20=(a20-a21);
+  a21=(a05*a20);
+  a19=(a19+a21);
+  a21=(a17*a18);
+  a22=(a16*a20);
+  a21=(a21+a22);
+  a22=(a11*a21);
+  a19=(a19-a22);
+  a19=(a19/a06);
+  a08=(a08*a19);
+  a11=(a11*a19);
+  a21=(a21/a13);
+  a11=(a11-a21);
+  a17=(a17*a11);
+  a08=(a08-a17);
+  a18=(a18-a08);
+  a15=(a15+a18);
+  a00=(a00*a15);
+  a18=((casadi_real)1.);
+  a02=(a02+a18);
+  a09=(a05*a09);
+  a10=(a16*a10);
+  a09=(a09-a10);
+  a05=(a05*a19);
+  a16=(a16*a11);
+  a05=(a05-a16);
+  a20=(a20-a05);
+  a09=(a09+a20);
+  a20=(a02*a09);
+  a00=(a00+a20);
+  a20=((casadi_real)9.8000000000000007e+00);
+  a03=(a03+a01);
+  a03=PLANAR2_COS(a03);
+  a01=(a03+a04);
+  a01=(a01+a04);
+  a01=(a20*a01);
+  a04=(a07*a14);
+  a05=(((casadi_real)2.)*a12);
+  a14=(a14+a05);
+  a04=(a04*a14);
+  a01=(a01-a04);
+  a00=(a00+a01);
+  if (res[0]!=0) res[0][0]=a00;
+  a02=(a02*a15);
+  a02=(a02+a09);
+  a20=(a20*a03);
+  a12=casadi_sq(a12);
+  a07=(a07*a12);
+  a20=(a20+a07);
+  a02=(a02+a20);
+  if (res[0]!=0) res[0][1]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_task_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_task_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_task_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_ct_task_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_task_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_ct_task_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_ct_task_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_task_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "pr";
+    case 3: return "Rr";
+    case 4: return "dxr";
+    case 5: return "ddxr";
+    case 6: return "qr";
+    case 7: return "kp";
+    case 8: return "kv";
+    case 9: return "kp_null";
+    case 10: return "kv_null";
+    case 11: return "damping";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_ct_task_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_task_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s5;
+    case 5: return casadi_s5;
+    case 6: return casadi_s0;
+    case 7: return casadi_s5;
+    case 8: return casadi_s5;
+    case 9: return casadi_s0;
+    case 10: return casadi_s0;
+    case 11: return casadi_s6;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_ct_task_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_task_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_osc:(q[2],dq[2],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[2],kp[6],kv[6],kp_null[2],kv_null[2],damping)->(tau[2]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=PLANAR2_COS(a00);
+  a02=arg[0]? arg[0][1] : 0;
+  a03=PLANAR2_COS(a02);
+  a04=(a01*a03);
+  a05=PLANAR2_SIN(a00);
+  a06=PLANAR2_SIN(a02);
+  a07=(a05*a06);
+  a04=(a04-a07);
+  a07=(a04+a01);
+  a08=arg[5]? arg[5][1] : 0;
+  a09=arg[8]? arg[8][1] : 0;
+  a10=arg[4]? arg[4][1] : 0;
+  a11=arg[1]? arg[1][0] : 0;
+  a12=(a07*a11);
+  a13=arg[1]? arg[1][1] : 0;
+  a14=(a04*a13);
+  a12=(a12+a14);
+  a10=(a10-a12);
+  a09=(a09*a10);
+  a08=(a08+a09);
+  a09=arg[7]? arg[7][1] : 0;
+  a10=arg[2]? arg[2][1] : 0;
+  a12=(a05*a03);
+  a14=(a01*a06);
+  a15=(a12+a14);
+  a16=(a15+a05);
+  a10=(a10-a16);
+  a09=(a09*a10);
+  a08=(a08+a09);
+  a09=(a03*a05);
+  a10=(a06*a01);
+  a09=(a09+a10);
+  a10=(a09+a05);
+  a10=(a11*a10);
+  a09=(a13*a09);
+  a10=(a10+a09);
+  a10=(a10*a11);
+  a14=(a14+a12);
+  a12=(a11*a14);
+  a14=(a13*a14);
+  a12=(a12+a14);
+  a12=(a12*a13);
+  a10=(a10+a12);
+  a08=(a08+a10);
+  a10=((casadi_real)9.8000000000000007e+00);
+  a12=(a00+a02);
+  a12=PLANAR2_COS(a12);
+  a14=(a12+a01);
+  a14=(a14+a01);
+  a14=(a10*a14);
+  a09=(a06*a13);
+  a17=(((casadi_real)2.)*a11);
+  a17=(a13+a17);
+  a09=(a09*a17);
+  a14=(a14-a09);
+  a09=((casadi_real)3.);
+  a17=(((casadi_real)2.)*a03);
+  a09=(a09+a17);
+  a17=(a14/a09);
+  a18=((casadi_real)1.);
+  a19=(a03+a18);
+  a20=(a19/a09);
+  a10=(a10*a12);
+  a12=casadi_sq(a11);
+  a12=(a06*a12);
+  a10=(a10+a12);
+  a14=(a20*a14);
+  a10=(a10-a14);
+  a14=casadi_sq(a20);
+  a14=(a14*a09);
+  a18=(a18-a14);
+  a10=(a10/a18);
+  a14=(a20*a10);
+  a17=(a17-a14);
+  a14=(a07*a17);
+  a12=(a04*a10);
+  a14=(a14+a12);
+  a08=(a08+a14);
+  a14=arg[9]? arg[9][0] : 0;
+  a12=arg[6]? arg[6][0] : 0;
+  a12=(a12-a00);
+  a14=(a14*a12);
+  a12=arg[10]? arg[10][0] : 0;
+  a12=(a12*a11);
+  a14=(a14-a12);
+  a12=(a07*a14);
+  a00=arg[9]? arg[9][1] : 0;
+  a21=arg[6]? arg[6][1] : 0;
+  a21=(a21-a02);
+  a00=(a00*a21);
+  a21=arg[10]? arg[10][1] : 0;
+  a21=(a21*a13);
+  a00=(a00-a21);
+  a21=(a04*a00);
+  a12=(a12+a21);
+  a08=(a08-a12);
+  a12=(a20*a16);
+  a12=(a12-a15);
+  a12=(a12/a18);
+  a21=(a04*a12);
+  a02=(a16/a09);
+  a22=(a20*a12);
+  a02=(a02+a22);
+  a22=(a07*a02);
+  a21=(a21-a22);
+  a02=(a16*a02);
+  a12=(a15*a12);
+  a02=(a02-a12);
+  a12=arg[11]? arg[11][0] : 0;
+  a12=casadi_sq(a12);
+  a02=(a02+a12);
+  a21=(a21/a02);
+  a22=arg[5]? arg[5][0] : 0;
+  a23=arg[8]? arg[8][0] : 0;
+  a24=arg[4]? arg[4][0] : 0;
+  a25=(a16*a11);
+  a26=(a15*a13);
+  a25=(a25+a26);
+  a24=(a24+a25);
+  a23=(a23*a24);
+  a22=(a22+a23);
+  a23=arg[7]? arg[7][0] : 0;
+  a24=arg[2]? arg[2][0] : 0;
+  a24=(a24-a07);
+  a23=(a23*a24);
+  a22=(a22+a23);
+  a03=(a03*a01);
+  a06=(a06*a05);
+  a03=(a03-a06);
+  a01=(a03+a01);
+  a01=(a11*a01);
+  a03=(a13*a03);
+  a01=(a01+a03);
+  a01=(a01*a11);
+  a11=(a11*a04);
+  a03=(a13*a04);
+  a11=(a11+a03);
+  a11=(a11*a13);
+  a01=(a01+a11);
+  a22=(a22+a01);
+  a17=(a16*a17);
+  a10=(a15*a10);
+  a17=(a17+a10);
+  a22=(a22-a17);
+  a17=(a16*a14);
+  a10=(a15*a00);
+  a17=(a17+a10);
+  a22=(a22+a17);
+  a17=(a21*a22);
+  a08=(a08-a17);
+  a17=(a07/a09);
+  a10=(a20*a07);
+  a10=(a04-a10);
+  a10=(a10/a18);
+  a20=(a20*a10);
+  a17=(a17-a20);
+  a17=(a07*a17);
+  a10=(a04*a10);
+  a17=(a17+a10);
+  a17=(a17+a12);
+  a12=casadi_sq(a21);
+  a12=(a12*a02);
+  a17=(a17-a12);
+  a08=(a08/a17);
+  a07=(a07*a08);
+  a22=(a22/a02);
+  a21=(a21*a08);
+  a22=(a22-a21);
+  a16=(a16*a22);
+  a07=(a07-a16);
+  a09=(a09*a14);
+  a16=(a19*a00);
+  a09=(a09+a16);
+  a07=(a07+a09);
+  if (res[0]!=0) res[0][0]=a07;
+  a04=(a04*a08);
+  a15=(a15*a22);
+  a04=(a04-a15);
+  a19=(a19*a14);
+  a19=(a19+a00);
+  a04=(a04+a19);
+  if (res[0]!=0) res[0][1]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_osc_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_osc_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_osc_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_osc_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_osc_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_osc_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_osc_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_osc_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "pr";
+    case 3: return "Rr";
+    case 4: return "dxr";
+    case 5: return "ddxr";
+    case 6: return "qr";
+    case 7: return "kp";
+    case 8: return "kv";
+    case 9: return "kp_null";
+    case 10: return "kv_null";
+    case 11: return "damping";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_osc_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_osc_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s5;
+    case 5: return casadi_s5;
+    case 6: return casadi_s0;
+    case 7: return casadi_s5;
+    case 8: return casadi_s5;
+    case 9: return casadi_s0;
+    case 10: return casadi_s0;
+    case 11: return casadi_s6;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_osc_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_osc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* planar2_dMu_dq:(q[2],u[2])->(dMu_dq[2x2]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=((casadi_real)0.);
@@ -1774,7 +2832,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_dMu_dq_checkout(void) {
@@ -1848,7 +2906,7 @@ CASADI_SYMBOL_EXPORT int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_A1:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A1[2x2]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16;
@@ -1949,7 +3007,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A1_checkout(void) {
@@ -2033,7 +3091,7 @@ CASADI_SYMBOL_EXPORT int planar2_lin_A1_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_A2:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A2[2x2]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
@@ -2103,7 +3161,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A2_checkout(void) {
@@ -2187,7 +3245,7 @@ CASADI_SYMBOL_EXPORT int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_F:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(F[4x4]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -2334,7 +3392,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_F_checkout(void) {
@@ -2396,7 +3454,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_F_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* planar2_lin_F_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s7;
     default: return 0;
   }
 }

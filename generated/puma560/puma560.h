@@ -226,6 +226,100 @@ int puma560_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define puma560_dN_ddq_SZ_RES 1
 #define puma560_dN_ddq_SZ_IW 0
 #define puma560_dN_ddq_SZ_W 0
+/* puma560_fk: Forward kinematics of the tip frame (q6): its pose in the base frame.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   out 0  pos     [3]      position p of the frame's origin in the base frame (m)
+ *   out 1  R       [3x3]    rotation of the frame in the base frame, column-major: column k is its axis k (base coordinates)
+ *   work: sz_arg 1, sz_res 2, sz_iw 0, sz_w 0; 128 SX instructions
+ */
+int puma560_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_fk_checkout(void);
+void puma560_fk_release(int mem);
+void puma560_fk_incref(void);
+void puma560_fk_decref(void);
+casadi_int puma560_fk_n_in(void);
+casadi_int puma560_fk_n_out(void);
+casadi_real puma560_fk_default_in(casadi_int i);
+const char* puma560_fk_name_in(casadi_int i);
+const char* puma560_fk_name_out(casadi_int i);
+const casadi_int* puma560_fk_sparsity_in(casadi_int i);
+const casadi_int* puma560_fk_sparsity_out(casadi_int i);
+int puma560_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_fk_SZ_ARG 1
+#define puma560_fk_SZ_RES 2
+#define puma560_fk_SZ_IW 0
+#define puma560_fk_SZ_W 0
+/* puma560_J: Geometric Jacobian of the tip frame (q6): [v; w] = J(q) dq, v the velocity of the frame's origin and w its angular velocity, both in base-frame coordinates (Pinocchio's LOCAL_WORLD_ALIGNED).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   out 0  J       [6x6]    rows 1-3 d(p)/d(dq) (m/rad or 1), rows 4-6 angular velocity / dq (1 or 0), base coordinates
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 156 SX instructions
+ */
+int puma560_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_J_checkout(void);
+void puma560_J_release(int mem);
+void puma560_J_incref(void);
+void puma560_J_decref(void);
+casadi_int puma560_J_n_in(void);
+casadi_int puma560_J_n_out(void);
+casadi_real puma560_J_default_in(casadi_int i);
+const char* puma560_J_name_in(casadi_int i);
+const char* puma560_J_name_out(casadi_int i);
+const casadi_int* puma560_J_sparsity_in(casadi_int i);
+const casadi_int* puma560_J_sparsity_out(casadi_int i);
+int puma560_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_J_SZ_ARG 1
+#define puma560_J_SZ_RES 1
+#define puma560_J_SZ_IW 0
+#define puma560_J_SZ_W 0
+/* puma560_Jdot_dq: Drift term of the tip frame (q6): J'(q, dq) dq, the classical acceleration of the frame when ddq = 0 (Pinocchio's getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED), by CasADi AD of J dq.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   out 0  a       [6]      J'(q, dq) dq: linear (m/s^2) then angular (rad/s^2), base coordinates
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 475 SX instructions
+ */
+int puma560_Jdot_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_Jdot_dq_checkout(void);
+void puma560_Jdot_dq_release(int mem);
+void puma560_Jdot_dq_incref(void);
+void puma560_Jdot_dq_decref(void);
+casadi_int puma560_Jdot_dq_n_in(void);
+casadi_int puma560_Jdot_dq_n_out(void);
+casadi_real puma560_Jdot_dq_default_in(casadi_int i);
+const char* puma560_Jdot_dq_name_in(casadi_int i);
+const char* puma560_Jdot_dq_name_out(casadi_int i);
+const casadi_int* puma560_Jdot_dq_sparsity_in(casadi_int i);
+const casadi_int* puma560_Jdot_dq_sparsity_out(casadi_int i);
+int puma560_Jdot_dq_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_Jdot_dq_SZ_ARG 2
+#define puma560_Jdot_dq_SZ_RES 1
+#define puma560_Jdot_dq_SZ_IW 0
+#define puma560_Jdot_dq_SZ_W 0
+/* puma560_Lambda: Task-space inertia of the tip frame (q6): Lambda(q) = (J_t M^-1 J_t^T)^-1, J_t the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz) of J; defined where J_t has full row rank (not at a singularity).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   out 0  Lambda  [6x6]    task-space inertia (kg, kg m, kg m^2 by rows), symmetric positive definite
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 2121 SX instructions
+ */
+int puma560_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_Lambda_checkout(void);
+void puma560_Lambda_release(int mem);
+void puma560_Lambda_incref(void);
+void puma560_Lambda_decref(void);
+casadi_int puma560_Lambda_n_in(void);
+casadi_int puma560_Lambda_n_out(void);
+casadi_real puma560_Lambda_default_in(casadi_int i);
+const char* puma560_Lambda_name_in(casadi_int i);
+const char* puma560_Lambda_name_out(casadi_int i);
+const casadi_int* puma560_Lambda_sparsity_in(casadi_int i);
+const casadi_int* puma560_Lambda_sparsity_out(casadi_int i);
+int puma560_Lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_Lambda_SZ_ARG 1
+#define puma560_Lambda_SZ_RES 1
+#define puma560_Lambda_SZ_IW 0
+#define puma560_Lambda_SZ_W 0
 /* puma560_ct_pd: PD computed torque (Lewis et al. eq. 3.4-14): tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq), by recursive Newton-Euler with the acceleration replaced.
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
@@ -403,6 +497,74 @@ int puma560_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
 #define puma560_ct_approx_SZ_RES 1
 #define puma560_ct_approx_SZ_IW 0
 #define puma560_ct_approx_SZ_W 0
+/* puma560_ct_task: Task-space computed torque, resolved acceleration control (Luh, Walker and Paul 1980): tau = M(q) (J# (ddxr + Kv (dxr - J dq) + Kp e_x - J' dq) + (I - J# J) ddq_0) + N(q, dq), J# = J^T (J J^T + lambda^2 I)^-1 (damped least squares: bounded at a singularity), by recursive Newton-Euler with the acceleration replaced. The task error is e_x = [pr - p; rotation vector of Rr R^T] (base coordinates; the rotation vector because it is the angle-axis error itself, its rate is w_r - w to first order, and it is what the CSV logs), over the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz); the posture term ddq_0 = kp_null (qr - q) - kv_null dq acts in the null space of J only. With the exact model, lambda = 0 and J of full row rank the task error obeys e'' + Kv e' + Kp e = 0 in position (rotation: to first order).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  pr      [3]      reference position of the tip frame (q6) in the base frame (m)
+ *   in  3  Rr      [3x3]    reference rotation of the tip frame, column-major like fk's R
+ *   in  4  dxr     [6]      reference twist: velocity (m/s) then angular velocity (rad/s), base coordinates
+ *   in  5  ddxr    [6]      reference acceleration (m/s^2, rad/s^2), base coordinates
+ *   in  6  qr      [6]      null-space posture (rad or m)
+ *   in  7  kp      [6]      diagonal of Kp on x, y, z, rx, ry, rz (1/s^2); rows outside the task unused
+ *   in  8  kv      [6]      diagonal of Kv (1/s)
+ *   in  9  kp_null [6]      posture stiffness (1/s^2)
+ *   in  10 kv_null [6]      posture damping (1/s)
+ *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1918 SX instructions
+ */
+int puma560_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_ct_task_checkout(void);
+void puma560_ct_task_release(int mem);
+void puma560_ct_task_incref(void);
+void puma560_ct_task_decref(void);
+casadi_int puma560_ct_task_n_in(void);
+casadi_int puma560_ct_task_n_out(void);
+casadi_real puma560_ct_task_default_in(casadi_int i);
+const char* puma560_ct_task_name_in(casadi_int i);
+const char* puma560_ct_task_name_out(casadi_int i);
+const casadi_int* puma560_ct_task_sparsity_in(casadi_int i);
+const casadi_int* puma560_ct_task_sparsity_out(casadi_int i);
+int puma560_ct_task_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_ct_task_SZ_ARG 12
+#define puma560_ct_task_SZ_RES 1
+#define puma560_ct_task_SZ_IW 0
+#define puma560_ct_task_SZ_W 0
+/* puma560_osc: Operational-space control (Khatib 1987): tau = J^T F + (I - J^T Jbar^T) M(q) ddq_0, F = Lambda (ddxr + Kv (dxr - J dq) + Kp e_x) + mu + p, Lambda = (J M^-1 J^T + lambda^2 I)^-1, mu + p = Lambda (J M^-1 N - J' dq) (Coriolis, gravity and friction seen at the tip), Jbar = M^-1 J^T Lambda (the dynamically consistent inverse). The task error is e_x = [pr - p; rotation vector of Rr R^T] (base coordinates; the rotation vector because it is the angle-axis error itself, its rate is w_r - w to first order, and it is what the CSV logs), over the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz); the posture term ddq_0 = kp_null (qr - q) - kv_null dq acts in the null space of J only. With the exact model, lambda = 0 and J of full row rank the task error obeys e'' + Kv e' + Kp e = 0 in position (rotation: to first order).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  pr      [3]      reference position of the tip frame (q6) in the base frame (m)
+ *   in  3  Rr      [3x3]    reference rotation of the tip frame, column-major like fk's R
+ *   in  4  dxr     [6]      reference twist: velocity (m/s) then angular velocity (rad/s), base coordinates
+ *   in  5  ddxr    [6]      reference acceleration (m/s^2, rad/s^2), base coordinates
+ *   in  6  qr      [6]      null-space posture (rad or m)
+ *   in  7  kp      [6]      diagonal of Kp on x, y, z, rx, ry, rz (1/s^2); rows outside the task unused
+ *   in  8  kv      [6]      diagonal of Kv (1/s)
+ *   in  9  kp_null [6]      posture stiffness (1/s^2)
+ *   in  10 kv_null [6]      posture damping (1/s)
+ *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 3727 SX instructions
+ */
+int puma560_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_osc_checkout(void);
+void puma560_osc_release(int mem);
+void puma560_osc_incref(void);
+void puma560_osc_decref(void);
+casadi_int puma560_osc_n_in(void);
+casadi_int puma560_osc_n_out(void);
+casadi_real puma560_osc_default_in(casadi_int i);
+const char* puma560_osc_name_in(casadi_int i);
+const char* puma560_osc_name_out(casadi_int i);
+const casadi_int* puma560_osc_sparsity_in(casadi_int i);
+const casadi_int* puma560_osc_sparsity_out(casadi_int i);
+int puma560_osc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_osc_SZ_ARG 12
+#define puma560_osc_SZ_RES 1
+#define puma560_osc_SZ_IW 0
+#define puma560_osc_SZ_W 0
 /* puma560_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
@@ -522,10 +684,14 @@ int puma560_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
 
-/* Every control law above as X(name, takes ddqr, has the integral state z),
+/* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
 #define PUMA560_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1) X(pd_gravity, 0, 0) X(pd_joint, 0, 0) X(pid_joint, 0, 1) X(ct_approx, 1, 0)
+/* Every task-space control law above as X(name); they all take the inputs of <r>_ct_task.
+ * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
+#define PUMA560_TASK_CONTROLLERS(X) X(ct_task) X(osc)
+#define PUMA560_HAS_KINEMATICS 1
 
 #endif /* PUMA560_H */
