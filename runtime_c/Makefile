@@ -45,7 +45,7 @@ ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
 DEPFLAGS = -MMD -MP
 
-RUNTIME_SRCS := status.c trajectory.c rk4.c closed_loop.c csv.c controller_step.c
+RUNTIME_SRCS := status.c trajectory.c task_trajectory.c rk4.c closed_loop.c csv.c controller_step.c
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
               $(BUILD_DIR)/robot/$(ROBOT).o
@@ -72,7 +72,7 @@ CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
 FIRMWARE := $(BUILD_DIR)/libctgen_$(ROBOT)_firmware.a
 FIRMWARE_OBJS := $(BUILD_DIR)/robot/$(ROBOT).o $(BUILD_DIR)/robot/robot_binding.o \
                  $(BUILD_DIR)/runtime/controller_step.o $(BUILD_DIR)/runtime/trajectory.o \
-                 $(BUILD_DIR)/runtime/status.o
+                 $(BUILD_DIR)/runtime/task_trajectory.o $(BUILD_DIR)/runtime/status.o
 
 .PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir
 .DEFAULT_GOAL := sim

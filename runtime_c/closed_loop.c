@@ -271,6 +271,7 @@ static ctgen_status log_row(const closed_loop *cl, long k, ctgen_real t,
     row.qr = ref->qr;
     row.e = e;
     row.tau = tau;
+    row.ref = ref;
     return row_fn(row_ctx, &row) != 0 ? CTGEN_ERR_LOG : CTGEN_OK;
 }
 

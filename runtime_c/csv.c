@@ -5,10 +5,27 @@
 static const char *const column_groups[] = {"q", "dq", "qr", "e", "tau"};
 #define N_GROUPS (sizeof column_groups / sizeof column_groups[0])
 
-ctgen_status ctgen_csv_begin(ctgen_csv_writer *writer, FILE *out, int nq)
+/* Then, for task-space runs: pose x, reference xr, error ex (k = 1..6,
+ * position then rotation vector). */
+static const char *const task_groups[] = {"x", "xr", "ex"};
+#define N_TASK_GROUPS (sizeof task_groups / sizeof task_groups[0])
+#define N_TASK_COLUMNS 18
+
+static int write_header_group(FILE *out, const char *group, int n)
+{
+    int i;
+    for (i = 1; i <= n; ++i) {
+        if (fprintf(out, ",%s%d", group, i) < 0) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static ctgen_status begin(ctgen_csv_writer *writer, FILE *out, int nq,
+                          ctgen_task_columns_fn task, void *task_ctx)
 {
     size_t g;
-    int i;
     if (writer == NULL || out == NULL) {
         return CTGEN_ERR_ARG;
     }
@@ -17,17 +34,33 @@ ctgen_status ctgen_csv_begin(ctgen_csv_writer *writer, FILE *out, int nq)
     }
     writer->out = out;
     writer->nq = nq;
+    writer->task = task;
+    writer->task_ctx = task_ctx;
     if (fputs("t", out) == EOF) {
         return CTGEN_ERR_LOG;
     }
     for (g = 0; g < N_GROUPS; ++g) {
-        for (i = 1; i <= nq; ++i) {
-            if (fprintf(out, ",%s%d", column_groups[g], i) < 0) {
-                return CTGEN_ERR_LOG;
-            }
+        if (write_header_group(out, column_groups[g], nq) != 0) {
+            return CTGEN_ERR_LOG;
+        }
+    }
+    for (g = 0; task != NULL && g < N_TASK_GROUPS; ++g) {
+        if (write_header_group(out, task_groups[g], 6) != 0) {
+            return CTGEN_ERR_LOG;
         }
     }
     return fputc('\n', out) == EOF ? CTGEN_ERR_LOG : CTGEN_OK;
+}
+
+ctgen_status ctgen_csv_begin(ctgen_csv_writer *writer, FILE *out, int nq)
+{
+    return begin(writer, out, nq, NULL, NULL);
+}
+
+ctgen_status ctgen_csv_begin_task(ctgen_csv_writer *writer, FILE *out, int nq,
+                                  ctgen_task_columns_fn task, void *task_ctx)
+{
+    return task == NULL ? CTGEN_ERR_ARG : begin(writer, out, nq, task, task_ctx);
 }
 
 /* "%.17g" reads back to the same double; fixed-point would lose small
@@ -56,9 +89,15 @@ int ctgen_csv_write_row(void *ctx, const ctgen_log_row *row)
         || write_values(out, row->dq, row->nq) != 0
         || write_values(out, row->qr, row->nq) != 0
         || write_values(out, row->e, row->nq) != 0
-        || write_values(out, row->tau, row->nq) != 0
-        || fputc('\n', out) == EOF) {
+        || write_values(out, row->tau, row->nq) != 0) {
         return -1;
     }
-    return 0;
+    if (writer->task != NULL) {
+        ctgen_real task[N_TASK_COLUMNS];
+        if (writer->task(writer->task_ctx, row, task) != 0
+            || write_values(out, task, N_TASK_COLUMNS) != 0) {
+            return -1;
+        }
+    }
+    return fputc('\n', out) == EOF ? -1 : 0;
 }

@@ -22,11 +22,15 @@
 #define ctgen_cos cosf
 #define ctgen_fabs fabsf
 #define ctgen_floor floorf
+#define ctgen_sqrt sqrtf
+#define ctgen_atan2 atan2f
 #else
 #define ctgen_sin sin
 #define ctgen_cos cos
 #define ctgen_fabs fabs
 #define ctgen_floor floor
+#define ctgen_sqrt sqrt
+#define ctgen_atan2 atan2
 #endif
 
 /* A literal in the runtime's precision; avoids -Wconversion warnings when

@@ -88,18 +88,35 @@ const char *ctgen_status_string(ctgen_status status);
 /* Reference trajectories (trajectory.c)                               */
 /* ------------------------------------------------------------------ */
 
+/** Task-space reference of the tip frame (read by the task-space laws
+ * only; see task_trajectory.h): position p [m] and rotation R (3x3,
+ * column-major) in the base frame, twist v and acceleration a (linear then
+ * angular: m/s, rad/s; m/s^2, rad/s^2) in base coordinates. */
+typedef struct ctgen_task_reference {
+    ctgen_real p[3];
+    ctgen_real R[9];
+    ctgen_real v[6];
+    ctgen_real a[6];
+} ctgen_task_reference;
+
 /** Reference at one instant: qr [rad], dqr [rad/s], ddqr [rad/s^2],
- * each of length nq (the rest of the arrays is unused). */
+ * each of length nq (the rest of the arrays is unused); for a task-space
+ * trajectory, qr is the posture held in the null space and `task` the
+ * tip's reference. */
 typedef struct ctgen_reference {
     ctgen_real qr[CTGEN_MAX_NQ];
     ctgen_real dqr[CTGEN_MAX_NQ];
     ctgen_real ddqr[CTGEN_MAX_NQ];
+    ctgen_task_reference task;
 } ctgen_reference;
 
 typedef enum ctgen_trajectory_kind {
     CTGEN_TRAJ_SINE = 0,   /**< qr_i = offset_i + amp_i sin(2 pi t / period + phase_i) */
-    CTGEN_TRAJ_QUINTIC     /**< rest-to-rest quintic move q_start -> q_end */
+    CTGEN_TRAJ_QUINTIC,    /**< rest-to-rest quintic move q_start -> q_end */
+    CTGEN_TRAJ_TASK        /**< a Cartesian reference (task_trajectory.h) */
 } ctgen_trajectory_kind;
+
+struct ctgen_task_trajectory;
 
 /** Parameters of the sine trajectory. Arrays of length nq. */
 typedef struct ctgen_sine_params {
@@ -123,7 +140,21 @@ typedef struct ctgen_trajectory {
     int nq;
     ctgen_sine_params sine;
     ctgen_quintic_params quintic;
+    /** CTGEN_TRAJ_TASK: the Cartesian reference, owned by the caller. */
+    const struct ctgen_task_trajectory *task;
 } ctgen_trajectory;
+
+/**
+ * Wrap a Cartesian reference (ctgen_task_trajectory_init) as a trajectory
+ * for ctgen_simulate; `task` must outlive `traj`.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG for NULL.
+ */
+ctgen_status ctgen_trajectory_init_task(ctgen_trajectory *traj,
+                                        const struct ctgen_task_trajectory *task);
 
 /**
  * Build a sine trajectory: qr_i(t) = offset_i + amp_i sin(2 pi t / period
@@ -365,6 +396,13 @@ typedef struct ctgen_gains {
     ctgen_real kp[CTGEN_MAX_NQ];
     ctgen_real kv[CTGEN_MAX_NQ];
     ctgen_real ki[CTGEN_MAX_NQ];
+    /** Task-space laws (ct_task, osc): kp and kv hold the six task gains
+     * (x, y, z, rx, ry, rz; 1/s^2, 1/s), these the posture PD in the null
+     * space (length nq; 1/s^2, 1/s) and lambda of the damped least-squares
+     * inverse (0: the exact inverse). */
+    ctgen_real kp_null[CTGEN_MAX_NQ];
+    ctgen_real kv_null[CTGEN_MAX_NQ];
+    ctgen_real damping;
 } ctgen_gains;
 
 /* ------------------------------------------------------------------ */
@@ -421,6 +459,8 @@ typedef struct ctgen_log_row {
      * sampled timing, the held torque; continuous and book, the torque law
      * at x(t) with the reference at t. */
     const ctgen_real *tau;
+    /** The whole reference at t (its task part for task-space runs). */
+    const ctgen_reference *ref;
 } ctgen_log_row;
 
 /**
@@ -575,11 +615,26 @@ void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq);
 /* CSV output (csv.c)                                                  */
 /* ------------------------------------------------------------------ */
 
+/** Extra columns of a row: the task columns x1..x6, xr1..xr6, ex1..ex6
+ * into out[18] (ctgen_task_columns, task_trajectory.h). Returns 0 on success. */
+typedef int (*ctgen_task_columns_fn)(void *ctx, const ctgen_log_row *row,
+                                     ctgen_real *out);
+
 /** State of a CSV writer; the caller owns it. */
 typedef struct ctgen_csv_writer {
     FILE *out;   /**< destination stream */
     int nq;      /**< number of joints, for checking rows */
+    ctgen_task_columns_fn task; /**< NULL: joint columns only */
+    void *task_ctx;             /**< passed to task */
 } ctgen_csv_writer;
+
+/**
+ * Start a CSV table with the task columns after the joint ones:
+ * t,q..,dq..,qr..,e..,tau..,x1..x6,xr1..xr6,ex1..ex6; every row then calls
+ * task(task_ctx, row, out) for them. As ctgen_csv_begin otherwise.
+ */
+ctgen_status ctgen_csv_begin_task(ctgen_csv_writer *writer, FILE *out, int nq,
+                                  ctgen_task_columns_fn task, void *task_ctx);
 
 /**
  * Start a CSV table: writes the header

@@ -27,6 +27,16 @@ CTGEN_CHECK_ARGS(fd, CTGEN_FD_N_ARGS);
     CTGEN_CHECK_ARGS(f, CTGEN_LAW_N_ARGS(with_ddqr, with_integral));
 CTGEN_ROBOT_CONTROLLERS(CTGEN_CHECK_LAW_ARGS)
 
+/* The documented inputs of a task law: q, dq, pr, Rr, dxr, ddxr, qr, kp, kv,
+ * kp_null, kv_null, damping (ctgen.codegen.laws.TASK_PORTS). */
+#define CTGEN_TASK_LAW_N_ARGS 12
+#define CTGEN_CHECK_TASK_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_TASK_LAW_N_ARGS);
+CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_CHECK_TASK_LAW_ARGS)
+#if CTGEN_ROBOT_HAS_KINEMATICS
+/* The six task gains live in the first entries of ctgen_gains.kp, .kv. */
+typedef char ctgen_check_task_gains_fit[CTGEN_MAX_NQ >= 6 ? 1 : -1];
+#endif
+
 #if CTGEN_ROBOT_NP > 0
 static const ctgen_real nominal_params[CTGEN_ROBOT_NP] = CTGEN_UC(_P_NOMINAL);
 #endif
@@ -70,6 +80,9 @@ static void copy_gains(ctgen_gains *dst, const ctgen_gains *src)
     copy_params(dst->kp, src->kp, CTGEN_MAX_NQ);
     copy_params(dst->kv, src->kv, CTGEN_MAX_NQ);
     copy_params(dst->ki, src->ki, CTGEN_MAX_NQ);
+    copy_params(dst->kp_null, src->kp_null, CTGEN_MAX_NQ);
+    copy_params(dst->kv_null, src->kv_null, CTGEN_MAX_NQ);
+    dst->damping = src->damping;
 }
 
 /* Zero gains; the CasADi work vectors need no initial value (every call
@@ -81,7 +94,10 @@ static void clear_gains(ctgen_gains *gains)
         gains->kp[i] = 0;
         gains->kv[i] = 0;
         gains->ki[i] = 0;
+        gains->kp_null[i] = 0;
+        gains->kv_null[i] = 0;
     }
+    gains->damping = 0;
 }
 
 ctgen_status ctgen_robot_init(ctgen_robot *robot)
@@ -215,6 +231,36 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
     }
 CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
 
+/* A task law f: the task reference and the posture from ref, the task and
+ * null-space gains and the damping from robot->gains, ctrl_p last. */
+#define CTGEN_DEFINE_TASK_LAW(f)                                              \
+    static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        const casadi_real **arg = robot->f##_work.arg;                      \
+        (void)t;                                                            \
+        (void)z;                                                            \
+        arg[0] = q;                                                         \
+        arg[1] = dq;                                                        \
+        arg[2] = ref->task.p;                                               \
+        arg[3] = ref->task.R;                                               \
+        arg[4] = ref->task.v;                                               \
+        arg[5] = ref->task.a;                                               \
+        arg[6] = ref->qr;                                                   \
+        arg[7] = robot->gains.kp;                                           \
+        arg[8] = robot->gains.kv;                                           \
+        arg[9] = robot->gains.kp_null;                                      \
+        arg[10] = robot->gains.kv_null;                                     \
+        arg[11] = &robot->gains.damping;                                    \
+        if (CTGEN_ROBOT_NP > 0) {                                           \
+            arg[CTGEN_TASK_LAW_N_ARGS] = robot->ctrl_p;                     \
+        }                                                                   \
+        robot->f##_work.res[0] = tau;                                       \
+        return CTGEN_FN(f)(arg, robot->f##_work.res, robot->f##_work.iw,    \
+                           robot->f##_work.w, 0);                           \
+    }
+CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_DEFINE_TASK_LAW)
+
 /* The controllers this binding knows: one row per entry of the generated
  * header's <R>_CONTROLLERS(X). */
 typedef struct controller_entry {
@@ -222,12 +268,17 @@ typedef struct controller_entry {
     int n_state;
     ctgen_torque_fn torque;
     ctgen_ctrl_state_fn state_deriv;
+    int task;
 } controller_entry;
 
 #define CTGEN_LAW_ROW(f, with_ddqr, with_integral)                            \
     {CTGEN_STR(f), (with_integral) ? CTGEN_ROBOT_NQ : 0, CTGEN_CAT(robot_, f), \
-     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL},
-static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)};
+     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0},
+#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1},
+/* The joint laws first (never empty), then the task laws: one table, in
+ * catalog order. */
+static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)
+                                               CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_ROW)};
 
 #define N_CONTROLLERS ((int)(sizeof controllers / sizeof controllers[0]))
 
@@ -258,6 +309,46 @@ static int same_name(const char *a, const char *b)
         ++b;
     }
     return *a == *b;
+}
+
+int ctgen_robot_controller_is_task(const char *name)
+{
+    int i;
+    for (i = 0; name != NULL && i < N_CONTROLLERS; ++i) {
+        if (same_name(controllers[i].name, name)) {
+            return controllers[i].task;
+        }
+    }
+    return 0;
+}
+
+int ctgen_robot_has_kinematics(void)
+{
+    return CTGEN_ROBOT_HAS_KINEMATICS;
+}
+
+int ctgen_robot_fk(void *ctx, const ctgen_real *q, ctgen_real *p, ctgen_real *R)
+{
+#if CTGEN_ROBOT_HAS_KINEMATICS
+    ctgen_robot *robot = (ctgen_robot *)ctx;
+    if (robot == NULL || q == NULL || p == NULL || R == NULL) {
+        return CTGEN_ERR_ARG;
+    }
+    robot->fk_work.arg[0] = q;
+#if CTGEN_ROBOT_NP > 0
+    robot->fk_work.arg[1] = robot->ctrl_p;
+#endif
+    robot->fk_work.res[0] = p;
+    robot->fk_work.res[1] = R;
+    return CTGEN_FN(fk)(robot->fk_work.arg, robot->fk_work.res, robot->fk_work.iw,
+                        robot->fk_work.w, 0);
+#else
+    (void)ctx;
+    (void)q;
+    (void)p;
+    (void)R;
+    return CTGEN_ERR_ARG;
+#endif
 }
 
 ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,

@@ -36,6 +36,10 @@
 /* CTGEN_ROBOT_CONTROLLERS(X) -> PLANAR2_CONTROLLERS(X): X(name, takes ddqr,
  * has the integral state z) for every generated control law. */
 #define CTGEN_ROBOT_CONTROLLERS(X) CTGEN_UC(_CONTROLLERS)(X)
+/* X(name) for every task-space law (empty without a chain), and whether the
+ * tip's kinematics <r>_fk, <r>_J, <r>_Jdot_dq, <r>_Lambda exist. */
+#define CTGEN_ROBOT_TASK_CONTROLLERS(X) CTGEN_UC(_TASK_CONTROLLERS)(X)
+#define CTGEN_ROBOT_HAS_KINEMATICS CTGEN_UC(_HAS_KINEMATICS)
 
 /* C forbids zero-length arrays; CasADi reports 0 for unused work. */
 #define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
@@ -62,10 +66,16 @@ typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1
 /** One bound robot: CasADi work vectors plus the parameters and gains the
  * callbacks pass. Initialise with ctgen_robot_init before use. */
 #define CTGEN_LAW_WORK(f, with_ddqr, with_integral) CTGEN_FN_WORK(f) f##_work;
+#define CTGEN_TASK_LAW_WORK(f) CTGEN_FN_WORK(f) f##_work;
 typedef struct ctgen_robot {
     CTGEN_FN_WORK(fd) fd_work;
     /** One work area per control law of <R>_CONTROLLERS. */
     CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_WORK)
+    /** ... and of <R>_TASK_CONTROLLERS. */
+    CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_WORK)
+#if CTGEN_ROBOT_HAS_KINEMATICS
+    CTGEN_FN_WORK(fk) fk_work;
+#endif
     /** Parameters of the simulated arm (passed to fd), length NP. */
     ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Parameters the controller believes (passed to ct_pd), length NP;
@@ -165,7 +175,7 @@ const char *ctgen_robot_controller_name(int i);
 
 /**
  * Build a controller by name: any law of the generated header's
- * <R>_CONTROLLERS(X), e.g. "ct_pd", tau = M (ddqr + kv e' + kp e) + N with
+ * <R>_CONTROLLERS(X) or <R>_TASK_CONTROLLERS(X), e.g. "ct_pd", tau = M (ddqr + kv e' + kp e) + N with
  * e = qr - q, e' = dqr - dq (the header documents each law; a law with an
  * integral state z has n_state = NQ).
  *
@@ -189,5 +199,32 @@ const char *ctgen_robot_controller_name(int i);
 ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
                                     const ctgen_gains *gains,
                                     ctgen_controller *ctrl);
+
+/** Whether controller `name` is a task-space law (<R>_TASK_CONTROLLERS):
+ * it tracks the task part of the reference and reads the task gains. */
+int ctgen_robot_controller_is_task(const char *name);
+
+/** Whether the robot has the tip's kinematics (<R>_HAS_KINEMATICS). */
+int ctgen_robot_has_kinematics(void);
+
+/**
+ * Forward kinematics of the tip frame, <r>_fk, with the controller's
+ * parameters (a ctgen_fk_fn of task_trajectory.h; ctx is the ctgen_robot).
+ *
+ * Parameters
+ * ----------
+ * ctx : void*
+ *     An initialised ctgen_robot.
+ * q : const ctgen_real*
+ *     Joint positions, length NQ.
+ * p, R : ctgen_real*
+ *     Output: position (3) [m], rotation (9, column-major) in the base frame.
+ *
+ * Returns
+ * -------
+ * int
+ *     0 on success; CTGEN_ERR_ARG when the robot has no kinematics.
+ */
+int ctgen_robot_fk(void *ctx, const ctgen_real *q, ctgen_real *p, ctgen_real *R);
 
 #endif /* CTGEN_ROBOT_BINDING_H */

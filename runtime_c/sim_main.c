@@ -18,6 +18,7 @@
 #include "ctgen_defaults.h"
 #include "ctgen_math.h"
 #include "robot_binding.h"
+#include "task_trajectory.h"
 
 #define PROGRAM "ctgen_sim"
 
@@ -36,7 +37,10 @@ typedef enum opt_id {
     OPT_KP, OPT_KV, OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
     OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME, OPT_Q0, OPT_DQ0, OPT_PLANT_P,
     OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, OPT_KI, OPT_TAU_MAX, OPT_DIST,
-    OPT_DIST_AMP, OPT_DIST_PERIOD, N_OPTS
+    OPT_DIST_AMP, OPT_DIST_PERIOD,
+    /* task-space runs (task_trajectory.h) */
+    OPT_TASK_TRAJ, OPT_Q_REST, OPT_TASK_DELTA, OPT_TASK_ROTATE, OPT_RADIUS, OPT_CIRCLE_PERIOD,
+    OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL, OPT_DAMPING, N_OPTS
 } opt_id;
 
 typedef struct option_spec {
@@ -73,7 +77,26 @@ static const option_spec options[N_OPTS] = {
     {"disturbance", "V", "constant disturbance torque tau_d [N m] (default 0)"},
     {"disturbance-amp", "V", "amplitude of a sinusoidal disturbance [N m] (needs --disturbance-period)"},
     {"disturbance-period", "S", "period of the sinusoidal disturbance [s], > 0"},
+    {"task-trajectory", "KIND", "line | circle | pose: a Cartesian reference of the tip for ct_task and osc, from fk(q-rest)"},
+    {"q-rest", "V", "task runs: posture held in the null space and start of the reference [rad] (default 0.5)"},
+    {"task-delta", "V", "line, pose: displacement of the tip x,y,z [m] (default 0.1,0,0)"},
+    {"task-rotate", "V", "pose: rotation vector of the turn, base frame [rad], |v| < pi (default 0,0,0.5)"},
+    {"radius", "R", "circle: radius [m], > 0 (default 0.05)"},
+    {"circle-period", "S", "circle: time of one turn [s], > 0 (default 2)"},
+    {"normal", "V", "circle: normal of its plane x,y,z (default 0,0,1)"},
+    {"kp-null", "V", "task runs: posture stiffness in the null space [1/s^2] (default 25)"},
+    {"kv-null", "V", "task runs: posture damping in the null space [1/s] (default 10)"},
+    {"damping", "L", "task runs: lambda of the damped least-squares inverse, >= 0 (default 0, the exact inverse)"},
 };
+
+/* Defaults of the task-space runs (documented in the table above). */
+#define TASK_DEFAULT_Q_REST 0.5
+#define TASK_DEFAULT_DELTA_X 0.1
+#define TASK_DEFAULT_ROTATE_Z 0.5
+#define TASK_DEFAULT_RADIUS 0.05
+#define TASK_DEFAULT_CIRCLE_PERIOD 2.0
+#define TASK_DEFAULT_KP_NULL 25.0
+#define TASK_DEFAULT_KV_NULL 10.0
 
 /* Raw option text from pass one; NULL when not given. */
 typedef struct raw_args {
@@ -90,6 +113,12 @@ typedef struct sim_request {
     int plant_p_given, ctrl_p_given;
     ctgen_real plant_p[CLI_MAX_VALUES];
     ctgen_real ctrl_p[CLI_MAX_VALUES];
+    /* Task-space runs: the reference is built in run(), from fk(q_rest)
+     * with the controller's parameters. */
+    int task;
+    ctgen_task_settings task_settings;
+    ctgen_real q_rest[CTGEN_MAX_NQ];
+    ctgen_task_trajectory task_traj;
 } sim_request;
 
 /* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
@@ -425,18 +454,125 @@ static int parse_params(const raw_args *raw, opt_id id, ctgen_real *p, int *give
     return parse_vector(raw, id, np, 0, p);
 }
 
-static int build_gains(const raw_args *raw, int nq, ctgen_gains *gains)
+/* kp and kv: nq joint gains, or for a task law the six task gains. */
+static int build_gains(const raw_args *raw, int nq, int task, ctgen_gains *gains)
 {
+    const int n = task ? 6 : nq;
     int i, rc;
-    for (i = 0; i < nq; ++i) {
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
         gains->kp[i] = CTGEN_R(CTGEN_DEFAULT_KP);
         gains->kv[i] = CTGEN_R(CTGEN_DEFAULT_KV);
         gains->ki[i] = CTGEN_R(CTGEN_DEFAULT_KI);
+        gains->kp_null[i] = CTGEN_R(TASK_DEFAULT_KP_NULL);
+        gains->kv_null[i] = CTGEN_R(TASK_DEFAULT_KV_NULL);
     }
-    if ((rc = parse_vector(raw, OPT_KP, nq, 1, gains->kp)) != 0
-        || (rc = parse_vector(raw, OPT_KV, nq, 1, gains->kv)) != 0
-        || (rc = parse_vector(raw, OPT_KI, nq, 1, gains->ki)) != 0) {
+    gains->damping = 0;
+    if ((rc = parse_vector(raw, OPT_KP, n, 1, gains->kp)) != 0
+        || (rc = parse_vector(raw, OPT_KV, n, 1, gains->kv)) != 0
+        || (rc = parse_vector(raw, OPT_KI, nq, 1, gains->ki)) != 0
+        || (rc = parse_vector(raw, OPT_KP_NULL, nq, 1, gains->kp_null)) != 0
+        || (rc = parse_vector(raw, OPT_KV_NULL, nq, 1, gains->kv_null)) != 0
+        || (rc = parse_scalar(raw, OPT_DAMPING, &gains->damping)) != 0) {
         return rc;
+    }
+    if (!(gains->damping >= 0)) {
+        return option_error(OPT_DAMPING, "must be >= 0, got '%s'", raw->value[OPT_DAMPING]);
+    }
+    return 0;
+}
+
+/* --task-trajectory and its options; the start pose comes later (run). */
+static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
+{
+    static const opt_id joint_only[] = {OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
+                                        OPT_Q_START, OPT_Q_END};
+    static const opt_id circle_only[] = {OPT_RADIUS, OPT_CIRCLE_PERIOD, OPT_NORMAL};
+    static const opt_id path_only[] = {OPT_TASK_DELTA, OPT_MOVE_TIME};
+    ctgen_task_settings *ts = &req->task_settings;
+    const char *kind = raw->value[OPT_TASK_TRAJ];
+    int i, rc;
+    for (i = 0; i < nq; ++i) {
+        req->q_rest[i] = CTGEN_R(TASK_DEFAULT_Q_REST);
+    }
+    for (i = 0; i < 3; ++i) {
+        ts->delta[i] = i == 0 ? CTGEN_R(TASK_DEFAULT_DELTA_X) : CTGEN_R(0);
+        ts->rotation[i] = i == 2 ? CTGEN_R(TASK_DEFAULT_ROTATE_Z) : CTGEN_R(0);
+        ts->normal[i] = i == 2 ? CTGEN_R(1) : CTGEN_R(0);
+    }
+    ts->move_time = CTGEN_R(CTGEN_DEFAULT_MOVE_TIME);
+    ts->radius = CTGEN_R(TASK_DEFAULT_RADIUS);
+    ts->period = CTGEN_R(TASK_DEFAULT_CIRCLE_PERIOD);
+    if (strcmp(kind, "line") == 0 || strcmp(kind, "pose") == 0) {
+        ts->kind = kind[0] == 'l' ? CTGEN_TASK_LINE : CTGEN_TASK_POSE;
+        if (ts->kind == CTGEN_TASK_LINE) {
+            ts->rotation[2] = 0;
+            if (raw->value[OPT_TASK_ROTATE] != NULL) {
+                return option_error(OPT_TASK_ROTATE, "only used with --task-trajectory pose");
+            }
+        }
+        rc = reject_foreign(raw, circle_only, 3, "circle");
+    } else if (strcmp(kind, "circle") == 0) {
+        static const opt_id rotate[] = {OPT_TASK_ROTATE};
+        ts->kind = CTGEN_TASK_CIRCLE;
+        rc = reject_foreign(raw, path_only, 2, "line or pose");
+        if (rc == 0) {
+            rc = reject_foreign(raw, rotate, 1, "pose");
+        }
+    } else {
+        return option_error(OPT_TASK_TRAJ, "expected line, circle or pose, got '%s'", kind);
+    }
+    for (i = 0; rc == 0 && i < (int)(sizeof joint_only / sizeof joint_only[0]); ++i) {
+        if (raw->value[joint_only[i]] != NULL) {
+            rc = option_error(joint_only[i], "not used with --task-trajectory (a joint trajectory option)");
+        }
+    }
+    if (rc != 0
+        || (rc = parse_vector(raw, OPT_Q_REST, nq, 1, req->q_rest)) != 0
+        || (rc = parse_vector(raw, OPT_TASK_DELTA, 3, 0, ts->delta)) != 0
+        || (rc = parse_vector(raw, OPT_TASK_ROTATE, 3, 0, ts->rotation)) != 0
+        || (rc = parse_vector(raw, OPT_NORMAL, 3, 0, ts->normal)) != 0
+        || (rc = parse_positive(raw, OPT_MOVE_TIME, &ts->move_time)) != 0
+        || (rc = parse_positive(raw, OPT_RADIUS, &ts->radius)) != 0
+        || (rc = parse_positive(raw, OPT_CIRCLE_PERIOD, &ts->period)) != 0) {
+        return rc;
+    }
+    if (!(ts->rotation[0] * ts->rotation[0] + ts->rotation[1] * ts->rotation[1]
+          + ts->rotation[2] * ts->rotation[2] < CTGEN_PI * CTGEN_PI)) {
+        return option_error(OPT_TASK_ROTATE, "the angle |v| must be < pi");
+    }
+    if (ts->normal[0] == 0 && ts->normal[1] == 0 && ts->normal[2] == 0) {
+        return option_error(OPT_NORMAL, "must not be zero");
+    }
+    for (i = 0; i < nq; ++i) {
+        req->cfg.q0[i] = req->q_rest[i];
+        req->cfg.dq0[i] = 0;
+    }
+    if ((rc = parse_vector(raw, OPT_Q0, nq, 1, req->cfg.q0)) != 0
+        || (rc = parse_vector(raw, OPT_DQ0, nq, 1, req->cfg.dq0)) != 0) {
+        return rc;
+    }
+    return 0;
+}
+
+/* A task law needs a Cartesian reference and a joint law a joint one; the
+ * options of the other kind are errors. */
+static int check_task_options(const raw_args *raw, int task)
+{
+    static const opt_id task_only[] = {OPT_Q_REST, OPT_TASK_DELTA, OPT_TASK_ROTATE, OPT_RADIUS,
+                                       OPT_CIRCLE_PERIOD, OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL,
+                                       OPT_DAMPING};
+    int i;
+    if (task && raw->value[OPT_TASK_TRAJ] == NULL) {
+        return option_error(OPT_CONTROLLER, "'%s' is a task-space law: give --task-trajectory line, circle or pose",
+                            raw->value[OPT_CONTROLLER]);
+    }
+    if (!task && raw->value[OPT_TASK_TRAJ] != NULL) {
+        return option_error(OPT_TASK_TRAJ, "needs a task-space --controller (ct_task or osc)");
+    }
+    for (i = 0; !task && i < (int)(sizeof task_only / sizeof task_only[0]); ++i) {
+        if (raw->value[task_only[i]] != NULL) {
+            return option_error(task_only[i], "only used with --task-trajectory");
+        }
     }
     return 0;
 }
@@ -540,10 +676,14 @@ static int build_request(const raw_args *raw, sim_request *req)
         return option_error(OPT_CSV, "empty file name");
     }
     if ((rc = build_config(raw, &req->cfg)) != 0
-        || (rc = parse_controller(raw, &req->controller)) != 0
-        || (rc = build_gains(raw, nq, &req->gains)) != 0
-        || (rc = build_trajectory(raw, nq, &req->traj)) != 0
-        || (rc = build_initial_state(raw, nq, req)) != 0
+        || (rc = parse_controller(raw, &req->controller)) != 0) {
+        return rc;
+    }
+    req->task = ctgen_robot_controller_is_task(req->controller);
+    if ((rc = check_task_options(raw, req->task)) != 0
+        || (rc = build_gains(raw, nq, req->task, &req->gains)) != 0
+        || (rc = req->task ? build_task_settings(raw, nq, req) : build_trajectory(raw, nq, &req->traj)) != 0
+        || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
         || (rc = parse_params(raw, OPT_PLANT_P, req->plant_p, &req->plant_p_given)) != 0
         || (rc = parse_params(raw, OPT_CTRL_P, req->ctrl_p, &req->ctrl_p_given)) != 0) {
         return rc;
@@ -616,9 +756,23 @@ static int close_output(output *out, int ok)
     return ok ? -1 : 0;
 }
 
-static int run(const sim_request *req)
+/* The Cartesian reference from the tip's pose at q_rest (controller parameters). */
+static int build_task_trajectory(sim_request *req, ctgen_robot *robot)
+{
+    ctgen_real p0[3], R0[9];
+    if (ctgen_robot_fk(robot, req->q_rest, p0, R0) != 0
+        || ctgen_task_trajectory_init(&req->task_traj, &req->task_settings, ctgen_robot_nq(), req->q_rest,
+                                      p0, R0) != CTGEN_OK
+        || ctgen_trajectory_init_task(&req->traj, &req->task_traj) != CTGEN_OK) {
+        return option_error(OPT_TASK_TRAJ, "cannot build the reference from fk(q-rest)");
+    }
+    return 0;
+}
+
+static int run(sim_request *req)
 {
     ctgen_robot robot;
+    ctgen_task_logger logger;
     ctgen_controller ctrl;
     ctgen_plant plant;
     ctgen_csv_writer writer;
@@ -632,10 +786,16 @@ static int run(const sim_request *req)
         return rc;
     }
     plant = ctgen_robot_plant(&robot);
+    if (req->task && (rc = build_task_trajectory(req, &robot)) != 0) {
+        return rc;
+    }
     if ((rc = open_output(req->csv_path, &out)) != 0) {
         return rc;
     }
-    st = ctgen_csv_begin(&writer, out.stream, plant.nq);
+    logger.fk = ctgen_robot_fk;
+    logger.ctx = &robot;
+    st = req->task ? ctgen_csv_begin_task(&writer, out.stream, plant.nq, ctgen_task_columns, &logger)
+                   : ctgen_csv_begin(&writer, out.stream, plant.nq);
     if (st == CTGEN_OK) {
         st = ctgen_simulate(&req->cfg, &plant, &ctrl, &req->traj,
                             ctgen_csv_write_row, &writer, &result);

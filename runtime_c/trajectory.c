@@ -1,5 +1,6 @@
 /* trajectory.c -- reference trajectories qr(t) with analytic dqr, ddqr. */
 #include "ctgen_math.h"
+#include "task_trajectory.h"
 
 static int nq_in_range(int nq)
 {
@@ -25,6 +26,7 @@ static void clear_trajectory(ctgen_trajectory *traj)
     int i;
     traj->sine.period = 0;
     traj->quintic.move_time = 0;
+    traj->task = NULL;
     for (i = 0; i < CTGEN_MAX_NQ; ++i) {
         traj->sine.amp[i] = 0;
         traj->sine.phase[i] = 0;
@@ -151,6 +153,20 @@ ctgen_status ctgen_trajectory_eval(const ctgen_trajectory *traj, ctgen_real t,
     case CTGEN_TRAJ_QUINTIC:
         eval_quintic(traj, t, ref);
         return CTGEN_OK;
+    case CTGEN_TRAJ_TASK:
+        return ctgen_task_trajectory_eval(traj->task, t, ref);
     }
     return CTGEN_ERR_ARG;
+}
+
+ctgen_status ctgen_trajectory_init_task(ctgen_trajectory *traj,
+                                        const struct ctgen_task_trajectory *task)
+{
+    if (traj == NULL || task == NULL) {
+        return CTGEN_ERR_ARG;
+    }
+    traj->kind = CTGEN_TRAJ_TASK;
+    traj->nq = task->nq;
+    traj->task = task;
+    return CTGEN_OK;
 }

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 from conftest import have
 from ctgen.run import build
-from ctgen.run.simulate import CONTROLLERS
+from ctgen.run.simulate import CONTROLLERS, TASK_CONTROLLERS, TASK_TRAJECTORIES
 
 STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
 SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
@@ -78,8 +78,11 @@ def _loop_runs(program, tmp_path, t_end, every_variant=True):
     run short) each controller with one variant, the variants taking turns."""
     for i, controller in enumerate(CONTROLLERS):
         variants = LOOP_VARIANTS if every_variant else LOOP_VARIANTS[i % len(LOOP_VARIANTS):][:1]
-        for variant in variants:
-            yield [str(program), "--controller", controller, "--t-end", t_end, *variant,
+        for j, variant in enumerate(variants):
+            # a task-space law tracks a Cartesian reference of planar2's tip: each kind in turn
+            task = (["--task-trajectory", TASK_TRAJECTORIES[(i + j) % len(TASK_TRAJECTORIES)], "--q-rest", "0.3,1.2"]
+                    if controller in TASK_CONTROLLERS else [])
+            yield [str(program), "--controller", controller, "--t-end", t_end, *variant, *task,
                    "--csv", str(tmp_path / "o.csv")]
 
 

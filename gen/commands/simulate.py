@@ -10,7 +10,9 @@ from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import (
+    DEFAULT_POSTURE,
     MAX_LOG_MB,
+    TASK_TRAJECTORIES,
     TIMINGS,
     TRAJECTORIES,
     SimulationOptions,
@@ -63,6 +65,22 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--q-end", type=options.vector, default=[book.q_end], help=f"quintic end position (default {book.q_end:g})")
     g.add_argument("--move-time", type=options.positive, default=book.move_time,
                    help=f"quintic move duration (s, default {book.move_time:g})")
+    g = parser.add_argument_group("task-space reference (ct_task, osc: the tip frame)")
+    g.add_argument("--task-trajectory", choices=TASK_TRAJECTORIES,
+                   help="a Cartesian reference of the tip from its pose at --q-rest: line (quintic in --move-time), "
+                        "circle, pose (line plus a slerp turn); --kp/--kv are then the 6 task gains x, y, z, rx, ry, rz")
+    g.add_argument("--q-rest", type=options.vector,
+                   help=f"posture held in the null space, and where the reference starts (rad; default {DEFAULT_POSTURE:g} "
+                        "per joint, the midpoint of a joint range without it); the run starts there unless --q0")
+    g.add_argument("--task-delta", type=options.vector, help="line, pose: displacement x,y,z of the tip (m, default 0.1,0,0)")
+    g.add_argument("--task-rotate", type=options.vector,
+                   help="pose: rotation vector of the turn, base frame (rad, |v| < pi, default 0,0,0.5)")
+    g.add_argument("--radius", type=options.positive, help="circle: radius (m, default 0.05)")
+    g.add_argument("--circle-period", type=options.positive, help="circle: time of one turn (s, default 2)")
+    g.add_argument("--normal", type=options.vector, help="circle: normal of its plane (default 0,0,1)")
+    g.add_argument("--kp-null", type=options.vector, help="posture stiffness in the null space (1/s^2, default 25)")
+    g.add_argument("--kv-null", type=options.vector, help="posture damping in the null space (1/s, default 10)")
+    g.add_argument("--damping", type=float, help="lambda of the damped least-squares J# (default 0: the exact inverse)")
     g = parser.add_argument_group("simulation")
     g.add_argument("--duration", type=options.positive, default=book.t_end, help=f"simulated time (s, default {book.t_end:g})")
     g.add_argument("--step", type=options.positive, default=book.step, help=f"RK4 step (s, default {book.step:g})")
@@ -105,6 +123,9 @@ def simulation_options(args) -> SimulationOptions:
         duration=args.duration, step=args.step, timing=args.timing,
         sample_period=args.sample_period, start=args.start, q0=args.q0, dq0=args.dq0,
         log_every=args.log_every, ctrl_params=options.merged(args.ctrl_param), large_output=args.large_output,
+        task_trajectory=args.task_trajectory, q_rest=args.q_rest, task_delta=args.task_delta,
+        task_rotate=args.task_rotate, radius=args.radius, circle_period=args.circle_period, normal=args.normal,
+        kp_null=args.kp_null, kv_null=args.kv_null, damping=args.damping,
     )
 
 

@@ -28,3 +28,32 @@ def errors_and_torques(result, robot: str, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png", metadata={"Software": None})
     plt.close(fig)
+
+
+def task_path_and_errors(result, robot: str, path: Path) -> None:
+    """A task-space run as a PNG: the tip's path and its reference in 3-D (m), and the
+    task errors against time, position (m) and rotation vector (rad) of Rr R^T."""
+    x, xr, ex = result.block("x"), result.block("xr"), result.block("ex")
+    fig = plt.figure(figsize=(11, 5))
+    space = fig.add_subplot(1, 2, 1, projection="3d")
+    space.plot(xr[:, 0], xr[:, 1], xr[:, 2], "--", color="0.5", label="reference")
+    space.plot(x[:, 0], x[:, 1], x[:, 2], color="C0", label="tip")
+    space.set_xlabel("x (m)")
+    space.set_ylabel("y (m)")
+    space.set_zlabel("z (m)")
+    space.set_title(f"{robot}: path of the tip")
+    space.legend(loc="upper right")
+    position = fig.add_subplot(2, 2, 2)
+    rotation = fig.add_subplot(2, 2, 4, sharex=position)
+    for k, name in enumerate(("x", "y", "z")):
+        position.plot(result.t, ex[:, k], label=f"e_{name}")
+        rotation.plot(result.t, ex[:, 3 + k], label=f"e_r{name}")
+    position.set_ylabel("position error (m)")
+    rotation.set_ylabel("rotation error (rad)")
+    rotation.set_xlabel("time (s)")
+    for axes in (position, rotation):
+        axes.grid(True, alpha=0.3)
+        axes.legend(loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png", metadata={"Software": None})
+    plt.close(fig)

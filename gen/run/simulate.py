@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import subprocess
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +43,14 @@ TRAJECTORIES = ("sine", "quintic")
 CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
 #: Laws with an integral state, which read ki.
 INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
+#: Laws that track a Cartesian reference of the tip (``--task-trajectory``).
+TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
+#: The Cartesian references of runtime_c/task_trajectory.h.
+TASK_TRAJECTORIES = ("line", "circle", "pose")
+#: The posture a task-space run holds (and starts its reference from) unless told: this
+#: angle (rad) at every joint, away from the straight-arm and aligned-wrist singularities
+#: that q = 0 is for many arms; the midpoint of a joint's range when it is not inside it.
+DEFAULT_POSTURE = 0.5
 
 
 def _example(name: str):
@@ -92,6 +100,25 @@ class SimulationOptions:
     ctrl_params: dict = field(default_factory=dict)
     #: Allow a logged run larger than MAX_LOG_MB.
     large_output: bool = False
+    #: Task-space runs (``controller`` in TASK_CONTROLLERS): the Cartesian reference of the
+    #: tip from fk(q_rest) (runtime_c/task_trajectory.h), its parameters (m, rad, s), the
+    #: null-space posture gains (1/s^2, 1/s) and the damping lambda of J#. kp and kv are
+    #: then the six task gains (x, y, z, rx, ry, rz), one value or six.
+    task_trajectory: str | None = None
+    q_rest: list | None = None
+    task_delta: list | None = None
+    task_rotate: list | None = None
+    radius: float | None = None
+    circle_period: float | None = None
+    normal: list | None = None
+    kp_null: list | None = None
+    kv_null: list | None = None
+    damping: float | None = None
+
+    @property
+    def task(self) -> bool:
+        """Whether the controller is a task-space law."""
+        return self.controller in TASK_CONTROLLERS
 
     def check(self, nq: int) -> None:
         """UsageError, naming the option, for a value no closed loop of ``nq`` joints can
@@ -104,7 +131,20 @@ class SimulationOptions:
                 raise UsageError(f"--{name}: every value must be finite and at most {MAX_MAGNITUDE:g} in magnitude")
             return values * (nq if len(values) == 1 else 1)
 
-        kp, kv = each("kp", self.kp), each("kv", self.kv)
+        gains = 6 if self.task else nq
+
+        def each_gain(name: str, values) -> list:
+            if not self.task:
+                return each(name, values)
+            values = [float(v) for v in values]
+            if len(values) not in (1, gains):
+                raise UsageError(f"--{name}: expected 1 value or 6 task gains (x, y, z, rx, ry, rz), got {len(values)}")
+            for v in values:
+                each(name, [v])  # finite and in range
+            return values * gains if len(values) == 1 else values
+
+        kp, kv = each_gain("kp", self.kp), each_gain("kv", self.kv)
+        self.check_task(nq, each)
         if min(kp) <= 0 or min(kv) <= 0:
             raise UsageError("--kp and --kv must be > 0: the error dynamics e'' + kv e' + kp e = 0 "
                              "are stable only for positive gains")
@@ -128,10 +168,30 @@ class SimulationOptions:
             raise UsageError(f"the logged run would be about {megabytes:.0f} MB (at most {MAX_LOG_MB:g} MB): "
                              "log fewer rows with --log-every, or pass --large-output")
 
+    def check_task(self, nq: int, each) -> None:
+        """UsageError for task options without a task law, or the other way round."""
+        given = [name for name in ("q_rest", "task_delta", "task_rotate", "radius", "circle_period", "normal",
+                                   "kp_null", "kv_null", "damping") if getattr(self, name) is not None]
+        if not self.task:
+            if self.task_trajectory is not None or given:
+                first = "task_trajectory" if self.task_trajectory is not None else given[0]
+                raise UsageError(f"--{first.replace('_', '-')}: needs a task-space --controller "
+                                 f"({', '.join(TASK_CONTROLLERS)})")
+            return
+        if self.task_trajectory not in TASK_TRAJECTORIES:
+            raise UsageError(f"--controller {self.controller} tracks the tip: give --task-trajectory "
+                             f"{', '.join(TASK_TRAJECTORIES)}")
+        for name in ("q_rest", "kp_null", "kv_null"):
+            if getattr(self, name) is not None:
+                each(name.replace("_", "-"), getattr(self, name))
+        if self.damping is not None and not (math.isfinite(self.damping) and 0 <= self.damping <= MAX_MAGNITUDE):
+            raise UsageError("--damping: must be finite and >= 0")
+
     def log_bytes(self, nq: int) -> float:
-        """About how many bytes of CSV the run logs (rows of 1 + 5 nq numbers of ~24 characters)."""
+        """About how many bytes of CSV the run logs (rows of 1 + 5 nq numbers of ~24
+        characters, 18 more in a task-space run)."""
         rows = self.duration / self.step / self.log_every + 1
-        return rows * (1 + 5 * nq) * 24
+        return rows * (1 + 5 * nq + (18 if self.task else 0)) * 24
 
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints (checked)."""
@@ -142,7 +202,7 @@ class SimulationOptions:
 
         args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
                 "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
-                "--ki", vec(self.ki), "--traj", self.trajectory, "--log-every", str(self.log_every),
+                "--ki", vec(self.ki), "--log-every", str(self.log_every),
                 "--disturbance", vec(self.disturbance)]
         if self.tau_max is not None:
             args += ["--tau-max", vec(self.tau_max)]
@@ -153,18 +213,39 @@ class SimulationOptions:
                      "--disturbance-period", repr(self.disturbance_period)]
         if self.sample_period is not None:
             args += ["--sample-period", repr(self.sample_period)]
-        if self.trajectory == "sine":
+        if self.task:
+            args += self.task_arguments(vec)
+        elif self.trajectory == "sine":
+            args += ["--traj", "sine"]
             phase = self.phase if self.phase is not None else [i * math.pi / 2 for i in range(nq)]
             args += ["--amp", vec(self.amplitude), "--period", repr(self.period),
                      "--phase", vec(phase), "--offset", vec(self.offset)]
         else:
-            args += ["--q-start", vec(self.q_start), "--q-end", vec(self.q_end), "--move-time", repr(self.move_time)]
+            args += ["--traj", self.trajectory, "--q-start", vec(self.q_start), "--q-end", vec(self.q_end),
+                     "--move-time", repr(self.move_time)]
         if self.start == "zero":
             args += ["--q0", vec([0.0]), "--dq0", vec([0.0])]
         if self.q0 is not None:
             args += ["--q0", vec(self.q0)]
         if self.dq0 is not None:
             args += ["--dq0", vec(self.dq0)]
+        return args
+
+    def task_arguments(self, vec) -> list[str]:
+        """ctgen_sim's options of a task-space run: the reference and its parameters, the
+        posture and its gains, the damping (the values given; ctgen_sim has the defaults)."""
+        args = ["--task-trajectory", self.task_trajectory]
+        if self.task_trajectory in ("line", "pose"):
+            args += ["--move-time", repr(self.move_time)]
+        for flag, value in (("--q-rest", self.q_rest), ("--task-delta", self.task_delta),
+                            ("--task-rotate", self.task_rotate), ("--normal", self.normal),
+                            ("--kp-null", self.kp_null), ("--kv-null", self.kv_null)):
+            if value is not None:
+                args += [flag, vec(value)]
+        for flag, number in (("--radius", self.radius), ("--circle-period", self.circle_period),
+                             ("--damping", self.damping)):
+            if number is not None:
+                args += [flag, repr(float(number))]
         return args
 
 
@@ -180,9 +261,15 @@ class SimulationResult:
         return self.data[:, self.columns.index(name)]
 
     def block(self, prefix: str) -> np.ndarray:
-        """All joints of one quantity, shape (rows, nq): ``block("e")`` is e1..en."""
-        n = sum(1 for c in self.columns if c.startswith("tau"))
+        """All joints of one quantity, shape (rows, nq): ``block("e")`` is e1..en; of a task
+        quantity (``x``, ``xr``, ``ex``), shape (rows, 6)."""
+        n = 6 if prefix in ("x", "xr", "ex") else sum(1 for c in self.columns if c.startswith("tau"))
         return np.column_stack([self.column(f"{prefix}{i + 1}") for i in range(n)])
+
+    @property
+    def task(self) -> bool:
+        """Whether the run logged the task columns x, xr, ex."""
+        return "x1" in self.columns
 
     @property
     def t(self) -> np.ndarray:
@@ -229,6 +316,8 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
     after = result.t >= t0
     errors = np.abs(result.block("e")[after])
     tau = result.block("tau")
+    if result.task:
+        return task_summary(spec, result, options, t0, after, tau)
     lines = [
         f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
         + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
@@ -246,6 +335,33 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         lines.append(f"limits: reference outside a joint's range in {int(outside.any(axis=1).sum())} rows, "
                      f"torque above an effort limit in {int(above.any(axis=1).sum())} rows")
     return "\n".join(lines)
+
+
+def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions, t0: float,
+                 after: np.ndarray, tau: np.ndarray) -> str:
+    """The summary of a task-space run: worst position and rotation error of the tip after
+    the transient, the posture error qr - q, the torque ranges."""
+    ex, e = np.abs(result.block("ex")), np.abs(result.block("e"))
+    head = (f"{spec.name}: {options.controller} on a {options.task_trajectory} of the tip, kp = {options.kp}, "
+            f"kv = {options.kv}, damping {options.damping or 0:g}, timing {options.timing}, step {options.step:g} s, "
+            f"0 to {options.duration:g} s, {len(result.t)} rows")
+    if after.any():
+        worst = (f"worst tip error for t >= {t0:g} s: position {ex[after, :3].max():.3e} m, "
+                 f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad")
+    else:
+        worst = "worst tip error: the run ends before the transient does"
+    torque = "torque range: " + ", ".join(
+        f"tau{i + 1} [{tau[:, i].min():.4g}, {tau[:, i].max():.4g}]" for i in range(tau.shape[1]))
+    return f"{head}\n{worst}\n{torque}"
+
+
+def default_posture(spec: RobotSpec) -> list[float]:
+    """DEFAULT_POSTURE at every joint, or the midpoint of a joint's range that does not hold it."""
+    out = []
+    for joint in spec.joints:
+        inside = joint.lower is None or joint.upper is None or joint.lower < DEFAULT_POSTURE < joint.upper
+        out.append(DEFAULT_POSTURE if inside else 0.5 * (joint.lower + joint.upper))
+    return out
 
 
 def _outside_limits(spec: RobotSpec, result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -291,7 +407,10 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
             # matplotlib is imported only when a plot is asked for
             from ctgen.run import plot as plotting
 
-            plotting.errors_and_torques(result, robot, staged[plot])
+            if result.task:
+                plotting.task_path_and_errors(result, robot, staged[plot])
+            else:
+                plotting.errors_and_torques(result, robot, staged[plot])
     return outputs
 
 
@@ -316,6 +435,8 @@ def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResu
     runtime input: the build is generated with symbolic parameters, and with the
     model-error scales when one of them is named.
     """
+    if options.task and options.q_rest is None:
+        options = replace(options, q_rest=default_posture(spec))
     if not options.ctrl_params:
         folder, _ = cached_generation(spec)
         return run(folder, spec.name, spec.nq, options)
