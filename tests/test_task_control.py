@@ -61,7 +61,7 @@ def test_the_arm_accelerates_the_tip_as_commanded(arm, law):
     """With the exact model and lambda = 0, J ddq + J' dq (Pinocchio: aba, getFrameJacobian,
     getFrameClassicalAcceleration) is ddxr + Kv (dxr - J dq) + Kp e_x, e_x = [pr - p; the
     rotation vector of Rr R^T (scipy)], whatever the posture term asks."""
-    robot, model, functions, reference = arm
+    robot, _, functions, reference = arm
     rng = np.random.default_rng(21)
     for _ in range(20):
         q, dq = rng.uniform(-2, 2, robot.nq), rng.uniform(-1, 1, robot.nq)

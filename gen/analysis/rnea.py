@@ -93,6 +93,14 @@ class NewtonEuler:
     def nq(self) -> int:
         return len(self.joints)
 
+    def frame_pose(self, q, body: int, offset: np.ndarray) -> np.ndarray:
+        """4x4 pose in the base frame of a frame on link ``body`` (-1: the base) with the
+        numeric ``offset`` from that link's frame: the product of the chain's transforms."""
+        frame = np.eye(4)
+        for i, joint in enumerate(self.joints[:body + 1]):
+            frame = frame @ joint.before @ _motion(joint, float(q[i])) @ joint.after
+        return frame @ offset
+
     def inverse_dynamics(self, q, dq, qdd, gravity: bool = True, friction: bool = True) -> np.ndarray:
         """tau = M(q) qdd + V(q, dq) + F(dq) + G(q), shape (n,) (N m or N)."""
         q, dq, qdd = (np.asarray(v, dtype=float) for v in (q, dq, qdd))

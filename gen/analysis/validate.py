@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ctgen.analysis.rnea import NewtonEuler
+from ctgen.codegen.kinematics import task_rows
+from ctgen.codegen.pipeline import symbolic_model
 from ctgen.common.verification import (
     EXACT_TOLERANCE,
     FD_STEP,
@@ -28,7 +30,107 @@ from ctgen.run import build
 from ctgen.run.cache import cached_generation
 from ctgen.spec.types import RobotSpec
 
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """Axis times angle of a rotation matrix by way of its unit quaternion (Shepperd's
+    choice of the largest component): a route independent of the generated law's."""
+    trace = np.trace(R)
+    candidates = [trace, R[0, 0], R[1, 1], R[2, 2]]
+    k = int(np.argmax(candidates))
+    if k == 0:
+        w = 0.5 * np.sqrt(1 + trace)
+        v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (4 * w)
+    else:
+        i, j, m = k - 1, k % 3, (k + 1) % 3
+        v = np.zeros(3)
+        v[i] = 0.5 * np.sqrt(1 + 2 * R[i, i] - trace)
+        w = (R[m, j] - R[j, m]) / (4 * v[i])
+        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
+        v[m] = (R[m, i] + R[i, m]) / (4 * v[i])
+    if w < 0:
+        w, v = -w, -v
+    norm = np.linalg.norm(v)
+    return v * (2 * np.arctan2(norm, w) / norm) if norm > 0 else 2 * v
+
+
+def _task_inputs(rng, n: int, p: np.ndarray, R: np.ndarray) -> tuple:
+    """Seeded task-law inputs near the pose (p, R): pr, Rr, dxr, ddxr, qr, kp, kv, kp_null, kv_null."""
+    turn = rng.uniform(-0.3, 0.3, 3)
+    angle = np.linalg.norm(turn)
+    K = np.array([[0, -turn[2], turn[1]], [turn[2], 0, -turn[0]], [-turn[1], turn[0], 0]]) / angle
+    Rr = (np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K) @ R
+    return (p + rng.uniform(-0.05, 0.05, 3), Rr, rng.uniform(-0.5, 0.5, 6), rng.uniform(-2, 2, 6),
+            rng.uniform(-1, 1, n), rng.uniform(50, 150, 6), rng.uniform(10, 30, 6),
+            rng.uniform(5, 40, n), rng.uniform(2, 10, n))
+
+
+def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dict) -> list[Check]:
+    """fk, J, Jdot_dq, Lambda and the task laws of ``lib`` against ``references``.
+
+    Parameters
+    ----------
+    lib : GeneratedLibrary
+        With KINEMATICS and M.
+    references : dict
+        ``pose(q) -> (p, R)``, ``jacobian(q)`` (None: central differences of pose),
+        ``drift(q, dq)`` (None: central differences of the C J along dq), ``M(q)``,
+        ``N(q, dq)``, ``nq``, ``rows`` (the task rows).
+    names : dict
+        How each reference is named in the report.
+    """
+    checks = {
+        "fk": Check("fk", names["fk"], EXACT_TOLERANCE),
+        "J": Check("J", names["J"], EXACT_TOLERANCE if references["jacobian"] else FD_TOLERANCE),
+        "Jdot_dq": Check("Jdot_dq", names["Jdot_dq"], EXACT_TOLERANCE if references["drift"] else FD_TOLERANCE),
+        "Lambda": Check("Lambda", "residual of Lambda (J M^-1 J^T) = I", TASK_TOLERANCE),
+        "ct_task": Check("ct_task", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
+        "osc": Check("osc", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
+    }
+    rows = list(references["rows"])
+    rng = np.random.default_rng(seed + 2)
+    for q, dq, _, _ in random_states(references["nq"], samples, seed):
+        p, R = lib["fk"](q)
+        p_ref, R_ref = references["pose"](q)
+        checks["fk"].record(max(relative_error(p, p_ref), relative_error(R, R_ref)))
+        J = lib["J"](q)[0]
+        if references["jacobian"]:
+            J_ref = references["jacobian"](q)
+            checks["J"].record(relative_error(J, J_ref))
+        else:
+            linear = central_difference(lambda x: references["pose"](x)[0], q)
+            dR = central_difference(lambda x: references["pose"](x)[1].ravel(order="F"), q)
+            angular = np.array([[(dR[:, j].reshape(3, 3, order="F") @ R_ref.T)[a, b] for j in range(len(q))]
+                                for a, b in ((2, 1), (0, 2), (1, 0))])
+            checks["J"].record(derivative_error(J, np.vstack([linear, angular]), np.concatenate([p_ref, R_ref.ravel()])))
+        drift = lib["Jdot_dq"](q, dq)[0]
+        if references["drift"]:
+            checks["Jdot_dq"].record(relative_error(drift, references["drift"](q, dq)))
+        else:
+            fd = central_difference(lambda h: lib["J"](q + h[0] * dq)[0] @ dq, np.zeros(1)).ravel()
+            checks["Jdot_dq"].record(derivative_error(drift, fd, J @ dq))
+        M, N, Jt = references["M"](q), references["N"](q, dq), J[rows]
+        inverse = Jt @ np.linalg.solve(M, Jt.T)
+        if np.linalg.cond(inverse) > TASK_CONDITION_MAX:
+            continue  # near a singularity: Lambda is not defined there, the laws need damping
+        checks["Lambda"].record(float(np.abs(lib["Lambda"](q)[0] @ inverse - np.eye(len(rows))).max()))
+        inputs = _task_inputs(rng, len(q), p_ref, R_ref)
+        pr, Rr, dxr, ddxr, _, kp, kv, _, _ = inputs
+        error = np.concatenate([pr - p_ref, rotation_vector(Rr @ R_ref.T)])
+        commanded = (ddxr + kv * (dxr - J @ dq) + kp * error)[rows]
+        for law in ("ct_task", "osc"):
+            tau = lib[law](q, dq, *inputs, np.zeros(1))[0]
+            achieved = (J @ np.linalg.solve(M, tau - N) + drift)[rows]
+            checks[law].record(relative_error(achieved, commanded))
+    return list(checks.values())
+
 QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
+#: The tip's kinematics and the task-space laws, checked on every chain.
+KINEMATICS = ("fk", "J", "Jdot_dq", "Lambda", "ct_task", "osc")
+#: Task-space laws and Lambda go through (J M^-1 J^T)^-1: rounding grows with its
+#: condition number; states where it exceeds this are skipped as near-singular ...
+TASK_CONDITION_MAX = 1e6
+#: ... and the rest are held to rounding amplified by it (1e-16 x 1e6, two orders of margin).
+TASK_TOLERANCE = 1e-8
 
 
 def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=None) -> Report:
@@ -45,7 +147,7 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
     """
     if generated_dir is None:
         generated_dir, _ = cached_generation(spec)
-    lib = build.load_library(generated_dir, spec.name, QUANTITIES)
+    lib = build.load_library(generated_dir, spec.name, QUANTITIES + KINEMATICS)
     ne = NewtonEuler(spec)
     n = spec.nq
     rne = "recursive Newton-Euler (numpy)"
@@ -95,9 +197,23 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         S = M_dot - 2 * C
         # relative to the size of Mdot: S + S^T must vanish for skew-symmetric S
         checks["skew"].record(float(np.abs(S + S.T).max() / max(np.abs(M_dot).max(), SCALE_FLOOR)))
-    return Report(spec.name, samples, list(checks.values()))
+    tip = spec.frame(spec.tip_frame)
+    offset = np.array(tip.offset.subs(spec.parameter_values).evalf(), dtype=float)
+
+    def pose(q):
+        T = ne.frame_pose(q, tip.body, offset)
+        return T[:3, 3], T[:3, :3]
+
+    references = {"pose": pose, "jacobian": None, "drift": None, "M": ne.inertia_matrix, "N": ne.nonlinear_terms,
+                  "nq": n, "rows": task_rows_of(spec)}
+    names = {"fk": "product of the chain's transforms (numpy)", "J": "central differences of the numpy fk",
+             "Jdot_dq": "central differences of J along dq"}
+    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
 
 
+def task_rows_of(spec: RobotSpec) -> tuple:
+    """The task rows of the generated laws (ctgen.codegen.kinematics.task_rows)."""
+    return task_rows(symbolic_model(spec))
 #: Pinocchio and ctgen are independent double-precision implementations of different
 #: algorithms (ABA against an LDL^T solve, for instance), and ctgen snaps URDF angles within
 #: 30 ulps of k pi/2: 1e-9 relative is the agreement the issue asks for.
@@ -115,7 +231,7 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
     reference = pinocchio_reference.reference_for(spec, locks)
     frictionless = pinocchio_reference.without_friction(spec)
     folder, _ = cached_generation(frictionless)
-    lib = build.load_library(folder, spec.name, QUANTITIES)
+    lib = build.load_library(folder, spec.name, QUANTITIES + KINEMATICS)
     pinocchio = "Pinocchio"
     checks = {
         "M": Check("M", f"{pinocchio} crba", PINOCCHIO_TOLERANCE),
@@ -143,4 +259,14 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
         dN_dq, dN_ddq = reference.dN(q, dq)
         checks["dN_dq"].record(relative_error(lib["dN_dq"](q, dq)[0], dN_dq))
         checks["dN_ddq"].record(relative_error(lib["dN_ddq"](q, dq)[0], dN_ddq))
-    return Report(spec.name, samples, list(checks.values()))
+    tip = spec.tip_frame
+    references = {"pose": lambda q: reference.frame(tip, q, np.zeros(n))[:2],
+                  "jacobian": lambda q: reference.frame(tip, q, np.zeros(n))[2],
+                  "drift": lambda q, dq: reference.frame(tip, q, dq)[3], "M": reference.M, "N": reference.N,
+                  "nq": n, "rows": task_rows_of(frictionless)}
+    names = {"fk": f"{pinocchio} framesForwardKinematics ({tip})",
+             "J": f"{pinocchio} getFrameJacobian LOCAL_WORLD_ALIGNED",
+             "Jdot_dq": f"{pinocchio} getFrameClassicalAcceleration"}
+    # the kinematics to EXACT_TOLERANCE (the issue's 1e-12): products of a few transforms
+    # each way, no solves, and ctgen's pi/2 snapping moves them by far less
+    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
