@@ -126,6 +126,31 @@ FIGURES = {
     "bad-gains": Figure(("simulate", "planar2", "--controller", "ct_pid", "--ki", "3000"), status=2),
     "bad-output-folder": Figure(("simulate", "planar2", "--csv", "missing/run.csv"), status=2),
     "bad-robustness-grid": Figure(("robustness", "egeland3", "--velocity-grid", "100"), status=2),
+    "kinematics-panda-circle": Figure((
+        "simulate", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand_tcp", "--controller",
+        "ct_task", "--task-trajectory", "circle", "--radius", "0.1", "--circle-period", "4", "--duration", "8",
+        "--timing", "continuous", "--q-rest", "0,-0.785,0,-2.356,0,1.571,0.785", "--log-every", "10",
+        "--plot", "panda-circle.png")),
+    "kinematics-panda-circle-no-posture": Figure((
+        "simulate", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand_tcp", "--controller",
+        "ct_task", "--task-trajectory", "circle", "--radius", "0.1", "--circle-period", "4", "--duration", "8",
+        "--timing", "continuous", "--q-rest", "0,-0.785,0,-2.356,0,1.571,0.785", "--log-every", "10",
+        "--kp-null", "0", "--kv-null", "0")),
+    "kinematics-panda-circle-sampled": Figure((
+        "simulate", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand_tcp", "--controller",
+        "ct_task", "--task-trajectory", "circle", "--radius", "0.1", "--circle-period", "4", "--duration", "8",
+        "--timing", "sampled", "--sample-period", "0.001", "--q-rest", "0,-0.785,0,-2.356,0,1.571,0.785",
+        "--log-every", "10")),
+    "kinematics-ur5-singular-exact": Figure((
+        "simulate", "{robots}/ur_description/urdf/ur5_robot.urdf", "--controller", "ct_task", "--task-trajectory",
+        "pose", "--q-rest", "0.3,-1.2,1.4,-0.8,0.001,0.4", "--task-delta", "0.0204,-0.06594,0", "--task-rotate",
+        "0.05705,0.01765,0.04086", "--move-time", "1", "--duration", "2", "--timing", "continuous", "--damping",
+        "0", "--log-every", "10")),
+    "kinematics-ur5-singular-damped": Figure((
+        "simulate", "{robots}/ur_description/urdf/ur5_robot.urdf", "--controller", "ct_task", "--task-trajectory",
+        "pose", "--q-rest", "0.3,-1.2,1.4,-0.8,0.001,0.4", "--task-delta", "0.0204,-0.06594,0", "--task-rotate",
+        "0.05705,0.01765,0.04086", "--move-time", "1", "--duration", "2", "--timing", "continuous", "--damping",
+        "0.01", "--log-every", "10")),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),

@@ -46,12 +46,27 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
     MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
          MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
 
+#if CTGEN_ROBOT_HAS_KINEMATICS
+#define MAX_KINEMATICS(what) \
+    MAX2(MAX2(MAX2(SZ(fk, what), SZ(J, what)), MAX2(SZ(Jdot_dq, what), SZ(Lambda, what))), \
+         MAX2(SZ(ct_task, what), SZ(osc, what)))
+#else
+#define MAX_KINEMATICS(what) 0
+#endif
+#define MAX_ALL(what) MAX2(MAX_OF(what), MAX_KINEMATICS(what))
+
 typedef struct bench_work {
-    const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_OF(_SZ_ARG))];
-    casadi_real *res[CTGEN_AT_LEAST_1(MAX_OF(_SZ_RES))];
-    casadi_int iw[CTGEN_AT_LEAST_1(MAX_OF(_SZ_IW))];
-    casadi_real w[CTGEN_AT_LEAST_1(MAX_OF(_SZ_W))];
+    const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_ARG))];
+    casadi_real *res[MAX2(2, MAX_ALL(_SZ_RES))];
+    casadi_int iw[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_IW))];
+    casadi_real w[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_W))];
 } bench_work;
+
+/* The task-space inputs: pr, Rr, dxr, ddxr, then qr = q (the posture), task gains,
+ * null-space gains and the damping (ctgen.codegen.laws.TASK_PORTS). */
+typedef struct bench_task_inputs {
+    casadi_real pr[3], Rr[9], dxr[6], ddxr[6], kp[6], kv[6], kp_null[NQ], kv_null[NQ], damping;
+} bench_task_inputs;
 
 /* Inputs shared by all functions: q, dq, and a third vector (tau, qdd or qr) ... */
 typedef struct bench_inputs {
@@ -61,8 +76,10 @@ typedef struct bench_inputs {
 typedef struct bench_case {
     const char *name;
     casadi_fn fn;
-    int n_args; /* without p */
+    int n_args; /* without p; TASK_ARGS: the inputs of a task-space law */
 } bench_case;
+
+#define TASK_ARGS 12
 
 static const bench_case cases[] = {
     {CTGEN_STR_FN(M), CTGEN_FN(M), 1},
@@ -74,6 +91,14 @@ static const bench_case cases[] = {
     {CTGEN_STR_FN(dN_dq), CTGEN_FN(dN_dq), 2},
     {CTGEN_STR_FN(dN_ddq), CTGEN_FN(dN_ddq), 2},
     {CTGEN_STR_FN(ct_pd), CTGEN_FN(ct_pd), 7},
+#if CTGEN_ROBOT_HAS_KINEMATICS
+    {CTGEN_STR_FN(fk), CTGEN_FN(fk), 1},
+    {CTGEN_STR_FN(J), CTGEN_FN(J), 1},
+    {CTGEN_STR_FN(Jdot_dq), CTGEN_FN(Jdot_dq), 2},
+    {CTGEN_STR_FN(Lambda), CTGEN_FN(Lambda), 1},
+    {CTGEN_STR_FN(ct_task), CTGEN_FN(ct_task), TASK_ARGS},
+    {CTGEN_STR_FN(osc), CTGEN_FN(osc), TASK_ARGS},
+#endif
 };
 
 static double now_ns(void)
@@ -98,6 +123,53 @@ static void fill_inputs(bench_inputs *in)
     }
     for (i = 0; i < CTGEN_ROBOT_NP; ++i) {
         in->p[i] = ctgen_robot_nominal_params()[i];
+    }
+}
+
+static void fill_task_inputs(bench_task_inputs *task)
+{
+    int i;
+    for (i = 0; i < 9; ++i) {
+        task->Rr[i] = (casadi_real)(i % 4 == 0 ? 1.0 : 0.0);
+    }
+    for (i = 0; i < 6; ++i) {
+        task->dxr[i] = (casadi_real)(0.01 * (double)i);
+        task->ddxr[i] = (casadi_real)(-0.02 * (double)i);
+        task->kp[i] = (casadi_real)100.0;
+        task->kv[i] = (casadi_real)20.0;
+    }
+    for (i = 0; i < 3; ++i) {
+        task->pr[i] = (casadi_real)(0.3 - 0.1 * (double)i);
+    }
+    for (i = 0; i < NQ; ++i) {
+        task->kp_null[i] = (casadi_real)25.0;
+        task->kv_null[i] = (casadi_real)10.0;
+    }
+    task->damping = (casadi_real)0.01;
+}
+
+/* A task law's arguments: q, dq, pr, Rr, dxr, ddxr, qr (= q), kp, kv, kp_null, kv_null, damping. */
+static void bind_task_args(bench_work *work, const bench_inputs *in, const bench_task_inputs *task)
+{
+    const casadi_real *order[TASK_ARGS];
+    int i;
+    order[0] = in->q;
+    order[1] = in->dq;
+    order[2] = task->pr;
+    order[3] = task->Rr;
+    order[4] = task->dxr;
+    order[5] = task->ddxr;
+    order[6] = in->q;
+    order[7] = task->kp;
+    order[8] = task->kv;
+    order[9] = task->kp_null;
+    order[10] = task->kv_null;
+    order[11] = &task->damping;
+    for (i = 0; i < TASK_ARGS; ++i) {
+        work->arg[i] = order[i];
+    }
+    if (CTGEN_ROBOT_NP > 0) {
+        work->arg[TASK_ARGS] = in->p;
     }
 }
 
@@ -209,8 +281,10 @@ static void bench_book(const bench_inputs *in, const casadi_real *generated_tau,
 int main(int argc, char **argv)
 {
     static bench_work work;
-    static casadi_real out[NQ * NQ];
+    /* room for the largest output: M (NQ x NQ) or J (6 x NQ); a second output (fk's R) */
+    static casadi_real out[NQ * MAX2(NQ, 6)], out2[9];
     bench_inputs in;
+    bench_task_inputs task;
     long calls = 200000;
     size_t i;
     if (argc > 1) {
@@ -222,6 +296,8 @@ int main(int argc, char **argv)
         }
     }
     fill_inputs(&in);
+    fill_task_inputs(&task);
+    work.res[1] = out2;
     print_state("q", in.q, NQ);
     print_state("dq", in.dq, NQ);
     print_state("qdd", in.v3, NQ);
@@ -232,7 +308,11 @@ int main(int argc, char **argv)
     for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         double ns;
         long used = calls;
-        bind_args(&work, &in, cases[i].n_args);
+        if (cases[i].n_args == TASK_ARGS) {
+            bind_task_args(&work, &in, &task);
+        } else {
+            bind_args(&work, &in, cases[i].n_args);
+        }
         ns = time_case(&cases[i], &work, out, &used);
         printf("%s,%.3f,%ld\n", cases[i].name, ns, used);
     }

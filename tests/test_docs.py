@@ -19,7 +19,7 @@ sys.modules["docs_figures"] = figures  # its dataclasses look their module up th
 _spec.loader.exec_module(figures)
 
 #: Figures that compile a 6- or 7-joint arm or sweep for half a minute: behind the slow marker.
-SLOW = ("pinocchio", "fine", "panda", "puma")
+SLOW = ("pinocchio", "fine", "panda", "puma", "ur5")
 
 
 def _checked() -> list:

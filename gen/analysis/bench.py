@@ -7,8 +7,10 @@ formats the figures. In the same run, side by side at the same state:
   choice is visible;
 - for the textbook's planar arm, the book's hand-written computed-torque law;
 - where the ``pin`` wheel and its build dependencies are installed, Pinocchio's C++
-  ``rnea`` and ``crba`` on the same model (``runtime_c/pinocchio_bench``, built once per
-  wheel version and cached).
+  ``rnea`` and ``crba`` on the same model, and the tip's pose and Jacobian
+  (``computeJointJacobians`` + ``updateFramePlacements`` + ``getFrameJacobian``) against
+  the generated ``fk`` + ``J`` (``runtime_c/pinocchio_bench``, built once per wheel
+  version and cached).
 
 It also reports what the code costs: the time from spec to compiled object, and the C
 source and object size of every function.
@@ -56,6 +58,8 @@ class BenchReport:
     book_difference: float | None = None
     pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba" -> ns
     pinocchio_difference: float | None = None
+    pinocchio_J00: float | None = None  # Pinocchio's J[0, 0] of the tip at the bench state
+    generated_J00: float | None = None  # ... and the generated J's
     pinocchio_note: str = ""
 
     def table(self) -> str:
@@ -81,6 +85,13 @@ class BenchReport:
                      f"Pinocchio rnea / generated ct_pd, time ratio = {rnea / ct:.2f}; "
                      f"Pinocchio crba / generated M = {self.pinocchio_ns['crba'] / self.ns_per_call[f'{self.robot}_M']:.2f} "
                      f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
+            fk, jac = self.ns_per_call.get(f"{self.robot}_fk"), self.ns_per_call.get(f"{self.robot}_J")
+            if fk is not None and jac is not None:
+                pin_fk_j = self.pinocchio_ns["fk_J"]
+                rows += [f"{'Pinocchio C++ fk + J':<26} {pin_fk_j:>9.1f}",
+                         f"Pinocchio computeJointJacobians + updateFramePlacements + getFrameJacobian / generated "
+                         f"fk + J ({fk + jac:.1f} ns), time ratio = {pin_fk_j / (fk + jac):.2f} (same state; "
+                         f"J[0, 0] differs by {abs(self.pinocchio_J00 - self.generated_J00):.1e})"]
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         if self.generation_seconds:
@@ -202,12 +213,14 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
     program = build_pinocchio_bench(prefix)
     with tempfile.TemporaryDirectory() as tmp:
         model_file = Path(tmp) / "model.txt"
-        pinocchio_reference.write_model_text(reference.model, model_file, state["q"], state["dq"], u)
+        pinocchio_reference.write_model_text(reference.model, model_file, state["q"], state["dq"], u, spec.tip_frame)
         done = subprocess.run([str(program), str(model_file), str(calls)], capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"pinocchio_bench exited {done.returncode}: {done.stderr.strip()}")
     figures = {name: float(value) for name, value, _ in (line.split(",") for line in done.stdout.split())}
-    report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"]}
+    report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"],
+                           "fk_J": figures["pinocchio_fk_J"]}
+    report.pinocchio_J00 = figures["pinocchio_J00"]
     # Pinocchio has no joint friction: add ctgen's F(dq) to its torque before comparing
     from ctgen.analysis.rnea import NewtonEuler
 
@@ -257,8 +270,10 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     for quantity in ("ct_pd", "id"):
         report.other_formulation[quantity] = (other_figures.get(f"{spec.name}_{quantity}"),
                                               other_code.instructions[quantity])
-    lib = build.load_library(generated_dir, spec.name, ["ct_pd"])
+    lib = build.load_library(generated_dir, spec.name, ["ct_pd", "J"] if "J" in code.quantities else ["ct_pd"])
     id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
+    if "J" in code.quantities:
+        report.generated_J00 = float(lib["J"](state["q"])[0][0, 0])
     pinocchio_figures(spec, state, calls, report, id_at_u)
     if load is not None:
         report.generation_seconds = generation_times(load)

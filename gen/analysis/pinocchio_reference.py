@@ -218,8 +218,9 @@ def reference_for(spec: RobotSpec, locks: dict | None = None) -> PinocchioRefere
     return PinocchioReference(model_from_spec(spec))
 
 
-def write_model_text(model, path, q, v, a) -> None:
-    """Write ``model`` and one state in the text form ``runtime_c/pinocchio_bench`` reads.
+def write_model_text(model, path, q, v, a, frame: str) -> None:
+    """Write ``model``, its frame ``frame`` (the tip) and one state in the text form
+    ``runtime_c/pinocchio_bench`` reads.
 
     Joint types are Pinocchio's own (``JointModelRZ``, ...), bodies are given in their
     joint frames, so the C++ program rebuilds exactly this model.
@@ -235,6 +236,9 @@ def write_model_text(model, path, q, v, a) -> None:
         numbers = [*axis, *placement.rotation.ravel(), *placement.translation, inertia.mass,
                    *inertia.lever, *inertia.inertia.ravel(), model.armature[joint.idx_v]]
         lines.append(kind + " " + " ".join(repr(float(x)) for x in numbers))
+    tip = model.frames[model.getFrameId(frame)]
+    lines.append(f"frame {tip.parentJoint} " + " ".join(
+        repr(float(x)) for x in (*tip.placement.rotation.ravel(), *tip.placement.translation)))
     state = [*ref.config(q), *np.asarray(v, float), *np.asarray(a, float)]
     lines.append(" ".join(repr(float(x)) for x in state))
     Path(path).write_text("\n".join(lines) + "\n")

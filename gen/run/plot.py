@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
@@ -38,6 +39,14 @@ def task_path_and_errors(result, robot: str, path: Path) -> None:
     space = fig.add_subplot(1, 2, 1, projection="3d")
     space.plot(xr[:, 0], xr[:, 1], xr[:, 2], "--", color="0.5", label="reference")
     space.plot(x[:, 0], x[:, 1], x[:, 2], color="C0", label="tip")
+    # one scale on all three axes, so a flat circle looks flat (matplotlib would stretch
+    # a 1e-13 spread in z to the full height)
+    points = np.vstack([x[:, :3], xr[:, :3]])
+    centre = 0.5 * (points.max(axis=0) + points.min(axis=0))
+    half = max(0.5 * float((points.max(axis=0) - points.min(axis=0)).max()), 1e-3)
+    space.set_xlim(centre[0] - half, centre[0] + half)
+    space.set_ylim(centre[1] - half, centre[1] + half)
+    space.set_zlim(centre[2] - half, centre[2] + half)
     space.set_xlabel("x (m)")
     space.set_ylabel("y (m)")
     space.set_zlabel("z (m)")

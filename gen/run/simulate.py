@@ -347,7 +347,8 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
             f"0 to {options.duration:g} s, {len(result.t)} rows")
     if after.any():
         worst = (f"worst tip error for t >= {t0:g} s: position {ex[after, :3].max():.3e} m, "
-                 f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad")
+                 f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad, "
+                 f"{e[-1].max():.3e} rad at the end")
     else:
         worst = "worst tip error: the run ends before the transient does"
     torque = "torque range: " + ", ".join(

@@ -5,8 +5,11 @@
 // joint with Pinocchio's own joint types, so the C++ model is the Python one exactly:
 //   line 1: njoints gx gy gz
 //   per joint: type ax ay az  R(9, row-major) p(3)  mass cx cy cz  I(9)  armature
+// then "frame PARENT R(9, row-major) p(3)": the tip frame on joint PARENT (1-based),
 // then one line with q (nq values), v, a (nv values each).
-// Output: "pinocchio_rnea,ns,calls", "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0".
+// Output: "pinocchio_rnea,ns,calls", "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0",
+// "pinocchio_fk_J,ns,calls" (computeJointJacobians + updateFramePlacements + getFrameJacobian
+// LOCAL_WORLD_ALIGNED: the tip's pose and Jacobian) and "pinocchio_J00,value,0".
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +18,8 @@
 
 #include "pinocchio/multibody.hpp"
 #include "pinocchio/algorithm/crba.hpp"
+#include "pinocchio/algorithm/frames.hpp"
+#include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 
 namespace pin = pinocchio;
@@ -82,6 +87,19 @@ int main(int argc, char **argv)
     }
     model.armature = armature;
     model.gravity.linear(gravity);
+    std::string tag;
+    int frame_parent;
+    Eigen::Matrix3d frame_R;
+    Eigen::Vector3d frame_p;
+    in >> tag >> frame_parent;
+    for (int k = 0; k < 9; ++k) in >> frame_R(k / 3, k % 3);
+    in >> frame_p[0] >> frame_p[1] >> frame_p[2];
+    if (tag != "frame") {
+        std::cerr << "pinocchio_bench: expected the tip frame line\n";
+        return 2;
+    }
+    const pin::FrameIndex tip = model.addFrame(pin::Frame("tip", (pin::JointIndex)frame_parent,
+                                                          pin::SE3(frame_R, frame_p), pin::OP_FRAME));
     Eigen::VectorXd q(model.nq), v(model.nv), a(model.nv);
     for (int k = 0; k < model.nq; ++k) in >> q[k];
     for (int k = 0; k < model.nv; ++k) in >> v[k];
@@ -94,9 +112,19 @@ int main(int argc, char **argv)
     volatile double sink = 0;
     double rnea = best_ns([&] { sink = sink + pin::rnea(model, data, q, v, a)[0]; }, calls);
     double crba = best_ns([&] { sink = sink + pin::crba(model, data, q)(0, 0); }, calls);
+    pin::Data::Matrix6x J(6, model.nv);
+    J.setZero();
+    double fk_J = best_ns([&] {
+        pin::computeJointJacobians(model, data, q);
+        pin::updateFramePlacements(model, data);
+        pin::getFrameJacobian(model, data, tip, pin::LOCAL_WORLD_ALIGNED, J);
+        sink = sink + J(0, 0) + data.oMf[tip].translation()[0];
+    }, calls);
     std::cout << "pinocchio_rnea," << rnea << "," << calls << "\n";
     std::cout << "pinocchio_crba," << crba << "," << calls << "\n";
     std::cout.precision(17);
     std::cout << "pinocchio_rnea_tau0," << pin::rnea(model, data, q, v, a)[0] << ",0\n";
+    std::cout << "pinocchio_fk_J," << fk_J << "," << calls << "\n";
+    std::cout << "pinocchio_J00," << J(0, 0) << ",0\n";
     return 0;
 }
