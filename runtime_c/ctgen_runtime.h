@@ -391,18 +391,14 @@ typedef struct ctgen_controller {
 /** Diagonal gains, length nq. Computed-torque laws (ct_*): kp [1/s^2],
  * kv [1/s], ki [1/s^3]; torque-level laws (pd_gravity, pd_joint,
  * pid_joint): kp [N m/rad], kv [N m s/rad], ki [N m/(rad s)]. ki is read
- * only by the laws with an integral term. */
+ * only by the laws with an integral term. The task-space laws (ct_task,
+ * osc) read the six task gains (x, y, z, rx, ry, rz; 1/s^2, 1/s) from the
+ * first entries of kp and kv, and their null-space gains from
+ * ctgen_robot_set_task_gains (robot_binding.h). */
 typedef struct ctgen_gains {
     ctgen_real kp[CTGEN_MAX_NQ];
     ctgen_real kv[CTGEN_MAX_NQ];
     ctgen_real ki[CTGEN_MAX_NQ];
-    /** Task-space laws (ct_task, osc): kp and kv hold the six task gains
-     * (x, y, z, rx, ry, rz; 1/s^2, 1/s), these the posture PD in the null
-     * space (length nq; 1/s^2, 1/s) and lambda of the damped least-squares
-     * inverse (0: the exact inverse). */
-    ctgen_real kp_null[CTGEN_MAX_NQ];
-    ctgen_real kv_null[CTGEN_MAX_NQ];
-    ctgen_real damping;
 } ctgen_gains;
 
 /* ------------------------------------------------------------------ */

@@ -80,9 +80,6 @@ static void copy_gains(ctgen_gains *dst, const ctgen_gains *src)
     copy_params(dst->kp, src->kp, CTGEN_MAX_NQ);
     copy_params(dst->kv, src->kv, CTGEN_MAX_NQ);
     copy_params(dst->ki, src->ki, CTGEN_MAX_NQ);
-    copy_params(dst->kp_null, src->kp_null, CTGEN_MAX_NQ);
-    copy_params(dst->kv_null, src->kv_null, CTGEN_MAX_NQ);
-    dst->damping = src->damping;
 }
 
 /* Zero gains; the CasADi work vectors need no initial value (every call
@@ -94,14 +91,12 @@ static void clear_gains(ctgen_gains *gains)
         gains->kp[i] = 0;
         gains->kv[i] = 0;
         gains->ki[i] = 0;
-        gains->kp_null[i] = 0;
-        gains->kv_null[i] = 0;
     }
-    gains->damping = 0;
 }
 
 ctgen_status ctgen_robot_init(ctgen_robot *robot)
 {
+    int i;
     if (robot == NULL) {
         return CTGEN_ERR_ARG;
     }
@@ -111,6 +106,11 @@ ctgen_status ctgen_robot_init(ctgen_robot *robot)
         return CTGEN_ERR_NQ;
     }
     clear_gains(&robot->gains);
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        robot->kp_null[i] = 0;
+        robot->kv_null[i] = 0;
+    }
+    robot->damping = 0;
 #if CTGEN_ROBOT_NP > 0
     copy_params(robot->plant_p, nominal_params, CTGEN_ROBOT_NP);
     copy_params(robot->ctrl_p, nominal_params, CTGEN_ROBOT_NP);
@@ -231,8 +231,9 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
     }
 CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
 
-/* A task law f: the task reference and the posture from ref, the task and
- * null-space gains and the damping from robot->gains, ctrl_p last. */
+/* A task law f: the task reference and the posture from ref, the task
+ * gains from robot->gains, the null-space gains and the damping from robot,
+ * ctrl_p last. */
 #define CTGEN_DEFINE_TASK_LAW(f)                                              \
     static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
     {                                                                       \
@@ -249,9 +250,9 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
         arg[6] = ref->qr;                                                   \
         arg[7] = robot->gains.kp;                                           \
         arg[8] = robot->gains.kv;                                           \
-        arg[9] = robot->gains.kp_null;                                      \
-        arg[10] = robot->gains.kv_null;                                     \
-        arg[11] = &robot->gains.damping;                                    \
+        arg[9] = robot->kp_null;                                            \
+        arg[10] = robot->kv_null;                                           \
+        arg[11] = &robot->damping;                                          \
         if (CTGEN_ROBOT_NP > 0) {                                           \
             arg[CTGEN_TASK_LAW_N_ARGS] = robot->ctrl_p;                     \
         }                                                                   \
@@ -309,6 +310,24 @@ static int same_name(const char *a, const char *b)
         ++b;
     }
     return *a == *b;
+}
+
+ctgen_status ctgen_robot_set_task_gains(ctgen_robot *robot, const ctgen_real *kp_null,
+                                        const ctgen_real *kv_null, ctgen_real damping)
+{
+    int i;
+    if (robot == NULL || kp_null == NULL || kv_null == NULL || !ctgen_is_finite(damping) || damping < 0) {
+        return CTGEN_ERR_ARG;
+    }
+    for (i = 0; i < CTGEN_ROBOT_NQ; ++i) {
+        if (!ctgen_is_finite(kp_null[i]) || !ctgen_is_finite(kv_null[i])) {
+            return CTGEN_ERR_ARG;
+        }
+    }
+    copy_params(robot->kp_null, kp_null, CTGEN_ROBOT_NQ);
+    copy_params(robot->kv_null, kv_null, CTGEN_ROBOT_NQ);
+    robot->damping = damping;
+    return CTGEN_OK;
 }
 
 int ctgen_robot_controller_is_task(const char *name)

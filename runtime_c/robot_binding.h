@@ -83,6 +83,12 @@ typedef struct ctgen_robot {
     ctgen_real ctrl_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Gains of the controller built by ctgen_robot_controller. */
     ctgen_gains gains;
+    /** Task-space laws: posture PD in the null space (length NQ; 1/s^2, 1/s)
+     * and lambda of the damped least-squares inverse; zero after init, set
+     * by ctgen_robot_set_task_gains. */
+    ctgen_real kp_null[CTGEN_MAX_NQ];
+    ctgen_real kv_null[CTGEN_MAX_NQ];
+    ctgen_real damping;
 } ctgen_robot;
 
 /**
@@ -199,6 +205,26 @@ const char *ctgen_robot_controller_name(int i);
 ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
                                     const ctgen_gains *gains,
                                     ctgen_controller *ctrl);
+
+/**
+ * Set the null-space posture gains and the damping of the task-space laws.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot.
+ * kp_null, kv_null : const ctgen_real*
+ *     Length NQ, finite [1/s^2], [1/s].
+ * damping : ctgen_real
+ *     lambda of J# = J^T (J J^T + lambda^2 I)^-1, finite and >= 0.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_robot_set_task_gains(ctgen_robot *robot, const ctgen_real *kp_null,
+                                        const ctgen_real *kv_null, ctgen_real damping);
 
 /** Whether controller `name` is a task-space law (<R>_TASK_CONTROLLERS):
  * it tracks the task part of the reference and reads the task gains. */

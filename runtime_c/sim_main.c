@@ -116,6 +116,7 @@ typedef struct sim_request {
     /* Task-space runs: the reference is built in run(), from fk(q_rest)
      * with the controller's parameters. */
     int task;
+    ctgen_real kp_null[CTGEN_MAX_NQ], kv_null[CTGEN_MAX_NQ], damping;
     ctgen_task_settings task_settings;
     ctgen_real q_rest[CTGEN_MAX_NQ];
     ctgen_task_trajectory task_traj;
@@ -455,27 +456,28 @@ static int parse_params(const raw_args *raw, opt_id id, ctgen_real *p, int *give
 }
 
 /* kp and kv: nq joint gains, or for a task law the six task gains. */
-static int build_gains(const raw_args *raw, int nq, int task, ctgen_gains *gains)
+static int build_gains(const raw_args *raw, int nq, sim_request *req)
 {
-    const int n = task ? 6 : nq;
+    const int n = req->task ? 6 : nq;
+    ctgen_gains *gains = &req->gains;
     int i, rc;
     for (i = 0; i < CTGEN_MAX_NQ; ++i) {
         gains->kp[i] = CTGEN_R(CTGEN_DEFAULT_KP);
         gains->kv[i] = CTGEN_R(CTGEN_DEFAULT_KV);
         gains->ki[i] = CTGEN_R(CTGEN_DEFAULT_KI);
-        gains->kp_null[i] = CTGEN_R(TASK_DEFAULT_KP_NULL);
-        gains->kv_null[i] = CTGEN_R(TASK_DEFAULT_KV_NULL);
+        req->kp_null[i] = CTGEN_R(TASK_DEFAULT_KP_NULL);
+        req->kv_null[i] = CTGEN_R(TASK_DEFAULT_KV_NULL);
     }
-    gains->damping = 0;
+    req->damping = 0;
     if ((rc = parse_vector(raw, OPT_KP, n, 1, gains->kp)) != 0
         || (rc = parse_vector(raw, OPT_KV, n, 1, gains->kv)) != 0
         || (rc = parse_vector(raw, OPT_KI, nq, 1, gains->ki)) != 0
-        || (rc = parse_vector(raw, OPT_KP_NULL, nq, 1, gains->kp_null)) != 0
-        || (rc = parse_vector(raw, OPT_KV_NULL, nq, 1, gains->kv_null)) != 0
-        || (rc = parse_scalar(raw, OPT_DAMPING, &gains->damping)) != 0) {
+        || (rc = parse_vector(raw, OPT_KP_NULL, nq, 1, req->kp_null)) != 0
+        || (rc = parse_vector(raw, OPT_KV_NULL, nq, 1, req->kv_null)) != 0
+        || (rc = parse_scalar(raw, OPT_DAMPING, &req->damping)) != 0) {
         return rc;
     }
-    if (!(gains->damping >= 0)) {
+    if (!(req->damping >= 0)) {
         return option_error(OPT_DAMPING, "must be >= 0, got '%s'", raw->value[OPT_DAMPING]);
     }
     return 0;
@@ -681,7 +683,7 @@ static int build_request(const raw_args *raw, sim_request *req)
     }
     req->task = ctgen_robot_controller_is_task(req->controller);
     if ((rc = check_task_options(raw, req->task)) != 0
-        || (rc = build_gains(raw, nq, req->task, &req->gains)) != 0
+        || (rc = build_gains(raw, nq, req)) != 0
         || (rc = req->task ? build_task_settings(raw, nq, req) : build_trajectory(raw, nq, &req->traj)) != 0
         || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
         || (rc = parse_params(raw, OPT_PLANT_P, req->plant_p, &req->plant_p_given)) != 0
@@ -703,6 +705,9 @@ static int setup_robot(const sim_request *req, ctgen_robot *robot,
     }
     if (st == CTGEN_OK) {
         st = ctgen_robot_controller(robot, req->controller, &req->gains, ctrl);
+    }
+    if (st == CTGEN_OK) {
+        st = ctgen_robot_set_task_gains(robot, req->kp_null, req->kv_null, req->damping);
     }
     if (st != CTGEN_OK) {
         fprintf(stderr, PROGRAM ": cannot set up robot '%s': %s\n",

@@ -18,8 +18,17 @@ from ctgen.run.simulate import parse_csv
 #: by about cond(M) (below 40 for planar2) over a few dozen flops; 1e-4 bounds that with
 #: two orders of margin and is still far below what a wrong formula would give.
 FLOAT_TOLERANCE = 1e-4
+#: Lambda = (J M^-1 J^T)^-1 amplifies rounding by the condition number of J M^-1 J^T,
+#: about cond(J)^2 cond(M): the harness's seeded states come within about 0.01 rad of
+#: planar2's stretched-arm singularity, where that is 1e4 (measured 4.2e-4; the task laws
+#: themselves, which solve rather than invert, stay below 3e-5).
+TASK_INERTIA_FLOAT_TOLERANCE = 1e-2
 #: ... and the float build must really round in float: some error above double's level.
 DOUBLE_LEVEL = 1e-12
+
+#: The single-precision libm a float build may call: the dynamics' sines and cosines, the
+#: task laws' and task references' rotation vectors and exponentials (sqrtf, atan2f, fmaxf, fabsf).
+FLOAT_LIBM = {"sinf", "cosf", "sincosf", "sqrtf", "atan2f", "fmaxf", "fabsf"}
 
 
 def _needs(*tools):
@@ -100,7 +109,8 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
     sizes = targets.library_sizes(target, built.firmware_library)
     print(f"cortex-m4f {real}: " + ", ".join(f"{k} {v.text}/{v.data}/{v.bss}" for k, v in sizes.items()))
     assert sizes["total"].text == sum(s.text for k, s in sizes.items() if k != "total") > 0
-    assert set(sizes) == {"planar2.o", "robot_binding.o", "controller_step.o", "trajectory.o", "status.o", "total"}
+    assert set(sizes) == {"planar2.o", "robot_binding.o", "controller_step.o", "trajectory.o", "task_trajectory.o",
+                          "status.o", "total"}
     calls = targets.external_calls(target, built.firmware_library)
     assert calls["other"] == []  # no libc: no memcpy, no printf, no malloc
     attributes = subprocess.run(["arm-none-eabi-readelf", "-A", str(built.firmware_library)],
@@ -108,7 +118,7 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
     assert "Tag_ABI_VFP_args: VFP registers" in attributes and "VFPv4-D16" in attributes
     if real == "float":
         # single precision end to end: float libm, no double soft-float helpers at all
-        assert calls["compiler runtime"] == [] and set(calls["libm"]) <= {"sinf", "cosf", "sincosf"}
+        assert calls["compiler runtime"] == [] and set(calls["libm"]) <= FLOAT_LIBM
     else:
         assert "__aeabi_dmul" in calls["compiler runtime"] and {"sin", "cos"} <= set(calls["libm"])
 
@@ -149,7 +159,7 @@ def test_float_build_of_every_function_is_close_to_double(host_builds, planar2_d
     assert {name for name, _ in errors} == {f"planar2_{q[2:-1]}" for q in functions.split()}
     for (name, port), err in errors.items():
         print(f"{name} output {port}: float vs double worst relative error {err:.3e}")
-        assert err <= FLOAT_TOLERANCE, name
+        assert err <= (TASK_INERTIA_FLOAT_TOLERANCE if name.endswith("_Lambda") else FLOAT_TOLERANCE), name
     assert max(errors.values()) > DOUBLE_LEVEL
 
 
@@ -207,7 +217,7 @@ def test_generated_folder_cross_compiles_for_cortex_m4f_with_cmake(generated, tm
     library = tmp_path / "b" / "planar2" / "libplanar2.a"
     undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(library)], capture_output=True, text=True).stdout
     names = {line.split()[1] for line in undefined.splitlines() if line.strip().startswith("U ")}
-    assert names and names <= {"sinf", "cosf", "sincosf"}
+    assert names and names <= FLOAT_LIBM
 
 
 @pytest.mark.parametrize("argv, message", [
