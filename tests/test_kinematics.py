@@ -218,3 +218,11 @@ def test_frame_option_emits_the_frame(tmp_path):
     code = pipeline.generate(spec.load("planar2"), pipeline.GenerationOptions(frames=("theta1",)))
     assert {"fk_theta1", "J_theta1", "Jdot_dq_theta1"} <= set(code.quantities)
     assert "--frame theta1" in code.files["planar2.h"]
+
+
+def test_a_hostile_frame_name_reaches_the_header_only_escaped():
+    """The tip frame's name (a joint's, free text) is quoted in the header's comments
+    through c_comment: it cannot close the comment."""
+    text = spec.builtin_text("planar2").replace(b'name = "theta2"', b'name = "*/ int injected; /*"')
+    header = pipeline.generate(spec.parse(text, "hostile.toml")).files["planar2.h"]
+    assert "int injected" in header and "*/ int injected" not in header

@@ -35,7 +35,7 @@ from ctgen.codegen.ports import (
     vector,
 )
 from ctgen.common.errors import SpecError
-from ctgen.common.text import frame_name_problem, quoted
+from ctgen.common.text import c_comment, frame_name_problem, quoted
 from ctgen.dynamics.chain import joint_frames
 from ctgen.dynamics.symbolic import SymbolicModel
 from ctgen.spec.types import RobotSpec
@@ -153,8 +153,13 @@ def check_frames(spec: RobotSpec, frames: tuple) -> None:
 # -- one builder per emitted quantity --------------------------------------------------
 
 
+def frame_text(name: str) -> str:
+    """A frame's name as the header's comments show it: input text, so through c_comment."""
+    return c_comment(name)
+
+
 def _which(model: SymbolicModel, frame: str) -> str:
-    return f"the tip frame ({frame})" if frame == model.chain.tip else f"frame {frame}"
+    return f"the tip frame ({frame_text(frame)})" if frame == model.chain.tip else f"frame {frame_text(frame)}"
 
 
 def fk_function(model: SymbolicModel, kin: FrameKinematics, quantity: str) -> GeneratedFunction:

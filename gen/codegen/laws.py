@@ -29,7 +29,14 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ctgen.codegen.functions import formulation_text, ldl_solve
-from ctgen.codegen.kinematics import frame_kinematics, has_kinematics, rotation_vector, task_rows, task_rows_text
+from ctgen.codegen.kinematics import (
+    frame_kinematics,
+    frame_text,
+    has_kinematics,
+    rotation_vector,
+    task_rows,
+    task_rows_text,
+)
 from ctgen.codegen.ports import (
     GeneratedFunction,
     Port,
@@ -291,7 +298,7 @@ def task_law_function(model: SymbolicModel, control_law: ControlLaw) -> Generate
     damping = ca.SX.sym("damping")
     p_unit, v_unit, _ = control_law.gain_units
     inputs = [(q_port(n), model.q), (dq_port(n), model.dq),
-              (vector("pr", 3, f"reference position of the tip frame ({model.chain.tip}) in the base frame (m)"), pr),
+              (vector("pr", 3, f"reference position of the tip frame ({frame_text(model.chain.tip)}) in the base frame (m)"), pr),
               (Port("Rr", 3, 3, "reference rotation of the tip frame, column-major like fk's R"), Rr),
               (vector("dxr", 6, "reference twist: velocity (m/s) then angular velocity (rad/s), base coordinates"), dxr),
               (vector("ddxr", 6, "reference acceleration (m/s^2, rad/s^2), base coordinates"), ddxr),
