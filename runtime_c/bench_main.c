@@ -49,7 +49,7 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
 #if CTGEN_ROBOT_HAS_KINEMATICS
 #define MAX_KINEMATICS(what) \
     MAX2(MAX2(MAX2(SZ(fk, what), SZ(J, what)), MAX2(SZ(Jdot_dq, what), SZ(Lambda, what))), \
-         MAX2(SZ(ct_task, what), SZ(osc, what)))
+         MAX2(SZ(fk_J, what), MAX2(SZ(ct_task, what), SZ(osc, what))))
 #else
 #define MAX_KINEMATICS(what) 0
 #endif
@@ -57,7 +57,7 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
 
 typedef struct bench_work {
     const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_ARG))];
-    casadi_real *res[MAX2(2, MAX_ALL(_SZ_RES))];
+    casadi_real *res[MAX2(3, MAX_ALL(_SZ_RES))];
     casadi_int iw[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_IW))];
     casadi_real w[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_W))];
 } bench_work;
@@ -94,6 +94,7 @@ static const bench_case cases[] = {
 #if CTGEN_ROBOT_HAS_KINEMATICS
     {CTGEN_STR_FN(fk), CTGEN_FN(fk), 1},
     {CTGEN_STR_FN(J), CTGEN_FN(J), 1},
+    {CTGEN_STR_FN(fk_J), CTGEN_FN(fk_J), 1},
     {CTGEN_STR_FN(Jdot_dq), CTGEN_FN(Jdot_dq), 2},
     {CTGEN_STR_FN(Lambda), CTGEN_FN(Lambda), 1},
     {CTGEN_STR_FN(ct_task), CTGEN_FN(ct_task), TASK_ARGS},
@@ -281,8 +282,8 @@ static void bench_book(const bench_inputs *in, const casadi_real *generated_tau,
 int main(int argc, char **argv)
 {
     static bench_work work;
-    /* room for the largest output: M (NQ x NQ) or J (6 x NQ); a second output (fk's R) */
-    static casadi_real out[NQ * MAX2(NQ, 6)], out2[9];
+    /* room for the largest output: M (NQ x NQ) or J (6 x NQ); fk's R and fk_J's R, J */
+    static casadi_real out[NQ * MAX2(NQ, 6)], out2[9], out3[6 * NQ];
     bench_inputs in;
     bench_task_inputs task;
     long calls = 200000;
@@ -298,6 +299,7 @@ int main(int argc, char **argv)
     fill_inputs(&in);
     fill_task_inputs(&task);
     work.res[1] = out2;
+    work.res[2] = out3;
     print_state("q", in.q, NQ);
     print_state("dq", in.dq, NQ);
     print_state("qdd", in.v3, NQ);

@@ -33,7 +33,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
     fset = pipeline.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq",
-                                                  "fk", "J", "Jdot_dq", "Lambda", "ct_pd",
+                                                  "fk", "J", "Jdot_dq", "fk_J", "Lambda", "ct_pd",
                                                   "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
                                                   "ct_task", "osc", "dMu_dq", "lin_A1", "lin_A2", "lin_F")]
     for f in fset:

@@ -79,6 +79,10 @@ def test_fk_J_and_drift_match_pinocchio(arm):
             errors = {"p": relative_error(np.array(p_c).ravel(), p), "R": relative_error(R_c, R),
                       "J": relative_error(f[f"J{s}"](q), J),
                       "Jdot_dq": relative_error(np.array(f[f"Jdot_dq{s}"](q, dq)).ravel(), a)}
+            if frame == robot.tip_frame:  # the tip's pose and Jacobian in one call
+                together = f["fk_J"](q)
+                errors["fk_J"] = max(relative_error(np.array(together[0]).ravel(), p),
+                                     relative_error(together[1], R), relative_error(together[2], J))
             for key, error in errors.items():
                 worst[key] = max(worst.get(key, 0.0), error)
     assert max(worst.values()) < PINOCCHIO_KINEMATICS, worst

@@ -85,13 +85,15 @@ class BenchReport:
                      f"Pinocchio rnea / generated ct_pd, time ratio = {rnea / ct:.2f}; "
                      f"Pinocchio crba / generated M = {self.pinocchio_ns['crba'] / self.ns_per_call[f'{self.robot}_M']:.2f} "
                      f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
-            fk, jac = self.ns_per_call.get(f"{self.robot}_fk"), self.ns_per_call.get(f"{self.robot}_J")
-            if fk is not None and jac is not None:
+            fk_j = self.ns_per_call.get(f"{self.robot}_fk_J")
+            if fk_j is not None:
                 pin_fk_j = self.pinocchio_ns["fk_J"]
+                fk, jac = self.ns_per_call[f"{self.robot}_fk"], self.ns_per_call[f"{self.robot}_J"]
                 rows += [f"{'Pinocchio C++ fk + J':<26} {pin_fk_j:>9.1f}",
                          f"Pinocchio computeJointJacobians + updateFramePlacements + getFrameJacobian / generated "
-                         f"fk + J ({fk + jac:.1f} ns), time ratio = {pin_fk_j / (fk + jac):.2f} (same state; "
-                         f"J[0, 0] differs by {abs(self.pinocchio_J00 - self.generated_J00):.1e})"]
+                         f"fk_J, time ratio = {pin_fk_j / fk_j:.2f}; / generated fk and J called apart "
+                         f"({fk + jac:.1f} ns) = {pin_fk_j / (fk + jac):.2f} (same state; J[0, 0] differs by "
+                         f"{abs(self.pinocchio_J00 - self.generated_J00):.1e})"]
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         if self.generation_seconds:

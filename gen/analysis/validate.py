@@ -82,6 +82,7 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
         "fk": Check("fk", names["fk"], EXACT_TOLERANCE),
         "J": Check("J", names["J"], EXACT_TOLERANCE if references["jacobian"] else FD_TOLERANCE),
         "Jdot_dq": Check("Jdot_dq", names["Jdot_dq"], EXACT_TOLERANCE if references["drift"] else FD_TOLERANCE),
+        "fk_J": Check("fk_J", "the fk reference above, and J (checked above)", EXACT_TOLERANCE),
         "Lambda": Check("Lambda", "residual of Lambda (J M^-1 J^T) = I", TASK_TOLERANCE),
         "ct_task": Check("ct_task", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
         "osc": Check("osc", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
@@ -93,6 +94,9 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
         p_ref, R_ref = references["pose"](q)
         checks["fk"].record(max(relative_error(p, p_ref), relative_error(R, R_ref)))
         J = lib["J"](q)[0]
+        together = lib["fk_J"](q)
+        checks["fk_J"].record(max(relative_error(together[0], p_ref), relative_error(together[1], R_ref),
+                                  relative_error(together[2], J)))
         if references["jacobian"]:
             J_ref = references["jacobian"](q)
             checks["J"].record(relative_error(J, J_ref))
@@ -125,7 +129,7 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
 
 QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
 #: The tip's kinematics and the task-space laws, checked on every chain.
-KINEMATICS = ("fk", "J", "Jdot_dq", "Lambda", "ct_task", "osc")
+KINEMATICS = ("fk", "J", "fk_J", "Jdot_dq", "Lambda", "ct_task", "osc")
 #: Task-space laws and Lambda go through (J M^-1 J^T)^-1: rounding grows with its
 #: condition number; states where it exceeds this are skipped as near-singular ...
 TASK_CONDITION_MAX = 1e6

@@ -12,6 +12,7 @@ the code the dynamics use too), so the kinematics cannot disagree with the dynam
 - ``Jdot_dq(q, dq) -> a``: J'(q, dq) dq = d(J dq)/dq dq by CasADi's AD, the classical
   acceleration of the frame (second derivative of p; derivative of the angular velocity)
   when ddq = 0;
+- ``fk_J(q) -> p, R, J``: the tip's fk and J in one call, sharing the joint transforms;
 - ``Lambda(q) = (J_t M^-1 J_t^T)^-1``, the task-space inertia of the tip over the task
   rows (:func:`task_rows`), defined where J_t has full row rank.
 
@@ -183,6 +184,18 @@ def jacobian_function(model: SymbolicModel, kin: FrameKinematics, quantity: str)
         "LOCAL_WORLD_ALIGNED).")
 
 
+def pose_and_jacobian_function(model: SymbolicModel, kin: FrameKinematics) -> GeneratedFunction:
+    """fk and J of the tip in one call, ``<r>_fk_J``: what a task-space controller needs
+    every sample, with the joint transforms computed once for both."""
+    n = model.nq
+    fk, jac = fk_function(model, kin, "fk"), jacobian_function(model, kin, "J")
+    return make_function(
+        model, "fk_J", [(q_port(n), model.q)],
+        [(fk.outputs[0], kin.position), (fk.outputs[1], kin.rotation), (jac.outputs[0], kin.jacobian)],
+        f"Pose and geometric Jacobian of {_which(model, kin.name)} in one call: the outputs of <r>_fk and "
+        "<r>_J, sharing their computation.")
+
+
 def drift_function(model: SymbolicModel, kin: FrameKinematics, quantity: str) -> GeneratedFunction:
     n = model.nq
     return make_function(
@@ -213,7 +226,7 @@ def task_inertia_function(model: SymbolicModel, kin: FrameKinematics, rows: tupl
 
 
 def kinematics_functions(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunction]:
-    """fk, J and Jdot_dq of the tip, Lambda, then fk, J and Jdot_dq of each of ``frames``;
+    """fk, J and Jdot_dq of the tip, fk_J, Lambda, then fk, J and Jdot_dq of each of ``frames``;
     none for a model without a chain. The frames are checked (:func:`check_frames`)."""
     if not has_kinematics(model):
         return []
@@ -225,5 +238,5 @@ def kinematics_functions(model: SymbolicModel, frames: tuple = ()) -> list[Gener
         out += [fk_function(model, kin, f"fk{suffix}"), jacobian_function(model, kin, f"J{suffix}"),
                 drift_function(model, kin, f"Jdot_dq{suffix}")]
         if len(out) == 3:
-            out.append(task_inertia_function(model, kin, task_rows(model)))
+            out += [pose_and_jacobian_function(model, kin), task_inertia_function(model, kin, task_rows(model))]
     return out

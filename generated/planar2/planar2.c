@@ -64,6 +64,7 @@ extern "C" {
 #define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -1302,8 +1303,135 @@ CASADI_SYMBOL_EXPORT int planar2_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* planar2_Lambda:(q[2])->(Lambda[2x2]) */
+/* planar2_fk_J:(q[2])->(pos[3],R[3x3],J[6x2]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=PLANAR2_COS(a0);
+  a2=arg[0]? arg[0][1] : 0;
+  a3=PLANAR2_COS(a2);
+  a4=(a1*a3);
+  a0=PLANAR2_SIN(a0);
+  a2=PLANAR2_SIN(a2);
+  a5=(a0*a2);
+  a4=(a4-a5);
+  a5=(a4+a1);
+  if (res[0]!=0) res[0][0]=a5;
+  a3=(a0*a3);
+  a1=(a1*a2);
+  a2=(a3+a1);
+  a0=(a2+a0);
+  if (res[0]!=0) res[0][1]=a0;
+  a6=((casadi_real)0.);
+  if (res[0]!=0) res[0][2]=a6;
+  if (res[1]!=0) res[1][0]=a4;
+  if (res[1]!=0) res[1][1]=a2;
+  if (res[1]!=0) res[1][2]=a6;
+  a1=(a1+a3);
+  a1=(-a1);
+  if (res[1]!=0) res[1][3]=a1;
+  if (res[1]!=0) res[1][4]=a4;
+  if (res[1]!=0) res[1][5]=a6;
+  if (res[1]!=0) res[1][6]=a6;
+  if (res[1]!=0) res[1][7]=a6;
+  a1=((casadi_real)1.);
+  if (res[1]!=0) res[1][8]=a1;
+  a0=(-a0);
+  if (res[2]!=0) res[2][0]=a0;
+  if (res[2]!=0) res[2][1]=a5;
+  if (res[2]!=0) res[2][2]=a6;
+  if (res[2]!=0) res[2][3]=a6;
+  if (res[2]!=0) res[2][4]=a6;
+  if (res[2]!=0) res[2][5]=a1;
+  a2=(-a2);
+  if (res[2]!=0) res[2][6]=a2;
+  if (res[2]!=0) res[2][7]=a4;
+  if (res[2]!=0) res[2][8]=a6;
+  if (res[2]!=0) res[2][9]=a6;
+  if (res[2]!=0) res[2][10]=a6;
+  if (res[2]!=0) res[2][11]=a1;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_J_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_J_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_J_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_fk_J_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_fk_J_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_fk_J_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_fk_J_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_fk_J_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_fk_J_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pos";
+    case 1: return "R";
+    case 2: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_fk_J_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_fk_J_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_Lambda:(q[2])->(Lambda[2x2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=arg[0]? arg[0][0] : 0;
@@ -1368,7 +1496,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_Lambda_checkout(void) {
@@ -1440,7 +1568,7 @@ CASADI_SYMBOL_EXPORT int planar2_Lambda_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_ct_pd:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=((casadi_real)3.);
@@ -1505,7 +1633,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pd_checkout(void) {
@@ -1589,7 +1717,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* planar2_ct_pid:(q[2],dq[2],qr[2],dqr[2],ddqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
@@ -1665,7 +1793,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_pid_checkout(void) {
@@ -1755,7 +1883,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_pid_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_pd_gravity:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=arg[5]? arg[5][0] : 0;
@@ -1796,7 +1924,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_gravity_checkout(void) {
@@ -1878,7 +2006,7 @@ CASADI_SYMBOL_EXPORT int planar2_pd_gravity_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* planar2_pd_joint:(q[2],dq[2],qr[2],dqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[5]? arg[5][0] : 0;
@@ -1909,7 +2037,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pd_joint_checkout(void) {
@@ -1991,7 +2119,7 @@ CASADI_SYMBOL_EXPORT int planar2_pd_joint_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* planar2_pid_joint:(q[2],dq[2],qr[2],dqr[2],z[2],kp[2],kv[2],ki[2])->(tau[2],dz[2]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[6]? arg[6][0] : 0;
@@ -2032,7 +2160,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_pid_joint_checkout(void) {
@@ -2120,7 +2248,7 @@ CASADI_SYMBOL_EXPORT int planar2_pid_joint_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* planar2_ct_approx:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=((casadi_real)3.);
@@ -2170,7 +2298,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_approx_checkout(void) {
@@ -2254,7 +2382,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* planar2_ct_task:(q[2],dq[2],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[2],kp[6],kv[6],kp_null[2],kv_null[2],damping)->(tau[2]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -2429,7 +2557,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_ct_task_checkout(void) {
@@ -2523,7 +2651,7 @@ CASADI_SYMBOL_EXPORT int planar2_ct_task_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* planar2_osc:(q[2],dq[2],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[2],kp[6],kv[6],kp_null[2],kv_null[2],damping)->(tau[2]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2715,7 +2843,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_osc_checkout(void) {
@@ -2809,7 +2937,7 @@ CASADI_SYMBOL_EXPORT int planar2_osc_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* planar2_dMu_dq:(q[2],u[2])->(dMu_dq[2x2]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=((casadi_real)0.);
@@ -2832,7 +2960,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_dMu_dq_checkout(void) {
@@ -2906,7 +3034,7 @@ CASADI_SYMBOL_EXPORT int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_A1:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A1[2x2]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16;
@@ -3007,7 +3135,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A1_checkout(void) {
@@ -3091,7 +3219,7 @@ CASADI_SYMBOL_EXPORT int planar2_lin_A1_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_A2:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A2[2x2]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
@@ -3161,7 +3289,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_A2_checkout(void) {
@@ -3245,7 +3373,7 @@ CASADI_SYMBOL_EXPORT int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* planar2_lin_F:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(F[4x4]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -3392,7 +3520,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar2_lin_F_checkout(void) {

@@ -293,6 +293,31 @@ int planar2_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define planar2_Jdot_dq_SZ_RES 1
 #define planar2_Jdot_dq_SZ_IW 0
 #define planar2_Jdot_dq_SZ_W 0
+/* planar2_fk_J: Pose and geometric Jacobian of the tip frame (theta2) in one call: the outputs of <r>_fk and <r>_J, sharing their computation.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   out 0  pos     [3]      position p of the frame's origin in the base frame (m)
+ *   out 1  R       [3x3]    rotation of the frame in the base frame, column-major: column k is its axis k (base coordinates)
+ *   out 2  J       [6x2]    rows 1-3 d(p)/d(dq) (m/rad or 1), rows 4-6 angular velocity / dq (1 or 0), base coordinates
+ *   work: sz_arg 1, sz_res 3, sz_iw 0, sz_w 0; 44 SX instructions
+ */
+int planar2_fk_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_fk_J_checkout(void);
+void planar2_fk_J_release(int mem);
+void planar2_fk_J_incref(void);
+void planar2_fk_J_decref(void);
+casadi_int planar2_fk_J_n_in(void);
+casadi_int planar2_fk_J_n_out(void);
+casadi_real planar2_fk_J_default_in(casadi_int i);
+const char* planar2_fk_J_name_in(casadi_int i);
+const char* planar2_fk_J_name_out(casadi_int i);
+const casadi_int* planar2_fk_J_sparsity_in(casadi_int i);
+const casadi_int* planar2_fk_J_sparsity_out(casadi_int i);
+int planar2_fk_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_fk_J_SZ_ARG 1
+#define planar2_fk_J_SZ_RES 3
+#define planar2_fk_J_SZ_IW 0
+#define planar2_fk_J_SZ_W 0
 /* planar2_Lambda: Task-space inertia of the tip frame (theta2): Lambda(q) = (J_t M^-1 J_t^T)^-1, J_t the task rows 1 (x), 2 (y) of J; defined where J_t has full row rank (not at a singularity).
  *   in  0  q       [2]      joint positions (rad or m)
  *   out 0  Lambda  [2x2]    task-space inertia (kg, kg m, kg m^2 by rows), symmetric positive definite
@@ -680,7 +705,7 @@ int planar2_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -70,6 +70,7 @@ extern "C" {
 #define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -12548,8 +12549,293 @@ CASADI_SYMBOL_EXPORT int puma560_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* puma560_Lambda:(q[6])->(Lambda[6x6]) */
+/* puma560_fk_J:(q[6])->(pos[3],R[3x3],J[6x6]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=((casadi_real)2.0299999999999999e-02);
+  a01=arg[0]? arg[0][0] : 0;
+  a02=PUMA560_COS(a01);
+  a03=arg[0]? arg[0][1] : 0;
+  a04=PUMA560_COS(a03);
+  a05=(a02*a04);
+  a06=arg[0]? arg[0][2] : 0;
+  a07=PUMA560_COS(a06);
+  a08=(a05*a07);
+  a03=PUMA560_SIN(a03);
+  a09=(a02*a03);
+  a06=PUMA560_SIN(a06);
+  a10=(a09*a06);
+  a08=(a08-a10);
+  a10=(a00*a08);
+  a11=((casadi_real)1.5004999999999999e-01);
+  a01=PUMA560_SIN(a01);
+  a12=(a11*a01);
+  a10=(a10+a12);
+  a12=((casadi_real)4.3180000000000002e-01);
+  a13=(a12*a05);
+  a10=(a10+a13);
+  a05=(a05*a06);
+  a09=(a09*a07);
+  a05=(a05+a09);
+  a09=(a12*a05);
+  a09=(a10-a09);
+  if (res[0]!=0) res[0][0]=a09;
+  a14=(a01*a04);
+  a15=(a14*a07);
+  a16=(a01*a03);
+  a17=(a16*a06);
+  a15=(a15-a17);
+  a17=(a00*a15);
+  a11=(a11*a02);
+  a17=(a17-a11);
+  a11=(a12*a14);
+  a17=(a17+a11);
+  a14=(a14*a06);
+  a16=(a16*a07);
+  a14=(a14+a16);
+  a16=(a12*a14);
+  a16=(a17-a16);
+  if (res[0]!=0) res[0][1]=a16;
+  a18=(a04*a07);
+  a19=(a03*a06);
+  a18=(a18-a19);
+  a19=(a12*a18);
+  a07=(a03*a07);
+  a04=(a04*a06);
+  a07=(a07+a04);
+  a00=(a00*a07);
+  a12=(a12*a03);
+  a00=(a00+a12);
+  a00=(a19+a00);
+  if (res[0]!=0) res[0][2]=a00;
+  a03=arg[0]? arg[0][3] : 0;
+  a04=PUMA560_COS(a03);
+  a06=(a08*a04);
+  a03=PUMA560_SIN(a03);
+  a20=(a01*a03);
+  a06=(a06-a20);
+  a20=arg[0]? arg[0][4] : 0;
+  a21=PUMA560_COS(a20);
+  a22=(a06*a21);
+  a20=PUMA560_SIN(a20);
+  a23=(a05*a20);
+  a22=(a22-a23);
+  a23=arg[0]? arg[0][5] : 0;
+  a24=PUMA560_COS(a23);
+  a25=(a22*a24);
+  a08=(a08*a03);
+  a26=(a01*a04);
+  a08=(a08+a26);
+  a23=PUMA560_SIN(a23);
+  a26=(a08*a23);
+  a25=(a25-a26);
+  if (res[1]!=0) res[1][0]=a25;
+  a25=(a15*a04);
+  a26=(a02*a03);
+  a25=(a25+a26);
+  a26=(a25*a21);
+  a27=(a14*a20);
+  a26=(a26-a27);
+  a27=(a26*a24);
+  a28=(a02*a04);
+  a15=(a15*a03);
+  a28=(a28-a15);
+  a15=(a28*a23);
+  a27=(a27+a15);
+  if (res[1]!=0) res[1][1]=a27;
+  a04=(a07*a04);
+  a27=(a04*a21);
+  a15=(a18*a20);
+  a27=(a27+a15);
+  a15=(a27*a24);
+  a07=(a07*a03);
+  a03=(a07*a23);
+  a15=(a15-a03);
+  if (res[1]!=0) res[1][2]=a15;
+  a22=(a22*a23);
+  a15=(a08*a24);
+  a22=(a22+a15);
+  a22=(-a22);
+  if (res[1]!=0) res[1][3]=a22;
+  a22=(a28*a24);
+  a26=(a26*a23);
+  a22=(a22-a26);
+  if (res[1]!=0) res[1][4]=a22;
+  a27=(a27*a23);
+  a24=(a07*a24);
+  a27=(a27+a24);
+  a27=(-a27);
+  if (res[1]!=0) res[1][5]=a27;
+  a06=(a06*a20);
+  a27=(a05*a21);
+  a06=(a06+a27);
+  a06=(-a06);
+  if (res[1]!=0) res[1][6]=a06;
+  a25=(a25*a20);
+  a27=(a14*a21);
+  a25=(a25+a27);
+  a25=(-a25);
+  if (res[1]!=0) res[1][7]=a25;
+  a21=(a18*a21);
+  a04=(a04*a20);
+  a21=(a21-a04);
+  if (res[1]!=0) res[1][8]=a21;
+  a04=(-a16);
+  if (res[2]!=0) res[2][0]=a04;
+  if (res[2]!=0) res[2][1]=a09;
+  a04=((casadi_real)0.);
+  if (res[2]!=0) res[2][2]=a04;
+  if (res[2]!=0) res[2][3]=a04;
+  if (res[2]!=0) res[2][4]=a04;
+  a20=((casadi_real)1.);
+  if (res[2]!=0) res[2][5]=a20;
+  a20=(a02*a00);
+  a20=(-a20);
+  if (res[2]!=0) res[2][6]=a20;
+  a20=(a01*a00);
+  a20=(-a20);
+  if (res[2]!=0) res[2][7]=a20;
+  a20=(a01*a16);
+  a27=(a02*a09);
+  a20=(a20+a27);
+  if (res[2]!=0) res[2][8]=a20;
+  if (res[2]!=0) res[2][9]=a01;
+  a20=(-a02);
+  if (res[2]!=0) res[2][10]=a20;
+  if (res[2]!=0) res[2][11]=a04;
+  a00=(a00-a12);
+  a12=(a02*a00);
+  a12=(-a12);
+  if (res[2]!=0) res[2][12]=a12;
+  a00=(a01*a00);
+  a00=(-a00);
+  if (res[2]!=0) res[2][13]=a00;
+  a11=(a16-a11);
+  a11=(a01*a11);
+  a13=(a09-a13);
+  a02=(a02*a13);
+  a11=(a11+a02);
+  if (res[2]!=0) res[2][14]=a11;
+  if (res[2]!=0) res[2][15]=a01;
+  if (res[2]!=0) res[2][16]=a20;
+  if (res[2]!=0) res[2][17]=a04;
+  a20=(a14*a19);
+  a16=(a16-a17);
+  a17=(a18*a16);
+  a20=(a20+a17);
+  a20=(-a20);
+  if (res[2]!=0) res[2][18]=a20;
+  a09=(a09-a10);
+  a10=(a18*a09);
+  a19=(a05*a19);
+  a10=(a10+a19);
+  if (res[2]!=0) res[2][19]=a10;
+  a09=(a14*a09);
+  a16=(a05*a16);
+  a09=(a09-a16);
+  if (res[2]!=0) res[2][20]=a09;
+  a05=(-a05);
+  if (res[2]!=0) res[2][21]=a05;
+  a14=(-a14);
+  if (res[2]!=0) res[2][22]=a14;
+  if (res[2]!=0) res[2][23]=a18;
+  if (res[2]!=0) res[2][24]=a04;
+  if (res[2]!=0) res[2][25]=a04;
+  if (res[2]!=0) res[2][26]=a04;
+  if (res[2]!=0) res[2][27]=a08;
+  a28=(-a28);
+  if (res[2]!=0) res[2][28]=a28;
+  if (res[2]!=0) res[2][29]=a07;
+  if (res[2]!=0) res[2][30]=a04;
+  if (res[2]!=0) res[2][31]=a04;
+  if (res[2]!=0) res[2][32]=a04;
+  if (res[2]!=0) res[2][33]=a06;
+  if (res[2]!=0) res[2][34]=a25;
+  if (res[2]!=0) res[2][35]=a21;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int puma560_fk_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int puma560_fk_J_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void puma560_fk_J_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void puma560_fk_J_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void puma560_fk_J_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int puma560_fk_J_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int puma560_fk_J_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real puma560_fk_J_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* puma560_fk_J_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* puma560_fk_J_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pos";
+    case 1: return "R";
+    case 2: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* puma560_fk_J_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* puma560_fk_J_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int puma560_fk_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int puma560_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* puma560_Lambda:(q[6])->(Lambda[6x6]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -14687,7 +14973,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_Lambda_checkout(void) {
@@ -14759,7 +15045,7 @@ CASADI_SYMBOL_EXPORT int puma560_Lambda_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* puma560_ct_pd:(q[6],dq[6],qr[6],dqr[6],ddqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -15425,7 +15711,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_pd_checkout(void) {
@@ -15509,7 +15795,7 @@ CASADI_SYMBOL_EXPORT int puma560_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* puma560_ct_pid:(q[6],dq[6],qr[6],dqr[6],ddqr[6],z[6],kp[6],kv[6],ki[6])->(tau[6],dz[6]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -16205,7 +16491,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_pid_checkout(void) {
@@ -16295,7 +16581,7 @@ CASADI_SYMBOL_EXPORT int puma560_ct_pid_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* puma560_pd_gravity:(q[6],dq[6],qr[6],dqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -16568,7 +16854,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pd_gravity_checkout(void) {
@@ -16650,7 +16936,7 @@ CASADI_SYMBOL_EXPORT int puma560_pd_gravity_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* puma560_pd_joint:(q[6],dq[6],qr[6],dqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[5]? arg[5][0] : 0;
@@ -16729,7 +17015,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pd_joint_checkout(void) {
@@ -16811,7 +17097,7 @@ CASADI_SYMBOL_EXPORT int puma560_pd_joint_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* puma560_pid_joint:(q[6],dq[6],qr[6],dqr[6],z[6],kp[6],kv[6],ki[6])->(tau[6],dz[6]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=arg[6]? arg[6][0] : 0;
@@ -16920,7 +17206,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_pid_joint_checkout(void) {
@@ -17008,7 +17294,7 @@ CASADI_SYMBOL_EXPORT int puma560_pid_joint_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* puma560_ct_approx:(q[6],dq[6],qr[6],dqr[6],ddqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -17961,7 +18247,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_approx_checkout(void) {
@@ -18045,7 +18331,7 @@ CASADI_SYMBOL_EXPORT int puma560_ct_approx_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* puma560_ct_task:(q[6],dq[6],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[6],kp[6],kv[6],kp_null[6],kv_null[6],damping)->(tau[6]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -19980,7 +20266,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_ct_task_checkout(void) {
@@ -20074,7 +20360,7 @@ CASADI_SYMBOL_EXPORT int puma560_ct_task_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* puma560_osc:(q[6],dq[6],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[6],kp[6],kv[6],kp_null[6],kv_null[6],damping)->(tau[6]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -23828,7 +24114,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_osc_checkout(void) {
@@ -23922,7 +24208,7 @@ CASADI_SYMBOL_EXPORT int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* puma560_dMu_dq:(q[6],u[6])->(dMu_dq[6x6]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -32759,7 +33045,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_dMu_dq_checkout(void) {
@@ -32833,7 +33119,7 @@ CASADI_SYMBOL_EXPORT int puma560_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* puma560_lin_A1:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(A1[6x6]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -46226,7 +46512,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_A1_checkout(void) {
@@ -46310,7 +46596,7 @@ CASADI_SYMBOL_EXPORT int puma560_lin_A1_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* puma560_lin_A2:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(A2[6x6]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -50245,7 +50531,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_A2_checkout(void) {
@@ -50329,7 +50615,7 @@ CASADI_SYMBOL_EXPORT int puma560_lin_A2_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* puma560_lin_F:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(F[12x12]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -65969,7 +66255,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int puma560_lin_F_checkout(void) {

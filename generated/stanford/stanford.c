@@ -70,6 +70,7 @@ extern "C" {
 #define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -11587,8 +11588,277 @@ CASADI_SYMBOL_EXPORT int stanford_Jdot_dq_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* stanford_Lambda:(q[6])->(Lambda[6x6]) */
+/* stanford_fk_J:(q[6])->(pos[3],R[3x3],J[6x6]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=((casadi_real)2.6300000000000001e-01);
+  a01=arg[0]? arg[0][0] : 0;
+  a02=STANFORD_SIN(a01);
+  a03=arg[0]? arg[0][3] : 0;
+  a04=STANFORD_COS(a03);
+  a05=(a02*a04);
+  a01=STANFORD_COS(a01);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=STANFORD_COS(a06);
+  a08=(a01*a07);
+  a03=STANFORD_SIN(a03);
+  a09=(a08*a03);
+  a05=(a05+a09);
+  a09=arg[0]? arg[0][4] : 0;
+  a10=STANFORD_SIN(a09);
+  a11=(a05*a10);
+  a06=STANFORD_SIN(a06);
+  a12=(a01*a06);
+  a09=STANFORD_COS(a09);
+  a13=(a12*a09);
+  a11=(a11+a13);
+  a13=(a00*a11);
+  a14=arg[0]? arg[0][2] : 0;
+  a15=(a12*a14);
+  a16=((casadi_real)1.5400000000000000e-01);
+  a17=(a16*a02);
+  a15=(a15-a17);
+  a17=-((casadi_real)2.0299999999999999e-02);
+  a18=(a17*a02);
+  a15=(a15-a18);
+  a15=(a13+a15);
+  if (res[0]!=0) res[0][0]=a15;
+  a18=(a02*a07);
+  a19=(a18*a03);
+  a20=(a01*a04);
+  a19=(a19-a20);
+  a20=(a19*a10);
+  a21=(a02*a06);
+  a22=(a21*a09);
+  a20=(a20+a22);
+  a22=(a00*a20);
+  a17=(a17*a01);
+  a23=(a21*a14);
+  a16=(a16*a01);
+  a23=(a23+a16);
+  a17=(a17+a23);
+  a17=(a22+a17);
+  if (res[0]!=0) res[0][1]=a17;
+  a14=(a07*a14);
+  a23=((casadi_real)4.1199999999999998e-01);
+  a14=(a14+a23);
+  a16=(a06*a03);
+  a24=(a16*a10);
+  a25=(a07*a09);
+  a24=(a24-a25);
+  a00=(a00*a24);
+  a00=(a14-a00);
+  if (res[0]!=0) res[0][2]=a00;
+  a05=(a05*a09);
+  a25=(a12*a10);
+  a05=(a05-a25);
+  a25=arg[0]? arg[0][5] : 0;
+  a26=STANFORD_COS(a25);
+  a27=(a05*a26);
+  a08=(a08*a04);
+  a28=(a02*a03);
+  a08=(a08-a28);
+  a25=STANFORD_SIN(a25);
+  a28=(a08*a25);
+  a27=(a27+a28);
+  if (res[1]!=0) res[1][0]=a27;
+  a19=(a19*a09);
+  a27=(a21*a10);
+  a19=(a19-a27);
+  a27=(a19*a26);
+  a03=(a01*a03);
+  a18=(a18*a04);
+  a03=(a03+a18);
+  a18=(a03*a25);
+  a27=(a27+a18);
+  if (res[1]!=0) res[1][1]=a27;
+  a16=(a16*a09);
+  a10=(a07*a10);
+  a16=(a16+a10);
+  a10=(a16*a26);
+  a06=(a06*a04);
+  a04=(a06*a25);
+  a10=(a10+a04);
+  a10=(-a10);
+  if (res[1]!=0) res[1][2]=a10;
+  a10=(a08*a26);
+  a05=(a05*a25);
+  a10=(a10-a05);
+  if (res[1]!=0) res[1][3]=a10;
+  a10=(a03*a26);
+  a19=(a19*a25);
+  a10=(a10-a19);
+  if (res[1]!=0) res[1][4]=a10;
+  a16=(a16*a25);
+  a26=(a06*a26);
+  a16=(a16-a26);
+  if (res[1]!=0) res[1][5]=a16;
+  if (res[1]!=0) res[1][6]=a11;
+  if (res[1]!=0) res[1][7]=a20;
+  a16=(-a24);
+  if (res[1]!=0) res[1][8]=a16;
+  a26=(-a17);
+  if (res[2]!=0) res[2][0]=a26;
+  if (res[2]!=0) res[2][1]=a15;
+  a26=((casadi_real)0.);
+  if (res[2]!=0) res[2][2]=a26;
+  if (res[2]!=0) res[2][3]=a26;
+  if (res[2]!=0) res[2][4]=a26;
+  a25=((casadi_real)1.);
+  if (res[2]!=0) res[2][5]=a25;
+  a23=(a00-a23);
+  a25=(a01*a23);
+  if (res[2]!=0) res[2][6]=a25;
+  a23=(a02*a23);
+  if (res[2]!=0) res[2][7]=a23;
+  a17=(a02*a17);
+  a15=(a01*a15);
+  a17=(a17+a15);
+  a17=(-a17);
+  if (res[2]!=0) res[2][8]=a17;
+  a02=(-a02);
+  if (res[2]!=0) res[2][9]=a02;
+  if (res[2]!=0) res[2][10]=a01;
+  if (res[2]!=0) res[2][11]=a26;
+  if (res[2]!=0) res[2][12]=a12;
+  if (res[2]!=0) res[2][13]=a21;
+  if (res[2]!=0) res[2][14]=a07;
+  if (res[2]!=0) res[2][15]=a26;
+  if (res[2]!=0) res[2][16]=a26;
+  if (res[2]!=0) res[2][17]=a26;
+  a00=(a00-a14);
+  a14=(a21*a00);
+  a26=(a07*a22);
+  a14=(a14-a26);
+  if (res[2]!=0) res[2][18]=a14;
+  a14=(a07*a13);
+  a26=(a12*a00);
+  a14=(a14-a26);
+  if (res[2]!=0) res[2][19]=a14;
+  a14=(a12*a22);
+  a26=(a21*a13);
+  a14=(a14-a26);
+  if (res[2]!=0) res[2][20]=a14;
+  if (res[2]!=0) res[2][21]=a12;
+  if (res[2]!=0) res[2][22]=a21;
+  if (res[2]!=0) res[2][23]=a07;
+  a07=(a03*a00);
+  a21=(a06*a22);
+  a07=(a07+a21);
+  if (res[2]!=0) res[2][24]=a07;
+  a07=(a06*a13);
+  a21=(a08*a00);
+  a07=(a07+a21);
+  a07=(-a07);
+  if (res[2]!=0) res[2][25]=a07;
+  a07=(a08*a22);
+  a21=(a03*a13);
+  a07=(a07-a21);
+  if (res[2]!=0) res[2][26]=a07;
+  if (res[2]!=0) res[2][27]=a08;
+  if (res[2]!=0) res[2][28]=a03;
+  a06=(-a06);
+  if (res[2]!=0) res[2][29]=a06;
+  a06=(a20*a00);
+  a03=(a24*a22);
+  a06=(a06+a03);
+  if (res[2]!=0) res[2][30]=a06;
+  a24=(a24*a13);
+  a00=(a11*a00);
+  a24=(a24+a00);
+  a24=(-a24);
+  if (res[2]!=0) res[2][31]=a24;
+  a22=(a11*a22);
+  a13=(a20*a13);
+  a22=(a22-a13);
+  if (res[2]!=0) res[2][32]=a22;
+  if (res[2]!=0) res[2][33]=a11;
+  if (res[2]!=0) res[2][34]=a20;
+  if (res[2]!=0) res[2][35]=a16;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int stanford_fk_J(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int stanford_fk_J_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void stanford_fk_J_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void stanford_fk_J_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void stanford_fk_J_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int stanford_fk_J_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int stanford_fk_J_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real stanford_fk_J_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* stanford_fk_J_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* stanford_fk_J_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pos";
+    case 1: return "R";
+    case 2: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* stanford_fk_J_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* stanford_fk_J_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int stanford_fk_J_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int stanford_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* stanford_Lambda:(q[6])->(Lambda[6x6]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -13710,7 +13980,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_Lambda_checkout(void) {
@@ -13782,7 +14052,7 @@ CASADI_SYMBOL_EXPORT int stanford_Lambda_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* stanford_ct_pd:(q[6],dq[6],qr[6],dqr[6],ddqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -14398,7 +14668,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_pd_checkout(void) {
@@ -14482,7 +14752,7 @@ CASADI_SYMBOL_EXPORT int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* stanford_ct_pid:(q[6],dq[6],qr[6],dqr[6],ddqr[6],z[6],kp[6],kv[6],ki[6])->(tau[6],dz[6]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -15128,7 +15398,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_pid_checkout(void) {
@@ -15218,7 +15488,7 @@ CASADI_SYMBOL_EXPORT int stanford_ct_pid_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* stanford_pd_gravity:(q[6],dq[6],qr[6],dqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -15446,7 +15716,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pd_gravity_checkout(void) {
@@ -15528,7 +15798,7 @@ CASADI_SYMBOL_EXPORT int stanford_pd_gravity_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* stanford_pd_joint:(q[6],dq[6],qr[6],dqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[5]? arg[5][0] : 0;
@@ -15607,7 +15877,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pd_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pd_joint_checkout(void) {
@@ -15689,7 +15959,7 @@ CASADI_SYMBOL_EXPORT int stanford_pd_joint_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* stanford_pid_joint:(q[6],dq[6],qr[6],dqr[6],z[6],kp[6],kv[6],ki[6])->(tau[6],dz[6]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=arg[6]? arg[6][0] : 0;
@@ -15798,7 +16068,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pid_joint(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_pid_joint_checkout(void) {
@@ -15886,7 +16156,7 @@ CASADI_SYMBOL_EXPORT int stanford_pid_joint_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* stanford_ct_approx:(q[6],dq[6],qr[6],dqr[6],ddqr[6],kp[6],kv[6])->(tau[6]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -16774,7 +17044,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_approx_checkout(void) {
@@ -16858,7 +17128,7 @@ CASADI_SYMBOL_EXPORT int stanford_ct_approx_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* stanford_ct_task:(q[6],dq[6],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[6],kp[6],kv[6],kp_null[6],kv_null[6],damping)->(tau[6]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -18928,7 +19198,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_ct_task_checkout(void) {
@@ -19022,7 +19292,7 @@ CASADI_SYMBOL_EXPORT int stanford_ct_task_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* stanford_osc:(q[6],dq[6],pr[3],Rr[3x3],dxr[6],ddxr[6],qr[6],kp[6],kv[6],kp_null[6],kv_null[6],damping)->(tau[6]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -22877,7 +23147,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_osc_checkout(void) {
@@ -22971,7 +23241,7 @@ CASADI_SYMBOL_EXPORT int stanford_osc_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* stanford_dMu_dq:(q[6],u[6])->(dMu_dq[6x6]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -30327,7 +30597,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_dMu_dq_checkout(void) {
@@ -30401,7 +30671,7 @@ CASADI_SYMBOL_EXPORT int stanford_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* stanford_lin_A1:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(A1[6x6]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -41817,7 +42087,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_A1_checkout(void) {
@@ -41901,7 +42171,7 @@ CASADI_SYMBOL_EXPORT int stanford_lin_A1_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* stanford_lin_A2:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(A2[6x6]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -45603,7 +45873,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_A2_checkout(void) {
@@ -45687,7 +45957,7 @@ CASADI_SYMBOL_EXPORT int stanford_lin_A2_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* stanford_lin_F:(q[6],dq[6],ddq[6],kp[6],kv[6],mc_scale[6x6],nc_scale[6])->(F[12x12]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -59194,7 +59464,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int stanford_lin_F_checkout(void) {
