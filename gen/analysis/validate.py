@@ -110,7 +110,7 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
         if references["drift"]:
             checks["Jdot_dq"].record(relative_error(drift, references["drift"](q, dq)))
         else:
-            fd = central_difference(lambda h: lib["J"](q + h[0] * dq)[0] @ dq, np.zeros(1)).ravel()
+            fd = central_difference(lambda h, q=q, dq=dq: lib["J"](q + h[0] * dq)[0] @ dq, np.zeros(1)).ravel()
             checks["Jdot_dq"].record(derivative_error(drift, fd, J @ dq))
         M, N, Jt = references["M"](q), references["N"](q, dq), J[rows]
         inverse = Jt @ np.linalg.solve(M, Jt.T)
