@@ -487,6 +487,7 @@ def closed_loop(spec: RobotSpec, options: SimulationOptions, integrator: str = "
         A key of INTEGRATORS; ``rk4`` is the runtime's integrator.
     """
     for name, given in (("--trajectory csv", options.trajectory == "csv"),
+                        (f"--controller {options.controller}", options.task),
                         ("--noise-q/--noise-dq/--noise-tau", options.noise_q or options.noise_dq or options.noise_tau)):
         if given:
             raise UsageError(f"{name}: not available with --plant mujoco (the C runtime's plant has it)")
