@@ -20,9 +20,10 @@
 #include "robot_binding.h"
 
 #define CALL_DEFAULT_SAMPLES 200L
-/* Largest port: the 2NQ x 2NQ closed-loop matrix lin_F or the parameter vector. */
-#define CALL_MAX_PORT (4 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ > CTGEN_ROBOT_NP \
-                       ? 4 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ : CTGEN_ROBOT_NP)
+/* Largest port: the NQ x 13 NQ parameter regressor (larger than the 2NQ x 2NQ closed-loop
+   matrix lin_F) or the parameter vector. */
+#define CALL_MAX_PORT (13 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ > CTGEN_ROBOT_NP \
+                       ? 13 * CTGEN_ROBOT_NQ * CTGEN_ROBOT_NQ : CTGEN_ROBOT_NP)
 #define CALL_MAX_PORTS 16
 
 typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw,

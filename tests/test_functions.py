@@ -26,7 +26,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd",
                                                   "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
-                                                      "dMu_dq", "lin_A1", "lin_A2", "lin_F")]
+                                                      "dMu_dq", "lin_A1", "lin_A2", "lin_F", "regressor", "regressor_base")]
     for f in fset:
         assert f.function.name_in() == [p.name for p in f.inputs]
         assert f.function.name_out() == [p.name for p in f.outputs]

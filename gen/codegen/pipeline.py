@@ -13,7 +13,7 @@ import shlex
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ctgen.codegen import emit, functions, laws, linearise
+from ctgen.codegen import emit, functions, laws, linearise, regressor
 from ctgen.codegen.ports import GeneratedFunction, Port
 from ctgen.common.errors import UsageError
 from ctgen.common.files import write_folder
@@ -208,7 +208,8 @@ def check_overwrite(folder: Path, robot: str, digest: str, source: str) -> None:
 
 def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
     """Every function ctgen emits for one robot, in header order: the dynamics, the
-    control laws of the catalog, then the derivatives and the linearised closed loop."""
+    control laws of the catalog, then the derivatives, the linearised closed loop and the
+    regressors (of a chain; an explicit-dynamics model has none)."""
     return [
         functions.inertia_matrix_function(model),
         functions.nonlinear_terms_function(model),
@@ -219,6 +220,7 @@ def function_set(model: SymbolicModel) -> list[GeneratedFunction]:
         *functions.nonlinear_jacobian_functions(model),
         *laws.law_functions(model),
         *linearise.linearisation_functions(model),
+        *regressor.regressor_functions(model),
     ]
 
 

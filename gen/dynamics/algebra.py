@@ -1,9 +1,10 @@
 """Dynamics, algebra: the arithmetic the derivations run on, as interchangeable strategies.
 
-The Lagrange derivation (:mod:`ctgen.dynamics.lagrange`) and the Christoffel symbols of
-explicit models are written once against this small interface (``zeros``, ``eye``,
-``sign``, ``constant``, ``motion``, ``cross``, ``diff``, ``scalar`` and the joint variables
-``q``, ``dq``) and run in sympy, where results are exact and printable, or in CasADi SX,
+The Lagrange derivation (:mod:`ctgen.dynamics.lagrange`), recursive Newton-Euler
+(:mod:`ctgen.dynamics.newton_euler`) and the Christoffel symbols of explicit models are
+written once against this small interface (``zeros``, ``eye``, ``sign``, ``constant``,
+``motion``, ``cross``, ``dot``, ``diff``, ``scalar``, ``column``, ``@`` and the joint
+variables ``q``, ``dq``) and run in sympy, where results are exact and printable, or in CasADi SX,
 where nothing is expanded and 7-joint arms derive in seconds.
 """
 
@@ -51,6 +52,14 @@ class SympyAlgebra:
     def scalar(matrix_1x1):
         return matrix_1x1[0, 0]
 
+    @staticmethod
+    def dot(a, b):
+        return a.dot(b)
+
+    @staticmethod
+    def column(entries):
+        return sp.Matrix(entries)
+
 
 class CasadiAlgebra:
     """The same arithmetic in CasADi SX: no expansion, shared graph, AD for derivatives.
@@ -96,3 +105,11 @@ class CasadiAlgebra:
     @staticmethod
     def scalar(matrix_1x1):
         return matrix_1x1
+
+    @staticmethod
+    def dot(a, b):
+        return ca.dot(a, b)
+
+    @staticmethod
+    def column(entries):
+        return ca.vertcat(*entries)

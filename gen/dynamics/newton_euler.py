@@ -1,4 +1,4 @@
-"""Dynamics, Newton-Euler: recursive Newton-Euler inverse dynamics built symbolically in CasADi SX.
+"""Dynamics, Newton-Euler: recursive Newton-Euler inverse dynamics built symbolically (SX or sympy).
 
 The second formulation of the dynamics (the first is Lagrange's, in ``ctgen.dynamics.lagrange``), and
 the one the textbook recommends for evaluating computed torque: tau = RNEA(q, dq, a) with
@@ -27,112 +27,181 @@ from ctgen.dynamics.chain import Chain
 
 
 @dataclass(frozen=True)
+class Centroidal:
+    """A body's inertial data about its centre of mass, joint-frame coordinates.
+
+    Attributes
+    ----------
+    mass : scalar
+        kg.
+    com : shape (3, 1)
+        Centre of mass (m).
+    inertia : shape (3, 3)
+        Inertia about the centre of mass (kg m^2).
+    """
+
+    mass: object
+    com: object
+    inertia: object
+
+
+@dataclass(frozen=True)
+class Standard:
+    """A body's standard (linear) inertial parameters, joint-frame coordinates.
+
+    The form in which inverse dynamics is linear (the regressor's columns,
+    :mod:`ctgen.dynamics.regressor`).
+
+    Attributes
+    ----------
+    mass : scalar
+        kg.
+    first_moment : shape (3, 1)
+        m c, mass times centre of mass (kg m).
+    inertia : shape (3, 3)
+        Inertia about the joint frame's origin (kg m^2).
+    """
+
+    mass: object
+    first_moment: object
+    inertia: object
+
+
+@dataclass(frozen=True)
 class _Body:
-    """Constants of joint i in SX: pose of its frame before the motion, axis, inertia."""
+    """Constants of joint i in the algebra: pose of its frame before the motion, axis,
+    inertial data and the joint's friction and armature."""
 
     revolute: bool
-    fixed: ca.SX  # (4, 4): joint-i frame before its motion, in the joint-(i-1) frame
-    axis: ca.SX  # (3,): unit axis, joint-i coordinates
-    mass: ca.SX
-    com: ca.SX  # (3,): joint-i coordinates
-    inertia: ca.SX  # (3, 3): about the com, joint-i axes
-    viscous: ca.SX
-    coulomb: ca.SX
-    armature: ca.SX
+    fixed: object  # (4, 4): joint-i frame before its motion, in the joint-(i-1) frame
+    axis: object  # (3, 1): unit axis, joint-i coordinates
+    inertial: Centroidal | Standard
+    viscous: object
+    coulomb: object
+    armature: object
 
 
-def _bodies(chain: Chain, constant) -> list[_Body]:
-    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i)."""
+def joint_frame_inertial(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
+    """A link's mass, centre of mass and inertia about it in the frame of the joint that
+    moves it (sympy): the link's data are given in the link frame, B_i after the motion.
+
+    Returns
+    -------
+    mass : sympy.Expr
+    com : sympy.Matrix, shape (3, 1)
+    inertia : sympy.Matrix, shape (3, 3)
+    """
+    r_b, p_b = joint.after[:3, :3], joint.after[:3, 3]
+    return link.mass, r_b * link.com + p_b, r_b * link.inertia * r_b.T
+
+
+def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]:
+    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i).
+
+    ``standard``, if given, replaces the chain's inertial data and joint coefficients:
+    per joint (Standard, viscous, coulomb, armature), already in the algebra.
+    """
     bodies = []
     previous_after = sp.eye(4)
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         fixed = previous_after * joint.before
-        # the link's data are given in the link frame, B_i after the motion
-        r_b, p_b = joint.after[:3, :3], joint.after[:3, 3]
-        com = r_b * link.com + p_b
-        inertia = r_b * link.inertia * r_b.T
-        bodies.append(_Body(
-            revolute=joint.kind == "revolute",
-            fixed=constant(fixed), axis=constant(joint.axis),
-            mass=constant(link.mass), com=constant(com), inertia=constant(inertia),
-            viscous=constant(chain.viscous[i]), coulomb=constant(chain.coulomb[i]),
-            armature=constant(chain.armature[i]),
-        ))
+        if standard is None:
+            mass, com, inertia = joint_frame_inertial(joint, link)
+            inertial = Centroidal(constant(mass), constant(com), constant(inertia))
+            coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
+        else:
+            inertial, *coefficients = standard[i]
+        bodies.append(_Body(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
+                            *coefficients))
         previous_after = joint.after
     return bodies
 
 
-def _body_force(body: _Body, w: ca.SX, v: ca.SX, alpha: ca.SX, accel: ca.SX) -> tuple[ca.SX, ca.SX]:
+def _body_force(inertial: Centroidal | Standard, algebra, w, v, alpha, accel) -> tuple:
     """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
 
-    Computed through the centre of mass, which takes about ten fewer operations per body
-    than the spatial-inertia products: the classical acceleration of the origin is
-    accel + w x v, that of the centre of mass adds alpha x c + w x (w x c); then
-    force = m a_c and moment = Ic alpha + w x Ic w + c x force (Euler's equations).
+    Centroidal data: computed through the centre of mass, which takes about ten fewer
+    operations per body than the spatial-inertia products: the classical acceleration of
+    the origin is accel + w x v, that of the centre of mass adds alpha x c + w x (w x c);
+    then force = m a_c and moment = Ic alpha + w x Ic w + c x force (Euler's equations).
+    Standard data (linear in them): with h = m c and Io the inertia about the origin,
+    force = m a_o + alpha x h + w x (w x h), moment = Io alpha + w x Io w + h x a_o.
     """
-    c = body.com
-    a_com = accel + ca.cross(w, v) + ca.cross(alpha, c) + ca.cross(w, ca.cross(w, c))
-    force = body.mass * a_com
-    moment = ca.mtimes(body.inertia, alpha) + ca.cross(w, ca.mtimes(body.inertia, w)) + ca.cross(c, force)
+    cross = algebra.cross
+    if isinstance(inertial, Standard):
+        a_origin = accel + cross(w, v)
+        h, inertia = inertial.first_moment, inertial.inertia
+        force = inertial.mass * a_origin + cross(alpha, h) + cross(w, cross(w, h))
+        moment = inertia @ alpha + cross(w, inertia @ w) + cross(h, a_origin)
+        return moment, force
+    c, inertia = inertial.com, inertial.inertia
+    a_com = accel + cross(w, v) + cross(alpha, c) + cross(w, cross(w, c))
+    force = inertial.mass * a_com
+    moment = inertia @ alpha + cross(w, inertia @ w) + cross(c, force)
     return moment, force
 
 
-def inverse_dynamics(chain: Chain, algebra, qdd: ca.SX, gravity: bool = True, friction: bool = True) -> ca.SX:
+def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction: bool = True,
+                     standard: list | None = None):
     """tau = M(q) qdd + V(q, dq) + F(dq) + G(q) by the recursive Newton-Euler algorithm.
 
     Parameters
     ----------
     chain : Chain
-    algebra : ctgen.dynamics.algebra.CasadiAlgebra
-        Holds q and dq (SX, shape (n, 1)) and lowers the chain's constants and motions.
-    qdd : casadi.SX, shape (n, 1)
-        Joint accelerations, or an SX expression such as ddq_r + Kv edot + Kp e.
+    algebra : ctgen.dynamics.algebra.CasadiAlgebra or SympyAlgebra
+        Holds q and dq (shape (n, 1)) and lowers the chain's constants and motions.
+    qdd : shape (n, 1)
+        Joint accelerations, or an expression such as ddq_r + Kv edot + Kp e.
     gravity, friction : bool
         Include G(q), and F(dq) with the armature term.
+    standard : list of (Standard, viscous, coulomb, armature), optional
+        Inertial parameters and joint coefficients to use instead of the chain's (for
+        the regressor: symbols).
 
     Returns
     -------
-    casadi.SX, shape (n, 1)
+    shape (n, 1), in the algebra
     """
     constant, q, dq = algebra.constant, algebra.q, algebra.dq
-    bodies = _bodies(chain, constant)
+    bodies = _bodies(chain, constant, standard)
     n = chain.nq
-    zero = ca.SX.zeros(3, 1)
+    cross = algebra.cross
+    zero = algebra.zeros(3, 1)
     w, v, alpha = zero, zero, zero
     accel = -constant(chain.gravity) if gravity else zero
     frames, forces = [], []
     for i, (body, joint) in enumerate(zip(bodies, chain.joints)):
-        pose = ca.mtimes(body.fixed, algebra.motion(joint, q[i]))
+        pose = body.fixed @ algebra.motion(joint, q[i])
         offset = pose[:3, 3]
         E = pose[:3, :3].T  # coordinates of the previous joint frame -> this one
         s_dq = body.axis * dq[i]
-        w_new = ca.mtimes(E, w)
-        v_new = ca.mtimes(E, v + ca.cross(w, offset))
-        alpha_new = ca.mtimes(E, alpha)
-        accel_new = ca.mtimes(E, accel + ca.cross(alpha, offset))
+        w_new = E @ w
+        v_new = E @ (v + cross(w, offset))
+        alpha_new = E @ alpha
+        accel_new = E @ (accel + cross(alpha, offset))
         if body.revolute:
             w_new = w_new + s_dq
-            alpha_new = alpha_new + body.axis * qdd[i] + ca.cross(w_new, s_dq)
-            accel_new = accel_new + ca.cross(v_new, s_dq)
+            alpha_new = alpha_new + body.axis * qdd[i] + cross(w_new, s_dq)
+            accel_new = accel_new + cross(v_new, s_dq)
         else:
             v_new = v_new + s_dq
-            accel_new = accel_new + body.axis * qdd[i] + ca.cross(w_new, s_dq)
+            accel_new = accel_new + body.axis * qdd[i] + cross(w_new, s_dq)
         w, v, alpha, accel = w_new, v_new, alpha_new, accel_new
-        forces.append(list(_body_force(body, w, v, alpha, accel)))
+        forces.append(list(_body_force(body.inertial, algebra, w, v, alpha, accel)))
         frames.append((E, offset))
     tau = [None] * n
     for i in reversed(range(n)):
         body = bodies[i]
         moment, force = forces[i]
-        tau[i] = ca.dot(body.axis, moment if body.revolute else force)
+        tau[i] = algebra.dot(body.axis, moment if body.revolute else force)
         if friction:
-            tau[i] += body.armature * qdd[i] + body.viscous * dq[i] + body.coulomb * ca.sign(dq[i])
+            tau[i] += body.armature * qdd[i] + body.viscous * dq[i] + body.coulomb * algebra.sign(dq[i])
         if i > 0:
             E, offset = frames[i]
-            force_parent = ca.mtimes(E.T, force)
-            forces[i - 1][0] += ca.mtimes(E.T, moment) + ca.cross(offset, force_parent)
+            force_parent = E.T @ force
+            forces[i - 1][0] += E.T @ moment + cross(offset, force_parent)
             forces[i - 1][1] += force_parent
-    return ca.vertcat(*tau)
+    return algebra.column(tau)
 
 
 def coriolis_matrix(chain: Chain, algebra) -> ca.SX:

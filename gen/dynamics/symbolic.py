@@ -97,6 +97,9 @@ class SymbolicModel:
         The chain behind it (None for explicit dynamics), for further chain algorithms.
     algebra : CasadiAlgebra
         Lowers the chain's constants with the same parameter bindings.
+    nominal_values : dict
+        The spec's parameter symbols with their nominal numbers (whether or not they are
+        entries of p), for numerical work at the nominal arm (base parameters).
     """
 
     robot: str
@@ -113,6 +116,7 @@ class SymbolicModel:
     formulation: str
     chain: Chain | None
     algebra: CasadiAlgebra
+    nominal_values: dict
 
     @property
     def nq(self) -> int:
@@ -208,7 +212,7 @@ def _model(spec, chain, algebra, p, names, nominal, lagrange_terms, formulation:
             return newton_euler.inverse_dynamics(chain, algebra, a)
         N = inverse(ca.SX.zeros(chain.nq, 1))
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
-                         formulation, chain, algebra)
+                         formulation, chain, algebra, spec.parameter_values)
 
 
 def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,

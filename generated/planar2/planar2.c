@@ -57,6 +57,8 @@ extern "C" {
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -68,6 +70,9 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -87,6 +92,8 @@ extern "C" {
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
+static casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void planar2_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -99,6 +106,8 @@ CASADI_SYMBOL_EXPORT int planar2_casadi_real_size(void) { return (int) sizeof(ca
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
 static const casadi_int casadi_s2[3] = {4, 4, 1};
+static const casadi_int casadi_s3[3] = {2, 26, 1};
+static const casadi_int casadi_s4[3] = {2, 11, 1};
 
 /* planar2_M:(q[2])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -2411,6 +2420,347 @@ CASADI_SYMBOL_EXPORT int planar2_lin_F_work(casadi_int *sz_arg, casadi_int* sz_r
 
 CASADI_SYMBOL_EXPORT int planar2_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_regressor:(q[2],dq[2],ddq[2])->(Y[2x26]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=((casadi_real)0.);
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  a01=((casadi_real)9.8000000000000007e+00);
+  a02=arg[0]? arg[0][0] : 0;
+  a03=PLANAR2_COS(a02);
+  a03=(a01*a03);
+  if (res[0]!=0) res[0][2]=a03;
+  if (res[0]!=0) res[0][3]=a00;
+  a02=PLANAR2_SIN(a02);
+  a01=(a01*a02);
+  a02=(-a01);
+  if (res[0]!=0) res[0][4]=a02;
+  if (res[0]!=0) res[0][5]=a00;
+  if (res[0]!=0) res[0][6]=a00;
+  if (res[0]!=0) res[0][7]=a00;
+  if (res[0]!=0) res[0][8]=a00;
+  if (res[0]!=0) res[0][9]=a00;
+  if (res[0]!=0) res[0][10]=a00;
+  if (res[0]!=0) res[0][11]=a00;
+  if (res[0]!=0) res[0][12]=a00;
+  if (res[0]!=0) res[0][13]=a00;
+  if (res[0]!=0) res[0][14]=a00;
+  if (res[0]!=0) res[0][15]=a00;
+  if (res[0]!=0) res[0][16]=a00;
+  if (res[0]!=0) res[0][17]=a00;
+  a02=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][18]=a02;
+  if (res[0]!=0) res[0][19]=a00;
+  a04=arg[0]? arg[0][1] : 0;
+  a05=PLANAR2_COS(a04);
+  a03=(a03+a02);
+  a06=(a05*a03);
+  a04=PLANAR2_SIN(a04);
+  a07=(a04*a01);
+  a06=(a06-a07);
+  a07=arg[1]? arg[1][0] : 0;
+  a08=(a04*a07);
+  a09=arg[1]? arg[1][1] : 0;
+  a10=(a08*a09);
+  a06=(a06-a10);
+  a10=(a07+a09);
+  a08=(a10*a08);
+  a06=(a06+a08);
+  a08=(a06*a05);
+  a01=(a05*a01);
+  a03=(a04*a03);
+  a01=(a01+a03);
+  a03=(a05*a07);
+  a11=(a03*a09);
+  a01=(a01+a11);
+  a03=(a10*a03);
+  a01=(a01-a03);
+  a03=(a01*a04);
+  a08=(a08+a03);
+  if (res[0]!=0) res[0][20]=a08;
+  if (res[0]!=0) res[0][21]=a00;
+  a08=arg[2]? arg[2][1] : 0;
+  a03=(a02+a08);
+  a11=(a03*a05);
+  a12=(a10*a04);
+  a12=(a10*a12);
+  a11=(a11-a12);
+  a11=(a11+a06);
+  if (res[0]!=0) res[0][22]=a11;
+  if (res[0]!=0) res[0][23]=a06;
+  a05=(a10*a05);
+  a10=(a10*a05);
+  a04=(a03*a04);
+  a10=(a10+a04);
+  a10=(a10+a01);
+  a10=(-a10);
+  if (res[0]!=0) res[0][24]=a10;
+  a01=(-a01);
+  if (res[0]!=0) res[0][25]=a01;
+  if (res[0]!=0) res[0][26]=a00;
+  if (res[0]!=0) res[0][27]=a00;
+  if (res[0]!=0) res[0][28]=a00;
+  if (res[0]!=0) res[0][29]=a00;
+  if (res[0]!=0) res[0][30]=a00;
+  if (res[0]!=0) res[0][31]=a00;
+  if (res[0]!=0) res[0][32]=a00;
+  if (res[0]!=0) res[0][33]=a00;
+  if (res[0]!=0) res[0][34]=a00;
+  if (res[0]!=0) res[0][35]=a00;
+  if (res[0]!=0) res[0][36]=a00;
+  if (res[0]!=0) res[0][37]=a00;
+  if (res[0]!=0) res[0][38]=a03;
+  if (res[0]!=0) res[0][39]=a03;
+  if (res[0]!=0) res[0][40]=a07;
+  if (res[0]!=0) res[0][41]=a00;
+  a07=casadi_sign(a07);
+  if (res[0]!=0) res[0][42]=a07;
+  if (res[0]!=0) res[0][43]=a00;
+  if (res[0]!=0) res[0][44]=a02;
+  if (res[0]!=0) res[0][45]=a00;
+  if (res[0]!=0) res[0][46]=a00;
+  if (res[0]!=0) res[0][47]=a09;
+  if (res[0]!=0) res[0][48]=a00;
+  a09=casadi_sign(a09);
+  if (res[0]!=0) res[0][49]=a09;
+  if (res[0]!=0) res[0][50]=a00;
+  if (res[0]!=0) res[0][51]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_regressor_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_regressor_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_regressor_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_regressor_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_regressor_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Y";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_regressor_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_regressor_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar2_regressor_base:(q[2],dq[2],ddq[2])->(Y_b[2x11]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=((casadi_real)9.8000000000000007e+00);
+  a01=arg[0]? arg[0][0] : 0;
+  a02=PLANAR2_COS(a01);
+  a02=(a00*a02);
+  if (res[0]!=0) res[0][0]=a02;
+  a03=((casadi_real)0.);
+  if (res[0]!=0) res[0][1]=a03;
+  a01=PLANAR2_SIN(a01);
+  a00=(a00*a01);
+  a01=(-a00);
+  if (res[0]!=0) res[0][2]=a01;
+  if (res[0]!=0) res[0][3]=a03;
+  a01=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][4]=a01;
+  if (res[0]!=0) res[0][5]=a03;
+  a04=arg[2]? arg[2][1] : 0;
+  a05=(a01+a04);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=PLANAR2_COS(a06);
+  a08=(a05*a07);
+  a09=arg[1]? arg[1][0] : 0;
+  a10=arg[1]? arg[1][1] : 0;
+  a11=(a09+a10);
+  a06=PLANAR2_SIN(a06);
+  a12=(a11*a06);
+  a12=(a11*a12);
+  a08=(a08-a12);
+  a02=(a02+a01);
+  a01=(a07*a02);
+  a12=(a06*a00);
+  a01=(a01-a12);
+  a12=(a06*a09);
+  a13=(a12*a10);
+  a01=(a01-a13);
+  a12=(a11*a12);
+  a01=(a01+a12);
+  a08=(a08+a01);
+  if (res[0]!=0) res[0][6]=a08;
+  if (res[0]!=0) res[0][7]=a01;
+  a01=(a11*a07);
+  a01=(a11*a01);
+  a08=(a05*a06);
+  a01=(a01+a08);
+  a00=(a07*a00);
+  a06=(a06*a02);
+  a00=(a00+a06);
+  a07=(a07*a09);
+  a06=(a07*a10);
+  a00=(a00+a06);
+  a11=(a11*a07);
+  a00=(a00-a11);
+  a01=(a01+a00);
+  a01=(-a01);
+  if (res[0]!=0) res[0][8]=a01;
+  a00=(-a00);
+  if (res[0]!=0) res[0][9]=a00;
+  if (res[0]!=0) res[0][10]=a05;
+  if (res[0]!=0) res[0][11]=a05;
+  if (res[0]!=0) res[0][12]=a09;
+  if (res[0]!=0) res[0][13]=a03;
+  a09=casadi_sign(a09);
+  if (res[0]!=0) res[0][14]=a09;
+  if (res[0]!=0) res[0][15]=a03;
+  if (res[0]!=0) res[0][16]=a03;
+  if (res[0]!=0) res[0][17]=a10;
+  if (res[0]!=0) res[0][18]=a03;
+  a10=casadi_sign(a10);
+  if (res[0]!=0) res[0][19]=a10;
+  if (res[0]!=0) res[0][20]=a03;
+  if (res[0]!=0) res[0][21]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_base_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_base_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_base_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar2_regressor_base_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_regressor_base_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar2_regressor_base_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar2_regressor_base_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_regressor_base_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar2_regressor_base_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Y_b";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_regressor_base_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar2_regressor_base_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar2_regressor_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -510,6 +510,93 @@ int planar2_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define planar2_lin_F_SZ_RES 1
 #define planar2_lin_F_SZ_IW 0
 #define planar2_lin_F_SZ_W 0
+/* planar2_regressor: Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin (Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. Columns of Y (entries of theta):
+ *       0  m1: mass (kg)
+ *       1  mx1: m cx, first moment (kg m)
+ *       2  my1: m cy (kg m)
+ *       3  mz1: m cz (kg m)
+ *       4  Ixx1: inertia about the body frame origin (kg m^2)
+ *       5  Ixy1: (kg m^2)
+ *       6  Iyy1: (kg m^2)
+ *       7  Ixz1: (kg m^2)
+ *       8  Iyz1: (kg m^2)
+ *       9  Izz1: (kg m^2)
+ *      10  m2: mass (kg)
+ *      11  mx2: m cx, first moment (kg m)
+ *      12  my2: m cy (kg m)
+ *      13  mz2: m cz (kg m)
+ *      14  Ixx2: inertia about the body frame origin (kg m^2)
+ *      15  Ixy2: (kg m^2)
+ *      16  Iyy2: (kg m^2)
+ *      17  Ixz2: (kg m^2)
+ *      18  Iyz2: (kg m^2)
+ *      19  Izz2: (kg m^2)
+ *      20  fv1: viscous friction (N m s/rad or N s/m)
+ *      21  fc1: Coulomb friction (N m or N)
+ *      22  Ia1: armature, reflected rotor inertia (kg m^2 or kg)
+ *      23  fv2: viscous friction (N m s/rad or N s/m)
+ *      24  fc2: Coulomb friction (N m or N)
+ *      25  Ia2: armature, reflected rotor inertia (kg m^2 or kg)
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [2]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y       [2x26]   regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 103 SX instructions
+ */
+int planar2_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_regressor_checkout(void);
+void planar2_regressor_release(int mem);
+void planar2_regressor_incref(void);
+void planar2_regressor_decref(void);
+casadi_int planar2_regressor_n_in(void);
+casadi_int planar2_regressor_n_out(void);
+casadi_real planar2_regressor_default_in(casadi_int i);
+const char* planar2_regressor_name_in(casadi_int i);
+const char* planar2_regressor_name_out(casadi_int i);
+const casadi_int* planar2_regressor_sparsity_in(casadi_int i);
+const casadi_int* planar2_regressor_sparsity_out(casadi_int i);
+int planar2_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_regressor_SZ_ARG 3
+#define planar2_regressor_SZ_RES 1
+#define planar2_regressor_SZ_IW 0
+#define planar2_regressor_SZ_W 0
+/* planar2_regressor_base: Base regressor: tau = Y_b beta, Y_b = the columns of Y for the 11 base parameters beta below, each a combination of standard parameters (exact in the spec's parameters); the others are not identifiable from joint torques. Columns of Y_b:
+ *       0  mx1R = a1 m2 + mx1
+ *       1  my1 = my1
+ *       2  Izz1R = Ia1 + Izz1 + a1^2 m2
+ *       3  mx2 = mx2
+ *       4  my2 = my2
+ *       5  Izz2 = Izz2
+ *       6  fv1 = fv1
+ *       7  fc1 = fc1
+ *       8  fv2 = fv2
+ *       9  fc2 = fc2
+ *      10  Ia2 = Ia2
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [2]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y_b     [2x11]   base regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 70 SX instructions
+ */
+int planar2_regressor_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_regressor_base_checkout(void);
+void planar2_regressor_base_release(int mem);
+void planar2_regressor_base_incref(void);
+void planar2_regressor_base_decref(void);
+casadi_int planar2_regressor_base_n_in(void);
+casadi_int planar2_regressor_base_n_out(void);
+casadi_real planar2_regressor_base_default_in(casadi_int i);
+const char* planar2_regressor_base_name_in(casadi_int i);
+const char* planar2_regressor_base_name_out(casadi_int i);
+const casadi_int* planar2_regressor_base_sparsity_in(casadi_int i);
+const casadi_int* planar2_regressor_base_sparsity_out(casadi_int i);
+int planar2_regressor_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_regressor_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_regressor_base_SZ_ARG 3
+#define planar2_regressor_base_SZ_RES 1
+#define planar2_regressor_base_SZ_IW 0
+#define planar2_regressor_base_SZ_W 0
 void planar2_casadi_version(int* major, int* minor, int* patch);
 int planar2_casadi_int_size(void);
 int planar2_casadi_real_size(void);
@@ -518,7 +605,7 @@ int planar2_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base)
 
 /* Every control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -514,6 +514,186 @@ int puma560_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define puma560_lin_F_SZ_RES 1
 #define puma560_lin_F_SZ_IW 0
 #define puma560_lin_F_SZ_W 0
+/* puma560_regressor: Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin (Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. Columns of Y (entries of theta):
+ *       0  m1: mass (kg)
+ *       1  mx1: m cx, first moment (kg m)
+ *       2  my1: m cy (kg m)
+ *       3  mz1: m cz (kg m)
+ *       4  Ixx1: inertia about the body frame origin (kg m^2)
+ *       5  Ixy1: (kg m^2)
+ *       6  Iyy1: (kg m^2)
+ *       7  Ixz1: (kg m^2)
+ *       8  Iyz1: (kg m^2)
+ *       9  Izz1: (kg m^2)
+ *      10  m2: mass (kg)
+ *      11  mx2: m cx, first moment (kg m)
+ *      12  my2: m cy (kg m)
+ *      13  mz2: m cz (kg m)
+ *      14  Ixx2: inertia about the body frame origin (kg m^2)
+ *      15  Ixy2: (kg m^2)
+ *      16  Iyy2: (kg m^2)
+ *      17  Ixz2: (kg m^2)
+ *      18  Iyz2: (kg m^2)
+ *      19  Izz2: (kg m^2)
+ *      20  m3: mass (kg)
+ *      21  mx3: m cx, first moment (kg m)
+ *      22  my3: m cy (kg m)
+ *      23  mz3: m cz (kg m)
+ *      24  Ixx3: inertia about the body frame origin (kg m^2)
+ *      25  Ixy3: (kg m^2)
+ *      26  Iyy3: (kg m^2)
+ *      27  Ixz3: (kg m^2)
+ *      28  Iyz3: (kg m^2)
+ *      29  Izz3: (kg m^2)
+ *      30  m4: mass (kg)
+ *      31  mx4: m cx, first moment (kg m)
+ *      32  my4: m cy (kg m)
+ *      33  mz4: m cz (kg m)
+ *      34  Ixx4: inertia about the body frame origin (kg m^2)
+ *      35  Ixy4: (kg m^2)
+ *      36  Iyy4: (kg m^2)
+ *      37  Ixz4: (kg m^2)
+ *      38  Iyz4: (kg m^2)
+ *      39  Izz4: (kg m^2)
+ *      40  m5: mass (kg)
+ *      41  mx5: m cx, first moment (kg m)
+ *      42  my5: m cy (kg m)
+ *      43  mz5: m cz (kg m)
+ *      44  Ixx5: inertia about the body frame origin (kg m^2)
+ *      45  Ixy5: (kg m^2)
+ *      46  Iyy5: (kg m^2)
+ *      47  Ixz5: (kg m^2)
+ *      48  Iyz5: (kg m^2)
+ *      49  Izz5: (kg m^2)
+ *      50  m6: mass (kg)
+ *      51  mx6: m cx, first moment (kg m)
+ *      52  my6: m cy (kg m)
+ *      53  mz6: m cz (kg m)
+ *      54  Ixx6: inertia about the body frame origin (kg m^2)
+ *      55  Ixy6: (kg m^2)
+ *      56  Iyy6: (kg m^2)
+ *      57  Ixz6: (kg m^2)
+ *      58  Iyz6: (kg m^2)
+ *      59  Izz6: (kg m^2)
+ *      60  fv1: viscous friction (N m s/rad or N s/m)
+ *      61  fc1: Coulomb friction (N m or N)
+ *      62  Ia1: armature, reflected rotor inertia (kg m^2 or kg)
+ *      63  fv2: viscous friction (N m s/rad or N s/m)
+ *      64  fc2: Coulomb friction (N m or N)
+ *      65  Ia2: armature, reflected rotor inertia (kg m^2 or kg)
+ *      66  fv3: viscous friction (N m s/rad or N s/m)
+ *      67  fc3: Coulomb friction (N m or N)
+ *      68  Ia3: armature, reflected rotor inertia (kg m^2 or kg)
+ *      69  fv4: viscous friction (N m s/rad or N s/m)
+ *      70  fc4: Coulomb friction (N m or N)
+ *      71  Ia4: armature, reflected rotor inertia (kg m^2 or kg)
+ *      72  fv5: viscous friction (N m s/rad or N s/m)
+ *      73  fc5: Coulomb friction (N m or N)
+ *      74  Ia5: armature, reflected rotor inertia (kg m^2 or kg)
+ *      75  fv6: viscous friction (N m s/rad or N s/m)
+ *      76  fc6: Coulomb friction (N m or N)
+ *      77  Ia6: armature, reflected rotor inertia (kg m^2 or kg)
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [6]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y       [6x78]   regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1698 SX instructions
+ */
+int puma560_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_regressor_checkout(void);
+void puma560_regressor_release(int mem);
+void puma560_regressor_incref(void);
+void puma560_regressor_decref(void);
+casadi_int puma560_regressor_n_in(void);
+casadi_int puma560_regressor_n_out(void);
+casadi_real puma560_regressor_default_in(casadi_int i);
+const char* puma560_regressor_name_in(casadi_int i);
+const char* puma560_regressor_name_out(casadi_int i);
+const casadi_int* puma560_regressor_sparsity_in(casadi_int i);
+const casadi_int* puma560_regressor_sparsity_out(casadi_int i);
+int puma560_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_regressor_SZ_ARG 3
+#define puma560_regressor_SZ_RES 1
+#define puma560_regressor_SZ_IW 0
+#define puma560_regressor_SZ_W 0
+/* puma560_regressor_base: Base regressor: tau = Y_b beta, Y_b = the columns of Y for the 52 base parameters beta below, each a combination of standard parameters (coefficients in double precision at the nominal parameters); the others are not identifiable from joint torques. Columns of Y_b:
+ *       0  Izz1R = Ia1 + Iyy2 + Iyy3 + Izz1 + 0.18645124 m3 + 0.2093783325 m4 + 0.2093783325 m5 + 0.2093783325 m6
+ *       1  mx2R = 0.4318 m3 + 0.4318 m4 + 0.4318 m5 + 0.4318 m6 + mx2
+ *       2  my2 = my2
+ *       3  Ixx2R = Ixx2 - Iyy2 - 0.18645124 m3 - 0.18645124 m4 - 0.18645124 m5 - 0.18645124 m6
+ *       4  Ixy2 = Ixy2
+ *       5  Ixz2R = Ixz2 - 0.06479159 m4 - 0.06479159 m5 - 0.06479159 m6 - 0.4318 mz3
+ *       6  Iyz2 = Iyz2
+ *       7  Izz2R = Ia2 + Izz2 + 0.18645124 m3 + 0.18645124 m4 + 0.18645124 m5 + 0.18645124 m6
+ *       8  mx3R = 0.0203 m4 + 0.0203 m5 + 0.0203 m6 + mx3
+ *       9  my3R = 0.4318 m5 + 0.4318 m6 + my3 + mz4
+ *      10  Ixx3R = Ixx3 - Iyy3 + Iyy4 - 0.00041209 m4 + 0.18603915 m5 + 0.18603915 m6
+ *      11  Ixy3R = Ixy3 - 0.00876554 m5 - 0.00876554 m6 - 0.0203 mz4
+ *      12  Ixz3R = Ixz3 - 0.003046015 m4 - 0.003046015 m5 - 0.003046015 m6
+ *      13  Iyz3R = Iyz3 - 0.06479159 m5 - 0.06479159 m6 - 0.15005 mz4
+ *      14  Izz3R = Iyy4 + Izz3 + 0.00041209 m4 + 0.18686333 m5 + 0.18686333 m6
+ *      15  mx4 = mx4
+ *      16  my4R = my4 - mz5
+ *      17  Ixx4R = Ixx4 - Iyy4 + Iyy5
+ *      18  Ixy4 = Ixy4
+ *      19  Ixz4 = Ixz4
+ *      20  Iyz4R = Iyz4 + 0.4318 mz5
+ *      21  Izz4R = Iyy5 + Izz4
+ *      22  mx5 = mx5
+ *      23  my5R = my5 + mz6
+ *      24  Ixx5R = Ixx5 - Iyy5 + Iyy6
+ *      25  Ixy5 = Ixy5
+ *      26  Ixz5 = Ixz5
+ *      27  Iyz5 = Iyz5
+ *      28  Izz5R = Iyy6 + Izz5
+ *      29  mx6 = mx6
+ *      30  my6 = my6
+ *      31  Ixx6R = Ixx6 - Iyy6
+ *      32  Ixy6 = Ixy6
+ *      33  Ixz6 = Ixz6
+ *      34  Iyz6 = Iyz6
+ *      35  Izz6 = Izz6
+ *      36  fv1 = fv1
+ *      37  fc1 = fc1
+ *      38  fv2 = fv2
+ *      39  fc2 = fc2
+ *      40  fv3 = fv3
+ *      41  fc3 = fc3
+ *      42  Ia3 = Ia3
+ *      43  fv4 = fv4
+ *      44  fc4 = fc4
+ *      45  Ia4 = Ia4
+ *      46  fv5 = fv5
+ *      47  fc5 = fc5
+ *      48  Ia5 = Ia5
+ *      49  fv6 = fv6
+ *      50  fc6 = fc6
+ *      51  Ia6 = Ia6
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [6]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y_b     [6x52]   base regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1339 SX instructions
+ */
+int puma560_regressor_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_regressor_base_checkout(void);
+void puma560_regressor_base_release(int mem);
+void puma560_regressor_base_incref(void);
+void puma560_regressor_base_decref(void);
+casadi_int puma560_regressor_base_n_in(void);
+casadi_int puma560_regressor_base_n_out(void);
+casadi_real puma560_regressor_base_default_in(casadi_int i);
+const char* puma560_regressor_base_name_in(casadi_int i);
+const char* puma560_regressor_base_name_out(casadi_int i);
+const casadi_int* puma560_regressor_base_sparsity_in(casadi_int i);
+const casadi_int* puma560_regressor_base_sparsity_out(casadi_int i);
+int puma560_regressor_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_regressor_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_regressor_base_SZ_ARG 3
+#define puma560_regressor_base_SZ_RES 1
+#define puma560_regressor_base_SZ_IW 0
+#define puma560_regressor_base_SZ_W 0
 void puma560_casadi_version(int* major, int* minor, int* patch);
 int puma560_casadi_int_size(void);
 int puma560_casadi_real_size(void);
@@ -522,7 +702,7 @@ int puma560_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base)
 
 /* Every control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -514,6 +514,183 @@ int stanford_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define stanford_lin_F_SZ_RES 1
 #define stanford_lin_F_SZ_IW 0
 #define stanford_lin_F_SZ_W 0
+/* stanford_regressor: Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin (Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. Columns of Y (entries of theta):
+ *       0  m1: mass (kg)
+ *       1  mx1: m cx, first moment (kg m)
+ *       2  my1: m cy (kg m)
+ *       3  mz1: m cz (kg m)
+ *       4  Ixx1: inertia about the body frame origin (kg m^2)
+ *       5  Ixy1: (kg m^2)
+ *       6  Iyy1: (kg m^2)
+ *       7  Ixz1: (kg m^2)
+ *       8  Iyz1: (kg m^2)
+ *       9  Izz1: (kg m^2)
+ *      10  m2: mass (kg)
+ *      11  mx2: m cx, first moment (kg m)
+ *      12  my2: m cy (kg m)
+ *      13  mz2: m cz (kg m)
+ *      14  Ixx2: inertia about the body frame origin (kg m^2)
+ *      15  Ixy2: (kg m^2)
+ *      16  Iyy2: (kg m^2)
+ *      17  Ixz2: (kg m^2)
+ *      18  Iyz2: (kg m^2)
+ *      19  Izz2: (kg m^2)
+ *      20  m3: mass (kg)
+ *      21  mx3: m cx, first moment (kg m)
+ *      22  my3: m cy (kg m)
+ *      23  mz3: m cz (kg m)
+ *      24  Ixx3: inertia about the body frame origin (kg m^2)
+ *      25  Ixy3: (kg m^2)
+ *      26  Iyy3: (kg m^2)
+ *      27  Ixz3: (kg m^2)
+ *      28  Iyz3: (kg m^2)
+ *      29  Izz3: (kg m^2)
+ *      30  m4: mass (kg)
+ *      31  mx4: m cx, first moment (kg m)
+ *      32  my4: m cy (kg m)
+ *      33  mz4: m cz (kg m)
+ *      34  Ixx4: inertia about the body frame origin (kg m^2)
+ *      35  Ixy4: (kg m^2)
+ *      36  Iyy4: (kg m^2)
+ *      37  Ixz4: (kg m^2)
+ *      38  Iyz4: (kg m^2)
+ *      39  Izz4: (kg m^2)
+ *      40  m5: mass (kg)
+ *      41  mx5: m cx, first moment (kg m)
+ *      42  my5: m cy (kg m)
+ *      43  mz5: m cz (kg m)
+ *      44  Ixx5: inertia about the body frame origin (kg m^2)
+ *      45  Ixy5: (kg m^2)
+ *      46  Iyy5: (kg m^2)
+ *      47  Ixz5: (kg m^2)
+ *      48  Iyz5: (kg m^2)
+ *      49  Izz5: (kg m^2)
+ *      50  m6: mass (kg)
+ *      51  mx6: m cx, first moment (kg m)
+ *      52  my6: m cy (kg m)
+ *      53  mz6: m cz (kg m)
+ *      54  Ixx6: inertia about the body frame origin (kg m^2)
+ *      55  Ixy6: (kg m^2)
+ *      56  Iyy6: (kg m^2)
+ *      57  Ixz6: (kg m^2)
+ *      58  Iyz6: (kg m^2)
+ *      59  Izz6: (kg m^2)
+ *      60  fv1: viscous friction (N m s/rad or N s/m)
+ *      61  fc1: Coulomb friction (N m or N)
+ *      62  Ia1: armature, reflected rotor inertia (kg m^2 or kg)
+ *      63  fv2: viscous friction (N m s/rad or N s/m)
+ *      64  fc2: Coulomb friction (N m or N)
+ *      65  Ia2: armature, reflected rotor inertia (kg m^2 or kg)
+ *      66  fv3: viscous friction (N m s/rad or N s/m)
+ *      67  fc3: Coulomb friction (N m or N)
+ *      68  Ia3: armature, reflected rotor inertia (kg m^2 or kg)
+ *      69  fv4: viscous friction (N m s/rad or N s/m)
+ *      70  fc4: Coulomb friction (N m or N)
+ *      71  Ia4: armature, reflected rotor inertia (kg m^2 or kg)
+ *      72  fv5: viscous friction (N m s/rad or N s/m)
+ *      73  fc5: Coulomb friction (N m or N)
+ *      74  Ia5: armature, reflected rotor inertia (kg m^2 or kg)
+ *      75  fv6: viscous friction (N m s/rad or N s/m)
+ *      76  fc6: Coulomb friction (N m or N)
+ *      77  Ia6: armature, reflected rotor inertia (kg m^2 or kg)
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [6]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y       [6x78]   regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1540 SX instructions
+ */
+int stanford_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_regressor_checkout(void);
+void stanford_regressor_release(int mem);
+void stanford_regressor_incref(void);
+void stanford_regressor_decref(void);
+casadi_int stanford_regressor_n_in(void);
+casadi_int stanford_regressor_n_out(void);
+casadi_real stanford_regressor_default_in(casadi_int i);
+const char* stanford_regressor_name_in(casadi_int i);
+const char* stanford_regressor_name_out(casadi_int i);
+const casadi_int* stanford_regressor_sparsity_in(casadi_int i);
+const casadi_int* stanford_regressor_sparsity_out(casadi_int i);
+int stanford_regressor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_regressor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_regressor_SZ_ARG 3
+#define stanford_regressor_SZ_RES 1
+#define stanford_regressor_SZ_IW 0
+#define stanford_regressor_SZ_W 0
+/* stanford_regressor_base: Base regressor: tau = Y_b beta, Y_b = the columns of Y for the 49 base parameters beta below, each a combination of standard parameters (coefficients in double precision at the nominal parameters); the others are not identifiable from joint torques. Columns of Y_b:
+ *       0  Izz1R = Ia1 + Iyy2 + Izz1 + Izz3 + 0.00041209 m4 + 0.00041209 m5 + 0.00041209 m6
+ *       1  mx2 = mx2
+ *       2  my2 = my2
+ *       3  Ixx2R = Ixx2 + Ixx3 - Iyy2 + Iyy4 - Izz3
+ *       4  Ixy2R = Ixy2 - Ixz3
+ *       5  Ixz2R = Ixy3 + Ixz2
+ *       6  Iyz2R = Iyz2 - Iyz3 - 0.0203 mz4
+ *       7  Izz2R = Ia2 + Iyy3 + Iyy4 + Izz2
+ *       8  m3R = m3 + m4 + m5 + m6
+ *       9  mx3 = mx3
+ *      10  my3R = -0.0203 m4 - 0.0203 m5 - 0.0203 m6 + my3
+ *      11  mz3R = mz3 + mz4
+ *      12  mx4 = mx4
+ *      13  my4R = my4 + mz5
+ *      14  Ixx4R = Ixx4 - Iyy4 + Iyy5
+ *      15  Ixy4 = Ixy4
+ *      16  Ixz4 = Ixz4
+ *      17  Iyz4 = Iyz4
+ *      18  Izz4R = Iyy5 + Izz4
+ *      19  mx5 = mx5
+ *      20  my5R = my5 - mz6
+ *      21  Ixx5R = Ixx5 - Iyy5 + Iyy6
+ *      22  Ixy5 = Ixy5
+ *      23  Ixz5 = Ixz5
+ *      24  Iyz5 = Iyz5
+ *      25  Izz5R = Iyy6 + Izz5
+ *      26  mx6 = mx6
+ *      27  my6 = my6
+ *      28  Ixx6R = Ixx6 - Iyy6
+ *      29  Ixy6 = Ixy6
+ *      30  Ixz6 = Ixz6
+ *      31  Iyz6 = Iyz6
+ *      32  Izz6 = Izz6
+ *      33  fv1 = fv1
+ *      34  fc1 = fc1
+ *      35  fv2 = fv2
+ *      36  fc2 = fc2
+ *      37  fv3 = fv3
+ *      38  fc3 = fc3
+ *      39  Ia3 = Ia3
+ *      40  fv4 = fv4
+ *      41  fc4 = fc4
+ *      42  Ia4 = Ia4
+ *      43  fv5 = fv5
+ *      44  fc5 = fc5
+ *      45  Ia5 = Ia5
+ *      46  fv6 = fv6
+ *      47  fc6 = fc6
+ *      48  Ia6 = Ia6
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq     [6]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  Y_b     [6x49]   base regressor, columns listed above
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1201 SX instructions
+ */
+int stanford_regressor_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_regressor_base_checkout(void);
+void stanford_regressor_base_release(int mem);
+void stanford_regressor_base_incref(void);
+void stanford_regressor_base_decref(void);
+casadi_int stanford_regressor_base_n_in(void);
+casadi_int stanford_regressor_base_n_out(void);
+casadi_real stanford_regressor_base_default_in(casadi_int i);
+const char* stanford_regressor_base_name_in(casadi_int i);
+const char* stanford_regressor_base_name_out(casadi_int i);
+const casadi_int* stanford_regressor_base_sparsity_in(casadi_int i);
+const casadi_int* stanford_regressor_base_sparsity_out(casadi_int i);
+int stanford_regressor_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_regressor_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_regressor_base_SZ_ARG 3
+#define stanford_regressor_base_SZ_RES 1
+#define stanford_regressor_base_SZ_IW 0
+#define stanford_regressor_base_SZ_W 0
 void stanford_casadi_version(int* major, int* minor, int* patch);
 int stanford_casadi_int_size(void);
 int stanford_casadi_real_size(void);
@@ -522,7 +699,7 @@ int stanford_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base)
 
 /* Every control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

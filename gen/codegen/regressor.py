@@ -1,0 +1,71 @@
+"""Codegen, regressor: the parameter regressor Y and the base regressor Y_b, one builder per quantity.
+
+``<r>_regressor(q, dq, ddq) -> Y`` with tau = Y theta exactly (theta: the standard
+parameters of :mod:`ctgen.dynamics.regressor`), and ``<r>_regressor_base(q, dq, ddq) -> Y_b``
+with tau = Y_b beta (beta: the base parameters of :mod:`ctgen.dynamics.base_parameters`).
+The header lists every column by name, and each base column as its combination of
+standard parameters. An explicit-dynamics spec has no bodies, hence no regressor.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, vector
+from ctgen.common.text import c_comment
+from ctgen.dynamics.base_parameters import BaseParameters, base_parameters
+from ctgen.dynamics.regressor import column_meaning, regressor_sx, standard_names
+from ctgen.dynamics.symbolic import SymbolicModel
+
+
+def _inputs(model: SymbolicModel) -> tuple[list, ca.SX]:
+    n = model.nq
+    ddq = ca.SX.sym("ddq", n)
+    return [(q_port(n), model.q), (dq_port(n), model.dq),
+            (vector("ddq", n, "joint accelerations (rad/s^2 or m/s^2)"), ddq)], ddq
+
+
+def _column_lines(entries: list[str]) -> str:
+    return "".join(f"\n *     {k:>3}  {entry}" for k, entry in enumerate(entries))
+
+
+def model_base_parameters(model: SymbolicModel) -> BaseParameters:
+    """The base parameters of the model's chain at the nominal parameter values."""
+    return base_parameters(model.chain, model.nominal_values)
+
+
+def regressor_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    inputs, ddq = _inputs(model)
+    Y = regressor_sx(model.chain, model.algebra, ddq)
+    names = standard_names(n)
+    doc = ("Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard "
+           "parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the "
+           "frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin "
+           "(Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. "
+           "Columns of Y (entries of theta):" + _column_lines([f"{k}: {column_meaning(k)}" for k in names]))
+    return make_function(model, "regressor", inputs,
+                         [(Port("Y", n, len(names), "regressor, columns listed above"), Y)], doc)
+
+
+def base_regressor_function(model: SymbolicModel, base: BaseParameters) -> GeneratedFunction:
+    n = model.nq
+    inputs, ddq = _inputs(model)
+    Y = regressor_sx(model.chain, model.algebra, ddq)
+    Y_b = ca.horzcat(*(Y[:, j] for j in base.independent))
+    how = ("exact in the spec's parameters" if base.exact
+           else "coefficients in double precision at the nominal parameters")
+    doc = (f"Base regressor: tau = Y_b beta, Y_b = the columns of Y for the {base.count} base parameters "
+           f"beta below, each a combination of standard parameters ({how}); the others are not "
+           "identifiable from joint torques. Columns of Y_b:"
+           + _column_lines([f"{c_comment(name)} = {c_comment(text)}"  # spec parameter names: c_comment
+                                          for name, text in zip(base.names, base.readable())]))
+    return make_function(model, "regressor_base", inputs,
+                         [(Port("Y_b", n, base.count, "base regressor, columns listed above"), Y_b)], doc)
+
+
+def regressor_functions(model: SymbolicModel) -> list[GeneratedFunction]:
+    """regressor and regressor_base, or none for an explicit-dynamics model (no bodies)."""
+    if model.chain is None:
+        return []
+    return [regressor_function(model), base_regressor_function(model, model_base_parameters(model))]
