@@ -60,8 +60,8 @@ def base_parameters_text(spec: RobotSpec, latex: bool = False) -> str:
                 f"% not identifiable (no effect on tau): {unidentifiable}\n")
     width = max(len(name) for name in base.names)
     lines = [summary,
-             "standard parameters: per body i, in the frame of joint i: m, m c (mx, my, mz), inertia about "
-             "the frame origin (Ixx .. Izz); per joint: fv (viscous), fc (Coulomb), Ia (armature)",
+             ("standard parameters: per body i, in the frame of joint i: m, m c (mx, my, mz), inertia about "
+              "the frame origin (Ixx .. Izz); per joint: fv (viscous), fc (Coulomb), Ia (armature)"),
              *(f"  {name:<{width}} = {text}   [nominal {value:.6g}]"
                for name, text, value in zip(base.names, base.readable(), nominal)),
              f"not identifiable (no effect on tau): {unidentifiable}"]
