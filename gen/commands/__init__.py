@@ -19,6 +19,7 @@ from ctgen.commands import (
     derivatives,
     derive,
     generate,
+    identify,
     robustness,
     simulate,
     validate,
@@ -31,6 +32,7 @@ from ctgen.common.text import one_line
 VERBS = {
     "demo": demo, "generate": generate, "simulate": simulate, "validate": validate, "bench": bench,
     "derive": derive, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
+    "identify": identify,
 }
 
 DESCRIPTION = (

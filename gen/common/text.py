@@ -15,7 +15,8 @@ its header, the CMakeLists.txt and error messages only through these functions:
   target: validated, never escaped;
 - :func:`text_problem` for names and descriptions at load time: no control, format
   (bidi overrides) or line-break characters, a bounded length;
-- :func:`quoted` and :func:`shown` to cite an offending input in a one-line message.
+- :func:`quoted` and :func:`shown` to cite an offending input in a one-line message;
+- :func:`toml_string` for a name or description in a TOML spec that ctgen writes.
 """
 
 from __future__ import annotations
@@ -153,3 +154,19 @@ def one_line(message: str) -> str:
     written as ``\\xHH``, so an error is always the one line the contract promises."""
     return "".join(ch if ch.isprintable() or ch == " " else f"\\x{ord(ch):02x}" if ord(ch) < 0x100
                    else f"\\u{ord(ch):04x}" for ch in message)
+
+
+def toml_string(text: str) -> str:
+    """``text`` as a TOML basic string, quotes included: backslash, quote and every
+    character below U+0020 or in U+007F..U+009F escaped, the rest as it is (for specs
+    ctgen writes, ``ctgen identify -o``)."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif code < 0x20 or 0x7F <= code <= 0x9F:
+            out.append(f"\\u{code:04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'

@@ -142,6 +142,15 @@ def numeric_regressor(chain: Chain, values: dict) -> ca.Function:
     return ca.Function("Y", [q, dq, ddq], [regressor_sx(chain, algebra, ddq)])
 
 
+def numeric_base_regressor(chain: Chain, values: dict, base: BaseParameters) -> ca.Function:
+    """Y_b(q, dq, ddq), dense, with the spec's numbers (``values``) compiled in."""
+    n = chain.nq
+    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    Y = regressor_sx(chain, CasadiAlgebra(q, dq, values), ddq)
+    Y_b = ca.densify(ca.cse(ca.horzcat(*(Y[:, j] for j in base.independent))))
+    return ca.Function("Y_b", [q, dq, ddq], [Y_b])
+
+
 def random_states(chain: Chain, count: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
     """``count`` states (q, dq, ddq), each shape (count, n): angles uniform over a turn,
     prismatic positions within 1 m, rates and accelerations standard normal."""

@@ -11,10 +11,12 @@ import ctypes
 import os
 import shutil
 import subprocess
+import tempfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from ctgen.common.errors import BuildError
@@ -238,3 +240,39 @@ def load_library(generated_dir: Path, robot: str, quantities) -> GeneratedLibrar
 
 def clean_cache() -> None:
     shutil.rmtree(cache_dir(), ignore_errors=True)
+
+
+#: Columns (states) per call of a mapped function compiled by :func:`compile_function`.
+MAP_CHUNK = 1000
+
+
+def compile_function(function, chunk: int = MAP_CHUNK) -> tuple[CompiledFunction, int]:
+    """A CasADi Function of column inputs evaluated over ``chunk`` states per call, as C
+    (CasADi's serial map is a loop in the generated code), compiled into the cache.
+
+    For numerical work over many states (``ctgen identify``): CasADi's own evaluator takes
+    about 165 us per Panda base regressor, the compiled loop a few.
+
+    Returns
+    -------
+    CompiledFunction
+        Inputs and outputs side by side, ``chunk`` blocks each.
+    chunk : int
+    """
+    mapped = function.map(f"{function.name()}_map", "serial", chunk, [], [])
+    with tempfile.TemporaryDirectory() as name:
+        tmp = Path(name)
+        generator = ca.CodeGenerator(f"{mapped.name()}.c", {"with_header": False})
+        generator.add(mapped)
+        generator.generate(str(tmp) + "/")
+        source = tmp / f"{mapped.name()}.c"
+        flags = ["-O2", "-fPIC", "-shared"]  # CasADi's raw code: not the strict flags of emitted C
+        key = content_digest([source], [compiler(), *flags])
+        target = cache_dir() / "lib" / key / f"lib{mapped.name()}.so"
+        if not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            partial = target.with_suffix(".so.partial")
+            run_tool([compiler(), *flags, str(source), "-o", str(partial), "-lm"])
+            partial.replace(target)
+    return CompiledFunction(ctypes.CDLL(str(target)), mapped.name()), chunk
+
