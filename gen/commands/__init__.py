@@ -18,6 +18,7 @@ from ctgen.commands import (
     demo,
     derivatives,
     derive,
+    excite,
     generate,
     identify,
     robustness,
@@ -32,7 +33,7 @@ from ctgen.common.text import one_line
 VERBS = {
     "demo": demo, "generate": generate, "simulate": simulate, "validate": validate, "bench": bench,
     "derive": derive, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
-    "identify": identify,
+    "excite": excite, "identify": identify,
 }
 
 DESCRIPTION = (
