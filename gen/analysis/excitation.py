@@ -140,7 +140,7 @@ def optimise(spec: RobotSpec, settings: Settings = Settings()) -> Excitation:
     n, K = spec.nq, settings.harmonics
     chain = chain_from_spec(spec)
     base = base_parameters(chain, spec.parameter_values)
-    regressor, chunk = compile_function(numeric_base_regressor(chain, spec.parameter_values, base), GRID_POINTS)
+    regressor, _ = compile_function(numeric_base_regressor(chain, spec.parameter_values, base), GRID_POINTS)
     t = np.linspace(0.0, settings.period, GRID_POINTS, endpoint=False)
     position, velocity, acceleration, offset, E_a, E_b = _basis(K, settings.period, t)
     lower, upper, speed, accel = bounds(spec, settings)
@@ -188,7 +188,7 @@ def optimise(spec: RobotSpec, settings: Settings = Settings()) -> Excitation:
 def csv_text(excitation: Excitation, step: float, periods: int = 1) -> str:
     """The trajectory as CSV: ``t, qr<i>, dqr<i>, ddqr<i>`` every ``step`` seconds over
     ``periods`` periods (the last instant, back at rest, included)."""
-    count = int(round(periods * excitation.period / step))
+    count = round(periods * excitation.period / step)
     t = np.arange(count + 1) * step
     q, dq, ddq = excitation.sample(t)
     n = q.shape[1]
