@@ -423,8 +423,8 @@ def physical_parameters(model: Model, R: np.ndarray, beta: np.ndarray) -> np.nda
         sigma = 0.5 * cp.trace(inertia) * np.eye(3) - inertia
         constraints.append(cp.bmat([[sigma, h], [h.T, cp.reshape(p[0], (1, 1), order="F")]]) >> 0)
     constraints.append(theta[width * n:] >= 0)  # viscous, Coulomb, armature
-    scale = float(np.sum(R ** 2)) / prior.size
-    objective = cp.sum_squares(R @ (P @ theta - beta)) + PRIOR_WEIGHT * scale * cp.sum_squares(theta - prior)
+    R = R / np.sqrt(float(np.sum(R ** 2)) / prior.size)  # the misfit scaled to about 1 (the solver's tolerances)
+    objective = cp.sum_squares(R @ (P @ theta - beta)) + PRIOR_WEIGHT * cp.sum_squares(theta - prior)
     problem = cp.Problem(cp.Minimize(objective), constraints)
     problem.solve(solver=cp.CLARABEL)
     if theta.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
@@ -478,7 +478,9 @@ def spec_text(spec: RobotSpec, chain: Chain, theta: np.ndarray, note: str) -> st
                 rpy = [_value(v, values) for v in joint.origin_rpy]
             else:
                 matrix = np.array(joint.origin_matrix.subs(values).evalf(), dtype=float)
-                xyz, rpy = matrix[:3, 3], Rotation.from_matrix(matrix[:3, :3]).as_euler("xyz")
+                with warnings.catch_warnings():  # gimbal lock: any of the equivalent angles will do
+                    warnings.simplefilter("ignore", UserWarning)
+                    xyz, rpy = matrix[:3, 3], Rotation.from_matrix(matrix[:3, :3]).as_euler("xyz")
             lines.append(f"origin = {{ xyz = {_vector(xyz)}, rpy = {_vector(rpy)} }}")
             lines.append(f"axis = {_vector(_value(a, values) for a in joint.axis)}")
         start = len(BODY_FIELDS) * n + len(JOINT_FIELDS) * i

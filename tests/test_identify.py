@@ -1,0 +1,183 @@
+"""Identification round trip: a UR5 plant carrying a payload the spec does not know,
+simulated by Pinocchio (an independent rigid-body implementation) on an excitation
+trajectory, torques with seeded noise; ``ctgen identify`` finds the plant's base
+parameters within 3 standard deviations. Bad input gets one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+from conftest import UR5, assert_input_error, robot_data
+
+from ctgen import commands, spec
+from ctgen.analysis import excitation, identification, pinocchio_reference
+from ctgen.dynamics.base_parameters import base_parameters
+from ctgen.dynamics.chain import chain_from_spec
+from ctgen.dynamics.regressor import standard_values
+
+STEP = 0.002  # s, the logging step
+TORQUE_NOISE = 0.05  # N m, standard deviation of the seeded noise on every logged torque
+PAYLOAD = (1.5, np.array([0.0, 0.02, 0.06]))  # kg, m in the last body's (joint) frame
+VISCOUS = 0.3  # N m s/rad on every joint of the plant (the spec has none)
+#: The identified base parameters must lie within this many standard deviations.
+SIGMAS = 3.0
+
+
+def _plant(robot):
+    """Pinocchio's UR5 with the payload on the last body, and the plant's standard parameters."""
+    ref = pinocchio_reference.reference_for(pinocchio_reference.without_friction(robot))
+    pin = ref.pin
+    last = ref.model.njoints - 1
+    ref.model.inertias[last] = ref.model.inertias[last] + pin.Inertia(PAYLOAD[0], PAYLOAD[1], np.eye(3) * 1e-3)
+    ref.data = ref.model.createData()
+    theta = standard_values(chain_from_spec(robot), robot.parameter_values)
+    n = robot.nq
+    for i in range(n):  # the plant's body parameters, read back from Pinocchio itself
+        theta[10 * i:10 * i + 10] = ref.model.inertias[i + 1].toDynamicParameters()
+    theta[10 * n::3] = VISCOUS
+    return ref, theta
+
+
+def _log(path, ref, trajectory, seconds, seed, velocities=True):
+    t = np.arange(round(seconds / STEP)) * STEP
+    q, dq, ddq = trajectory.sample(t)
+    tau = np.array([ref.id(*x) for x in zip(q, dq, ddq)]) + VISCOUS * dq
+    tau += np.random.default_rng(seed).normal(scale=TORQUE_NOISE, size=tau.shape)
+    n = q.shape[1]
+    columns = [t[:, None], q, *([dq] if velocities else []), tau]
+    names = ["t", *(f"q{i + 1}" for i in range(n)), *((f"dq{i + 1}" for i in range(n)) if velocities else ()),
+             *(f"tau{i + 1}" for i in range(n))]
+    np.savetxt(path, np.hstack(columns), delimiter=",", header=",".join(names), comments="")
+    return path
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    robot = spec.load(robot_data(UR5))
+    trajectory = excitation.optimise(robot, excitation.Settings(iterations=8))
+    ref, theta = _plant(robot)
+    base = base_parameters(chain_from_spec(robot), robot.parameter_values)
+    true_beta = base.projection(robot.parameter_values) @ theta
+    return robot, trajectory, ref, true_beta
+
+
+@pytest.fixture(scope="module")
+def logs(ur5, tmp_path_factory):
+    _, trajectory, ref, _ = ur5
+    folder = tmp_path_factory.mktemp("logs")
+    return {"data": _log(folder / "data.csv", ref, trajectory, 20.0, seed=1),
+            "validate": _log(folder / "validate.csv", ref, trajectory, 10.0, seed=2),
+            "no_dq": _log(folder / "no_dq.csv", ref, trajectory, 20.0, seed=3, velocities=False)}
+
+
+def _identified(path, tmp_path, *extra):
+    out = tmp_path / "id.json"
+    assert commands.main(["identify", robot_data(UR5), str(path), "--json", str(out), *extra]) == 0
+    return json.loads(out.read_text())
+
+
+def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs, tmp_path, capsys):
+    robot, _, _, true_beta = ur5
+    result = _identified(logs["data"], tmp_path, "--validate", str(logs["validate"]))
+    values = np.array([p["value"] for p in result["base_parameters"]])
+    std = np.array([p["std"] for p in result["base_parameters"]])
+    errors = np.abs(values - true_beta) / std
+    assert errors.max() < SIGMAS, dict(zip([p["name"] for p in result["base_parameters"]], errors))
+    # the residual is the noise: no model error is left
+    assert np.allclose(result["residual_rms"], TORQUE_NOISE, rtol=0.05)
+    assert np.allclose(result["validation_residual_rms"], TORQUE_NOISE, rtol=0.1)
+    assert result["samples"] > 9000 and result["condition_number"] > 1
+    assert {"name", "expression", "value", "std"} <= result["base_parameters"][0].keys()
+    assert "base parameters, condition number" in capsys.readouterr().out
+
+
+def test_velocities_estimated_from_positions(ur5, logs, tmp_path):
+    """Without dq columns, dq and ddq come from the filtered derivative of q."""
+    _, _, _, true_beta = ur5
+    result = _identified(logs["no_dq"], tmp_path)
+    values = np.array([p["value"] for p in result["base_parameters"]])
+    std = np.array([p["std"] for p in result["base_parameters"]])
+    assert (np.abs(values - true_beta) / std).max() < SIGMAS
+
+
+def test_physical_set_is_consistent_and_a_spec(ur5, logs, tmp_path):
+    robot, _, _, true_beta = ur5
+    out = tmp_path / "identified.toml"
+    result = _identified(logs["data"], tmp_path, "-o", str(out))
+    assert np.allclose(result["physical"]["residual_rms"], TORQUE_NOISE, rtol=0.1)
+    tomllib.loads(out.read_text())
+    identified = spec.load(str(out))  # a spec ctgen takes: masses >= 0, inertias physical
+    assert identified.nq == robot.nq
+    theta = standard_values(chain_from_spec(identified), identified.parameter_values)
+    for i in range(robot.nq):
+        mass, h = theta[10 * i], theta[10 * i + 1:10 * i + 4]
+        I = np.array([[theta[10 * i + 4], theta[10 * i + 5], theta[10 * i + 7]],
+                      [theta[10 * i + 5], theta[10 * i + 6], theta[10 * i + 8]],
+                      [theta[10 * i + 7], theta[10 * i + 8], theta[10 * i + 9]]])
+        pseudo = np.block([[0.5 * np.trace(I) * np.eye(3) - I, h[:, None]], [h[None, :], np.array([[mass]])]])
+        assert np.linalg.eigvalsh(pseudo).min() > -1e-9
+    # same kinematics, so the same base parameters; they explain the data as well as beta
+    base = base_parameters(chain_from_spec(robot), robot.parameter_values)
+    beta = base.projection(robot.parameter_values) @ theta
+    std = np.array([p["std"] for p in result["base_parameters"]])
+    assert (np.abs(beta - true_beta) / std).max() < SIGMAS
+
+
+def test_a_joint_that_never_moves_is_named(ur5, tmp_path, capsys):
+    """Joint 6 held still: its parameters are not excited, and identify says which."""
+    robot, trajectory, ref, _ = ur5
+    still = excitation.Excitation(trajectory.a.copy(), trajectory.b.copy(), trajectory.q0, trajectory.period,
+                                  0.0, 0.0)
+    still.a[5] = 0
+    still.b[5] = 0
+    data = _log(tmp_path / "still.csv", ref, still, 4.0, seed=4)
+    assert_input_error(["identify", robot_data(UR5), str(data)], capsys, "do not excite", tmp_path / "none")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda lines: [lines[0].replace("tau3", "torque3")] + lines[1:], "no column 'tau3'"),
+    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "nan", 1)] + lines[6:], "not finite"),
+    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "x1", 1)] + lines[6:], "is not a number"),
+    (lambda lines: lines[:10], "too few samples"),
+])
+def test_bad_data_is_one_line(ur5, logs, tmp_path, capsys, edit, message):
+    lines = logs["validate"].read_text().splitlines()
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(edit(lines)) + "\n")
+    out = tmp_path / "out.json"
+    assert_input_error(["identify", robot_data(UR5), str(bad), "--json", str(out)], capsys, message, out)
+
+
+def test_identify_of_explicit_dynamics_is_one_line(logs, tmp_path, capsys):
+    assert_input_error(["identify", "egeland3", str(logs["validate"])], capsys, "no parameter regressor",
+                       tmp_path / "none")
+
+
+def test_header_names_never_become_code(tmp_path):
+    """Extra columns with hostile names are ignored; only exact matches are read."""
+    rows = ["t,q1,q2,tau1,tau2,__import__('os').system('false')"]
+    rows += [f"{k * 0.01},0,0,0,0,1" for k in range(30)]
+    path = tmp_path / "hostile.csv"
+    path.write_text("\n".join(rows) + "\n")
+    t, columns = identification.read_csv(path, 2)
+    assert t.size == 30 and set(columns) == {"q", "tau"}
+
+
+def test_written_spec_has_the_same_kinematics(ur5, logs, tmp_path):
+    """The URDF's merged joint transforms become origin xyz/rpy rows: the regressor of the
+    written spec is the original's (gimbal-locked rpy included: the UR5 has pitch pi/2)."""
+    from ctgen.dynamics.base_parameters import numeric_regressor
+
+    robot = ur5[0]
+    out = tmp_path / "identified.toml"
+    _identified(logs["validate"], tmp_path, "-o", str(out))
+    written = spec.load(str(out))
+    original = numeric_regressor(chain_from_spec(robot), robot.parameter_values)
+    again = numeric_regressor(chain_from_spec(written), written.parameter_values)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        state = [rng.uniform(-3, 3, 6), rng.normal(size=6), rng.normal(size=6)]
+        assert np.allclose(np.array(again(*state)), np.array(original(*state)), atol=1e-12)
