@@ -80,7 +80,7 @@ def _identified(path, tmp_path, *extra):
 
 
 def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs, tmp_path, capsys):
-    robot, _, _, true_beta = ur5
+    _, _, _, true_beta = ur5
     result = _identified(logs["data"], tmp_path, "--validate", str(logs["validate"]))
     values = np.array([p["value"] for p in result["base_parameters"]])
     std = np.array([p["std"] for p in result["base_parameters"]])
@@ -104,7 +104,7 @@ def test_velocities_estimated_from_positions(ur5, logs, tmp_path):
 
 
 def test_physical_set_is_consistent_and_a_spec(ur5, logs, tmp_path):
-    robot, _, _, true_beta = ur5
+    _, _, _, true_beta = ur5
     out = tmp_path / "identified.toml"
     result = _identified(logs["data"], tmp_path, "-o", str(out))
     assert np.allclose(result["physical"]["residual_rms"], TORQUE_NOISE, rtol=0.1)
@@ -128,7 +128,7 @@ def test_physical_set_is_consistent_and_a_spec(ur5, logs, tmp_path):
 
 def test_a_joint_that_never_moves_is_named(ur5, tmp_path, capsys):
     """Joint 6 held still: its parameters are not excited, and identify says which."""
-    robot, trajectory, ref, _ = ur5
+    _, trajectory, ref, _ = ur5
     still = excitation.Excitation(trajectory.a.copy(), trajectory.b.copy(), trajectory.q0, trajectory.period,
                                   0.0, 0.0)
     still.a[5] = 0
