@@ -126,6 +126,12 @@ FIGURES = {
     "bad-gains": Figure(("simulate", "planar2", "--controller", "ct_pid", "--ki", "3000"), status=2),
     "bad-output-folder": Figure(("simulate", "planar2", "--csv", "missing/run.csv"), status=2),
     "bad-robustness-grid": Figure(("robustness", "egeland3", "--velocity-grid", "100"), status=2),
+    "derive-planar2-base": Figure(("derive", "planar2", "--base-parameters")),
+    "derive-ur5-base": Figure(("derive", "{robots}/ur_description/urdf/ur5_robot.urdf", "--base-parameters")),
+    # SLSQP's path depends on the last bits of the linear algebra: an example, not compared
+    "excite-planar2": Figure(("excite", "planar2", "-o", "traj.csv"), deterministic=False),
+    "identify-planar2": Figure(("identify", "planar2", "{repo}/docs/examples/planar2_log.csv", "-o",
+                                "planar2_identified.toml")),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),

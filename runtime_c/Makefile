@@ -56,6 +56,11 @@ BENCH := $(BUILD_DIR)/ctgen_bench
 BENCH_BOOK ?= no
 BENCH_OBJS := $(BUILD_DIR)/robot/bench_main.o $(BUILD_DIR)/robot/robot_binding.o \
               $(BUILD_DIR)/robot/$(ROBOT).o
+# BENCH_REGRESSOR=yes times <r>_regressor and <r>_regressor_base too (a chain has them).
+BENCH_REGRESSOR ?= no
+ifeq ($(BENCH_REGRESSOR),yes)
+$(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_REGRESSOR
+endif
 ifeq ($(BENCH_BOOK),yes)
 BENCH_OBJS += $(BUILD_DIR)/runtime/book_ct_planar2.o
 $(BUILD_DIR)/robot/bench_main.o: ROBOT_FLAGS += -DCTGEN_BENCH_BOOK_PLANAR2

@@ -42,9 +42,18 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
 /* Work large enough for every benchmarked function. */
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 #define SZ(f, what) CTGEN_FN_SIZE(f, what)
-#define MAX_OF(what) \
+#define MAX_DYNAMICS(what) \
     MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
          MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
+/* CTGEN_BENCH_REGRESSOR (make BENCH_REGRESSOR=yes, a chain's code): the parameter regressors
+   too, whose output Y (NQ x 13 NQ) is the largest. */
+#ifdef CTGEN_BENCH_REGRESSOR
+#define MAX_OF(what) MAX2(MAX_DYNAMICS(what), MAX2(SZ(regressor, what), SZ(regressor_base, what)))
+#define BENCH_OUT (13 * NQ * NQ)
+#else
+#define MAX_OF(what) MAX_DYNAMICS(what)
+#define BENCH_OUT (NQ * NQ)
+#endif
 
 typedef struct bench_work {
     const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_OF(_SZ_ARG))];
@@ -74,6 +83,10 @@ static const bench_case cases[] = {
     {CTGEN_STR_FN(dN_dq), CTGEN_FN(dN_dq), 2},
     {CTGEN_STR_FN(dN_ddq), CTGEN_FN(dN_ddq), 2},
     {CTGEN_STR_FN(ct_pd), CTGEN_FN(ct_pd), 7},
+#ifdef CTGEN_BENCH_REGRESSOR
+    {CTGEN_STR_FN(regressor), CTGEN_FN(regressor), 3},
+    {CTGEN_STR_FN(regressor_base), CTGEN_FN(regressor_base), 3},
+#endif
 };
 
 static double now_ns(void)
@@ -209,7 +222,7 @@ static void bench_book(const bench_inputs *in, const casadi_real *generated_tau,
 int main(int argc, char **argv)
 {
     static bench_work work;
-    static casadi_real out[NQ * NQ];
+    static casadi_real out[BENCH_OUT];
     bench_inputs in;
     long calls = 200000;
     size_t i;

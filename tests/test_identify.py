@@ -80,7 +80,7 @@ def _identified(path, tmp_path, *extra):
 
 
 def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs, tmp_path, capsys):
-    _, _, _, true_beta = ur5
+    robot, _, _, true_beta = ur5
     result = _identified(logs["data"], tmp_path, "--validate", str(logs["validate"]))
     values = np.array([p["value"] for p in result["base_parameters"]])
     std = np.array([p["std"] for p in result["base_parameters"]])
@@ -96,7 +96,7 @@ def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs
 
 def test_velocities_estimated_from_positions(ur5, logs, tmp_path):
     """Without dq columns, dq and ddq come from the filtered derivative of q."""
-    _, _, _, true_beta = ur5
+    robot, _, _, true_beta = ur5
     result = _identified(logs["no_dq"], tmp_path)
     values = np.array([p["value"] for p in result["base_parameters"]])
     std = np.array([p["std"] for p in result["base_parameters"]])
@@ -104,7 +104,7 @@ def test_velocities_estimated_from_positions(ur5, logs, tmp_path):
 
 
 def test_physical_set_is_consistent_and_a_spec(ur5, logs, tmp_path):
-    _, _, _, true_beta = ur5
+    robot, _, _, true_beta = ur5
     out = tmp_path / "identified.toml"
     result = _identified(logs["data"], tmp_path, "-o", str(out))
     assert np.allclose(result["physical"]["residual_rms"], TORQUE_NOISE, rtol=0.1)

@@ -7,7 +7,7 @@ formats the figures. In the same run, side by side at the same state:
   choice is visible;
 - for the textbook's planar arm, the book's hand-written computed-torque law;
 - where the ``pin`` wheel and its build dependencies are installed, Pinocchio's C++
-  ``rnea`` and ``crba`` on the same model (``runtime_c/pinocchio_bench``, built once per
+  ``rnea``, ``crba`` and ``computeJointTorqueRegressor`` (against ``<r>_regressor``) on the same model (``runtime_c/pinocchio_bench``, built once per
   wheel version and cached).
 
 It also reports what the code costs: the time from spec to compiled object, and the C
@@ -54,7 +54,7 @@ class BenchReport:
     other_formulation: dict = field(default_factory=dict)  # "ct_pd"/"id" -> (ns, instructions)
     book_ns: float | None = None
     book_difference: float | None = None
-    pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba" -> ns
+    pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba"/"regressor" -> ns
     pinocchio_difference: float | None = None
     pinocchio_note: str = ""
 
@@ -81,6 +81,13 @@ class BenchReport:
                      f"Pinocchio rnea / generated ct_pd, time ratio = {rnea / ct:.2f}; "
                      f"Pinocchio crba / generated M = {self.pinocchio_ns['crba'] / self.ns_per_call[f'{self.robot}_M']:.2f} "
                      f"(same state; rnea + F and ct_pd differ by {self.pinocchio_difference:.1e} N m in tau1)"]
+            regressor = self.ns_per_call.get(f"{self.robot}_regressor")
+            if "regressor" in self.pinocchio_ns and regressor:
+                pinocchio = self.pinocchio_ns["regressor"]
+                rows += [f"{'Pinocchio C++ regressor':<26} {pinocchio:>9.1f}",
+                         (f"Pinocchio computeJointTorqueRegressor / generated regressor, time ratio = "
+                          f"{pinocchio / regressor:.2f} (Pinocchio's 10 columns per body; the generated Y "
+                          "adds 3 per joint)")]
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         if self.generation_seconds:
@@ -121,8 +128,10 @@ def object_sizes(object_file: Path, c_text: str, names) -> dict:
     return sizes
 
 
-def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool) -> tuple[dict, dict]:
+def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool, regressor: bool) -> tuple[dict, dict]:
     variables = {"CFLAGS": BENCH_CFLAGS, "BENCH_BOOK": "yes" if book else "no"}
+    if regressor:  # a chain's code: the parameter regressors are timed too
+        variables["BENCH_REGRESSOR"] = "yes"
     program = build.build_runtime_program(generated_dir, robot, "ctgen_bench", variables)
     done = subprocess.run([str(program), str(calls)], capture_output=True, text=True)
     if done.returncode != 0:
@@ -189,7 +198,8 @@ def build_pinocchio_bench(prefix: Path) -> Path:
 
 
 def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:
-    """Time Pinocchio's rnea (at the ct_pd acceleration) and crba; fill them into ``report``."""
+    """Time Pinocchio's rnea and computeJointTorqueRegressor (at the ct_pd acceleration) and
+    crba; fill them into ``report``."""
     prefix = pinocchio_prefix()
     if prefix is None:
         report.pinocchio_note = ("not timed: needs the pin wheel with C++ build dependencies "
@@ -207,7 +217,8 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
     if done.returncode != 0:
         raise BuildError(f"pinocchio_bench exited {done.returncode}: {done.stderr.strip()}")
     figures = {name: float(value) for name, value, _ in (line.split(",") for line in done.stdout.split())}
-    report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"]}
+    report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"],
+                           "regressor": figures["pinocchio_regressor"]}
     # Pinocchio has no joint friction: add ctgen's F(dq) to its torque before comparing
     from ctgen.analysis.rnea import NewtonEuler
 
@@ -235,7 +246,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     if generated_dir is None:
         generated_dir = folder
     book = is_book_planar2(spec)
-    figures, state = _run_bench(generated_dir, spec.name, calls, book)
+    figures, state = _run_bench(generated_dir, spec.name, calls, book, "regressor" in code.quantities)
     c_text = (Path(generated_dir) / f"{spec.name}.c").read_text()
     report = BenchReport(spec.name, calls, code.formulation,
                          {k: v for k, v in figures.items() if k.startswith(spec.name)},
@@ -253,7 +264,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     other_dir, other_code = cached_generation(spec, GenerationOptions(formulation=other))
     other_figures = {}
     if sum(other_code.instructions.values()) <= OTHER_FORMULATION_TIMING_MAX:
-        other_figures, _ = _run_bench(other_dir, spec.name, calls, False)
+        other_figures, _ = _run_bench(other_dir, spec.name, calls, False, False)
     for quantity in ("ct_pd", "id"):
         report.other_formulation[quantity] = (other_figures.get(f"{spec.name}_{quantity}"),
                                               other_code.instructions[quantity])

@@ -6,7 +6,8 @@
 //   line 1: njoints gx gy gz
 //   per joint: type ax ay az  R(9, row-major) p(3)  mass cx cy cz  I(9)  armature
 // then one line with q (nq values), v, a (nv values each).
-// Output: "pinocchio_rnea,ns,calls", "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0".
+// Output: "pinocchio_rnea,ns,calls", "pinocchio_regressor,ns,calls" (computeJointTorqueRegressor),
+// "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0".
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +16,7 @@
 
 #include "pinocchio/multibody.hpp"
 #include "pinocchio/algorithm/crba.hpp"
+#include "pinocchio/algorithm/regressor.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 
 namespace pin = pinocchio;
@@ -94,7 +96,10 @@ int main(int argc, char **argv)
     volatile double sink = 0;
     double rnea = best_ns([&] { sink = sink + pin::rnea(model, data, q, v, a)[0]; }, calls);
     double crba = best_ns([&] { sink = sink + pin::crba(model, data, q)(0, 0); }, calls);
+    double regressor = best_ns(
+        [&] { sink = sink + pin::computeJointTorqueRegressor(model, data, q, v, a)(0, 0); }, calls);
     std::cout << "pinocchio_rnea," << rnea << "," << calls << "\n";
+    std::cout << "pinocchio_regressor," << regressor << "," << calls << "\n";
     std::cout << "pinocchio_crba," << crba << "," << calls << "\n";
     std::cout.precision(17);
     std::cout << "pinocchio_rnea_tau0," << pin::rnea(model, data, q, v, a)[0] << ",0\n";
