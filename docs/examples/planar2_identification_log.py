@@ -9,7 +9,6 @@ excitation trajectory (ctgen excite planar2), torques with seeded noise of 0.02 
 from dataclasses import replace
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 import sympy as sp
 
