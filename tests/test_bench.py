@@ -8,7 +8,7 @@ from ctgen.analysis import bench, validate
 
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     report = bench.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
-    names = {f"planar2_{q}" for q in validate.QUANTITIES}
+    names = {f"planar2_{q}" for q in (*validate.QUANTITIES, "regressor", "regressor_base")}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
     assert report.instructions["planar2_ct_pd"] > 0
@@ -39,6 +39,14 @@ def test_bench_of_another_robot_has_no_book_row(tmp_path):
     pipeline.generate(arm).write(tmp_path)
     report = bench.run(arm, calls=500, generated_dir=tmp_path, compare=False)
     assert "one_ct_pd" in report.ns_per_call and report.book_ns is None
+    assert "one_regressor" in report.ns_per_call and "one_regressor_base" in report.ns_per_call
+
+
+def test_bench_of_explicit_dynamics_has_no_regressor(tmp_path):
+    """egeland3 has no bodies: ctgen_bench is built without the regressor cases."""
+    robot = spec.load("egeland3")
+    report = bench.run(robot, calls=200, compare=False)
+    assert "egeland3_ct_pd" in report.ns_per_call and "egeland3_regressor" not in report.ns_per_call
 
 
 def test_source_sizes_split_the_file_by_function():

@@ -40,7 +40,7 @@ def regressor_function(model: SymbolicModel) -> GeneratedFunction:
     Y = regressor_sx(model.chain, model.algebra, ddq)
     names = standard_names(n)
     doc = ("Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard "
-           "parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the "
+           "parameters theta; the Jacobian in theta of Newton-Euler run with theta as symbols). Per moving body, in the "
            "frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin "
            "(Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. "
            "Columns of Y (entries of theta):" + _column_lines([f"{k}: {column_meaning(k)}" for k in names]))

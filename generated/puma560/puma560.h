@@ -514,7 +514,7 @@ int puma560_lin_F_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define puma560_lin_F_SZ_RES 1
 #define puma560_lin_F_SZ_IW 0
 #define puma560_lin_F_SZ_W 0
-/* puma560_regressor: Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard parameters theta; Jacobian of recursive Newton-Euler in theta). Per moving body, in the frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin (Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. Columns of Y (entries of theta):
+/* puma560_regressor: Parameter regressor: tau = Y theta exactly (inverse dynamics, linear in the standard parameters theta; the Jacobian in theta of Newton-Euler run with theta as symbols). Per moving body, in the frame of the joint that moves it: m, m c (first moment), inertia about the frame's origin (Pinocchio's order); then per joint viscous friction, Coulomb friction, armature. Columns of Y (entries of theta):
  *       0  m1: mass (kg)
  *       1  mx1: m cx, first moment (kg m)
  *       2  my1: m cy (kg m)
