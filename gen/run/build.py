@@ -59,14 +59,19 @@ def run_tool(command: list[str], cwd: Path | None = None) -> str:
 def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
     """Compile ``<generated_dir>/<robot>.c`` into a cached shared library; return its path."""
     source = Path(generated_dir) / f"{robot}.c"
-    all_flags = [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags]
     # the .c includes its header: both are inputs of the build
-    key = content_digest([source, source.with_suffix(".h")], [compiler(), *all_flags])
-    target = cache_dir() / "lib" / key / f"lib{robot}.so"
+    return _cached_shared_library(source, [source, source.with_suffix(".h")],
+                                  [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags], f"lib{robot}.so")
+
+
+def _cached_shared_library(source: Path, inputs: list, flags: list, name: str) -> Path:
+    """``source`` compiled with ``flags`` into the cache, keyed by ``inputs`` and the flags."""
+    key = content_digest(inputs, [compiler(), *flags])
+    target = cache_dir() / "lib" / key / name
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".so.partial")
-        run_tool([compiler(), *all_flags, str(source), "-o", str(partial), "-lm"])
+        run_tool([compiler(), *flags, str(source), "-o", str(partial), "-lm"])
         partial.replace(target)
     return target
 
@@ -266,13 +271,7 @@ def compile_function(function, chunk: int = MAP_CHUNK) -> tuple[CompiledFunction
         generator.add(mapped)
         generator.generate(str(tmp) + "/")
         source = tmp / f"{mapped.name()}.c"
-        flags = ["-O2", "-fPIC", "-shared"]  # CasADi's raw code: not the strict flags of emitted C
-        key = content_digest([source], [compiler(), *flags])
-        target = cache_dir() / "lib" / key / f"lib{mapped.name()}.so"
-        if not target.exists():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            partial = target.with_suffix(".so.partial")
-            run_tool([compiler(), *flags, str(source), "-o", str(partial), "-lm"])
-            partial.replace(target)
+        # CasADi's raw code (unused arguments): the library flags, not the strict ones of emitted C
+        target = _cached_shared_library(source, [source], list(LIBRARY_FLAGS), f"lib{mapped.name()}.so")
     return CompiledFunction(ctypes.CDLL(str(target)), mapped.name()), chunk
 
