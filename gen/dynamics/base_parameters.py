@@ -12,8 +12,8 @@ Each dropped column is then a combination of kept ones, W2 = W1 K, so
 In that order a child body's parameters that its joint cannot reveal fold into its
 parent's, giving the classical combinations (planar2: ``Izz1 + Ia1 + a1**2*m2``).
 
-K depends on the kinematics only. For small arms (at most SYMPY_MAX_JOINTS joints) it is
-found exactly, in the spec's parameter symbols: the sympy regressor evaluated at points
+K depends on the kinematics only. For small arms (at most EXACT_MAX_JOINTS joints and a
+sympy M of at most EXACT_MAX_OPS operations) it is found exactly, in the spec's parameter symbols: the sympy regressor evaluated at points
 where every cos q, sin q is rational (t -> ((1 - t^2)/(1 + t^2), 2t/(1 + t^2))), so that the
 stacked matrices are exact polynomials in the parameters, then an exact solve on a square
 subset of rows, checked on all the other rows. For larger arms K is the least-squares
@@ -33,7 +33,9 @@ from sympy.polys.matrices import DomainMatrix
 
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain
+from ctgen.dynamics.lagrange import link_inertia
 from ctgen.dynamics.regressor import regressor_sx, regressor_sympy, standard_names
+from ctgen.dynamics.symbolic import operation_count
 
 #: A column of the unit-column stack W is independent of the ones before it when its QR
 #: diagonal exceeds this: exact dependencies leave rounding, about 1e-15, and parameters
@@ -43,8 +45,11 @@ RANK_TOLERANCE = 1e-9
 ROWS_PER_PARAMETER = 6
 #: Seed of the random states (generated code and its header do not change between runs).
 SEED = 20240610
-#: Arms up to this many joints get exact coefficients (the sympy regressor).
+#: Arms up to this many joints get exact coefficients (the sympy regressor), when their
+#: sympy M has at most EXACT_MAX_OPS operations: a planar 3-joint arm (1000) takes 3 s; a
+#: spatial one with tilted axes (35000) would take 20 s for its sympy regressor alone.
 EXACT_MAX_JOINTS = 3
+EXACT_MAX_OPS = 5000
 #: Significant digits of double-precision coefficients when printed (their error, a few
 #: 1e-14 relative, stays far below the last digit, so the text is the same on every machine).
 COEFFICIENT_DIGITS = 10
@@ -237,13 +242,23 @@ def _exact_coefficients(chain: Chain, values: dict, independent: list, dependent
     Y1, Y2 = stacked[:, independent], stacked[:, dependent]
     numeric = np.array(Y1.subs(values).evalf(), dtype=float)
     square = sorted(scipy.linalg.qr(numeric.T, mode="r", pivoting=True)[1][:len(independent)])
-    # over the field of rational functions of the parameters: sympy's LUsolve on plain
-    # expressions takes minutes where the polynomial domain takes a second
-    A = DomainMatrix.from_Matrix(Y1[square, :]).to_field()
+    # fraction-free over the polynomials in the parameters (A X = den B): sympy's LUsolve on
+    # plain expressions, or LU over the rational functions with a gcd at every step, takes
+    # minutes for a 3-joint arm where this takes a second
+    A = DomainMatrix.from_Matrix(Y1[square, :])
     B = DomainMatrix.from_Matrix(Y2[square, :]).convert_to(A.domain)
-    K = A.lu_solve(B).to_Matrix().applyfunc(sp.factor)
+    X, den = A.solve_den(B)
+    K = (X.to_Matrix() / A.domain.to_sympy(den)).applyfunc(lambda e: sp.factor(sp.cancel(e)))
     residual = (Y1 * K - Y2).applyfunc(sp.cancel)
     return K if residual.is_zero_matrix else None
+
+
+def _small(chain: Chain) -> bool:
+    """Whether the exact route is affordable (EXACT_MAX_JOINTS, EXACT_MAX_OPS); the size of
+    the sympy M (0.4 s for a spatial 3-joint arm) tells, as in ctgen.dynamics.symbolic."""
+    if chain.nq > EXACT_MAX_JOINTS:
+        return False
+    return operation_count(link_inertia(chain, SympyAlgebra(chain.nq))[1]) <= EXACT_MAX_OPS
 
 
 def base_parameters(chain: Chain, values: dict, exact: bool | None = None) -> BaseParameters:
@@ -256,7 +271,7 @@ def base_parameters(chain: Chain, values: dict, exact: bool | None = None) -> Ba
         The spec's parameter symbols with their nominal numbers (the kinematics at which
         the rank and the choice of columns are decided).
     exact : bool, optional
-        Exact coefficients; by default for arms of at most EXACT_MAX_JOINTS joints.
+        Exact coefficients; by default for the small arms of :func:`_small`.
     """
     rng = np.random.default_rng(SEED)
     names = standard_names(chain.nq)
@@ -265,7 +280,7 @@ def base_parameters(chain: Chain, values: dict, exact: bool | None = None) -> Ba
     independent, _ = _choose_columns(W)
     dependent = [j for j in range(len(names)) if j not in independent]
     K = None
-    if (chain.nq <= EXACT_MAX_JOINTS if exact is None else exact) and dependent:
+    if (_small(chain) if exact is None else exact) and dependent:
         K = _exact_coefficients(chain, values, independent, dependent, rng)
     if K is None:
         K = _numeric_coefficients(W, independent, dependent) if dependent else sp.zeros(len(independent), 0)
