@@ -80,7 +80,7 @@ def _identified(path, tmp_path, *extra):
 
 
 def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs, tmp_path, capsys):
-    robot, _, _, true_beta = ur5
+    _, _, _, true_beta = ur5
     result = _identified(logs["data"], tmp_path, "--validate", str(logs["validate"]))
     values = np.array([p["value"] for p in result["base_parameters"]])
     std = np.array([p["std"] for p in result["base_parameters"]])
@@ -96,7 +96,7 @@ def test_identified_base_parameters_lie_within_three_std_of_the_plants(ur5, logs
 
 def test_velocities_estimated_from_positions(ur5, logs, tmp_path):
     """Without dq columns, dq and ddq come from the filtered derivative of q."""
-    robot, _, _, true_beta = ur5
+    _, _, _, true_beta = ur5
     result = _identified(logs["no_dq"], tmp_path)
     values = np.array([p["value"] for p in result["base_parameters"]])
     std = np.array([p["std"] for p in result["base_parameters"]])
