@@ -178,6 +178,12 @@ FIGURES = {
         "pose", "--q-rest", "0.3,-1.2,1.4,-0.8,0.001,0.4", "--task-delta", "0.0204,-0.06594,0", "--task-rotate",
         "0.05705,0.01765,0.04086", "--move-time", "1", "--duration", "2", "--timing", "continuous", "--damping",
         "0.01", "--log-every", "10")),
+    "derive-planar2-base": Figure(("derive", "planar2", "--base-parameters")),
+    "derive-ur5-base": Figure(("derive", "{robots}/ur_description/urdf/ur5_robot.urdf", "--base-parameters")),
+    # SLSQP's path depends on the last bits of the linear algebra: an example, not compared
+    "excite-planar2": Figure(("excite", "planar2", "-o", "traj.csv"), deterministic=False),
+    "identify-planar2": Figure(("identify", "planar2", "{repo}/docs/examples/planar2_log.csv", "-o",
+                                "planar2_identified.toml")),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda-quick": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand",
                                  "--quick"), deterministic=False),

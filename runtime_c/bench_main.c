@@ -42,9 +42,18 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
 /* Work large enough for every benchmarked function. */
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 #define SZ(f, what) CTGEN_FN_SIZE(f, what)
-#define MAX_OF(what) \
+#define MAX_DYNAMICS(what) \
     MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
          MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
+/* CTGEN_BENCH_REGRESSOR (make BENCH_REGRESSOR=yes, a chain's code): the parameter regressors
+   too, whose output Y (NQ x 13 NQ) is the largest. */
+#ifdef CTGEN_BENCH_REGRESSOR
+#define MAX_OF(what) MAX2(MAX_DYNAMICS(what), MAX2(SZ(regressor, what), SZ(regressor_base, what)))
+#define BENCH_OUT (13 * NQ * NQ)
+#else
+#define MAX_OF(what) MAX_DYNAMICS(what)
+#define BENCH_OUT (NQ * NQ)
+#endif
 
 #if CTGEN_ROBOT_HAS_KINEMATICS
 #define MAX_KINEMATICS(what) \
@@ -55,8 +64,12 @@ typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int 
 #endif
 #define MAX_ALL(what) MAX2(MAX_OF(what), MAX_KINEMATICS(what))
 
+/* The inputs of a task-space law without p (ctgen.codegen.laws.TASK_PORTS); bind_task_args
+   fills that many (and p) whether or not the robot has kinematics. */
+#define TASK_ARGS 12
+
 typedef struct bench_work {
-    const casadi_real *arg[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_ARG))];
+    const casadi_real *arg[MAX2(TASK_ARGS + 1, MAX_ALL(_SZ_ARG))];
     casadi_real *res[MAX2(3, MAX_ALL(_SZ_RES))];
     casadi_int iw[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_IW))];
     casadi_real w[CTGEN_AT_LEAST_1(MAX_ALL(_SZ_W))];
@@ -79,7 +92,6 @@ typedef struct bench_case {
     int n_args; /* without p; TASK_ARGS: the inputs of a task-space law */
 } bench_case;
 
-#define TASK_ARGS 12
 
 static const bench_case cases[] = {
     {CTGEN_STR_FN(M), CTGEN_FN(M), 1},
@@ -99,6 +111,10 @@ static const bench_case cases[] = {
     {CTGEN_STR_FN(Lambda), CTGEN_FN(Lambda), 1},
     {CTGEN_STR_FN(ct_task), CTGEN_FN(ct_task), TASK_ARGS},
     {CTGEN_STR_FN(osc), CTGEN_FN(osc), TASK_ARGS},
+#endif
+#ifdef CTGEN_BENCH_REGRESSOR
+    {CTGEN_STR_FN(regressor), CTGEN_FN(regressor), 3},
+    {CTGEN_STR_FN(regressor_base), CTGEN_FN(regressor_base), 3},
 #endif
 };
 
@@ -282,8 +298,8 @@ static void bench_book(const bench_inputs *in, const casadi_real *generated_tau,
 int main(int argc, char **argv)
 {
     static bench_work work;
-    /* room for the largest output: M (NQ x NQ) or J (6 x NQ); fk's R and fk_J's R, J */
-    static casadi_real out[NQ * MAX2(NQ, 6)], out2[9], out3[6 * NQ];
+    /* room for the largest output: M (NQ x NQ), J (6 x NQ) or Y (NQ x 13 NQ); fk's R and fk_J's R, J */
+    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[9], out3[6 * NQ];
     bench_inputs in;
     bench_task_inputs task;
     long calls = 200000;

@@ -19,7 +19,9 @@ from ctgen.commands import (
     derivatives,
     derive,
     export,
+    excite,
     generate,
+    identify,
     robustness,
     simulate,
     validate,
@@ -32,6 +34,7 @@ from ctgen.common.text import one_line
 VERBS = {
     "demo": demo, "generate": generate, "simulate": simulate, "validate": validate, "bench": bench,
     "derive": derive, "export": export, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
+    "excite": excite, "identify": identify,
 }
 
 DESCRIPTION = (

@@ -7,7 +7,8 @@
 //   per joint: type ax ay az  R(9, row-major) p(3)  mass cx cy cz  I(9)  armature
 // then "frame PARENT R(9, row-major) p(3)": the tip frame on joint PARENT (1-based),
 // then one line with q (nq values), v, a (nv values each).
-// Output: "pinocchio_rnea,ns,calls", "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0",
+// Output: "pinocchio_rnea,ns,calls", "pinocchio_regressor,ns,calls" (computeJointTorqueRegressor),
+// "pinocchio_crba,ns,calls", "pinocchio_rnea_tau0,value,0",
 // "pinocchio_fk_J,ns,calls" (computeJointJacobians + updateFramePlacements + getFrameJacobian
 // LOCAL_WORLD_ALIGNED: the tip's pose and Jacobian) and "pinocchio_J00,value,0".
 #include <chrono>
@@ -20,6 +21,7 @@
 #include "pinocchio/algorithm/crba.hpp"
 #include "pinocchio/algorithm/frames.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
+#include "pinocchio/algorithm/regressor.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 
 namespace pin = pinocchio;
@@ -120,7 +122,10 @@ int main(int argc, char **argv)
         pin::getFrameJacobian(model, data, tip, pin::LOCAL_WORLD_ALIGNED, J);
         sink = sink + J(0, 0) + data.oMf[tip].translation()[0];
     }, calls);
+    double regressor = best_ns(
+        [&] { sink = sink + pin::computeJointTorqueRegressor(model, data, q, v, a)(0, 0); }, calls);
     std::cout << "pinocchio_rnea," << rnea << "," << calls << "\n";
+    std::cout << "pinocchio_regressor," << regressor << "," << calls << "\n";
     std::cout << "pinocchio_crba," << crba << "," << calls << "\n";
     std::cout.precision(17);
     std::cout << "pinocchio_rnea_tau0," << pin::rnea(model, data, q, v, a)[0] << ",0\n";
