@@ -3,6 +3,8 @@ absent, and an existing file survives any failure (DESIGN.md, "Every output file
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 
 from ctgen.common import files
@@ -172,3 +174,92 @@ def test_a_killed_write_leaves_nothing_for_long(tmp_path):
     (tmp_path / ".other.csv.abcdefgh.csv").write_text("not ours to touch")
     files.write_text(tmp_path / "run.csv", "t\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == [".other.csv.abcdefgh.csv", "run.csv"]
+
+
+# -- read_input: inputs are read bounded, never blocking on a FIFO or draining a device --
+
+#: Seconds a read may take before it counts as a hang (each read here is of a few bytes).
+HANG_SECONDS = 10
+
+
+@pytest.fixture
+def no_hang():
+    """Fail (SIGALRM) instead of blocking the test run forever."""
+    import signal
+
+    def hang(signum, frame):
+        raise AssertionError(f"read_input blocked for {HANG_SECONDS} s")
+
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(HANG_SECONDS)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+def test_read_input_reads_a_file_and_a_pipe(tmp_path, no_hang):
+    import os
+
+    path = tmp_path / "in.csv"
+    path.write_bytes(b"t,q\n0,1\n")
+    assert files.read_input(path, "the trajectory", 1.0) == b"t,q\n0,1\n"
+    # a pipe as the shell's <(command) gives it: /dev/fd/N
+    read_end, write_end = os.pipe()
+    try:
+        os.write(write_end, b"t,q\n0,2\n")
+        os.close(write_end)
+        assert files.read_input(f"/dev/fd/{read_end}", "the trajectory", 1.0) == b"t,q\n0,2\n"
+    finally:
+        os.close(read_end)
+
+
+def test_read_input_does_not_block_on_a_fifo_without_writer(tmp_path, no_hang):
+    import os
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    assert files.read_input(fifo, "the trajectory", 1.0) == b""
+
+
+@pytest.mark.parametrize("path, problem", [
+    ("/dev/zero", "cannot read URDF: not a regular file or a pipe"),
+    (".", "cannot read URDF: Is a directory"),
+    ("none.urdf", "cannot read URDF: No such file or directory"),
+])
+def test_read_input_refuses_what_is_not_a_file(tmp_path, monkeypatch, path, problem, no_hang):
+    from ctgen.common.errors import SpecError
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SpecError) as error:
+        files.read_input(path, "URDF", 1.0)
+    assert str(error.value) == f"{path}: {problem}"
+
+
+def test_read_input_stops_at_its_limit(tmp_path, no_hang):
+    import os
+    import threading
+
+    from ctgen.common.errors import SpecError
+
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * 1001)
+    with pytest.raises(SpecError, match="big.toml: is larger than 0.001 MB, the most ctgen reads of spec"):
+        files.read_input(big, "spec", 0.001)
+    assert files.read_input(big, "spec", 0.002) == b"#" * 1001
+    # a pipe has no size to check first: the read stops after the limit
+    read_end, write_end = os.pipe()
+
+    def endless():
+        with contextlib.suppress(OSError):  # EPIPE or EBADF once the test closes the pipe
+            while True:
+                os.write(write_end, b"#" * 4096)
+
+    writer = threading.Thread(target=endless, daemon=True)
+    writer.start()
+    try:
+        with pytest.raises(SpecError, match="is larger than 0.01 MB"):
+            files.read_input(f"/dev/fd/{read_end}", "spec", 0.01)
+    finally:
+        os.close(read_end)
+        writer.join(HANG_SECONDS)
+        os.close(write_end)

@@ -139,3 +139,30 @@ def test_options_that_go_together(tmp_path, capsys):
     csv = tmp_path / "run.csv"
     assert_input_error(["simulate", "planar2", "--trajectory", "csv", "--csv", str(csv)], capsys,
                        "--trajectory csv and --trajectory-file F go together", csv)
+
+
+def test_a_byte_order_mark_and_crlf_line_ends_are_read(tmp_path):
+    """A spreadsheet's "CSV UTF-8" export: BOM, CRLF; the same samples as plain text."""
+    rows = HEADER + "0,0.5,0,0,0,0,0\n0.1,0,0,1,0,0,2\n"
+    plain, excel = tmp_path / "plain.csv", tmp_path / "excel.csv"
+    plain.write_text(rows)
+    excel.write_bytes(b"\xef\xbb\xbf" + rows.replace("\n", "\r\n").encode())
+    a, b = reference_csv.read(str(plain), 2), reference_csv.read(str(excel), 2)
+    for name in ("t", "qr", "dqr", "ddqr"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert b.qr[0, 0] == 0.5 and b.ddqr[1, 1] == 2.0
+
+
+@pytest.mark.parametrize("special, message", [
+    ("/dev/zero", "/dev/zero: cannot read the trajectory: not a regular file or a pipe"),
+    ("fifo", "fifo: empty file"),  # a FIFO nobody writes to: read as empty, not waited on
+])
+def test_devices_and_fifos_are_refused_without_hanging(tmp_path, capsys, monkeypatch, special, message):
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    if special == "fifo":
+        os.mkfifo(special)
+    csv = tmp_path / "run.csv"
+    argv = ["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", special, "--csv", str(csv)]
+    assert_input_error(argv, capsys, message, csv)

@@ -33,12 +33,13 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
+from ctgen.common import files
 from ctgen.common.errors import SpecError
 from ctgen.common.text import xml_attribute
 from ctgen.common.version import __version__
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.spec.payload import digest_with_payload
-from ctgen.spec.types import RobotSpec
+from ctgen.spec.types import MAX_SPEC_FILE_MB, RobotSpec
 from ctgen.spec.urdf import MOVING, read_xml
 
 #: MuJoCo refuses a moving body whose mass or any principal moment of inertia is below
@@ -199,10 +200,7 @@ def chain_mjcf(spec: RobotSpec, step: float, parameters: dict | None = None) -> 
 def urdf_bytes(spec: RobotSpec) -> bytes:
     """The URDF file ``spec`` was read from, read again and checked to be the same bytes
     (its digest), so that every number in it is one the spec stage has validated."""
-    try:
-        data = Path(spec.source).read_bytes()
-    except OSError as exc:
-        raise SpecError(spec.source, "", f"cannot read URDF: {exc.strerror}") from None
+    data = files.read_input(spec.source, "URDF", MAX_SPEC_FILE_MB)
     digest = hashlib.sha256(data + spec.selection.describe().encode()).hexdigest()
     if spec.payload is not None:
         digest = digest_with_payload(digest, spec.payload)

@@ -4,6 +4,10 @@ A file is written under a temporary name in its own folder and renamed into plac
 when complete, so a failure (an exception, a full disk, a killed process) never leaves a
 half-written file, and an existing file at that path survives it unchanged. A folder of
 generated files is replaced as a whole (:func:`write_folder`).
+
+Input files are read by :func:`read_input`, bounded: a FIFO without a writer, a device
+such as ``/dev/zero`` or a file larger than its limit is one clear error, never a hang or
+memory exhausted.
 """
 
 from __future__ import annotations
@@ -13,9 +17,16 @@ import errno
 import glob
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
+
+from ctgen.common.errors import SpecError
+
+#: Bytes read from an input file per system call (MB): large enough to be fast, small
+#: enough that reading past the limit costs little.
+READ_CHUNK_MB = 16
 
 #: Prefixes of ctgen's own temporary entries beside an output folder; only these are ever
 #: cleaned up, so nothing of the user's is touched.
@@ -146,3 +157,55 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def read_input(path: Path | str, what: str, limit_mb: float) -> bytes:
+    """The bytes of the input file at ``path``, at most ``limit_mb`` MB.
+
+    A regular file or a pipe (a FIFO, or ``<(command)`` of the shell) is read; a FIFO is
+    opened without waiting for a writer, so one that has none reads as empty instead of
+    blocking. Anything else (a folder, a device such as ``/dev/zero``, a socket) is refused
+    before it is read, and a pipe is read no further than the limit.
+
+    Parameters
+    ----------
+    path : Path or str
+    what : str
+        What the file is, for messages ("URDF", "spec", "the trajectory").
+    limit_mb : float
+        The most that is read (1e6 bytes).
+
+    Raises
+    ------
+    SpecError
+        Naming ``path``: cannot be opened, not a regular file or pipe, or too large.
+    """
+    source, limit = str(path), int(limit_mb * 1e6)
+    too_large = f"is larger than {limit_mb:g} MB, the most ctgen reads of {what}"
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise SpecError(source, "", f"cannot read {what}: {exc.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise SpecError(source, "", f"cannot read {what}: {os.strerror(errno.EISDIR)}")
+        if not (stat.S_ISREG(mode) or stat.S_ISFIFO(mode)):
+            raise SpecError(source, "", f"cannot read {what}: not a regular file or a pipe")
+        if stat.S_ISREG(mode) and os.fstat(fd).st_size > limit:
+            raise SpecError(source, "", too_large)
+        os.set_blocking(fd, True)
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(int(READ_CHUNK_MB * 1e6), limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise SpecError(source, "", f"cannot read {what}: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise SpecError(source, "", too_large)
+    return b"".join(chunks)

@@ -16,10 +16,10 @@ import io
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from ctgen.common import files
 from ctgen.common.errors import SpecError
 from ctgen.common.text import quoted, shown
 
@@ -79,16 +79,11 @@ def read(path: str, nq: int) -> ReferenceSamples:
         UTF-8, a missing, duplicated or extra-joint column, a short row, a value that is not
         a finite number in range, a time that does not increase, too few or too many samples.
     """
-    source = Path(path)
+    data = files.read_input(path, "the trajectory", MAX_FILE_MB)
     try:
-        size = source.stat().st_size
-        if size > MAX_FILE_MB * 1e6:
-            raise SpecError(path, "", f"is {size / 1e6:.0f} MB, more than the {MAX_FILE_MB:g} MB read")
-        data = source.read_bytes()
-    except OSError as exc:
-        raise SpecError(path, "", f"cannot read the trajectory: {exc.strerror}") from None
-    try:
-        text = data.decode("utf-8")
+        # utf-8-sig: a spreadsheet's "CSV UTF-8" starts with a byte order mark, which
+        # would otherwise become part of the first column's name.
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise SpecError(path, "", "not UTF-8 text") from None
     return parse(text, path, nq)

@@ -11,11 +11,12 @@ import shlex
 from importlib import resources
 from pathlib import Path
 
+from ctgen.common import files
 from ctgen.common.errors import SpecError
 from ctgen.spec import payload as payloads
 from ctgen.spec import toml, urdf
 from ctgen.spec.payload import Payload
-from ctgen.spec.types import ChainSelection, JointSpec, RobotSpec
+from ctgen.spec.types import MAX_SPEC_FILE_MB, ChainSelection, JointSpec, RobotSpec
 
 __all__ = ["ChainSelection", "JointSpec", "Payload", "RobotSpec", "builtin_robots", "builtin_text", "load", "parse"]
 
@@ -69,10 +70,7 @@ def load(reference: str, name: str | None = None, selection: ChainSelection | No
     if selection is not None and selection != ChainSelection():
         raise SpecError(reference, "", "--base, --tip and --lock apply to URDF input only")
     if path.suffix.lower() == ".toml" or path.exists():
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise SpecError(reference, "", f"cannot read spec: {exc.strerror}") from None
+        data = files.read_input(path, "spec", MAX_SPEC_FILE_MB)
         return toml.parse(data, reference, name, reference, payload, options)
     if reference in builtin_robots():
         return toml.parse(builtin_text(reference), f"{reference} (built-in)", name, reference, payload, options)

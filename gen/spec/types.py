@@ -20,6 +20,9 @@ from ctgen.common.text import C_KEYWORDS, NAME_MAX, quoted
 #: values may violate it by rounding.
 INERTIA_RELATIVE_TOLERANCE = 1e-9
 
+#: Largest spec file read, TOML or URDF (MB): a URDF of the 500 links allowed, with
+#: visual and collision elements, is a few MB; this leaves room for comments.
+MAX_SPEC_FILE_MB = 100.0
 JOINT_TYPES = ("revolute", "prismatic")
 #: A parameter name: an identifier that starts with a letter (a sympy symbol, a header entry).
 PARAMETER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
+from ctgen.common import files
 from ctgen.common.errors import SpecError
 from ctgen.common.geometry import (
     homogeneous,
@@ -35,6 +36,7 @@ from ctgen.common.geometry import (
 from ctgen.common.text import identifier_problem, quoted, shown, text_problem
 from ctgen.spec.expressions import magnitude_problem, number_to_sympy
 from ctgen.spec.types import (
+    MAX_SPEC_FILE_MB,
     ChainSelection,
     JointSpec,
     RobotSpec,
@@ -430,8 +432,5 @@ def parse(data: bytes, source: str, selection: ChainSelection = ChainSelection()
 
 
 def load(path: str, selection: ChainSelection = ChainSelection(), name: str | None = None) -> RobotSpec:
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise SpecError(path, "", f"cannot read URDF: {exc.strerror}") from None
+    data = files.read_input(path, "URDF", MAX_SPEC_FILE_MB)
     return parse(data, path, selection, name)
