@@ -193,6 +193,13 @@ def test_a_plant_payload_at_the_tip_is_a_heavier_tip_mass():
     (["--plant-param", "payload_mass=1"], "no parameter 'payload_mass'"),
     (["--plant-payload", "1,2"], "expected 1, 4 or 10 numbers"),
     (["--plant-payload", "-1"], "--plant-payload.mass: must be >= 0"),
+    # a plant the spec readers would refuse: it ran (exit 0) or diverged (exit 1) before
+    (["--plant-param", "m1=-5"], "with m1 = -5.0, the plant's joints[0] ('theta1').mass: must be >= 0, got -5.0"),
+    (["--plant-payload", "1", "--plant-param", "payload_mass=-1"], "the plant's payload mass: must be >= 0"),
+    (["--plant-payload", "1,0,0,0,1,1,1,0,0,0", "--plant-param", "payload_ixx=-5"],
+     "the plant's payload inertia: is not positive semi-definite"),
+    (["--plant-payload", "0", "--plant-param", "m2=0"],
+     "the plant's joints[1] ('theta2').com[0]: has no finite value (its mass plus the payload's must stay > 0)"),
 ])
 def test_bad_plant_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "run.csv"

@@ -164,3 +164,20 @@ mass = 0
 """, "m.toml")
     assert robot.joints[0].inertia == sp.zeros(3, 3)
     assert robot.joints[0].mass == 0
+
+
+def test_bodies_problem_checks_a_spec_at_other_parameter_values(planar2_spec):
+    from ctgen.spec.payload import Payload, attach
+    from ctgen.spec.types import bodies_problem
+
+    assert bodies_problem(planar2_spec, {}) is None
+    assert bodies_problem(planar2_spec, {"m1": 0.0, "m2": 3.0}) is None
+    assert bodies_problem(planar2_spec, {"m2": -1e-9}) == ("joints[1] ('theta2').mass", "must be >= 0, got -1e-09")
+    loaded = attach(planar2_spec, Payload(0.5, (0.1, 0.0, 0.0), (0.01, 0.01, 0.01, 0.0, 0.0, 0.0)), "t", "payload")
+    assert bodies_problem(loaded, {}) is None
+    # a payload of negative inertia on a body of none: the merged body's inertia is not physical
+    field, problem = bodies_problem(loaded, {"payload_ixx": -0.05})
+    assert field == "joints[1] ('theta2').inertia" and "positive semi-definite" in problem
+    # body and payload both massless: the merged centre of mass is 0/0
+    field, problem = bodies_problem(loaded, {"m2": 0.0, "payload_mass": 0.0})
+    assert field == "joints[1] ('theta2').com[0]" and "mass plus the payload's must stay > 0" in problem

@@ -22,7 +22,7 @@ from ctgen.run import build, reference_csv
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
-from ctgen.spec.types import RobotSpec
+from ctgen.spec.types import RobotSpec, bodies_problem
 
 #: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
 EXIT_DIVERGED = 3
@@ -399,6 +399,30 @@ def simulation_spec(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
     return attach(spec, zero_payload(spec), spec.source, "--plant-payload")
 
 
+def plant_problem(spec: RobotSpec, values: dict) -> None:
+    """Refuse a plant that is not physical with its parameters at ``values`` ({name:
+    number}): a payload whose own numbers are not (as ``--plant-payload``), or a body with
+    a negative mass, a non-physical inertia, or no finite value (a payload cancelling its
+    body's mass), which the spec readers refuse at the nominal values.
+
+    Raises
+    ------
+    UsageError
+        Naming ``--plant-param`` (or ``--plant-payload``), the body and the problem.
+    """
+    overridden = ", ".join(f"{k} = {v!r}" for k, v in values.items() if k not in dict(spec.parameters)
+                           or v != dict(spec.parameters)[k])
+    if spec.payload is not None:
+        problem = Payload.from_values([values[name] for name in PAYLOAD_PARAMETERS]).problem()
+        if problem:
+            raise UsageError(f"--plant-param/--plant-payload: with {overridden}, the plant's payload "
+                             f"{problem[0]}: {problem[1]}")
+    problem = bodies_problem(spec, values)
+    if problem:
+        raise UsageError(f"--plant-param/--plant-payload: with {overridden}, the plant's {problem[0]}: "
+                         f"{problem[1]}")
+
+
 @dataclass(frozen=True)
 class RunCode:
     """The generated code one run compiles its controller (and the runtime's plant) from.
@@ -440,6 +464,8 @@ def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
     spec = simulation_spec(spec, options)
     with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
     plant_p, ctrl_p = parameter_vectors(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
+    names = [k for k, _ in spec.parameters]
+    plant_problem(spec, dict(zip(names, plant_p)))
     folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
     return RunCode(spec, folder, plant_p, ctrl_p)
 

@@ -245,3 +245,44 @@ def inertia_problem(inertia: np.ndarray) -> str | None:
     except (FloatingPointError, np.linalg.LinAlgError) as exc:
         return f"cannot be checked in double precision ({exc}): its entries are out of range"
     return None
+
+
+def _at(expr, values: dict) -> float:
+    """``expr`` (a sympy expression of parameters) at ``values`` ({symbol: number}); NaN
+    where it has no finite real value (a division by zero such as a merged body of zero
+    total mass)."""
+    try:
+        return float(sp.sympify(expr).xreplace(values))
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def bodies_problem(spec: RobotSpec, values: dict) -> tuple[str, str] | None:
+    """(field, problem) for the first body that is not physical when the parameters take
+    ``values`` ({name: number}, the others nominal), or None: every mass, centre of mass,
+    inertia and friction finite, masses and friction >= 0, inertias as
+    :func:`inertia_problem` requires. The spec readers check this at the nominal values;
+    this is the check for values given later (a plant's ``--plant-param``).
+    An explicit-dynamics spec has no bodies (None)."""
+    if spec.explicit is not None:
+        return None
+    at = {spec.symbols[k]: v for k, v in {**dict(spec.parameters), **values}.items() if k in spec.symbols}
+    for i, joint in enumerate(spec.joints):
+        field = f"joints[{i}] ({quoted(joint.name, 40)})"
+        numbers = {"mass": _at(joint.mass, at), **{f"com[{k}]": _at(c, at) for k, c in enumerate(joint.com)},
+                   "viscous": _at(joint.viscous, at), "coulomb": _at(joint.coulomb, at),
+                   "armature": _at(joint.armature, at)}
+        inertia = np.array([[_at(v, at) for v in row] for row in joint.inertia.tolist()])
+        carries = spec.payload is not None and joint.name == spec.payload.link
+        no_value = "has no finite value" + (" (its mass plus the payload's must stay > 0)" if carries else "")
+        for key, value in numbers.items():
+            if not np.isfinite(value):
+                return f"{field}.{key}", no_value
+            if value < 0 and not key.startswith("com"):
+                return f"{field}.{key}", f"must be >= 0, got {value!r}"
+        if not np.isfinite(inertia).all():
+            return f"{field}.inertia", no_value
+        problem = inertia_problem(inertia)
+        if problem:
+            return f"{field}.inertia", problem
+    return None
