@@ -263,3 +263,19 @@ def test_read_input_stops_at_its_limit(tmp_path, no_hang):
         os.close(read_end)
         writer.join(HANG_SECONDS)
         os.close(write_end)
+
+
+def test_a_written_file_has_the_mode_open_would_give(tmp_path):
+    """Not mkstemp's 0600: an output others may read under the usual umask 022."""
+    import os
+    import stat
+
+    mask = os.umask(0o022)
+    try:
+        written = files.write_text(tmp_path / "run.csv", "t\n")
+        with files.staged(tmp_path / "plot.png") as temporary:
+            temporary.write_bytes(b"png")
+    finally:
+        os.umask(mask)
+    for path in (written, tmp_path / "plot.png"):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644, oct(path.stat().st_mode)

@@ -52,6 +52,9 @@ def staged_all(paths) -> Iterator[list[Path]]:
             os.close(handle)
             temporaries.append(Path(name))
         yield temporaries
+        mode = 0o666 & ~_umask()  # mkstemp's files are 0600; an output is what open() would make
+        for temporary in temporaries:
+            os.chmod(temporary, mode)
         for temporary, path in zip(temporaries, paths):
             os.replace(temporary, path)
     finally:
