@@ -114,6 +114,20 @@ def test_merged_pendulum_has_the_closed_form_gravity_torque():
      '<axis xyz="0 0 1"/></joint>', "joint[j2].origin@xyz", "must be finite"),
     ('<joint name="j3" type="revolute"><parent link="tool"/><child link="nowhere"/></joint>',
      "joint[j3]", "not defined"),
+    # a repeated element: urdfdom reads the first, MuJoCo refuses the file; ctgen took the first
+    ('<link name="bad"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>'
+     '<joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/>'
+     '<dynamics damping="0.5"/><dynamics damping="9"/></joint>', "joint[j2].dynamics", "appears 2 times"),
+    ('<link name="bad"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>'
+     '<joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/>'
+     '<origin xyz="0 0 1"/><origin xyz="0 0 5"/></joint>', "joint[j2].origin", "appears 2 times"),
+    ('<link name="bad"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial>'
+     '<inertial><mass value="7"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>'
+     '<joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/></joint>',
+     "link[bad].inertial", "appears 2 times"),
+    ('<link name="bad"><inertial><mass value="1"/><mass value="2"/><inertia ixx="1" iyy="1" izz="1"/></inertial>'
+     '</link><joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/></joint>',
+     "link[bad].inertial.mass", "appears 2 times"),
 ])
 def test_urdf_errors_name_the_element(extra, field, message):
     with pytest.raises(SpecError) as error:

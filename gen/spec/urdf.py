@@ -150,6 +150,17 @@ class _Reader:
         return translation(*(number_to_sympy(v) for v in xyz)) * homogeneous(
             rotation_rpy(*(snap_angle(v) for v in rpy)))
 
+    def one(self, element: ET.Element | None, tag: str, where: str) -> ET.Element | None:
+        """The ``<tag>`` child of ``element`` (None when absent or ``element`` is None),
+        refused when there are several: which one counts differs between readers
+        (urdfdom takes the first, MuJoCo refuses the file), so ctgen does not guess."""
+        if element is None:
+            return None
+        found = element.findall(tag)
+        if len(found) > 1:
+            self.fail(f"{where}.{tag}", f"appears {len(found)} times; give one <{tag}>")
+        return found[0] if found else None
+
     def names(self, tag: str) -> dict:
         """``{name: element}`` of every ``<link>`` or ``<joint>``, each with a usable name
         (ctgen.common.text.text_problem) that no other element of its kind has."""
@@ -167,17 +178,17 @@ class _Reader:
         return out
 
     def inertial(self, link: ET.Element) -> _Inertial | None:
-        element = link.find("inertial")
+        element = self.one(link, "inertial", f"link[{shown(link.get('name'))}]")
         if element is None:
             return None
         where = f"link[{shown(link.get('name'))}].inertial"
-        mass = self.number(element.find("mass"), "value", f"{where}.mass", None)
+        mass = self.number(self.one(element, "mass", where), "value", f"{where}.mass", None)
         if mass is None:
             self.fail(f"{where}.mass", "missing")
         if mass < 0:
             self.fail(f"{where}.mass", f"must be >= 0, got {mass}")
-        frame = np.array(self.origin(element.find("origin"), where).evalf(), dtype=float)
-        i = element.find("inertia")
+        frame = np.array(self.origin(self.one(element, "origin", where), where).evalf(), dtype=float)
+        i = self.one(element, "inertia", where)
         if i is None:
             self.fail(f"{where}.inertia", "missing")
         get = {k: self.number(i, k, f"{where}.inertia", 0.0) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
@@ -198,15 +209,15 @@ class _Reader:
             self.fail(where, f"{kind} joints are not supported (serial chains of revolute and prismatic joints)")
         if kind not in (*MOVING, "fixed"):
             self.fail(f"{where}@type", f"unknown joint type {quoted(kind)}")
-        parent, child = element.find("parent"), element.find("child")
+        parent, child = self.one(element, "parent", where), self.one(element, "child", where)
         if parent is None or child is None or parent.get("link") is None or child.get("link") is None:
             self.fail(where, "needs a <parent link> and a <child link>")
-        axis = self.numbers(element.find("axis"), "xyz", f"{where}.axis", "1 0 0")
+        axis = self.numbers(self.one(element, "axis", where), "xyz", f"{where}.axis", "1 0 0")
         if len(axis) != 3:
             self.fail(f"{where}.axis@xyz", "needs 3 numbers")
         if kind != "fixed" and math.sqrt(sum(a * a for a in axis)) < 1e-12:
             self.fail(f"{where}.axis@xyz", "has zero length")
-        limit, dynamics = element.find("limit"), element.find("dynamics")
+        limit, dynamics = self.one(element, "limit", where), self.one(element, "dynamics", where)
         damping = self.number(dynamics, "damping", f"{where}.dynamics", 0.0)
         coulomb = self.number(dynamics, "friction", f"{where}.dynamics", 0.0)
         if damping < 0 or coulomb < 0:
@@ -217,7 +228,7 @@ class _Reader:
             lower = upper = None
         return _Joint(
             name=name, type=kind, parent=parent.get("link"), child=child.get("link"),
-            origin=self.origin(element.find("origin"), where), axis=tuple(axis),
+            origin=self.origin(self.one(element, "origin", where), where), axis=tuple(axis),
             lower=lower, upper=upper,
             effort=self.number(limit, "effort", f"{where}.limit", None),
             velocity=self.number(limit, "velocity", f"{where}.limit", None),
