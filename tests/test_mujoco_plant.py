@@ -175,6 +175,31 @@ def test_a_urdf_payload_is_a_body_in_mujoco():
     assert np.abs(runtime).max() > 1e-3  # the unknown payload is felt
 
 
+ROD_ARM_URDF = """<robot name="rod_arm">
+  <link name="base"/>
+  <link name="ctgen_payload"><inertial><mass value="1"/><origin xyz="0.5 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="ctgen_payload"/><axis xyz="0 1 0"/>
+    <origin xyz="0 0 1"/></joint>
+</robot>
+"""
+
+
+def test_a_urdf_payload_may_be_a_thin_rod_on_a_link_of_any_name(tmp_path):
+    # a link named as ctgen once named the payload's body (MuJoCo refused the repeated name:
+    # a traceback), and a rod along x (a zero principal moment: MuJoCo refused the inertia,
+    # where the chain route gives every body the floor ctgen.codegen.mjcf.MIN_INERTIA)
+    from ctgen.spec.payload import Payload
+    path = tmp_path / "rod_arm.urdf"
+    path.write_text(ROD_ARM_URDF)
+    robot = spec.load(str(path))
+    rod = Payload.from_values([1.0, 0.2, 0.0, 0.0, 0.0, 0.01, 0.01, 0.0, 0.0, 0.0])
+    options = SimulationOptions(plant_payload=rod, duration=0.5)
+    worst, runtime, _ = _agreement(robot, options)
+    assert worst < SAME_LOOP
+    assert np.abs(runtime).max() > 1e-3  # the unknown payload is felt
+
+
 def test_noise_and_csv_references_are_the_runtimes_only(planar2_spec):
     with pytest.raises(Exception, match="not available with --plant mujoco"):
         mujoco_plant.simulate(planar2_spec, SimulationOptions(noise_q=[1e-3]))

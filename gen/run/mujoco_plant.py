@@ -207,9 +207,13 @@ def _add_payload(model, spec: RobotSpec, values: dict) -> None:
     joint = spec.joints[body_index(spec, link)]
     body = model.body(joint.link)
     inertia = [number[f"payload_{k}"] for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")]
-    # MuJoCo refuses a zero inertia; a point payload gets the floor ctgen.codegen.mjcf uses
-    floor = mjcf.MIN_INERTIA if not any(inertia) else 0.0
-    body.add_body(name="ctgen_payload", pos=[number["payload_cx"], number["payload_cy"], number["payload_cz"]],
+    # MuJoCo refuses a principal moment below mjMINVAL (a point payload, a thin rod): the
+    # floor ctgen.codegen.mjcf gives a link, by the same rule
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    floor = mjcf.MIN_INERTIA if np.linalg.eigvalsh(tensor)[0] < mjcf.MIN_INERTIA else 0.0
+    # unnamed: a name could be one of the URDF's links (MuJoCo refuses repeated names)
+    body.add_body(pos=[number["payload_cx"], number["payload_cy"], number["payload_cz"]],
                   mass=number["payload_mass"], ipos=[0.0, 0.0, 0.0], explicitinertial=True,
                   fullinertia=[v + (floor if i < 3 else 0.0) for i, v in enumerate(inertia)])
 
