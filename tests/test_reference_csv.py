@@ -111,6 +111,8 @@ HEADER = "t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n"
     ("t,t,qr1\n", "line 1, column 2: column 't' appears twice"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,nan,0,0,0,0\n", "line 3, column qr2: must be a finite number"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,zero,0,0,0,0\n", "line 3, column qr2: not a number: 'zero'"),
+    # float() reads "1_0" as 10; ctgen_sim's strtod, and any CSV reader, do not
+    (HEADER + "0,0,0,0,0,0,0\n0.1,0,1_0,0,0,0,0\n", "line 3, column qr2: not a number: '1_0'"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,0,0,0,1e300,0\n", "line 3, column ddqr1: must be a finite number"),
     (HEADER + "0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "line 3, column t: t = 0.0 does not increase"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,0\n", "line 3: has 3 fields, the header 7"),

@@ -204,3 +204,13 @@ def test_a_plant_payload_at_the_tip_is_a_heavier_tip_mass():
 def test_bad_plant_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "run.csv"
     assert_input_error(["simulate", "planar2", "--csv", str(csv), *argv], capsys, message, csv)
+
+
+def test_a_csv_trajectory_shorter_than_a_step_names_the_file_not_duration(tmp_path, capsys):
+    # the duration defaults to the last sample's t; the message said "--duration 4e-09 s"
+    path = tmp_path / "short.csv"
+    path.write_text("t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n0,0,0,0,0,0,0\n4e-9,0,0,0,0,0,0\n")
+    csv = tmp_path / "run.csv"
+    assert_input_error(["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", str(path), "--csv", str(csv)],
+                       capsys, f"{path}: column t: the last sample's t = 4e-09 s is the run's duration, shorter than "
+                               "--step 0.001 s", csv)

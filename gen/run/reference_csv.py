@@ -110,8 +110,15 @@ def _columns(header: list, source: str, nq: int) -> dict:
     return index
 
 
+#: A sample's number: decimal, optional exponent (what ctgen_sim's strtod reads too), or a
+#: word float() takes (nan, inf), refused below as not finite; not float()'s "1_000".
+_NUMBER = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*|\s*[+-]?[A-Za-z]+\s*")
+
+
 def _number(text: str, source: str, line: int, column: str) -> float:
     try:
+        if not _NUMBER.fullmatch(text):
+            raise ValueError(text)
         value = float(text)
     except ValueError:
         raise SpecError(source, f"line {line}, column {column}", f"not a number: {quoted(text.strip(), 40)}") from None

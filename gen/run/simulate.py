@@ -15,7 +15,7 @@ import numpy as np
 
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.codegen.pipeline import GenerationOptions
-from ctgen.common.errors import BuildError, SimulationError, UsageError
+from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
 from ctgen.common.files import staged_all
 from ctgen.dynamics.model_error import scale_names
 from ctgen.run import build, reference_csv
@@ -243,6 +243,11 @@ def with_reference(options: SimulationOptions, nq: int) -> tuple[SimulationOptio
             raise UsageError("--duration: needed unless --trajectory csv gives one")
         return options, None
     samples = reference_csv.read(options.trajectory_file, nq)
+    if options.duration is None and not samples.end >= options.step:
+        # the duration is the file's: say so, not "--duration" the user never gave
+        raise SpecError(options.trajectory_file, "column t",
+                        f"the last sample's t = {samples.end!r} s is the run's duration, shorter than "
+                        f"--step {options.step:g} s; give --duration or later samples")
     return (replace(options, duration=samples.end) if options.duration is None else options), samples.table_text()
 
 
