@@ -111,6 +111,8 @@ HEADER = "t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n"
     ("t,t,qr1\n", "line 1, column 2: column 't' appears twice"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,nan,0,0,0,0\n", "line 3, column qr2: must be a finite number"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,zero,0,0,0,0\n", "line 3, column qr2: not a number: 'zero'"),
+    # float() reads "1_0" as 10; ctgen_sim's strtod, and any CSV reader, do not
+    (HEADER + "0,0,0,0,0,0,0\n0.1,0,1_0,0,0,0,0\n", "line 3, column qr2: not a number: '1_0'"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,0,0,0,1e300,0\n", "line 3, column ddqr1: must be a finite number"),
     (HEADER + "0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "line 3, column t: t = 0.0 does not increase"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,0\n", "line 3: has 3 fields, the header 7"),
@@ -139,3 +141,30 @@ def test_options_that_go_together(tmp_path, capsys):
     csv = tmp_path / "run.csv"
     assert_input_error(["simulate", "planar2", "--trajectory", "csv", "--csv", str(csv)], capsys,
                        "--trajectory csv and --trajectory-file F go together", csv)
+
+
+def test_a_byte_order_mark_and_crlf_line_ends_are_read(tmp_path):
+    """A spreadsheet's "CSV UTF-8" export: BOM, CRLF; the same samples as plain text."""
+    rows = HEADER + "0,0.5,0,0,0,0,0\n0.1,0,0,1,0,0,2\n"
+    plain, excel = tmp_path / "plain.csv", tmp_path / "excel.csv"
+    plain.write_text(rows)
+    excel.write_bytes(b"\xef\xbb\xbf" + rows.replace("\n", "\r\n").encode())
+    a, b = reference_csv.read(str(plain), 2), reference_csv.read(str(excel), 2)
+    for name in ("t", "qr", "dqr", "ddqr"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert b.qr[0, 0] == 0.5 and b.ddqr[1, 1] == 2.0
+
+
+@pytest.mark.parametrize("special, message", [
+    ("/dev/zero", "/dev/zero: cannot read the trajectory: not a regular file or a pipe"),
+    ("fifo", "fifo: empty file"),  # a FIFO nobody writes to: read as empty, not waited on
+])
+def test_devices_and_fifos_are_refused_without_hanging(tmp_path, capsys, monkeypatch, special, message):
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    if special == "fifo":
+        os.mkfifo(special)
+    csv = tmp_path / "run.csv"
+    argv = ["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", special, "--csv", str(csv)]
+    assert_input_error(argv, capsys, message, csv)

@@ -16,10 +16,10 @@ import io
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from ctgen.common import files
 from ctgen.common.errors import SpecError
 from ctgen.common.text import quoted, shown
 
@@ -79,16 +79,11 @@ def read(path: str, nq: int) -> ReferenceSamples:
         UTF-8, a missing, duplicated or extra-joint column, a short row, a value that is not
         a finite number in range, a time that does not increase, too few or too many samples.
     """
-    source = Path(path)
+    data = files.read_input(path, "the trajectory", MAX_FILE_MB)
     try:
-        size = source.stat().st_size
-        if size > MAX_FILE_MB * 1e6:
-            raise SpecError(path, "", f"is {size / 1e6:.0f} MB, more than the {MAX_FILE_MB:g} MB read")
-        data = source.read_bytes()
-    except OSError as exc:
-        raise SpecError(path, "", f"cannot read the trajectory: {exc.strerror}") from None
-    try:
-        text = data.decode("utf-8")
+        # utf-8-sig: a spreadsheet's "CSV UTF-8" starts with a byte order mark, which
+        # would otherwise become part of the first column's name.
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise SpecError(path, "", "not UTF-8 text") from None
     return parse(text, path, nq)
@@ -115,8 +110,15 @@ def _columns(header: list, source: str, nq: int) -> dict:
     return index
 
 
+#: A sample's number: decimal, optional exponent (what ctgen_sim's strtod reads too), or a
+#: word float() takes (nan, inf), refused below as not finite; not float()'s "1_000".
+_NUMBER = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*|\s*[+-]?[A-Za-z]+\s*")
+
+
 def _number(text: str, source: str, line: int, column: str) -> float:
     try:
+        if not _NUMBER.fullmatch(text):
+            raise ValueError(text)
         value = float(text)
     except ValueError:
         raise SpecError(source, f"line {line}, column {column}", f"not a number: {quoted(text.strip(), 40)}") from None
