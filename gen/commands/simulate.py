@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
+from ctgen import spec as spec_stage
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
@@ -55,6 +57,9 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
                    help="the controller's model differs from the plant's (repeatable): a spec parameter "
                         "(a second parameter set), or a model-error scale mc_ij (entry of M_C) or nc_i "
                         "(row of N_C; 0 = no compensation), e.g. mc_23=1.1")
+    g.add_argument("--controller-spec", metavar="SPEC",
+                   help="the controller's model is this spec's (e.g. ctgen identify -o's): the same joints and "
+                        "kinematics, its own masses, inertias, friction and armature; the plant stays SPEC's")
     g = parser.add_argument_group("plant")
     g.add_argument("--plant-param", type=options.assignments, action="append", default=[], metavar="NAME=VALUE[,...]",
                    help="the simulated plant differs from the controller's model (repeatable): a spec parameter, "
@@ -168,6 +173,8 @@ def run(args) -> int:
     if args.plant != "mujoco" and args.mujoco_integrator is not None:
         raise UsageError("--mujoco-integrator needs --plant mujoco")
     spec = options.load_spec(args)
+    if args.controller_spec is not None:
+        settings = replace(settings, controller_spec=spec_stage.load(args.controller_spec))
     if args.plant == "mujoco":
         integrator = args.mujoco_integrator or "rk4"
         result = mujoco_plant.simulate(spec, settings, integrator)

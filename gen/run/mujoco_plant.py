@@ -492,7 +492,8 @@ def closed_loop(spec: RobotSpec, options: SimulationOptions, integrator: str = "
     """
     for name, given in (("--trajectory csv", options.trajectory == "csv"),
                         (f"--controller {options.controller}", options.task),
-                        ("--noise-q/--noise-dq/--noise-tau", options.noise_q or options.noise_dq or options.noise_tau)):
+                        ("--noise-q/--noise-dq/--noise-tau", options.noise_q or options.noise_dq or options.noise_tau),
+                        ("--controller-spec", options.controller_spec is not None)):
         if given:
             raise UsageError(f"{name}: not available with --plant mujoco (the C runtime's plant has it)")
     options, _ = checked_options(spec, options)

@@ -17,8 +17,9 @@ from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
 from ctgen.common.files import staged_all
+from ctgen.common.text import quoted
 from ctgen.dynamics.model_error import scale_names
-from ctgen.run import build, reference_csv
+from ctgen.run import build, controller_model, reference_csv
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
@@ -120,6 +121,10 @@ class SimulationOptions:
     #: The controller sees the noisy q and dq (else the loop runs on the true state and
     #: only the log is noisy).
     noisy_feedback: bool = False
+    #: The controller's model is this second spec's (the same joints and kinematics; its
+    #: own masses, inertias, friction and armature: ctgen.run.controller_model), the plant
+    #: the simulated spec's. None: the simulated spec's (with ctrl_params).
+    controller_spec: RobotSpec | None = None
     #: Allow a logged run larger than MAX_LOG_MB.
     large_output: bool = False
     #: Task-space runs (``controller`` in TASK_CONTROLLERS): the Cartesian reference of the
@@ -386,6 +391,7 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         f"0 to {options.duration if options.duration is not None else float(result.t[-1]):g} s, "
         f"{len(result.t)} rows"
         + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
+        + (f", controller model {options.controller_spec.source}" if options.controller_spec else "")
         + (f", plant payload {options.plant_payload.option()}" if options.plant_payload else "")
         + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant_params.items()))
         + (f", plant {plant}" if plant else ""),
@@ -584,6 +590,8 @@ def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
     code is generated with symbolic parameters then, and with the model-error scales when
     one of them is named.
     """
+    if options.controller_spec is not None:
+        return controller_spec_code(spec, options)
     if not (options.ctrl_params or options.plant_params or options.plant_payload):
         return RunCode(spec, cached_generation(spec)[0])
     spec = simulation_spec(spec, options)
@@ -593,6 +601,38 @@ def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
     plant_problem(spec, dict(zip(names, plant_p)))
     folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
     return RunCode(spec, folder, plant_p, ctrl_p)
+
+
+def controller_spec_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
+    """The code of a run whose controller's model is ``options.controller_spec``: the
+    plant spec with its dynamic numbers as parameters (ctgen.run.controller_model), the
+    plant's numbers (its payload and ``plant_params`` in) and the controller spec's.
+
+    Raises
+    ------
+    UsageError
+        For ``ctrl_params`` beside it, or a controller spec with other joints or kinematics.
+    """
+    if options.ctrl_params:
+        raise UsageError("--ctrl-param and --controller-spec are alternatives: the controller's model is the "
+                         "controller spec's (edit its numbers there)")
+    if spec.explicit is not None:
+        raise UsageError(f"--controller-spec: {spec.name} has explicit dynamics and no bodies; "
+                         "a second controller model needs a chain")
+    spec = simulation_spec(spec, options)
+    plant_p, _ = parameter_vectors(spec, {}, plant_overrides(spec, options), False)
+    names = [k for k, _ in spec.parameters]
+    plant_problem(spec, dict(zip(names, plant_p)))
+    values = {spec.symbols[k]: v for k, v in zip(names, plant_p)}
+    controller = options.controller_spec
+    problem = controller_model.kinematics_problem(spec, values, controller)
+    if problem:
+        raise UsageError(f"--controller-spec {quoted(controller.source)}: {problem}")
+    model = controller_model.parametrised(spec)
+    plant = plant_p + tuple(controller_model.body_values(spec, values))
+    ctrl = plant_p + tuple(controller_model.controller_values(spec, values, controller))
+    folder, _ = cached_generation(model, GenerationOptions(symbolic_parameters=True))
+    return RunCode(model, folder, plant, ctrl)
 
 
 def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None]:
