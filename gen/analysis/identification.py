@@ -101,6 +101,9 @@ class Identification:
         The physically consistent standard parameters (``--physical``).
     physical_rms : numpy.ndarray or None
         Torque residual per joint with them.
+    covariance : numpy.ndarray or None, shape (n_b, n_b)
+        Of the estimates (``std`` is the root of its diagonal): what a quantity linear in
+        the base parameters inherits from the noise.
     """
 
     robot: str
@@ -116,6 +119,7 @@ class Identification:
     physical: np.ndarray | None = None
     physical_rms: np.ndarray | None = None
     standard_names: tuple = field(default_factory=tuple)
+    covariance: np.ndarray | None = None
 
     @property
     def relative_std(self) -> np.ndarray:
@@ -394,7 +398,7 @@ def identify(model: Model, samples: Samples, source: str = "data", validation: S
     result = Identification(
         model.spec.name, list(base.names), base.readable(), beta, np.sqrt(np.diag(covariance)),
         float(np.sqrt(eigenvalues[-1] / eigenvalues[0])), _per_joint_rms(residual, n), count, np.sqrt(weights),
-        standard_names=base.standard)
+        standard_names=base.standard, covariance=covariance)
     if validation is not None:
         Wv = model.stack(validation)
         result.validation_rms = _per_joint_rms(validation.tau.reshape(-1) - Wv @ beta, n)
