@@ -114,6 +114,11 @@ def tighten_linkage(c_text: str, robot: str) -> str:
     """Include the file's own header, so the compiler checks every definition against its
     declaration (and -Wmissing-prototypes holds), and make CasADi's helpers static."""
     c_text = c_text.replace(_MATH_INCLUDE, f'{_MATH_INCLUDE}#include "{robot}.h"\n', 1)
+    return make_helpers_static(c_text)
+
+
+def make_helpers_static(c_text: str) -> str:
+    """CasADi's auxiliary functions (casadi_sq, ...) with internal linkage."""
     return _AUXILIARY.sub(r"static \1", c_text)
 
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ctgen.codegen import emit
 from ctgen.codegen.functions import ldl_solve
 from ctgen.codegen.ports import (
     GeneratedFunction,
@@ -189,3 +190,81 @@ def closed_loop_functions(model: SymbolicModel) -> list[GeneratedFunction]:
 def linearisation_functions(model: SymbolicModel) -> list[GeneratedFunction]:
     """dMu_dq, lin_A1, lin_A2 and lin_F, emitted after the dynamics and the laws."""
     return [inertia_product_jacobian_function(model), *closed_loop_functions(model)]
+
+
+# -- plant and controller parameters apart, batched for an analysis -------------------------
+
+
+def plant_controller_loop(model: SymbolicModel) -> ClosedLoop:
+    """The closed loop whose controller uses the model at its own parameters pc and whose
+    plant uses p (M_C = M(q; pc), N_C = N(q, dq; pc); M, N at p); no scales.
+
+    Inputs q, dq, ddq, kp, kv, pc; the plant's p is ``model.p`` (appended by a builder).
+
+    Raises
+    ------
+    ValueError
+        If the model's parameters are compiled in (``model.p`` is None).
+    """
+    if model.p is None:
+        raise ValueError("separate plant and controller parameters need a model with symbolic parameters")
+    pc = ca.SX.sym("pc", model.p.shape[0])
+    own = ca.Function("own", [model.q, model.dq, model.p], [model.M, model.N])
+    M_C, N_C = own(model.q, model.dq, pc)
+    return closed_loop(model, M_C, N_C,
+                       [(vector("pc", model.p.shape[0], "the controller's parameters, in the order of p"), pc)])
+
+
+#: The batch entry point's arguments after the count, in order (C99 ``const double*`` each;
+#: q, dq, ddq and p one per point, the others shared), then the outputs A1, A2 per point.
+BATCH_ARGUMENTS = ("q", "dq", "ddq", "kp", "kv", "pc", "p")
+
+
+def plant_controller_point(model: SymbolicModel) -> ca.Function:
+    """``<robot>_robust_point``: A1, A2 of :func:`plant_controller_loop` at one point, inputs
+    q, dq, ddq, kp, kv, pc, p; one Function with both outputs, so that they share M's factorisation."""
+    loop = plant_controller_loop(model)
+    inputs = [sx for _, sx in loop.inputs] + [model.p]
+    names = [port.name for port, _ in loop.inputs] + ["p"]
+    return ca.Function(f"{model.robot}_robust_point", inputs, ca.cse([ca.densify(loop.A1), ca.densify(loop.A2)]),
+                       names, ["A1", "A2"])
+
+
+_BATCH_LOOP = """
+/* ctgen: A1 and A2 at count points. Per point k: q, dq, ddq at [k n], p at [k np]; kp, kv, pc
+   shared; A1, A2 written column-major at [k n n]. Returns 0, or 1 if a point failed. */
+CASADI_SYMBOL_EXPORT int {name}(long long count, const casadi_real* q, const casadi_real* dq,
+                                const casadi_real* ddq, const casadi_real* kp, const casadi_real* kv,
+                                const casadi_real* pc, const casadi_real* p, casadi_real* A1, casadi_real* A2);
+CASADI_SYMBOL_EXPORT int {name}(long long count, const casadi_real* q, const casadi_real* dq,
+                                const casadi_real* ddq, const casadi_real* kp, const casadi_real* kv,
+                                const casadi_real* pc, const casadi_real* p, casadi_real* A1, casadi_real* A2) {{
+  const casadi_real* arg[{sz_arg}];
+  casadi_real* res[{sz_res}];
+  casadi_int iw[{sz_iw}];
+  casadi_real w[{sz_w}];
+  long long k;
+  for (k = 0; k < count; ++k) {{
+    arg[0] = q + k * {n}; arg[1] = dq + k * {n}; arg[2] = ddq + k * {n};
+    arg[3] = kp; arg[4] = kv; arg[5] = pc; arg[6] = p + k * {n_p};
+    res[0] = A1 + k * {nn}; res[1] = A2 + k * {nn};
+    if ({point}(arg, res, iw, w, 0)) return 1;
+  }}
+  return 0;
+}}
+"""
+
+
+def batch_source(model: SymbolicModel) -> str:
+    """C99 source of ``<robot>_robust_point`` and the loop ``<robot>_robust_batch(count, q, dq,
+    ddq, kp, kv, pc, p, A1, A2)`` over any number of points (BATCH_ARGUMENTS), for an
+    analysis; compiled through the build cache, never part of ``generated/``."""
+    point = plant_controller_point(model)
+    generator = ca.CodeGenerator(point.name(), {"with_header": False})
+    generator.add(point)
+    n, n_p = model.nq, model.p.shape[0]
+    loop = _BATCH_LOOP.format(name=f"{model.robot}_robust_batch", point=point.name(), n=n, n_p=n_p, nn=n * n,
+                              sz_arg=max(point.sz_arg(), 7), sz_res=max(point.sz_res(), 2),
+                              sz_iw=max(point.sz_iw(), 1), sz_w=max(point.sz_w(), 1))
+    # the file-local helpers static and the unused work arguments marked, as in emit
+    return emit.make_helpers_static(emit.silence_unused_arguments(generator.dump())) + loop

@@ -57,10 +57,15 @@ def run_tool(command: list[str], cwd: Path | None = None) -> str:
 def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
     """Compile ``<generated_dir>/<robot>.c`` into a cached shared library; return its path."""
     source = Path(generated_dir) / f"{robot}.c"
-    all_flags = [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags]
     # the .c includes its header: both are inputs of the build
-    key = content_digest([source, source.with_suffix(".h")], [compiler(), *all_flags])
-    target = cache_dir() / "lib" / key / f"lib{robot}.so"
+    return compile_shared(source, robot, (source.with_suffix(".h"),), flags)
+
+
+def compile_shared(source: Path, name: str, includes: tuple = (), flags: tuple = ()) -> Path:
+    """Compile one C file (which includes ``includes``) into the cached ``lib<name>.so``."""
+    all_flags = [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags]
+    key = content_digest([Path(source), *includes], [compiler(), *all_flags])
+    target = cache_dir() / "lib" / key / f"lib{name}.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".so.partial")
