@@ -39,6 +39,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import sympy as sp
 from scipy import optimize
 from scipy.stats import qmc
 
@@ -383,8 +384,49 @@ def _method_entry(region: Region, model: UncertainModel, which: list, rays: list
     return entry
 
 
+#: Points per axis of a workspace slice and along a parameter range (``--plot``).
+SLICE_POINTS = 41
+PARAMETER_POINTS = 61
+
+
+def figure_data(analysis: Analysis, out: dict) -> dict:
+    """What ``--plot`` draws, per uncertain quantity: the three margins against its value at
+    its exact worst point, and the exact margin at the interval's end over the slice of the
+    two joints it is most sensitive to there (the other coordinates at the worst point)."""
+    region, model = analysis.region, analysis.model
+    n, data = region.n, {}
+    for index, u in enumerate(model.uncertain):
+        entry = out["uncertain"][u.name]["exact"]
+        worst = np.concatenate([entry["worst_point"][key] for key in ("q", "dq", "ddqr")])
+        bound = entry["interval"][1] if entry["interval"][1] is not None else u.high
+        at = model.nominal.copy()
+        at[index] = bound
+        # the slice of the two joints the margin is most sensitive to at the worst point
+        step = REFINE_STEP * 1e3 * np.maximum(region.q_high - region.q_low, 1e-12)
+        probes = np.tile(worst, (2 * n, 1))
+        probes[np.arange(n), np.arange(n)] += step
+        probes[n + np.arange(n), np.arange(n)] -= step
+        sensitivity = np.abs(np.diff(analysis.evaluate(probes, np.tile(at, (2 * n, 1)))[:, 0]
+                                     .reshape(2, n), axis=0)[0])
+        j, k = (int(i) for i in np.sort(np.argsort(-sensitivity, kind="stable")[:2]))
+        values = np.linspace(u.low, u.high, PARAMETER_POINTS)
+        theta = np.tile(model.nominal, (len(values), 1))
+        theta[:, index] = values
+        along = analysis.evaluate(np.tile(worst, (len(values), 1)), theta)
+        qj = np.linspace(region.q_low[j], region.q_high[j], SLICE_POINTS)
+        qk = np.linspace(region.q_low[k], region.q_high[k], SLICE_POINTS)
+        grid = np.tile(worst, (SLICE_POINTS * SLICE_POINTS, 1))
+        grid[:, j] = np.repeat(qj, SLICE_POINTS)
+        grid[:, k] = np.tile(qk, SLICE_POINTS)
+        slice_margin = analysis.evaluate(grid, np.tile(at, (len(grid), 1)))[:, 0].reshape(SLICE_POINTS, SLICE_POINTS)
+        data[u.name] = {"values": values.tolist(), "margins": {m: along[:, i].tolist() for i, m in enumerate(METHODS)},
+                        "slice": {"joints": [j + 1, k + 1], "q_j": qj.tolist(), "q_k": qk.tolist(), "value": bound,
+                                  "exact_margin": slice_margin.tolist()}}
+    return data
+
+
 def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, seed: int,
-            runner: distributed.Runner) -> dict:
+            runner: distributed.Runner, figures: bool = False) -> dict:
     """Every uncertain quantity alone and, with several, their box; JSON-ready.
 
     Returns
@@ -413,6 +455,8 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
         rays = rays_of(model, which)
         results = analyse_rays(analysis, x, rays, "box")
         out["box"] = {method: _method_entry(region, model, which, rays, results[method]) for method in METHODS}
+    if figures:
+        out["figures"] = figure_data(analysis, out)
     seconds = time.perf_counter() - start
     out.update({
         "robot": model.spec.name,
@@ -430,3 +474,66 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
                        if analysis.sweep_seconds > 0 else None},
     })
     return out
+
+
+# -- defaults and text -----------------------------------------------------------------------
+
+
+def moving_mass(spec: RobotSpec) -> float:
+    """The sum of the moving bodies' masses (kg): the default payload range's end."""
+    return float(sum(sp.sympify(j.mass).xreplace(spec.parameter_values) for j in spec.joints))
+
+
+def _fmt(values, digits: int = 3) -> str:
+    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
+
+
+def _point_text(point: dict) -> str:
+    return f"q = {_fmt(point['q'])} rad, dq = {_fmt(point['dq'])} rad/s, ddqr = {_fmt(point['ddqr'])} rad/s^2"
+
+
+def _side(value, end: float) -> str:
+    return f"{end:g} (range end)" if value is None else f"{value:.6g}"
+
+
+def summary(result: dict) -> str:
+    """The figures ``ctgen robustness`` prints for a real arm."""
+    region, t = result["region"], result["throughput"]
+    lines = [
+        (f"ctgen robustness {result['robot']}: plant parameters perturbed, controller nominal; kp = "
+         f"{result['gains']['kp']}, kv = {result['gains']['kv']}"),
+        (f"tests: exact max Re(eig F) < 0; radius r_i < {result['disk_threshold'][0]:.4g}; rigorous r_i < "
+         f"{result['stability_radius'][0]:.4g} (eq (42) reading {result['ratio']})"),
+        (f"region: q in {_fmt(region['q_low'], 2)}..{_fmt(region['q_high'], 2)} rad, |dq| <= "
+         f"{_fmt(region['velocity_bound'], 2)} rad/s, |ddqr| <= {_fmt(region['acceleration_bound'], 2)} rad/s^2; "
+         f"{result['samples']} Sobol samples (seed {result['seed']}), worst points refined by L-BFGS-B"),
+    ]
+    for name, entry in result["uncertain"].items():
+        unit = f" {entry['unit']}" if entry["unit"] else ""
+        low, high = entry["range"]
+        lines.append(f"{name} ({entry['unit'] or 'spec units'}), nominal {entry['nominal']:g}, "
+                     f"range {low:g}..{high:g}:")
+        for method in METHODS:
+            m = entry[method]
+            lo, hi = m["interval"]
+            lines.append(f"  {method:<9} stable for {_side(lo, low)} .. {_side(hi, high)}{unit}")
+            if m["worst_point"] is not None:
+                lines.append(f"            worst at {_point_text(m['worst_point'])}")
+    if "box" in result:
+        lines.append("box of all (theta_0 + s (vertex - theta_0) for every vertex, s in [0, 1]):")
+        for method in METHODS:
+            m = result["box"][method]
+            scale = "every vertex (s = 1)" if m["scale"] is None else f"s < {m['scale']:.6g}"
+            ranges = {k: result["uncertain"][k]["range"] for k in m["intervals"]}
+            parts = ", ".join(f"{k} {_side(a, ranges[k][0])}..{_side(b, ranges[k][1])}"
+                              for k, (a, b) in m["intervals"].items())
+            lines.append(f"  {method:<9} stable for {scale}: {parts}")
+            lines.append(f"            worst at {_point_text(m['worst_point'])}, " + ", ".join(
+                f"{k} = {v:.6g}" for k, v in m["parameters_at_worst_point"].items()))
+    if "monte_carlo" in result:
+        lines.extend(result["monte_carlo"]["summary"])
+    if t["sweep_per_minute"]:
+        lines.append(f"sweeps: {t['sweep_linearisations']} linearisations (A1, A2, eigenvalues, radii) in "
+                     f"{t['sweep_seconds']:.2f} s = {t['sweep_per_minute']:.3g} per minute on {result['cluster']}; "
+                     f"{t['linearisations']} in all in {t['seconds']:.2f} s")
+    return "\n".join(lines)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ctgen.analysis import gerschgorin
+from ctgen.common import text
 
 #: Pixels per unit of the complex-plane grid on which the rigorous region is contoured.
 REGION_GRID = 600
@@ -99,3 +100,59 @@ def figures(result: dict, paths: list) -> list[Path]:
                       f"{robot}: radius, n_C = 0, link {j} vertical (q{j} = 90 deg) (paper Fig. 4)",
                       f"q{j} + q{k} (deg)", vertical),
     ]
+
+
+# -- the region analysis (ctgen.analysis.region) -----------------------------------------------
+
+#: Colours of the three methods (ctgen.analysis.region.METHODS order).
+METHOD_STYLES = {"exact": "k-", "radius": "b--", "rigorous": "r:"}
+
+
+def _file_part(name: str) -> str:
+    """A quantity's name as part of a file name (letters, digits, '_' and '.', the rest '_')."""
+    return "".join(c if c.isalnum() or c in "_." else "_" for c in name)
+
+
+def region_figure_names(result: dict) -> list[str]:
+    """Two figures per uncertain quantity: the margins against it, and a workspace slice."""
+    return [f"{kind}_{_file_part(name)}.png" for name in result["uncertain"] for kind in ("margin", "slice")]
+
+
+def region_figures(result: dict, paths: list) -> list[Path]:
+    """Write :func:`region_figure_names`'s figures at ``paths`` (staged by the caller)."""
+    plt = _pyplot()
+    out, paths = [], iter(Path(p) for p in paths)
+    for name, data in result["figures"].items():
+        unit = result["uncertain"][name]["unit"]
+        shown = text.shown(name)
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for method, style in METHOD_STYLES.items():
+            ax.plot(data["values"], data["margins"][method], style, label=method)
+        ax.axhline(0, color="grey", linewidth=0.8)
+        ax.set_xlabel(f"{shown} ({unit})" if unit else shown)
+        ax.set_ylabel("margin (1/s): < 0 passes")
+        ax.set_title(f"{result['robot']}: margins at the exact worst operating point", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = next(paths)
+        fig.savefig(path, dpi=120, format="png")
+        plt.close(fig)
+        out.append(path)
+        cut = data["slice"]
+        j, k = cut["joints"]
+        fig, ax = plt.subplots(figsize=(6.4, 5.0))
+        margin = np.array(cut["exact_margin"])
+        image = ax.contourf(cut["q_k"], cut["q_j"], margin, levels=20, cmap="viridis")
+        ax.contour(cut["q_k"], cut["q_j"], margin, levels=[0], colors=["r"], linewidths=1.2)
+        fig.colorbar(image, ax=ax, label="max Re(eig F) (1/s)")
+        ax.set_xlabel(f"q{k} (rad)")
+        ax.set_ylabel(f"q{j} (rad)")
+        ax.set_title(f"{result['robot']}: exact margin, {shown} = {cut['value']:.4g}{' ' + unit if unit else ''}, "
+                     "other coordinates at the worst point", fontsize=9)
+        fig.tight_layout()
+        path = next(paths)
+        fig.savefig(path, dpi=120, format="png")
+        plt.close(fig)
+        out.append(path)
+    return out
