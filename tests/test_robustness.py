@@ -90,7 +90,8 @@ def test_json_has_the_documented_fields(egeland3c_result):
 
 @pytest.mark.parametrize("robot", ["egeland3", "planar2"])
 def test_command_writes_json_and_figures(robot, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", robot, "--json", "out.json", "--plot", "out",
+    done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", robot, "--analysis", "egeland", "--json",
+                           "out.json", "--plot", "out",
                            "--velocity-grid", "2", "--angle-step", "30"], cwd=tmp_path, capture_output=True,
                           text=True, env=ctgen_env())
     assert done.returncode == 0, done.stderr
