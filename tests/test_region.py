@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import PANDA, UR5, ctgen_env, robot_data
+
 from ctgen import spec
 from ctgen.analysis import region
 from ctgen.codegen.pipeline import GenerationOptions, symbolic_model
@@ -86,6 +87,7 @@ def _pinocchio_crossing(path: str, arm, point: dict, high: float) -> float:
     """The first payload mass (kg) at which the loop at ``point`` loses stability, from
     Pinocchio's crba and computeRNEADerivatives on the URDF with the payload appended."""
     import pinocchio as pin
+
     from ctgen.analysis import pinocchio_reference as ref
 
     base = ref.model_from_urdf(path, arm, {})
@@ -156,7 +158,7 @@ def test_panda_payload_interval_against_pinocchio():
 def test_command_writes_the_documented_json(tmp_path):
     done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", "puma560", "--uncertain", "payload.mass=0:10",
                            "--uncertain", "q2.viscous=0:1", "--samples", "64", "--json", "out.json"],
-                          cwd=tmp_path, capture_output=True, text=True, env=ctgen_env())
+                          cwd=tmp_path, capture_output=True, text=True, env=ctgen_env(), check=False)
     assert done.returncode == 0, done.stderr
     data = json.loads((tmp_path / "out.json").read_text())
     for name, (low, high) in (("payload.mass", (0, 10)), ("q2.viscous", (0, 1))):
@@ -179,6 +181,6 @@ def test_command_writes_the_documented_json(tmp_path):
 ])
 def test_bad_options_are_one_line_exit_2(options, message, tmp_path):
     done = subprocess.run([sys.executable, "-m", "ctgen", "robustness", "puma560", *options, "--json", "x.json"],
-                          cwd=tmp_path, capture_output=True, text=True, env=ctgen_env())
+                          cwd=tmp_path, capture_output=True, text=True, env=ctgen_env(), check=False)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
     assert not (tmp_path / "x.json").exists()

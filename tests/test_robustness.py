@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 from conftest import ctgen_env
+
 from ctgen import spec
 from ctgen.analysis import robustness
 from ctgen.run import build

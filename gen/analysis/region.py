@@ -204,10 +204,14 @@ class Analysis:
     region : Region
     runner : ctgen.run.distributed.Runner
         Runs the sweeps (its library is ``model.spec``'s).
+    chunk : int
+        Linearisations per chunk of a sweep (each point is computed on its own, so the
+        results do not depend on it).
     """
 
-    def __init__(self, model: UncertainModel, loop: Loop, region: Region, runner: distributed.Runner):
-        self.model, self.loop, self.region, self.runner = model, loop, region, runner
+    def __init__(self, model: UncertainModel, loop: Loop, region: Region, runner: distributed.Runner,
+                 chunk: int = CHUNK):
+        self.model, self.loop, self.region, self.runner, self.chunk = model, loop, region, runner, chunk
         self.local = sweep.load(runner.image)
         self.points = 0
         self.sweep_points = 0
@@ -224,7 +228,8 @@ class Analysis:
         """Margins (N, 3) in chunks of CHUNK on the runner (large sweeps)."""
         start = time.perf_counter()
         p = self.model.plant_parameters(theta)
-        chunks = [(self.loop, x[i:i + CHUNK], p[i:i + CHUNK]) for i in range(0, len(x), CHUNK)]
+        size = self.chunk
+        chunks = [(self.loop, x[i:i + size], p[i:i + size]) for i in range(0, len(x), size)]
         out = np.concatenate(self.runner.map(chunk_margins, chunks, label)) if chunks else np.empty((0, 3))
         self.sweep_seconds += time.perf_counter() - start
         self.sweep_points += len(x)
@@ -426,7 +431,7 @@ def figure_data(analysis: Analysis, out: dict) -> dict:
 
 
 def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, seed: int,
-            runner: distributed.Runner, figures: bool = False) -> dict:
+            runner: distributed.Runner, figures: bool = False, chunk: int = CHUNK) -> dict:
     """Every uncertain quantity alone and, with several, their box; JSON-ready.
 
     Returns
@@ -439,7 +444,7 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
     if len(model.uncertain) > MAX_BOX_PARAMETERS:
         raise UsageError(f"--uncertain: at most {MAX_BOX_PARAMETERS} quantities (the box has 2^P vertices)")
     start = time.perf_counter()
-    analysis = Analysis(model, loop, region, runner)
+    analysis = Analysis(model, loop, region, runner, chunk)
     x = region.sample(samples, seed)
     out = {"uncertain": {}}
     for k, u in enumerate(model.uncertain):

@@ -82,7 +82,7 @@ class Runner:
                 self._client = Client(self.cluster.scheduler, timeout=CONNECT_TIMEOUT)
             else:
                 self._local_cluster = LocalCluster(n_workers=self.cluster.workers, threads_per_worker=1,
-                                                   processes=True, dashboard_address=None)
+                                                   processes=True, dashboard_address=":0")
                 self._client = Client(self._local_cluster)
         except (OSError, TimeoutError) as exc:
             raise UsageError(f"--scheduler {self.cluster.scheduler}: cannot connect ({exc})") from None
