@@ -220,19 +220,23 @@ class Analysis:
     # -- evaluation ------------------------------------------------------------------
 
     def evaluate(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """Margins (N, 3) in this process (refinement and bisection: small batches)."""
+        """Margins (N, 3): in this process for a batch of at most one chunk (refinement,
+        most bisections), else on the runner."""
+        if len(x) > self.chunk:
+            return self.sweep(x, theta, "bisection", counted=False)
         self.points += len(x)
         return margins(self.local, self.loop, x, self.model.plant_parameters(theta))
 
-    def sweep(self, x: np.ndarray, theta: np.ndarray, label: str) -> np.ndarray:
-        """Margins (N, 3) in chunks of CHUNK on the runner (large sweeps)."""
+    def sweep(self, x: np.ndarray, theta: np.ndarray, label: str, counted: bool = True) -> np.ndarray:
+        """Margins (N, 3) in chunks on the runner; ``counted`` in the sweep's throughput."""
         start = time.perf_counter()
         p = self.model.plant_parameters(theta)
         size = self.chunk
         chunks = [(self.loop, x[i:i + size], p[i:i + size]) for i in range(0, len(x), size)]
         out = np.concatenate(self.runner.map(chunk_margins, chunks, label)) if chunks else np.empty((0, 3))
-        self.sweep_seconds += time.perf_counter() - start
-        self.sweep_points += len(x)
+        if counted:
+            self.sweep_seconds += time.perf_counter() - start
+            self.sweep_points += len(x)
         self.points += len(x)
         return out
 
