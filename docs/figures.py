@@ -73,6 +73,10 @@ _SECONDS = r"[0-9.]+ s\b"
 #: The sweep timing of ``ctgen robustness`` (an example from one machine, not compared).
 _THROUGHPUT = (r"in [0-9.]+ s = [0-9.e+]+ points per minute \(CasADi map of A1, A2 "
                r"alone: [0-9.e+]+ per minute\)")
+#: The sweep timing of the region analysis (``ctgen robustness`` on a real arm).
+_REGION_THROUGHPUT = r"in [0-9.]+ s = [0-9.e+]+ per minute on [^;]+; [0-9]+ in all in [0-9.]+ s"
+_PANDA = "{robots}/panda_description/urdf/panda.urdf"
+_UR5 = "{robots}/ur_description/urdf/ur5_robot.urdf"
 FIGURES = {
     "demo": Figure(("demo",)),
     "derive-planar2": Figure(("derive", "planar2")),
@@ -131,6 +135,27 @@ FIGURES = {
     "bad-gains": Figure(("simulate", "planar2", "--controller", "ct_pid", "--ki", "3000"), status=2),
     "bad-output-folder": Figure(("simulate", "planar2", "--csv", "missing/run.csv"), status=2),
     "bad-robustness-grid": Figure(("robustness", "egeland3", "--velocity-grid", "100"), status=2),
+    "robustness-puma560-real": Figure(("robustness", "puma560"), volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-payload": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                        "payload.mass=0:20"), volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-payload-16k": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                            "payload.mass=0:20", "--samples", "16384"),
+                                           volatile=(_REGION_THROUGHPUT,)),
+    "robustness-ur5-payload": Figure(("robustness", _UR5, "--uncertain", "payload.mass=0:20", "--json", "ur5.json"),
+                                     volatile=(_REGION_THROUGHPUT,)),
+    "robustness-puma560-box": Figure(("robustness", "puma560", "--uncertain", "payload.mass=0:2", "--uncertain",
+                                      "payload.com=0:0.05", "--uncertain", "q2.inertia=0.5:1.5", "--uncertain",
+                                      "q2.coulomb=0:5", "--samples", "128", "--plot", "out/"),
+                                     volatile=(_REGION_THROUGHPUT,)),
+    "robustness-puma560-monte-carlo": Figure(("robustness", "puma560", "--uncertain", "payload.mass=0:10",
+                                              "--samples", "256", "--monte-carlo", "6"),
+                                             volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-dask-1": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                       "payload.mass=0:20", "--samples", "16384", "--workers", "1"),
+                                      deterministic=False),
+    "robustness-panda-dask-2": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                       "payload.mass=0:20", "--samples", "16384", "--workers", "2"),
+                                      deterministic=False),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),
