@@ -24,6 +24,7 @@ from pathlib import Path
 from ctgen import spec as spec_stage
 from ctgen.analysis import audit as audit_stage
 from ctgen.analysis import derivatives as derivatives_stage
+from ctgen.analysis import region as region_stage
 from ctgen.analysis import robustness as robustness_stage
 from ctgen.analysis import validate as validate_stage
 from ctgen.analysis.audit import AuditReport
@@ -33,10 +34,12 @@ from ctgen.dynamics.lagrange import Dynamics
 from ctgen.dynamics.symbolic import display_dynamics
 from ctgen.run.build import GeneratedLibrary, load_library
 from ctgen.run.cache import cached_generation
+from ctgen.run.distributed import Cluster
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import SimulationOptions, SimulationResult, simulate_spec
 from ctgen.spec.payload import Payload
 from ctgen.spec.types import ChainSelection, RobotSpec
+from ctgen.spec.uncertain import parse_option
 
 __all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
            "SimulationOptions", "SimulationResult", "builtin_robots", "load"]
@@ -93,6 +96,23 @@ class RobustnessResult:
     def text(self) -> str:
         """The summary ``ctgen robustness`` prints."""
         return robustness_stage.summary(self.data)
+
+
+@dataclass(frozen=True)
+class RegionResult:
+    """The region analysis of one robot (see ``ctgen.analysis.region``).
+
+    Attributes
+    ----------
+    data : dict
+        Every number, as ``ctgen robustness --uncertain ... --json`` writes it.
+    """
+
+    data: dict
+
+    def text(self) -> str:
+        """The summary ``ctgen robustness`` prints."""
+        return region_stage.summary(self.data)
 
 
 @dataclass(frozen=True)
@@ -174,3 +194,12 @@ class Robot:
         data = robustness_stage.analyse(self.spec, settings, alpha, beta,
                                         controller.spec if controller is not None else None)
         return RobustnessResult(data)
+
+    def robustness_region(self, uncertain: tuple = (), kp: float = 100.0, kv: float = 20.0, samples: int = 1024,
+                          seed: int = 1, scheduler: str | None = None, workers: int | None = None) -> RegionResult:
+        """Physical uncertainty over the operating region (``ctgen robustness --uncertain``):
+        ``uncertain`` as ``("payload.mass=0:20", ...)``; the region from the spec's limits."""
+        gains = robustness_stage.make_settings(self.nq, [kp], [kv])
+        done = region_stage.study(self.spec, [parse_option(t) for t in uncertain], gains.kp, gains.kv,
+                                  samples=samples, seed=seed, cluster=Cluster(scheduler, workers))
+        return RegionResult(done.result)

@@ -171,6 +171,11 @@ def test_command_writes_the_documented_json(tmp_path):
     assert rigorous < exact  # the rigorous region is conservative
     assert set(data["box"]["exact"]["intervals"]) == {"payload.mass", "q2.viscous"}
     assert "payload.mass (kg)" in done.stdout and "per minute" in done.stdout
+    # the Python API is the same analysis
+    import ctgen
+
+    api = ctgen.load("puma560").robustness_region(("payload.mass=0:10", "q2.viscous=0:1"), samples=64)
+    assert api.data["uncertain"] == data["uncertain"] and api.text().startswith("ctgen robustness puma560")
 
 
 @pytest.mark.parametrize("options, message", [

@@ -47,7 +47,7 @@ from ctgen.analysis import gerschgorin
 from ctgen.common.errors import UsageError
 from ctgen.run import distributed, sweep
 from ctgen.spec.types import RobotSpec
-from ctgen.spec.uncertain import UncertainModel
+from ctgen.spec.uncertain import UncertainModel, UncertainRange, resolve
 
 METHODS = ("exact", "radius", "rigorous")
 #: As in ctgen.analysis.robustness: LAPACK rounding on matrices of norm ~1e3 is ~1e-12.
@@ -546,3 +546,51 @@ def summary(result: dict) -> str:
                      f"{t['sweep_seconds']:.2f} s = {t['sweep_per_minute']:.3g} per minute on {result['cluster']}; "
                      f"{t['linearisations']} in all in {t['seconds']:.2f} s")
     return "\n".join(lines)
+
+
+# -- the whole study -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Study:
+    """A finished region analysis and what it was made of (for ``--monte-carlo``)."""
+
+    result: dict
+    model: UncertainModel
+    loop: Loop
+    region: Region
+
+
+def study(spec: RobotSpec, ranges: list, kp, kv, ratio: str = "derived", boxes: dict | None = None,
+          velocity: list | None = None, acceleration: list | None = None, samples: int = DEFAULT_SAMPLES,
+          seed: int = 1, cluster: distributed.Cluster | None = None, figures: bool = False) -> Study:
+    """Resolve the uncertain quantities, build the library, run :func:`analyse` (the
+    ``ctgen robustness`` region analysis).
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    ranges : list of ctgen.spec.uncertain.UncertainRange
+        Empty: ``payload.mass`` from 0 to the arm's moving mass (a chain only).
+    kp, kv : array_like, shape (n,)
+        Positive gains (1/s^2, 1/s).
+    ratio : {"derived", "printed"}
+    boxes, velocity, acceleration
+        The region (:func:`make_region`).
+    samples, seed : int
+    cluster : ctgen.run.distributed.Cluster, optional
+        Where the sweeps run (default: this process's threads).
+    figures : bool
+        Also compute what ``--plot`` draws.
+    """
+    if not ranges:
+        if spec.explicit is not None:
+            raise UsageError(f"{spec.source} gives its dynamics explicitly: name its uncertain parameters with "
+                             "--uncertain NAME=LO:HI")
+        ranges = [UncertainRange("payload.mass", 0.0, round(moving_mass(spec), 6))]
+    model = resolve(spec, ranges)
+    loop = Loop.of(kp, kv, model.nominal_p, ratio)
+    box = make_region(model.spec, boxes, velocity, acceleration)
+    with distributed.Runner(sweep.analysis_library(model.spec), cluster or distributed.Cluster()) as runner:
+        result = analyse(model, loop, box, samples, seed, runner, figures)
+    return Study(result, model, loop, box)

@@ -16,7 +16,7 @@ from ctgen.analysis.robustness_plot import FIGURE_NAMES
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.common.files import staged_all
-from ctgen.run import distributed, sweep
+from ctgen.run import distributed
 from ctgen.run.example import example_3_4_1
 from ctgen.spec import uncertain
 
@@ -137,19 +137,12 @@ def real_arm(args, spec) -> dict:
         raise UsageError("--controller-spec and --point belong to the Egeland analysis (--analysis egeland)")
     if args.monte_carlo < 0:
         raise UsageError("--monte-carlo: K must be >= 0")
-    ranges = args.uncertain
-    if not ranges:
-        if spec.explicit is not None:
-            raise UsageError(f"{spec.source} gives its dynamics explicitly: name its uncertain parameters with "
-                             "--uncertain NAME=LO:HI")
-        ranges = [uncertain.UncertainRange("payload.mass", 0.0, round(region.moving_mass(spec), 6))]
-    model = uncertain.resolve(spec, ranges)
     settings = robustness.make_settings(spec.nq, args.kp, args.kv)  # the gains checked as for egeland
-    loop = region.Loop.of(settings.kp, settings.kv, model.nominal_p, args.ratio)
-    box = region.make_region(model.spec, args.region, args.velocity_bound, args.acceleration_bound)
-    image = sweep.analysis_library(model.spec)
-    with distributed.Runner(image, distributed.Cluster(args.scheduler, args.workers)) as runner:
-        result = region.analyse(model, loop, box, args.samples, args.seed, runner, figures=bool(args.plot))
+    done = region.study(spec, args.uncertain, settings.kp, settings.kv, args.ratio, args.region, args.velocity_bound,
+                        args.acceleration_bound, args.samples, args.seed,
+                        distributed.Cluster(args.scheduler, args.workers), figures=bool(args.plot))
+    result = done.result
     if args.monte_carlo:
-        result["monte_carlo"] = monte_carlo.run(model, loop, box, result, args.monte_carlo, args.seed)
+        result["monte_carlo"] = monte_carlo.run(done.model, done.loop, done.region, result, args.monte_carlo,
+                                                args.seed)
     return result
