@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from ctgen import spec
 from ctgen.analysis import monte_carlo, region
 from ctgen.spec import uncertain
