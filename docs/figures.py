@@ -75,6 +75,10 @@ _THROUGHPUT = (r"in [0-9.]+ s = [0-9.e+]+ points per minute \(CasADi map of A1, 
                r"alone: [0-9.e+]+ per minute\)")
 #: The MuJoCo version in a summary's plant (any 4.x gives the same loop to rounding).
 _MUJOCO = r"MuJoCo [0-9]+\.[0-9]+\.[0-9]+"
+#: The sweep timing of the region analysis (``ctgen robustness`` on a real arm).
+_REGION_THROUGHPUT = r"in [0-9.]+ s = [0-9.e+]+ per minute on [^;]+; [0-9]+ in all in [0-9.]+ s"
+_PANDA = "{robots}/panda_description/urdf/panda.urdf"
+_UR5 = "{robots}/ur_description/urdf/ur5_robot.urdf"
 FIGURES = {
     "demo": Figure(("demo",)),
     "derive-planar2": Figure(("derive", "planar2")),
@@ -184,6 +188,27 @@ FIGURES = {
     "excite-planar2": Figure(("excite", "planar2", "-o", "traj.csv"), deterministic=False),
     "identify-planar2": Figure(("identify", "planar2", "{repo}/docs/examples/planar2_log.csv", "-o",
                                 "planar2_identified.toml")),
+    "robustness-puma560-real": Figure(("robustness", "puma560"), volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-payload": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                        "payload.mass=0:20"), volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-payload-16k": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                            "payload.mass=0:20", "--samples", "16384"),
+                                           volatile=(_REGION_THROUGHPUT,)),
+    "robustness-ur5-payload": Figure(("robustness", _UR5, "--uncertain", "payload.mass=0:20", "--json", "ur5.json"),
+                                     volatile=(_REGION_THROUGHPUT,)),
+    "robustness-puma560-box": Figure(("robustness", "puma560", "--uncertain", "payload.mass=0:2", "--uncertain",
+                                      "payload.com=0:0.05", "--uncertain", "q2.inertia=0.5:1.5", "--uncertain",
+                                      "q2.coulomb=0:5", "--samples", "128", "--plot", "out/"),
+                                     volatile=(_REGION_THROUGHPUT,)),
+    "robustness-puma560-monte-carlo": Figure(("robustness", "puma560", "--uncertain", "payload.mass=0:10",
+                                              "--samples", "256", "--monte-carlo", "6"),
+                                             volatile=(_REGION_THROUGHPUT,)),
+    "robustness-panda-dask-1": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                       "payload.mass=0:20", "--samples", "16384", "--workers", "1"),
+                                      deterministic=False),
+    "robustness-panda-dask-2": Figure(("robustness", _PANDA, "--tip", "panda_hand", "--uncertain",
+                                       "payload.mass=0:20", "--samples", "16384", "--workers", "2"),
+                                      deterministic=False),
     "bench-planar2": Figure(("bench", "planar2"), deterministic=False),
     "bench-panda-quick": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand",
                                  "--quick"), deterministic=False),

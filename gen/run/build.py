@@ -60,18 +60,23 @@ def compile_library(generated_dir: Path, robot: str, flags: tuple = ()) -> Path:
     """Compile ``<generated_dir>/<robot>.c`` into a cached shared library; return its path."""
     source = Path(generated_dir) / f"{robot}.c"
     # the .c includes its header: both are inputs of the build
-    return _cached_shared_library(source, [source, source.with_suffix(".h")],
-                                  [*STRICT_FLAGS, *LIBRARY_FLAGS, *flags], f"lib{robot}.so")
+    return compile_shared(source, robot, (source.with_suffix(".h"),), flags)
 
 
-def _cached_shared_library(source: Path, inputs: list, flags: list, name: str) -> Path:
-    """``source`` compiled with ``flags`` into the cache, keyed by ``inputs`` and the flags."""
-    key = content_digest(inputs, [compiler(), *flags])
-    target = cache_dir() / "lib" / key / name
+def compile_shared(source: Path, name: str, includes: tuple = (), flags: tuple = (), strict: bool = True) -> Path:
+    """Compile one C file (which includes ``includes``) into the cached ``lib<name>.so``,
+    keyed by the files' contents, the compiler and the flags.
+
+    ``strict`` adds ctgen's warning flags (STRICT_FLAGS: emitted C is warning-free); CasADi's
+    raw code of a mapped function (unused arguments) is compiled without them.
+    """
+    all_flags = [*(STRICT_FLAGS if strict else ()), *LIBRARY_FLAGS, *flags]
+    key = content_digest([Path(source), *includes], [compiler(), *all_flags])
+    target = cache_dir() / "lib" / key / f"lib{name}.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".so.partial")
-        run_tool([compiler(), *flags, str(source), "-o", str(partial), "-lm"])
+        run_tool([compiler(), *all_flags, str(source), "-o", str(partial), "-lm"])
         partial.replace(target)
     return target
 
@@ -298,7 +303,6 @@ def compile_function(function, chunk: int = MAP_CHUNK) -> tuple[CompiledFunction
         generator.add(mapped)
         generator.generate(str(tmp) + "/")
         source = tmp / f"{mapped.name()}.c"
-        # CasADi's raw code (unused arguments): the library flags, not the strict ones of emitted C
-        target = _cached_shared_library(source, [source], list(LIBRARY_FLAGS), f"lib{mapped.name()}.so")
+        target = compile_shared(source, mapped.name(), strict=False)
     return CompiledFunction(ctypes.CDLL(str(target)), mapped.name()), chunk
 
