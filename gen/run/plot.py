@@ -23,12 +23,7 @@ def errors_and_torques(result, robot: str, path: Path) -> None:
     top.set_title(f"{robot}: computed-torque tracking")
     bottom.set_ylabel("torque (N m)")
     bottom.set_xlabel("time (s)")
-    for axes in (top, bottom):
-        axes.grid(True, alpha=0.3)
-        axes.legend(loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png", metadata={"Software": None})
-    plt.close(fig)
+    _finish(fig, (top, bottom), path)
 
 
 def task_path_and_errors(result, robot: str, path: Path) -> None:
@@ -60,7 +55,13 @@ def task_path_and_errors(result, robot: str, path: Path) -> None:
     position.set_ylabel("position error (m)")
     rotation.set_ylabel("rotation error (rad)")
     rotation.set_xlabel("time (s)")
-    for axes in (position, rotation):
+    _finish(fig, (position, rotation), path)
+
+
+def _finish(fig, panels, path: Path) -> None:
+    """Grid and legend on every panel, then the figure as a PNG without the matplotlib
+    version in its metadata (so the file is the same for the same run)."""
+    for axes in panels:
         axes.grid(True, alpha=0.3)
         axes.legend(loc="upper right")
     fig.tight_layout()
