@@ -123,15 +123,16 @@ def test_robustness_json_and_figures_appear_together(tmp_path, capsys, monkeypat
 
 
 def test_ctrl_c_is_one_line_and_status_130(tmp_path):
-    """A sweep of some 15 million linearisations (minutes on two cores, so it cannot end
-    first on a fast machine), interrupted after a few seconds."""
-    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "40"],
+    """A sweep of some 30 million linearisations (several minutes on two cores, so it
+    cannot end first on a fast machine), interrupted once it has surely begun: on a loaded
+    machine the derivation before it took more than the 8 s this test first waited."""
+    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "50"],
                                cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8)
+    time.sleep(20)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
-    assert process.returncode == 130
-    assert err.strip().splitlines() == ["ctgen robustness: interrupted"]
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
 
 
 LIMITED_ARM = """<robot name="limited">
