@@ -24,7 +24,9 @@ def test_generated_code_agrees_with_pinocchio(name, samples):
              "double_pendulum": lambda: spec.load(robot_data(DOUBLE_PENDULUM))}.get(name, lambda: spec.load(name))()
     report = validate.validate_against_pinocchio(robot, samples=samples)
     assert report.passed, report.table()
-    assert {c.quantity for c in report.checks} == {"M", "N", "G", "id", "fd", "ct_pd", "dN_dq", "dN_ddq"}
+    # the dynamics, then the tip's kinematics and the task-space laws (ctgen.analysis.validate.KINEMATICS)
+    assert {c.quantity for c in report.checks} == {"M", "N", "G", "id", "fd", "ct_pd", "dN_dq", "dN_ddq",
+                                                   *validate.KINEMATICS}
 
 
 def test_a_wrong_mass_is_caught():
