@@ -83,6 +83,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"ctgen {args.verb}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemError as exc:
+        # Ctrl-C inside a C extension's call (CasADi's DM.__array__): Python reports "returned
+        # a result with an exception set", the KeyboardInterrupt as its cause
+        if not isinstance(exc.__cause__, KeyboardInterrupt):
+            raise
+        print(f"ctgen {args.verb}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":
