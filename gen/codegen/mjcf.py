@@ -127,10 +127,15 @@ def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray, after: np.ndarr
     rotation = after[:3, :3]
     centre = rotation @ com + after[:3, 3]
     tensor = rotation @ inertia @ rotation.T
-    tensor = (tensor + tensor.T) / 2
+    return max(mass, MIN_MASS), centre, floored_inertia((tensor + tensor.T) / 2)
+
+
+def floored_inertia(tensor: np.ndarray) -> np.ndarray:
+    """``tensor`` (3x3, kg m^2) with MIN_INERTIA added to its diagonal when its smallest
+    principal moment is below it (a point mass, a thin rod: MuJoCo refuses those)."""
     if np.linalg.eigvalsh(tensor)[0] < MIN_INERTIA:
-        tensor = tensor + MIN_INERTIA * np.eye(3)
-    return max(mass, MIN_MASS), centre, tensor
+        return tensor + MIN_INERTIA * np.eye(3)
+    return tensor
 
 
 def chain_mjcf(spec: RobotSpec, step: float, parameters: dict | None = None) -> str:

@@ -206,16 +206,14 @@ def _add_payload(model, spec: RobotSpec, values: dict) -> None:
     link = spec.payload.link if spec.payload is not None else None
     joint = spec.joints[body_index(spec, link)]
     body = model.body(joint.link)
-    inertia = [number[f"payload_{k}"] for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")]
+    ixx, iyy, izz, ixy, ixz, iyz = (number[f"payload_{k}"] for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
     # MuJoCo refuses a principal moment below mjMINVAL (a point payload, a thin rod): the
-    # floor ctgen.codegen.mjcf gives a link, by the same rule
-    ixx, iyy, izz, ixy, ixz, iyz = inertia
-    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    floor = mjcf.MIN_INERTIA if np.linalg.eigvalsh(tensor)[0] < mjcf.MIN_INERTIA else 0.0
+    # floor ctgen.codegen.mjcf gives a link
+    tensor = mjcf.floored_inertia(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
     # unnamed: a name could be one of the URDF's links (MuJoCo refuses repeated names)
     body.add_body(pos=[number["payload_cx"], number["payload_cy"], number["payload_cz"]],
                   mass=number["payload_mass"], ipos=[0.0, 0.0, 0.0], explicitinertial=True,
-                  fullinertia=[v + (floor if i < 3 else 0.0) for i, v in enumerate(inertia)])
+                  fullinertia=[tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2], tensor[1, 2]])
 
 
 def mujoco_arm(spec: RobotSpec, step: float, integrator: str = "rk4", parameters: dict | None = None) -> MujocoArm:
