@@ -2,17 +2,16 @@
  * bench_main.c -- ctgen_bench: nanoseconds per call of each generated function of one
  * robot, timed in a C loop (ctgen bench drives it and formats the table).
  *
- * Every function is called repeatedly at a fixed, nonzero state; the best of
- * CTGEN_BENCH_REPEATS repetitions is reported, since on a shared machine noise only ever
- * adds time. A repetition is at most `calls` calls and about CTGEN_BENCH_TARGET_NS long,
- * so a 100 us Jacobian does not take minutes. A volatile sink keeps calls from being
- * dropped.
+ * Every function is called repeatedly at a fixed, nonzero state (bench_timing.h: best of
+ * CTGEN_BENCH_REPEATS repetitions of about CTGEN_BENCH_TARGET_NS each, so a 100 us
+ * Jacobian does not take minutes).
  * Built with -DCTGEN_BENCH_BOOK_PLANAR2 it also times the textbook's hand-written law
  * (book_ct_planar2.c) at the same state and checks it computes the same torque.
  *
  * Output: first the bench state, "state,NAME,v1 v2 ..." for q, dq, qdd (the third input of
  * fd/id, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools can be timed at the same
- * point; then one line per function: "name,ns_per_call,calls"; then for the book law
+ * point; then per function "name,ns_per_call,calls" and "value,name,v1 v2 ..." (its first
+ * output at the state, column-major); then for the book law
  * "book_ct_planar2,ns,calls" and "book_vs_generated_max_abs_diff,value,0".
  */
 #define _POSIX_C_SOURCE 199309L
@@ -23,21 +22,17 @@
 #include <time.h>
 
 #include "robot_binding.h"
+#include "bench_timing.h"
 
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
 #include "book_ct_planar2.h"
 #endif
 
-#define CTGEN_BENCH_REPEATS 5
-#define CTGEN_BENCH_TARGET_NS 2e7 /* 20 ms per repetition */
 #define BENCH_STR_(x) #x
 #define BENCH_STR(x) BENCH_STR_(x)
 #define CTGEN_STR_FN(f) BENCH_STR(CTGEN_FN(f))
 #define NQ CTGEN_ROBOT_NQ
 #define NP CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)
-
-typedef int (*casadi_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
-                         casadi_real *w, int mem);
 
 /* Work large enough for every benchmarked function. */
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
@@ -90,40 +85,36 @@ typedef struct bench_case {
     const char *name;
     casadi_fn fn;
     int n_args; /* without p; TASK_ARGS: the inputs of a task-space law */
+    const casadi_int *(*sparsity_out)(casadi_int); /* the first output's size, printed after timing */
 } bench_case;
+
+#define BENCH_CASE(f, n_args) {CTGEN_STR_FN(f), CTGEN_FN(f), n_args, CTGEN_FN_SIZE(f, _sparsity_out)}
 
 
 static const bench_case cases[] = {
-    {CTGEN_STR_FN(M), CTGEN_FN(M), 1},
-    {CTGEN_STR_FN(N), CTGEN_FN(N), 2},
-    {CTGEN_STR_FN(G), CTGEN_FN(G), 1},
-    {CTGEN_STR_FN(C), CTGEN_FN(C), 2},
-    {CTGEN_STR_FN(fd), CTGEN_FN(fd), 3},
-    {CTGEN_STR_FN(id), CTGEN_FN(id), 3},
-    {CTGEN_STR_FN(dN_dq), CTGEN_FN(dN_dq), 2},
-    {CTGEN_STR_FN(dN_ddq), CTGEN_FN(dN_ddq), 2},
-    {CTGEN_STR_FN(ct_pd), CTGEN_FN(ct_pd), 7},
+    BENCH_CASE(M, 1),
+    BENCH_CASE(N, 2),
+    BENCH_CASE(G, 1),
+    BENCH_CASE(C, 2),
+    BENCH_CASE(fd, 3),
+    BENCH_CASE(id, 3),
+    BENCH_CASE(dN_dq, 2),
+    BENCH_CASE(dN_ddq, 2),
+    BENCH_CASE(ct_pd, 7),
 #if CTGEN_ROBOT_HAS_KINEMATICS
-    {CTGEN_STR_FN(fk), CTGEN_FN(fk), 1},
-    {CTGEN_STR_FN(J), CTGEN_FN(J), 1},
-    {CTGEN_STR_FN(fk_J), CTGEN_FN(fk_J), 1},
-    {CTGEN_STR_FN(Jdot_dq), CTGEN_FN(Jdot_dq), 2},
-    {CTGEN_STR_FN(Lambda), CTGEN_FN(Lambda), 1},
-    {CTGEN_STR_FN(ct_task), CTGEN_FN(ct_task), TASK_ARGS},
-    {CTGEN_STR_FN(osc), CTGEN_FN(osc), TASK_ARGS},
+    BENCH_CASE(fk, 1),
+    BENCH_CASE(J, 1),
+    BENCH_CASE(fk_J, 1),
+    BENCH_CASE(Jdot_dq, 2),
+    BENCH_CASE(Lambda, 1),
+    BENCH_CASE(ct_task, TASK_ARGS),
+    BENCH_CASE(osc, TASK_ARGS),
 #endif
 #ifdef CTGEN_BENCH_REGRESSOR
-    {CTGEN_STR_FN(regressor), CTGEN_FN(regressor), 3},
-    {CTGEN_STR_FN(regressor_base), CTGEN_FN(regressor_base), 3},
+    BENCH_CASE(regressor, 3),
+    BENCH_CASE(regressor_base, 3),
 #endif
 };
-
-static double now_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
-}
 
 static void fill_inputs(bench_inputs *in)
 {
@@ -220,41 +211,23 @@ static void print_state(const char *name, const casadi_real *v, int n)
     printf("\n");
 }
 
-/* Calls per repetition: `limit`, or fewer so that one repetition lasts about the target. */
-static long calibrated_calls(const bench_case *c, bench_work *work, long limit)
+/* "value,NAME,v1 v2 ..." (the first output, column-major): other tools timed at the same
+   state check they compute the same. */
+static void print_output(const bench_case *c, const casadi_real *out)
 {
-    double start = now_ns(), per_call;
-    long k, calls;
-    for (k = 0; k < 10; ++k) {
-        c->fn(work->arg, work->res, work->iw, work->w, 0);
+    const casadi_int *pattern = c->sparsity_out(0);
+    casadi_int k, size = pattern[0] * pattern[1];
+    printf("value,%s,", c->name);
+    for (k = 0; k < size; ++k) {
+        printf(k ? " %.17g" : "%.17g", (double)out[k]);
     }
-    per_call = (now_ns() - start) / 10.0;
-    calls = per_call > 0 ? (long)(CTGEN_BENCH_TARGET_NS / per_call) : limit;
-    return calls < 10 ? 10 : (calls > limit ? limit : calls);
+    printf("\n");
 }
 
 static double time_case(const bench_case *c, bench_work *work, casadi_real *out, long *calls_used)
 {
-    volatile casadi_real sink = 0;
-    double best = 1e300;
-    int r;
-    long k, calls;
     work->res[0] = out;
-    calls = calibrated_calls(c, work, *calls_used);
-    *calls_used = calls;
-    for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
-        double start = now_ns(), elapsed;
-        for (k = 0; k < calls; ++k) {
-            c->fn(work->arg, work->res, work->iw, work->w, 0);
-            sink += out[0];
-        }
-        elapsed = (now_ns() - start) / (double)calls;
-        if (elapsed < best) {
-            best = elapsed;
-        }
-    }
-    (void)sink;
-    return best;
+    return best_ns_per_call(c->fn, work->arg, work->res, work->iw, work->w, calls_used);
 }
 
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
@@ -333,6 +306,7 @@ int main(int argc, char **argv)
         }
         ns = time_case(&cases[i], &work, out, &used);
         printf("%s,%.3f,%ld\n", cases[i].name, ns, used);
+        print_output(&cases[i], out);
     }
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
     bind_args(&work, &in, 7);

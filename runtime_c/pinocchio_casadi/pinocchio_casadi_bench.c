@@ -1,0 +1,120 @@
+/*
+ * pinocchio_casadi_bench.c -- the C that CasADi emits for Pinocchio<casadi::SX>'s functions
+ * (pinocchio_casadi.cpp, emitted by gen/analysis/pinocchio_casadi.py as pinocchio_casadi.c),
+ * timed like ctgen_bench times ctgen's own (bench_timing.h) at the state ctgen_bench prints.
+ *
+ * Build: cc $(BENCH_CFLAGS) -DNQ=n -I<runtime_c> -I<emitted> pinocchio_casadi_bench.c pinocchio_casadi.c -lm
+ * Input (stdin): ctgen_bench's state lines, "state,NAME,v1 v2 ..." for q, dq, qdd, dqr, ddqr, kp, kv.
+ * Output: per function "NAME,ns_per_call,calls", then "value,NAME,v1 v2 ..." (its output,
+ * column-major, %.17g), so ctgen can check both sides compute the same thing.
+ */
+#define _POSIX_C_SOURCE 199309L
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "pinocchio_casadi.h"
+#include "bench_timing.h"
+
+#ifndef NQ
+#error "compile with -DNQ=<number of joints>"
+#endif
+
+#define N_STATE 7
+#define LINE_MAX_CHARS (64 + 32 * NQ)
+
+typedef struct pc_case {
+    const char *name;
+    casadi_fn fn;
+    int (*work)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
+    const casadi_int *(*sparsity_out)(casadi_int);
+    int n_args; /* the first n_args of q, dq, qdd, dqr, ddqr, kp, kv */
+} pc_case;
+
+static const pc_case cases[] = {
+    {"pinocchio_casadi_ct_pd", pinocchio_casadi_ct_pd, pinocchio_casadi_ct_pd_work, pinocchio_casadi_ct_pd_sparsity_out, 7},
+    {"pinocchio_casadi_id", pinocchio_casadi_id, pinocchio_casadi_id_work, pinocchio_casadi_id_sparsity_out, 3},
+    {"pinocchio_casadi_M", pinocchio_casadi_M, pinocchio_casadi_M_work, pinocchio_casadi_M_sparsity_out, 1},
+    {"pinocchio_casadi_fd", pinocchio_casadi_fd, pinocchio_casadi_fd_work, pinocchio_casadi_fd_sparsity_out, 3},
+    {"pinocchio_casadi_N", pinocchio_casadi_N, pinocchio_casadi_N_work, pinocchio_casadi_N_sparsity_out, 2},
+};
+
+static const char *const state_names[N_STATE] = {"q", "dq", "qdd", "dqr", "ddqr", "kp", "kv"};
+
+/* Reads the N_STATE state lines; 0 on success. */
+static int read_state(casadi_real state[N_STATE][NQ])
+{
+    static char line[LINE_MAX_CHARS];
+    int seen = 0;
+    while (fgets(line, sizeof line, stdin) != NULL) {
+        char *name, *values, *token;
+        int k, i = 0;
+        if (strncmp(line, "state,", 6) != 0) continue;
+        name = line + 6;
+        values = strchr(name, ',');
+        if (values == NULL) return 1;
+        *values++ = '\0';
+        for (k = 0; k < N_STATE && strcmp(name, state_names[k]) != 0; ++k) {
+        }
+        if (k == N_STATE) return 1;
+        for (token = strtok(values, " \n"); token != NULL && i < NQ; token = strtok(NULL, " \n")) {
+            state[k][i++] = (casadi_real)strtod(token, NULL);
+        }
+        if (i != NQ) return 1;
+        seen |= 1 << k;
+    }
+    return seen == (1 << N_STATE) - 1 ? 0 : 1;
+}
+
+int main(int argc, char **argv)
+{
+    static casadi_real state[N_STATE][NQ], out[NQ * NQ];
+    long calls = 200000;
+    size_t c;
+    if (argc > 1) {
+        char *end;
+        calls = strtol(argv[1], &end, 10);
+        if (*end != '\0' || calls < 1) {
+            fprintf(stderr, "pinocchio_casadi_bench: calls must be a positive integer, got '%s'\n", argv[1]);
+            return 2;
+        }
+    }
+    if (read_state(state) != 0) {
+        fprintf(stderr, "pinocchio_casadi_bench: expected the %d state lines of ctgen_bench on stdin\n", N_STATE);
+        return 2;
+    }
+    for (c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        const pc_case *pc = &cases[c];
+        casadi_int sz_arg, sz_res, sz_iw, sz_w, k, size;
+        const casadi_real **arg;
+        casadi_real **res, *w;
+        casadi_int *iw;
+        const casadi_int *pattern = pc->sparsity_out(0);
+        long used = calls;
+        double ns;
+        int i;
+        pc->work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+        size = pattern[0] * pattern[1];
+        arg = malloc(sizeof *arg * (size_t)(sz_arg > 0 ? sz_arg : 1));
+        res = malloc(sizeof *res * (size_t)(sz_res > 0 ? sz_res : 1));
+        iw = malloc(sizeof *iw * (size_t)(sz_iw > 0 ? sz_iw : 1));
+        w = malloc(sizeof *w * (size_t)(sz_w > 0 ? sz_w : 1));
+        if (arg == NULL || res == NULL || iw == NULL || w == NULL || size > NQ * NQ) {
+            fprintf(stderr, "pinocchio_casadi_bench: %s: no memory for its work\n", pc->name);
+            return 1;
+        }
+        for (i = 0; i < pc->n_args; ++i) arg[i] = state[i];
+        res[0] = out;
+        ns = best_ns_per_call(pc->fn, arg, res, iw, w, &used);
+        printf("%s,%.3f,%ld\nvalue,%s,", pc->name, ns, used, pc->name);
+        for (k = 0; k < size; ++k) printf(k ? " %.17g" : "%.17g", (double)out[k]);
+        printf("\n");
+        free(arg);
+        free(res);
+        free(iw);
+        free(w);
+    }
+    return 0;
+}
