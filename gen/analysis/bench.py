@@ -21,7 +21,6 @@ source and object size of every function.
 
 from __future__ import annotations
 
-import importlib.metadata
 import re
 import subprocess
 import tempfile
@@ -29,14 +28,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
+from ctgen.analysis import pinocchio_casadi
+from ctgen.analysis.pinocchio_casadi import pinocchio_prefix
 from ctgen.codegen.pipeline import GenerationOptions, generate
 from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
 from ctgen.run import build, mujoco_plant
 from ctgen.run import simulate as simulation
-from ctgen.run.cache import cache_dir, cached_generation, content_digest
+from ctgen.run.cache import cached_generation
 from ctgen.spec.types import RobotSpec
 
 #: -O3 as a user's release build would; no -march=native so figures compare across machines.
@@ -73,6 +72,7 @@ class BenchReport:
     pinocchio_note: str = ""
     closed_loop: dict = field(default_factory=dict)  # "runtime"/"mujoco"/"mujoco physics" -> steps/s
     closed_loop_note: str = ""
+    pinocchio_casadi: pinocchio_casadi.Comparison | None = None  # --pinocchio-casadi
 
     def closed_loop_rows(self) -> list[str]:
         """Closed-loop steps per second in the C runtime and with MuJoCo as the plant."""
@@ -131,6 +131,8 @@ class BenchReport:
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         rows += self.closed_loop_rows()
+        if self.pinocchio_casadi is not None:
+            rows.append(self.pinocchio_casadi.table())
         if self.generation_seconds:
             g = self.generation_seconds
             rows.append(f"spec to compiled C: {sum(g.values()):.2f} s (load {g['load']:.2f} s, derive and "
@@ -169,7 +171,8 @@ def object_sizes(object_file: Path, c_text: str, names) -> dict:
     return sizes
 
 
-def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool, regressor: bool) -> tuple[dict, dict]:
+def _bench_output(generated_dir: Path, robot: str, calls: int, book: bool, regressor: bool) -> str:
+    """ctgen_bench's output for the generated code in ``generated_dir``."""
     variables = {"CFLAGS": BENCH_CFLAGS, "BENCH_BOOK": "yes" if book else "no"}
     if regressor:  # a chain's code: the parameter regressors are timed too
         variables["BENCH_REGRESSOR"] = "yes"
@@ -177,13 +180,11 @@ def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool, regresso
     done = subprocess.run([str(program), str(calls)], capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"ctgen_bench exited {done.returncode}: {done.stderr.strip()}")
-    figures, state = {}, {}
-    for line in done.stdout.strip().splitlines():
-        kind, name, value = line.split(",")
-        if kind == "state":
-            state[name] = np.array([float(v) for v in value.split()])
-        else:
-            figures[kind] = float(name)
+    return done.stdout
+
+
+def _run_bench(generated_dir: Path, robot: str, calls: int, book: bool, regressor: bool) -> tuple[dict, dict]:
+    figures, _, state = pinocchio_casadi.parse_timings(_bench_output(generated_dir, robot, calls, book, regressor))
     return figures, state
 
 
@@ -215,27 +216,18 @@ def generation_times(load) -> dict:
     return {"load": loaded - start, "derive": derived - loaded, "compile": compiled - derived}
 
 
-def pinocchio_prefix() -> Path | None:
-    """The ``cmeel.prefix`` of the installed ``pin`` wheel, if its headers can build C++."""
-    try:
-        prefix = Path(str(importlib.metadata.distribution("pin").locate_file("cmeel.prefix")))
-    except importlib.metadata.PackageNotFoundError:
-        return None
-    return prefix if (prefix / "include" / "eigen3").exists() else None
-
-
 def build_pinocchio_bench(prefix: Path) -> Path:
     """Compile runtime_c/pinocchio_bench once per wheel version (minutes, GBs of memory)."""
     source = build.runtime_dir() / "pinocchio_bench"
-    version = importlib.metadata.version("pin")
-    key = content_digest(sorted(source.iterdir()), [version, str(prefix)])
-    folder = cache_dir() / "pinocchio_bench" / key
-    program = folder / "pinocchio_bench"
-    if not program.exists():
-        build.run_tool(["cmake", "-S", str(source), "-B", str(folder), f"-DCMAKE_PREFIX_PATH={prefix}",
-                        "-DCMAKE_BUILD_TYPE=Release"])
-        build.run_tool(["cmake", "--build", str(folder)])
-    return program
+    return pinocchio_casadi.cmake_program(source, "pinocchio_bench", sorted(source.iterdir()),
+                                          {"CMAKE_PREFIX_PATH": str(prefix)})
+
+
+def ctgen_timing(spec: RobotSpec, calls: int) -> tuple[str, dict]:
+    """ctgen_bench's output for ``spec``'s cached code and its SX instruction counts
+    (what ``pinocchio_casadi.compare`` times Pinocchio->CasADi against)."""
+    folder, code = cached_generation(spec)
+    return _bench_output(folder, spec.name, calls, False, "regressor" in code.quantities), code.instructions
 
 
 def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:
@@ -248,7 +240,7 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
         return
     from ctgen.analysis import pinocchio_reference  # needs the pin wheel
 
-    reference = pinocchio_reference.reference_for(spec)
+    reference = pinocchio_reference.reference_for(spec, pinocchio_casadi.chain_locks(spec))
     u = state["ddqr"] + state["kv"] * (state["dqr"] - state["dq"]) + state["kp"] * (state["qdd"] - state["q"])
     program = build_pinocchio_bench(prefix)
     with tempfile.TemporaryDirectory() as tmp:
@@ -309,7 +301,7 @@ def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
 
 
 def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
-        compare: bool = True, load=None) -> BenchReport:
+        compare: bool = True, load=None, with_pinocchio_casadi: bool = False) -> BenchReport:
     """Build ``ctgen_bench`` for ``spec`` and time every function, with the comparisons above.
 
     Parameters
@@ -324,6 +316,9 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         timed either way; MuJoCo needs a chain, not explicit dynamics).
     load : callable, optional
         Reloads the spec; when given, the time from spec to compiled C is measured too.
+    with_pinocchio_casadi : bool
+        Also time Pinocchio's own code generation route (``ctgen.analysis.pinocchio_casadi``;
+        the first build of its generator takes minutes and several GB of memory).
     """
     folder, code = cached_generation(spec)
     if generated_dir is None:
@@ -342,6 +337,9 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
                         "-o", str(obj)])
         report.object_bytes = object_sizes(obj, c_text, list(report.ns_per_call))
     closed_loop_figures(spec, report)
+    if with_pinocchio_casadi:
+        report.pinocchio_casadi = pinocchio_casadi.compare(spec, calls, BENCH_CFLAGS,
+                                                           lambda ours: ctgen_timing(ours, calls))
     if not compare:
         return report
     other = "lagrange" if code.formulation == "newton-euler" else "newton-euler"

@@ -27,7 +27,7 @@ from __future__ import annotations
 import importlib.metadata
 import subprocess
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi
@@ -128,7 +128,7 @@ def pinocchio_functions(spec: RobotSpec, state: dict, prefix: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         model = Path(tmp) / "model.txt"
         export_model(spec, state, model)
-        done = subprocess.run([str(program), str(model), tmp], capture_output=True, text=True)
+        done = subprocess.run([str(program), str(model), tmp], capture_output=True, text=True, check=False)
         if done.returncode != 0:
             raise BuildError(f"pinocchio_casadi exited {done.returncode}: {done.stderr.strip()}")
         return {quantity: casadi.Function.load(str(Path(tmp) / f"{quantity}.casadi")) for quantity in COMPARED}
@@ -165,19 +165,141 @@ def build_timer(sources: dict, nq: int, cflags: str) -> Path:
     return program
 
 
-def parse_timings(stdout: str) -> tuple[dict, dict]:
-    """``({name: ns}, {name: first output})`` from the lines ``NAME,ns,calls`` and
-    ``value,NAME,v1 v2 ...`` that ctgen_bench and pinocchio_casadi_bench print."""
-    ns, values = {}, {}
+def parse_timings(stdout: str) -> tuple[dict, dict, dict]:
+    """``({name: ns}, {name: first output}, {state name: vector})`` from the lines
+    ``NAME,ns,calls``, ``value,NAME,v1 v2 ...`` and ``state,NAME,v1 v2 ...`` that
+    ctgen_bench (``runtime_c/bench_main.c``) and pinocchio_casadi_bench print."""
+    ns, values, state = {}, {}, {}
     for line in stdout.strip().splitlines():
         kind, name, value = line.split(",")
-        if kind == "value":
-            values[name] = np.array([float(v) for v in value.split()])
-        elif kind != "state":
+        if kind in ("value", "state"):
+            (values if kind == "value" else state)[name] = np.array([float(v) for v in value.split()])
+        else:
             ns[kind] = float(name)
-    return ns, values
+    return ns, values, state
 
 
 def state_lines(state: dict) -> str:
     """The bench state in ctgen_bench's own ``state,NAME,...`` lines (Pinocchio's timer reads them)."""
     return "".join(f"state,{name},{' '.join(repr(float(v)) for v in values)}\n" for name, values in state.items())
+
+
+@dataclass
+class Comparison:
+    """ctgen's functions against Pinocchio->CasADi's, timed side by side at one state.
+
+    Attributes
+    ----------
+    robot : str
+    ctgen_ns, pinocchio_ns : dict
+        quantity -> ns per call (best over PAIRED_ROUNDS rounds of best-of-5 timings).
+    ctgen_instructions, pinocchio_instructions : dict
+        quantity -> SX instructions.
+    differences : dict
+        quantity -> max |Pinocchio - ctgen| relative to ctgen's output (``relative_error``).
+    frictionless : bool
+        ctgen's side was generated without the spec's friction (Pinocchio has none).
+    versions : str
+        Pinocchio's and CasADi's versions.
+    cflags : str
+        The flags both sides were compiled with.
+    """
+
+    robot: str
+    ctgen_ns: dict
+    pinocchio_ns: dict
+    ctgen_instructions: dict
+    pinocchio_instructions: dict
+    differences: dict
+    frictionless: bool = False
+    versions: str = ""
+    cflags: str = ""
+
+    @property
+    def agreed(self) -> bool:
+        """Every output agrees to AGREEMENT_TOLERANCE (a NaN never does)."""
+        return all(d <= AGREEMENT_TOLERANCE for d in self.differences.values())
+
+    def disagreements(self) -> list[str]:
+        return [q for q, d in self.differences.items() if not d <= AGREEMENT_TOLERANCE]
+
+    def table(self) -> str:
+        """One row per function: ns of both, ctgen / Pinocchio->CasADi, SX instructions of both."""
+        friction = "; ctgen's side generated without friction, as Pinocchio has none" if self.frictionless else ""
+        title = (f"Pinocchio->CasADi ({self.versions}: Pinocchio templated on casadi::SX, C by CasADi), timed side by "
+                 f"side with ctgen at the same state, both compiled {self.cflags}{friction}")
+        header = (f"{'function':<8} {'ctgen ns':>9} {'Pin->CasADi ns':>15} {'ratio':>6} {'ctgen SX instr.':>16} "
+                  f"{'Pin SX instr.':>14} {'rel. difference':>16}  Pinocchio algorithm")
+        rows = [title, header]
+        for quantity, algorithm in COMPARED.items():
+            ours, theirs = self.ctgen_ns[quantity], self.pinocchio_ns[quantity]
+            mark = "" if self.differences[quantity] <= AGREEMENT_TOLERANCE else "  DIFFERENT"
+            rows.append(f"{quantity:<8} {ours:>9.1f} {theirs:>15.1f} {ours / theirs:>6.2f} "
+                        f"{self.ctgen_instructions[quantity]:>16d} {self.pinocchio_instructions[quantity]:>14d} "
+                        f"{self.differences[quantity]:>16.1e}  {algorithm}{mark}")
+        rows.append("ratio = ctgen ns / Pinocchio->CasADi ns; outputs "
+                    + (f"agree to {AGREEMENT_TOLERANCE:.0e} (relative)" if self.agreed else
+                       f"DIFFER beyond {AGREEMENT_TOLERANCE:.0e} in {', '.join(self.disagreements())}: "
+                       "not the same model"))
+        return "\n".join(rows)
+
+
+def pinocchio_prefix() -> Path | None:
+    """The ``cmeel.prefix`` of the installed ``pin`` wheel, if its headers can build C++."""
+    try:
+        prefix = Path(str(importlib.metadata.distribution("pin").locate_file("cmeel.prefix")))
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    return prefix if (prefix / "include" / "eigen3").exists() else None
+
+
+def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
+    """Time ctgen's C and Pinocchio->CasADi's C of the same model side by side.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        A chain (URDF or TOML); its friction, if any, is left out on both sides.
+    calls : int
+        Calls per timed repetition (at most; see bench_timing.h).
+    cflags : str
+        Compiler flags of ctgen's benchmark, used for Pinocchio's C too.
+    time_ctgen : callable
+        ``time_ctgen(spec) -> (stdout, instructions)``: runs ctgen_bench on the code
+        generated for ``spec`` and returns its output and ``{quantity: SX instructions}``.
+
+    Raises
+    ------
+    BuildError
+        Without the pin wheel's C++ build dependencies, or when a build fails.
+    """
+    prefix = pinocchio_prefix()
+    if prefix is None:
+        raise BuildError("Pinocchio->CasADi needs the pin wheel with its C++ build dependencies "
+                         "(pip install pin cmeel-eigen 'cmeel-urdfdom-headers==3.0.0')")
+    ours = compared_spec(spec)
+    stdout, instructions = time_ctgen(ours)
+    ctgen_ns, ctgen_values, state = parse_timings(stdout)
+    functions = pinocchio_functions(spec, state, prefix)
+    timer = build_timer(emit_sources(functions), spec.nq, cflags)
+    pinocchio_ns, pinocchio_values = {}, {}
+    for round_ in range(PAIRED_ROUNDS):
+        if round_:
+            more, _, _ = parse_timings(time_ctgen(ours)[0])
+            ctgen_ns = {name: min(ns, more[name]) for name, ns in ctgen_ns.items()}
+        done = subprocess.run([str(timer), str(calls)], input=state_lines(state), capture_output=True, text=True, check=False)
+        if done.returncode != 0:
+            raise BuildError(f"pinocchio_casadi_bench exited {done.returncode}: {done.stderr.strip()}")
+        ns, pinocchio_values, _ = parse_timings(done.stdout)
+        pinocchio_ns = {name: min(t, pinocchio_ns.get(name, t)) for name, t in ns.items()}
+    name = {quantity: (f"{ours.name}_{quantity}", f"{PREFIX}_{quantity}") for quantity in COMPARED}
+    return Comparison(
+        spec.name,
+        {q: ctgen_ns[c] for q, (c, _) in name.items()},
+        {q: pinocchio_ns[p] for q, (_, p) in name.items()},
+        {q: instructions[q] for q in COMPARED},
+        {q: functions[q].n_instructions() for q in COMPARED},
+        {q: relative_error(pinocchio_values[p], ctgen_values[c]) for q, (c, p) in name.items()},
+        frictionless=ours is not spec,
+        versions=f"Pinocchio {importlib.metadata.version('pin')}, CasADi {casadi.__version__}",
+        cflags=cflags)
