@@ -278,28 +278,42 @@ def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
         raise BuildError("Pinocchio->CasADi needs the pin wheel with its C++ build dependencies "
                          "(pip install pin cmeel-eigen 'cmeel-urdfdom-headers==3.0.0')")
     ours = compared_spec(spec)
-    stdout, instructions = time_ctgen(ours)
+    first = time_ctgen(ours)
+    functions = pinocchio_functions(spec, parse_timings(first[0])[2], prefix)
+    return side_by_side(ours, functions, calls, cflags, time_ctgen, first, frictionless=ours is not spec)
+
+
+def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, time_ctgen, first=None,
+                 frictionless: bool = False) -> Comparison:
+    """Emit and compile ``functions`` (``{quantity: casadi.Function}`` named
+    ``pinocchio_casadi_<quantity>``, ctgen's inputs) and time them against ctgen's code
+    for ``ours``, PAIRED_ROUNDS rounds, at the state ctgen_bench prints.
+
+    ``first``, if given, is a first result of ``time_ctgen(ours)`` to reuse;
+    ``frictionless`` says ``ours`` is the spec with its friction removed.
+    """
+    stdout, instructions = first if first is not None else time_ctgen(ours)
     ctgen_ns, ctgen_values, state = parse_timings(stdout)
-    functions = pinocchio_functions(spec, state, prefix)
-    timer = build_timer(emit_sources(functions), spec.nq, cflags)
+    timer = build_timer(emit_sources(functions), ours.nq, cflags)
     pinocchio_ns, pinocchio_values = {}, {}
     for round_ in range(PAIRED_ROUNDS):
         if round_:
             more, _, _ = parse_timings(time_ctgen(ours)[0])
             ctgen_ns = {name: min(ns, more[name]) for name, ns in ctgen_ns.items()}
-        done = subprocess.run([str(timer), str(calls)], input=state_lines(state), capture_output=True, text=True, check=False)
+        done = subprocess.run([str(timer), str(calls)], input=state_lines(state), capture_output=True, text=True,
+                              check=False)
         if done.returncode != 0:
             raise BuildError(f"pinocchio_casadi_bench exited {done.returncode}: {done.stderr.strip()}")
         ns, pinocchio_values, _ = parse_timings(done.stdout)
         pinocchio_ns = {name: min(t, pinocchio_ns.get(name, t)) for name, t in ns.items()}
     name = {quantity: (f"{ours.name}_{quantity}", f"{PREFIX}_{quantity}") for quantity in COMPARED}
     return Comparison(
-        spec.name,
+        ours.name,
         {q: ctgen_ns[c] for q, (c, _) in name.items()},
         {q: pinocchio_ns[p] for q, (_, p) in name.items()},
         {q: instructions[q] for q in COMPARED},
         {q: functions[q].n_instructions() for q in COMPARED},
         {q: relative_error(pinocchio_values[p], ctgen_values[c]) for q, (c, p) in name.items()},
-        frictionless=ours is not spec,
+        frictionless=frictionless,
         versions=f"Pinocchio {importlib.metadata.version('pin')}, CasADi {casadi.__version__}",
         cflags=cflags)
