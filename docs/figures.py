@@ -214,6 +214,12 @@ FIGURES = {
                                  "--quick"), deterministic=False),
     "bench-panda": Figure(("bench", "{robots}/panda_description/urdf/panda.urdf", "--tip", "panda_hand"),
                           deterministic=False),
+    "bench-planar2-pinocchio-casadi": Figure(("bench", "planar2", "--quick", "--pinocchio-casadi"),
+                                             deterministic=False),
+    "bench-panda-pinocchio-casadi": Figure(("bench", _PANDA, "--tip", "panda_hand", "--quick", "--pinocchio-casadi"),
+                                           deterministic=False),
+    "bench-ur5-pinocchio-casadi": Figure(("bench", "{robots}/ur_description/urdf/ur5_robot.urdf", "--quick",
+                                          "--pinocchio-casadi"), deterministic=False),
 }
 
 
