@@ -134,6 +134,31 @@ def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
     assert "DIFFER beyond 1e-12 in M" in comparison.table()
 
 
+def test_bench_exits_1_when_the_outputs_differ(newton_euler_planar2, monkeypatch, capsys):
+    from ctgen.commands import main
+
+    planar2, functions = newton_euler_planar2
+    q = functions["M"].sx_in()[0]
+    wrong = dict(functions, M=casadi.Function(f"{pinocchio_casadi.PREFIX}_M", [q], [1.01 * functions["M"](q)],
+                                              ["q"], ["M"]))
+    monkeypatch.setattr(pinocchio_casadi, "check_prerequisites", lambda spec: None)  # no C++ build here
+    monkeypatch.setattr(pinocchio_casadi, "compare", lambda spec, calls, cflags, time_ctgen: pinocchio_casadi.side_by_side(
+        pinocchio_casadi.compared_spec(spec), wrong, calls, cflags, time_ctgen))
+    assert main(["bench", "planar2", "--quick", "--pinocchio-casadi", "--calls", "100"]) == 1
+    captured = capsys.readouterr()
+    assert "DIFFERENT" in captured.out
+    assert captured.err.strip() == ("ctgen bench: Pinocchio->CasADi and ctgen differ in M at the bench state: "
+                                    "not the same model")
+
+
+def test_explicit_dynamics_is_refused_before_any_work(capsys):
+    from ctgen.commands import main
+
+    assert main(["bench", "egeland3", "--quick", "--pinocchio-casadi"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "egeland3 (built-in): [dynamics]: an explicit-dynamics spec" in err
+
+
 def test_a_state_round_trips_through_the_bench_lines():
     state = bench_state(3)
     _, _, parsed = pinocchio_casadi.parse_timings(pinocchio_casadi.state_lines(state))

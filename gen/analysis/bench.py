@@ -177,7 +177,7 @@ def _bench_output(generated_dir: Path, robot: str, calls: int, book: bool, regre
     if regressor:  # a chain's code: the parameter regressors are timed too
         variables["BENCH_REGRESSOR"] = "yes"
     program = build.build_runtime_program(generated_dir, robot, "ctgen_bench", variables)
-    done = subprocess.run([str(program), str(calls)], capture_output=True, text=True)
+    done = subprocess.run([str(program), str(calls)], capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise BuildError(f"ctgen_bench exited {done.returncode}: {done.stderr.strip()}")
     return done.stdout
@@ -320,6 +320,8 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         Also time Pinocchio's own code generation route (``ctgen.analysis.pinocchio_casadi``;
         the first build of its generator takes minutes and several GB of memory).
     """
+    if with_pinocchio_casadi:  # before minutes of work, not after
+        pinocchio_casadi.check_prerequisites(spec)
     folder, code = cached_generation(spec)
     if generated_dir is None:
         generated_dir = folder

@@ -35,7 +35,7 @@ import numpy as np
 import sympy as sp
 
 from ctgen.codegen import emit
-from ctgen.common.errors import BuildError
+from ctgen.common.errors import BuildError, SpecError
 from ctgen.common.files import write_text
 from ctgen.common.verification import EXACT_TOLERANCE, relative_error
 from ctgen.run import build
@@ -253,6 +253,26 @@ def pinocchio_prefix() -> Path | None:
     return prefix if (prefix / "include" / "eigen3").exists() else None
 
 
+def check_prerequisites(spec: RobotSpec) -> Path:
+    """The pin wheel's prefix, if ``spec`` is a chain and the wheel can build C++.
+
+    Raises
+    ------
+    SpecError
+        For explicit dynamics (no bodies: Pinocchio has no model of it).
+    BuildError
+        Without the pin wheel's C++ build dependencies.
+    """
+    if spec.explicit is not None:
+        raise SpecError(spec.source, "[dynamics]", "an explicit-dynamics spec has no bodies or joint placements: "
+                                                   "Pinocchio has no model of it (--pinocchio-casadi needs a chain)")
+    prefix = pinocchio_prefix()
+    if prefix is None:
+        raise BuildError("Pinocchio->CasADi needs the pin wheel with its C++ build dependencies "
+                         "(pip install pin cmeel-eigen 'cmeel-urdfdom-headers==3.0.0')")
+    return prefix
+
+
 def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
     """Time ctgen's C and Pinocchio->CasADi's C of the same model side by side.
 
@@ -270,13 +290,10 @@ def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
 
     Raises
     ------
-    BuildError
-        Without the pin wheel's C++ build dependencies, or when a build fails.
+    SpecError, BuildError
+        As :func:`check_prerequisites` says, or when a build fails.
     """
-    prefix = pinocchio_prefix()
-    if prefix is None:
-        raise BuildError("Pinocchio->CasADi needs the pin wheel with its C++ build dependencies "
-                         "(pip install pin cmeel-eigen 'cmeel-urdfdom-headers==3.0.0')")
+    prefix = check_prerequisites(spec)
     ours = compared_spec(spec)
     first = time_ctgen(ours)
     functions = pinocchio_functions(spec, parse_timings(first[0])[2], prefix)
