@@ -121,12 +121,17 @@ def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_p
     assert table[-1].endswith("agree to 1e-12 (relative)")
 
 
+def with_inertia_scaled(functions: dict, factor: float) -> dict:
+    """``functions`` with M multiplied by ``factor``: another arm's inertia matrix."""
+    q = functions["M"].sx_in()[0]
+    return dict(functions, M=casadi.Function(f"{pinocchio_casadi.PREFIX}_M", [q], [factor * functions["M"](q)],
+                                             ["q"], ["M"]))
+
+
 def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
     """An inertia matrix 0.1 % off (a different arm, as a wrong lock would make) is caught."""
     planar2, functions = newton_euler_planar2
-    q = functions["M"].sx_in()[0]
-    wrong = dict(functions, M=casadi.Function(f"{pinocchio_casadi.PREFIX}_M", [q], [1.001 * functions["M"](q)],
-                                              ["q"], ["M"]))
+    wrong = with_inertia_scaled(functions, 1.001)
     comparison = pinocchio_casadi.side_by_side(planar2, wrong, 100, bench.BENCH_CFLAGS,
                                                lambda ours: bench.ctgen_timing(ours, 100))
     assert not comparison.agreed and comparison.disagreements() == ["M"]
@@ -137,10 +142,7 @@ def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
 def test_bench_exits_1_when_the_outputs_differ(newton_euler_planar2, monkeypatch, capsys):
     from ctgen.commands import main
 
-    planar2, functions = newton_euler_planar2
-    q = functions["M"].sx_in()[0]
-    wrong = dict(functions, M=casadi.Function(f"{pinocchio_casadi.PREFIX}_M", [q], [1.01 * functions["M"](q)],
-                                              ["q"], ["M"]))
+    wrong = with_inertia_scaled(newton_euler_planar2[1], 1.01)
     monkeypatch.setattr(pinocchio_casadi, "check_prerequisites", lambda spec: None)  # no C++ build here
     monkeypatch.setattr(pinocchio_casadi, "compare", lambda spec, calls, cflags, time_ctgen: pinocchio_casadi.side_by_side(
         pinocchio_casadi.compared_spec(spec), wrong, calls, cflags, time_ctgen))
