@@ -62,7 +62,8 @@ def casadi_dir() -> Path:
 
 def cmake_program(source: Path, name: str, files: list[Path], definitions: dict) -> Path:
     """Configure and build the CMake project ``source`` into the build cache, once per
-    content of ``files``, the ``definitions`` (``-D``) and the pin wheel's version."""
+    content of ``files``, the ``definitions`` (``-D``) and the pin and casadi versions;
+    return the program ``name`` it builds."""
     version = importlib.metadata.version("pin")
     key = content_digest(files, [version, casadi.__version__, *(f"{k}={v}" for k, v in sorted(definitions.items()))])
     folder = cache_dir() / name / key
