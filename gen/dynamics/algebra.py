@@ -3,7 +3,7 @@
 The Lagrange derivation (:mod:`ctgen.dynamics.lagrange`), recursive Newton-Euler
 (:mod:`ctgen.dynamics.newton_euler`) and the Christoffel symbols of explicit models are
 written once against this small interface (``zeros``, ``eye``, ``sign``, ``constant``,
-``motion``, ``cross``, ``dot``, ``diff``, ``scalar``, ``column``, ``@`` and the joint
+``motion``, ``cross``, ``dot``, ``diff``, ``scalar``, ``column``, ``matrix``, ``@`` and the joint
 variables ``q``, ``dq``) and run in sympy, where results are exact and printable, or in CasADi SX,
 where nothing is expanded and 7-joint arms derive in seconds.
 """
@@ -60,6 +60,10 @@ class SympyAlgebra:
     def column(entries):
         return sp.Matrix(entries)
 
+    @staticmethod
+    def matrix(rows):
+        return sp.Matrix(rows)
+
 
 class CasadiAlgebra:
     """The same arithmetic in CasADi SX: no expansion, shared graph, AD for derivatives.
@@ -113,3 +117,7 @@ class CasadiAlgebra:
     @staticmethod
     def column(entries):
         return ca.vertcat(*entries)
+
+    @staticmethod
+    def matrix(rows):
+        return ca.vertcat(*(ca.horzcat(*row) for row in rows))

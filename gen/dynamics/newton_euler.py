@@ -95,19 +95,37 @@ def joint_frame_inertial(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
     return link.mass, r_b * link.com + p_b, r_b * link.inertia * r_b.T
 
 
-def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]:
+def joint_frame_standard(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
+    """A link's standard parameters in the frame of the joint that moves it (sympy): mass,
+    first moment h = m c and, by the parallel-axis theorem, the inertia about the frame's
+    origin Io = Ic + m (|c|^2 I - c c^T).
+
+    Returns
+    -------
+    mass : sympy.Expr
+    first_moment : sympy.Matrix, shape (3, 1)
+    inertia : sympy.Matrix, shape (3, 3)
+    """
+    mass, com, inertia = joint_frame_inertial(joint, link)
+    return mass, mass * com, inertia + mass * (com.dot(com) * sp.eye(3) - com * com.T)
+
+
+def _bodies(chain: Chain, constant, standard: list | None = None, about_origin: bool = False) -> list[_Body]:
     """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i).
 
     ``standard``, if given, replaces the chain's inertial data and joint coefficients:
     per joint (Standard, viscous, coulomb, armature), already in the algebra.
+    ``about_origin`` gives the chain's own data as Standard (folded in sympy before
+    lowering, so that numbers stay numbers) instead of Centroidal.
     """
     bodies = []
     previous_after = sp.eye(4)
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         fixed = previous_after * joint.before
         if standard is None:
-            mass, com, inertia = joint_frame_inertial(joint, link)
-            inertial = Centroidal(constant(mass), constant(com), constant(inertia))
+            form = Standard if about_origin else Centroidal
+            kept = joint_frame_standard(joint, link) if about_origin else joint_frame_inertial(joint, link)
+            inertial = form(*(constant(value) for value in kept))
             coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
         else:
             inertial, *coefficients = standard[i]
@@ -115,6 +133,15 @@ def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]
                             *coefficients))
         previous_after = joint.after
     return bodies
+
+
+def _placement(algebra, body: _Body, joint, q_i) -> tuple:
+    """Where joint i's frame is in joint (i-1)'s: (fixed rotation, motion rotation, offset),
+    the frame's axes in parent coordinates being fixed @ motion. Kept as two factors so that
+    products with them can be taken one at a time: the fixed one is a constant, often a
+    signed permutation that folds away, the motion one a rotation about a unit axis."""
+    motion = algebra.motion(joint, q_i)
+    return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
 
 
 def _body_force(inertial: Centroidal | Standard, algebra, w, v, alpha, accel) -> tuple:

@@ -20,7 +20,7 @@ import sympy as sp
 
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain
-from ctgen.dynamics.newton_euler import Standard, inverse_dynamics, joint_frame_inertial
+from ctgen.dynamics.newton_euler import Standard, inverse_dynamics, joint_frame_standard
 
 #: A body's standard parameters, in Pinocchio's order (``Inertia.toDynamicParameters``).
 BODY_FIELDS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -99,9 +99,8 @@ def standard_parameters(chain: Chain) -> list[sp.Expr]:
     """
     bodies, joints = [], []
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
-        mass, com, inertia = joint_frame_inertial(joint, link)
-        origin = inertia + mass * (com.dot(com) * sp.eye(3) - com * com.T)
-        bodies += [mass, *(mass * com), *(origin[r, c] for r, c in _INERTIA_ENTRIES)]
+        mass, first_moment, origin = joint_frame_standard(joint, link)
+        bodies += [mass, *first_moment, *(origin[r, c] for r, c in _INERTIA_ENTRIES)]
         joints += [chain.viscous[i], chain.coulomb[i], chain.armature[i]]
     return [sp.sympify(e) for e in bodies + joints]
 

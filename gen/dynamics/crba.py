@@ -1,0 +1,111 @@
+"""Dynamics, CRBA: the inertia matrix M(q) by the composite-rigid-body algorithm (SX or sympy).
+
+Featherstone's CRBA with every quantity in the frame of the joint that moves it, on the
+joint-frame bodies of :mod:`ctgen.dynamics.newton_euler`, so that each motion subspace
+S_i is a constant unit axis:
+
+    backward, tip to base:  Ic_i = I_i + sum over the child c of X_c^T Ic_c X_c
+    per joint i:            F = Ic_i S_i,   M_ii = S_i^T F (+ armature)
+                            up the ancestors j of i:  F = X^* F,  M_ji = M_ij = S_j^T F
+
+A composite inertia is kept as its standard parameters (mass m, first moment h = m c and
+inertia Io about the frame origin, :class:`~ctgen.dynamics.newton_euler.Standard`) and
+moved to the parent's frame (rotation R, offset p of the child's origin) by the cheap
+formulas h' = R h + m p and Io' = R Io R^T - [p]x [h']x - [R h]x [p]x, with only the six
+distinct entries of the symmetric Io' formed. The bodies' own standard parameters are
+folded from the spec's constants in sympy before lowering, so a leaf body costs nothing.
+The graph grows as O(n^2) (one force propagated per pair), against the Lagrange sum's
+O(n^3): the Panda's M is about a third of the Lagrange SX (``ctgen generate``'s header
+prints the counts).
+"""
+
+from __future__ import annotations
+
+from ctgen.dynamics.chain import Chain
+from ctgen.dynamics.newton_euler import Standard, _bodies, _placement
+
+
+def _skew(algebra, v):
+    """[v]x, the matrix of v x . in the algebra."""
+    return algebra.matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _symmetric(algebra, entry):
+    """The symmetric 3x3 matrix whose (i, j) entry, i <= j, is entry(i, j): the lower
+    entries are never formed, so the graph holds six of the nine."""
+    upper = {(i, j): entry(i, j) for i in range(3) for j in range(i, 3)}
+    return algebra.matrix([[upper[min(i, j), max(i, j)] for j in range(3)] for i in range(3)])
+
+
+def _rotated(algebra, rotation, inertia):
+    """R Io R^T, symmetric, six entries formed."""
+    left = rotation @ inertia
+    return _symmetric(algebra, lambda i, j: algebra.dot(left[i, :].T, rotation[j, :].T))
+
+
+def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
+    """A composite inertia given in a child's joint frame, in its parent's frame.
+
+    Parameters
+    ----------
+    inertial : Standard
+        m, h (3, 1) and Io (3, 3) in the child's frame.
+    placement : (fixed, motion, offset)
+        The child's axes in parent coordinates are fixed @ motion (3, 3); offset (3, 1)
+        is the child's origin in the parent's frame (m). The two rotations are applied
+        one after the other (the fixed one is a constant that folds).
+    """
+    fixed, motion, offset = placement
+    m, h, inertia = inertial.mass, inertial.first_moment, inertial.inertia
+    h_rotated = fixed @ (motion @ h)
+    h_parent = h_rotated + offset * m
+    rotated = _rotated(algebra, fixed, _rotated(algebra, motion, inertia))
+    shift = -(_skew(algebra, offset) @ _skew(algebra, h_parent)) - _skew(algebra, h_rotated) @ _skew(algebra, offset)
+    io = _symmetric(algebra, lambda i, j: rotated[i, j] + shift[i, j])
+    return Standard(m, h_parent, io)
+
+
+def added(a: Standard, b: Standard) -> Standard:
+    """The inertia of two bodies in one frame."""
+    return Standard(a.mass + b.mass, a.first_moment + b.first_moment, a.inertia + b.inertia)
+
+
+def _force(algebra, inertial: Standard, axis, revolute: bool) -> tuple:
+    """F = I S as (moment, force): revolute S = (axis, 0), prismatic S = (0, axis)."""
+    m, h, inertia = inertial.mass, inertial.first_moment, inertial.inertia
+    if revolute:
+        return inertia @ axis, algebra.cross(axis, h)
+    return algebra.cross(h, axis), axis * m
+
+
+def inertia_matrix(chain: Chain, algebra):
+    """M(q) of ``chain`` by the CRBA (module docstring), armature included.
+
+    Parameters
+    ----------
+    chain : Chain
+    algebra : ctgen.dynamics.algebra.CasadiAlgebra or SympyAlgebra
+        Holds q (shape (n, 1)) and lowers the chain's constants and motions.
+
+    Returns
+    -------
+    shape (n, n), in the algebra, symmetric
+    """
+    n = chain.nq
+    bodies = _bodies(chain, algebra.constant, about_origin=True)
+    frames = [_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+    composite = [body.inertial for body in bodies]
+    for i in reversed(range(1, n)):
+        composite[i - 1] = added(composite[i - 1], to_parent(algebra, composite[i], frames[i]))
+    entries = [[None] * n for _ in range(n)]
+    for i in reversed(range(n)):
+        body = bodies[i]
+        moment, force = _force(algebra, composite[i], body.axis, body.revolute)
+        entries[i][i] = algebra.dot(body.axis, moment if body.revolute else force) + body.armature
+        for j in reversed(range(i)):
+            fixed, motion, offset = frames[j + 1]
+            force = fixed @ (motion @ force)
+            moment = fixed @ (motion @ moment) + algebra.cross(offset, force)
+            parent = bodies[j]
+            entries[j][i] = entries[i][j] = algebra.dot(parent.axis, moment if parent.revolute else force)
+    return algebra.matrix(entries)
