@@ -169,7 +169,7 @@ def _body_force(inertial: Centroidal | Standard, algebra, w, v, alpha, accel) ->
 
 
 def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction: bool = True,
-                     standard: list | None = None):
+                     standard: list | None = None, moving: bool = True):
     """tau = M(q) qdd + V(q, dq) + F(dq) + G(q) by the recursive Newton-Euler algorithm.
 
     Parameters
@@ -184,14 +184,17 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
     standard : list of (Standard, viscous, coulomb, armature), optional
         Inertial parameters and joint coefficients to use instead of the chain's (for
         the regressor: symbols).
+    moving : bool
+        False: at rest (dq = 0), the velocity terms never formed.
 
     Returns
     -------
     shape (n, 1), in the algebra
     """
-    constant, q, dq = algebra.constant, algebra.q, algebra.dq
-    bodies = _bodies(chain, constant, standard)
+    constant, q = algebra.constant, algebra.q
     n = chain.nq
+    dq = algebra.dq if moving else algebra.zeros(n, 1)
+    bodies = _bodies(chain, constant, standard)
     cross = algebra.cross
     zero = algebra.zeros(3, 1)
     w, v, alpha = zero, zero, zero
@@ -241,3 +244,8 @@ def coriolis_matrix(chain: Chain, algebra) -> ca.SX:
     """
     V = inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), gravity=False, friction=False)
     return ca.jacobian(V, algebra.dq) / 2
+
+
+def gravity_terms(chain: Chain, algebra):
+    """G(q) = RNEA(q, 0, 0) without friction: the torque that holds the arm still."""
+    return inverse_dynamics(chain, algebra, algebra.zeros(chain.nq, 1), friction=False, moving=False)

@@ -28,7 +28,7 @@ import sympy as sp
 
 from ctgen.common.errors import SpecError, UsageError
 from ctgen.dynamics import explicit as explicit_dynamics
-from ctgen.dynamics import newton_euler
+from ctgen.dynamics import crba, newton_euler
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
@@ -198,21 +198,45 @@ def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool)
     return q, dq, None, (), (), {symbols[name]: value for name, value in parameters}
 
 
-def _model(spec, chain, algebra, p, names, nominal, lagrange_terms, formulation: str) -> SymbolicModel:
-    """Combine Lagrange's M, C, G, N with one formulation of inverse dynamics."""
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
-    M, C, G, N_lagrange = lagrange_terms
+def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> SymbolicModel:
+    """One formulation's model from its M, C, G and N (:func:`formulation_terms`)."""
+    M, C, G, N = terms
     if formulation == "lagrange":
         def inverse(a):
-            return ca.mtimes(M, a) + N_lagrange
-        N = N_lagrange
+            return ca.mtimes(M, a) + N
     else:
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a)
-        N = inverse(ca.SX.zeros(chain.nq, 1))
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
                          formulation, chain, algebra, spec.parameter_values)
+
+
+def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
+                      scaled: bool) -> tuple:
+    """M, C, G and N of one formulation, in SX.
+
+    Lagrange: the lowered sympy terms of a small arm (``sympy_terms``), else Lagrange's
+    formulas in SX with C = 1/2 dV/d(dq) of the Newton-Euler V. Newton-Euler: M by the
+    composite-rigid-body algorithm, N by the recursive Newton-Euler algorithm, and C and
+    G from the sympy terms when there are (small arms) or by Newton-Euler (C = 1/2
+    dV/d(dq), G = RNEA(q, 0, 0) without friction); with model-error scales (``scaled``)
+    M stays the scaled sympy M, the scales being entries of that expression.
+    """
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
+    if formulation == "lagrange":
+        if sympy_terms is not None:
+            return sympy_terms
+        sx = lagrange(chain, (), algebra)
+        # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
+        # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
+        return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N
+    N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1))
+    if sympy_terms is not None:
+        M, C, G, _ = sympy_terms
+        return (M if scaled else crba.inertia_matrix(chain, algebra)), C, G, N
+    return (crba.inertia_matrix(chain, algebra), newton_euler.coriolis_matrix(chain, algebra),
+            newton_euler.gravity_terms(chain, algebra), N)
 
 
 def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,
@@ -249,13 +273,10 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
         symbolic_parameters = True
     q, dq, p, names, nominal, bindings = _inputs(parameters, symbols, spec.nq, symbolic_parameters)
     algebra = CasadiAlgebra(q, dq, bindings)
+    sympy_terms = None
     if dyn is not None:
         joint_bindings = {**bindings, **{dyn.q[i]: q[i] for i in range(spec.nq)},
                           **{dyn.dq[i]: dq[i] for i in range(spec.nq)}}
-        terms = lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings)
-    else:
-        sx = lagrange(chain, tuple(spec.symbols.values()), algebra)
-        # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
-        # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
-        terms = (sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N)
-    return [_model(spec, chain, algebra, p, names, nominal, terms, f) for f in formulations]
+        sympy_terms = tuple(lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings))
+    return [_model(spec, chain, algebra, p, names, nominal,
+                   formulation_terms(f, chain, algebra, sympy_terms, model_error), f) for f in formulations]
