@@ -19,6 +19,7 @@ from ctgen.codegen.ports import (
     tau_port,
     vector,
 )
+from ctgen.dynamics import aba
 from ctgen.dynamics.symbolic import SymbolicModel
 
 
@@ -86,14 +87,34 @@ def coriolis_function(model: SymbolicModel) -> GeneratedFunction:
                          "Coriolis/centrifugal matrix C(q, dq).")
 
 
+def forward_dynamics_candidates(model: SymbolicModel, tau: ca.SX) -> dict:
+    """The forms of qdd = M^-1 (tau - N) for ``model``: the LDL^T solve with its M and N
+    and, for the Newton-Euler formulation, the articulated-body algorithm
+    (:mod:`ctgen.dynamics.aba`); name -> SX, shape (n, 1)."""
+    forms = {"ldl": ldl_solve(model.M, tau - model.N)}
+    if model.formulation == "newton-euler":
+        forms["aba"] = aba.forward_dynamics(model.chain, model.algebra, tau)
+    return forms
+
+
+#: How each form of fd is described in the header.
+_FORWARD_TEXT = {
+    "ldl": "qdd = M(q)^-1 (tau - N(q, dq)), by an unrolled LDL^T solve.",
+    "aba": "qdd = M(q)^-1 (tau - N(q, dq)), by the articulated-body algorithm.",
+}
+
+
 def forward_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
+    """fd in whichever form of :func:`forward_dynamics_candidates` has fewer SX
+    instructions (the LDL^T solve for every arm ctgen ships; ``ctgen bench`` prints both)."""
     n = model.nq
     tau = ca.SX.sym("tau", n)
-    qdd = ldl_solve(model.M, tau - model.N)
-    return make_function(model, "fd", [(q_port(n), model.q), (dq_port(n), model.dq),
-                                       (tau_port(n), tau)],
-                         [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
-                         "Forward dynamics: qdd = M(q)^-1 (tau - N(q, dq)), by an unrolled LDL^T solve.")
+    inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (tau_port(n), tau)]
+    built = {name: make_function(model, "fd", inputs,
+                                 [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
+                                 "Forward dynamics: " + _FORWARD_TEXT[name])
+             for name, qdd in forward_dynamics_candidates(model, tau).items()}
+    return min(built.values(), key=lambda f: f.function.n_instructions())
 
 
 def inverse_dynamics_function(model: SymbolicModel) -> GeneratedFunction:

@@ -25,22 +25,22 @@ from ctgen.dynamics.chain import Chain
 from ctgen.dynamics.newton_euler import Standard, _bodies, _placement
 
 
-def _skew(algebra, v):
+def skew(algebra, v):
     """[v]x, the matrix of v x . in the algebra."""
     return algebra.matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
-def _symmetric(algebra, entry):
+def symmetric(algebra, entry):
     """The symmetric 3x3 matrix whose (i, j) entry, i <= j, is entry(i, j): the lower
     entries are never formed, so the graph holds six of the nine."""
     upper = {(i, j): entry(i, j) for i in range(3) for j in range(i, 3)}
     return algebra.matrix([[upper[min(i, j), max(i, j)] for j in range(3)] for i in range(3)])
 
 
-def _rotated(algebra, rotation, inertia):
+def rotated(algebra, rotation, inertia):
     """R Io R^T, symmetric, six entries formed."""
     left = rotation @ inertia
-    return _symmetric(algebra, lambda i, j: algebra.dot(left[i, :].T, rotation[j, :].T))
+    return symmetric(algebra, lambda i, j: algebra.dot(left[i, :].T, rotation[j, :].T))
 
 
 def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
@@ -59,9 +59,9 @@ def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
     m, h, inertia = inertial.mass, inertial.first_moment, inertial.inertia
     h_rotated = fixed @ (motion @ h)
     h_parent = h_rotated + offset * m
-    rotated = _rotated(algebra, fixed, _rotated(algebra, motion, inertia))
-    shift = -(_skew(algebra, offset) @ _skew(algebra, h_parent)) - _skew(algebra, h_rotated) @ _skew(algebra, offset)
-    io = _symmetric(algebra, lambda i, j: rotated[i, j] + shift[i, j])
+    turned = rotated(algebra, fixed, rotated(algebra, motion, inertia))
+    shift = -(skew(algebra, offset) @ skew(algebra, h_parent)) - skew(algebra, h_rotated) @ skew(algebra, offset)
+    io = symmetric(algebra, lambda i, j: turned[i, j] + shift[i, j])
     return Standard(m, h_parent, io)
 
 

@@ -27,8 +27,8 @@ import casadi as ca
 import sympy as sp
 
 from ctgen.common.errors import SpecError, UsageError
-from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics import crba, newton_euler
+from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
