@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ctgen.dynamics.chain import Chain
-from ctgen.dynamics.crba import rotated, skew, symmetric
+from ctgen.dynamics.crba import is_signed_permutation, skew, symmetric, turned_inertia
 from ctgen.dynamics.newton_euler import _bodies, _body_force, _placement
 
 
@@ -42,14 +42,13 @@ class Articulated:
         return A @ moment_part + B @ force_part, B.T @ moment_part + C @ force_part
 
 
-def _turned(algebra, rotation_factors, matrix, is_symmetric: bool):
-    """R X R^T for R the product of ``rotation_factors`` (applied right to left)."""
-    for factor in reversed(rotation_factors):
-        if is_symmetric:
-            matrix = rotated(algebra, factor, matrix)
-        else:
-            matrix = factor @ matrix @ factor.T
-    return matrix
+def _turned(fixed, motion, matrix):
+    """R X R^T for R = fixed @ motion and any 3x3 X, factored as
+    :func:`ctgen.dynamics.crba.turned_inertia` is."""
+    if is_signed_permutation(fixed):
+        return fixed @ (motion @ matrix @ motion.T) @ fixed.T
+    rotation = fixed @ motion
+    return rotation @ matrix @ rotation.T
 
 
 def to_parent(algebra, inertia: Articulated, placement: tuple) -> Articulated:
@@ -62,10 +61,9 @@ def to_parent(algebra, inertia: Articulated, placement: tuple) -> Articulated:
         C'' = C',   B'' = B' + [p]x C',   A'' = A' - B' [p]x + [p]x B'^T - [p]x C' [p]x.
     """
     fixed, motion, offset = placement
-    factors = (fixed, motion)
-    A = _turned(algebra, factors, inertia.A, True)
-    B = _turned(algebra, factors, inertia.B, False)
-    C = _turned(algebra, factors, inertia.C, True)
+    A = turned_inertia(algebra, fixed, motion, inertia.A)
+    B = _turned(fixed, motion, inertia.B)
+    C = turned_inertia(algebra, fixed, motion, inertia.C)
     p = skew(algebra, offset)
     B_shifted = B + p @ C
     # A'' = A' - B' [p]x + [p]x (B' + [p]x C')^T with [p]x^T = -[p]x: symmetric, six entries
@@ -145,8 +143,9 @@ def forward_dynamics(chain: Chain, algebra, tau):
         gain = u / D
         pa_n, pa_f = p_n + f_n + Un * gain, p_f + f_f + Uf * gain
         fixed, motion, offset = frames[i]
-        force = fixed @ (motion @ pa_f)
-        moment = fixed @ (motion @ pa_n) + cross(offset, force)
+        rotation = fixed @ motion
+        force = rotation @ pa_f
+        moment = rotation @ pa_n + cross(offset, force)
         inertias[i - 1] = _sum(inertias[i - 1], to_parent(algebra, Ia, frames[i]))
         bias_forces[i - 1][0] += moment
         bias_forces[i - 1][1] += force

@@ -43,6 +43,23 @@ def rotated(algebra, rotation, inertia):
     return symmetric(algebra, lambda i, j: algebra.dot(left[i, :].T, rotation[j, :].T))
 
 
+def turned_inertia(algebra, fixed, motion, inertia):
+    """R I R^T for R = fixed @ motion and a symmetric I: one factor at a time when the
+    fixed rotation is a signed permutation (it then only moves and negates entries), else
+    with the product, whose entries mix cos and sin once for all nine products."""
+    if is_signed_permutation(fixed):
+        return rotated(algebra, fixed, rotated(algebra, motion, inertia))
+    return rotated(algebra, fixed @ motion, inertia)
+
+
+def is_signed_permutation(matrix) -> bool:
+    """Whether every entry of a 3x3 constant is exactly 0, 1 or -1 (False when symbolic)."""
+    entries = [matrix[i, j] for i in range(3) for j in range(3)]
+    if any(not (e.is_constant() if hasattr(e, "is_constant") else e.is_number) for e in entries):
+        return False
+    return all(float(e) in (0.0, 1.0, -1.0) for e in entries)
+
+
 def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
     """A composite inertia given in a child's joint frame, in its parent's frame.
 
@@ -57,9 +74,9 @@ def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
     """
     fixed, motion, offset = placement
     m, h, inertia = inertial.mass, inertial.first_moment, inertial.inertia
-    h_rotated = fixed @ (motion @ h)
+    h_rotated = (fixed @ motion) @ h
     h_parent = h_rotated + offset * m
-    turned = rotated(algebra, fixed, rotated(algebra, motion, inertia))
+    turned = turned_inertia(algebra, fixed, motion, inertia)
     shift = -(skew(algebra, offset) @ skew(algebra, h_parent)) - skew(algebra, h_rotated) @ skew(algebra, offset)
     io = symmetric(algebra, lambda i, j: turned[i, j] + shift[i, j])
     return Standard(m, h_parent, io)
@@ -104,8 +121,9 @@ def inertia_matrix(chain: Chain, algebra):
         entries[i][i] = algebra.dot(body.axis, moment if body.revolute else force) + body.armature
         for j in reversed(range(i)):
             fixed, motion, offset = frames[j + 1]
-            force = fixed @ (motion @ force)
-            moment = fixed @ (motion @ moment) + algebra.cross(offset, force)
+            rotation = fixed @ motion
+            force = rotation @ force
+            moment = rotation @ moment + algebra.cross(offset, force)
             parent = bodies[j]
             entries[j][i] = entries[i][j] = algebra.dot(parent.axis, moment if parent.revolute else force)
     return algebra.matrix(entries)
