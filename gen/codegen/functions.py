@@ -56,6 +56,13 @@ def formulation_text(model: SymbolicModel) -> str:
     return "recursive Newton-Euler with the acceleration replaced"
 
 
+#: How M was built, for the header.
+_INERTIA_TEXT = {
+    "crba": "by the composite-rigid-body algorithm.",
+    "lagrange": "from the Lagrange derivation.",
+}
+
+
 # -- one builder per emitted quantity --------------------------------------------------
 
 
@@ -63,7 +70,7 @@ def inertia_matrix_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     return make_function(model, "M", [(q_port(n), model.q)],
                          [(Port("M", n, n, "inertia matrix, symmetric positive definite (kg m^2)"), model.M)],
-                         "Inertia matrix M(q).")
+                         "Inertia matrix M(q), " + _INERTIA_TEXT[model.inertia_method])
 
 
 def nonlinear_terms_function(model: SymbolicModel) -> GeneratedFunction:

@@ -100,6 +100,8 @@ class SymbolicModel:
     nominal_values : dict
         The spec's parameter symbols with their nominal numbers (whether or not they are
         entries of p), for numerical work at the nominal arm (base parameters).
+    inertia_method : {"crba", "lagrange"}
+        How M was built (:func:`formulation_terms`).
     """
 
     robot: str
@@ -117,6 +119,7 @@ class SymbolicModel:
     chain: Chain | None
     algebra: CasadiAlgebra
     nominal_values: dict
+    inertia_method: str
 
     @property
     def nq(self) -> int:
@@ -199,8 +202,8 @@ def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool)
 
 
 def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> SymbolicModel:
-    """One formulation's model from its M, C, G and N (:func:`formulation_terms`)."""
-    M, C, G, N = terms
+    """One formulation's model from its M, C, G, N and how M was built (:func:`formulation_terms`)."""
+    M, C, G, N, inertia_method = terms
     if formulation == "lagrange":
         def inverse(a):
             return ca.mtimes(M, a) + N
@@ -208,12 +211,12 @@ def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> 
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a)
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
-                         formulation, chain, algebra, spec.parameter_values)
+                         formulation, chain, algebra, spec.parameter_values, inertia_method)
 
 
 def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
                       scaled: bool) -> tuple:
-    """M, C, G and N of one formulation, in SX.
+    """M, C, G and N of one formulation, in SX, and how M was built ("crba" or "lagrange").
 
     Lagrange: the lowered sympy terms of a small arm (``sympy_terms``), else Lagrange's
     formulas in SX with C = 1/2 dV/d(dq) of the Newton-Euler V. Newton-Euler: M by the
@@ -226,17 +229,19 @@ def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sy
         raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
     if formulation == "lagrange":
         if sympy_terms is not None:
-            return sympy_terms
+            return (*sympy_terms, "lagrange")
         sx = lagrange(chain, (), algebra)
         # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
         # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
-        return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N
+        return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N, "lagrange"
     N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1))
     if sympy_terms is not None:
         M, C, G, _ = sympy_terms
-        return (M if scaled else crba.inertia_matrix(chain, algebra)), C, G, N
+        if scaled:
+            return M, C, G, N, "lagrange"
+        return crba.inertia_matrix(chain, algebra), C, G, N, "crba"
     return (crba.inertia_matrix(chain, algebra), newton_euler.coriolis_matrix(chain, algebra),
-            newton_euler.gravity_terms(chain, algebra), N)
+            newton_euler.gravity_terms(chain, algebra), N, "crba")
 
 
 def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,

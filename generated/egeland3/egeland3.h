@@ -31,7 +31,7 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
-/* egeland3_M: Inertia matrix M(q).
+/* egeland3_M: Inertia matrix M(q), from the Lagrange derivation.
  *   in  0  q       [3]      joint positions (rad or m)
  *   out 0  M       [3x3]    inertia matrix, symmetric positive definite (kg m^2)
  *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 35 SX instructions

@@ -30,7 +30,7 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
-/* planar2_M: Inertia matrix M(q).
+/* planar2_M: Inertia matrix M(q), from the Lagrange derivation.
  *   in  0  q       [2]      joint positions (rad or m)
  *   out 0  M       [2x2]    inertia matrix, symmetric positive definite (kg m^2)
  *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 11 SX instructions
