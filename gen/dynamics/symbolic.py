@@ -206,7 +206,11 @@ def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> 
     M, C, G, N, inertia_method = terms
     if formulation == "lagrange":
         def inverse(a):
-            return ca.mtimes(M, a) + N
+            # N first: CasADi emits the graph depth first from the outputs, so the sines and
+            # cosines (all in N for a small arm, M's among them) are computed before the
+            # inputs of M a are loaded, and nothing but them is live across the libm calls
+            # (planar2 ct_pd: 1.18 -> 1.06 of the hand-written law's time, same instructions)
+            return N + ca.mtimes(M, a)
     else:
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a)
