@@ -12,10 +12,23 @@ SYMPY_MAX_JOINTS joints goes is decided by the size of its sympy M, the derivati
 step (0.4 s of the spatial arm's 2 s): a small M is carried on to C, G and F, a large one
 is the only thing computed twice.
 
-Two formulations of the inverse dynamics id, and hence of ct_pd and N, can be built on
-one derivation (:data:`FORMULATIONS`): recursive Newton-Euler, whose graph grows as O(n),
-and Lagrange's M a + N. Choosing between them by the size of the generated law is code
-generation's business (:func:`ctgen.codegen.pipeline.generate`).
+Two formulations can be built on one derivation (:data:`FORMULATIONS`,
+:func:`formulation_terms`):
+
+- ``newton-euler``, the recursive algorithms in joint frames: M by the composite-rigid-body
+  algorithm (:mod:`ctgen.dynamics.crba`, O(n^2)), id, N and G by recursive Newton-Euler
+  (O(n)), C = 1/2 dV/d(dq) by AD of it; everything code generation derives from M and N
+  (fd, whose ABA alternative is :mod:`ctgen.dynamics.aba`, the Jacobians, the linearised
+  closed loop) is then built on these. A small arm's sympy C and G are kept (they are
+  already compact), and with model-error scales M stays the scaled sympy M.
+- ``lagrange``: M, C, G and N of Lagrange's equations, id = N + M a.
+
+Choosing between them by the size of the generated law is code generation's business
+(:func:`ctgen.codegen.pipeline.symbolic_model`): one formulation per generated folder, since
+on every arm ctgen ships the one with the smaller ct_pd is also no larger in every other
+function (planar2: Lagrange, M 11 SX instructions against the CRBA's 12, lin_F 139 against
+186; the Panda: Newton-Euler, M 598 against 2850, lin_F 14146 against 35310, ``ctgen bench``
+and the headers print the counts).
 """
 
 from __future__ import annotations
