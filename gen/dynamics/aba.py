@@ -107,7 +107,7 @@ def forward_dynamics(chain: Chain, algebra, tau):
     """
     n = chain.nq
     q, dq, cross, dot = algebra.q, algebra.dq, algebra.cross, algebra.dot
-    bodies = _bodies(chain, algebra.constant, about_origin=True)
+    bodies = _bodies(chain, algebra.constant)
     frames = [_placement(algebra, body, joint, q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
     zero = algebra.zeros(3, 1)
     w, v = zero, zero

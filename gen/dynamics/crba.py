@@ -109,7 +109,7 @@ def inertia_matrix(chain: Chain, algebra):
     shape (n, n), in the algebra, symmetric
     """
     n = chain.nq
-    bodies = _bodies(chain, algebra.constant, about_origin=True)
+    bodies = _bodies(chain, algebra.constant)
     frames = [_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
     composite = [body.inertial for body in bodies]
     for i in reversed(range(1, n)):

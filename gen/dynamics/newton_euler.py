@@ -27,25 +27,6 @@ from ctgen.dynamics.chain import Chain
 
 
 @dataclass(frozen=True)
-class Centroidal:
-    """A body's inertial data about its centre of mass, joint-frame coordinates.
-
-    Attributes
-    ----------
-    mass : scalar
-        kg.
-    com : shape (3, 1)
-        Centre of mass (m).
-    inertia : shape (3, 3)
-        Inertia about the centre of mass (kg m^2).
-    """
-
-    mass: object
-    com: object
-    inertia: object
-
-
-@dataclass(frozen=True)
 class Standard:
     """A body's standard (linear) inertial parameters, joint-frame coordinates.
 
@@ -75,7 +56,7 @@ class _Body:
     revolute: bool
     fixed: object  # (4, 4): joint-i frame before its motion, in the joint-(i-1) frame
     axis: object  # (3, 1): unit axis, joint-i coordinates
-    inertial: Centroidal | Standard
+    inertial: Standard
     viscous: object
     coulomb: object
     armature: object
@@ -110,22 +91,20 @@ def joint_frame_standard(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
     return mass, mass * com, inertia + mass * (com.dot(com) * sp.eye(3) - com * com.T)
 
 
-def _bodies(chain: Chain, constant, standard: list | None = None, about_origin: bool = False) -> list[_Body]:
-    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i).
+def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]:
+    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i), each
+    body's inertial data as its standard parameters in its joint's frame (folded in sympy
+    before lowering, so that numbers stay numbers: :func:`joint_frame_standard`).
 
     ``standard``, if given, replaces the chain's inertial data and joint coefficients:
     per joint (Standard, viscous, coulomb, armature), already in the algebra.
-    ``about_origin`` gives the chain's own data as Standard (folded in sympy before
-    lowering, so that numbers stay numbers) instead of Centroidal.
     """
     bodies = []
     previous_after = sp.eye(4)
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         fixed = previous_after * joint.before
         if standard is None:
-            form = Standard if about_origin else Centroidal
-            kept = joint_frame_standard(joint, link) if about_origin else joint_frame_inertial(joint, link)
-            inertial = form(*(constant(value) for value in kept))
+            inertial = Standard(*(constant(value) for value in joint_frame_standard(joint, link)))
             coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
         else:
             inertial, *coefficients = standard[i]
@@ -144,27 +123,20 @@ def _placement(algebra, body: _Body, joint, q_i) -> tuple:
     return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
 
 
-def _body_force(inertial: Centroidal | Standard, algebra, w, v, alpha, accel) -> tuple:
+def _body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
 
-    Centroidal data: computed through the centre of mass, which takes about ten fewer
-    operations per body than the spatial-inertia products: the classical acceleration of
-    the origin is accel + w x v, that of the centre of mass adds alpha x c + w x (w x c);
-    then force = m a_c and moment = Ic alpha + w x Ic w + c x force (Euler's equations).
-    Standard data (linear in them): with h = m c and Io the inertia about the origin,
-    force = m a_o + alpha x h + w x (w x h), moment = Io alpha + w x Io w + h x a_o.
+    With h = m c and Io the inertia about the origin (linear in them) and the classical
+    acceleration of the origin a_o = accel + w x v: force = m a_o + alpha x h + w x (w x h),
+    moment = Io alpha + w x Io w + h x a_o. With the parameters folded in sympy this is
+    smaller than the same through the centre of mass (Euler's equations with c and Ic:
+    Panda RNEA 1035 SX instructions against 964).
     """
     cross = algebra.cross
-    if isinstance(inertial, Standard):
-        a_origin = accel + cross(w, v)
-        h, inertia = inertial.first_moment, inertial.inertia
-        force = inertial.mass * a_origin + cross(alpha, h) + cross(w, cross(w, h))
-        moment = inertia @ alpha + cross(w, inertia @ w) + cross(h, a_origin)
-        return moment, force
-    c, inertia = inertial.com, inertial.inertia
-    a_com = accel + cross(w, v) + cross(alpha, c) + cross(w, cross(w, c))
-    force = inertial.mass * a_com
-    moment = inertia @ alpha + cross(w, inertia @ w) + cross(c, force)
+    a_origin = accel + cross(w, v)
+    h, inertia = inertial.first_moment, inertial.inertia
+    force = inertial.mass * a_origin + cross(alpha, h) + cross(w, cross(w, h))
+    moment = inertia @ alpha + cross(w, inertia @ w) + cross(h, a_origin)
     return moment, force
 
 

@@ -61,7 +61,7 @@ int puma560_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  N       [6]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 554 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 545 SX instructions
  */
 int puma560_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_N_checkout(void);
@@ -108,7 +108,7 @@ int puma560_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1829 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1793 SX instructions
  */
 int puma560_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_C_checkout(void);
@@ -133,7 +133,7 @@ int puma560_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 1008 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 987 SX instructions
  */
 int puma560_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_fd_checkout(void);
@@ -158,7 +158,7 @@ int puma560_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 589 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 582 SX instructions
  */
 int puma560_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_id_checkout(void);
@@ -182,7 +182,7 @@ int puma560_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [6x6]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2458 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2438 SX instructions
  */
 int puma560_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_dq_checkout(void);
@@ -206,7 +206,7 @@ int puma560_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [6x6]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1794 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1758 SX instructions
  */
 int puma560_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_ddq_checkout(void);
@@ -354,7 +354,7 @@ int puma560_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 650 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 643 SX instructions
  */
 int puma560_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pd_checkout(void);
@@ -386,7 +386,7 @@ int puma560_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 680 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 673 SX instructions
  */
 int puma560_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pid_checkout(void);
@@ -536,7 +536,7 @@ int puma560_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1918 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1911 SX instructions
  */
 int puma560_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_task_checkout(void);
@@ -570,7 +570,7 @@ int puma560_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2723 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2702 SX instructions
  */
 int puma560_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_osc_checkout(void);
@@ -623,7 +623,7 @@ int puma560_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4533 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4501 SX instructions
  */
 int puma560_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A1_checkout(void);
@@ -652,7 +652,7 @@ int puma560_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2779 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2729 SX instructions
  */
 int puma560_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A2_checkout(void);
@@ -681,7 +681,7 @@ int puma560_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 6785 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 6714 SX instructions
  */
 int puma560_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_F_checkout(void);

@@ -61,7 +61,7 @@ int stanford_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  N       [6]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 509 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 515 SX instructions
  */
 int stanford_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_N_checkout(void);
@@ -108,7 +108,7 @@ int stanford_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1664 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1677 SX instructions
  */
 int stanford_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_C_checkout(void);
@@ -133,7 +133,7 @@ int stanford_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 898 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 892 SX instructions
  */
 int stanford_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_fd_checkout(void);
@@ -158,7 +158,7 @@ int stanford_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 540 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 545 SX instructions
  */
 int stanford_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_id_checkout(void);
@@ -182,7 +182,7 @@ int stanford_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [6x6]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2063 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2081 SX instructions
  */
 int stanford_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_dN_dq_checkout(void);
@@ -206,7 +206,7 @@ int stanford_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [6x6]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1630 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1643 SX instructions
  */
 int stanford_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_dN_ddq_checkout(void);
@@ -354,7 +354,7 @@ int stanford_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 601 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 606 SX instructions
  */
 int stanford_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_pd_checkout(void);
@@ -386,7 +386,7 @@ int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 631 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 636 SX instructions
  */
 int stanford_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_pid_checkout(void);
@@ -536,7 +536,7 @@ int stanford_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2053 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2058 SX instructions
  */
 int stanford_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_task_checkout(void);
@@ -570,7 +570,7 @@ int stanford_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2759 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2753 SX instructions
  */
 int stanford_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_osc_checkout(void);
@@ -623,7 +623,7 @@ int stanford_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3692 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3698 SX instructions
  */
 int stanford_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_A1_checkout(void);
@@ -652,7 +652,7 @@ int stanford_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2521 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2518 SX instructions
  */
 int stanford_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_A2_checkout(void);
@@ -681,7 +681,7 @@ int stanford_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 5775 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 5783 SX instructions
  */
 int stanford_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_F_checkout(void);
