@@ -23,7 +23,7 @@ from ctgen.spec.types import RobotSpec
 #: ``auto`` takes the formulation whose computed-torque law has fewer SX instructions,
 #: i.e. fewer operations in the C: the simplified Lagrange closed form for small arms
 #: (planar2: 58 against 64), the recursive algorithms, whose graphs grow as O(n) (RNEA)
-#: and O(n^2) (CRBA) rather than O(n^3), for real arms (Panda: 1145 against 23975). The
+#: and O(n^2) (CRBA) rather than O(n^3), for real arms (Panda: 1066 against 23975). The
 #: whole formulation goes with the law: on the arms ctgen ships the chosen one is no larger
 #: in any other function either (:mod:`ctgen.dynamics.symbolic`). ``ctgen bench`` times both.
 AUTO = "auto"

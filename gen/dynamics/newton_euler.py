@@ -130,7 +130,7 @@ def _body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     acceleration of the origin a_o = accel + w x v: force = m a_o + alpha x h + w x (w x h),
     moment = Io alpha + w x Io w + h x a_o. With the parameters folded in sympy this is
     smaller than the same through the centre of mass (Euler's equations with c and Ic:
-    Panda RNEA 1035 SX instructions against 964).
+    Panda N 964 SX instructions against 1035).
     """
     cross = algebra.cross
     a_origin = accel + cross(w, v)
