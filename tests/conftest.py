@@ -88,3 +88,15 @@ PANDA = "panda_description/urdf/panda.urdf"
 #: Two revolute joints, the smallest arm of example-robot-data.
 DOUBLE_PENDULUM = "double_pendulum_description/urdf/double_pendulum_simple.urdf"
 UR5 = "ur_description/urdf/ur5_robot.urdf"
+#: The URDF arms tests name by a short name: (file under robot_data, tip link or None).
+URDF_ARMS = {"panda": (PANDA, "panda_hand"), "ur5": (UR5, None), "double_pendulum": (DOUBLE_PENDULUM, None)}
+
+
+def arm_spec(name: str, friction: bool = True):
+    """The spec of a built-in robot or of a URDF arm of URDF_ARMS, by name."""
+    from ctgen import spec
+
+    if name in URDF_ARMS:
+        path, tip = URDF_ARMS[name]
+        return spec.load(robot_data(path), selection=spec.ChainSelection(tip=tip, friction=friction))
+    return spec.load(name)

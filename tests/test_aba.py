@@ -8,9 +8,7 @@ import functools
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import DOUBLE_PENDULUM, PANDA, UR5, robot_data
-
-from ctgen import spec
+from conftest import arm_spec
 from ctgen.analysis import pinocchio_reference
 from ctgen.codegen.functions import ldl_solve
 from ctgen.common.verification import EXACT_TOLERANCE, SCALE_FLOOR
@@ -19,23 +17,15 @@ from ctgen.dynamics.algebra import CasadiAlgebra
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import lagrange
 
-_URDF = {"panda": (PANDA, "panda_hand"), "ur5": (UR5, None), "double_pendulum": (DOUBLE_PENDULUM, None)}
 #: An LDL^T or ABA solve loses about cond(M) eps: the arms' M at the states drawn below
 #: have condition numbers up to about 1e3, hence 1e3 times the tolerance of exact forms.
 SOLVE_TOLERANCE = 1e3 * EXACT_TOLERANCE
 
 
-def _spec(robot: str, friction: bool = True):
-    if robot in _URDF:
-        path, tip = _URDF[robot]
-        return spec.load(robot_data(path), selection=spec.ChainSelection(tip=tip, friction=friction))
-    return spec.load(robot)
-
-
 @functools.cache
 def _functions(robot: str, friction: bool = True):
     """fd by the ABA, tau by RNEA and fd by an LDL^T solve with Lagrange's M and N (SX)."""
-    s = _spec(robot, friction)
+    s = arm_spec(robot, friction)
     chain = chain_from_spec(s)
     q, dq, x = ca.SX.sym("q", s.nq), ca.SX.sym("dq", s.nq), ca.SX.sym("x", s.nq)
     algebra = CasadiAlgebra(q, dq, {s.symbols[k]: v for k, v in s.parameters})

@@ -9,9 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import sympy as sp
-from conftest import DOUBLE_PENDULUM, PANDA, UR5, robot_data
-
-from ctgen import spec
+from conftest import arm_spec
 from ctgen.analysis import pinocchio_reference
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.dynamics import crba, newton_euler
@@ -19,20 +17,11 @@ from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import link_inertia
 
-_URDF = {"panda": (PANDA, "panda_hand"), "ur5": (UR5, None), "double_pendulum": (DOUBLE_PENDULUM, None)}
-
-
-def _spec(robot: str, friction: bool = True):
-    if robot in _URDF:
-        path, tip = _URDF[robot]
-        return spec.load(robot_data(path), selection=spec.ChainSelection(tip=tip, friction=friction))
-    return spec.load(robot)
-
 
 @functools.cache
 def _functions(robot: str):
     """M by the CRBA and tau = RNEA(q, 0, a) without gravity and friction, as CasADi Functions."""
-    s = _spec(robot)
+    s = arm_spec(robot)
     chain = chain_from_spec(s)
     q, dq, a = ca.SX.sym("q", s.nq), ca.SX.sym("dq", s.nq), ca.SX.sym("a", s.nq)
     algebra = CasadiAlgebra(q, dq, {s.symbols[k]: v for k, v in s.parameters})
@@ -60,7 +49,7 @@ def test_columns_are_newton_euler_at_rest(robot):
 @pytest.mark.parametrize("robot", ["planar2", "double_pendulum"])
 def test_equals_the_lagrange_inertia_exactly_in_sympy(robot):
     # the same algorithm over sympy: CRBA's M minus Lagrange's simplifies to zero
-    chain = chain_from_spec(_spec(robot))
+    chain = chain_from_spec(arm_spec(robot))
     algebra = SympyAlgebra(chain.nq)
     difference = crba.inertia_matrix(chain, algebra) - link_inertia(chain, algebra)[1]
     assert sp.simplify(difference) == sp.zeros(chain.nq, chain.nq)
@@ -68,7 +57,7 @@ def test_equals_the_lagrange_inertia_exactly_in_sympy(robot):
 
 @pytest.mark.parametrize("robot", ["panda", "ur5", "puma560"])
 def test_against_pinocchio_crba(robot):
-    s = _spec(robot, friction=False)
+    s = arm_spec(robot, friction=False)
     reference = pinocchio_reference.reference_for(s)
     _, M, _, _ = _functions(robot)
     rng = np.random.default_rng(12)
