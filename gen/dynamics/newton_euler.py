@@ -129,8 +129,10 @@ def _body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     With h = m c and Io the inertia about the origin (linear in them) and the classical
     acceleration of the origin a_o = accel + w x v: force = m a_o + alpha x h + w x (w x h),
     moment = Io alpha + w x Io w + h x a_o. With the parameters folded in sympy this is
-    smaller than the same through the centre of mass (Euler's equations with c and Ic:
-    Panda N 964 SX instructions against 1035).
+    about as small as the same through the centre of mass (Euler's equations with c and
+    Ic), and smaller on the arms with most joints (N in SX instructions, standard against
+    centroidal: Panda 964 / 1035, puma560 545 / 554, UR5 513 / 518, stanford 515 / 509),
+    and it is the form the CRBA, the ABA and the regressor share.
     """
     cross = algebra.cross
     a_origin = accel + cross(w, v)
