@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from ctgen.dynamics.chain import Chain
 from ctgen.dynamics.crba import is_signed_permutation, skew, symmetric, turned_inertia
-from ctgen.dynamics.newton_euler import _bodies, _body_force, _placement
+from ctgen.dynamics.newton_euler import body_force, joint_bodies, joint_placement
 
 
 @dataclass(frozen=True)
@@ -107,8 +107,8 @@ def forward_dynamics(chain: Chain, algebra, tau):
     """
     n = chain.nq
     q, dq, cross, dot = algebra.q, algebra.dq, algebra.cross, algebra.dot
-    bodies = _bodies(chain, algebra.constant)
-    frames = [_placement(algebra, body, joint, q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+    bodies = joint_bodies(chain, algebra.constant)
+    frames = [joint_placement(algebra, body, joint, q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
     zero = algebra.zeros(3, 1)
     w, v = zero, zero
     bias_motion, inertias, bias_forces = [], [], []
@@ -125,7 +125,7 @@ def forward_dynamics(chain: Chain, algebra, tau):
             bias_motion.append((zero, cross(w_new, s_dq)))
         w, v = w_new, v_new
         inertias.append(_rigid(algebra, body.inertial))
-        bias_forces.append(list(_body_force(body.inertial, algebra, w, v, zero, zero)))
+        bias_forces.append(list(body_force(body.inertial, algebra, w, v, zero, zero)))
     projections = [None] * n
     for i in reversed(range(n)):
         body, IA, (p_n, p_f) = bodies[i], inertias[i], bias_forces[i]

@@ -15,14 +15,14 @@ formulas h' = R h + m p and Io' = R Io R^T - [p]x [h']x - [R h]x [p]x, with only
 distinct entries of the symmetric Io' formed. The bodies' own standard parameters are
 folded from the spec's constants in sympy before lowering, so a leaf body costs nothing.
 The graph grows as O(n^2) (one force propagated per pair), against the Lagrange sum's
-O(n^3): the Panda's M is about a third of the Lagrange SX (``ctgen generate``'s header
-prints the counts).
+O(n^3): the Panda's M is 598 SX instructions against Lagrange's 2850 (``ctgen generate``'s
+header prints the counts).
 """
 
 from __future__ import annotations
 
 from ctgen.dynamics.chain import Chain
-from ctgen.dynamics.newton_euler import Standard, _bodies, _placement
+from ctgen.dynamics.newton_euler import Standard, joint_bodies, joint_placement
 
 
 def skew(algebra, v):
@@ -69,8 +69,8 @@ def to_parent(algebra, inertial: Standard, placement: tuple) -> Standard:
         m, h (3, 1) and Io (3, 3) in the child's frame.
     placement : (fixed, motion, offset)
         The child's axes in parent coordinates are fixed @ motion (3, 3); offset (3, 1)
-        is the child's origin in the parent's frame (m). The two rotations are applied
-        one after the other (the fixed one is a constant that folds).
+        is the child's origin in the parent's frame (m); the inertia is turned as
+        :func:`turned_inertia` says.
     """
     fixed, motion, offset = placement
     m, h, inertia = inertial.mass, inertial.first_moment, inertial.inertia
@@ -109,8 +109,8 @@ def inertia_matrix(chain: Chain, algebra):
     shape (n, n), in the algebra, symmetric
     """
     n = chain.nq
-    bodies = _bodies(chain, algebra.constant)
-    frames = [_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+    bodies = joint_bodies(chain, algebra.constant)
+    frames = [joint_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
     composite = [body.inertial for body in bodies]
     for i in reversed(range(1, n)):
         composite[i - 1] = added(composite[i - 1], to_parent(algebra, composite[i], frames[i]))

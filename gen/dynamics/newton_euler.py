@@ -49,7 +49,7 @@ class Standard:
 
 
 @dataclass(frozen=True)
-class _Body:
+class JointBody:
     """Constants of joint i in the algebra: pose of its frame before the motion, axis,
     inertial data and the joint's friction and armature."""
 
@@ -91,7 +91,7 @@ def joint_frame_standard(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
     return mass, mass * com, inertia + mass * (com.dot(com) * sp.eye(3) - com * com.T)
 
 
-def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]:
+def joint_bodies(chain: Chain, constant, standard: list | None = None) -> list[JointBody]:
     """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i), each
     body's inertial data as its standard parameters in its joint's frame (folded in sympy
     before lowering, so that numbers stay numbers: :func:`joint_frame_standard`).
@@ -108,13 +108,13 @@ def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]
             coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
         else:
             inertial, *coefficients = standard[i]
-        bodies.append(_Body(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
+        bodies.append(JointBody(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
                             *coefficients))
         previous_after = joint.after
     return bodies
 
 
-def _placement(algebra, body: _Body, joint, q_i) -> tuple:
+def joint_placement(algebra, body: JointBody, joint, q_i) -> tuple:
     """Where joint i's frame is in joint (i-1)'s: (fixed rotation, motion rotation, offset),
     the frame's axes in parent coordinates being fixed @ motion. Kept as two factors so that
     products with them can be taken one at a time: the fixed one is a constant, often a
@@ -123,7 +123,7 @@ def _placement(algebra, body: _Body, joint, q_i) -> tuple:
     return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
 
 
-def _body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
+def body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
 
     With h = m c and Io the inertia about the origin (linear in them) and the classical
@@ -168,7 +168,7 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
     constant, q = algebra.constant, algebra.q
     n = chain.nq
     dq = algebra.dq if moving else algebra.zeros(n, 1)
-    bodies = _bodies(chain, constant, standard)
+    bodies = joint_bodies(chain, constant, standard)
     cross = algebra.cross
     zero = algebra.zeros(3, 1)
     w, v, alpha = zero, zero, zero
@@ -191,7 +191,7 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
             v_new = v_new + s_dq
             accel_new = accel_new + body.axis * qdd[i] + cross(w_new, s_dq)
         w, v, alpha, accel = w_new, v_new, alpha_new, accel_new
-        forces.append(list(_body_force(body.inertial, algebra, w, v, alpha, accel)))
+        forces.append(list(body_force(body.inertial, algebra, w, v, alpha, accel)))
         frames.append((E, offset))
     tau = [None] * n
     for i in reversed(range(n)):
