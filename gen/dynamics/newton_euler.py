@@ -27,25 +27,6 @@ from ctgen.dynamics.chain import Chain
 
 
 @dataclass(frozen=True)
-class Centroidal:
-    """A body's inertial data about its centre of mass, joint-frame coordinates.
-
-    Attributes
-    ----------
-    mass : scalar
-        kg.
-    com : shape (3, 1)
-        Centre of mass (m).
-    inertia : shape (3, 3)
-        Inertia about the centre of mass (kg m^2).
-    """
-
-    mass: object
-    com: object
-    inertia: object
-
-
-@dataclass(frozen=True)
 class Standard:
     """A body's standard (linear) inertial parameters, joint-frame coordinates.
 
@@ -68,14 +49,14 @@ class Standard:
 
 
 @dataclass(frozen=True)
-class _Body:
+class JointBody:
     """Constants of joint i in the algebra: pose of its frame before the motion, axis,
     inertial data and the joint's friction and armature."""
 
     revolute: bool
     fixed: object  # (4, 4): joint-i frame before its motion, in the joint-(i-1) frame
     axis: object  # (3, 1): unit axis, joint-i coordinates
-    inertial: Centroidal | Standard
+    inertial: Standard
     viscous: object
     coulomb: object
     armature: object
@@ -95,8 +76,25 @@ def joint_frame_inertial(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
     return link.mass, r_b * link.com + p_b, r_b * link.inertia * r_b.T
 
 
-def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]:
-    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i).
+def joint_frame_standard(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
+    """A link's standard parameters in the frame of the joint that moves it (sympy): mass,
+    first moment h = m c and, by the parallel-axis theorem, the inertia about the frame's
+    origin Io = Ic + m (|c|^2 I - c c^T).
+
+    Returns
+    -------
+    mass : sympy.Expr
+    first_moment : sympy.Matrix, shape (3, 1)
+    inertia : sympy.Matrix, shape (3, 3)
+    """
+    mass, com, inertia = joint_frame_inertial(joint, link)
+    return mass, mass * com, inertia + mass * (com.dot(com) * sp.eye(3) - com * com.T)
+
+
+def joint_bodies(chain: Chain, constant, standard: list | None = None) -> list[JointBody]:
+    """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i), each
+    body's inertial data as its standard parameters in its joint's frame (folded in sympy
+    before lowering, so that numbers stay numbers: :func:`joint_frame_standard`).
 
     ``standard``, if given, replaces the chain's inertial data and joint coefficients:
     per joint (Standard, viscous, coulomb, armature), already in the algebra.
@@ -106,43 +104,46 @@ def _bodies(chain: Chain, constant, standard: list | None = None) -> list[_Body]
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         fixed = previous_after * joint.before
         if standard is None:
-            mass, com, inertia = joint_frame_inertial(joint, link)
-            inertial = Centroidal(constant(mass), constant(com), constant(inertia))
+            inertial = Standard(*(constant(value) for value in joint_frame_standard(joint, link)))
             coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
         else:
             inertial, *coefficients = standard[i]
-        bodies.append(_Body(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
+        bodies.append(JointBody(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
                             *coefficients))
         previous_after = joint.after
     return bodies
 
 
-def _body_force(inertial: Centroidal | Standard, algebra, w, v, alpha, accel) -> tuple:
+def joint_placement(algebra, body: JointBody, joint, q_i) -> tuple:
+    """Where joint i's frame is in joint (i-1)'s: (fixed rotation, motion rotation, offset),
+    the frame's axes in parent coordinates being fixed @ motion. Kept as two factors so that
+    products with them can be taken one at a time: the fixed one is a constant, often a
+    signed permutation that folds away, the motion one a rotation about a unit axis."""
+    motion = algebra.motion(joint, q_i)
+    return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
+
+
+def body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
 
-    Centroidal data: computed through the centre of mass, which takes about ten fewer
-    operations per body than the spatial-inertia products: the classical acceleration of
-    the origin is accel + w x v, that of the centre of mass adds alpha x c + w x (w x c);
-    then force = m a_c and moment = Ic alpha + w x Ic w + c x force (Euler's equations).
-    Standard data (linear in them): with h = m c and Io the inertia about the origin,
-    force = m a_o + alpha x h + w x (w x h), moment = Io alpha + w x Io w + h x a_o.
+    With h = m c and Io the inertia about the origin (linear in them) and the classical
+    acceleration of the origin a_o = accel + w x v: force = m a_o + alpha x h + w x (w x h),
+    moment = Io alpha + w x Io w + h x a_o. With the parameters folded in sympy this is
+    about as small as the same through the centre of mass (Euler's equations with c and
+    Ic), and smaller on the arms with most joints (N in SX instructions, standard against
+    centroidal: Panda 964 / 1035, puma560 545 / 554, UR5 513 / 518, stanford 515 / 509),
+    and it is the form the CRBA, the ABA and the regressor share.
     """
     cross = algebra.cross
-    if isinstance(inertial, Standard):
-        a_origin = accel + cross(w, v)
-        h, inertia = inertial.first_moment, inertial.inertia
-        force = inertial.mass * a_origin + cross(alpha, h) + cross(w, cross(w, h))
-        moment = inertia @ alpha + cross(w, inertia @ w) + cross(h, a_origin)
-        return moment, force
-    c, inertia = inertial.com, inertial.inertia
-    a_com = accel + cross(w, v) + cross(alpha, c) + cross(w, cross(w, c))
-    force = inertial.mass * a_com
-    moment = inertia @ alpha + cross(w, inertia @ w) + cross(c, force)
+    a_origin = accel + cross(w, v)
+    h, inertia = inertial.first_moment, inertial.inertia
+    force = inertial.mass * a_origin + cross(alpha, h) + cross(w, cross(w, h))
+    moment = inertia @ alpha + cross(w, inertia @ w) + cross(h, a_origin)
     return moment, force
 
 
 def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction: bool = True,
-                     standard: list | None = None):
+                     standard: list | None = None, moving: bool = True):
     """tau = M(q) qdd + V(q, dq) + F(dq) + G(q) by the recursive Newton-Euler algorithm.
 
     Parameters
@@ -157,14 +158,17 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
     standard : list of (Standard, viscous, coulomb, armature), optional
         Inertial parameters and joint coefficients to use instead of the chain's (for
         the regressor: symbols).
+    moving : bool
+        False: at rest (dq = 0), the velocity terms never formed.
 
     Returns
     -------
     shape (n, 1), in the algebra
     """
-    constant, q, dq = algebra.constant, algebra.q, algebra.dq
-    bodies = _bodies(chain, constant, standard)
+    constant, q = algebra.constant, algebra.q
     n = chain.nq
+    dq = algebra.dq if moving else algebra.zeros(n, 1)
+    bodies = joint_bodies(chain, constant, standard)
     cross = algebra.cross
     zero = algebra.zeros(3, 1)
     w, v, alpha = zero, zero, zero
@@ -187,7 +191,7 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
             v_new = v_new + s_dq
             accel_new = accel_new + body.axis * qdd[i] + cross(w_new, s_dq)
         w, v, alpha, accel = w_new, v_new, alpha_new, accel_new
-        forces.append(list(_body_force(body.inertial, algebra, w, v, alpha, accel)))
+        forces.append(list(body_force(body.inertial, algebra, w, v, alpha, accel)))
         frames.append((E, offset))
     tau = [None] * n
     for i in reversed(range(n)):
@@ -214,3 +218,8 @@ def coriolis_matrix(chain: Chain, algebra) -> ca.SX:
     """
     V = inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), gravity=False, friction=False)
     return ca.jacobian(V, algebra.dq) / 2
+
+
+def gravity_terms(chain: Chain, algebra):
+    """G(q) = RNEA(q, 0, 0) without friction: the torque that holds the arm still."""
+    return inverse_dynamics(chain, algebra, algebra.zeros(chain.nq, 1), friction=False, moving=False)

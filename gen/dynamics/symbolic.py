@@ -12,10 +12,23 @@ SYMPY_MAX_JOINTS joints goes is decided by the size of its sympy M, the derivati
 step (0.4 s of the spatial arm's 2 s): a small M is carried on to C, G and F, a large one
 is the only thing computed twice.
 
-Two formulations of the inverse dynamics id, and hence of ct_pd and N, can be built on
-one derivation (:data:`FORMULATIONS`): recursive Newton-Euler, whose graph grows as O(n),
-and Lagrange's M a + N. Choosing between them by the size of the generated law is code
-generation's business (:func:`ctgen.codegen.pipeline.generate`).
+Two formulations can be built on one derivation (:data:`FORMULATIONS`,
+:func:`formulation_terms`):
+
+- ``newton-euler``, the recursive algorithms in joint frames: M by the composite-rigid-body
+  algorithm (:mod:`ctgen.dynamics.crba`, O(n^2)), id, N and G by recursive Newton-Euler
+  (O(n)), C = 1/2 dV/d(dq) by AD of it; everything code generation derives from M and N
+  (fd, whose ABA alternative is :mod:`ctgen.dynamics.aba`, the Jacobians, the linearised
+  closed loop) is then built on these. A small arm's sympy C and G are kept (they are
+  already compact), and with model-error scales M stays the scaled sympy M.
+- ``lagrange``: M, C, G and N of Lagrange's equations, id = N + M a.
+
+Choosing between them by the size of the generated law is code generation's business
+(:func:`ctgen.codegen.pipeline.symbolic_model`): one formulation per generated folder, since
+on every arm ctgen ships the one with the smaller ct_pd is also no larger in every other
+function (planar2: Lagrange, M 11 SX instructions against the CRBA's 12, lin_F 139 against
+186; the Panda: Newton-Euler, M 598 against 2850, lin_F 14146 against 35310, ``ctgen bench``
+and the headers print the counts).
 """
 
 from __future__ import annotations
@@ -27,8 +40,8 @@ import casadi as ca
 import sympy as sp
 
 from ctgen.common.errors import SpecError, UsageError
+from ctgen.dynamics import crba, newton_euler
 from ctgen.dynamics import explicit as explicit_dynamics
-from ctgen.dynamics import newton_euler
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
@@ -100,6 +113,8 @@ class SymbolicModel:
     nominal_values : dict
         The spec's parameter symbols with their nominal numbers (whether or not they are
         entries of p), for numerical work at the nominal arm (base parameters).
+    inertia_method : {"crba", "lagrange"}
+        How M was built (:func:`formulation_terms`).
     """
 
     robot: str
@@ -117,6 +132,7 @@ class SymbolicModel:
     chain: Chain | None
     algebra: CasadiAlgebra
     nominal_values: dict
+    inertia_method: str
 
     @property
     def nq(self) -> int:
@@ -198,21 +214,51 @@ def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool)
     return q, dq, None, (), (), {symbols[name]: value for name, value in parameters}
 
 
-def _model(spec, chain, algebra, p, names, nominal, lagrange_terms, formulation: str) -> SymbolicModel:
-    """Combine Lagrange's M, C, G, N with one formulation of inverse dynamics."""
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
-    M, C, G, N_lagrange = lagrange_terms
+def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> SymbolicModel:
+    """One formulation's model from its M, C, G, N and how M was built (:func:`formulation_terms`)."""
+    M, C, G, N, inertia_method = terms
     if formulation == "lagrange":
         def inverse(a):
-            return ca.mtimes(M, a) + N_lagrange
-        N = N_lagrange
+            # N first: CasADi emits the graph depth first from the outputs, so the sines and
+            # cosines (all in N for a small arm, M's among them) are computed before the
+            # inputs of M a are loaded, and nothing but them is live across the libm calls
+            # (planar2 ct_pd: 1.18 -> 1.06 of the hand-written law's time, same instructions)
+            return N + ca.mtimes(M, a)
     else:
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a)
-        N = inverse(ca.SX.zeros(chain.nq, 1))
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
-                         formulation, chain, algebra, spec.parameter_values)
+                         formulation, chain, algebra, spec.parameter_values, inertia_method)
+
+
+def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
+                      scaled: bool) -> tuple:
+    """M, C, G and N of one formulation, in SX, and how M was built ("crba" or "lagrange").
+
+    Lagrange: the lowered sympy terms of a small arm (``sympy_terms``), else Lagrange's
+    formulas in SX with C = 1/2 dV/d(dq) of the Newton-Euler V. Newton-Euler: M by the
+    composite-rigid-body algorithm, N by the recursive Newton-Euler algorithm, and C and
+    G from the sympy terms when there are (small arms) or by Newton-Euler (C = 1/2
+    dV/d(dq), G = RNEA(q, 0, 0) without friction); with model-error scales (``scaled``)
+    M stays the scaled sympy M, the scales being entries of that expression.
+    """
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
+    if formulation == "lagrange":
+        if sympy_terms is not None:
+            return (*sympy_terms, "lagrange")
+        sx = lagrange(chain, (), algebra)
+        # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
+        # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
+        return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N, "lagrange"
+    N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1))
+    if sympy_terms is not None:
+        M, C, G, _ = sympy_terms
+        if scaled:
+            return M, C, G, N, "lagrange"
+        return crba.inertia_matrix(chain, algebra), C, G, N, "crba"
+    return (crba.inertia_matrix(chain, algebra), newton_euler.coriolis_matrix(chain, algebra),
+            newton_euler.gravity_terms(chain, algebra), N, "crba")
 
 
 def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,
@@ -249,13 +295,10 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
         symbolic_parameters = True
     q, dq, p, names, nominal, bindings = _inputs(parameters, symbols, spec.nq, symbolic_parameters)
     algebra = CasadiAlgebra(q, dq, bindings)
+    sympy_terms = None
     if dyn is not None:
         joint_bindings = {**bindings, **{dyn.q[i]: q[i] for i in range(spec.nq)},
                           **{dyn.dq[i]: dq[i] for i in range(spec.nq)}}
-        terms = lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings)
-    else:
-        sx = lagrange(chain, tuple(spec.symbols.values()), algebra)
-        # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
-        # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
-        terms = (sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N)
-    return [_model(spec, chain, algebra, p, names, nominal, terms, f) for f in formulations]
+        sympy_terms = tuple(lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings))
+    return [_model(spec, chain, algebra, p, names, nominal,
+                   formulation_terms(f, chain, algebra, sympy_terms, model_error), f) for f in formulations]
