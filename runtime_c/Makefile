@@ -10,9 +10,19 @@
 #   make -C runtime_c call ROBOT=... GEN_DIR=... BUILD_DIR=...
 #       -> $(BUILD_DIR)/ctgen_call: every generated function at seeded inputs
 #   make -C runtime_c firmware ROBOT=... GEN_DIR=... BUILD_DIR=...
-#       -> $(BUILD_DIR)/libctgen_<robot>_firmware.a: the generated code, the
+#       -> $(BUILD_DIR)/libctgen_<robot>_firmware.a: the generated code (one
+#          object per function, so a firmware links only what it calls), the
 #          binding (controller table), the controller step, the trajectories,
 #          nothing that does I/O
+#   make -C runtime_c sim-objects|bench-objects|call-objects ...
+#       -> a program's own objects, without the generated code (ctgen runs nm
+#          on them to compile only the generated functions they call)
+#
+# The generated sources are $(GEN_DIR)/<robot>_<quantity>.c for every function
+# the header lists in <R>_FUNCTIONS(X), compiled into $(BUILD_DIR)/gen/ and
+# archived as $(BUILD_DIR)/libctgen_<robot>_generated.a, which the programs
+# link; GEN_LIB=/abs/lib.a links a library built elsewhere instead (ctgen's
+# build cache), and nothing of the generated code is compiled here.
 #
 # REAL=float builds everything, the generated code included, in single
 # precision. Objects go to BUILD_DIR only, never into the source tree.
@@ -40,6 +50,14 @@ else
 $(error REAL must be double or float, not '$(REAL)')
 endif
 
+# The header's "#define <R>_FUNCTIONS(X) X(M) X(N) ..." ('.' matches the '#', which
+# make would read as a comment).
+GEN_FUNCTIONS := $(shell sed -n 's/^.define $(ROBOT_UC)_FUNCTIONS(X) //p' '$(GEN_DIR)/$(ROBOT).h' 2>/dev/null)
+GEN_SRCS := $(patsubst X(%),$(GEN_DIR)/$(ROBOT)_%.c,$(GEN_FUNCTIONS))
+GEN_OBJS := $(patsubst X(%),$(BUILD_DIR)/gen/$(ROBOT)_%.o,$(GEN_FUNCTIONS))
+GEN_LIB ?=
+GEN_ARCHIVE := $(if $(GEN_LIB),$(GEN_LIB),$(BUILD_DIR)/libctgen_$(ROBOT)_generated.a)
+
 ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
                -DCTGEN_ROBOT_HEADER='"$(ROBOT).h"' -I$(GEN_DIR)
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
@@ -48,14 +66,13 @@ DEPFLAGS = -MMD -MP
 RUNTIME_SRCS := status.c trajectory.c task_trajectory.c rk4.c closed_loop.c csv.c controller_step.c noise.c
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
-              $(BUILD_DIR)/robot/sample_file.o $(BUILD_DIR)/robot/$(ROBOT).o
+              $(BUILD_DIR)/robot/sample_file.o
 LIB := $(BUILD_DIR)/libctgen_runtime.a
 SIM := $(BUILD_DIR)/ctgen_sim
 BENCH := $(BUILD_DIR)/ctgen_bench
 # BENCH_BOOK=yes adds the textbook's hand-written planar2 law to ctgen_bench.
 BENCH_BOOK ?= no
-BENCH_OBJS := $(BUILD_DIR)/robot/bench_main.o $(BUILD_DIR)/robot/robot_binding.o \
-              $(BUILD_DIR)/robot/$(ROBOT).o
+BENCH_OBJS := $(BUILD_DIR)/robot/bench_main.o $(BUILD_DIR)/robot/robot_binding.o
 # BENCH_REGRESSOR=yes times <r>_regressor and <r>_regressor_base too (a chain has them).
 BENCH_REGRESSOR ?= no
 ifeq ($(BENCH_REGRESSOR),yes)
@@ -71,15 +88,15 @@ TEST := $(BUILD_DIR)/test_runtime
 STARTUP ?=
 STARTUP_OBJ := $(if $(STARTUP),$(BUILD_DIR)/startup.o)
 CALL := $(BUILD_DIR)/ctgen_call
-CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o \
-             $(BUILD_DIR)/robot/$(ROBOT).o
+CALL_OBJS := $(BUILD_DIR)/robot/call_main.o $(BUILD_DIR)/robot/robot_binding.o
 # What a controller needs on a target without an OS: no stdio, no malloc.
 FIRMWARE := $(BUILD_DIR)/libctgen_$(ROBOT)_firmware.a
-FIRMWARE_OBJS := $(BUILD_DIR)/robot/$(ROBOT).o $(BUILD_DIR)/robot/robot_binding.o \
+FIRMWARE_OBJS := $(GEN_OBJS) $(BUILD_DIR)/robot/robot_binding.o \
                  $(BUILD_DIR)/runtime/controller_step.o $(BUILD_DIR)/runtime/trajectory.o \
                  $(BUILD_DIR)/runtime/task_trajectory.o $(BUILD_DIR)/runtime/status.o
 
-.PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir
+.PHONY: all sim bench lib check check-sim call firmware clean check-gen-dir \
+        sim-objects bench-objects call-objects
 .DEFAULT_GOAL := sim
 
 all: sim lib check
@@ -88,6 +105,9 @@ bench: $(BENCH)
 lib: $(LIB)
 call: $(CALL)
 firmware: $(FIRMWARE)
+sim-objects: $(STARTUP_OBJ) $(ROBOT_OBJS)
+bench-objects: $(BENCH_OBJS)
+call-objects: $(STARTUP_OBJ) $(CALL_OBJS)
 
 check: $(TEST)
 	$(TEST)
@@ -96,17 +116,23 @@ check-sim: $(SIM)
 	sh $(SRC_DIR)/tests/test_cli.sh $(SIM)
 
 check-gen-dir:
-	@test -f '$(GEN_DIR)/$(ROBOT).c' && test -f '$(GEN_DIR)/$(ROBOT).h' || \
-	  { echo "runtime_c: no $(ROBOT).c/$(ROBOT).h in GEN_DIR=$(GEN_DIR)" >&2; exit 2; }
+	@test -f '$(GEN_DIR)/$(ROBOT).h' && test -n '$(GEN_FUNCTIONS)' || \
+	  { echo "runtime_c: no $(ROBOT).h listing $(ROBOT_UC)_FUNCTIONS in GEN_DIR=$(GEN_DIR)" >&2; exit 2; }
 
-$(SIM): $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(ROBOT_OBJS) $(LIB) $(LDLIBS)
+$(SIM): $(STARTUP_OBJ) $(ROBOT_OBJS) $(GEN_ARCHIVE) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(ROBOT_OBJS) $(GEN_ARCHIVE) $(LIB) $(LDLIBS)
 
-$(BENCH): $(BENCH_OBJS) $(LIB)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(LIB) $(LDLIBS)
+$(BENCH): $(BENCH_OBJS) $(GEN_ARCHIVE) $(LIB)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJS) $(GEN_ARCHIVE) $(LIB) $(LDLIBS)
 
-$(CALL): $(STARTUP_OBJ) $(CALL_OBJS)
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(CALL_OBJS) $(LDLIBS)
+$(CALL): $(STARTUP_OBJ) $(CALL_OBJS) $(GEN_ARCHIVE)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(STARTUP_OBJ) $(CALL_OBJS) $(GEN_ARCHIVE) $(LDLIBS)
+
+ifeq ($(GEN_LIB),)
+$(GEN_ARCHIVE): $(GEN_OBJS)
+	rm -f $@
+	$(AR) rcs $@ $^
+endif
 
 $(BUILD_DIR)/startup.o: $(STARTUP)
 	@mkdir -p $(@D)
@@ -135,7 +161,7 @@ $(BUILD_DIR)/robot/%.o: $(SRC_DIR)/%.c | check-gen-dir
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CPPFLAGS) $(ROBOT_FLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
 
-$(BUILD_DIR)/robot/$(ROBOT).o: $(GEN_DIR)/$(ROBOT).c | check-gen-dir
+$(BUILD_DIR)/gen/%.o: $(GEN_DIR)/%.c | check-gen-dir
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CPPFLAGS) $(GEN_CFLAGS) $(DEPFLAGS) -c $< -o $@
 

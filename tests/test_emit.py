@@ -95,10 +95,21 @@ def test_generated_c_compiles_warning_free(compiler, symbolic, real, tmp_path, p
     (tmp_path / "use.c").write_text('#include "planar2.h"\nint main(void) { return PLANAR2_NQ - 2; }\n')
     flags = [*STRICT_FLAGS, "-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes",
              *PRECISION_FLAGS[real]]
-    for source in ("planar2.c", "use.c"):
-        done = subprocess.run([compiler, *flags, "-c", source, "-o", "/dev/null"], cwd=tmp_path,
+    functions = [f"planar2_{f.quantity}.c" for f in sources.functions]
+    assert sorted(p.name for p in tmp_path.glob("planar2_*.c")) == sorted(functions)
+    for source in (*functions, "use.c"):  # each file alone, with the header
+        done = subprocess.run([compiler, *flags, "-c", source, "-o", f"{source}.o"], cwd=tmp_path,
                               capture_output=True, text=True)
-        assert done.returncode == 0 and done.stderr == "", done.stderr
+        assert done.returncode == 0 and done.stderr == "", f"{source}: {done.stderr}"
+    # together in one program: no symbol defined twice (CasADi's casadi_f0 etc. are static
+    # in each file, its configuration functions are in the first file only)
+    (tmp_path / "main.c").write_text('#include "planar2.h"\nint main(void) { return planar2_casadi_real_size() != '
+                                     '(int)sizeof(casadi_real); }\n')
+    objects = [f"{source}.o" for source in functions]
+    done = subprocess.run([compiler, *PRECISION_FLAGS[real][:1], "main.c", *objects, "-lm", "-o", "app"],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    assert subprocess.run([str(tmp_path / "app")]).returncode == 0
 
 
 def test_write_is_all_or_nothing(tmp_path):
@@ -122,11 +133,18 @@ def test_unused_argument_fix_is_applied():
 
 def test_spec_name_prefixes_every_exported_symbol(tmp_path):
     robot = spec.load("planar2", name="arm7")
-    text = pipeline.generate(robot).files["arm7.c"]
-    exported = re.findall(r"^CASADI_SYMBOL_EXPORT [\w ]+?\**\s*(\w+)\(", text, re.MULTILINE)
-    assert exported and all(name.startswith("arm7_") for name in exported)
-    defined = re.findall(r"^(?:static )?\w[\w ]*\**\s+(\w+)\([^;]*\{", text, re.MULTILINE)
-    assert all(n.startswith(("arm7_", "casadi_")) for n in defined)
+    files = pipeline.generate(robot).files
+    sources = [name for name in files if name.endswith(".c")]
+    assert "arm7_M.c" in sources and "arm7.c" not in sources
+    for name in sources:
+        text = files[name]
+        exported = re.findall(r"^CASADI_SYMBOL_EXPORT [\w ]+?\**\s*(\w+)\(", text, re.MULTILINE)
+        assert exported and all(symbol.startswith("arm7_") for symbol in exported)
+        defined = re.findall(r"^(static )?\w[\w ]*\**\s+(\w+)\([^;]*\{", text, re.MULTILINE)
+        # casadi_f0, casadi_sq, ... are file-local: static, and #defined to <file stem>_f0
+        assert all(symbol.startswith("arm7_") or (static and symbol.startswith("casadi_"))
+                   for static, symbol in defined), name
+        assert f"#define CASADI_PREFIX(ID) {name[:-2]}_ ## ID" in text
 
 
 def test_readme_c_example_compiles_against_the_generated_header(tmp_path, planar2_dir):
@@ -139,12 +157,15 @@ def test_readme_c_example_compiles_against_the_generated_header(tmp_path, planar
 
 
 def test_float_build_calls_only_float_math(tmp_path, planar2_dir):
-    """With -Dcasadi_real=float the object references sinf/cosf, never sin/cos."""
-    done = subprocess.run(["cc", "-std=c99", "-O2", "-Dcasadi_real=float", "-c", "planar2.c", "-o",
-                           str(tmp_path / "f.o")], cwd=planar2_dir, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    undefined = subprocess.run(["nm", "-u", str(tmp_path / "f.o")], capture_output=True, text=True).stdout.split()
-    assert {"sinf", "cosf"} & set(undefined) and not {"sin", "cos", "sincos"} & set(undefined)
+    """With -Dcasadi_real=float the objects reference sinf/cosf, never sin/cos."""
+    undefined = set()
+    for source in sorted(planar2_dir.glob("planar2_*.c")):
+        obj = tmp_path / f"{source.stem}.o"
+        done = subprocess.run(["cc", "-std=c99", "-O2", "-Dcasadi_real=float", "-c", source.name, "-o", str(obj)],
+                              cwd=planar2_dir, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        undefined |= set(subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True).stdout.split())
+    assert {"sinf", "cosf"} & undefined and not {"sin", "cos", "sincos"} & undefined
 
 
 def test_precision_generic_casts_literals_and_routes_math():

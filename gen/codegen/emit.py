@@ -1,10 +1,15 @@
-"""Codegen, emit: the C source, the documented header and the CMakeLists.txt of a function set.
+"""Codegen, emit: one C source per function, the documented header and the CMakeLists.txt of a function set.
 
-CasADi generates the function bodies. This stage adds the provenance banner, makes the
-code warning-free under -Wall -Wextra -pedantic (CasADi leaves work arguments unused),
-and writes a header that defines ``<R>_NQ`` and ``<R>_NP`` and documents every function's
-ports and work sizes, and the X-macros ``<R>_FUNCTIONS`` and ``<R>_CONTROLLERS``. Nothing
-is written here: :mod:`ctgen.common.files` writes the texts atomically.
+CasADi generates the function bodies, one file ``<r>_<quantity>.c`` per function, so a
+build compiles them in parallel, recompiles only what changed and a firmware links only
+what it calls (each file's CasADi helpers are static, prefixed ``<r>_<quantity>_``). This
+stage adds the provenance banner, makes the code warning-free under -Wall -Wextra
+-pedantic (CasADi leaves work arguments unused), and writes the one header ``<r>.h``
+that every source includes: it defines ``<R>_NQ`` and ``<R>_NP``, documents every
+function's ports and work sizes, and the X-macros ``<R>_FUNCTIONS`` and
+``<R>_CONTROLLERS``. CasADi's configuration functions (``<r>_casadi_version``,
+``<r>_casadi_int_size``, ``<r>_casadi_real_size``) live in the first function's file.
+Nothing is written here: :mod:`ctgen.common.files` writes the texts atomically.
 
 Text from the input (the description, joint and parameter names, the spec's file name,
 the regenerate command with its URDF options) reaches a C or CMake comment only through
@@ -53,6 +58,18 @@ _MATH_FUNCTIONS = ("acos", "acosh", "asin", "asinh", "atan", "atan2", "atanh", "
                    "hypot", "log", "log10", "log1p", "pow", "sin", "sinh", "sqrt", "tan", "tanh")
 _MATH_CALL = re.compile(rf"(?<![\w.])({'|'.join(_MATH_FUNCTIONS)})\(")
 _REAL_DEFAULT = "#ifndef casadi_real\n#define casadi_real double\n#endif\n"
+# CasADi's per-file configuration functions (<file>_casadi_version, ..._int_size,
+# ..._real_size): definitions in the C, declarations in the header.
+_CONFIGURATION = re.compile(r"^/\* Configuration this file was compiled with \*/\n(?:.*\n)*?"
+                            r"CASADI_SYMBOL_EXPORT int \w+_casadi_real_size\(void\).*\n", re.MULTILINE)
+_CONFIGURATION_DECLARATIONS = re.compile(r"^(?:void|int) \w+_casadi_(?:version|int_size|real_size)\(.*\);\n",
+                                         re.MULTILINE)
+# The declarations of CasADi's header: after its casadi_int default, before extern "C" closes.
+_DECLARATIONS = re.compile(r"#ifndef casadi_int\n#define casadi_int long long int\n#endif\n\n(.*?)"
+                           r"#ifdef __cplusplus\n\} /\* extern \"C\" \*/", re.DOTALL)
+_HEADER_OPEN = ('#ifdef __cplusplus\nextern "C" {\n#endif\n\n' + _REAL_DEFAULT
+                + "\n#ifndef casadi_int\n#define casadi_int long long int\n#endif\n\n")
+_HEADER_CLOSE = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
 
 
 @dataclass(frozen=True)
@@ -62,7 +79,7 @@ class EmittedSources:
     Attributes
     ----------
     files : dict of str to str
-        ``<r>.c``, ``<r>.h`` and ``CMakeLists.txt``.
+        ``<r>_<quantity>.c`` for every function, ``<r>.h`` and ``CMakeLists.txt``.
     work : dict of str to dict
         ``{quantity: {"arg": .., "res": .., "iw": .., "w": ..}}``, CasADi's ``_SZ_*``.
     """
@@ -94,14 +111,41 @@ def banner(spec: RobotSpec, regenerate: str) -> str:
     return f"/* {first}\n" + "".join(f" * {line}\n" for line in rest) + " */\n"
 
 
-def casadi_sources(functions: list[GeneratedFunction], robot: str) -> tuple[str, str]:
-    """CasADi's C file and header for ``functions``, as text."""
+def source_name(robot: str, quantity: str) -> str:
+    """The C file of one function: ``<r>_<quantity>.c``."""
+    return f"{robot}_{quantity}.c"
+
+
+def casadi_source(function: GeneratedFunction, robot: str) -> tuple[str, str]:
+    """CasADi's C file and header for one function, as text. The file's own name is the
+    prefix CasADi gives its helpers (``<r>_<quantity>_f0``): static, and distinct from
+    every other file's."""
+    stem = source_name(robot, function.quantity)[:-2]
     with tempfile.TemporaryDirectory() as tmp:
-        generator = ca.CodeGenerator(f"{robot}.c", {"with_header": True})
-        for f in functions:
-            generator.add(f.function)
+        generator = ca.CodeGenerator(f"{stem}.c", {"with_header": True})
+        generator.add(function.function)
         generator.generate(tmp + "/")
-        return (Path(tmp) / f"{robot}.c").read_text(), (Path(tmp) / f"{robot}.h").read_text()
+        return (Path(tmp) / f"{stem}.c").read_text(), (Path(tmp) / f"{stem}.h").read_text()
+
+
+def configuration_once(c_text: str, robot: str, quantity: str, first: bool) -> str:
+    """CasADi's configuration functions once per robot: renamed ``<r>_casadi_*`` in the
+    first function's file, dropped from the others (the same three in every file would
+    collide at link time)."""
+    if not first:
+        return _CONFIGURATION.sub("", c_text, count=1)
+    return c_text.replace(f"{robot}_{quantity}_casadi_", f"{robot}_casadi_")
+
+
+def casadi_declarations(h_text: str) -> str:
+    """The declarations and ``_SZ_*`` macros of one function's CasADi header, without the
+    configuration functions."""
+    return _CONFIGURATION_DECLARATIONS.sub("", _DECLARATIONS.search(h_text).group(1))
+
+
+def configuration_declarations(robot: str) -> str:
+    return (f"void {robot}_casadi_version(int* major, int* minor, int* patch);\n"
+            f"int {robot}_casadi_int_size(void);\nint {robot}_casadi_real_size(void);\n")
 
 
 def silence_unused_arguments(c_text: str) -> str:
@@ -247,15 +291,12 @@ def header_preamble(spec: RobotSpec, parameters: tuple) -> str:
     return text + "\n"
 
 
-def document_header(casadi_header: str, functions: list[GeneratedFunction]) -> str:
-    """Insert each function's doc block before its first declaration in CasADi's header."""
-    text = casadi_header
-    for f in functions:
-        declaration = f"int {f.function.name()}(const casadi_real** arg"
-        position = text.index(declaration)
-        doc = function_doc(f, work_sizes(casadi_header, f.function.name()))
-        text = text[:position] + doc + text[position:]
-    return text
+def document_header(declarations: dict, functions: list[GeneratedFunction], robot: str) -> str:
+    """The C declarations of every function (CasADi's, ``declarations[quantity]``), each
+    after its doc block, inside extern "C"."""
+    body = "".join(function_doc(f, work_sizes(declarations[f.quantity], f.function.name()))
+                   + declarations[f.quantity] for f in functions)
+    return _HEADER_OPEN + body + configuration_declarations(robot) + _HEADER_CLOSE
 
 
 def function_list_macro(robot: str, functions: list[GeneratedFunction]) -> str:
@@ -266,22 +307,26 @@ def function_list_macro(robot: str, functions: list[GeneratedFunction]) -> str:
             f"#define {robot.upper()}_FUNCTIONS(X) {quantities}\n")
 
 
-def cmake_lists(spec: RobotSpec, regenerate: str) -> str:
-    """CMakeLists.txt for the generated folder, from ``templates/CMakeLists.txt``."""
+def cmake_lists(spec: RobotSpec, regenerate: str, source_names: list[str]) -> str:
+    """CMakeLists.txt for the generated folder, from ``templates/CMakeLists.txt``; it lists
+    ``source_names`` (one per function)."""
     template = (Path(__file__).parent / "templates" / "CMakeLists.txt").read_text(encoding="utf-8")
     top = "".join(f"# {line}\n" for line in banner_lines(spec, regenerate))
-    return top + template.replace("@robot@", spec.name).replace("@ROBOT@", spec.name.upper())
+    listed = "".join(f"\n  {name}" for name in source_names)
+    return top + (template.replace("@sources@", listed).replace("@robot@", spec.name)
+                  .replace("@ROBOT@", spec.name.upper()))
 
 
-def _strip_casadi_banner(text: str) -> str:
-    """CasADi's header comment; kept in the .c, where it states the code's licence."""
-    end = text.index("*/") + 2
-    return text[end:].lstrip("\n")
+def function_source(f: GeneratedFunction, c_text: str, robot: str, top: str, first: bool) -> str:
+    """One function's C file: the banner, then CasADi's code made warning-free, checked
+    against the header, static where file-local and precision-generic."""
+    c_text = configuration_once(c_text, robot, f.quantity, first)
+    return top + precision_generic(tighten_linkage(silence_unused_arguments(c_text), robot), robot)
 
 
 def sources(spec: RobotSpec, functions: list[GeneratedFunction], parameters: tuple,
             regenerate: str) -> EmittedSources:
-    """All files for one robot: ``<r>.c``, ``<r>.h`` and a ``CMakeLists.txt``.
+    """All files for one robot: ``<r>_<quantity>.c`` per function, ``<r>.h`` and a ``CMakeLists.txt``.
 
     Parameters
     ----------
@@ -298,20 +343,22 @@ def sources(spec: RobotSpec, functions: list[GeneratedFunction], parameters: tup
     if problem:  # a RobotSpec built by hand, not by ctgen.spec.load
         raise SpecError(spec.source, "name", problem)
     robot = spec.name
-    c_text, h_text = casadi_sources(functions, robot)
     top = banner(spec, regenerate)
+    generated = {f.quantity: casadi_source(f, robot) for f in functions}
+    declarations = {quantity: casadi_declarations(h_text) for quantity, (_, h_text) in generated.items()}
     guard = f"{robot.upper()}_H"
-    casadi_header = _strip_casadi_banner(h_text)
     header = (
         top
         + f"#ifndef {guard}\n#define {guard}\n\n"
         + header_preamble(spec, parameters)
-        + document_header(casadi_header, functions)
+        + document_header(declarations, functions, robot)
         + "\n" + function_list_macro(robot, functions)
         + "\n" + controller_list_macro(robot, tuple(f.quantity for f in functions))
         + f"\n#endif /* {guard} */\n"
     )
-    c_text = precision_generic(tighten_linkage(silence_unused_arguments(c_text), robot), robot)
-    work = {f.quantity: work_sizes(casadi_header, f.function.name()) for f in functions}
-    return EmittedSources({f"{robot}.c": top + c_text, f"{robot}.h": header,
-                           "CMakeLists.txt": cmake_lists(spec, regenerate)}, work)
+    files = {source_name(robot, f.quantity): function_source(f, generated[f.quantity][0], robot, top, k == 0)
+             for k, f in enumerate(functions)}
+    work = {f.quantity: work_sizes(declarations[f.quantity], f.function.name()) for f in functions}
+    names = [source_name(robot, f.quantity) for f in functions]
+    return EmittedSources({**files, f"{robot}.h": header, "CMakeLists.txt": cmake_lists(spec, regenerate, names)},
+                          work)

@@ -12,6 +12,7 @@ from ctgen.codegen.pipeline import (
     FORMULATION_CHOICES,
     GenerationOptions,
     check_overwrite,
+    generated_file_names,
     generate,
 )
 from ctgen.commands import options
@@ -59,7 +60,7 @@ def run(args) -> int:
     spec = options.load_spec(args)
     out = options.check_output_folder(args.output or str(Path("generated") / spec.name), "-o")
     if not args.force:
-        check_overwrite(out, spec.name, spec.digest, banner_source(spec))  # before the work: a quick refusal
+        check_overwrite(out, generated_file_names(spec.name), spec.digest, banner_source(spec))  # before the work: a quick refusal
     code = generate(spec, generation_options(args))
     for path in code.write(out, force=args.force):
         print(path)

@@ -19,7 +19,7 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
 from ctgen.common.errors import SpecError
@@ -106,8 +106,11 @@ def recover(folder: Path) -> None:
         shutil.rmtree(stale, ignore_errors=True)
 
 
-def write_folder(folder: Path | str, files: Mapping[str, str]) -> list[Path]:
+def write_folder(folder: Path | str, files: Mapping[str, str], drop: Iterable[str] = ()) -> list[Path]:
     """Put ``{name: text}`` into ``folder`` as one swap: the old set or the new, never a mix.
+
+    Files of ``folder`` named in ``drop`` (files of an older set that the new one does not
+    have) are left out of the new folder, in the same swap.
 
     A staging folder beside ``folder`` receives a copy of whatever else ``folder`` holds
     and the new files; then ``folder`` is renamed away, the staging folder renamed in and
@@ -134,8 +137,9 @@ def write_folder(folder: Path | str, files: Mapping[str, str]) -> list[Path]:
     staging = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{folder.name}-", dir=folder.parent))
     try:
         if folder.exists():
+            dropped = set(drop)
             for entry in folder.iterdir():
-                if entry.name in files:
+                if entry.name in files or (entry.name in dropped and entry.is_file()):
                     continue
                 if entry.is_dir() and not entry.is_symlink():
                     shutil.copytree(entry, staging / entry.name, symlinks=True)

@@ -4,14 +4,32 @@
 cmake_minimum_required(VERSION 3.13)
 project(egeland3 LANGUAGES C)
 
-# The generated functions of egeland3 as a static library; a firmware or desktop project
-# uses it with
+# The generated functions of egeland3 as a static library, one object per function (a
+# program links only the functions it calls); a firmware or desktop project uses it with
 #   add_subdirectory(path/to/egeland3)
 #   target_link_libraries(my_app PRIVATE ctgen::egeland3)
 # and includes "egeland3.h". No allocation, no global state; libm is the only dependency.
 option(EGELAND3_SINGLE_PRECISION "Compile egeland3 with casadi_real = float" OFF)
 
-add_library(egeland3 STATIC egeland3.c)
+add_library(egeland3 STATIC
+  egeland3_M.c
+  egeland3_N.c
+  egeland3_G.c
+  egeland3_C.c
+  egeland3_fd.c
+  egeland3_id.c
+  egeland3_dN_dq.c
+  egeland3_dN_ddq.c
+  egeland3_ct_pd.c
+  egeland3_ct_pid.c
+  egeland3_pd_gravity.c
+  egeland3_pd_joint.c
+  egeland3_pid_joint.c
+  egeland3_ct_approx.c
+  egeland3_dMu_dq.c
+  egeland3_lin_A1.c
+  egeland3_lin_A2.c
+  egeland3_lin_F.c)
 add_library(ctgen::egeland3 ALIAS egeland3)
 target_include_directories(egeland3 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(egeland3 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -4,14 +4,32 @@
 cmake_minimum_required(VERSION 3.13)
 project(egeland3c LANGUAGES C)
 
-# The generated functions of egeland3c as a static library; a firmware or desktop project
-# uses it with
+# The generated functions of egeland3c as a static library, one object per function (a
+# program links only the functions it calls); a firmware or desktop project uses it with
 #   add_subdirectory(path/to/egeland3c)
 #   target_link_libraries(my_app PRIVATE ctgen::egeland3c)
 # and includes "egeland3c.h". No allocation, no global state; libm is the only dependency.
 option(EGELAND3C_SINGLE_PRECISION "Compile egeland3c with casadi_real = float" OFF)
 
-add_library(egeland3c STATIC egeland3c.c)
+add_library(egeland3c STATIC
+  egeland3c_M.c
+  egeland3c_N.c
+  egeland3c_G.c
+  egeland3c_C.c
+  egeland3c_fd.c
+  egeland3c_id.c
+  egeland3c_dN_dq.c
+  egeland3c_dN_ddq.c
+  egeland3c_ct_pd.c
+  egeland3c_ct_pid.c
+  egeland3c_pd_gravity.c
+  egeland3c_pd_joint.c
+  egeland3c_pid_joint.c
+  egeland3c_ct_approx.c
+  egeland3c_dMu_dq.c
+  egeland3c_lin_A1.c
+  egeland3c_lin_A2.c
+  egeland3c_lin_F.c)
 add_library(ctgen::egeland3c ALIAS egeland3c)
 target_include_directories(egeland3c PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(egeland3c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

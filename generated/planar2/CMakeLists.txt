@@ -4,14 +4,41 @@
 cmake_minimum_required(VERSION 3.13)
 project(planar2 LANGUAGES C)
 
-# The generated functions of planar2 as a static library; a firmware or desktop project
-# uses it with
+# The generated functions of planar2 as a static library, one object per function (a
+# program links only the functions it calls); a firmware or desktop project uses it with
 #   add_subdirectory(path/to/planar2)
 #   target_link_libraries(my_app PRIVATE ctgen::planar2)
 # and includes "planar2.h". No allocation, no global state; libm is the only dependency.
 option(PLANAR2_SINGLE_PRECISION "Compile planar2 with casadi_real = float" OFF)
 
-add_library(planar2 STATIC planar2.c)
+add_library(planar2 STATIC
+  planar2_M.c
+  planar2_N.c
+  planar2_G.c
+  planar2_C.c
+  planar2_fd.c
+  planar2_id.c
+  planar2_dN_dq.c
+  planar2_dN_ddq.c
+  planar2_fk.c
+  planar2_J.c
+  planar2_Jdot_dq.c
+  planar2_fk_J.c
+  planar2_Lambda.c
+  planar2_ct_pd.c
+  planar2_ct_pid.c
+  planar2_pd_gravity.c
+  planar2_pd_joint.c
+  planar2_pid_joint.c
+  planar2_ct_approx.c
+  planar2_ct_task.c
+  planar2_osc.c
+  planar2_dMu_dq.c
+  planar2_lin_A1.c
+  planar2_lin_A2.c
+  planar2_lin_F.c
+  planar2_regressor.c
+  planar2_regressor_base.c)
 add_library(ctgen::planar2 ALIAS planar2)
 target_include_directories(planar2 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(planar2 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

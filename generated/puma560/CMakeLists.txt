@@ -4,14 +4,41 @@
 cmake_minimum_required(VERSION 3.13)
 project(puma560 LANGUAGES C)
 
-# The generated functions of puma560 as a static library; a firmware or desktop project
-# uses it with
+# The generated functions of puma560 as a static library, one object per function (a
+# program links only the functions it calls); a firmware or desktop project uses it with
 #   add_subdirectory(path/to/puma560)
 #   target_link_libraries(my_app PRIVATE ctgen::puma560)
 # and includes "puma560.h". No allocation, no global state; libm is the only dependency.
 option(PUMA560_SINGLE_PRECISION "Compile puma560 with casadi_real = float" OFF)
 
-add_library(puma560 STATIC puma560.c)
+add_library(puma560 STATIC
+  puma560_M.c
+  puma560_N.c
+  puma560_G.c
+  puma560_C.c
+  puma560_fd.c
+  puma560_id.c
+  puma560_dN_dq.c
+  puma560_dN_ddq.c
+  puma560_fk.c
+  puma560_J.c
+  puma560_Jdot_dq.c
+  puma560_fk_J.c
+  puma560_Lambda.c
+  puma560_ct_pd.c
+  puma560_ct_pid.c
+  puma560_pd_gravity.c
+  puma560_pd_joint.c
+  puma560_pid_joint.c
+  puma560_ct_approx.c
+  puma560_ct_task.c
+  puma560_osc.c
+  puma560_dMu_dq.c
+  puma560_lin_A1.c
+  puma560_lin_A2.c
+  puma560_lin_F.c
+  puma560_regressor.c
+  puma560_regressor_base.c)
 add_library(ctgen::puma560 ALIAS puma560)
 target_include_directories(puma560 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(puma560 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -4,14 +4,41 @@
 cmake_minimum_required(VERSION 3.13)
 project(stanford LANGUAGES C)
 
-# The generated functions of stanford as a static library; a firmware or desktop project
-# uses it with
+# The generated functions of stanford as a static library, one object per function (a
+# program links only the functions it calls); a firmware or desktop project uses it with
 #   add_subdirectory(path/to/stanford)
 #   target_link_libraries(my_app PRIVATE ctgen::stanford)
 # and includes "stanford.h". No allocation, no global state; libm is the only dependency.
 option(STANFORD_SINGLE_PRECISION "Compile stanford with casadi_real = float" OFF)
 
-add_library(stanford STATIC stanford.c)
+add_library(stanford STATIC
+  stanford_M.c
+  stanford_N.c
+  stanford_G.c
+  stanford_C.c
+  stanford_fd.c
+  stanford_id.c
+  stanford_dN_dq.c
+  stanford_dN_ddq.c
+  stanford_fk.c
+  stanford_J.c
+  stanford_Jdot_dq.c
+  stanford_fk_J.c
+  stanford_Lambda.c
+  stanford_ct_pd.c
+  stanford_ct_pid.c
+  stanford_pd_gravity.c
+  stanford_pd_joint.c
+  stanford_pid_joint.c
+  stanford_ct_approx.c
+  stanford_ct_task.c
+  stanford_osc.c
+  stanford_dMu_dq.c
+  stanford_lin_A1.c
+  stanford_lin_A2.c
+  stanford_lin_F.c
+  stanford_regressor.c
+  stanford_regressor_base.c)
 add_library(ctgen::stanford ALIAS stanford)
 target_include_directories(stanford PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(stanford PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
