@@ -4,7 +4,12 @@ cache keys, the ctypes binding of generated functions and the cached generation.
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
+import stat
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -57,7 +62,7 @@ def header_ports(header: str) -> dict:
 
 
 def test_compile_library_is_cached(planar2_dir, planar2_lib, monkeypatch):
-    first = build.compile_library(planar2_dir, "planar2")
+    first = build.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
     assert first == planar2_lib.path and first.exists()
     stamp = first.stat().st_mtime_ns
 
@@ -65,7 +70,7 @@ def test_compile_library_is_cached(planar2_dir, planar2_lib, monkeypatch):
         raise AssertionError(f"recompiled: {command}")
 
     monkeypatch.setattr(build, "run_tool", no_compiler)
-    second = build.compile_library(planar2_dir, "planar2")
+    second = build.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
     assert second == first
     assert second.stat().st_mtime_ns == stamp
     # Other flags are another key, so another library (and here: a compile).
@@ -165,7 +170,7 @@ def test_cached_generation_is_generated_once_and_its_manifest_round_trips(tmp_pa
     folder, fresh = cache.cached_generation(spec)
     assert folder.parent == tmp_path / "cache" / "generated"
     assert sorted(p.name for p in folder.iterdir()) == sorted([*fresh.files, pipeline.MANIFEST])
-    assert sorted(fresh.files) == ["CMakeLists.txt", "planar2.c", "planar2.h"]
+    assert sorted(fresh.files) == sorted(["CMakeLists.txt", "planar2.h", *(f"planar2_{q}.c" for q in fresh.quantities)])
     for name, text in fresh.files.items():
         assert (folder / name).read_text() == text
 
@@ -213,3 +218,106 @@ def test_content_digest_tells_apart_files_that_concatenate_alike(tmp_path):
 def test_content_digest_tells_apart_flag_lists_that_concatenate_alike():
     # Two flags "-DA", "B" (a macro A and a file B) against one flag "-DAB" (a macro AB).
     assert cache.content_digest([], ["cc", "-DA", "B"]) != cache.content_digest([], ["cc", "-DAB"])
+
+
+# -- one object per generated function -------------------------------------------------
+
+
+@pytest.fixture
+def fresh_cache(tmp_path, monkeypatch):
+    """A cache of this test's own, so that what it compiles is what it counts."""
+    monkeypatch.setenv("CTGEN_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@pytest.fixture
+def logging_compiler(tmp_path, monkeypatch):
+    """CC: a wrapper that logs the source of every compile (-c) and runs cc; returns
+    a function giving the file names compiled so far."""
+    log = tmp_path / "compiled.log"
+    wrapper = tmp_path / "cc-logged"
+    wrapper.write_text('#!/bin/sh\nfor a in "$@"; do case "$a" in *.c) echo "${a##*/}" >> "%s";; esac; done\n'
+                       'exec cc "$@"\n' % log)
+    wrapper.chmod(wrapper.stat().st_mode | stat.S_IXUSR)
+    monkeypatch.setenv("CC", str(wrapper))
+    return lambda: log.read_text().split() if log.exists() else []
+
+
+def _objects(cache_root):
+    return sorted(p.name for p in (cache_root / "obj").glob("*/*.o"))
+
+
+def test_each_function_is_its_own_cached_object_and_recompiles_alone(planar2_dir, tmp_path, fresh_cache,
+                                                                     logging_compiler):
+    folder = tmp_path / "planar2"
+    shutil.copytree(planar2_dir, folder)
+    first = build.compile_objects(folder, "planar2", ("M", "N", "fd"))
+    assert [p.name for p in first] == ["planar2_M.o", "planar2_N.o", "planar2_fd.o"]
+    assert sorted(logging_compiler()) == ["planar2_M.c", "planar2_N.c", "planar2_fd.c"]
+    assert build.compile_objects(folder, "planar2", ("fd", "M", "N")) == [first[2], first[0], first[1]]
+    assert len(logging_compiler()) == 3  # all cached
+    source = folder / "planar2_N.c"
+    source.write_text(source.read_text() + "/* changed */\n")
+    again = build.compile_objects(folder, "planar2", ("M", "N", "fd"))
+    assert logging_compiler()[3:] == ["planar2_N.c"]  # the changed function only
+    assert again[0] == first[0] and again[2] == first[2] and again[1] != first[1]
+    assert _objects(fresh_cache) == ["planar2_M.o", "planar2_N.o", "planar2_N.o", "planar2_fd.o"]
+    assert not list(fresh_cache.rglob("*.partial"))
+
+
+def test_concurrent_builds_of_the_same_objects_agree(planar2_dir, fresh_cache):
+    """Two builders at once (pytest-xdist runs two processes on one cache): each object
+    appears complete or not at all, and both callers get the same paths."""
+    quantities = ("M", "N", "G", "C", "fd", "id")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(lambda _: build.compile_objects(planar2_dir, "planar2", quantities), range(2)))
+    assert results[0] == results[1] and all(p.exists() for p in results[0])
+    assert len(_objects(fresh_cache)) == len(quantities) and not list(fresh_cache.rglob("*.partial"))
+
+
+def test_a_program_links_only_the_functions_it_calls(planar2_dir, tmp_path, fresh_cache):
+    library = build.static_library(build.compile_objects(planar2_dir, "planar2"), "planar2")
+    (tmp_path / "main.c").write_text(
+        '#include "planar2.h"\nint main(void) {\n'
+        "  const casadi_real q[2] = {0.1, 0.2}, z[2] = {0, 0};\n"
+        "  const casadi_real *arg[planar2_ct_pd_SZ_ARG] = {q, z, q, z, z, z, z};\n"
+        "  casadi_real tau[2];\n  casadi_real *res[planar2_ct_pd_SZ_RES] = {tau};\n"
+        "  return planar2_ct_pd(arg, res, 0, 0, 0);\n}\n")
+    build.run_tool(["cc", *build.STRICT_FLAGS, f"-I{planar2_dir}", "main.c", str(library), "-lm", "-o", "app"],
+                   cwd=tmp_path)
+    defined = subprocess.run(["nm", "--defined-only", str(tmp_path / "app")], capture_output=True, text=True,
+                             check=True).stdout
+    assert re.search(r" T planar2_ct_pd$", defined, re.MULTILINE)
+    for absent in ("planar2_M", "planar2_fd", "planar2_lin_F", "planar2_regressor"):
+        assert not re.search(rf" T {absent}$", defined, re.MULTILINE), absent
+    assert subprocess.run([str(tmp_path / "app")]).returncode == 0
+
+
+def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing(planar2_dir, fresh_cache,
+                                                                                logging_compiler):
+    program = build.build_runtime_program(planar2_dir, "planar2")
+    generated = [name for name in logging_compiler() if name.startswith("planar2_")]
+    # ctgen_sim calls fd and the control laws (and the tip's fk for the task laws), not M
+    # or the linearisation: only those were compiled
+    assert "planar2_fd.c" in generated and "planar2_ct_pd.c" in generated
+    assert "planar2_M.c" not in generated and "planar2_lin_F.c" not in generated
+    defined = subprocess.run(["nm", "--defined-only", str(program)], capture_output=True, text=True).stdout
+    assert " T planar2_fd\n" in defined and " T planar2_lin_F\n" not in defined
+    count = len(logging_compiler())
+    # the ctypes library of the same functions reuses the objects: it links, compiles nothing
+    library = build.load_library(planar2_dir, "planar2", ("fd", "ct_pd"))
+    assert len(logging_compiler()) == count
+    np.testing.assert_allclose(library.fd([0.1, 0.2], [0, 0], library.ct_pd([0.1, 0.2], [0, 0], [0.1, 0.2],
+                                                                         [0, 0], [0, 0], [1, 1], [1, 1])),
+                               [0, 0], atol=ROUNDING)
+    assert build.build_runtime_program(planar2_dir, "planar2") == program  # cached as a whole
+    assert len(logging_compiler()) == count
+    assert not [p for p in fresh_cache.rglob("*") if p.name.endswith(".partial")]
+
+
+def test_a_missing_source_names_it(planar2_dir, tmp_path, fresh_cache):
+    folder = tmp_path / "planar2"
+    shutil.copytree(planar2_dir, folder)
+    os.remove(folder / "planar2_fd.c")
+    with pytest.raises(build.BuildError, match=r"planar2_fd.c: missing \(the header lists fd\)"):
+        build.compile_objects(folder, "planar2")

@@ -71,10 +71,13 @@ def test_functions_are_listed_in_header_order(planar2_code):
     header = planar2_code.files["planar2.h"]
     assert list(planar2_code.quantities) == _header_order(header, "planar2")
     assert set(REQUIRED) <= set(planar2_code.quantities)
-    # The C file defines every function the data lists.
+    # Each function's own C file defines it, and there is no other C file.
     for info in planar2_code.functions:
         assert info.name == f"planar2_{info.quantity}"
-        assert re.search(rf"^CASADI_SYMBOL_EXPORT int {info.name}\(", planar2_code.files["planar2.c"], re.MULTILINE)
+        assert re.search(rf"^CASADI_SYMBOL_EXPORT int {info.name}\(", planar2_code.files[f"{info.name}.c"],
+                         re.MULTILINE)
+    assert sorted(name for name in planar2_code.files if name.endswith(".c")) == sorted(
+        f"{info.name}.c" for info in planar2_code.functions)
 
 
 def test_instruction_counts_are_positive(planar2_code):
@@ -131,7 +134,8 @@ def test_regenerate_command_of_a_file_names_only_the_file(variant_spec, variant_
 
 def test_write_writes_every_file(planar2_code, tmp_path):
     written = planar2_code.write(tmp_path / "out")
-    assert sorted(p.name for p in written) == ["CMakeLists.txt", "planar2.c", "planar2.h"]
+    assert sorted(p.name for p in written) == sorted(
+        ["CMakeLists.txt", "planar2.h", *(f"planar2_{q}.c" for q in planar2_code.quantities)])
     for path in written:
         assert path.read_text() == planar2_code.files[path.name]
 
@@ -169,7 +173,7 @@ def test_a_failed_write_leaves_existing_files_unchanged(planar2_code, variant_co
     planar2_code.write(tmp_path / "out")
     before = {p.name: p.read_bytes() for p in (tmp_path / "out").iterdir()}
     # A file that cannot be written (not text) fails while the others are staged.
-    broken = dataclasses.replace(variant_code, files={**variant_code.files, "planar2.c": None})
+    broken = dataclasses.replace(variant_code, files={**variant_code.files, "planar2_M.c": None})
     with pytest.raises(TypeError):
         broken.write(tmp_path / "out", force=True)
     assert {p.name: p.read_bytes() for p in (tmp_path / "out").iterdir()} == before
@@ -194,8 +198,8 @@ def test_text_from_the_spec_never_becomes_code(tmp_path):
     except SpecError:
         return  # refusing such names is one correct answer
     code = pipeline.generate(robot)
-    for name in ("planar2.h", "planar2.c"):
-        assert "injected" not in _code_outside_comments(code.files[name]), name
+    for name, text in code.files.items():
+        assert "injected" not in _code_outside_comments(text), name
 
 
 def test_an_edited_spec_regenerates_in_place(tmp_path):
@@ -223,3 +227,16 @@ def test_a_copy_of_the_same_spec_may_regenerate_the_folder(tmp_path):
     pipeline.generate(spec_stage.load(str(tmp_path / "a.toml"))).write(out)
     pipeline.generate(spec_stage.load(str(tmp_path / "b.toml"))).write(out)
     assert "Spec: b.toml" in (out / "planar2.h").read_text()
+
+
+def test_writing_drops_stale_generated_sources_and_keeps_the_users(planar2_code, tmp_path):
+    """A function that is no longer generated (or the one-file layout's <r>.c) leaves the
+    folder with the new set, so no build picks it up; a file of the user's stays."""
+    out = tmp_path / "out"
+    planar2_code.write(out)
+    (out / "planar2_gone.c").write_text(planar2_code.files["planar2_M.c"])  # ctgen's banner
+    (out / "planar2.c").write_text(planar2_code.files["planar2_N.c"])
+    (out / "planar2_main.c").write_text("int main(void) { return 0; }\n")  # the user's
+    assert pipeline.stale_sources(out, "planar2", planar2_code.files) == ["planar2_gone.c", "planar2.c"]
+    planar2_code.write(out)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*planar2_code.files, "planar2_main.c"])
