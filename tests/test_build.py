@@ -236,8 +236,8 @@ def logging_compiler(tmp_path, monkeypatch):
     a function giving the file names compiled so far."""
     log = tmp_path / "compiled.log"
     wrapper = tmp_path / "cc-logged"
-    wrapper.write_text('#!/bin/sh\nfor a in "$@"; do case "$a" in *.c) echo "${a##*/}" >> "%s";; esac; done\n'
-                       'exec cc "$@"\n' % log)
+    wrapper.write_text(f'#!/bin/sh\nfor a in "$@"; do case "$a" in *.c) echo "${{a##*/}}" >> "{log}";; esac; done\n'
+                       'exec cc "$@"\n')
     wrapper.chmod(wrapper.stat().st_mode | stat.S_IXUSR)
     monkeypatch.setenv("CC", str(wrapper))
     return lambda: log.read_text().split() if log.exists() else []
@@ -290,7 +290,7 @@ def test_a_program_links_only_the_functions_it_calls(planar2_dir, tmp_path, fres
     assert re.search(r" T planar2_ct_pd$", defined, re.MULTILINE)
     for absent in ("planar2_M", "planar2_fd", "planar2_lin_F", "planar2_regressor"):
         assert not re.search(rf" T {absent}$", defined, re.MULTILINE), absent
-    assert subprocess.run([str(tmp_path / "app")]).returncode == 0
+    assert subprocess.run([str(tmp_path / "app")], check=False).returncode == 0
 
 
 def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing(planar2_dir, fresh_cache,
@@ -301,7 +301,8 @@ def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing
     # or the linearisation: only those were compiled
     assert "planar2_fd.c" in generated and "planar2_ct_pd.c" in generated
     assert "planar2_M.c" not in generated and "planar2_lin_F.c" not in generated
-    defined = subprocess.run(["nm", "--defined-only", str(program)], capture_output=True, text=True).stdout
+    defined = subprocess.run(["nm", "--defined-only", str(program)], capture_output=True, text=True,
+                             check=True).stdout
     assert " T planar2_fd\n" in defined and " T planar2_lin_F\n" not in defined
     count = len(logging_compiler())
     # the ctypes library of the same functions reuses the objects: it links, compiles nothing

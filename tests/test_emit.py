@@ -99,7 +99,7 @@ def test_generated_c_compiles_warning_free(compiler, symbolic, real, tmp_path, p
     assert sorted(p.name for p in tmp_path.glob("planar2_*.c")) == sorted(functions)
     for source in (*functions, "use.c"):  # each file alone, with the header
         done = subprocess.run([compiler, *flags, "-c", source, "-o", f"{source}.o"], cwd=tmp_path,
-                              capture_output=True, text=True)
+                              capture_output=True, text=True, check=False)
         assert done.returncode == 0 and done.stderr == "", f"{source}: {done.stderr}"
     # together in one program: no symbol defined twice (CasADi's casadi_f0 etc. are static
     # in each file, its configuration functions are in the first file only)
@@ -107,9 +107,9 @@ def test_generated_c_compiles_warning_free(compiler, symbolic, real, tmp_path, p
                                      '(int)sizeof(casadi_real); }\n')
     objects = [f"{source}.o" for source in functions]
     done = subprocess.run([compiler, *PRECISION_FLAGS[real][:1], "main.c", *objects, "-lm", "-o", "app"],
-                          cwd=tmp_path, capture_output=True, text=True)
+                          cwd=tmp_path, capture_output=True, text=True, check=False)
     assert done.returncode == 0 and done.stderr == "", done.stderr
-    assert subprocess.run([str(tmp_path / "app")]).returncode == 0
+    assert subprocess.run([str(tmp_path / "app")], check=False).returncode == 0
 
 
 def test_write_is_all_or_nothing(tmp_path):
@@ -162,9 +162,10 @@ def test_float_build_calls_only_float_math(tmp_path, planar2_dir):
     for source in sorted(planar2_dir.glob("planar2_*.c")):
         obj = tmp_path / f"{source.stem}.o"
         done = subprocess.run(["cc", "-std=c99", "-O2", "-Dcasadi_real=float", "-c", source.name, "-o", str(obj)],
-                              cwd=planar2_dir, capture_output=True, text=True)
+                              cwd=planar2_dir, capture_output=True, text=True, check=False)
         assert done.returncode == 0, done.stderr
-        undefined |= set(subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True).stdout.split())
+        undefined |= set(subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
+                                        check=True).stdout.split())
     assert {"sinf", "cosf"} & undefined and not {"sin", "cos", "sincos"} & undefined
 
 

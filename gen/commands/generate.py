@@ -12,8 +12,8 @@ from ctgen.codegen.pipeline import (
     FORMULATION_CHOICES,
     GenerationOptions,
     check_overwrite,
-    generated_file_names,
     generate,
+    generated_file_names,
 )
 from ctgen.commands import options
 
