@@ -3,6 +3,7 @@ generate and robustness on the built-in robots, and the runnable quickstart exam
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
@@ -106,8 +107,9 @@ def test_generate_writes_the_sources(robot, tmp_path):
     code = robot.generate()
     assert isinstance(code, ctgen.GeneratedCode)
     written = code.write(tmp_path / "out")
-    assert sorted(p.name for p in written) == ["CMakeLists.txt", "planar2.c", "planar2.h"]
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["CMakeLists.txt", "planar2.c", "planar2.h"]
+    expected = sorted(["CMakeLists.txt", "planar2.h", *(f"planar2_{q}.c" for q in code.quantities)])
+    assert sorted(p.name for p in written) == expected
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == expected
     assert "#define PLANAR2_NQ 2" in (tmp_path / "out" / "planar2.h").read_text()
 
 
@@ -135,7 +137,8 @@ def test_quickstart_runs(tmp_path):
     assert "robot planar2: 2 joints (theta1, theta2)" in out
     assert "fd(q, dq, id(q, dq, a)) = a within 1e-12: True" in out
     assert "all checks passed" in out
-    for name in ("CMakeLists.txt", "planar2.c", "planar2.h"):
+    for name in ("CMakeLists.txt", "planar2.h"):
         assert f"wrote {name} (" in out
+    assert re.search(r"wrote \d+ sources planar2_<quantity>\.c, one per function \(\d+ lines\)", out)
     assert str(tmp_path) not in out  # nothing machine-specific is printed
     assert list(tmp_path.iterdir()) == []  # and nothing is left in the working folder

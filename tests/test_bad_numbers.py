@@ -284,4 +284,4 @@ def test_near_limit_arm_generates(tmp_path, capsys):
                         inertia="{ ixx = 1e-9, iyy = 1e-9, izz = 1e-9 }"))
     out = tmp_path / "out"
     assert commands.main(["generate", str(path), "-o", str(out)]) == 0, capsys.readouterr().err
-    assert (out / "arm.h").exists() and (out / "arm.c").exists()
+    assert (out / "arm.h").exists() and (out / "arm_M.c").exists() and (out / "arm_ct_pd.c").exists()

@@ -48,7 +48,8 @@ def test_generate_defaults_to_generated_robot(tmp_path, capsys):
         assert commands.main(["generate", "planar2", "--name", "arm2"]) == 0
     finally:
         os.chdir(cwd)
-    assert sorted(p.name for p in (tmp_path / "generated" / "arm2").iterdir()) == ["CMakeLists.txt", "arm2.c", "arm2.h"]
+    names = sorted(p.name for p in (tmp_path / "generated" / "arm2").iterdir())
+    assert names[:2] == ["CMakeLists.txt", "arm2.h"] and "arm2_M.c" in names and "arm2_ct_pd.c" in names
 
 
 def test_derive_prints_readable_and_latex(capsys):

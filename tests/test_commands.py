@@ -103,7 +103,9 @@ def test_generate_refuses_to_overwrite_another_robots_code(tmp_path, capsys):
     assert _main(["generate", "planar2", "--name", "puma560", "-o", str(out), "--force"]) == 0
     captured = capsys.readouterr()
     assert captured.err == ""
-    assert sorted(captured.out.split()) == sorted(str(out / name) for name in before)
+    lines = captured.out.splitlines()
+    assert lines[:2] == [str(out / "CMakeLists.txt"), str(out / "puma560.h")]
+    assert lines[2].startswith(f"{out / 'puma560'}_<quantity>.c, one per function: M N G ") and len(lines) == 3
     header = (out / "puma560.h").read_text()
     assert "Spec: planar2 (built-in)" in header and "#define PUMA560_NQ 2" in header
 

@@ -232,9 +232,12 @@ def defined_symbols(object_file: Path) -> set:
     return {n[1:] for n in names} if sys.platform == "darwin" else names
 
 
-def template_lines(robot: str) -> set:
+def template_lines(robot: str, sources: list) -> set:
+    """The template's lines for ``robot``, with the listed ``sources`` (one per line)."""
     template = (Path(ctgen.codegen.__file__).parent / "templates" / "CMakeLists.txt").read_text(encoding="utf-8")
-    return set(template.replace("@robot@", robot).replace("@ROBOT@", robot.upper()).splitlines())
+    listed = "".join(f"\n  {name}" for name in sources)
+    return set(template.replace("@sources@", listed).replace("@robot@", robot).replace("@ROBOT@", robot.upper())
+               .splitlines())
 
 
 def run_ctgen(argv: list, capsys) -> tuple[int, str]:
@@ -272,38 +275,44 @@ def test_hostile_text_is_refused_or_stays_in_comments(place, entry, tmp_path, mo
     if place == "urdf_robot":
         assert robot == entry.urdf_identifier
     header = headers[0].read_text(encoding="utf-8")
-    source = (out / f"{robot}.c").read_text(encoding="utf-8")
+    quantities = re.findall(r"X\((\w+)\)", re.search(rf"^#define {robot.upper()}_FUNCTIONS\(X\) (.*)$", header,
+                                                    re.MULTILINE).group(1))
+    source_names = [f"{robot}_{q}.c" for q in quantities]
+    sources = {name: (out / name).read_text(encoding="utf-8") for name in source_names}
+    source = sources[source_names[0]]
     cmake = (out / "CMakeLists.txt").read_text(encoding="utf-8")
-    assert sorted(p.name for p in out.iterdir()) == sorted(["CMakeLists.txt", f"{robot}.c", f"{robot}.h"])
+    assert sorted(p.name for p in out.iterdir()) == sorted(["CMakeLists.txt", *source_names, f"{robot}.h"])
 
     # the text is there, escaped, in comments (a lock only in the regenerate command)
     if place != "urdf_lock":
         assert entry.text in unescape(header)
-    for name, content in ((f"{robot}.h", header), (f"{robot}.c", source), ("CMakeLists.txt", cmake)):
+    for name, content in ((f"{robot}.h", header), *sources.items(), ("CMakeLists.txt", cmake)):
         assert content.isascii(), name
         assert "??" not in content and "\\\n" not in content, name
 
     # compiles warning-free, trigraphs on, and what the compiler reads holds none of it
     (out / "include_header.c").write_text(f'#include "{robot}.h"\n', encoding="ascii")
     for flags in FLAG_SETS:
-        built = subprocess.run([CC, *flags, "-c", f"{robot}.c", "include_header.c"], cwd=out,
+        built = subprocess.run([CC, *flags, "-c", *source_names, "include_header.c"], cwd=out,
                                capture_output=True, text=True, check=False)
         assert built.returncode == 0 and not built.stderr, built.stderr[-3000:]
-    preprocessed = subprocess.run([CC, "-std=c99", "-trigraphs", "-E", "-P", f"{robot}.c"], cwd=out,
-                                  capture_output=True, text=True, check=True).stdout
-    preprocessed = preprocessed.replace(robot, "ROBOT")  # a URDF's robot name may hold a marker
-    for marker in MARKERS:
-        assert marker not in preprocessed
+    for name in source_names:
+        preprocessed = subprocess.run([CC, "-std=c99", "-trigraphs", "-E", "-P", name], cwd=out,
+                                      capture_output=True, text=True, check=True).stdout
+        preprocessed = preprocessed.replace(robot, "ROBOT")  # a URDF's robot name may hold a marker
+        for marker in MARKERS:
+            assert marker not in preprocessed, name
 
     # exactly the documented symbols: every function the header declares, nothing else
     declared = declared_functions(header)
-    quantities = re.search(rf"^#define {robot.upper()}_FUNCTIONS\(X\) (.*)$", header, re.MULTILINE).group(1)
-    assert {f"{robot}_{q}" for q in re.findall(r"X\((\w+)\)", quantities)} <= declared
+    assert {f"{robot}_{q}" for q in quantities} <= declared
     assert all(name.startswith(f"{robot}_") for name in declared)
-    assert defined_symbols(out / f"{robot}.o") == declared
+    defined = [defined_symbols(out / f"{name[:-2]}.o") for name in source_names]
+    assert set().union(*defined) == declared
+    assert sum(len(d) for d in defined) == len(declared)  # no symbol in two objects
 
     # the CMakeLists.txt: the template's lines and '#' comment lines, nothing else
-    allowed = template_lines(robot)
+    allowed = template_lines(robot, source_names)
     for line in cmake.splitlines():
         assert line in allowed or (line.startswith("# ") and not line.startswith("#[")), line
 

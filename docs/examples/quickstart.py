@@ -71,11 +71,16 @@ report = robot.validate(samples=50)
 print(report.table())
 
 # %%
-# Generate the C into a folder of your own: ``<robot>.h``, ``<robot>.c`` and a
-# ``CMakeLists.txt``, ready to compile into another target. ``generate()`` returns the
+# Generate the C into a folder of your own: ``<robot>.h``, one ``<robot>_<quantity>.c``
+# per function and a ``CMakeLists.txt``, ready to compile into another target. ``generate()`` returns the
 # code as data; nothing is written until ``write()``.
 code = robot.generate()
 print(f"formulation chosen: {code.formulation}; ct_pd is {code.instructions['ct_pd']} SX instructions")
 with tempfile.TemporaryDirectory() as tmp:
-    for path in code.write(Path(tmp) / robot.name):
-        print(f"wrote {path.name} ({len(path.read_text().splitlines())} lines)")
+    written = code.write(Path(tmp) / robot.name)
+    sources = [path for path in written if path.suffix == ".c"]
+    for path in written:
+        if path.suffix != ".c":
+            print(f"wrote {path.name} ({len(path.read_text().splitlines())} lines)")
+    lines = sum(len(path.read_text().splitlines()) for path in sources)
+    print(f"wrote {len(sources)} sources {robot.name}_<quantity>.c, one per function ({lines} lines)")

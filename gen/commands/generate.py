@@ -62,6 +62,16 @@ def run(args) -> int:
     if not args.force:
         check_overwrite(out, generated_file_names(spec.name), spec.digest, banner_source(spec))  # before the work: a quick refusal
     code = generate(spec, generation_options(args))
-    for path in code.write(out, force=args.force):
-        print(path)
+    written = code.write(out, force=args.force)
+    for line in written_lines(written, code.robot, code.quantities):
+        print(line)
     return 0
+
+
+def written_lines(paths: list, robot: str, quantities: tuple) -> list[str]:
+    """The files written, one per line, the per-function sources as one line (a 7-joint
+    arm has some forty): ``DIR/<r>_<quantity>.c, one per function: M N ... (27)``."""
+    sources = {f"{robot}_{q}.c" for q in quantities}
+    lines = [str(p) for p in paths if p.name not in sources]
+    folder = Path(paths[0]).parent
+    return [*lines, f"{folder / robot}_<quantity>.c, one per function: {' '.join(quantities)} ({len(quantities)})"]

@@ -12,6 +12,7 @@ library, run on QEMU's mps2-an386 Cortex-M4 board). Every build uses the strict 
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from dataclasses import dataclass
@@ -144,7 +145,8 @@ def make_target(target: Target, real: str, generated_dir: Path, robot: str, fold
     folder = Path(folder).resolve()
     cflags = " ".join((*TARGET_WARNINGS, *target.cflags))
     startup = [f"STARTUP={build.runtime_dir() / target.startup}"] if target.startup else []
-    build.run_tool(["make", "--no-print-directory", "-C", str(build.runtime_dir()), f"ROBOT={robot}",
+    build.run_tool(["make", "--no-print-directory", f"-j{os.cpu_count() or 1}", "-C", str(build.runtime_dir()),
+                    f"ROBOT={robot}",
                     f"GEN_DIR={Path(generated_dir).resolve()}", f"BUILD_DIR={folder}", f"CC={target.cc}",
                     f"AR={target.ar}", f"CFLAGS={cflags}", f"LDFLAGS={' '.join(target.ldflags)}",
                     f"REAL={real}", *startup, "firmware", "sim", "call"])
@@ -337,7 +339,8 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
     code = generate(spec)
     generated = out / spec.name
     code.write(generated, force=True)  # build products, regenerated at will
-    lines = [f"wrote {generated} ({', '.join(sorted(code.files))})"]
+    sources = [name for name in code.files if name.endswith(".c")]
+    lines = [f"wrote {generated} (CMakeLists.txt, {spec.name}.h, {len(sources)} sources {spec.name}_<quantity>.c)"]
     for real in reals:
         built = make_target(target, real, generated, spec.name, out / real)
         lines.append(f"built {target.name} ({real}) with {target.cc}: " + ", ".join(
