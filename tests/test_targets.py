@@ -11,6 +11,7 @@ import pytest
 from conftest import assert_input_error, have
 from ctgen import commands
 from ctgen.common.errors import BuildError
+from ctgen.run import build as build_stage
 from ctgen.run import targets
 from ctgen.run.simulate import parse_csv
 
@@ -109,8 +110,11 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
     sizes = targets.library_sizes(target, built.firmware_library)
     print(f"cortex-m4f {real}: " + ", ".join(f"{k} {v.text}/{v.data}/{v.bss}" for k, v in sizes.items()))
     assert sizes["total"].text == sum(s.text for k, s in sizes.items() if k != "total") > 0
-    assert set(sizes) == {"planar2.o", "robot_binding.o", "controller_step.o", "trajectory.o", "task_trajectory.o",
-                          "status.o", "total"}
+    functions = {f"planar2_{q}.o" for q in build_stage.generated_quantities(generated, "planar2")}
+    assert set(sizes) == functions | {"robot_binding.o", "controller_step.o", "trajectory.o", "task_trajectory.o",
+                                      "status.o", "total"}  # one object per generated function
+    grouped = targets.grouped_sizes(sizes, "planar2")
+    assert grouped[f"planar2_*.o ({len(functions)})"].text == sum(sizes[name].text for name in functions)
     calls = targets.external_calls(target, built.firmware_library)
     assert calls["other"] == []  # no libc: no memcpy, no printf, no malloc
     attributes = subprocess.run(["arm-none-eabi-readelf", "-A", str(built.firmware_library)],
@@ -254,7 +258,6 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
     snippet = next(block for block in _readme_c_blocks() if "ctgen_controller_step" in block)
     (tmp_path / "control.c").write_text(snippet)
     built = _build(target, real, generated, tmp_path / "lib")
-    from ctgen.run import build as build_stage
 
     defines = ["-DCTGEN_ROBOT=planar2", "-DCTGEN_ROBOT_UC=PLANAR2", '-DCTGEN_ROBOT_HEADER="planar2.h"',
                f"-I{build_stage.runtime_dir()}", f"-I{generated}"]
@@ -264,6 +267,22 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
                 "-o", "control.o"]
     done = subprocess.run(compile_, cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0 and done.stderr == "", done.stderr
+    # linked into an image of its own, the control step pulls in only the functions it
+    # calls (fd and the laws of the binding's table), not M, the linearisation or the
+    # regressors: the library has one object per function
+    (tmp_path / "entry.c").write_text(
+        '#include "robot_binding.h"\nint control_init(void);\nint entry(void);\n'
+        "int entry(void) { return control_init(); }\n")
+    image = [toolchain.cc, *targets.TARGET_WARNINGS, *toolchain.cflags, *defines, "-nostartfiles",
+             "-Wl,-e,entry", *(("--specs=nosys.specs",) if toolchain.semihosting else ()),
+             "entry.c", "control.o", str(built.firmware_library), "-lm", "-o", "image"]
+    done = subprocess.run(image, cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    nm = toolchain.cc.replace("gcc", "nm") if toolchain.cc.endswith("gcc") else "nm"
+    linked = set(subprocess.run([nm, "--defined-only", str(tmp_path / "image")], capture_output=True, text=True,
+                                check=True).stdout.split())
+    assert {"planar2_ct_pid", "planar2_fd"} <= linked
+    assert not {"planar2_M", "planar2_lin_F", "planar2_regressor", "planar2_dMu_dq"} & linked
     if target == "host":
         (tmp_path / "main.c").write_text(
             '#include "robot_binding.h"\nint control_init(void);\n'

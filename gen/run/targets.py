@@ -274,9 +274,19 @@ def column_relative_difference(csv_a: str, csv_b: str) -> tuple[float, str, int]
 # -- ctgen build --------------------------------------------------------------------------
 
 
+def grouped_sizes(sizes: dict, robot: str) -> dict:
+    """:func:`library_sizes` with the generated functions' objects (``<robot>_*.o``, one
+    per function) summed into one row, ``<robot>_*.o (<count>)``; the rest as they are."""
+    generated = [s for name, s in sizes.items() if name.startswith(f"{robot}_") and name.endswith(".o")]
+    row = Sizes(*(sum(getattr(s, f) for s in generated) for f in ("text", "data", "bss")))
+    rest = {name: s for name, s in sizes.items() if not (name.startswith(f"{robot}_") and name.endswith(".o"))}
+    return {f"{robot}_*.o ({len(generated)})": row, **rest}
+
+
 def _sizes_lines(built: TargetBuild) -> list[str]:
-    sizes = library_sizes(built.target, built.firmware_library)
-    lines = [f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes",
+    sizes = grouped_sizes(library_sizes(built.target, built.firmware_library), built.robot)
+    lines = [f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes; a program links "
+             f"only the functions it calls",
              f"  {'object':<22} {'text':>7} {'data':>6} {'bss':>6}"]
     for name, s in sizes.items():
         lines.append(f"  {name:<22} {s.text:>7} {s.data:>6} {s.bss:>6}")
