@@ -285,8 +285,8 @@ def grouped_sizes(sizes: dict, robot: str) -> dict:
 
 def _sizes_lines(built: TargetBuild) -> list[str]:
     sizes = grouped_sizes(library_sizes(built.target, built.firmware_library), built.robot)
-    lines = [f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes; a program links "
-             f"only the functions it calls",
+    lines = [(f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes; a program links "
+              "only the functions it calls"),
              f"  {'object':<22} {'text':>7} {'data':>6} {'bss':>6}"]
     for name, s in sizes.items():
         lines.append(f"  {name:<22} {s.text:>7} {s.data:>6} {s.bss:>6}")
