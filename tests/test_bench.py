@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 
 import pytest
@@ -28,9 +29,14 @@ def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_
     report = bench.run(planar2_spec, calls=500, generated_dir=planar2_dir, load=lambda: spec.load("planar2"))
     assert report.formulation == "lagrange"
     assert set(report.other_formulation) == {"ct_pd", "id"} and report.other_formulation["ct_pd"][1] > 0
-    assert set(report.generation_seconds) == {"load", "derive", "compile"}
+    times = report.generation
+    assert 0 < times.simulate_functions < times.functions == len(report.instructions)
+    assert all(s > 0 for s in (times.load, times.derive, times.emit, times.compile_simulate, times.compile_rest))
     table = report.table()
-    assert "ct_pd (newton-euler)" in table and "spec to compiled C" in table
+    assert "ct_pd (newton-euler)" in table
+    assert re.search(r"spec to compiled C, everything simulate links \(\d+ of \d+ functions\): [0-9.]+ s = load "
+                     r"[0-9.]+ \+ derive [0-9.]+ \+ emit [0-9.]+ \+ compile -O2 [0-9.]+ s \(\d+ jobs\)", table)
+    assert "spec to compiled C, every function: " in table
     assert "Pinocchio C++: not timed" in table
 
 
@@ -51,13 +57,6 @@ def test_bench_of_explicit_dynamics_has_no_regressor(tmp_path):
     robot = spec.load("egeland3")
     report = bench.run(robot, calls=200, compare=False)
     assert "egeland3_ct_pd" in report.ns_per_call and "egeland3_regressor" not in report.ns_per_call
-
-
-def test_source_sizes_split_the_file_by_function():
-    text = "head\n/* r_M:(q[2])->(M[2x2]) */\nbody one\n/* r_N:(q[2],dq[2])->(N[2]) */\nbody two\n"
-    sizes = bench.source_sizes(text)
-    assert sizes == {"r_M": len("/* r_M:(q[2])->(M[2x2]) */\nbody one\n"),
-                     "r_N": len("/* r_N:(q[2],dq[2])->(N[2]) */\nbody two\n")}
 
 
 def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatch):

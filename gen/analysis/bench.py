@@ -15,14 +15,15 @@ formats the figures. In the same run, side by side at the same state:
   step) in the C runtime and with MuJoCo as the plant (ctgen.run.mujoco_plant), and of
   MuJoCo's physics alone, where the mujoco wheel is installed.
 
-It also reports what the code costs: the time from spec to compiled object, and the C
-source and object size of every function.
+It also reports what the code costs: the time from spec to compiled objects, split into
+derive, emit and compile (of what ``simulate`` links, then of every function, all afresh,
+in parallel), and the C source and object size of every function.
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import re
+import os
 import subprocess
 import tempfile
 import time
@@ -31,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ctgen.codegen.pipeline import GenerationOptions, generate
+from ctgen.codegen.pipeline import GenerationOptions, emit_code, lower_functions
 from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
 from ctgen.run import build, mujoco_plant
@@ -53,6 +54,41 @@ MUJOCO_LOOP_STEPS = 2000
 CLOSED_LOOP_REPEATS = 3
 
 
+@dataclass(frozen=True)
+class GenerationTimes:
+    """Seconds from spec to compiled C, by stage, all afresh (no cache).
+
+    Attributes
+    ----------
+    load, derive, emit : float
+        Read and check the spec; derive the model and build every function in SX
+        (:func:`ctgen.codegen.pipeline.lower_functions`); CasADi's C and ctgen's header
+        (:func:`ctgen.codegen.pipeline.emit_code`).
+    compile_simulate, compile_rest : float
+        Compile (build.OBJECT_FLAGS, ``jobs`` in parallel) the functions ``ctgen simulate``
+        links, then all the others.
+    simulate_functions, functions, jobs : int
+    """
+
+    load: float
+    derive: float
+    emit: float
+    compile_simulate: float
+    compile_rest: float
+    simulate_functions: int
+    functions: int
+    jobs: int
+
+    def rows(self) -> list[str]:
+        to_simulate = self.load + self.derive + self.emit + self.compile_simulate
+        flags = " ".join(build.OPTIMISATION)
+        return [f"spec to compiled C, everything simulate links ({self.simulate_functions} of {self.functions} "
+                f"functions): {to_simulate:.2f} s = load {self.load:.2f} + derive {self.derive:.2f} + emit "
+                f"{self.emit:.2f} + compile {flags} {self.compile_simulate:.2f} s ({self.jobs} jobs)",
+                f"spec to compiled C, every function: {to_simulate + self.compile_rest:.2f} s (compile of the "
+                f"other {self.functions - self.simulate_functions} {self.compile_rest:.2f} s)"]
+
+
 @dataclass
 class BenchReport:
     robot: str
@@ -62,7 +98,7 @@ class BenchReport:
     instructions: dict  # C function name -> SX instruction count
     source_bytes: dict = field(default_factory=dict)  # C function name -> bytes of C
     object_bytes: dict = field(default_factory=dict)  # C function name -> bytes of -O3 code
-    generation_seconds: dict = field(default_factory=dict)  # stage -> s
+    generation: GenerationTimes | None = None  # spec to compiled C, by stage
     other_formulation: dict = field(default_factory=dict)  # "ct_pd"/"id" -> (ns, instructions)
     book_ns: float | None = None
     book_difference: float | None = None
@@ -131,41 +167,24 @@ class BenchReport:
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         rows += self.closed_loop_rows()
-        if self.generation_seconds:
-            g = self.generation_seconds
-            rows.append(f"spec to compiled C: {sum(g.values()):.2f} s (load {g['load']:.2f} s, derive and "
-                        f"emit {g['derive']:.2f} s, compile -O3 {g['compile']:.2f} s)")
+        if self.generation is not None:
+            rows += self.generation.rows()
         return "\n".join(rows)
 
 
-def source_sizes(c_text: str) -> dict:
-    """Bytes of C per exported function: its body and everything CasADi emits beside it."""
-    starts = [(m.start(), m.group(1)) for m in re.finditer(r"^/\* (\w+):\(.*\)->\(.*\) \*/$", c_text, re.MULTILINE)]
-    sizes = {}
-    for k, (start, name) in enumerate(starts):
-        end = starts[k + 1][0] if k + 1 < len(starts) else len(c_text)
-        sizes[name] = end - start
-    return sizes
+def source_sizes(generated_dir: Path, names) -> dict:
+    """Bytes of C per function: its file ``<name>.c``."""
+    return {name: (Path(generated_dir) / f"{name}.c").stat().st_size for name in names}
 
 
-def object_sizes(object_file: Path, c_text: str, names) -> dict:
-    """Bytes of machine code per function: its CasADi body (``<robot>_f<k>``, which the
-    C text's comment line names) plus its exported wrappers."""
-    listing = build.run_tool(["nm", "-S", "--size-sort", str(object_file)])
-    symbols = {}
-    for line in listing.splitlines():
-        parts = line.split()
-        if len(parts) == 4 and parts[2] in "tT":
-            # gcc renames the bodies it specialises: panda_f3.constprop.0.isra.0
-            name = parts[3].split(".")[0]
-            symbols[name] = symbols.get(name, 0) + int(parts[1], 16)
-    bodies = dict(re.findall(r"^/\* (\w+):\(.*\)->\(.*\) \*/\nstatic int casadi_(f\d+)\(", c_text, re.MULTILINE))
-    robot_prefix = {name: name[: name.index("_") + 1] for name in names}
+def object_sizes(objects: dict) -> dict:
+    """Bytes of machine code per function: every text symbol of its object (its CasADi
+    body and its exported wrappers), ``{name: object path}`` in."""
     sizes = {}
-    for name in names:
-        body = robot_prefix[name] + bodies.get(name, "")
-        sizes[name] = symbols.get(body, 0) + sum(size for symbol, size in symbols.items()
-                                                 if symbol == name or symbol.startswith(name + "_"))
+    for name, path in objects.items():
+        listing = build.run_tool(["nm", "-S", str(path)])
+        sizes[name] = sum(int(parts[1], 16) for parts in map(str.split, listing.splitlines())
+                          if len(parts) == 4 and parts[2] in "tT")
     return sizes
 
 
@@ -194,8 +213,9 @@ def is_book_planar2(spec: RobotSpec) -> bool:
     return spec.source.endswith("(built-in)") and spec.digest == spec_stage.load("planar2").digest
 
 
-def generation_times(load) -> dict:
-    """Seconds to load the spec, derive and emit its C, and compile it at -O3, all afresh.
+def generation_times(load) -> GenerationTimes:
+    """Time spec to compiled C afresh: load, derive, emit, then compile what ``simulate``
+    links and then the rest, into a temporary object cache.
 
     Parameters
     ----------
@@ -205,14 +225,22 @@ def generation_times(load) -> dict:
     start = time.perf_counter()
     spec = load()
     loaded = time.perf_counter()
-    code = generate(spec)
+    options = GenerationOptions()
+    lowered = lower_functions(spec, options)
     derived = time.perf_counter()
+    code = emit_code(spec, options, lowered)
+    emitted = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        write_folder(Path(tmp), code.files)
-        build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", f"{spec.name}.c", "-o", f"{spec.name}.o"],
-                       cwd=Path(tmp))
-    compiled = time.perf_counter()
-    return {"load": loaded - start, "derive": derived - loaded, "compile": compiled - derived}
+        folder = Path(tmp) / spec.name
+        write_folder(folder, code.files)
+        needed = build.program_quantities(folder, spec.name)  # make and nm: a fraction of a second
+        begin = time.perf_counter()
+        build.compile_objects(folder, spec.name, needed, root=Path(tmp) / "cache")
+        simulate_compiled = time.perf_counter()
+        build.compile_objects(folder, spec.name, root=Path(tmp) / "cache")
+        all_compiled = time.perf_counter()
+    return GenerationTimes(loaded - start, derived - loaded, emitted - derived, simulate_compiled - begin,
+                           all_compiled - simulate_compiled, len(needed), len(code.quantities), os.cpu_count() or 1)
 
 
 def pinocchio_prefix() -> Path | None:
@@ -330,17 +358,16 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         generated_dir = folder
     book = is_book_planar2(spec)
     figures, state = _run_bench(generated_dir, spec.name, calls, book, "regressor" in code.quantities)
-    c_text = (Path(generated_dir) / f"{spec.name}.c").read_text()
-    report = BenchReport(spec.name, calls, code.formulation,
-                         {k: v for k, v in figures.items() if k.startswith(spec.name)},
-                         {f.name: f.instructions for f in code.functions}, source_sizes(c_text))
+    timed = {k: v for k, v in figures.items() if k.startswith(spec.name)}
+    sized = [f.name for f in code.functions if f.name in timed]
+    report = BenchReport(spec.name, calls, code.formulation, timed,
+                         {f.name: f.instructions for f in code.functions}, source_sizes(generated_dir, sized))
     report.book_ns = figures.get("book_ct_planar2")
     report.book_difference = figures.get("book_vs_generated_max_abs_diff")
-    with tempfile.TemporaryDirectory() as tmp:
-        obj = Path(tmp) / f"{spec.name}.o"
-        build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), "-c", str(Path(generated_dir) / f"{spec.name}.c"),
-                        "-o", str(obj)])
-        report.object_bytes = object_sizes(obj, c_text, list(report.ns_per_call))
+    # the objects ctgen_bench linked, from the cache
+    objects = build.compile_objects(generated_dir, spec.name, [name[len(spec.name) + 1:] for name in sized],
+                                    build.generated_object_flags({"CFLAGS": BENCH_CFLAGS}))
+    report.object_bytes = object_sizes(dict(zip(sized, objects)))
     closed_loop_figures(spec, report)
     if not compare:
         return report
@@ -358,6 +385,6 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
         report.generated_J00 = float(lib["J"](state["q"])[0][0, 0])
     pinocchio_figures(spec, state, calls, report, id_at_u)
     if load is not None:
-        report.generation_seconds = generation_times(load)
+        report.generation = generation_times(load)
     return report
 

@@ -273,6 +273,34 @@ def regenerate_command(spec: RobotSpec, options: GenerationOptions) -> str:
     return f"ctgen generate {shlex.quote(Path(spec.reference).name)} --name {spec.name}{flags}"
 
 
+@dataclass(frozen=True)
+class LoweredFunctions:
+    """The first half of :func:`generate`: the derived model and its function set in SX,
+    before any C exists (``ctgen bench`` times the halves apart)."""
+
+    model: SymbolicModel
+    functions: list
+
+
+def lower_functions(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> LoweredFunctions:
+    """Derive ``spec`` and build every function to emit (the derive stage of :func:`generate`)."""
+    kinematics.check_frames(spec, options.frames)
+    model = symbolic_model(spec, options)
+    return LoweredFunctions(model, function_set(model, options.frames))
+
+
+def emit_code(spec: RobotSpec, options: GenerationOptions, lowered: LoweredFunctions) -> GeneratedCode:
+    """CasADi's C of ``lowered`` and ctgen's header and CMakeLists.txt around it, as data
+    (the emit stage of :func:`generate`)."""
+    model, generated = lowered.model, lowered.functions
+    parameters = tuple(zip(model.parameter_names, model.parameter_nominal))
+    emitted = emit.sources(spec, generated, parameters, regenerate_command(spec, options))
+    infos = tuple(FunctionInfo(f.quantity, f.function.name(), f.inputs, f.outputs,
+                               f.function.n_instructions(), emitted.work[f.quantity]) for f in generated)
+    return GeneratedCode(spec.name, spec.digest, emit.banner_source(spec), options, model.formulation, parameters,
+                         infos, emitted.files)
+
+
 def generate(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> GeneratedCode:
     """Derive, lower and emit the C of ``spec`` (nothing is written).
 
@@ -288,12 +316,4 @@ def generate(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) 
         The files' texts and, as data, the formulation chosen, the parameters and every
         function's ports, instruction count and work sizes.
     """
-    kinematics.check_frames(spec, options.frames)
-    model = symbolic_model(spec, options)
-    generated = function_set(model, options.frames)
-    parameters = tuple(zip(model.parameter_names, model.parameter_nominal))
-    emitted = emit.sources(spec, generated, parameters, regenerate_command(spec, options))
-    infos = tuple(FunctionInfo(f.quantity, f.function.name(), f.inputs, f.outputs,
-                               f.function.n_instructions(), emitted.work[f.quantity]) for f in generated)
-    return GeneratedCode(spec.name, spec.digest, emit.banner_source(spec), options, model.formulation, parameters,
-                         infos, emitted.files)
+    return emit_code(spec, options, lower_functions(spec, options))

@@ -104,13 +104,15 @@ def _build_atomically(target: Path, command) -> Path:
     return target
 
 
-def object_path(source: Path, header: Path, flags: tuple) -> Path:
-    """The cache entry of one generated source compiled with ``flags``."""
+def object_path(source: Path, header: Path, flags: tuple, root: Path | None = None) -> Path:
+    """The cache entry of one generated source compiled with ``flags``, under ``root``
+    (default :func:`cache_dir`)."""
     key = content_digest([source, header], [compiler(), *flags])
-    return cache_dir() / "obj" / key / source.with_suffix(".o").name
+    return (root or cache_dir()) / "obj" / key / source.with_suffix(".o").name
 
 
-def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tuple = OBJECT_FLAGS) -> list[Path]:
+def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tuple = OBJECT_FLAGS,
+                    root: Path | None = None) -> list[Path]:
     """The cached objects of ``quantities`` (default: every function), compiling the
     missing ones in parallel, the largest sources first; paths in the order asked.
 
@@ -122,6 +124,8 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
     quantities : iterable of str, optional
     flags : tuple of str
         Compiler flags (the strict warnings included); part of every object's key.
+    root : Path, optional
+        Another cache folder than :func:`cache_dir` (``ctgen bench`` times a cold build).
     """
     generated_dir = Path(generated_dir)
     quantities = tuple(dict.fromkeys(quantities or generated_quantities(generated_dir, robot)))
@@ -130,7 +134,7 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
     for source in sources:
         if not source.is_file():
             raise BuildError(f"{source}: missing (the header lists {source.stem[len(robot) + 1:]})")
-    targets = [object_path(source, header, flags) for source in sources]
+    targets = [object_path(source, header, flags, root) for source in sources]
     missing = sorted({s: t for s, t in zip(sources, targets) if not t.exists()}.items(),
                      key=lambda item: -item[0].stat().st_size)
 
@@ -215,6 +219,25 @@ def generated_object_flags(variables: dict) -> tuple:
     return (*real, *OBJECT_FLAGS) if cflags is None else (*real, *cflags.split(), "-fPIC")
 
 
+def _make_command(generated_dir: Path, robot: str, variables: dict, folder: Path) -> list[str]:
+    return ["make", "--no-print-directory", "-C", str(runtime_dir()), f"ROBOT={robot}", f"GEN_DIR={generated_dir}",
+            f"BUILD_DIR={folder}", f"CC={compiler()}", *(f"{k}={v}" for k, v in sorted(variables.items()))]
+
+
+def program_quantities(generated_dir: Path, robot: str, program: str = "ctgen_sim", variables: dict | None = None,
+                       folder: Path | None = None) -> tuple[str, ...]:
+    """The generated functions a runtime program calls: make builds its own objects
+    (``<program>-objects``, into ``folder`` or a temporary one) and nm lists what they
+    call (:func:`referenced_quantities`)."""
+    generated_dir = Path(generated_dir).resolve()
+    quantities = generated_quantities(generated_dir, robot)
+    with tempfile.TemporaryDirectory() as tmp:
+        where = Path(folder or tmp)
+        run_tool([*_make_command(generated_dir, robot, dict(variables or {}), where),
+                  f"{program.removeprefix('ctgen_')}-objects"])
+        return referenced_quantities(sorted(where.glob("robot/*.o")), robot, quantities)
+
+
 def build_runtime_program(
     generated_dir: Path, robot: str, program: str = "ctgen_sim", variables: dict | None = None
 ) -> Path:
@@ -250,12 +273,10 @@ def build_runtime_program(
     build.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{build.name}.", suffix=".partial", dir=build.parent))
     try:
-        make = ["make", "--no-print-directory", "-C", str(runtime), f"ROBOT={robot}", f"GEN_DIR={generated_dir}",
-                f"BUILD_DIR={staging}", f"CC={compiler()}", *(f"{k}={v}" for k, v in sorted(variables.items()))]
-        run_tool([*make, f"{program.removeprefix('ctgen_')}-objects"])
-        needed = referenced_quantities(sorted(staging.glob("robot/*.o")), robot, quantities)
+        needed = program_quantities(generated_dir, robot, program, variables, staging)
         objects = compile_objects(generated_dir, robot, needed, generated_object_flags(variables))
-        run_tool([*make, f"GEN_LIB={static_library(objects, robot)}", str(staging / program)])
+        run_tool([*_make_command(generated_dir, robot, variables, staging), f"GEN_LIB={static_library(objects, robot)}",
+                  str(staging / program)])
         try:
             os.rename(staging, build)
         except OSError:
