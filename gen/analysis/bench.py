@@ -82,11 +82,11 @@ class GenerationTimes:
     def rows(self) -> list[str]:
         to_simulate = self.load + self.derive + self.emit + self.compile_simulate
         flags = " ".join(build.OPTIMISATION)
-        return [f"spec to compiled C, everything simulate links ({self.simulate_functions} of {self.functions} "
-                f"functions): {to_simulate:.2f} s = load {self.load:.2f} + derive {self.derive:.2f} + emit "
-                f"{self.emit:.2f} + compile {flags} {self.compile_simulate:.2f} s ({self.jobs} jobs)",
-                f"spec to compiled C, every function: {to_simulate + self.compile_rest:.2f} s (compile of the "
-                f"other {self.functions - self.simulate_functions} {self.compile_rest:.2f} s)"]
+        return [(f"spec to compiled C, everything simulate links ({self.simulate_functions} of {self.functions} "
+                 f"functions): {to_simulate:.2f} s = load {self.load:.2f} + derive {self.derive:.2f} + emit "
+                 f"{self.emit:.2f} + compile {flags} {self.compile_simulate:.2f} s ({self.jobs} jobs)"),
+                (f"spec to compiled C, every function: {to_simulate + self.compile_rest:.2f} s (compile of the "
+                 f"other {self.functions - self.simulate_functions} {self.compile_rest:.2f} s)")]
 
 
 @dataclass
