@@ -4,6 +4,7 @@ generated function, and the generated CMakeLists.txt used by add_subdirectory.""
 
 from __future__ import annotations
 
+import re
 import subprocess
 
 import numpy as np
@@ -152,6 +153,14 @@ def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.count("  total ") == 2 and "(float)" in out and "(double)" in out
     assert "calls into other: (none)" in out
+    # the control loop's image holds fd and the laws, far less than the whole library
+    totals = [int(v) for v in re.findall(r"^  total +(\d+)", out, re.MULTILINE)]
+    steps = re.findall(r"^  a controller step links (\d+) bytes of text, .*\((\d+) of the (\d+) generated "
+                       r"functions: (.*)\)$", out, re.MULTILINE)
+    assert len(steps) == 2
+    for total, (text, count, of, names) in zip(totals, steps):
+        assert 0 < int(text) < total and int(count) == len(names.split()) < int(of)
+        assert {"fd", "ct_pd", "ct_pid"} <= set(names.split()) and not {"M", "lin_F", "regressor"} & set(names.split())
 
 
 def test_float_build_of_every_function_is_close_to_double(host_builds, planar2_dir):

@@ -283,13 +283,33 @@ def grouped_sizes(sizes: dict, robot: str) -> dict:
     return {f"{robot}_*.o ({len(generated)})": row, **rest}
 
 
-def _sizes_lines(built: TargetBuild) -> list[str]:
+#: What a firmware's control loop calls in the firmware library: the binding's set-up and
+#: the controller step (README's example).
+CONTROLLER_STEP_SYMBOLS = ("ctgen_robot_init", "ctgen_robot_controller", "ctgen_controller_step")
+
+
+def controller_step_link(built: TargetBuild, quantities: tuple) -> tuple[Sizes, tuple]:
+    """What a firmware that calls CONTROLLER_STEP_SYMBOLS links from the firmware library
+    (a relocatable link that pulls only the archive members those need; libm and the
+    compiler runtime aside): its sizes and the generated functions in it."""
+    linked = built.folder / "controller_step.o"
+    build.run_tool([built.target.cc, "-nostdlib", "-r", *(f"-Wl,-u,{s}" for s in CONTROLLER_STEP_SYMBOLS),
+                    str(built.firmware_library), "-o", str(linked)])
+    text, data, bss = (int(v) for v in build.run_tool([built.target.size_tool, str(linked)]).splitlines()[1].split()[:3])
+    defined = _defined_symbols(built.target, str(linked))
+    return Sizes(text, data, bss), tuple(q for q in quantities if f"{built.robot}_{q}" in defined)
+
+
+def _sizes_lines(built: TargetBuild, quantities: tuple) -> list[str]:
     sizes = grouped_sizes(library_sizes(built.target, built.firmware_library), built.robot)
     lines = [(f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes; a program links "
               "only the functions it calls"),
              f"  {'object':<22} {'text':>7} {'data':>6} {'bss':>6}"]
     for name, s in sizes.items():
         lines.append(f"  {name:<22} {s.text:>7} {s.data:>6} {s.bss:>6}")
+    step, linked = controller_step_link(built, quantities)
+    lines.append(f"  a controller step links {step.text} bytes of text, {step.data} data, {step.bss} bss "
+                 f"({len(linked)} of the {len(quantities)} generated functions: {' '.join(linked)})")
     if not built.target.semihosting:
         return lines  # a hosted C library provides memset and friends; nothing to check
     calls = external_calls(built.target, built.firmware_library)
@@ -355,7 +375,7 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
         built = make_target(target, real, generated, spec.name, out / real)
         lines.append(f"built {target.name} ({real}) with {target.cc}: " + ", ".join(
             str(p) for p in (built.firmware_library, built.simulator, built.caller) if p.exists()))
-        lines += _sizes_lines(built)
+        lines += _sizes_lines(built, code.quantities)
         if run:
             host = built if target.name == "host" else make_target(
                 TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
