@@ -8,34 +8,24 @@ problem, with no traceback.
 
 from __future__ import annotations
 
+import importlib
 import sys
 import warnings
 
-from ctgen.commands import (
-    audit,
-    bench,
-    build,
-    demo,
-    derivatives,
-    derive,
-    export,
-    excite,
-    generate,
-    identify,
-    robustness,
-    simulate,
-    validate,
-)
 from ctgen.commands.options import EXIT_CHECK_FAILED, EXIT_INPUT_ERROR, EXIT_INTERRUPTED, Parser
 from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
 from ctgen.common.text import one_line
 
-#: Every verb, in the order ``ctgen --help`` lists them.
-VERBS = {
-    "demo": demo, "generate": generate, "simulate": simulate, "validate": validate, "bench": bench,
-    "derive": derive, "export": export, "build": build, "audit": audit, "derivatives": derivatives, "robustness": robustness,
-    "excite": excite, "identify": identify,
-}
+#: Every verb, in the order ``ctgen --help`` lists them; each is the module ``ctgen.commands.<verb>``.
+VERBS = ("demo", "generate", "simulate", "validate", "bench", "derive", "export", "build", "audit", "derivatives",
+         "robustness", "excite", "identify")
+
+
+def verb_module(name: str):
+    """The module of one verb, imported when needed: ``ctgen simulate`` need not import
+    what ``ctgen identify`` and ``ctgen robustness`` use (scipy.stats, scipy.signal, ...),
+    which takes longer than a simulation with a warm build cache."""
+    return importlib.import_module(f"ctgen.commands.{name}")
 
 DESCRIPTION = (
     "Derive robot-arm dynamics symbolically and generate self-contained C for M(q), N(q, dq), "
@@ -45,11 +35,13 @@ DESCRIPTION = (
 )
 
 
-def parser() -> Parser:
+def parser(only: str | None = None) -> Parser:
+    """The command line; with ``only`` (a verb), that verb's alone (nothing else imported)."""
     top = Parser(prog="ctgen", description=DESCRIPTION,
                  epilog="'ctgen VERB --help' lists a verb's options; the docs/ folder has the reference.")
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=Parser)
-    for name, module in VERBS.items():
+    for name in VERBS if only is None else (only,):
+        module = verb_module(name)
         sub = verbs.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(sub)
         sub.set_defaults(run=module.run)
@@ -57,7 +49,9 @@ def parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # a verb first: its parser alone; anything else (--help, a typo) meets every verb's
+    args = parser(argv[0] if argv and argv[0] in VERBS else None).parse_args(argv)
     try:
         with warnings.catch_warnings():
             # numpy's overflow and invalid-value warnings mean the input was out of range:
