@@ -76,3 +76,12 @@ def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatc
     bench.closed_loop_figures(planar2_spec, missing)
     assert set(missing.closed_loop) == {"runtime"}
     assert "pip install 'ctgen[mujoco]'" in missing.closed_loop_rows()[1]
+
+
+def test_bench_compiles_with_the_flags_of_every_other_build():
+    """ctgen_bench links the very objects validate and simulate compiled: the same flags,
+    in the same order, are the same cache keys."""
+    from ctgen.run import build
+
+    assert build.generated_object_flags({"CFLAGS": bench.BENCH_CFLAGS}) == build.OBJECT_FLAGS
+    assert build.generated_object_flags({}) == build.OBJECT_FLAGS

@@ -1,6 +1,6 @@
 """Analysis, bench: ns per call of every generated function, timed in a C loop (``ctgen bench``).
 
-The timing loop is C (``runtime_c/bench_main.c``, -O3); Python only builds it, runs it and
+The timing loop is C (``runtime_c/bench_main.c``, -O2); Python only builds it, runs it and
 formats the figures. In the same run, side by side at the same state:
 
 - the other formulation of the control law (Newton-Euler or Lagrange), so the default's
@@ -40,8 +40,10 @@ from ctgen.run import simulate as simulation
 from ctgen.run.cache import cache_dir, cached_generation, content_digest
 from ctgen.spec.types import RobotSpec
 
-#: -O3 as a user's release build would; no -march=native so figures compare across machines.
-BENCH_CFLAGS = "-std=c99 -O3 -Wall -Wextra -Werror -pedantic"
+#: The flags of every other build of generated code (build.DEFAULT_CFLAGS, -O2: -O3 is no
+#: faster, docs/benchmarks.md), so ctgen_bench links the objects validate and simulate
+#: compiled; no -march=native so figures compare across machines.
+BENCH_CFLAGS = " ".join(build.DEFAULT_CFLAGS)
 #: The other formulation is compiled and timed only up to this many SX instructions in all:
 #: the Panda's Lagrange set (300,000, 8 MB of C) takes gcc -O3 over five minutes, and its
 #: instruction counts already say how it compares.
@@ -97,7 +99,7 @@ class BenchReport:
     ns_per_call: dict  # C function name -> ns
     instructions: dict  # C function name -> SX instruction count
     source_bytes: dict = field(default_factory=dict)  # C function name -> bytes of C
-    object_bytes: dict = field(default_factory=dict)  # C function name -> bytes of -O3 code
+    object_bytes: dict = field(default_factory=dict)  # C function name -> bytes of its object
     generation: GenerationTimes | None = None  # spec to compiled C, by stage
     other_formulation: dict = field(default_factory=dict)  # "ct_pd"/"id" -> (ns, instructions)
     book_ns: float | None = None
@@ -126,7 +128,7 @@ class BenchReport:
         return rows
 
     def table(self) -> str:
-        rows = [f"{self.robot}: best of 5 runs of up to {self.calls} calls (about 20 ms) each, -O3; "
+        rows = [f"{self.robot}: best of 5 runs of up to {self.calls} calls (about 20 ms) each, {' '.join(build.OPTIMISATION)}; "
                 f"formulation {self.formulation}",
                 f"{'function':<26} {'ns/call':>9} {'SX instr.':>10} {'C bytes':>10} {'object bytes':>13}"]
         for name, ns in self.ns_per_call.items():

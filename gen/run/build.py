@@ -32,10 +32,15 @@ from ctgen.run.cache import cache_dir, content_digest
 
 #: Flags every build of generated code must pass (DESIGN.md): any warning is an error.
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
-#: Optimisation of the cached objects of generated code; -O2 keeps IEEE semantics (no
-#: -ffast-math). -fPIC: the same objects serve a ctypes shared library and a program.
+#: Optimisation of generated code everywhere ctgen compiles it (simulate, validate, bench);
+#: -O2 keeps IEEE semantics (no -ffast-math). -O3 compiles the Panda's functions in the
+#: same time and runs them no faster (docs/benchmarks.md, "-O2 or -O3").
 OPTIMISATION = ("-O2",)
-OBJECT_FLAGS = (*STRICT_FLAGS, *OPTIMISATION, "-fPIC")
+#: runtime_c/Makefile's default CFLAGS, in its order.
+DEFAULT_CFLAGS = (STRICT_FLAGS[0], *OPTIMISATION, *STRICT_FLAGS[1:])
+#: The cached objects of generated code; -fPIC: the same objects serve a ctypes shared
+#: library and a program.
+OBJECT_FLAGS = (*DEFAULT_CFLAGS, "-fPIC")
 #: Link flags of a ctypes library (compile_shared compiles and links one file with them).
 LIBRARY_FLAGS = (*OPTIMISATION, "-fPIC", "-shared")
 # The header's list of every function, <R>_FUNCTIONS(X) X(M) X(N) ... (ctgen.codegen.emit).
