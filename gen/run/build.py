@@ -133,7 +133,7 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
         Another cache folder than :func:`cache_dir` (``ctgen bench`` times a cold build).
     """
     generated_dir = Path(generated_dir)
-    quantities = tuple(dict.fromkeys(quantities or generated_quantities(generated_dir, robot)))
+    quantities = tuple(dict.fromkeys(generated_quantities(generated_dir, robot) if quantities is None else quantities))
     header = generated_dir / f"{robot}.h"
     sources = [generated_dir / f"{robot}_{q}.c" for q in quantities]
     for source in sources:
