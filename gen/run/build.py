@@ -157,6 +157,7 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
 def static_library(objects: list[Path], name: str) -> Path:
     """The cached ``lib<name>.a`` of ``objects`` (cache paths, so their names are their keys)."""
     target = cache_dir() / "lib" / content_digest([], ["ar", *map(str, objects)]) / f"lib{name}.a"
+
     def archive(partial: Path) -> None:
         partial.unlink()  # ar appends to an existing archive; mkstemp's empty file is none
         run_tool(["ar", "rcs", str(partial), *map(str, objects)])
