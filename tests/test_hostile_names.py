@@ -296,12 +296,12 @@ def test_hostile_text_is_refused_or_stays_in_comments(place, entry, tmp_path, mo
         built = subprocess.run([CC, *flags, "-c", *source_names, "include_header.c"], cwd=out,
                                capture_output=True, text=True, check=False)
         assert built.returncode == 0 and not built.stderr, built.stderr[-3000:]
-    for name in source_names:
-        preprocessed = subprocess.run([CC, "-std=c99", "-trigraphs", "-E", "-P", name], cwd=out,
-                                      capture_output=True, text=True, check=True).stdout
-        preprocessed = preprocessed.replace(robot, "ROBOT")  # a URDF's robot name may hold a marker
-        for marker in MARKERS:
-            assert marker not in preprocessed, name
+    # every source at once (the preprocessor writes them one after another)
+    preprocessed = subprocess.run([CC, "-std=c99", "-trigraphs", "-E", "-P", *source_names], cwd=out,
+                                  capture_output=True, text=True, check=True).stdout
+    preprocessed = preprocessed.replace(robot, "ROBOT")  # a URDF's robot name may hold a marker
+    for marker in MARKERS:
+        assert marker not in preprocessed
 
     # exactly the documented symbols: every function the header declares, nothing else
     declared = declared_functions(header)
