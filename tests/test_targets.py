@@ -4,6 +4,7 @@ generated function, and the generated CMakeLists.txt used by add_subdirectory.""
 
 from __future__ import annotations
 
+import re
 import subprocess
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from conftest import assert_input_error, have
 from ctgen import commands
 from ctgen.common.errors import BuildError
+from ctgen.run import build as build_stage
 from ctgen.run import targets
 from ctgen.run.simulate import parse_csv
 
@@ -109,8 +111,11 @@ def test_cortex_m4f_library_sizes_and_calls(real, generated, tmp_path):
     sizes = targets.library_sizes(target, built.firmware_library)
     print(f"cortex-m4f {real}: " + ", ".join(f"{k} {v.text}/{v.data}/{v.bss}" for k, v in sizes.items()))
     assert sizes["total"].text == sum(s.text for k, s in sizes.items() if k != "total") > 0
-    assert set(sizes) == {"planar2.o", "robot_binding.o", "controller_step.o", "trajectory.o", "task_trajectory.o",
-                          "status.o", "total"}
+    functions = {f"planar2_{q}.o" for q in build_stage.generated_quantities(generated, "planar2")}
+    assert set(sizes) == functions | {"robot_binding.o", "controller_step.o", "trajectory.o", "task_trajectory.o",
+                                      "status.o", "total"}  # one object per generated function
+    grouped = targets.grouped_sizes(sizes, "planar2")
+    assert grouped[f"planar2_*.o ({len(functions)})"].text == sum(sizes[name].text for name in functions)
     calls = targets.external_calls(target, built.firmware_library)
     assert calls["other"] == []  # no libc: no memcpy, no printf, no malloc
     attributes = subprocess.run(["arm-none-eabi-readelf", "-A", str(built.firmware_library)],
@@ -148,6 +153,14 @@ def test_build_verb_prints_both_precisions_for_cortex_m4f(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.count("  total ") == 2 and "(float)" in out and "(double)" in out
     assert "calls into other: (none)" in out
+    # the control loop's image holds fd and the laws, far less than the whole library
+    totals = [int(v) for v in re.findall(r"^  total +(\d+)", out, re.MULTILINE)]
+    steps = re.findall(r"^  a controller step links (\d+) bytes of text, .*\((\d+) of the (\d+) generated "
+                       r"functions: (.*)\)$", out, re.MULTILINE)
+    assert len(steps) == 2
+    for total, (text, count, of, names) in zip(totals, steps):
+        assert 0 < int(text) < total and int(count) == len(names.split()) < int(of)
+        assert {"fd", "ct_pd", "ct_pid"} <= set(names.split()) and not {"M", "lin_F", "regressor"} & set(names.split())
 
 
 def test_float_build_of_every_function_is_close_to_double(host_builds, planar2_dir):
@@ -254,7 +267,6 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
     snippet = next(block for block in _readme_c_blocks() if "ctgen_controller_step" in block)
     (tmp_path / "control.c").write_text(snippet)
     built = _build(target, real, generated, tmp_path / "lib")
-    from ctgen.run import build as build_stage
 
     defines = ["-DCTGEN_ROBOT=planar2", "-DCTGEN_ROBOT_UC=PLANAR2", '-DCTGEN_ROBOT_HEADER="planar2.h"',
                f"-I{build_stage.runtime_dir()}", f"-I{generated}"]
@@ -264,6 +276,22 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
                 "-o", "control.o"]
     done = subprocess.run(compile_, cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0 and done.stderr == "", done.stderr
+    # linked into an image of its own, the control step pulls in only the functions it
+    # calls (fd and the laws of the binding's table), not M, the linearisation or the
+    # regressors: the library has one object per function
+    (tmp_path / "entry.c").write_text(
+        '#include "robot_binding.h"\nint control_init(void);\nint entry(void);\n'
+        "int entry(void) { return control_init(); }\n")
+    image = [toolchain.cc, *targets.TARGET_WARNINGS, *toolchain.cflags, *defines, "-nostartfiles",
+             "-Wl,-e,entry", *(("--specs=nosys.specs",) if toolchain.semihosting else ()),
+             "entry.c", "control.o", str(built.firmware_library), "-lm", "-o", "image"]
+    done = subprocess.run(image, cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    nm = toolchain.cc.replace("gcc", "nm") if toolchain.cc.endswith("gcc") else "nm"
+    linked = set(subprocess.run([nm, "--defined-only", str(tmp_path / "image")], capture_output=True, text=True,
+                                check=True).stdout.split())
+    assert {"planar2_ct_pid", "planar2_fd"} <= linked
+    assert not {"planar2_M", "planar2_lin_F", "planar2_regressor", "planar2_dMu_dq"} & linked
     if target == "host":
         (tmp_path / "main.c").write_text(
             '#include "robot_binding.h"\nint control_init(void);\n'
