@@ -226,8 +226,9 @@ def generated_object_flags(variables: dict) -> tuple:
 
 
 def _make_command(generated_dir: Path, robot: str, variables: dict, folder: Path) -> list[str]:
-    return ["make", "--no-print-directory", "-C", str(runtime_dir()), f"ROBOT={robot}", f"GEN_DIR={generated_dir}",
-            f"BUILD_DIR={folder}", f"CC={compiler()}", *(f"{k}={v}" for k, v in sorted(variables.items()))]
+    return ["make", "--no-print-directory", f"-j{os.cpu_count() or 1}", "-C", str(runtime_dir()), f"ROBOT={robot}",
+            f"GEN_DIR={generated_dir}", f"BUILD_DIR={folder}", f"CC={compiler()}",
+            *(f"{k}={v}" for k, v in sorted(variables.items()))]
 
 
 def program_quantities(generated_dir: Path, robot: str, program: str = "ctgen_sim", variables: dict | None = None,
