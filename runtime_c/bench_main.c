@@ -12,7 +12,8 @@
  * fd/id, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools can be timed at the same
  * point; then per function "name,ns_per_call,calls" and "value,name,v1 v2 ..." (its first
  * output at the state, column-major); then for the book law
- * "book_ct_planar2,ns,calls" and "book_vs_generated_max_abs_diff,value,0".
+ * "book_ct_planar2,ns,calls", "ct_pd_beside_book,ns,calls" (ct_pd timed again in alternating
+ * repetitions with the book law) and "book_vs_generated_max_abs_diff,value,0".
  */
 #define _POSIX_C_SOURCE 199309L
 
@@ -231,10 +232,13 @@ static double time_case(const bench_case *c, bench_work *work, casadi_real *out,
 }
 
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
-static void bench_book(const bench_inputs *in, const casadi_real *generated_tau, long calls)
+/* The hand-written law and the generated ct_pd, timed in alternating repetitions (best of
+   2 CTGEN_BENCH_REPEATS each), so that a slow spell of the shared machine falls on both
+   and their ratio does not depend on when each was timed. */
+static void bench_book(const bench_inputs *in, bench_work *work, casadi_real *generated_tau, long calls)
 {
     volatile double sink = 0;
-    double x[4], qd[2], qdp[2], qdpp[2], tau[2], best = 1e300, diff;
+    double x[4], qd[2], qdp[2], qdpp[2], tau[2], best_book = 1e300, best_generated = 1e300, diff;
     int r;
     long k;
     x[0] = in->q[0];
@@ -247,23 +251,31 @@ static void bench_book(const bench_inputs *in, const casadi_real *generated_tau,
     qdp[1] = in->dqr[1];
     qdpp[0] = in->ddqr[0];
     qdpp[1] = in->ddqr[1];
-    for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
+    bind_args(work, in, 7);
+    work->res[0] = generated_tau;
+    for (r = 0; r < 2 * CTGEN_BENCH_REPEATS; ++r) {
         double start = now_ns(), elapsed;
         for (k = 0; k < calls; ++k) {
             book_ct_planar2(x, qd, qdp, qdpp, in->kp[0], in->kv[0], tau);
             sink += tau[0];
         }
         elapsed = (now_ns() - start) / (double)calls;
-        if (elapsed < best) {
-            best = elapsed;
+        best_book = elapsed < best_book ? elapsed : best_book;
+        start = now_ns();
+        for (k = 0; k < calls; ++k) {
+            CTGEN_FN(ct_pd)(work->arg, work->res, work->iw, work->w, 0);
+            sink += generated_tau[0];
         }
+        elapsed = (now_ns() - start) / (double)calls;
+        best_generated = elapsed < best_generated ? elapsed : best_generated;
     }
     (void)sink;
     diff = fabs(tau[0] - (double)generated_tau[0]);
     if (fabs(tau[1] - (double)generated_tau[1]) > diff) {
         diff = fabs(tau[1] - (double)generated_tau[1]);
     }
-    printf("book_ct_planar2,%.3f,%ld\n", best, calls);
+    printf("book_ct_planar2,%.3f,%ld\n", best_book, calls);
+    printf("ct_pd_beside_book,%.3f,%ld\n", best_generated, calls);
     printf("book_vs_generated_max_abs_diff,%.3e,0\n", diff);
 }
 #endif
@@ -309,10 +321,7 @@ int main(int argc, char **argv)
         print_output(&cases[i], out);
     }
 #ifdef CTGEN_BENCH_BOOK_PLANAR2
-    bind_args(&work, &in, 7);
-    work.res[0] = out;
-    CTGEN_FN(ct_pd)(work.arg, work.res, work.iw, work.w, 0);
-    bench_book(&in, out, calls);
+    bench_book(&in, &work, out, calls);
 #endif
     return 0;
 }

@@ -20,6 +20,7 @@ def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     assert all(report.source_bytes[n] > 0 and report.object_bytes[n] > 0 for n in names)
     # the hand-written law and the generated one compute the same torque at the bench state
     assert report.book_ns is not None and report.book_ns > 0
+    assert report.book_generated_ns is not None and report.book_generated_ns > 0
     assert report.book_difference < 1e-12
     assert "generated ct_pd / hand-written book law" in report.table()
 

@@ -106,6 +106,7 @@ class BenchReport:
     generation: GenerationTimes | None = None  # spec to compiled C, by stage
     other_formulation: dict = field(default_factory=dict)  # "ct_pd"/"id" -> (ns, instructions)
     book_ns: float | None = None
+    book_generated_ns: float | None = None  # ct_pd timed in alternation with the book law
     book_difference: float | None = None
     pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba"/"regressor" -> ns
     pinocchio_difference: float | None = None
@@ -145,8 +146,10 @@ class BenchReport:
             rows.append(f"{quantity + ' (' + other + ')':<26} {timed} {count:>10d}")
         if self.book_ns is not None:
             rows += [f"{'book_ct_planar2 (hand)':<26} {self.book_ns:>9.1f}",
-                     f"generated ct_pd / hand-written book law, time ratio = {ct / self.book_ns:.2f} "
-                     f"(same state; torques differ by {self.book_difference:.1e} N m)"]
+                     f"{'ct_pd beside it':<26} {self.book_generated_ns:>9.1f}",
+                     f"generated ct_pd / hand-written book law, time ratio = "
+                     f"{self.book_generated_ns / self.book_ns:.2f} (timed in alternating repetitions, same "
+                     f"state; torques differ by {self.book_difference:.1e} N m)"]
         if self.pinocchio_ns:
             rnea = self.pinocchio_ns["rnea"]
             rows += [f"{'Pinocchio C++ rnea':<26} {rnea:>9.1f}",
@@ -366,6 +369,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     report = BenchReport(spec.name, calls, code.formulation, timed,
                          {f.name: f.instructions for f in code.functions}, source_sizes(generated_dir, sized))
     report.book_ns = figures.get("book_ct_planar2")
+    report.book_generated_ns = figures.get("ct_pd_beside_book")
     report.book_difference = figures.get("book_vs_generated_max_abs_diff")
     # the objects ctgen_bench linked, from the cache
     objects = build.compile_objects(generated_dir, spec.name, [name[len(spec.name) + 1:] for name in sized],
