@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import arm_spec
+
 from ctgen.analysis import pinocchio_reference
 from ctgen.codegen.functions import ldl_solve
 from ctgen.common.verification import EXACT_TOLERANCE, SCALE_FLOOR

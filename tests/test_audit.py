@@ -8,6 +8,7 @@ import sys
 import pytest
 import sympy as sp
 from conftest import ctgen_env
+
 from ctgen import spec
 from ctgen.analysis import audit
 

@@ -10,6 +10,7 @@ import time
 
 import pytest
 from conftest import ctgen_env
+
 from ctgen import commands
 
 

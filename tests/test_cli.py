@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 from conftest import ctgen_env
+
 from ctgen import commands
 
 

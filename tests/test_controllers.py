@@ -9,6 +9,7 @@ import pytest
 import reference_controllers as ref
 import reference_planar2 as book
 from conftest import assert_input_error
+
 from ctgen import commands
 from ctgen.codegen.laws import law_names
 from ctgen.run import build

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from conftest import arm_spec
+
 from ctgen.analysis import pinocchio_reference
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.dynamics import crba, newton_euler

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 from conftest import ctgen_env
+
 from ctgen import spec
 from ctgen.analysis import derivatives
 

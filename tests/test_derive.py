@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import sympy as sp
+
 from ctgen import spec
 from ctgen.analysis.rnea import NewtonEuler
 from ctgen.dynamics import chain as model

@@ -8,6 +8,7 @@ import sys
 
 import pytest
 from conftest import REPO, ctgen_env, have
+
 from ctgen import spec
 from ctgen.codegen import emit, pipeline
 from ctgen.common.files import write_folder

@@ -10,6 +10,7 @@ import pytest
 import reference_egeland3 as paper
 import sympy as sp
 from conftest import ctgen_env
+
 from ctgen import spec
 from ctgen.common.errors import SpecError
 from ctgen.dynamics.explicit import potential_from_gravity

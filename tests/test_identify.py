@@ -114,10 +114,10 @@ def test_physical_set_is_consistent_and_a_spec(ur5, logs, tmp_path):
     theta = standard_values(chain_from_spec(identified), identified.parameter_values)
     for i in range(robot.nq):
         mass, h = theta[10 * i], theta[10 * i + 1:10 * i + 4]
-        I = np.array([[theta[10 * i + 4], theta[10 * i + 5], theta[10 * i + 7]],
-                      [theta[10 * i + 5], theta[10 * i + 6], theta[10 * i + 8]],
-                      [theta[10 * i + 7], theta[10 * i + 8], theta[10 * i + 9]]])
-        pseudo = np.block([[0.5 * np.trace(I) * np.eye(3) - I, h[:, None]], [h[None, :], np.array([[mass]])]])
+        inertia = np.array([[theta[10 * i + 4], theta[10 * i + 5], theta[10 * i + 7]],
+                            [theta[10 * i + 5], theta[10 * i + 6], theta[10 * i + 8]],
+                            [theta[10 * i + 7], theta[10 * i + 8], theta[10 * i + 9]]])
+        pseudo = np.block([[0.5 * np.trace(inertia) * np.eye(3) - inertia, h[:, None]], [h[None, :], np.array([[mass]])]])
         assert np.linalg.eigvalsh(pseudo).min() > -1e-9
     # same kinematics, so the same base parameters; they explain the data as well as beta
     base = base_parameters(chain_from_spec(robot), robot.parameter_values)

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import reference_planar2 as book
+
 from ctgen import spec
 from ctgen.codegen import linearise, pipeline
 

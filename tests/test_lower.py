@@ -5,6 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import sympy as sp
+
 from ctgen.dynamics.lower import Lowering, lower_matrices
 
 

@@ -25,7 +25,7 @@ from ctgen.run import build
 from ctgen.run.cache import cached_generation
 
 mujoco = pytest.importorskip("mujoco")
-from ctgen.run.mujoco_plant import mujoco_arm
+from ctgen.run.mujoco_plant import mujoco_arm  # noqa: E402 (after the skip: it imports mujoco)
 
 
 def worst_errors(robot: spec.RobotSpec) -> tuple[float, float]:

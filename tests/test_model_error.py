@@ -8,13 +8,14 @@ import sys
 import numpy as np
 import pytest
 from conftest import ctgen_env
+from scipy.linalg import expm
+
 from ctgen import spec
 from ctgen.analysis import gerschgorin, robustness
 from ctgen.common.errors import SpecError
 from ctgen.dynamics.model_error import scale_names, with_model_error
 from ctgen.dynamics.symbolic import sympy_dynamics
 from ctgen.run import simulate
-from scipy.linalg import expm
 
 POINT = np.radians([0.0, 60.0, -60.0])
 #: Initial error (rad) small enough that the linearisation predicts the nonlinear loop

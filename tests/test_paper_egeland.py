@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import reference_egeland3 as paper
+
 from ctgen import spec
 from ctgen.analysis import robustness
 

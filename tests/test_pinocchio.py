@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 import sympy as sp
 from conftest import DOUBLE_PENDULUM, PANDA, UR5, robot_data
+
 from ctgen import commands, spec
 from ctgen.analysis import validate
 

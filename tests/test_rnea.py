@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import reference_planar2 as book
+
 from ctgen import spec
 from ctgen.analysis.rnea import NewtonEuler
 

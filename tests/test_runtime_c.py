@@ -6,6 +6,7 @@ import subprocess
 
 import pytest
 from conftest import have
+
 from ctgen.run import build
 from ctgen.run.simulate import CONTROLLERS, TASK_CONTROLLERS, TASK_TRAJECTORIES
 

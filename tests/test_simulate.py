@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 import reference_planar2 as book
 from conftest import assert_input_error
+from scipy.linalg import expm
+
 from ctgen import commands
 from ctgen.run.simulate import SimulationOptions, run
-from scipy.linalg import expm
 
 KP, KV = 100.0, 20.0
 H = 1e-3

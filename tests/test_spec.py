@@ -8,6 +8,7 @@ import sys
 import pytest
 import sympy as sp
 from conftest import INVALID_SPECS, ctgen_env
+
 from ctgen import commands, spec
 from ctgen.common.errors import SpecError
 from ctgen.dynamics import chain as model

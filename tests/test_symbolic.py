@@ -13,6 +13,7 @@ import functools
 import numpy as np
 import pytest
 from conftest import PANDA, robot_data
+
 from ctgen import spec
 from ctgen.codegen import linearise, pipeline
 from ctgen.common.verification import EXACT_TOLERANCE, SCALE_FLOOR

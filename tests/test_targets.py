@@ -10,6 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 from conftest import assert_input_error, have
+
 from ctgen import commands
 from ctgen.common.errors import BuildError
 from ctgen.run import build as build_stage

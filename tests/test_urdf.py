@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from conftest import PANDA, UR5, robot_data
+
 from ctgen import commands, spec
 from ctgen.analysis.rnea import NewtonEuler
 from ctgen.common.errors import SpecError

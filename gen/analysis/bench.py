@@ -22,16 +22,12 @@ in parallel), and the C source and object size of every function.
 
 from __future__ import annotations
 
-import importlib.metadata
 import os
-import re
 import subprocess
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
 
 from ctgen.analysis import pinocchio_casadi
 from ctgen.analysis.pinocchio_casadi import pinocchio_prefix
