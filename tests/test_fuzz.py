@@ -291,6 +291,26 @@ COMMITTED_PLANAR2 = Path(__file__).resolve().parents[1] / "generated" / "planar2
 PREEXISTING = ("absent", "notes", "planar2")
 
 
+#: How ``ctgen generate`` prints the per-function sources: one line for all of them.
+_SOURCES_LINE = re.compile(r"^(?P<stem>.*)_<quantity>\.c, one per function: (?P<quantities>[\w ]+) \((?P<count>\d+)\)$")
+
+
+def written_names(stdout: str) -> list[str]:
+    """The names of the files ``ctgen generate`` says it wrote: a path per line, except the
+    one line that lists the per-function sources ``<r>_<quantity>.c`` by quantity."""
+    names = []
+    for line in stdout.splitlines():
+        sources = _SOURCES_LINE.match(line)
+        if sources is None:
+            names.append(Path(line).name)
+            continue
+        quantities = sources.group("quantities").split()
+        if len(quantities) != int(sources.group("count")):
+            names.append(line)  # a line that contradicts itself: no such file, so a problem below
+        names += [f"{Path(sources.group('stem')).name}_{q}.c" for q in quantities]
+    return sorted(names)
+
+
 def run_case(worker: Worker, root: Path, tally: Tally, data: bytes, suffix: str, extra: tuple = (),
              preexisting: str = "absent", time_limit: float = CASE_TIME_LIMIT) -> int:
     """``ctgen generate`` on ``data`` written as ``spec<suffix>``, OUT first made as
@@ -366,7 +386,7 @@ def run_case(worker: Worker, root: Path, tally: Tally, data: bytes, suffix: str,
             problems.append("exit 0 but OUT is not a folder")
         else:
             names = sorted(p.name for p in out.iterdir())
-            written = sorted(Path(line).name for line in stdout.splitlines())  # generate prints each path
+            written = written_names(stdout)
             headers = [n for n in written if n.endswith(".h")]
             hidden = [n for n in names if n.startswith(".")]
             if hidden:

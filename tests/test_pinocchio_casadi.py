@@ -111,7 +111,7 @@ def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_p
     assert all(ns > 0 for ns in [*comparison.ctgen_ns.values(), *comparison.pinocchio_ns.values()])
     assert comparison.pinocchio_instructions == {q: f.n_instructions() for q, f in functions.items()}
     table = comparison.table().splitlines()
-    assert "-O3" in table[0] and "without friction" not in table[0]
+    assert f"compiled {bench.BENCH_CFLAGS}" in table[0] and "without friction" not in table[0]
     rows = {line.split()[0]: line.split() for line in table[2:-1]}
     assert list(rows) == list(pinocchio_casadi.COMPARED)
     for quantity, row in rows.items():  # function, ctgen ns, Pinocchio ns, ratio, instructions of both
