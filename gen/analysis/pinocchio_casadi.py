@@ -51,8 +51,9 @@ AGREEMENT_TOLERANCE = EXACT_TOLERANCE
 #: The C names of Pinocchio's functions: fixed, never taken from the input.
 PREFIX = "pinocchio_casadi"
 #: Rounds of timing, ctgen's program and Pinocchio's alternately, best of each kept: on a
-#: shared machine a burst of load then slows both sides, not one.
-PAIRED_ROUNDS = 3
+#: shared machine a burst of load then slows both sides, not one (three rounds left single
+#: ratios ranging 0.55-0.88 on the UR5; seven repeat to about 0.02).
+PAIRED_ROUNDS = 7
 
 
 def casadi_dir() -> Path:
