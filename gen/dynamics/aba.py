@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from ctgen.dynamics.chain import Chain
 from ctgen.dynamics.crba import is_signed_permutation, skew, symmetric, turned_inertia
-from ctgen.dynamics.newton_euler import body_force, joint_bodies, joint_placement
+from ctgen.dynamics.newton_euler import body_force, force_to_parent, joint_bodies, joint_placements
 
 
 @dataclass(frozen=True)
@@ -106,9 +106,9 @@ def forward_dynamics(chain: Chain, algebra, tau):
     shape (n, 1), in the algebra (rad/s^2 or m/s^2)
     """
     n = chain.nq
-    q, dq, cross, dot = algebra.q, algebra.dq, algebra.cross, algebra.dot
+    dq, cross, dot = algebra.dq, algebra.cross, algebra.dot
     bodies = joint_bodies(chain, algebra.constant)
-    frames = [joint_placement(algebra, body, joint, q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+    frames = joint_placements(algebra, chain, bodies)
     zero = algebra.zeros(3, 1)
     w, v = zero, zero
     bias_motion, inertias, bias_forces = [], [], []
@@ -143,9 +143,7 @@ def forward_dynamics(chain: Chain, algebra, tau):
         gain = u / D
         pa_n, pa_f = p_n + f_n + Un * gain, p_f + f_f + Uf * gain
         fixed, motion, offset = frames[i]
-        rotation = fixed @ motion
-        force = rotation @ pa_f
-        moment = rotation @ pa_n + cross(offset, force)
+        moment, force = force_to_parent(algebra, fixed @ motion, offset, pa_n, pa_f)
         inertias[i - 1] = _sum(inertias[i - 1], to_parent(algebra, Ia, frames[i]))
         bias_forces[i - 1][0] += moment
         bias_forces[i - 1][1] += force

@@ -22,7 +22,7 @@ header prints the counts).
 from __future__ import annotations
 
 from ctgen.dynamics.chain import Chain
-from ctgen.dynamics.newton_euler import Standard, joint_bodies, joint_placement
+from ctgen.dynamics.newton_euler import Standard, force_to_parent, joint_bodies, joint_placements
 
 
 def skew(algebra, v):
@@ -110,7 +110,7 @@ def inertia_matrix(chain: Chain, algebra):
     """
     n = chain.nq
     bodies = joint_bodies(chain, algebra.constant)
-    frames = [joint_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+    frames = joint_placements(algebra, chain, bodies)
     composite = [body.inertial for body in bodies]
     for i in reversed(range(1, n)):
         composite[i - 1] = added(composite[i - 1], to_parent(algebra, composite[i], frames[i]))
@@ -121,9 +121,7 @@ def inertia_matrix(chain: Chain, algebra):
         entries[i][i] = algebra.dot(body.axis, moment if body.revolute else force) + body.armature
         for j in reversed(range(i)):
             fixed, motion, offset = frames[j + 1]
-            rotation = fixed @ motion
-            force = rotation @ force
-            moment = rotation @ moment + algebra.cross(offset, force)
+            moment, force = force_to_parent(algebra, fixed @ motion, offset, moment, force)
             parent = bodies[j]
             entries[j][i] = entries[i][j] = algebra.dot(parent.axis, moment if parent.revolute else force)
     return algebra.matrix(entries)

@@ -123,6 +123,19 @@ def joint_placement(algebra, body: JointBody, joint, q_i) -> tuple:
     return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
 
 
+def joint_placements(algebra, chain: Chain, bodies: list) -> list[tuple]:
+    """:func:`joint_placement` of every joint of ``chain`` at the algebra's q, base to tip."""
+    return [joint_placement(algebra, body, joint, algebra.q[i]) for i, (body, joint) in enumerate(zip(bodies, chain.joints))]
+
+
+def force_to_parent(algebra, rotation, offset, moment, force) -> tuple:
+    """A spatial force of a child's frame (moment about its origin, force; child
+    coordinates) in its parent's frame: (R n + p x R f, R f), with R the child's axes in
+    parent coordinates and p its origin. The step up the tree that RNEA, CRBA and ABA share."""
+    force_parent = rotation @ force
+    return rotation @ moment + algebra.cross(offset, force_parent), force_parent
+
+
 def body_force(inertial: Standard, algebra, w, v, alpha, accel) -> tuple:
     """Spatial force f = I a + v x* I v at the frame origin, as (moment, force).
 
@@ -202,8 +215,8 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
             tau[i] += body.armature * qdd[i] + body.viscous * dq[i] + body.coulomb * algebra.sign(dq[i])
         if i > 0:
             E, offset = frames[i]
-            force_parent = E.T @ force
-            forces[i - 1][0] += E.T @ moment + cross(offset, force_parent)
+            moment_parent, force_parent = force_to_parent(algebra, E.T, offset, moment, force)
+            forces[i - 1][0] += moment_parent
             forces[i - 1][1] += force_parent
     return algebra.column(tau)
 
