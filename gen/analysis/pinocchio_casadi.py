@@ -146,8 +146,7 @@ def emit_sources(functions: dict) -> dict:
             generator.add(functions[quantity])
         generator.generate(tmp + "/")
         c_text, h_text = ((Path(tmp) / f"{PREFIX}.{ext}").read_text() for ext in ("c", "h"))
-    c_text = emit.precision_generic(emit.tighten_linkage(emit.silence_unused_arguments(c_text), PREFIX), PREFIX)
-    return {f"{PREFIX}.c": c_text, f"{PREFIX}.h": h_text}
+    return {f"{PREFIX}.c": emit.cleaned(c_text, PREFIX), f"{PREFIX}.h": h_text}
 
 
 def build_timer(sources: dict, nq: int, cflags: str) -> Path:
@@ -162,8 +161,10 @@ def build_timer(sources: dict, nq: int, cflags: str) -> Path:
         folder.mkdir(parents=True, exist_ok=True)
         for name, text in sources.items():
             write_text(folder / name, text)
-        build.run_tool([build.compiler(), *cflags.split(), f"-DNQ={nq}", f"-I{runtime}", f"-I{folder}",
-                        str(driver), str(folder / f"{PREFIX}.c"), "-o", str(program), "-lm"])
+        # staged and renamed like every other cache entry: a half-linked timer is never reused
+        build.build_atomically(program, lambda partial: build.run_tool(
+            [build.compiler(), *cflags.split(), f"-DNQ={nq}", f"-I{runtime}", f"-I{folder}",
+             str(driver), str(folder / f"{PREFIX}.c"), "-o", str(partial), "-lm"]))
     return program
 
 

@@ -317,11 +317,16 @@ def cmake_lists(spec: RobotSpec, regenerate: str, source_names: list[str]) -> st
                   .replace("@ROBOT@", spec.name.upper()))
 
 
+def cleaned(c_text: str, header_stem: str) -> str:
+    """CasADi's C made warning-free, checked against its header ``<header_stem>.h``,
+    static where file-local and precision-generic: how every C file ctgen compiles from
+    CasADi's code generator reaches the compiler (its own and Pinocchio's, in bench)."""
+    return precision_generic(tighten_linkage(silence_unused_arguments(c_text), header_stem), header_stem)
+
+
 def function_source(f: GeneratedFunction, c_text: str, robot: str, top: str, first: bool) -> str:
-    """One function's C file: the banner, then CasADi's code made warning-free, checked
-    against the header, static where file-local and precision-generic."""
-    c_text = configuration_once(c_text, robot, f.quantity, first)
-    return top + precision_generic(tighten_linkage(silence_unused_arguments(c_text), robot), robot)
+    """One function's C file: the banner, then CasADi's code :func:`cleaned`."""
+    return top + cleaned(configuration_once(c_text, robot, f.quantity, first), robot)
 
 
 def sources(spec: RobotSpec, functions: list[GeneratedFunction], parameters: tuple,

@@ -97,7 +97,7 @@ def _staged_output(target: Path) -> Path:
     return Path(name)
 
 
-def _build_atomically(target: Path, command) -> Path:
+def build_atomically(target: Path, command) -> Path:
     """Run ``command(partial)`` that writes ``partial``, then rename it to ``target``; a
     concurrent process that built the same entry first is harmless (same contents)."""
     partial = _staged_output(target)
@@ -145,7 +145,7 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
 
     def compile_one(item):
         source, target = item
-        _build_atomically(target, lambda partial: run_tool(
+        build_atomically(target, lambda partial: run_tool(
             [compiler(), *flags, f"-I{generated_dir}", "-c", str(source), "-o", str(partial)]))
 
     if missing:
@@ -163,7 +163,7 @@ def static_library(objects: list[Path], name: str) -> Path:
         run_tool(["ar", "rcs", str(partial), *map(str, objects)])
 
     if not target.exists():
-        _build_atomically(target, archive)
+        build_atomically(target, archive)
     return target
 
 
@@ -175,7 +175,7 @@ def compile_library(generated_dir: Path, robot: str, flags: tuple = (), quantiti
     objects = compile_objects(generated_dir, robot, quantities, (*OBJECT_FLAGS, *flags))
     target = cache_dir() / "lib" / content_digest([], [compiler(), "-shared", *map(str, objects)]) / f"lib{robot}.so"
     if not target.exists():
-        _build_atomically(target, lambda partial: run_tool(
+        build_atomically(target, lambda partial: run_tool(
             [compiler(), "-shared", *map(str, objects), "-o", str(partial), "-lm"]))
     return target
 
@@ -191,7 +191,7 @@ def compile_shared(source: Path, name: str, includes: tuple = (), flags: tuple =
     key = content_digest([Path(source), *includes], [compiler(), *all_flags])
     target = cache_dir() / "lib" / key / f"lib{name}.so"
     if not target.exists():
-        _build_atomically(target, lambda partial: run_tool(
+        build_atomically(target, lambda partial: run_tool(
             [compiler(), *all_flags, str(source), "-o", str(partial), "-lm"]))
     return target
 
