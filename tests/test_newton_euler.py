@@ -59,15 +59,15 @@ def test_newton_euler_equals_lagrange_and_numpy_rnea(name):
         assert np.abs(tau_ne - reference.inverse_dynamics(q, dq, qdd)).max() < FORMULATIONS_AGREE * scale
 
 
-def test_auto_takes_the_formulation_with_fewer_instructions():
-    """planar2's simplified closed form is shorter than Newton-Euler; for the Panda the reverse."""
+def test_auto_takes_the_formulation_smaller_in_most_core_functions():
+    """planar2's simplified closed form is shorter than Newton-Euler in M and N (not in
+    ct_pd, by three instructions); for the Panda Newton-Euler is shorter in all three."""
     for name, expected in (("planar2", "lagrange"), ("panda", "newton-euler")):
         robot = ROBOTS[name]
-        counts = {}
-        for law in FORMULATIONS:
-            model = pipeline.symbolic_model(robot, pipeline.GenerationOptions(formulation=law))
-            counts[law] = pipeline.law_size(model)
-        assert min(counts, key=counts.get) == expected
+        sizes = {law: pipeline.core_sizes(pipeline.symbolic_model(robot, pipeline.GenerationOptions(formulation=law)))
+                 for law in FORMULATIONS}
+        other = next(law for law in FORMULATIONS if law != expected)
+        assert sum(a < b for a, b in zip(sizes[expected], sizes[other])) >= 2, sizes
         assert pipeline.symbolic_model(robot).formulation == expected
 
 

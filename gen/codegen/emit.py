@@ -41,6 +41,10 @@ _BODY = re.compile(
     r"casadi_int\* iw, casadi_real\* w, int mem\) \{)$",
     re.MULTILINE,
 )
+# CasADi reads every entry of an input as "arg[i]? arg[i][j] : 0" (a null input reads as zeros).
+_INPUT_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+# CasADi's block of prefixed internal names, where the zeros array's name joins them.
+_PREFIXED_F0 = "#define casadi_f0 CASADI_PREFIX(f0)\n"
 _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.MULTILINE)
 # CasADi's auxiliary functions (casadi_sq, ...) are file-local but emitted without static.
 _AUXILIARY = re.compile(r"^((?:casadi_real|casadi_int|void|int) casadi_\w+\()", re.MULTILINE)
@@ -146,6 +150,33 @@ def casadi_declarations(h_text: str) -> str:
 def configuration_declarations(robot: str) -> str:
     return (f"void {robot}_casadi_version(int* major, int* minor, int* patch);\n"
             f"int {robot}_casadi_int_size(void);\nint {robot}_casadi_real_size(void);\n")
+
+
+def input_tests_once(c_text: str) -> str:
+    """CasADi's test of an input for null at every entry it reads, ``arg[i]? arg[i][j] : 0``,
+    made once per input: ``in<i> = arg[i] ? arg[i] : casadi_input_zeros`` at the top of
+    the body, then plain loads ``in<i>[j]``; a null input still reads as zeros, from a
+    static const array as long as the longest input read.
+
+    Why: each test is a branch, and the branches cut the body into blocks across which gcc
+    no longer merges sin x and cos x into one sincos call (UR5 M: 4 sin, 4 cos and 1
+    sincos against 5 sincos; ``objdump -dr`` of the object) and keeps more work in the
+    loads (planar2 ct_pd: 150 x86 instructions against the hand-written law's 95).
+    """
+    reads = _INPUT_READ.findall(c_text)
+    if not reads:
+        return c_text
+    length = max(int(j) for _, j in reads) + 1
+    pieces = _BODY.split(c_text)  # text, body line, body and what follows, body line, ...
+    for k in range(2, len(pieces), 2):
+        body, end, rest = pieces[k].partition("\n}\n")
+        inputs = sorted({int(i) for i, _ in _INPUT_READ.findall(body)})
+        pointers = "".join(f"\n  const casadi_real* in{i} = arg[{i}] ? arg[{i}] : casadi_input_zeros;"
+                           for i in inputs)
+        pieces[k] = pointers + _INPUT_READ.sub(r"in\1[\2]", body) + end + rest
+    pieces[0] += f"static const casadi_real casadi_input_zeros[{length}] = {{0}};\n\n"
+    c_text = "".join(pieces)
+    return c_text.replace(_PREFIXED_F0, _PREFIXED_F0 + "#define casadi_input_zeros CASADI_PREFIX(input_zeros)\n", 1)
 
 
 def silence_unused_arguments(c_text: str) -> str:
@@ -321,7 +352,8 @@ def cleaned(c_text: str, header_stem: str) -> str:
     """CasADi's C made warning-free, checked against its header ``<header_stem>.h``,
     static where file-local and precision-generic: how every C file ctgen compiles from
     CasADi's code generator reaches the compiler (its own and Pinocchio's, in bench)."""
-    return precision_generic(tighten_linkage(silence_unused_arguments(c_text), header_stem), header_stem)
+    return precision_generic(tighten_linkage(silence_unused_arguments(input_tests_once(c_text)), header_stem),
+                             header_stem)
 
 
 def function_source(f: GeneratedFunction, c_text: str, robot: str, top: str, first: bool) -> str:

@@ -13,6 +13,8 @@ import shlex
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import casadi as ca
+
 from ctgen.codegen import emit, functions, kinematics, laws, linearise, regressor
 from ctgen.codegen.ports import GeneratedFunction, Port
 from ctgen.common.errors import UsageError
@@ -258,15 +260,34 @@ def function_set(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunc
 
 
 def law_size(model: SymbolicModel) -> int:
-    """SX instructions of the model's ct_pd, the figure ``auto`` minimises."""
+    """SX instructions of the model's ct_pd."""
     return laws.law_function(model, laws.law("ct_pd")).function.n_instructions()
+
+
+def core_sizes(model: SymbolicModel) -> tuple[int, int, int]:
+    """SX instructions of the model's M, N and ct_pd, the figures ``auto`` compares."""
+    inputs = [model.q, model.dq] + ([model.p] if model.p is not None else [])
+    return (ca.Function("M", inputs, [model.M]).n_instructions(),
+            ca.Function("N", inputs, [model.N]).n_instructions(), law_size(model))
+
+
+def smaller_in_most(candidates: list[SymbolicModel]) -> SymbolicModel:
+    """The candidate smaller than the other in at least two of M, N and ct_pd
+    (:func:`core_sizes`); the first when neither is. A majority and not one figure, since
+    the two formulations can come within a few instructions: planar2's ct_pd is 57 by
+    Newton-Euler against Lagrange's 60, but its M 12 against 11 and N 28 against 26, and
+    Lagrange is the smaller in most of the rest too (fd, dMu_dq, lin_F)."""
+    first, second = candidates
+    a, b = core_sizes(first), core_sizes(second)
+    second_wins = sum(y < x for x, y in zip(a, b)) >= 2
+    return second if second_wins else first
 
 
 def symbolic_model(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> SymbolicModel:
     """The lowered dynamics ``generate`` would emit, ``auto`` resolved (derived once)."""
     wanted = FORMULATIONS if options.formulation == AUTO else (options.formulation,)
     candidates = symbolic_models(derive(spec), options.symbolic_parameters, options.model_error, wanted)
-    return min(candidates, key=law_size) if len(candidates) > 1 else candidates[0]
+    return smaller_in_most(candidates) if len(candidates) > 1 else candidates[0]
 
 
 def regenerate_command(spec: RobotSpec, options: GenerationOptions) -> str:

@@ -95,7 +95,7 @@ def _force(algebra, inertial: Standard, axis, revolute: bool) -> tuple:
     return algebra.cross(h, axis), axis * m
 
 
-def inertia_matrix(chain: Chain, algebra):
+def inertia_matrix(chain: Chain, algebra, standard: list | None = None):
     """M(q) of ``chain`` by the CRBA (module docstring), armature included.
 
     Parameters
@@ -103,13 +103,16 @@ def inertia_matrix(chain: Chain, algebra):
     chain : Chain
     algebra : ctgen.dynamics.algebra.CasadiAlgebra or SympyAlgebra
         Holds q (shape (n, 1)) and lowers the chain's constants and motions.
+    standard : list of (Standard, viscous, coulomb, armature), optional
+        Parameters to use instead of the chain's, in the algebra
+        (:func:`ctgen.dynamics.newton_euler.joint_bodies`).
 
     Returns
     -------
     shape (n, n), in the algebra, symmetric
     """
     n = chain.nq
-    bodies = joint_bodies(chain, algebra.constant)
+    bodies = joint_bodies(chain, algebra.constant, standard)
     frames = joint_placements(algebra, chain, bodies)
     composite = [body.inertial for body in bodies]
     for i in reversed(range(1, n)):

@@ -29,6 +29,47 @@ _UNARY = {
 }
 
 
+#: Time of sin and cos of one angle (one sincos call, which gcc makes of the pair at -O2)
+#: in units of one cos: 1.27 with glibc on x86-64 (``python docs/examples/trig_cost.py``).
+SINCOS_COST = 1.3
+
+
+def trig_cost(expressions: Sequence[sp.Expr]) -> float:
+    """The libm calls ``expressions`` make, in units of one cos: every angle whose sin or
+    cos appears costs 1, or SINCOS_COST when both do."""
+    angles: dict[sp.Expr, set] = {}
+    for expr in expressions:
+        for atom in sp.sympify(expr).atoms(sp.sin, sp.cos):
+            angles.setdefault(atom.args[0], set()).add(atom.func)
+    return sum(SINCOS_COST if len(kinds) == 2 else 1.0 for kinds in angles.values())
+
+
+def _angle_sum(func, angle: sp.Expr) -> sp.Expr:
+    """sin or cos of a sum by the addition formulas, the rest of the sum in turn, so that
+    only the sines and cosines of the terms remain."""
+    if not angle.is_Add:
+        return func(angle)
+    first, rest = angle.as_two_terms()
+    c1, s1 = sp.cos(first), sp.sin(first)
+    c2, s2 = _angle_sum(sp.cos, rest), _angle_sum(sp.sin, rest)
+    return c1 * c2 - s1 * s2 if func is sp.cos else s1 * c2 + c1 * s2
+
+
+def fewer_trig_calls(matrix: sp.Matrix) -> sp.Matrix:
+    """``matrix`` with the sines and cosines of sums of angles (Lagrange's cos(q1 + q2))
+    expanded by the addition formulas, when that leaves fewer libm calls by
+    :func:`trig_cost`; else ``matrix`` itself. A libm call costs as much as 20 to 40
+    arithmetic instructions, so a few more products are cheap: planar2's N makes cos q1,
+    cos(q1 + q2) and sin q2 (cost 3) or sincos q1 and sincos q2 (2.6), its G keeps its two
+    cosines (2 against 2.6).
+    """
+    def is_sum_trig(e):
+        return isinstance(e, (sp.sin, sp.cos)) and e.args[0].is_Add
+
+    expanded = matrix.applyfunc(lambda e: e.replace(is_sum_trig, lambda t: _angle_sum(t.func, t.args[0])))
+    return expanded if trig_cost(list(expanded)) < trig_cost(list(matrix)) else matrix
+
+
 class Lowering:
     """A sympy-to-SX translator with a fixed mapping of symbols to SX expressions.
 

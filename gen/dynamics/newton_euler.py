@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
+from ctgen.common.geometry import split_axis_rotation
 from ctgen.dynamics.chain import Chain
 
 
@@ -51,7 +52,9 @@ class Standard:
 @dataclass(frozen=True)
 class JointBody:
     """Constants of joint i in the algebra: pose of its frame before the motion, axis,
-    inertial data and the joint's friction and armature."""
+    inertial data, the joint's friction and armature, and the angle its motion starts
+    from (the part of a fixed rotation about the joint's own axis,
+    :func:`ctgen.common.geometry.split_axis_rotation`; 0 for most joints)."""
 
     revolute: bool
     fixed: object  # (4, 4): joint-i frame before its motion, in the joint-(i-1) frame
@@ -60,6 +63,12 @@ class JointBody:
     viscous: object
     coulomb: object
     armature: object
+    angle_offset: float = 0.0
+
+
+def joint_angle(body: JointBody, q_i):
+    """The angle of joint i's motion: q_i, plus the fixed turn about its axis folded in."""
+    return q_i + body.angle_offset if body.angle_offset else q_i
 
 
 def joint_frame_inertial(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
@@ -94,7 +103,9 @@ def joint_frame_standard(joint, link) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
 def joint_bodies(chain: Chain, constant, standard: list | None = None) -> list[JointBody]:
     """Re-express the chain in joint frames: T_(i-1),i = B_(i-1) A_i Motion_i(q_i), each
     body's inertial data as its standard parameters in its joint's frame (folded in sympy
-    before lowering, so that numbers stay numbers: :func:`joint_frame_standard`).
+    before lowering, so that numbers stay numbers: :func:`joint_frame_standard`). A fixed
+    rotation that is a signed permutation times a turn about the joint's own axis is kept
+    as the permutation, the turn moved into the joint's angle (``angle_offset``).
 
     ``standard``, if given, replaces the chain's inertial data and joint coefficients:
     per joint (Standard, viscous, coulomb, armature), already in the algebra.
@@ -103,13 +114,18 @@ def joint_bodies(chain: Chain, constant, standard: list | None = None) -> list[J
     previous_after = sp.eye(4)
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         fixed = previous_after * joint.before
+        split = split_axis_rotation(fixed[:3, :3], joint.axis) if joint.kind == "revolute" else None
+        angle_offset = 0.0
+        if split is not None:
+            fixed = fixed.copy()
+            fixed[:3, :3], angle_offset = split
         if standard is None:
             inertial = Standard(*(constant(value) for value in joint_frame_standard(joint, link)))
             coefficients = [constant(c) for c in (chain.viscous[i], chain.coulomb[i], chain.armature[i])]
         else:
             inertial, *coefficients = standard[i]
         bodies.append(JointBody(joint.kind == "revolute", constant(fixed), constant(joint.axis), inertial,
-                            *coefficients))
+                                *coefficients, angle_offset))
         previous_after = joint.after
     return bodies
 
@@ -119,7 +135,7 @@ def joint_placement(algebra, body: JointBody, joint, q_i) -> tuple:
     the frame's axes in parent coordinates being fixed @ motion. Kept as two factors so that
     products with them can be taken one at a time: the fixed one is a constant, often a
     signed permutation that folds away, the motion one a rotation about a unit axis."""
-    motion = algebra.motion(joint, q_i)
+    motion = algebra.motion(joint, joint_angle(body, q_i))
     return body.fixed[:3, :3], motion[:3, :3], (body.fixed @ motion)[:3, 3]
 
 
@@ -188,7 +204,7 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
     accel = -constant(chain.gravity) if gravity else zero
     frames, forces = [], []
     for i, (body, joint) in enumerate(zip(bodies, chain.joints)):
-        pose = body.fixed @ algebra.motion(joint, q[i])
+        pose = body.fixed @ algebra.motion(joint, joint_angle(body, q[i]))
         offset = pose[:3, 3]
         E = pose[:3, :3].T  # coordinates of the previous joint frame -> this one
         s_dq = body.axis * dq[i]
@@ -221,18 +237,21 @@ def inverse_dynamics(chain: Chain, algebra, qdd, gravity: bool = True, friction:
     return algebra.column(tau)
 
 
-def coriolis_matrix(chain: Chain, algebra) -> ca.SX:
+def coriolis_matrix(chain: Chain, algebra, standard: list | None = None) -> ca.SX:
     """The Christoffel Coriolis matrix as C = 1/2 dV/d(dq), V = RNEA(q, dq, 0) without gravity.
 
     V_k = sum_ij c_ijk dq_i dq_j with Christoffel symbols c_ijk symmetric in i and j, so
     dV_k/d(dq_l) = 2 sum_i c_ilk dq_i = 2 C_kl exactly: AD of the O(n) recursion costs
     O(n^2), where the symbolic sums over derivatives of M cost O(n^3) (Panda: 22000 SX
-    instructions against a few thousand).
+    instructions against a few thousand). ``standard`` as in :func:`inverse_dynamics`.
     """
-    V = inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), gravity=False, friction=False)
+    V = inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), gravity=False, friction=False,
+                         standard=standard)
     return ca.jacobian(V, algebra.dq) / 2
 
 
-def gravity_terms(chain: Chain, algebra):
-    """G(q) = RNEA(q, 0, 0) without friction: the torque that holds the arm still."""
-    return inverse_dynamics(chain, algebra, algebra.zeros(chain.nq, 1), friction=False, moving=False)
+def gravity_terms(chain: Chain, algebra, standard: list | None = None):
+    """G(q) = RNEA(q, 0, 0) without friction: the torque that holds the arm still.
+    ``standard`` as in :func:`inverse_dynamics`."""
+    return inverse_dynamics(chain, algebra, algebra.zeros(chain.nq, 1), friction=False, moving=False,
+                            standard=standard)

@@ -45,8 +45,9 @@ from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
-from ctgen.dynamics.lower import lower_matrices
+from ctgen.dynamics.lower import fewer_trig_calls, lower_matrices
 from ctgen.dynamics.model_error import with_model_error
+from ctgen.dynamics.regroup import regrouped_bodies
 from ctgen.spec.types import RobotSpec
 
 #: Arms up to this many joints are derived in sympy first (see the module docstring).
@@ -214,7 +215,7 @@ def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool)
     return q, dq, None, (), (), {symbols[name]: value for name, value in parameters}
 
 
-def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> SymbolicModel:
+def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str, standard: list | None) -> SymbolicModel:
     """One formulation's model from its M, C, G, N and how M was built (:func:`formulation_terms`)."""
     M, C, G, N, inertia_method = terms
     if formulation == "lagrange":
@@ -226,13 +227,13 @@ def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str) -> 
             return N + ca.mtimes(M, a)
     else:
         def inverse(a):
-            return newton_euler.inverse_dynamics(chain, algebra, a)
+            return newton_euler.inverse_dynamics(chain, algebra, a, standard=standard)
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
                          formulation, chain, algebra, spec.parameter_values, inertia_method)
 
 
 def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
-                      scaled: bool) -> tuple:
+                      scaled: bool, standard: list | None = None) -> tuple:
     """M, C, G and N of one formulation, in SX, and how M was built ("crba" or "lagrange").
 
     Lagrange: the lowered sympy terms of a small arm (``sympy_terms``), else Lagrange's
@@ -240,7 +241,9 @@ def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sy
     composite-rigid-body algorithm, N by the recursive Newton-Euler algorithm, and C and
     G from the sympy terms when there are (small arms) or by Newton-Euler (C = 1/2
     dV/d(dq), G = RNEA(q, 0, 0) without friction); with model-error scales (``scaled``)
-    M stays the scaled sympy M, the scales being entries of that expression.
+    M stays the scaled sympy M, the scales being entries of that expression. ``standard``,
+    the regrouped parameters (:mod:`ctgen.dynamics.regroup`) or None for the chain's own,
+    goes to the recursive algorithms.
     """
     if formulation not in FORMULATIONS:
         raise ValueError(f"unknown formulation {formulation!r} (known: {', '.join(FORMULATIONS)})")
@@ -251,14 +254,14 @@ def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sy
         # The Christoffel matrix as 1/2 dV/d(dq) of the Newton-Euler V: exact and far
         # smaller than the sums over derivatives of M (newton_euler.coriolis_matrix).
         return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N, "lagrange"
-    N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1))
+    N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), standard=standard)
     if sympy_terms is not None:
         M, C, G, _ = sympy_terms
         if scaled:
             return M, C, G, N, "lagrange"
-        return crba.inertia_matrix(chain, algebra), C, G, N, "crba"
-    return (crba.inertia_matrix(chain, algebra), newton_euler.coriolis_matrix(chain, algebra),
-            newton_euler.gravity_terms(chain, algebra), N, "crba")
+        return crba.inertia_matrix(chain, algebra, standard), C, G, N, "crba"
+    return (crba.inertia_matrix(chain, algebra, standard), newton_euler.coriolis_matrix(chain, algebra, standard),
+            newton_euler.gravity_terms(chain, algebra, standard), N, "crba")
 
 
 def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_error: bool,
@@ -299,6 +302,11 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
     if dyn is not None:
         joint_bindings = {**bindings, **{dyn.q[i]: q[i] for i in range(spec.nq)},
                           **{dyn.dq[i]: dq[i] for i in range(spec.nq)}}
-        sympy_terms = tuple(lower_matrices([dyn.M, dyn.C, dyn.G, dyn.N], joint_bindings))
+        sympy_terms = tuple(lower_matrices([fewer_trig_calls(m) for m in (dyn.M, dyn.C, dyn.G, dyn.N)],
+                                           joint_bindings))
+    # the regrouped parameters where the numbers are compiled in (with p they would be
+    # sums of its entries, computed on every call)
+    standard = regrouped_bodies(chain, bindings, algebra.constant) if p is None and chain is not None else None
     return [_model(spec, chain, algebra, p, names, nominal,
-                   formulation_terms(f, chain, algebra, sympy_terms, model_error), f) for f in formulations]
+                   formulation_terms(f, chain, algebra, sympy_terms, model_error, standard), f, standard)
+            for f in formulations]

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -71,77 +72,87 @@ static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 3, 1};
 
 /* egeland3_C:(q[3],dq[3])->(C[3x3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14;
+  casadi_real a12;
   a00=-((casadi_real)5.0000000000000000e-01);
-  a01=((casadi_real)6.6699999999999999e+00);
-  a02=arg[0]? arg[0][1] : 0;
-  a03=arg[0]? arg[0][2] : 0;
-  a04=(a02+a03);
-  a05=(((casadi_real)2.)*a04);
-  a05=EGELAND3_SIN(a05);
-  a01=(a01*a05);
-  a05=arg[1]? arg[1][1] : 0;
+  a01=((casadi_real)1.8100000000000001e+01);
+  a02=in0[1];
+  a03=(((casadi_real)2.)*a02);
+  a04=EGELAND3_SIN(a03);
+  a01=(a01*a04);
+  a05=in1[1];
   a06=(a01*a05);
   a06=(a00*a06);
-  a07=arg[1]? arg[1][2] : 0;
-  a08=(a01*a07);
-  a08=(a00*a08);
-  a06=(a06+a08);
-  a08=((casadi_real)1.8100000000000001e+01);
-  a09=(((casadi_real)2.)*a02);
-  a10=EGELAND3_SIN(a09);
-  a08=(a08*a10);
-  a10=(a08*a05);
-  a00=(a00*a10);
+  a07=((casadi_real)6.6699999999999999e+00);
+  a08=in0[2];
+  a09=(a02+a08);
+  a09=(((casadi_real)2.)*a09);
+  a09=EGELAND3_SIN(a09);
+  a07=(a07*a09);
+  a09=(a07*a05);
+  a09=(a00*a09);
+  a06=(a06+a09);
+  a09=in1[2];
+  a10=(a07*a09);
+  a10=(a00*a10);
+  a06=(a06+a10);
+  a10=((casadi_real)8.);
+  a11=EGELAND3_COS(a08);
+  a04=(a04*a11);
+  a08=EGELAND3_SIN(a08);
+  a03=EGELAND3_COS(a03);
+  a03=(a08*a03);
+  a04=(a04+a03);
+  a04=(a10*a04);
+  a03=(a04*a05);
+  a00=(a00*a03);
   a06=(a06+a00);
   a00=-((casadi_real)2.5000000000000000e-01);
-  a10=((casadi_real)8.);
-  a11=EGELAND3_SIN(a03);
-  a11=(a10*a11);
-  a12=(a11*a07);
-  a09=(a09+a03);
-  a09=EGELAND3_SIN(a09);
-  a03=(a10*a09);
-  a13=(a03*a07);
-  a13=(a12+a13);
-  a14=((casadi_real)16.);
-  a14=(a14*a09);
-  a14=(a14*a05);
-  a13=(a13+a14);
-  a00=(a00*a13);
+  a03=(a04*a09);
+  a03=(a00*a03);
+  a06=(a06+a03);
+  a03=(a10*a08);
+  a12=(a03*a09);
+  a00=(a00*a12);
   a06=(a06+a00);
   if (res[0]!=0) res[0][0]=a06;
   a06=((casadi_real)5.0000000000000000e-01);
-  a00=arg[1]? arg[1][0] : 0;
+  a00=in1[0];
   a06=(a06*a00);
-  a03=(a03+a08);
-  a03=(a03+a01);
-  a03=(a06*a03);
-  if (res[0]!=0) res[0][1]=a03;
-  a02=EGELAND3_COS(a02);
-  a10=(a10*a02);
-  a04=EGELAND3_SIN(a04);
+  a01=(a01+a07);
+  a01=(a01+a04);
+  a01=(a06*a01);
+  if (res[0]!=0) res[0][1]=a01;
+  a04=EGELAND3_COS(a02);
   a10=(a10*a04);
-  a10=(a10+a01);
-  a06=(a06*a10);
+  a04=(a04*a08);
+  a02=EGELAND3_SIN(a02);
+  a02=(a02*a11);
+  a04=(a04+a02);
+  a10=(a10*a04);
+  a07=(a07+a10);
+  a06=(a06*a07);
   if (res[0]!=0) res[0][2]=a06;
-  a03=(-a03);
-  if (res[0]!=0) res[0][3]=a03;
+  a01=(-a01);
+  if (res[0]!=0) res[0][3]=a01;
   a12=(-a12);
   if (res[0]!=0) res[0][4]=a12;
-  a12=(a11*a05);
+  a12=(a03*a05);
   if (res[0]!=0) res[0][5]=a12;
   a06=(-a06);
   if (res[0]!=0) res[0][6]=a06;
-  a05=(a05+a07);
-  a11=(a11*a05);
-  a11=(-a11);
-  if (res[0]!=0) res[0][7]=a11;
-  a11=((casadi_real)0.);
-  if (res[0]!=0) res[0][8]=a11;
+  a05=(a05+a09);
+  a03=(a03*a05);
+  a03=(-a03);
+  if (res[0]!=0) res[0][7]=a03;
+  a03=((casadi_real)0.);
+  if (res[0]!=0) res[0][8]=a03;
   return 0;
 }
 

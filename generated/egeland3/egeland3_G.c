@@ -46,6 +46,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -67,14 +68,17 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 
 /* egeland3_G:(q[3])->(G[3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3;
   a0=((casadi_real)0.);
   if (res[0]!=0) res[0][0]=a0;
   a0=-((casadi_real)20.);
-  a1=arg[0]? arg[0][1] : 0;
-  a2=arg[0]? arg[0][2] : 0;
+  a1=in0[1];
+  a2=in0[2];
   a2=(a1+a2);
   a2=EGELAND3_COS(a2);
   a0=(a0*a2);

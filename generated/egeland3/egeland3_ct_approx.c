@@ -36,8 +36,10 @@ extern "C" {
 #define EGELAND3_REAL_IS_FLOAT(t) EGELAND3_REAL_IS_FLOAT_(t)
 #if EGELAND3_REAL_IS_FLOAT(casadi_real)
 #define EGELAND3_COS cosf
+#define EGELAND3_SIN sinf
 #else
 #define EGELAND3_COS cos
+#define EGELAND3_SIN sin
 #endif
 
 #ifndef casadi_int
@@ -46,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_sq CASADI_PREFIX(sq)
 
@@ -70,84 +73,98 @@ static casadi_real casadi_sq(casadi_real x) { return x*x;}
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 
 /* egeland3_ct_approx:(q[3],dq[3],qr[3],dqr[3],ddqr[3],kp[3],kv[3])->(tau[3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
+  const casadi_real* in3 = arg[3] ? arg[3] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
+  const casadi_real* in6 = arg[6] ? arg[6] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=((casadi_real)2.);
-  a1=arg[0]? arg[0][1] : 0;
-  a2=arg[0]? arg[0][2] : 0;
-  a3=(a1+a2);
-  a3=EGELAND3_COS(a3);
-  a4=((casadi_real)8.);
-  a5=EGELAND3_COS(a1);
-  a4=(a4*a5);
-  a4=(a3*a4);
-  a0=(a0+a4);
-  a4=((casadi_real)1.8100000000000001e+01);
-  a6=casadi_sq(a5);
-  a4=(a4*a6);
-  a0=(a0+a4);
-  a4=((casadi_real)6.6699999999999999e+00);
-  a6=casadi_sq(a3);
-  a6=(a4*a6);
+  a1=in0[1];
+  a2=EGELAND3_COS(a1);
+  a3=in0[2];
+  a4=EGELAND3_COS(a3);
+  a5=(a2*a4);
+  a6=EGELAND3_SIN(a1);
+  a7=EGELAND3_SIN(a3);
+  a6=(a6*a7);
+  a5=(a5-a6);
+  a6=((casadi_real)8.);
+  a6=(a6*a2);
+  a6=(a5*a6);
   a0=(a0+a6);
-  a6=arg[4]? arg[4][0] : 0;
-  a7=arg[6]? arg[6][0] : 0;
-  a8=arg[3]? arg[3][0] : 0;
-  a9=arg[1]? arg[1][0] : 0;
+  a6=((casadi_real)1.8100000000000001e+01);
+  a7=casadi_sq(a2);
+  a6=(a6*a7);
+  a0=(a0+a6);
+  a6=((casadi_real)6.6699999999999999e+00);
+  a5=casadi_sq(a5);
+  a5=(a6*a5);
+  a0=(a0+a5);
+  a5=in4[0];
+  a7=in6[0];
+  a8=in3[0];
+  a9=in1[0];
   a8=(a8-a9);
   a7=(a7*a8);
-  a6=(a6+a7);
-  a7=arg[5]? arg[5][0] : 0;
-  a8=arg[2]? arg[2][0] : 0;
-  a9=arg[0]? arg[0][0] : 0;
+  a5=(a5+a7);
+  a7=in5[0];
+  a8=in2[0];
+  a9=in0[0];
   a8=(a8-a9);
   a7=(a7*a8);
-  a6=(a6+a7);
-  a0=(a0*a6);
+  a5=(a5+a7);
+  a0=(a0*a5);
   if (res[0]!=0) res[0][0]=a0;
   a0=((casadi_real)2.4770000000000003e+01);
-  a6=((casadi_real)16.);
-  a7=EGELAND3_COS(a2);
-  a6=(a6*a7);
-  a0=(a0+a6);
-  a6=arg[4]? arg[4][1] : 0;
-  a7=arg[6]? arg[6][1] : 0;
-  a8=arg[3]? arg[3][1] : 0;
-  a9=arg[1]? arg[1][1] : 0;
-  a8=(a8-a9);
-  a7=(a7*a8);
-  a6=(a6+a7);
-  a7=arg[5]? arg[5][1] : 0;
-  a8=arg[2]? arg[2][1] : 0;
-  a8=(a8-a1);
-  a7=(a7*a8);
-  a6=(a6+a7);
-  a0=(a0*a6);
-  a6=-((casadi_real)20.);
-  a6=(a6*a3);
-  a7=((casadi_real)1.2500000000000000e+01);
-  a7=(a7*a5);
-  a6=(a6-a7);
-  a0=(a0+a6);
+  a5=((casadi_real)16.);
+  a5=(a5*a4);
+  a0=(a0+a5);
+  a5=in4[1];
+  a4=in6[1];
+  a7=in3[1];
+  a8=in1[1];
+  a7=(a7-a8);
+  a4=(a4*a7);
+  a5=(a5+a4);
+  a4=in5[1];
+  a7=in2[1];
+  a7=(a7-a1);
+  a4=(a4*a7);
+  a5=(a5+a4);
+  a0=(a0*a5);
+  a5=-((casadi_real)20.);
+  a1=(a1+a3);
+  a1=EGELAND3_COS(a1);
+  a5=(a5*a1);
+  a4=((casadi_real)1.2500000000000000e+01);
+  a4=(a4*a2);
+  a5=(a5-a4);
+  a0=(a0+a5);
   if (res[0]!=0) res[0][1]=a0;
-  a0=arg[4]? arg[4][2] : 0;
-  a6=arg[6]? arg[6][2] : 0;
-  a7=arg[3]? arg[3][2] : 0;
-  a5=arg[1]? arg[1][2] : 0;
-  a7=(a7-a5);
-  a6=(a6*a7);
-  a0=(a0+a6);
-  a6=arg[5]? arg[5][2] : 0;
-  a7=arg[2]? arg[2][2] : 0;
-  a7=(a7-a2);
-  a6=(a6*a7);
-  a0=(a0+a6);
-  a4=(a4*a0);
+  a0=in4[2];
+  a5=in6[2];
+  a4=in3[2];
+  a2=in1[2];
+  a4=(a4-a2);
+  a5=(a5*a4);
+  a0=(a0+a5);
+  a5=in5[2];
+  a4=in2[2];
+  a4=(a4-a3);
+  a5=(a5*a4);
+  a0=(a0+a5);
+  a6=(a6*a0);
   a0=((casadi_real)10.);
-  a0=(a0*a3);
-  a4=(a4-a0);
-  if (res[0]!=0) res[0][2]=a4;
+  a0=(a0*a1);
+  a6=(a6-a0);
+  if (res[0]!=0) res[0][2]=a6;
   return 0;
 }
 

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -71,55 +72,70 @@ static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 3, 1};
 
 /* egeland3_dMu_dq:(q[3],u[3])->(dMu_dq[3x3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
   a00=((casadi_real)0.);
   if (res[0]!=0) res[0][0]=a00;
   if (res[0]!=0) res[0][1]=a00;
   if (res[0]!=0) res[0][2]=a00;
-  a01=arg[1]? arg[1][0] : 0;
+  a01=in1[0];
   a02=((casadi_real)8.);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=EGELAND3_COS(a03);
   a05=(a02*a04);
-  a06=arg[0]? arg[0][2] : 0;
-  a07=(a03+a06);
-  a08=EGELAND3_SIN(a07);
-  a05=(a05*a08);
-  a07=EGELAND3_COS(a07);
+  a06=in0[2];
+  a07=EGELAND3_COS(a06);
   a03=EGELAND3_SIN(a03);
-  a09=(a02*a03);
-  a09=(a07*a09);
-  a09=(a05+a09);
-  a10=((casadi_real)1.8100000000000001e+01);
-  a04=(((casadi_real)2.)*a04);
-  a04=(a04*a03);
-  a10=(a10*a04);
-  a09=(a09+a10);
-  a10=((casadi_real)6.6699999999999999e+00);
-  a07=(((casadi_real)2.)*a07);
-  a07=(a07*a08);
-  a10=(a10*a07);
-  a09=(a09+a10);
+  a08=(a07*a03);
+  a06=EGELAND3_SIN(a06);
+  a09=(a06*a04);
+  a08=(a08+a09);
+  a09=(a05*a08);
+  a10=(a04*a07);
+  a11=(a03*a06);
+  a10=(a10-a11);
+  a11=(a02*a03);
+  a11=(a10*a11);
+  a09=(a09+a11);
+  a11=((casadi_real)1.8100000000000001e+01);
+  a12=(((casadi_real)2.)*a04);
+  a12=(a12*a03);
+  a11=(a11*a12);
+  a09=(a09+a11);
+  a11=((casadi_real)6.6699999999999999e+00);
+  a10=(((casadi_real)2.)*a10);
+  a08=(a10*a08);
+  a08=(a11*a08);
+  a09=(a09+a08);
   a09=(a01*a09);
   a09=(-a09);
   if (res[0]!=0) res[0][3]=a09;
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a00;
-  a05=(a05+a10);
+  a04=(a04*a06);
+  a03=(a03*a07);
+  a04=(a04+a03);
+  a05=(a05*a04);
+  a10=(a10*a04);
+  a11=(a11*a10);
+  a05=(a05+a11);
   a01=(a01*a05);
   a01=(-a01);
   if (res[0]!=0) res[0][6]=a01;
-  a01=arg[1]? arg[1][1] : 0;
+  a01=in1[1];
   a05=((casadi_real)16.);
-  a06=EGELAND3_SIN(a06);
   a05=(a05*a06);
   a05=(a01*a05);
-  a10=arg[1]? arg[1][2] : 0;
+  a11=in1[2];
   a02=(a02*a06);
-  a10=(a10*a02);
-  a05=(a05+a10);
+  a11=(a11*a02);
+  a05=(a05+a11);
   a05=(-a05);
   if (res[0]!=0) res[0][7]=a05;
   a01=(a01*a02);

@@ -44,6 +44,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -65,54 +66,64 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 
 /* egeland3_pid_joint:(q[3],dq[3],qr[3],dqr[3],z[3],kp[3],kv[3],ki[3])->(tau[3],dz[3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
+  const casadi_real* in3 = arg[3] ? arg[3] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
+  const casadi_real* in6 = arg[6] ? arg[6] : casadi_input_zeros;
+  const casadi_real* in7 = arg[7] ? arg[7] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4, a5;
-  a0=arg[6]? arg[6][0] : 0;
-  a1=arg[3]? arg[3][0] : 0;
-  a2=arg[1]? arg[1][0] : 0;
+  a0=in6[0];
+  a1=in3[0];
+  a2=in1[0];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a1=in5[0];
+  a2=in2[0];
+  a3=in0[0];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
-  a1=arg[7]? arg[7][0] : 0;
-  a3=arg[4]? arg[4][0] : 0;
+  a1=in7[0];
+  a3=in4[0];
   a1=(a1*a3);
   a0=(a0+a1);
   if (res[0]!=0) res[0][0]=a0;
-  a0=arg[6]? arg[6][1] : 0;
-  a1=arg[3]? arg[3][1] : 0;
-  a3=arg[1]? arg[1][1] : 0;
+  a0=in6[1];
+  a1=in3[1];
+  a3=in1[1];
   a1=(a1-a3);
   a0=(a0*a1);
-  a1=arg[5]? arg[5][1] : 0;
-  a3=arg[2]? arg[2][1] : 0;
-  a4=arg[0]? arg[0][1] : 0;
+  a1=in5[1];
+  a3=in2[1];
+  a4=in0[1];
   a3=(a3-a4);
   a1=(a1*a3);
   a0=(a0+a1);
-  a1=arg[7]? arg[7][1] : 0;
-  a4=arg[4]? arg[4][1] : 0;
+  a1=in7[1];
+  a4=in4[1];
   a1=(a1*a4);
   a0=(a0+a1);
   if (res[0]!=0) res[0][1]=a0;
-  a0=arg[6]? arg[6][2] : 0;
-  a1=arg[3]? arg[3][2] : 0;
-  a4=arg[1]? arg[1][2] : 0;
+  a0=in6[2];
+  a1=in3[2];
+  a4=in1[2];
   a1=(a1-a4);
   a0=(a0*a1);
-  a1=arg[5]? arg[5][2] : 0;
-  a4=arg[2]? arg[2][2] : 0;
-  a5=arg[0]? arg[0][2] : 0;
+  a1=in5[2];
+  a4=in2[2];
+  a5=in0[2];
   a4=(a4-a5);
   a1=(a1*a4);
   a0=(a0+a1);
-  a1=arg[7]? arg[7][2] : 0;
-  a5=arg[4]? arg[4][2] : 0;
+  a1=in7[2];
+  a5=in4[2];
   a1=(a1*a5);
   a0=(a0+a1);
   if (res[0]!=0) res[0][2]=a0;

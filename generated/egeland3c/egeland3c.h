@@ -34,7 +34,7 @@ extern "C" {
 /* egeland3c_M: Inertia matrix M(q), from the Lagrange derivation.
  *   in  0  q       [3]      joint positions (rad or m)
  *   out 0  M       [3x3]    inertia matrix, symmetric positive definite (kg m^2)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 36 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 39 SX instructions
  */
 int egeland3c_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_M_checkout(void);
@@ -58,7 +58,7 @@ int egeland3c_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   out 0  N       [3]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 76 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 84 SX instructions
  */
 int egeland3c_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_N_checkout(void);
@@ -105,7 +105,7 @@ int egeland3c_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   out 0  C       [3x3]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 60 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 66 SX instructions
  */
 int egeland3c_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_C_checkout(void);
@@ -130,7 +130,7 @@ int egeland3c_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   in  2  tau     [3]      joint torques or forces (N m or N)
  *   out 0  qdd     [3]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 109 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 116 SX instructions
  */
 int egeland3c_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_fd_checkout(void);
@@ -155,7 +155,7 @@ int egeland3c_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [3]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [3]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 105 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 112 SX instructions
  */
 int egeland3c_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_id_checkout(void);
@@ -179,7 +179,7 @@ int egeland3c_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [3x3]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 105 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 122 SX instructions
  */
 int egeland3c_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_dN_dq_checkout(void);
@@ -203,7 +203,7 @@ int egeland3c_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [3x3]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 83 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 90 SX instructions
  */
 int egeland3c_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_dN_ddq_checkout(void);
@@ -232,7 +232,7 @@ int egeland3c_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  5  kp      [3]      diagonal of Kp (1/s^2)
  *   in  6  kv      [3]      diagonal of Kv (1/s)
  *   out 0  tau     [3]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 136 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 143 SX instructions
  */
 int egeland3c_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_ct_pd_checkout(void);
@@ -264,7 +264,7 @@ int egeland3c_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  8  ki      [3]      diagonal of Ki (1/s^3)
  *   out 0  tau     [3]      joint torques or forces (N m or N)
  *   out 1  dz      [3]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 151 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 158 SX instructions
  */
 int egeland3c_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_ct_pid_checkout(void);
@@ -380,7 +380,7 @@ int egeland3c_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
  *   in  5  kp      [3]      diagonal of Kp (1/s^2)
  *   in  6  kv      [3]      diagonal of Kv (1/s)
  *   out 0  tau     [3]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 74 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 79 SX instructions
  */
 int egeland3c_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_ct_approx_checkout(void);
@@ -404,7 +404,7 @@ int egeland3c_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  u       [3]      acceleration (rad/s^2 or m/s^2)
  *   out 0  dMu_dq  [3x3]    Jacobian d(M(q) u)/dq, u held (N m / rad)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 51 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 63 SX instructions
  */
 int egeland3c_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_dMu_dq_checkout(void);
@@ -433,7 +433,7 @@ int egeland3c_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [3x3]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 218 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 240 SX instructions
  */
 int egeland3c_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_lin_A1_checkout(void);
@@ -462,7 +462,7 @@ int egeland3c_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [3x3]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 163 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 171 SX instructions
  */
 int egeland3c_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_lin_A2_checkout(void);
@@ -491,7 +491,7 @@ int egeland3c_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [6x6]    system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 346 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 371 SX instructions
  */
 int egeland3c_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int egeland3c_lin_F_checkout(void);

@@ -36,8 +36,10 @@ extern "C" {
 #define EGELAND3C_REAL_IS_FLOAT(t) EGELAND3C_REAL_IS_FLOAT_(t)
 #if EGELAND3C_REAL_IS_FLOAT(casadi_real)
 #define EGELAND3C_COS cosf
+#define EGELAND3C_SIN sinf
 #else
 #define EGELAND3C_COS cos
+#define EGELAND3C_SIN sin
 #endif
 
 #ifndef casadi_int
@@ -46,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -80,44 +83,50 @@ static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 3, 1};
 
 /* egeland3c_M:(q[3])->(M[3x3]) */
+static const casadi_real casadi_input_zeros[3] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=((casadi_real)2.);
   a1=((casadi_real)1.8100000000000001e+01);
-  a2=arg[0]? arg[0][1] : 0;
+  a2=in0[1];
   a3=EGELAND3C_COS(a2);
   a4=casadi_sq(a3);
   a1=(a1*a4);
   a0=(a0+a1);
   a1=((casadi_real)6.6699999999999999e+00);
-  a4=arg[0]? arg[0][2] : 0;
-  a2=(a2+a4);
-  a2=EGELAND3C_COS(a2);
-  a5=casadi_sq(a2);
-  a5=(a1*a5);
-  a0=(a0+a5);
-  a2=(((casadi_real)2.)*a2);
-  a5=((casadi_real)8.);
-  a3=(a5*a3);
-  a2=(a2*a3);
+  a4=in0[2];
+  a5=EGELAND3C_COS(a4);
+  a6=(a3*a5);
+  a2=EGELAND3C_SIN(a2);
+  a4=EGELAND3C_SIN(a4);
+  a2=(a2*a4);
+  a6=(a6-a2);
+  a2=casadi_sq(a6);
+  a2=(a1*a2);
   a0=(a0+a2);
+  a6=(((casadi_real)2.)*a6);
+  a2=((casadi_real)8.);
+  a3=(a2*a3);
+  a6=(a6*a3);
+  a0=(a0+a6);
   if (res[0]!=0) res[0][0]=a0;
   a0=((casadi_real)0.);
   if (res[0]!=0) res[0][1]=a0;
   if (res[0]!=0) res[0][2]=a0;
   if (res[0]!=0) res[0][3]=a0;
-  a2=((casadi_real)2.4770000000000003e+01);
+  a6=((casadi_real)2.4770000000000003e+01);
   a3=((casadi_real)16.);
-  a4=EGELAND3C_COS(a4);
-  a3=(a3*a4);
-  a2=(a2+a3);
-  if (res[0]!=0) res[0][4]=a2;
-  a5=(a5*a4);
-  a5=(a5+a1);
-  if (res[0]!=0) res[0][5]=a5;
+  a3=(a3*a5);
+  a6=(a6+a3);
+  if (res[0]!=0) res[0][4]=a6;
+  a2=(a2*a5);
+  a2=(a2+a1);
+  if (res[0]!=0) res[0][5]=a2;
   if (res[0]!=0) res[0][6]=a0;
-  if (res[0]!=0) res[0][7]=a5;
+  if (res[0]!=0) res[0][7]=a2;
   if (res[0]!=0) res[0][8]=a1;
   return 0;
 }

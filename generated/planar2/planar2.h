@@ -57,7 +57,7 @@ int planar2_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   out 0  N       [2]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 23 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 26 SX instructions
  */
 int planar2_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_N_checkout(void);
@@ -129,7 +129,7 @@ int planar2_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   in  2  tau     [2]      joint torques or forces (N m or N)
  *   out 0  qdd     [2]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 43 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 45 SX instructions
  */
 int planar2_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_fd_checkout(void);
@@ -154,7 +154,7 @@ int planar2_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [2]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [2]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 38 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 40 SX instructions
  */
 int planar2_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_id_checkout(void);
@@ -178,7 +178,7 @@ int planar2_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [2x2]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 28 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 35 SX instructions
  */
 int planar2_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_dN_dq_checkout(void);
@@ -350,7 +350,7 @@ int planar2_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  kp      [2]      diagonal of Kp (1/s^2)
  *   in  6  kv      [2]      diagonal of Kv (1/s)
  *   out 0  tau     [2]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 58 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 60 SX instructions
  */
 int planar2_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_ct_pd_checkout(void);
@@ -382,7 +382,7 @@ int planar2_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  8  ki      [2]      diagonal of Ki (1/s^3)
  *   out 0  tau     [2]      joint torques or forces (N m or N)
  *   out 1  dz      [2]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 68 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 70 SX instructions
  */
 int planar2_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_ct_pid_checkout(void);
@@ -532,7 +532,7 @@ int planar2_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
  *   in  10 kv_null [2]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [2]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 167 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 166 SX instructions
  */
 int planar2_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_ct_task_checkout(void);
@@ -566,7 +566,7 @@ int planar2_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  10 kv_null [2]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [2]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 183 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 182 SX instructions
  */
 int planar2_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_osc_checkout(void);
@@ -619,7 +619,7 @@ int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [2x2]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 93 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 100 SX instructions
  */
 int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_lin_A1_checkout(void);
@@ -677,7 +677,7 @@ int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [4x4]    system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 139 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 146 SX instructions
  */
 int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_lin_F_checkout(void);

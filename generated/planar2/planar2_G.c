@@ -46,6 +46,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -67,20 +68,23 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 
 /* planar2_G:(q[2])->(G[2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3;
   a0=((casadi_real)9.8000000000000007e+00);
-  a1=arg[0]? arg[0][0] : 0;
-  a2=arg[0]? arg[0][1] : 0;
-  a2=(a1+a2);
-  a2=PLANAR2_COS(a2);
+  a1=in0[0];
+  a2=PLANAR2_COS(a1);
+  a2=(((casadi_real)2.)*a2);
+  a3=in0[1];
+  a1=(a1+a3);
   a1=PLANAR2_COS(a1);
-  a3=(a2+a1);
-  a3=(a3+a1);
-  a3=(a0*a3);
-  if (res[0]!=0) res[0][0]=a3;
-  a0=(a0*a2);
+  a2=(a2+a1);
+  a2=(a0*a2);
+  if (res[0]!=0) res[0][0]=a2;
+  a0=(a0*a1);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }

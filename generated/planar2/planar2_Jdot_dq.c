@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -71,13 +72,17 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 1, 1};
 
 /* planar2_Jdot_dq:(q[2],dq[2])->(a[6]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=arg[0]? arg[0][1] : 0;
+  a0=in1[0];
+  a1=in0[1];
   a2=PLANAR2_COS(a1);
-  a3=arg[0]? arg[0][0] : 0;
+  a3=in0[0];
   a4=PLANAR2_COS(a3);
   a5=(a2*a4);
   a1=PLANAR2_SIN(a1);
@@ -86,7 +91,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a5=(a5-a6);
   a6=(a5+a4);
   a6=(a0*a6);
-  a7=arg[1]? arg[1][1] : 0;
+  a7=in1[1];
   a5=(a7*a5);
   a6=(a6+a5);
   a6=(a6*a0);

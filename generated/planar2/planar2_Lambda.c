@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -74,12 +75,15 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
 
 /* planar2_Lambda:(q[2])->(Lambda[2x2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=arg[0]? arg[0][0] : 0;
+  a00=in0[0];
   a01=PLANAR2_SIN(a00);
-  a02=arg[0]? arg[0][1] : 0;
+  a02=in0[1];
   a03=PLANAR2_COS(a02);
   a04=(a01*a03);
   a00=PLANAR2_COS(a00);

@@ -46,6 +46,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -67,50 +68,59 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 
 /* planar2_ct_approx:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
+  const casadi_real* in3 = arg[3] ? arg[3] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
+  const casadi_real* in6 = arg[6] ? arg[6] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=((casadi_real)3.);
-  a1=arg[0]? arg[0][1] : 0;
+  a1=in0[1];
   a2=PLANAR2_COS(a1);
   a2=(((casadi_real)2.)*a2);
   a0=(a0+a2);
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[6]? arg[6][0] : 0;
-  a4=arg[3]? arg[3][0] : 0;
-  a5=arg[1]? arg[1][0] : 0;
+  a2=in4[0];
+  a3=in6[0];
+  a4=in3[0];
+  a5=in1[0];
   a4=(a4-a5);
   a3=(a3*a4);
   a2=(a2+a3);
-  a3=arg[5]? arg[5][0] : 0;
-  a4=arg[2]? arg[2][0] : 0;
-  a5=arg[0]? arg[0][0] : 0;
+  a3=in5[0];
+  a4=in2[0];
+  a5=in0[0];
   a4=(a4-a5);
   a3=(a3*a4);
   a2=(a2+a3);
   a0=(a0*a2);
   a2=((casadi_real)9.8000000000000007e+00);
-  a3=(a5+a1);
-  a3=PLANAR2_COS(a3);
+  a3=PLANAR2_COS(a5);
+  a3=(((casadi_real)2.)*a3);
+  a5=(a5+a1);
   a5=PLANAR2_COS(a5);
-  a4=(a3+a5);
-  a4=(a4+a5);
-  a4=(a2*a4);
-  a0=(a0+a4);
+  a3=(a3+a5);
+  a3=(a2*a3);
+  a0=(a0+a3);
   if (res[0]!=0) res[0][0]=a0;
-  a0=arg[4]? arg[4][1] : 0;
-  a4=arg[6]? arg[6][1] : 0;
-  a5=arg[3]? arg[3][1] : 0;
-  a6=arg[1]? arg[1][1] : 0;
-  a5=(a5-a6);
-  a4=(a4*a5);
-  a0=(a0+a4);
-  a4=arg[5]? arg[5][1] : 0;
-  a5=arg[2]? arg[2][1] : 0;
-  a5=(a5-a1);
-  a4=(a4*a5);
-  a0=(a0+a4);
-  a2=(a2*a3);
+  a0=in4[1];
+  a3=in6[1];
+  a4=in3[1];
+  a6=in1[1];
+  a4=(a4-a6);
+  a3=(a3*a4);
+  a0=(a0+a3);
+  a3=in5[1];
+  a4=in2[1];
+  a4=(a4-a1);
+  a3=(a3*a4);
+  a0=(a0+a3);
+  a2=(a2*a5);
   a0=(a0+a2);
   if (res[0]!=0) res[0][1]=a0;
   return 0;

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_sq CASADI_PREFIX(sq)
 
@@ -72,67 +73,78 @@ static casadi_real casadi_sq(casadi_real x) { return x*x;}
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 
 /* planar2_ct_pd:(q[2],dq[2],qr[2],dqr[2],ddqr[2],kp[2],kv[2])->(tau[2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
+  const casadi_real* in3 = arg[3] ? arg[3] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
+  const casadi_real* in6 = arg[6] ? arg[6] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=((casadi_real)9.8000000000000007e+00);
-  a01=arg[0]? arg[0][0] : 0;
-  a02=arg[0]? arg[0][1] : 0;
-  a03=(a01+a02);
-  a03=PLANAR2_COS(a03);
-  a04=PLANAR2_COS(a01);
-  a05=(a03+a04);
-  a05=(a05+a04);
-  a05=(a00*a05);
-  a04=PLANAR2_SIN(a02);
-  a06=arg[1]? arg[1][1] : 0;
-  a07=(a04*a06);
-  a08=arg[1]? arg[1][0] : 0;
-  a09=(((casadi_real)2.)*a08);
-  a09=(a06+a09);
-  a07=(a07*a09);
-  a05=(a05-a07);
-  a07=((casadi_real)3.);
-  a09=PLANAR2_COS(a02);
+  a01=in0[0];
+  a02=PLANAR2_COS(a01);
+  a03=(((casadi_real)2.)*a02);
+  a04=in0[1];
+  a05=PLANAR2_COS(a04);
+  a02=(a02*a05);
+  a06=PLANAR2_SIN(a04);
+  a07=PLANAR2_SIN(a01);
+  a07=(a06*a07);
+  a02=(a02-a07);
+  a03=(a03+a02);
+  a03=(a00*a03);
+  a07=in1[1];
+  a08=(a06*a07);
+  a09=in1[0];
   a10=(((casadi_real)2.)*a09);
-  a07=(a07+a10);
-  a10=arg[4]? arg[4][0] : 0;
-  a11=arg[6]? arg[6][0] : 0;
-  a12=arg[3]? arg[3][0] : 0;
-  a12=(a12-a08);
+  a10=(a07+a10);
+  a08=(a08*a10);
+  a03=(a03-a08);
+  a08=((casadi_real)3.);
+  a10=(((casadi_real)2.)*a05);
+  a08=(a08+a10);
+  a10=in4[0];
+  a11=in6[0];
+  a12=in3[0];
+  a12=(a12-a09);
   a11=(a11*a12);
   a10=(a10+a11);
-  a11=arg[5]? arg[5][0] : 0;
-  a12=arg[2]? arg[2][0] : 0;
+  a11=in5[0];
+  a12=in2[0];
   a12=(a12-a01);
   a11=(a11*a12);
   a10=(a10+a11);
-  a07=(a07*a10);
+  a08=(a08*a10);
   a11=((casadi_real)1.);
-  a09=(a09+a11);
-  a11=arg[4]? arg[4][1] : 0;
-  a12=arg[6]? arg[6][1] : 0;
-  a01=arg[3]? arg[3][1] : 0;
-  a01=(a01-a06);
+  a05=(a05+a11);
+  a11=in4[1];
+  a12=in6[1];
+  a01=in3[1];
+  a01=(a01-a07);
   a12=(a12*a01);
   a11=(a11+a12);
-  a12=arg[5]? arg[5][1] : 0;
-  a01=arg[2]? arg[2][1] : 0;
-  a01=(a01-a02);
+  a12=in5[1];
+  a01=in2[1];
+  a01=(a01-a04);
   a12=(a12*a01);
   a11=(a11+a12);
-  a12=(a09*a11);
-  a07=(a07+a12);
-  a05=(a05+a07);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00*a03);
-  a08=casadi_sq(a08);
-  a04=(a04*a08);
-  a00=(a00+a04);
-  a09=(a09*a10);
-  a09=(a09+a11);
-  a00=(a00+a09);
+  a12=(a05*a11);
+  a08=(a08+a12);
+  a03=(a03+a08);
+  if (res[0]!=0) res[0][0]=a03;
+  a00=(a00*a02);
+  a09=casadi_sq(a09);
+  a06=(a06*a09);
+  a00=(a00+a06);
+  a05=(a05*a10);
+  a05=(a05+a11);
+  a00=(a00+a05);
   if (res[0]!=0) res[0][1]=a00;
   return 0;
 }

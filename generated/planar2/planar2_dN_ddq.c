@@ -46,6 +46,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -69,17 +70,21 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
 
 /* planar2_dN_ddq:(q[2],dq[2])->(dN_ddq[2x2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4;
-  a0=arg[0]? arg[0][1] : 0;
+  a0=in0[1];
   a0=PLANAR2_SIN(a0);
-  a1=arg[1]? arg[1][1] : 0;
+  a1=in1[1];
   a2=(a0*a1);
   a3=(((casadi_real)2.)*a2);
   a3=(-a3);
   if (res[0]!=0) res[0][0]=a3;
-  a3=arg[1]? arg[1][0] : 0;
+  a3=in1[0];
   a3=(((casadi_real)2.)*a3);
   a4=(a0*a3);
   if (res[0]!=0) res[0][1]=a4;

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -74,37 +75,48 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
 
 /* planar2_dN_dq:(q[2],dq[2])->(dN_dq[2x2]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=((casadi_real)9.8000000000000007e+00);
-  a1=arg[0]? arg[0][0] : 0;
-  a2=arg[0]? arg[0][1] : 0;
-  a3=(a1+a2);
-  a3=PLANAR2_SIN(a3);
-  a1=PLANAR2_SIN(a1);
-  a4=(a3+a1);
-  a4=(a4+a1);
-  a4=(a0*a4);
+  a1=in0[0];
+  a2=PLANAR2_SIN(a1);
+  a3=(-a2);
+  a3=(((casadi_real)2.)*a3);
+  a4=in0[1];
+  a5=PLANAR2_COS(a4);
+  a6=(a5*a2);
+  a4=PLANAR2_SIN(a4);
+  a1=PLANAR2_COS(a1);
+  a7=(a4*a1);
+  a6=(a6+a7);
+  a3=(a3-a6);
+  a3=(a0*a3);
+  if (res[0]!=0) res[0][0]=a3;
+  a6=(a0*a6);
+  a6=(-a6);
+  if (res[0]!=0) res[0][1]=a6;
+  a1=(a1*a4);
+  a2=(a2*a5);
+  a1=(a1+a2);
+  a0=(a0*a1);
+  a1=in1[1];
+  a2=in1[0];
+  a4=(((casadi_real)2.)*a2);
+  a4=(a1+a4);
+  a1=(a1*a5);
+  a4=(a4*a1);
+  a4=(a0+a4);
   a4=(-a4);
-  if (res[0]!=0) res[0][0]=a4;
-  a0=(a0*a3);
-  a3=(-a0);
-  if (res[0]!=0) res[0][1]=a3;
-  a3=arg[1]? arg[1][1] : 0;
-  a4=arg[1]? arg[1][0] : 0;
-  a1=(((casadi_real)2.)*a4);
-  a1=(a3+a1);
-  a2=PLANAR2_COS(a2);
-  a3=(a3*a2);
-  a1=(a1*a3);
-  a1=(a0+a1);
-  a1=(-a1);
-  if (res[0]!=0) res[0][2]=a1;
-  a4=casadi_sq(a4);
-  a4=(a4*a2);
-  a4=(a4-a0);
-  if (res[0]!=0) res[0][3]=a4;
+  if (res[0]!=0) res[0][2]=a4;
+  a2=casadi_sq(a2);
+  a2=(a2*a5);
+  a2=(a2-a0);
+  if (res[0]!=0) res[0][3]=a2;
   return 0;
 }
 

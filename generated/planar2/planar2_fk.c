@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -73,12 +74,15 @@ static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 3, 1};
 
 /* planar2_fk:(q[2])->(pos[3],R[3x3]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3, a4, a5;
-  a0=arg[0]? arg[0][0] : 0;
+  a0=in0[0];
   a1=PLANAR2_COS(a0);
-  a2=arg[0]? arg[0][1] : 0;
+  a2=in0[1];
   a3=PLANAR2_COS(a2);
   a4=(a1*a3);
   a0=PLANAR2_SIN(a0);

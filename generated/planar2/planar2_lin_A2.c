@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sq CASADI_PREFIX(sq)
@@ -74,38 +75,45 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 2, 1};
 
 /* planar2_lin_A2:(q[2],dq[2],ddq[2],kp[2],kv[2],mc_scale[2x2],nc_scale[2])->(A2[2x2]) */
+static const casadi_real casadi_input_zeros[4] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
+  const casadi_real* in6 = arg[6] ? arg[6] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
-  a00=arg[0]? arg[0][1] : 0;
+  a00=in0[1];
   a01=PLANAR2_SIN(a00);
-  a02=arg[1]? arg[1][1] : 0;
+  a02=in1[1];
   a03=(a01*a02);
   a04=(((casadi_real)2.)*a03);
-  a05=arg[6]? arg[6][0] : 0;
+  a05=in6[0];
   a06=(a05*a04);
   a04=(a04-a06);
-  a06=arg[5]? arg[5][0] : 0;
+  a06=in5[0];
   a07=((casadi_real)3.);
   a00=PLANAR2_COS(a00);
   a08=(((casadi_real)2.)*a00);
   a07=(a07+a08);
   a06=(a06*a07);
-  a08=arg[4]? arg[4][0] : 0;
+  a08=in4[0];
   a06=(a06*a08);
   a04=(a04-a06);
   a06=(a04/a07);
   a09=((casadi_real)1.);
   a00=(a00+a09);
   a10=(a00/a07);
-  a11=arg[6]? arg[6][1] : 0;
-  a12=arg[1]? arg[1][0] : 0;
+  a11=in6[1];
+  a12=in1[0];
   a12=(((casadi_real)2.)*a12);
   a13=(a01*a12);
   a11=(a11*a13);
   a11=(a11-a13);
-  a13=arg[5]? arg[5][1] : 0;
+  a13=in5[1];
   a13=(a13*a00);
   a13=(a13*a08);
   a11=(a11-a13);
@@ -124,13 +132,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02+a03);
   a05=(a05*a02);
   a02=(a02-a05);
-  a05=arg[5]? arg[5][2] : 0;
+  a05=in5[2];
   a05=(a05*a00);
-  a00=arg[4]? arg[4][1] : 0;
+  a00=in4[1];
   a05=(a05*a00);
   a02=(a02-a05);
   a07=(a02/a07);
-  a05=arg[5]? arg[5][3] : 0;
+  a05=in5[3];
   a05=(a05*a00);
   a02=(a10*a02);
   a05=(a05+a02);

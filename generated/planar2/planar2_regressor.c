@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -74,15 +75,20 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 26, 1};
 
 /* planar2_regressor:(q[2],dq[2],ddq[2])->(Y[2x26]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=((casadi_real)0.);
   if (res[0]!=0) res[0][0]=a00;
   if (res[0]!=0) res[0][1]=a00;
   a01=((casadi_real)9.8000000000000007e+00);
-  a02=arg[0]? arg[0][0] : 0;
+  a02=in0[0];
   a03=PLANAR2_COS(a02);
   a03=(a01*a03);
   if (res[0]!=0) res[0][2]=a03;
@@ -104,19 +110,19 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][15]=a00;
   if (res[0]!=0) res[0][16]=a00;
   if (res[0]!=0) res[0][17]=a00;
-  a02=arg[2]? arg[2][0] : 0;
+  a02=in2[0];
   if (res[0]!=0) res[0][18]=a02;
   if (res[0]!=0) res[0][19]=a00;
-  a04=arg[0]? arg[0][1] : 0;
+  a04=in0[1];
   a05=PLANAR2_COS(a04);
   a03=(a03+a02);
   a06=(a05*a03);
   a04=PLANAR2_SIN(a04);
   a07=(a04*a01);
   a06=(a06-a07);
-  a07=arg[1]? arg[1][0] : 0;
+  a07=in1[0];
   a08=(a04*a07);
-  a09=arg[1]? arg[1][1] : 0;
+  a09=in1[1];
   a10=(a08*a09);
   a06=(a06-a10);
   a10=(a07+a09);
@@ -135,7 +141,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08+a03);
   if (res[0]!=0) res[0][20]=a08;
   if (res[0]!=0) res[0][21]=a00;
-  a08=arg[2]? arg[2][1] : 0;
+  a08=in2[1];
   a03=(a02+a08);
   a11=(a03*a05);
   a12=(a10*a04);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -74,12 +75,17 @@ static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 11, 1};
 
 /* planar2_regressor_base:(q[2],dq[2],ddq[2])->(Y_b[2x11]) */
+static const casadi_real casadi_input_zeros[2] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13;
   a00=((casadi_real)9.8000000000000007e+00);
-  a01=arg[0]? arg[0][0] : 0;
+  a01=in0[0];
   a02=PLANAR2_COS(a01);
   a02=(a00*a02);
   if (res[0]!=0) res[0][0]=a02;
@@ -90,16 +96,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=(-a00);
   if (res[0]!=0) res[0][2]=a01;
   if (res[0]!=0) res[0][3]=a03;
-  a01=arg[2]? arg[2][0] : 0;
+  a01=in2[0];
   if (res[0]!=0) res[0][4]=a01;
   if (res[0]!=0) res[0][5]=a03;
-  a04=arg[2]? arg[2][1] : 0;
+  a04=in2[1];
   a05=(a01+a04);
-  a06=arg[0]? arg[0][1] : 0;
+  a06=in0[1];
   a07=PLANAR2_COS(a06);
   a08=(a05*a07);
-  a09=arg[1]? arg[1][0] : 0;
-  a10=arg[1]? arg[1][1] : 0;
+  a09=in1[0];
+  a10=in1[1];
   a11=(a09+a10);
   a06=PLANAR2_SIN(a06);
   a12=(a11*a06);

@@ -37,7 +37,7 @@ extern "C" {
 /* puma560_M: Inertia matrix M(q), by the composite-rigid-body algorithm.
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  M       [6x6]    inertia matrix, symmetric positive definite (kg m^2)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 322 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 272 SX instructions
  */
 int puma560_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_M_checkout(void);
@@ -61,7 +61,7 @@ int puma560_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  N       [6]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 545 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 404 SX instructions
  */
 int puma560_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_N_checkout(void);
@@ -84,7 +84,7 @@ int puma560_N_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
 /* puma560_G: Gravity term G(q).
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  G       [6]      gravity torques (N m or N)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 159 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 66 SX instructions
  */
 int puma560_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_G_checkout(void);
@@ -108,7 +108,7 @@ int puma560_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1793 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1162 SX instructions
  */
 int puma560_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_C_checkout(void);
@@ -133,7 +133,7 @@ int puma560_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 987 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 800 SX instructions
  */
 int puma560_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_fd_checkout(void);
@@ -158,7 +158,7 @@ int puma560_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 582 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 447 SX instructions
  */
 int puma560_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_id_checkout(void);
@@ -182,7 +182,7 @@ int puma560_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [6x6]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2438 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1502 SX instructions
  */
 int puma560_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_dq_checkout(void);
@@ -206,7 +206,7 @@ int puma560_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [6x6]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1758 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1127 SX instructions
  */
 int puma560_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dN_ddq_checkout(void);
@@ -325,7 +325,7 @@ int puma560_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 /* puma560_Lambda: Task-space inertia of the tip frame (q6): Lambda(q) = (J_t M^-1 J_t^T)^-1, J_t the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz) of J; defined where J_t has full row rank (not at a singularity).
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  Lambda  [6x6]    task-space inertia (kg, kg m, kg m^2 by rows), symmetric positive definite
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1398 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1348 SX instructions
  */
 int puma560_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_Lambda_checkout(void);
@@ -354,7 +354,7 @@ int puma560_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 643 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 508 SX instructions
  */
 int puma560_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pd_checkout(void);
@@ -386,7 +386,7 @@ int puma560_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 673 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 538 SX instructions
  */
 int puma560_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_pid_checkout(void);
@@ -414,7 +414,7 @@ int puma560_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  4  kp      [6]      diagonal of Kp (N m/rad)
  *   in  5  kv      [6]      diagonal of Kv (N m s/rad)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 223 SX instructions
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 131 SX instructions
  */
 int puma560_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_pd_gravity_checkout(void);
@@ -502,7 +502,7 @@ int puma560_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 403 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 273 SX instructions
  */
 int puma560_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_approx_checkout(void);
@@ -536,7 +536,7 @@ int puma560_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1911 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1776 SX instructions
  */
 int puma560_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_task_checkout(void);
@@ -570,7 +570,7 @@ int puma560_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2702 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2511 SX instructions
  */
 int puma560_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_osc_checkout(void);
@@ -594,7 +594,7 @@ int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
  *   out 0  dMu_dq  [6x6]    Jacobian d(M(q) u)/dq, u held (N m / rad)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1004 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 797 SX instructions
  */
 int puma560_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dMu_dq_checkout(void);
@@ -623,7 +623,7 @@ int puma560_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4501 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3259 SX instructions
  */
 int puma560_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A1_checkout(void);
@@ -652,7 +652,7 @@ int puma560_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2729 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2041 SX instructions
  */
 int puma560_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A2_checkout(void);
@@ -681,7 +681,7 @@ int puma560_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 6714 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4847 SX instructions
  */
 int puma560_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_F_checkout(void);

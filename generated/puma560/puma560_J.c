@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -71,17 +72,20 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 6, 1};
 
 /* puma560_J:(q[6])->(J[6x6]) */
+static const casadi_real casadi_input_zeros[5] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
   a00=((casadi_real)2.0299999999999999e-02);
-  a01=arg[0]? arg[0][0] : 0;
+  a01=in0[0];
   a02=PUMA560_SIN(a01);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=PUMA560_COS(a03);
   a05=(a02*a04);
-  a06=arg[0]? arg[0][2] : 0;
+  a06=in0[2];
   a07=PUMA560_COS(a06);
   a08=(a05*a07);
   a03=PUMA560_SIN(a03);
@@ -190,7 +194,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][24]=a18;
   if (res[0]!=0) res[0][25]=a18;
   if (res[0]!=0) res[0][26]=a18;
-  a16=arg[0]? arg[0][3] : 0;
+  a16=in0[3];
   a09=PUMA560_SIN(a16);
   a17=(a15*a09);
   a16=PUMA560_COS(a16);
@@ -210,7 +214,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a15*a16);
   a02=(a02*a09);
   a15=(a15-a02);
-  a02=arg[0]? arg[0][4] : 0;
+  a02=in0[4];
   a18=PUMA560_SIN(a02);
   a15=(a15*a18);
   a02=PUMA560_COS(a02);

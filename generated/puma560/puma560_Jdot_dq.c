@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -69,20 +70,24 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 
 /* puma560_Jdot_dq:(q[6],dq[6])->(a[6]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54;
-  a00=arg[1]? arg[1][0] : 0;
+  a00=in1[0];
   a01=((casadi_real)2.0299999999999999e-02);
-  a02=arg[0]? arg[0][2] : 0;
+  a02=in0[2];
   a03=PUMA560_COS(a02);
-  a04=arg[0]? arg[0][1] : 0;
+  a04=in0[1];
   a05=PUMA560_COS(a04);
-  a06=arg[0]? arg[0][0] : 0;
+  a06=in0[0];
   a07=PUMA560_COS(a06);
   a08=(a05*a07);
   a09=(a03*a08);
@@ -105,7 +110,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a14*a08);
   a10=(a11-a10);
   a16=(a00*a10);
-  a17=arg[1]? arg[1][1] : 0;
+  a17=in1[1];
   a18=(a05*a03);
   a19=(a04*a02);
   a18=(a18-a19);
@@ -120,12 +125,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a23*a06);
   a25=(a17*a25);
   a16=(a16-a25);
-  a25=arg[1]? arg[1][2] : 0;
+  a25=in1[2];
   a24=(a23-a24);
   a26=(a24*a06);
   a26=(a25*a26);
   a16=(a16-a26);
-  a26=arg[1]? arg[1][3] : 0;
+  a26=in1[3];
   a27=(a19*a08);
   a11=(a10-a11);
   a28=(a18*a11);
@@ -384,8 +389,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a48=(a48+a50);
   a50=(a26*a40);
   a48=(a48+a50);
-  a50=arg[1]? arg[1][4] : 0;
-  a01=arg[0]? arg[0][3] : 0;
+  a50=in1[4];
+  a01=in0[3];
   a45=PUMA560_SIN(a01);
   a33=(a45*a44);
   a01=PUMA560_COS(a01);
@@ -393,8 +398,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a33+a46);
   a33=(a50*a33);
   a48=(a48+a33);
-  a33=arg[1]? arg[1][5] : 0;
-  a46=arg[0]? arg[0][4] : 0;
+  a33=in1[5];
+  a46=in0[4];
   a14=PUMA560_SIN(a46);
   a44=(a01*a44);
   a37=(a45*a07);

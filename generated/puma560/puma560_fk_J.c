@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -75,18 +76,21 @@ static const casadi_int casadi_s2[3] = {3, 3, 1};
 static const casadi_int casadi_s3[3] = {6, 6, 1};
 
 /* puma560_fk_J:(q[6])->(pos[3],R[3x3],J[6x6]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28;
   a00=((casadi_real)2.0299999999999999e-02);
-  a01=arg[0]? arg[0][0] : 0;
+  a01=in0[0];
   a02=PUMA560_COS(a01);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=PUMA560_COS(a03);
   a05=(a02*a04);
-  a06=arg[0]? arg[0][2] : 0;
+  a06=in0[2];
   a07=PUMA560_COS(a06);
   a08=(a05*a07);
   a03=PUMA560_SIN(a03);
@@ -136,19 +140,19 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a12);
   a00=(a19+a00);
   if (res[0]!=0) res[0][2]=a00;
-  a03=arg[0]? arg[0][3] : 0;
+  a03=in0[3];
   a04=PUMA560_COS(a03);
   a06=(a08*a04);
   a03=PUMA560_SIN(a03);
   a20=(a01*a03);
   a06=(a06-a20);
-  a20=arg[0]? arg[0][4] : 0;
+  a20=in0[4];
   a21=PUMA560_COS(a20);
   a22=(a06*a21);
   a20=PUMA560_SIN(a20);
   a23=(a05*a20);
   a22=(a22-a23);
-  a23=arg[0]? arg[0][5] : 0;
+  a23=in0[5];
   a24=PUMA560_COS(a23);
   a25=(a22*a24);
   a08=(a08*a03);

@@ -44,6 +44,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -65,77 +66,85 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 
 /* puma560_pd_joint:(q[6],dq[6],qr[6],dqr[6],kp[6],kv[6])->(tau[6]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
+  const casadi_real* in3 = arg[3] ? arg[3] : casadi_input_zeros;
+  const casadi_real* in4 = arg[4] ? arg[4] : casadi_input_zeros;
+  const casadi_real* in5 = arg[5] ? arg[5] : casadi_input_zeros;
   casadi_real a0, a1, a2, a3;
-  a0=arg[5]? arg[5][0] : 0;
-  a1=arg[3]? arg[3][0] : 0;
-  a2=arg[1]? arg[1][0] : 0;
+  a0=in5[0];
+  a1=in3[0];
+  a2=in1[0];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a1=in4[0];
+  a2=in2[0];
+  a3=in0[0];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
   if (res[0]!=0) res[0][0]=a0;
-  a0=arg[5]? arg[5][1] : 0;
-  a1=arg[3]? arg[3][1] : 0;
-  a2=arg[1]? arg[1][1] : 0;
+  a0=in5[1];
+  a1=in3[1];
+  a2=in1[1];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][1] : 0;
-  a2=arg[2]? arg[2][1] : 0;
-  a3=arg[0]? arg[0][1] : 0;
+  a1=in4[1];
+  a2=in2[1];
+  a3=in0[1];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
   if (res[0]!=0) res[0][1]=a0;
-  a0=arg[5]? arg[5][2] : 0;
-  a1=arg[3]? arg[3][2] : 0;
-  a2=arg[1]? arg[1][2] : 0;
+  a0=in5[2];
+  a1=in3[2];
+  a2=in1[2];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][2] : 0;
-  a2=arg[2]? arg[2][2] : 0;
-  a3=arg[0]? arg[0][2] : 0;
+  a1=in4[2];
+  a2=in2[2];
+  a3=in0[2];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
   if (res[0]!=0) res[0][2]=a0;
-  a0=arg[5]? arg[5][3] : 0;
-  a1=arg[3]? arg[3][3] : 0;
-  a2=arg[1]? arg[1][3] : 0;
+  a0=in5[3];
+  a1=in3[3];
+  a2=in1[3];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][3] : 0;
-  a2=arg[2]? arg[2][3] : 0;
-  a3=arg[0]? arg[0][3] : 0;
+  a1=in4[3];
+  a2=in2[3];
+  a3=in0[3];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
   if (res[0]!=0) res[0][3]=a0;
-  a0=arg[5]? arg[5][4] : 0;
-  a1=arg[3]? arg[3][4] : 0;
-  a2=arg[1]? arg[1][4] : 0;
+  a0=in5[4];
+  a1=in3[4];
+  a2=in1[4];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][4] : 0;
-  a2=arg[2]? arg[2][4] : 0;
-  a3=arg[0]? arg[0][4] : 0;
+  a1=in4[4];
+  a2=in2[4];
+  a3=in0[4];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);
   if (res[0]!=0) res[0][4]=a0;
-  a0=arg[5]? arg[5][5] : 0;
-  a1=arg[3]? arg[3][5] : 0;
-  a2=arg[1]? arg[1][5] : 0;
+  a0=in5[5];
+  a1=in3[5];
+  a2=in1[5];
   a1=(a1-a2);
   a0=(a0*a1);
-  a1=arg[4]? arg[4][5] : 0;
-  a2=arg[2]? arg[2][5] : 0;
-  a3=arg[0]? arg[0][5] : 0;
+  a1=in4[5];
+  a2=in2[5];
+  a3=in0[5];
   a2=(a2-a3);
   a1=(a1*a2);
   a0=(a0+a1);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -77,8 +78,13 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 78, 1};
 
 /* puma560_regressor:(q[6],dq[6],ddq[6])->(Y[6x78]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -139,7 +145,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][51]=a00;
   if (res[0]!=0) res[0][52]=a00;
   if (res[0]!=0) res[0][53]=a00;
-  a01=arg[2]? arg[2][0] : 0;
+  a01=in2[0];
   if (res[0]!=0) res[0][54]=a01;
   if (res[0]!=0) res[0][55]=a00;
   if (res[0]!=0) res[0][56]=a00;
@@ -154,7 +160,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][65]=a00;
   if (res[0]!=0) res[0][66]=a00;
   a02=((casadi_real)9.8100000000000005e+00);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=PUMA560_COS(a03);
   a05=(a02*a04);
   if (res[0]!=0) res[0][67]=a05;
@@ -180,9 +186,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][81]=a00;
   if (res[0]!=0) res[0][82]=a00;
   if (res[0]!=0) res[0][83]=a00;
-  a06=arg[1]? arg[1][0] : 0;
+  a06=in1[0];
   a07=(a03*a06);
-  a08=arg[1]? arg[1][1] : 0;
+  a08=in1[1];
   a09=(a08*a04);
   a10=(a07*a09);
   a11=(a03*a01);
@@ -235,7 +241,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10-a17);
   a17=(a07*a10);
   a09=(a09+a17);
-  a17=arg[2]? arg[2][1] : 0;
+  a17=in2[1];
   a18=(a17*a03);
   a09=(a09+a18);
   if (res[0]!=0) res[0][102]=a09;
@@ -262,7 +268,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][117]=a00;
   if (res[0]!=0) res[0][118]=a00;
   if (res[0]!=0) res[0][119]=a00;
-  a10=arg[0]? arg[0][2] : 0;
+  a10=in0[2];
   a15=PUMA560_COS(a10);
   a11=(a15*a07);
   a10=PUMA560_SIN(a10);
@@ -289,7 +295,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a15*a05);
   a23=(a10*a02);
   a22=(a22-a23);
-  a23=arg[1]? arg[1][2] : 0;
+  a23=in1[2];
   a24=(a09*a23);
   a22=(a22-a24);
   a24=(a08+a23);
@@ -332,7 +338,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a32=(a19*a31);
   a29=(a29-a32);
   if (res[0]!=0) res[0][126]=a29;
-  a29=arg[2]? arg[2][2] : 0;
+  a29=in2[2];
   a32=(a17+a29);
   a33=(a32*a26);
   a34=(a20*a28);
@@ -472,7 +478,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][177]=a00;
   if (res[0]!=0) res[0][178]=a00;
   if (res[0]!=0) res[0][179]=a00;
-  a35=arg[0]? arg[0][3] : 0;
+  a35=in0[3];
   a03=PUMA560_COS(a35);
   a19=((casadi_real)2.0299999999999999e-02);
   a25=(a19*a27);
@@ -491,7 +497,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a12+a34);
   a34=(a35*a12);
   a30=(a30+a34);
-  a34=arg[1]? arg[1][3] : 0;
+  a34=in1[3];
   a33=(a30*a34);
   a25=(a25-a33);
   a20=(a20+a34);
@@ -559,7 +565,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][183]=a00;
   if (res[0]!=0) res[0][184]=a00;
   if (res[0]!=0) res[0][185]=a00;
-  a09=arg[2]? arg[2][3] : 0;
+  a09=in2[3];
   a27=(a27+a09);
   a07=(a27*a16);
   a37=(a10*a16);
@@ -803,7 +809,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][237]=a27;
   if (res[0]!=0) res[0][238]=a00;
   if (res[0]!=0) res[0][239]=a00;
-  a41=arg[0]? arg[0][4] : 0;
+  a41=in0[4];
   a44=PUMA560_COS(a41);
   a07=(a14*a39);
   a02=(a02-a07);
@@ -816,7 +822,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30-a42);
   a42=(a41*a30);
   a24=(a24-a42);
-  a42=arg[1]? arg[1][4] : 0;
+  a42=in1[4];
   a33=(a24*a42);
   a07=(a07+a33);
   a33=(a44*a20);
@@ -898,7 +904,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][244]=a00;
   if (res[0]!=0) res[0][245]=a00;
   a36=(a18*a40);
-  a16=arg[2]? arg[2][4] : 0;
+  a16=in2[4];
   a39=(a39+a16);
   a13=(a39*a05);
   a36=(a36-a13);
@@ -1215,7 +1221,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][297]=a04;
   if (res[0]!=0) res[0][298]=a39;
   if (res[0]!=0) res[0][299]=a00;
-  a04=arg[0]? arg[0][5] : 0;
+  a04=in0[5];
   a21=PUMA560_COS(a04);
   a18=(a21*a07);
   a04=PUMA560_SIN(a04);
@@ -1224,7 +1230,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a43=(a21*a12);
   a13=(a04*a30);
   a43=(a43-a13);
-  a13=arg[1]? arg[1][5] : 0;
+  a13=in1[5];
   a52=(a43*a13);
   a18=(a18+a52);
   a52=(a04*a10);
@@ -1303,7 +1309,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a10*a13);
   a20=(a20+a30);
   a30=(a20*a05);
-  a24=arg[2]? arg[2][5] : 0;
+  a24=in2[5];
   a45=(a45+a24);
   a07=(a45*a38);
   a30=(a30+a07);

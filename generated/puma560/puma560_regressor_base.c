@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -77,14 +78,19 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 52, 1};
 
 /* puma560_regressor_base:(q[6],dq[6],ddq[6])->(Y_b[6x52]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51;
-  a00=arg[2]? arg[2][0] : 0;
+  a00=in2[0];
   if (res[0]!=0) res[0][0]=a00;
   a01=((casadi_real)0.);
   if (res[0]!=0) res[0][1]=a01;
@@ -94,7 +100,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][5]=a01;
   if (res[0]!=0) res[0][6]=a01;
   a02=((casadi_real)9.8100000000000005e+00);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=PUMA560_COS(a03);
   a05=(a02*a04);
   if (res[0]!=0) res[0][7]=a05;
@@ -111,9 +117,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][15]=a01;
   if (res[0]!=0) res[0][16]=a01;
   if (res[0]!=0) res[0][17]=a01;
-  a06=arg[1]? arg[1][0] : 0;
+  a06=in1[0];
   a07=(a03*a06);
-  a08=arg[1]? arg[1][1] : 0;
+  a08=in1[1];
   a09=(a08*a04);
   a10=(a07*a09);
   a11=(a03*a00);
@@ -156,7 +162,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10-a16);
   a16=(a07*a10);
   a09=(a09+a16);
-  a16=arg[2]? arg[2][1] : 0;
+  a16=in2[1];
   a17=(a16*a03);
   a09=(a09+a17);
   if (res[0]!=0) res[0][30]=a09;
@@ -183,7 +189,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][45]=a01;
   if (res[0]!=0) res[0][46]=a01;
   if (res[0]!=0) res[0][47]=a01;
-  a10=arg[0]? arg[0][2] : 0;
+  a10=in0[2];
   a00=PUMA560_COS(a10);
   a11=(a00*a15);
   a10=PUMA560_SIN(a10);
@@ -192,7 +198,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a00*a07);
   a09=(a10*a12);
   a14=(a14+a09);
-  a09=arg[1]? arg[1][2] : 0;
+  a09=in1[2];
   a17=(a14*a09);
   a11=(a11-a17);
   a17=((casadi_real)4.3180000000000002e-01);
@@ -219,7 +225,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a23*a25);
   a19=(a19-a26);
   if (res[0]!=0) res[0][48]=a19;
-  a19=arg[2]? arg[2][2] : 0;
+  a19=in2[2];
   a26=(a16+a19);
   a27=(a17*a00);
   a28=(a26*a27);
@@ -352,9 +358,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][87]=a01;
   if (res[0]!=0) res[0][88]=a01;
   if (res[0]!=0) res[0][89]=a01;
-  a30=arg[2]? arg[2][3] : 0;
+  a30=in2[3];
   a10=(a11+a30);
-  a05=arg[0]? arg[0][3] : 0;
+  a05=in0[3];
   a02=PUMA560_COS(a05);
   a23=((casadi_real)2.0299999999999999e-02);
   a03=(a23*a25);
@@ -394,7 +400,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a12+a35);
   a35=(a05*a12);
   a11=(a11+a35);
-  a35=arg[1]? arg[1][3] : 0;
+  a35=in1[3];
   a36=(a11*a35);
   a31=(a31-a36);
   a24=(a24+a35);
@@ -619,7 +625,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][129]=a10;
   if (res[0]!=0) res[0][130]=a01;
   if (res[0]!=0) res[0][131]=a01;
-  a36=arg[0]? arg[0][4] : 0;
+  a36=in0[4];
   a26=PUMA560_COS(a36);
   a07=(a26*a16);
   a36=PUMA560_SIN(a36);
@@ -632,7 +638,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a26*a11);
   a34=(a36*a22);
   a21=(a21+a34);
-  a34=arg[1]? arg[1][4] : 0;
+  a34=in1[4];
   a15=(a21*a34);
   a07=(a07-a15);
   a32=(a32+a34);
@@ -646,7 +652,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a15+a39);
   a15=(a07+a15);
   a39=(a15*a37);
-  a40=arg[2]? arg[2][4] : 0;
+  a40=in2[4];
   a20=(a20+a40);
   a41=(a26*a14);
   a42=(a17*a37);
@@ -954,7 +960,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][171]=a04;
   if (res[0]!=0) res[0][172]=a20;
   if (res[0]!=0) res[0][173]=a01;
-  a04=arg[0]? arg[0][5] : 0;
+  a04=in0[5];
   a44=PUMA560_SIN(a04);
   a11=(a44*a38);
   a04=PUMA560_COS(a04);
@@ -976,11 +982,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a44*a13);
   a29=(a04*a20);
   a10=(a10+a29);
-  a29=arg[1]? arg[1][5] : 0;
+  a29=in1[5];
   a33=(a38*a29);
   a10=(a10+a33);
   a33=(a10*a41);
-  a15=arg[2]? arg[2][5] : 0;
+  a15=in2[5];
   a03=(a03+a15);
   a39=(a03*a32);
   a33=(a33+a39);

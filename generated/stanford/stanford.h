@@ -37,7 +37,7 @@ extern "C" {
 /* stanford_M: Inertia matrix M(q), by the composite-rigid-body algorithm.
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  M       [6x6]    inertia matrix, symmetric positive definite (kg m^2)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 261 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 221 SX instructions
  */
 int stanford_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_M_checkout(void);
@@ -61,7 +61,7 @@ int stanford_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  N       [6]      N = V + F + G: Coriolis/centrifugal, friction, gravity (N m or N)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 515 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 363 SX instructions
  */
 int stanford_N(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_N_checkout(void);
@@ -84,7 +84,7 @@ int stanford_N_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
 /* stanford_G: Gravity term G(q).
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  G       [6]      gravity torques (N m or N)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 143 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 63 SX instructions
  */
 int stanford_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_G_checkout(void);
@@ -108,7 +108,7 @@ int stanford_G_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  C       [6x6]    Coriolis matrix from Christoffel symbols: V = C dq, Mdot - 2C skew
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1677 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1047 SX instructions
  */
 int stanford_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_C_checkout(void);
@@ -133,7 +133,7 @@ int stanford_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 892 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 703 SX instructions
  */
 int stanford_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_fd_checkout(void);
@@ -158,7 +158,7 @@ int stanford_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 545 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 392 SX instructions
  */
 int stanford_id(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_id_checkout(void);
@@ -182,7 +182,7 @@ int stanford_id_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_dq   [6x6]    Jacobian dN/dq, entry (i, j) = dN_i/dq_j
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 2081 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1232 SX instructions
  */
 int stanford_dN_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_dN_dq_checkout(void);
@@ -206,7 +206,7 @@ int stanford_dN_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   out 0  dN_ddq  [6x6]    Jacobian dN/d(dq), entry (i, j) = dN_i/d(dq_j)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1643 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 1014 SX instructions
  */
 int stanford_dN_ddq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_dN_ddq_checkout(void);
@@ -325,7 +325,7 @@ int stanford_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 /* stanford_Lambda: Task-space inertia of the tip frame (q6): Lambda(q) = (J_t M^-1 J_t^T)^-1, J_t the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz) of J; defined where J_t has full row rank (not at a singularity).
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  Lambda  [6x6]    task-space inertia (kg, kg m, kg m^2 by rows), symmetric positive definite
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1333 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1293 SX instructions
  */
 int stanford_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_Lambda_checkout(void);
@@ -354,7 +354,7 @@ int stanford_Lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 606 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 453 SX instructions
  */
 int stanford_ct_pd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_pd_checkout(void);
@@ -386,7 +386,7 @@ int stanford_ct_pd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  8  ki      [6]      diagonal of Ki (1/s^3)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dz      [6]      dz/dt = e, the derivative of z (rad or m)
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 636 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 483 SX instructions
  */
 int stanford_ct_pid(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_pid_checkout(void);
@@ -414,7 +414,7 @@ int stanford_ct_pid_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  4  kp      [6]      diagonal of Kp (N m/rad)
  *   in  5  kv      [6]      diagonal of Kv (N m s/rad)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 207 SX instructions
+ *   work: sz_arg 6, sz_res 1, sz_iw 0, sz_w 0; 129 SX instructions
  */
 int stanford_pd_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_pd_gravity_checkout(void);
@@ -502,7 +502,7 @@ int stanford_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 352 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 244 SX instructions
  */
 int stanford_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_approx_checkout(void);
@@ -536,7 +536,7 @@ int stanford_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2058 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 1905 SX instructions
  */
 int stanford_ct_task(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_ct_task_checkout(void);
@@ -570,7 +570,7 @@ int stanford_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2753 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2560 SX instructions
  */
 int stanford_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_osc_checkout(void);
@@ -594,7 +594,7 @@ int stanford_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
  *   out 0  dMu_dq  [6x6]    Jacobian d(M(q) u)/dq, u held (N m / rad)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 690 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 528 SX instructions
  */
 int stanford_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_dMu_dq_checkout(void);
@@ -623,7 +623,7 @@ int stanford_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3698 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2613 SX instructions
  */
 int stanford_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_A1_checkout(void);
@@ -652,7 +652,7 @@ int stanford_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2518 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 1838 SX instructions
  */
 int stanford_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_A2_checkout(void);
@@ -681,7 +681,7 @@ int stanford_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 5783 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4085 SX instructions
  */
 int stanford_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_lin_F_checkout(void);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 
@@ -71,24 +72,27 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 6, 1};
 
 /* stanford_J:(q[6])->(J[6x6]) */
+static const casadi_real casadi_input_zeros[5] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=((casadi_real)2.6300000000000001e-01);
-  a01=arg[0]? arg[0][0] : 0;
+  a01=in0[0];
   a02=STANFORD_SIN(a01);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=STANFORD_COS(a03);
   a05=(a02*a04);
-  a06=arg[0]? arg[0][3] : 0;
+  a06=in0[3];
   a07=STANFORD_SIN(a06);
   a08=(a05*a07);
   a01=STANFORD_COS(a01);
   a06=STANFORD_COS(a06);
   a09=(a01*a06);
   a08=(a08-a09);
-  a09=arg[0]? arg[0][4] : 0;
+  a09=in0[4];
   a10=STANFORD_SIN(a09);
   a08=(a08*a10);
   a03=STANFORD_SIN(a03);
@@ -99,7 +103,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a00*a08);
   a13=-((casadi_real)2.0299999999999999e-02);
   a14=(a13*a01);
-  a15=arg[0]? arg[0][2] : 0;
+  a15=in0[2];
   a16=(a11*a15);
   a17=((casadi_real)1.5400000000000000e-01);
   a18=(a17*a01);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 
 /* Symbol visibility in DLLs */
@@ -69,27 +70,31 @@ extern "C" {
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 
 /* stanford_Jdot_dq:(q[6],dq[6])->(a[6]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69;
-  a00=arg[1]? arg[1][3] : 0;
-  a01=arg[0]? arg[0][1] : 0;
+  a00=in1[3];
+  a01=in0[1];
   a02=STANFORD_COS(a01);
-  a03=arg[0]? arg[0][2] : 0;
+  a03=in0[2];
   a04=(a02*a03);
   a05=((casadi_real)4.1199999999999998e-01);
   a04=(a04+a05);
   a06=((casadi_real)2.6300000000000001e-01);
   a01=STANFORD_SIN(a01);
-  a07=arg[0]? arg[0][3] : 0;
+  a07=in0[3];
   a08=STANFORD_SIN(a07);
   a09=(a01*a08);
-  a10=arg[0]? arg[0][4] : 0;
+  a10=in0[4];
   a11=STANFORD_SIN(a10);
   a12=(a09*a11);
   a10=STANFORD_COS(a10);
@@ -98,7 +103,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a06*a12);
   a13=(a04-a13);
   a04=(a13-a04);
-  a14=arg[0]? arg[0][0] : 0;
+  a14=in0[0];
   a15=STANFORD_COS(a14);
   a16=(a01*a15);
   a17=(a04*a16);
@@ -115,11 +120,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a02*a20);
   a17=(a17-a21);
   a17=(a00*a17);
-  a21=arg[1]? arg[1][1] : 0;
+  a21=in1[1];
   a13=(a13-a05);
   a05=(a13*a14);
   a05=(a21*a05);
-  a22=arg[1]? arg[1][0] : 0;
+  a22=in1[0];
   a23=(a03*a16);
   a24=((casadi_real)1.5400000000000000e-01);
   a25=(a24*a14);
@@ -130,12 +135,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a20+a23);
   a28=(a22*a23);
   a05=(a05+a28);
-  a28=arg[1]? arg[1][2] : 0;
+  a28=in1[2];
   a29=(a01*a14);
   a30=(a28*a29);
   a05=(a05+a30);
   a17=(a17-a05);
-  a05=arg[1]? arg[1][4] : 0;
+  a05=in1[4];
   a18=(a07*a18);
   a30=(a08*a14);
   a18=(a18-a30);
@@ -145,7 +150,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30+a32);
   a30=(a05*a30);
   a17=(a17+a30);
-  a30=arg[1]? arg[1][5] : 0;
+  a30=in1[5];
   a32=(a04*a19);
   a33=(a12*a20);
   a32=(a32+a33);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -73,24 +74,27 @@ static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 3, 1};
 
 /* stanford_fk:(q[6])->(pos[3],R[3x3]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=((casadi_real)2.6300000000000001e-01);
-  a01=arg[0]? arg[0][0] : 0;
+  a01=in0[0];
   a02=STANFORD_SIN(a01);
-  a03=arg[0]? arg[0][3] : 0;
+  a03=in0[3];
   a04=STANFORD_COS(a03);
   a05=(a02*a04);
   a01=STANFORD_COS(a01);
-  a06=arg[0]? arg[0][1] : 0;
+  a06=in0[1];
   a07=STANFORD_COS(a06);
   a08=(a01*a07);
   a03=STANFORD_SIN(a03);
   a09=(a08*a03);
   a05=(a05+a09);
-  a09=arg[0]? arg[0][4] : 0;
+  a09=in0[4];
   a10=STANFORD_SIN(a09);
   a11=(a05*a10);
   a06=STANFORD_SIN(a06);
@@ -99,7 +103,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a12*a09);
   a11=(a11+a13);
   a13=(a00*a11);
-  a14=arg[0]? arg[0][2] : 0;
+  a14=in0[2];
   a15=(a12*a14);
   a16=((casadi_real)1.5400000000000000e-01);
   a17=(a16*a02);
@@ -138,7 +142,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05*a09);
   a12=(a12*a10);
   a05=(a05-a12);
-  a12=arg[0]? arg[0][5] : 0;
+  a12=in0[5];
   a14=STANFORD_COS(a12);
   a00=(a05*a14);
   a08=(a08*a04);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -77,8 +78,13 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 78, 1};
 
 /* stanford_regressor:(q[6],dq[6],ddq[6])->(Y[6x78]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -139,7 +145,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][51]=a00;
   if (res[0]!=0) res[0][52]=a00;
   if (res[0]!=0) res[0][53]=a00;
-  a01=arg[2]? arg[2][0] : 0;
+  a01=in2[0];
   if (res[0]!=0) res[0][54]=a01;
   if (res[0]!=0) res[0][55]=a00;
   if (res[0]!=0) res[0][56]=a00;
@@ -154,7 +160,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][65]=a00;
   if (res[0]!=0) res[0][66]=a00;
   a02=((casadi_real)9.8100000000000005e+00);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=STANFORD_COS(a03);
   a05=(a02*a04);
   a06=(-a05);
@@ -180,9 +186,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][81]=a00;
   if (res[0]!=0) res[0][82]=a00;
   if (res[0]!=0) res[0][83]=a00;
-  a06=arg[1]? arg[1][0] : 0;
+  a06=in1[0];
   a07=(a03*a06);
-  a08=arg[1]? arg[1][1] : 0;
+  a08=in1[1];
   a09=(a08*a04);
   a10=(a07*a09);
   a11=(a03*a01);
@@ -236,7 +242,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=(a24-a25);
   a25=(a07*a24);
   a09=(a09+a25);
-  a25=arg[2]? arg[2][1] : 0;
+  a25=in2[1];
   a26=(a25*a03);
   a09=(a09+a26);
   a09=(-a09);
@@ -267,9 +273,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][117]=a00;
   if (res[0]!=0) res[0][118]=a00;
   if (res[0]!=0) res[0][119]=a00;
-  a29=arg[0]? arg[0][2] : 0;
+  a29=in0[2];
   a30=(a13*a29);
-  a31=arg[1]? arg[1][2] : 0;
+  a31=in1[2];
   a32=(a07*a31);
   a30=(a30+a32);
   a32=(a08*a29);
@@ -298,7 +304,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a42=(a33*a04);
   a43=(a02*a42);
   a38=(a38-a43);
-  a43=arg[2]? arg[2][2] : 0;
+  a43=in2[2];
   a44=(a33*a13);
   a44=(a44-a05);
   a44=(a43-a44);
@@ -431,7 +437,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][177]=a00;
   if (res[0]!=0) res[0][178]=a00;
   if (res[0]!=0) res[0][179]=a00;
-  a23=arg[0]? arg[0][3] : 0;
+  a23=in0[3];
   a22=STANFORD_COS(a23);
   a27=-((casadi_real)2.0299999999999999e-02);
   a26=(a27*a19);
@@ -445,7 +451,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a16=(a23*a34);
   a28=(a22*a41);
   a16=(a16-a28);
-  a28=arg[1]? arg[1][3] : 0;
+  a28=in1[3];
   a21=(a16*a28);
   a26=(a26-a21);
   a12=(a12+a28);
@@ -511,7 +517,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30-a15);
   a15=(a41*a30);
   a27=(a27+a15);
-  a15=arg[2]? arg[2][3] : 0;
+  a15=in2[3];
   a19=(a15-a19);
   a24=(a19*a17);
   a27=(a27+a24);
@@ -732,7 +738,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][237]=a19;
   if (res[0]!=0) res[0][238]=a00;
   if (res[0]!=0) res[0][239]=a00;
-  a21=arg[0]? arg[0][4] : 0;
+  a21=in0[4];
   a27=STANFORD_COS(a21);
   a07=(a27*a18);
   a21=STANFORD_SIN(a21);
@@ -752,7 +758,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37-a36);
   a37=(a26+a37);
   a36=(a37*a17);
-  a12=arg[1]? arg[1][4] : 0;
+  a12=in1[4];
   a41=(a41+a12);
   a24=(a41*a16);
   a10=(a07*a34);
@@ -799,7 +805,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][243]=a00;
   if (res[0]!=0) res[0][244]=a00;
   if (res[0]!=0) res[0][245]=a00;
-  a36=arg[2]? arg[2][4] : 0;
+  a36=in2[4];
   a11=(a11+a36);
   a14=(a11*a30);
   a13=(a07*a12);
@@ -1091,7 +1097,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][297]=a48;
   if (res[0]!=0) res[0][298]=a11;
   if (res[0]!=0) res[0][299]=a00;
-  a48=arg[0]? arg[0][5] : 0;
+  a48=in0[5];
   a46=STANFORD_COS(a48);
   a44=(a46*a26);
   a48=STANFORD_SIN(a48);
@@ -1100,7 +1106,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a46*a16);
   a49=(a48*a34);
   a05=(a05+a49);
-  a49=arg[1]? arg[1][5] : 0;
+  a49=in1[5];
   a45=(a05*a49);
   a44=(a44-a45);
   a18=(a49-a18);
@@ -1171,7 +1177,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a51*a49);
   a03=(a03-a02);
   a02=(a03*a30);
-  a34=arg[2]? arg[2][5] : 0;
+  a34=in2[5];
   a13=(a34-a13);
   a26=(a13*a45);
   a02=(a02+a26);

@@ -48,6 +48,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_input_zeros CASADI_PREFIX(input_zeros)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_sign CASADI_PREFIX(sign)
@@ -77,14 +78,19 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 49, 1};
 
 /* stanford_regressor_base:(q[6],dq[6],ddq[6])->(Y_b[6x49]) */
+static const casadi_real casadi_input_zeros[6] = {0};
+
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;
+  const casadi_real* in1 = arg[1] ? arg[1] : casadi_input_zeros;
+  const casadi_real* in2 = arg[2] ? arg[2] : casadi_input_zeros;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52;
-  a00=arg[2]? arg[2][0] : 0;
+  a00=in2[0];
   if (res[0]!=0) res[0][0]=a00;
   a01=((casadi_real)0.);
   if (res[0]!=0) res[0][1]=a01;
@@ -94,7 +100,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][5]=a01;
   if (res[0]!=0) res[0][6]=a01;
   a02=((casadi_real)9.8100000000000005e+00);
-  a03=arg[0]? arg[0][1] : 0;
+  a03=in0[1];
   a04=STANFORD_COS(a03);
   a05=(a02*a04);
   a06=(-a05);
@@ -111,9 +117,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][15]=a01;
   if (res[0]!=0) res[0][16]=a01;
   if (res[0]!=0) res[0][17]=a01;
-  a06=arg[1]? arg[1][0] : 0;
+  a06=in1[0];
   a07=(a03*a06);
-  a08=arg[1]? arg[1][1] : 0;
+  a08=in1[1];
   a09=(a08*a04);
   a10=(a07*a09);
   a11=(a03*a00);
@@ -156,7 +162,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00-a16);
   a16=(a07*a00);
   a09=(a09+a16);
-  a16=arg[2]? arg[2][1] : 0;
+  a16=in2[1];
   a17=(a16*a03);
   a09=(a09+a17);
   a09=(-a09);
@@ -187,9 +193,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][45]=a01;
   if (res[0]!=0) res[0][46]=a01;
   if (res[0]!=0) res[0][47]=a01;
-  a00=arg[0]? arg[0][2] : 0;
+  a00=in0[2];
   a14=(a13*a00);
-  a09=arg[1]? arg[1][2] : 0;
+  a09=in1[2];
   a17=(a07*a09);
   a14=(a14+a17);
   a17=(a08*a00);
@@ -218,7 +224,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a18*a04);
   a28=(a02*a27);
   a23=(a23-a28);
-  a28=arg[2]? arg[2][2] : 0;
+  a28=in2[2];
   a29=(a18*a13);
   a29=(a29-a05);
   a29=(a28-a29);
@@ -310,7 +316,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][69]=a01;
   if (res[0]!=0) res[0][70]=a01;
   if (res[0]!=0) res[0][71]=a01;
-  a02=arg[0]? arg[0][3] : 0;
+  a02=in0[3];
   a10=STANFORD_COS(a02);
   a32=-((casadi_real)2.0299999999999999e-02);
   a25=(a32*a15);
@@ -324,7 +330,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a02*a19);
   a20=(a10*a26);
   a11=(a11-a20);
-  a20=arg[1]? arg[1][3] : 0;
+  a20=in1[3];
   a31=(a11*a20);
   a25=(a25-a31);
   a12=(a12+a20);
@@ -354,7 +360,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05-a07);
   a07=(a17*a05);
   a30=(a30+a07);
-  a07=arg[2]? arg[2][3] : 0;
+  a07=in2[3];
   a15=(a07-a15);
   a33=(a15*a22);
   a30=(a30+a33);
@@ -553,9 +559,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][111]=a15;
   if (res[0]!=0) res[0][112]=a01;
   if (res[0]!=0) res[0][113]=a01;
-  a35=arg[2]? arg[2][4] : 0;
+  a35=in2[4];
   a33=(a33+a35);
-  a34=arg[0]? arg[0][4] : 0;
+  a34=in0[4];
   a14=STANFORD_SIN(a34);
   a31=(a14*a27);
   a34=STANFORD_COS(a34);
@@ -565,7 +571,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a34*a23);
   a26=(a14*a12);
   a13=(a13+a26);
-  a26=arg[1]? arg[1][4] : 0;
+  a26=in1[4];
   a36=(a13*a26);
   a37=(a14*a05);
   a38=(a34*a15);
@@ -841,7 +847,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][153]=a44;
   if (res[0]!=0) res[0][154]=a33;
   if (res[0]!=0) res[0][155]=a01;
-  a44=arg[0]? arg[0][5] : 0;
+  a44=in0[5];
   a15=STANFORD_COS(a44);
   a21=(a15*a33);
   a44=STANFORD_SIN(a44);
@@ -850,11 +856,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a43=(a44*a17);
   a45=(a15*a13);
   a43=(a43-a45);
-  a45=arg[1]? arg[1][5] : 0;
+  a45=in1[5];
   a03=(a43*a45);
   a21=(a21-a03);
   a03=(a21*a31);
-  a47=arg[2]? arg[2][5] : 0;
+  a47=in2[5];
   a36=(a47-a36);
   a46=(a15*a22);
   a27=(a44*a18);
