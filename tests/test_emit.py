@@ -176,3 +176,49 @@ def test_precision_generic_casts_literals_and_routes_math():
     assert "a0=((casadi_real)9.8000000000000007e+00);" in text
     assert "a1=(((casadi_real)2.)*ARM_SIN(a0));" in text
     assert "#define ARM_SIN sinf\n#else\n#define ARM_SIN sin\n" in text
+
+
+NULL_INPUTS_PROGRAM = r"""
+#include <stdio.h>
+#include "planar2.h"
+int main(void) {
+    const casadi_real q[2] = {0.3, -0.4}, dq[2] = {0.5, 0.1}, qr[2] = {1.0, 0.2}, zero[2] = {0, 0};
+    const casadi_real kp[2] = {100, 100}, kv[2] = {20, 20};
+    casadi_real with_null[2] = {-1, -1}, with_zeros[2] = {-2, -2};
+    const casadi_real *arg[7] = {q, dq, qr, 0, 0, kp, kv}, *arg_zeros[7] = {q, dq, qr, zero, zero, kp, kv};
+    casadi_real *res[1] = {with_null}, *res_zeros[1] = {with_zeros}, *no_res[1] = {0};
+    planar2_ct_pd(arg, res, 0, 0, 0);
+    planar2_ct_pd(arg_zeros, res_zeros, 0, 0, 0);
+    planar2_ct_pd(arg, no_res, 0, 0, 0); /* a null output is not written */
+    printf("%.17g %.17g %.17g %.17g\n", with_null[0], with_null[1], with_zeros[0], with_zeros[1]);
+    return 0;
+}
+"""
+
+
+def test_a_null_input_reads_as_zeros(tmp_path, planar2_dir):
+    """CasADi's convention, kept when its per-entry null tests are made once per input
+    (emit.input_tests_once): dqr and ddqr passed as null give the torque of zeros, and a
+    null output is skipped; under AddressSanitizer and UndefinedBehaviorSanitizer."""
+    source = tmp_path / "null_inputs.c"
+    source.write_text(NULL_INPUTS_PROGRAM)
+    program = tmp_path / "null_inputs"
+    sanitizers = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
+    subprocess.run(["cc", *STRICT_FLAGS, *sanitizers, "-I", str(planar2_dir), str(source),
+                    *map(str, sorted(planar2_dir.glob("planar2_*.c"))), "-o", str(program), "-lm"], check=True)
+    values = [float(v) for v in subprocess.run([str(program)], capture_output=True, text=True,
+                                                check=True).stdout.split()]
+    assert values[:2] == values[2:] and values[0] not in (-1.0, -2.0)
+
+
+def test_input_tests_are_made_once_per_input():
+    body = ("#define casadi_f0 CASADI_PREFIX(f0)\n"
+            "static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, "
+            "int mem) {\n  a0=arg[0]? arg[0][1] : 0;\n  a1=arg[2]? arg[2][0] : 0;\n  return 0;\n}\n")
+    text = emit.input_tests_once(body)
+    assert "arg[0]?" not in text and "arg[2]?" not in text
+    assert "a0=in0[1];" in text and "a1=in2[0];" in text
+    assert "const casadi_real* in0 = arg[0] ? arg[0] : casadi_input_zeros;" in text
+    assert "static const casadi_real casadi_input_zeros[2] = {0};" in text
+    assert "#define casadi_input_zeros CASADI_PREFIX(input_zeros)" in text
+    assert emit.input_tests_once("no reads") == "no reads"

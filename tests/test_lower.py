@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ctgen.dynamics.lower import Lowering, lower_matrices
+from ctgen.dynamics.lower import SINCOS_COST, Lowering, fewer_trig_calls, lower_matrices, trig_cost
 
 
 def test_lowering_evaluates_like_sympy():
@@ -40,3 +40,30 @@ def test_matrices_keep_their_shape_and_order():
     m = sp.Matrix([[a, b, 1], [2, a * b, 3]])
     (lowered,) = lower_matrices([m], {a: 5.0, b: 7.0})
     np.testing.assert_array_equal(np.asarray(ca.DM(lowered)), [[5, 7, 1], [2, 35, 3]])
+
+
+def test_trig_cost_counts_angles_and_pairs():
+    q1, q2 = sp.symbols("q1 q2", real=True)
+    assert trig_cost([sp.cos(q1) + sp.cos(q1 + q2), sp.sin(q2)]) == 3
+    assert trig_cost([sp.cos(q1) * sp.sin(q1), sp.cos(q1) ** 2]) == SINCOS_COST
+    assert trig_cost([q1 * q2]) == 0
+
+
+def test_angle_sums_are_expanded_only_when_that_saves_libm_calls():
+    q1, q2, q3 = sp.symbols("q1 q2 q3", real=True)
+    # planar2's N: cos q1, cos(q1 + q2), sin q2 (3) -> sincos q1, sincos q2 (2.6)
+    N = sp.Matrix([9.8 * (2 * sp.cos(q1) + sp.cos(q1 + q2)) - sp.sin(q2), 9.8 * sp.cos(q1 + q2)])
+    expanded = fewer_trig_calls(N)
+    assert all(not a.args[0].is_Add for a in sp.Matrix(expanded).atoms(sp.sin, sp.cos))
+    assert trig_cost(list(expanded)) == 2 * SINCOS_COST
+    # its G alone, cos q1 and cos(q1 + q2) (2), would cost 2.6 expanded: kept as it is
+    G = sp.Matrix([2 * sp.cos(q1) + sp.cos(q1 + q2)])
+    assert fewer_trig_calls(G) == G
+    # three angles, all their sines and cosines already needed: expanded, and equal
+    M = sp.Matrix([sp.cos(q1 + q2 + q3) + sp.sin(q1) + sp.cos(q1) + sp.sin(q2) * sp.cos(q2) + sp.sin(q3) * sp.cos(q3)])
+    out = fewer_trig_calls(M)
+    assert out != M
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        point = dict(zip((q1, q2, q3), rng.uniform(-3, 3, 3)))
+        assert abs(float(out[0].subs(point)) - float(M[0].subs(point))) < 1e-14

@@ -22,12 +22,12 @@ from ctgen.common.files import write_folder
 from ctgen.dynamics.symbolic import FORMULATIONS, SymbolicModel, derive, symbolic_models
 from ctgen.spec.types import RobotSpec
 
-#: ``auto`` takes the formulation whose computed-torque law has fewer SX instructions,
-#: i.e. fewer operations in the C: the simplified Lagrange closed form for small arms
-#: (planar2: 58 against 64), the recursive algorithms, whose graphs grow as O(n) (RNEA)
-#: and O(n^2) (CRBA) rather than O(n^3), for real arms (Panda: 1066 against 23975). The
-#: whole formulation goes with the law: on the arms ctgen ships the chosen one is no larger
-#: in any other function either (:mod:`ctgen.dynamics.symbolic`). ``ctgen bench`` times both.
+#: ``auto`` takes the formulation smaller (in SX instructions, i.e. operations in the C) in
+#: most of M, N and ct_pd (:func:`smaller_in_most`): the simplified Lagrange closed form
+#: for small arms (planar2: M 11 against 12, N 26 against 28), the recursive algorithms,
+#: whose graphs grow as O(n) (RNEA) and O(n^2) (CRBA) rather than O(n^3), for real arms
+#: (Panda ct_pd: 918 against 23975). The whole formulation goes with it, one per generated
+#: folder. ``ctgen bench`` times both.
 AUTO = "auto"
 FORMULATION_CHOICES = (AUTO, *FORMULATIONS)
 

@@ -23,12 +23,12 @@ Two formulations can be built on one derivation (:data:`FORMULATIONS`,
   already compact), and with model-error scales M stays the scaled sympy M.
 - ``lagrange``: M, C, G and N of Lagrange's equations, id = N + M a.
 
-Choosing between them by the size of the generated law is code generation's business
-(:func:`ctgen.codegen.pipeline.symbolic_model`): one formulation per generated folder, since
-on every arm ctgen ships the one with the smaller ct_pd is also no larger in every other
-function (planar2: Lagrange, M 11 SX instructions against the CRBA's 12, lin_F 139 against
-186; the Panda: Newton-Euler, M 598 against 2850, lin_F 14146 against 35310, ``ctgen bench``
-and the headers print the counts).
+Choosing between them is code generation's business
+(:func:`ctgen.codegen.pipeline.symbolic_model`: the one smaller in most of M, N and ct_pd),
+one formulation per generated folder. Where the numbers are compiled in, the recursive
+algorithms run on the regrouped parameters of :mod:`ctgen.dynamics.regroup` (the same
+torques from fewer non-zero parameters: UR5 id 545 -> 420 SX instructions); ``ctgen bench``
+and the headers print the counts.
 """
 
 from __future__ import annotations
