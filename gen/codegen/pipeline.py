@@ -265,10 +265,15 @@ def law_size(model: SymbolicModel) -> int:
 
 
 def core_sizes(model: SymbolicModel) -> tuple[int, int, int]:
-    """SX instructions of the model's M, N and ct_pd, the figures ``auto`` compares."""
+    """SX instructions of the model's M, N and ct_pd as the header counts them (common
+    subexpressions shared, as :func:`ctgen.codegen.ports.make_function` does), the figures
+    ``auto`` compares."""
     inputs = [model.q, model.dq] + ([model.p] if model.p is not None else [])
-    return (ca.Function("M", inputs, [model.M]).n_instructions(),
-            ca.Function("N", inputs, [model.N]).n_instructions(), law_size(model))
+
+    def size(expr) -> int:
+        return ca.Function("size", inputs, ca.cse([ca.densify(expr)])).n_instructions()
+
+    return size(model.M), size(model.N), law_size(model)
 
 
 def smaller_in_most(candidates: list[SymbolicModel]) -> SymbolicModel:
