@@ -202,6 +202,9 @@ class Comparison:
         quantity -> max |Pinocchio - ctgen| relative to ctgen's output (``relative_error``).
     frictionless : bool
         ctgen's side was generated without the spec's friction (Pinocchio has none).
+    trig_floor_ns : float or None
+        ns of sin and cos of q_2..q_n alone, timed in Pinocchio's program (the libm calls
+        of an M(q) that depends on every angle but the first).
     versions : str
         Pinocchio's and CasADi's versions.
     cflags : str
@@ -217,6 +220,7 @@ class Comparison:
     frictionless: bool = False
     versions: str = ""
     cflags: str = ""
+    trig_floor_ns: float | None = None
 
     @property
     def agreed(self) -> bool:
@@ -240,6 +244,10 @@ class Comparison:
             rows.append(f"{quantity:<8} {ours:>9.1f} {theirs:>15.1f} {ours / theirs:>6.2f} "
                         f"{self.ctgen_instructions[quantity]:>16d} {self.pinocchio_instructions[quantity]:>14d} "
                         f"{self.differences[quantity]:>16.1e}  {algorithm}{mark}")
+        if self.trig_floor_ns is not None:
+            rows.append(f"sin and cos of q2..qn alone: {self.trig_floor_ns:.1f} ns = "
+                        f"{self.trig_floor_ns / self.pinocchio_ns['M']:.2f} of Pin->CasADi's M (an M that depends on "
+                        "every angle but q1, as the arms' do, computes at least these; both sides call libm alike)")
         rows.append("ratio = ctgen ns / Pinocchio->CasADi ns; outputs "
                     + (f"agree to {AGREEMENT_TOLERANCE:.0e} (relative)" if self.agreed else
                        f"DIFFER beyond {AGREEMENT_TOLERANCE:.0e} in {', '.join(self.disagreements())}: "
@@ -336,4 +344,4 @@ def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, time
         {q: relative_error(pinocchio_values[p], ctgen_values[c]) for q, (c, p) in name.items()},
         frictionless=frictionless,
         versions=f"Pinocchio {importlib.metadata.version('pin')}, CasADi {casadi.__version__}",
-        cflags=cflags)
+        cflags=cflags, trig_floor_ns=pinocchio_ns.get("trig_floor"))

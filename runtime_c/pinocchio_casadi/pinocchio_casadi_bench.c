@@ -6,10 +6,12 @@
  * Build: cc $(BENCH_CFLAGS) -DNQ=n -I<runtime_c> -I<emitted> pinocchio_casadi_bench.c pinocchio_casadi.c -lm
  * Input (stdin): ctgen_bench's state lines, "state,NAME,v1 v2 ..." for q, dq, qdd, dqr, ddqr, kp, kv.
  * Output: per function "NAME,ns_per_call,calls", then "value,NAME,v1 v2 ..." (its output,
- * column-major, %.17g), so ctgen can check both sides compute the same thing.
+ * column-major, %.17g), so ctgen can check both sides compute the same thing; last the
+ * same for "trig_floor", sin and cos of q_2..q_n alone (the libm floor of an M(q)).
  */
 #define _POSIX_C_SOURCE 199309L
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,12 +35,48 @@ typedef struct pc_case {
     int n_args; /* the first n_args of q, dq, qdd, dqr, ddqr, kp, kv */
 } pc_case;
 
+/* sin and cos of q_2..q_n alone, in CasADi's convention so that it is timed like the rest:
+   the libm calls of an M(q) that depends on every angle but the first (M never depends on
+   q_1), below which no such M can go whatever its arithmetic. */
+static const casadi_int trig_floor_pattern[3] = {2 * (NQ - 1), 1, 1};
+
+static int trig_floor(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem)
+{
+    int i;
+    (void)iw;
+    (void)w;
+    (void)mem;
+    for (i = 1; i < NQ; ++i) {
+        /* the angle read once, so that gcc makes one sincos call of the pair */
+        const casadi_real angle = arg[0][i], sine = sin(angle), cosine = cos(angle);
+        res[0][2 * (i - 1)] = sine;
+        res[0][2 * (i - 1) + 1] = cosine;
+    }
+    return 0;
+}
+
+static int trig_floor_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w)
+{
+    *sz_arg = 1;
+    *sz_res = 1;
+    *sz_iw = 0;
+    *sz_w = 0;
+    return 0;
+}
+
+static const casadi_int *trig_floor_sparsity_out(casadi_int i)
+{
+    (void)i;
+    return trig_floor_pattern;
+}
+
 static const pc_case cases[] = {
     {"pinocchio_casadi_ct_pd", pinocchio_casadi_ct_pd, pinocchio_casadi_ct_pd_work, pinocchio_casadi_ct_pd_sparsity_out, 7},
     {"pinocchio_casadi_id", pinocchio_casadi_id, pinocchio_casadi_id_work, pinocchio_casadi_id_sparsity_out, 3},
     {"pinocchio_casadi_M", pinocchio_casadi_M, pinocchio_casadi_M_work, pinocchio_casadi_M_sparsity_out, 1},
     {"pinocchio_casadi_fd", pinocchio_casadi_fd, pinocchio_casadi_fd_work, pinocchio_casadi_fd_sparsity_out, 3},
     {"pinocchio_casadi_N", pinocchio_casadi_N, pinocchio_casadi_N_work, pinocchio_casadi_N_sparsity_out, 2},
+    {"trig_floor", trig_floor, trig_floor_work, trig_floor_sparsity_out, 1},
 };
 
 static const char *const state_names[N_STATE] = {"q", "dq", "qdd", "dqr", "ddqr", "kp", "kv"};
