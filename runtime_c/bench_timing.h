@@ -62,4 +62,40 @@ static double best_ns_per_call(casadi_fn fn, const casadi_real **arg, casadi_rea
     return best;
 }
 
+#ifdef CTGEN_BENCH_PAIRED /* defined by the programs that time pairs */
+/* Two functions of the same inputs, timed in alternating repetitions, best of
+   2 CTGEN_BENCH_REPEATS each, so that a slow spell of the shared machine falls on both and
+   their ratio does not depend on when each was timed. res_a and res_b are their outputs;
+   calls_used as for best_ns_per_call, one limit for both. */
+static void best_pair_ns_per_call(casadi_fn a, casadi_fn b, const casadi_real **arg, casadi_real **res_a,
+                                  casadi_real **res_b, casadi_int *iw, casadi_real *w, long *calls_used,
+                                  double *ns_a, double *ns_b)
+{
+    volatile casadi_real sink = 0;
+    long limit = *calls_used;
+    long calls_a = calibrated_calls(a, arg, res_a, iw, w, limit), calls_b = calibrated_calls(b, arg, res_b, iw, w, limit);
+    int r;
+    long k;
+    *ns_a = *ns_b = 1e300;
+    *calls_used = calls_a < calls_b ? calls_a : calls_b;
+    for (r = 0; r < 2 * CTGEN_BENCH_REPEATS; ++r) {
+        double start = now_ns(), elapsed;
+        for (k = 0; k < calls_a; ++k) {
+            a(arg, res_a, iw, w, 0);
+            sink += res_a[0][0];
+        }
+        elapsed = (now_ns() - start) / (double)calls_a;
+        *ns_a = elapsed < *ns_a ? elapsed : *ns_a;
+        start = now_ns();
+        for (k = 0; k < calls_b; ++k) {
+            b(arg, res_b, iw, w, 0);
+            sink += res_b[0][0];
+        }
+        elapsed = (now_ns() - start) / (double)calls_b;
+        *ns_b = elapsed < *ns_b ? elapsed : *ns_b;
+    }
+    (void)sink;
+}
+#endif
+
 #endif

@@ -112,13 +112,17 @@ def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_p
     assert comparison.pinocchio_instructions == {q: f.n_instructions() for q, f in functions.items()}
     table = comparison.table().splitlines()
     assert f"compiled {bench.BENCH_CFLAGS}" in table[0] and "without friction" not in table[0]
-    rows = {line.split()[0]: line.split() for line in table[2:-1]}
+    rows = {line.split()[0]: line.split() for line in table[2:-2]}
     assert list(rows) == list(pinocchio_casadi.COMPARED)
     for quantity, row in rows.items():  # function, ctgen ns, Pinocchio ns, ratio, instructions of both
         ours, theirs = comparison.ctgen_ns[quantity], comparison.pinocchio_ns[quantity]
         assert float(row[3]) == pytest.approx(ours / theirs, abs=0.006)
         assert int(row[4]) == comparison.ctgen_instructions[quantity] and int(row[5]) == functions[quantity].n_instructions()
     assert table[-1].endswith("agree to 1e-12 (relative)")
+    # the libm floor, timed in the same program: sin and cos of q2 for planar2
+    assert 0 < comparison.trig_floor_ns and table[-2].startswith("sin and cos of q2..qn alone: ")
+    assert float(table[-2].split(" = ")[1].split()[0]) == pytest.approx(
+        comparison.trig_floor_ns / comparison.pinocchio_ns["M"], abs=0.006)
 
 
 def with_inertia_scaled(functions: dict, factor: float) -> dict:

@@ -256,11 +256,12 @@ def build_pinocchio_bench(prefix: Path) -> Path:
                                           {"CMAKE_PREFIX_PATH": str(prefix)})
 
 
-def ctgen_timing(spec: RobotSpec, calls: int) -> tuple[str, dict]:
-    """ctgen_bench's output for ``spec``'s cached code and its SX instruction counts
-    (what ``pinocchio_casadi.compare`` times Pinocchio->CasADi against)."""
+def ctgen_timing(spec: RobotSpec, calls: int) -> tuple[str, dict, Path]:
+    """ctgen_bench's output for ``spec``'s cached code (its state, and its outputs there),
+    its SX instruction counts and the generated folder: what ``pinocchio_casadi.compare``
+    times Pinocchio->CasADi against."""
     folder, code = cached_generation(spec)
-    return _bench_output(folder, spec.name, calls, False, "regressor" in code.quantities), code.instructions
+    return _bench_output(folder, spec.name, calls, False, "regressor" in code.quantities), code.instructions, folder
 
 
 def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:

@@ -50,10 +50,10 @@ COMPARED = {"ct_pd": "rnea(q, dq, ddqr + kv (dqr - dq) + kp (qr - q))", "id": "r
 AGREEMENT_TOLERANCE = EXACT_TOLERANCE
 #: The C names of Pinocchio's functions: fixed, never taken from the input.
 PREFIX = "pinocchio_casadi"
-#: Rounds of timing, ctgen's program and Pinocchio's alternately, best of each kept: on a
-#: shared machine a burst of load then slows both sides, not one (three rounds left single
-#: ratios ranging 0.55-0.88 on the UR5; seven repeat to about 0.02).
-PAIRED_ROUNDS = 7
+#: Runs of the timing program, best of each side kept. The program itself alternates the
+#: two sides of every pair repetition by repetition, so a burst of load slows both; the
+#: runs guard against a whole run falling in one.
+PAIRED_ROUNDS = 3
 
 
 def casadi_dir() -> Path:
@@ -149,22 +149,27 @@ def emit_sources(functions: dict) -> dict:
     return {f"{PREFIX}.c": emit.cleaned(c_text, PREFIX), f"{PREFIX}.h": h_text}
 
 
-def build_timer(sources: dict, nq: int, cflags: str) -> Path:
-    """``pinocchio_casadi_bench`` for these sources, compiled with ``cflags`` (ctgen's
-    benchmark flags) into the build cache."""
+def build_timer(sources: dict, nq: int, cflags: str, generated: Path, robot: str) -> Path:
+    """``pinocchio_casadi_bench`` for these sources and ctgen's C of the compared functions
+    in ``generated`` (robot ``robot``), all compiled with ``cflags`` (ctgen's benchmark
+    flags) into one program in the build cache."""
     runtime = build.runtime_dir()
     driver = runtime / "pinocchio_casadi" / "pinocchio_casadi_bench.c"
+    ours = [generated / f"{robot}_{quantity}.c" for quantity in COMPARED]
     folder = cache_dir() / "pinocchio_casadi_bench" / content_digest(
-        [driver, runtime / "bench_timing.h"], [*sources.values(), build.compiler(), cflags, str(nq)])
+        [driver, runtime / "bench_timing.h", generated / f"{robot}.h", *ours],
+        [*sources.values(), build.compiler(), cflags, str(nq), robot])
     program = folder / "pinocchio_casadi_bench"
     if not program.exists():
         folder.mkdir(parents=True, exist_ok=True)
         for name, text in sources.items():
             write_text(folder / name, text)
-        # staged and renamed like every other cache entry: a half-linked timer is never reused
+        # staged and renamed like every other cache entry: a half-linked timer is never reused.
+        # robot is the spec's name, a checked C identifier (ctgen.common.text.identifier_problem)
         build.build_atomically(program, lambda partial: build.run_tool(
-            [build.compiler(), *cflags.split(), f"-DNQ={nq}", f"-I{runtime}", f"-I{folder}",
-             str(driver), str(folder / f"{PREFIX}.c"), "-o", str(partial), "-lm"]))
+            [build.compiler(), *cflags.split(), f"-DNQ={nq}", f"-DCTGEN_PAIR_ROBOT={robot}",
+             f'-DCTGEN_PAIR_HEADER="{robot}.h"', f"-I{runtime}", f"-I{folder}", f"-I{generated}",
+             str(driver), str(folder / f"{PREFIX}.c"), *map(str, ours), "-o", str(partial), "-lm"]))
     return program
 
 
@@ -296,8 +301,10 @@ def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
     cflags : str
         Compiler flags of ctgen's benchmark, used for Pinocchio's C too.
     time_ctgen : callable
-        ``time_ctgen(spec) -> (stdout, instructions)``: runs ctgen_bench on the code
-        generated for ``spec`` and returns its output and ``{quantity: SX instructions}``.
+        ``time_ctgen(spec) -> (stdout, instructions, folder)``: runs ctgen_bench on the
+        code generated for ``spec`` and returns its output (the state, read here),
+        ``{quantity: SX instructions}`` and the generated folder, whose C is compiled into
+        the timing program beside Pinocchio's.
 
     Raises
     ------
@@ -315,33 +322,31 @@ def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, time
                  frictionless: bool = False) -> Comparison:
     """Emit and compile ``functions`` (``{quantity: casadi.Function}`` named
     ``pinocchio_casadi_<quantity>``, ctgen's inputs) and time them against ctgen's code
-    for ``ours``, PAIRED_ROUNDS rounds, at the state ctgen_bench prints.
+    for ``ours``, at the state ctgen_bench prints: one program holds both, times each pair
+    in alternating repetitions, and runs PAIRED_ROUNDS times, the best of each kept.
 
     ``first``, if given, is a first result of ``time_ctgen(ours)`` to reuse;
     ``frictionless`` says ``ours`` is the spec with its friction removed.
     """
-    stdout, instructions = first if first is not None else time_ctgen(ours)
-    ctgen_ns, ctgen_values, state = parse_timings(stdout)
-    timer = build_timer(emit_sources(functions), ours.nq, cflags)
-    pinocchio_ns, pinocchio_values = {}, {}
-    for round_ in range(PAIRED_ROUNDS):
-        if round_:
-            more, _, _ = parse_timings(time_ctgen(ours)[0])
-            ctgen_ns = {name: min(ns, more[name]) for name, ns in ctgen_ns.items()}
+    stdout, instructions, generated = first if first is not None else time_ctgen(ours)
+    _, _, state = parse_timings(stdout)
+    timer = build_timer(emit_sources(functions), ours.nq, cflags, generated, ours.name)
+    best, values = {}, {}
+    for _ in range(PAIRED_ROUNDS):
         done = subprocess.run([str(timer), str(calls)], input=state_lines(state), capture_output=True, text=True,
                               check=False)
         if done.returncode != 0:
             raise BuildError(f"pinocchio_casadi_bench exited {done.returncode}: {done.stderr.strip()}")
-        ns, pinocchio_values, _ = parse_timings(done.stdout)
-        pinocchio_ns = {name: min(t, pinocchio_ns.get(name, t)) for name, t in ns.items()}
+        ns, values, _ = parse_timings(done.stdout)
+        best = {name: min(t, best.get(name, t)) for name, t in ns.items()}
     name = {quantity: (f"{ours.name}_{quantity}", f"{PREFIX}_{quantity}") for quantity in COMPARED}
     return Comparison(
         ours.name,
-        {q: ctgen_ns[c] for q, (c, _) in name.items()},
-        {q: pinocchio_ns[p] for q, (_, p) in name.items()},
+        {q: best[c] for q, (c, _) in name.items()},
+        {q: best[p] for q, (_, p) in name.items()},
         {q: instructions[q] for q in COMPARED},
         {q: functions[q].n_instructions() for q in COMPARED},
-        {q: relative_error(pinocchio_values[p], ctgen_values[c]) for q, (c, p) in name.items()},
+        {q: relative_error(values[p], values[c]) for q, (c, p) in name.items()},
         frictionless=frictionless,
         versions=f"Pinocchio {importlib.metadata.version('pin')}, CasADi {casadi.__version__}",
-        cflags=cflags, trig_floor_ns=pinocchio_ns.get("trig_floor"))
+        cflags=cflags, trig_floor_ns=best.get("trig_floor"))

@@ -1,15 +1,21 @@
 /*
  * pinocchio_casadi_bench.c -- the C that CasADi emits for Pinocchio<casadi::SX>'s functions
  * (pinocchio_casadi.cpp, emitted by gen/analysis/pinocchio_casadi.py as pinocchio_casadi.c),
- * timed like ctgen_bench times ctgen's own (bench_timing.h) at the state ctgen_bench prints.
+ * timed beside ctgen's own C of the same arm, in this one program, at the state ctgen_bench
+ * prints: each pair in alternating repetitions (bench_timing.h), so that a slow spell of a
+ * shared machine falls on both sides of a ratio.
  *
- * Build: cc $(BENCH_CFLAGS) -DNQ=n -I<runtime_c> -I<emitted> pinocchio_casadi_bench.c pinocchio_casadi.c -lm
+ * Build: cc $(BENCH_CFLAGS) -DNQ=n -DCTGEN_PAIR_ROBOT=<r> '-DCTGEN_PAIR_HEADER="<r>.h"'
+ *        -I<runtime_c> -I<emitted> -I<generated> pinocchio_casadi_bench.c pinocchio_casadi.c
+ *        <generated>/<r>_{ct_pd,id,M,fd,N}.c -lm
  * Input (stdin): ctgen_bench's state lines, "state,NAME,v1 v2 ..." for q, dq, qdd, dqr, ddqr, kp, kv.
- * Output: per function "NAME,ns_per_call,calls", then "value,NAME,v1 v2 ..." (its output,
- * column-major, %.17g), so ctgen can check both sides compute the same thing; last the
- * same for "trig_floor", sin and cos of q_2..q_n alone (the libm floor of an M(q)).
+ * Output: per function "NAME,ns_per_call,calls" (pinocchio_casadi_<q> and <r>_<q>), then
+ * "value,NAME,v1 v2 ..." (its output, column-major, %.17g), so ctgen can check both sides
+ * compute the same thing; last the same for "trig_floor", sin and cos of q_2..q_n alone
+ * (the libm floor of an M(q)).
  */
 #define _POSIX_C_SOURCE 199309L
+#define CTGEN_BENCH_PAIRED
 
 #include <math.h>
 #include <stdio.h>
@@ -23,17 +29,37 @@
 #ifndef NQ
 #error "compile with -DNQ=<number of joints>"
 #endif
+#if !defined(CTGEN_PAIR_ROBOT) || !defined(CTGEN_PAIR_HEADER)
+#error "compile with -DCTGEN_PAIR_ROBOT=<r> and -DCTGEN_PAIR_HEADER=\"<r>.h\" (ctgen's side)"
+#endif
+#include CTGEN_PAIR_HEADER
+
+#define PAIR_CAT_(a, b) a##b
+#define PAIR_CAT(a, b) PAIR_CAT_(a, b)
+#define CTGEN(f) PAIR_CAT(PAIR_CAT(CTGEN_PAIR_ROBOT, _), f)
+#define PAIR_STR_(x) #x
+#define PAIR_STR(x) PAIR_STR_(x)
 
 #define N_STATE 7
 #define LINE_MAX_CHARS (64 + 32 * NQ)
 
-typedef struct pc_case {
+typedef int (*work_fn)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
+
+typedef struct pc_side {
     const char *name;
     casadi_fn fn;
-    int (*work)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
+    work_fn work;
+} pc_side;
+
+typedef struct pc_case {
+    pc_side pinocchio, ctgen; /* ctgen.fn is NULL for a case timed alone */
     const casadi_int *(*sparsity_out)(casadi_int);
     int n_args; /* the first n_args of q, dq, qdd, dqr, ddqr, kp, kv */
 } pc_case;
+
+#define PAIR(q, n_args)                                                                                 \
+    {{"pinocchio_casadi_" #q, pinocchio_casadi_##q, pinocchio_casadi_##q##_work},                       \
+     {PAIR_STR(CTGEN(q)), CTGEN(q), CTGEN(q##_work)}, pinocchio_casadi_##q##_sparsity_out, n_args}
 
 /* sin and cos of q_2..q_n alone, in CasADi's convention so that it is timed like the rest:
    the libm calls of an M(q) that depends on every angle but the first (M never depends on
@@ -71,12 +97,8 @@ static const casadi_int *trig_floor_sparsity_out(casadi_int i)
 }
 
 static const pc_case cases[] = {
-    {"pinocchio_casadi_ct_pd", pinocchio_casadi_ct_pd, pinocchio_casadi_ct_pd_work, pinocchio_casadi_ct_pd_sparsity_out, 7},
-    {"pinocchio_casadi_id", pinocchio_casadi_id, pinocchio_casadi_id_work, pinocchio_casadi_id_sparsity_out, 3},
-    {"pinocchio_casadi_M", pinocchio_casadi_M, pinocchio_casadi_M_work, pinocchio_casadi_M_sparsity_out, 1},
-    {"pinocchio_casadi_fd", pinocchio_casadi_fd, pinocchio_casadi_fd_work, pinocchio_casadi_fd_sparsity_out, 3},
-    {"pinocchio_casadi_N", pinocchio_casadi_N, pinocchio_casadi_N_work, pinocchio_casadi_N_sparsity_out, 2},
-    {"trig_floor", trig_floor, trig_floor_work, trig_floor_sparsity_out, 1},
+    PAIR(ct_pd, 7), PAIR(id, 3), PAIR(M, 1), PAIR(fd, 3), PAIR(N, 2),
+    {{"trig_floor", trig_floor, trig_floor_work}, {NULL, NULL, NULL}, trig_floor_sparsity_out, 1},
 };
 
 static const char *const state_names[N_STATE] = {"q", "dq", "qdd", "dqr", "ddqr", "kp", "kv"};
@@ -108,7 +130,7 @@ static int read_state(casadi_real state[N_STATE][NQ])
 
 int main(int argc, char **argv)
 {
-    static casadi_real state[N_STATE][NQ], out[NQ * NQ];
+    static casadi_real state[N_STATE][NQ], out[NQ * NQ], out_ctgen[NQ * NQ];
     long calls = 200000;
     size_t c;
     if (argc > 1) {
@@ -125,32 +147,52 @@ int main(int argc, char **argv)
     }
     for (c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         const pc_case *pc = &cases[c];
-        casadi_int sz_arg, sz_res, sz_iw, sz_w, k, size;
+        const pc_side *sides[2];
+        casadi_int sz_arg = 1, sz_res = 1, sz_iw = 1, sz_w = 1, size, k;
         const casadi_real **arg;
-        casadi_real **res, *w;
+        casadi_real **res, **res_ctgen, *w;
         casadi_int *iw;
         const casadi_int *pattern = pc->sparsity_out(0);
         long used = calls;
-        double ns;
-        int i;
-        pc->work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+        double ns[2];
+        int i, s, n_sides = pc->ctgen.fn != NULL ? 2 : 1;
+        sides[0] = &pc->pinocchio;
+        sides[1] = &pc->ctgen;
+        for (s = 0; s < n_sides; ++s) { /* work for whichever side needs more */
+            casadi_int a, r, iwn, wn;
+            sides[s]->work(&a, &r, &iwn, &wn);
+            sz_arg = a > sz_arg ? a : sz_arg;
+            sz_res = r > sz_res ? r : sz_res;
+            sz_iw = iwn > sz_iw ? iwn : sz_iw;
+            sz_w = wn > sz_w ? wn : sz_w;
+        }
         size = pattern[0] * pattern[1];
-        arg = malloc(sizeof *arg * (size_t)(sz_arg > 0 ? sz_arg : 1));
-        res = malloc(sizeof *res * (size_t)(sz_res > 0 ? sz_res : 1));
-        iw = malloc(sizeof *iw * (size_t)(sz_iw > 0 ? sz_iw : 1));
-        w = malloc(sizeof *w * (size_t)(sz_w > 0 ? sz_w : 1));
-        if (arg == NULL || res == NULL || iw == NULL || w == NULL || size > NQ * NQ) {
-            fprintf(stderr, "pinocchio_casadi_bench: %s: no memory for its work\n", pc->name);
+        arg = malloc(sizeof *arg * (size_t)sz_arg);
+        res = malloc(sizeof *res * (size_t)sz_res);
+        res_ctgen = malloc(sizeof *res_ctgen * (size_t)sz_res);
+        iw = malloc(sizeof *iw * (size_t)sz_iw);
+        w = malloc(sizeof *w * (size_t)sz_w);
+        if (arg == NULL || res == NULL || res_ctgen == NULL || iw == NULL || w == NULL || size > NQ * NQ) {
+            fprintf(stderr, "pinocchio_casadi_bench: %s: no memory for its work\n", pc->pinocchio.name);
             return 1;
         }
         for (i = 0; i < pc->n_args; ++i) arg[i] = state[i];
         res[0] = out;
-        ns = best_ns_per_call(pc->fn, arg, res, iw, w, &used);
-        printf("%s,%.3f,%ld\nvalue,%s,", pc->name, ns, used, pc->name);
-        for (k = 0; k < size; ++k) printf(k ? " %.17g" : "%.17g", (double)out[k]);
-        printf("\n");
+        res_ctgen[0] = out_ctgen;
+        if (n_sides == 2) {
+            best_pair_ns_per_call(pc->pinocchio.fn, pc->ctgen.fn, arg, res, res_ctgen, iw, w, &used, &ns[0], &ns[1]);
+        } else {
+            ns[0] = best_ns_per_call(pc->pinocchio.fn, arg, res, iw, w, &used);
+        }
+        for (s = 0; s < n_sides; ++s) {
+            const casadi_real *values = s == 0 ? out : out_ctgen;
+            printf("%s,%.3f,%ld\nvalue,%s,", sides[s]->name, ns[s], used, sides[s]->name);
+            for (k = 0; k < size; ++k) printf(k ? " %.17g" : "%.17g", (double)values[k]);
+            printf("\n");
+        }
         free(arg);
         free(res);
+        free(res_ctgen);
         free(iw);
         free(w);
     }
