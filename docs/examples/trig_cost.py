@@ -11,7 +11,8 @@ i = 1..N, N = 6 by default):
   sin and cos of angle sums are expanded or kept;
 - sin and cos of angles 2..N alone: the time below which no M(q) of an arm whose first
   axis is vertical can go, whatever its arithmetic (ctgen's and Pinocchio's alike), since
-  M depends on every other angle. docs/benchmarks.md compares it with the UR5's M.
+  M depends on every other angle. ``ctgen bench SPEC --pinocchio-casadi`` times the same
+  floor inside its own timing program, beside Pinocchio's M (docs/benchmarks.md).
 """
 
 from __future__ import annotations

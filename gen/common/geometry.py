@@ -1,7 +1,9 @@
 """Common, geometry: homogeneous transforms and rotations in sympy, shared by the URDF
 reader (spec stage) and the chain model (dynamics stage).
 
-Every function returns exact sympy matrices; angles in rad, lengths in m.
+Every function returns exact sympy matrices, angles in rad, lengths in m; except
+:func:`split_axis_rotation`, which factors a numeric rotation in double precision (to
+rounding, AXIS_SPLIT_TOLERANCE) and returns its angle as a float.
 """
 
 from __future__ import annotations
