@@ -264,28 +264,38 @@ def law_size(model: SymbolicModel) -> int:
     return laws.law_function(model, laws.law("ct_pd")).function.n_instructions()
 
 
-def core_sizes(model: SymbolicModel) -> tuple[int, int, int]:
-    """SX instructions of the model's M, N and ct_pd as the header counts them (common
-    subexpressions shared, as :func:`ctgen.codegen.ports.make_function` does), the figures
-    ``auto`` compares."""
+def _size(model: SymbolicModel, expr) -> int:
+    """SX instructions of ``expr`` as a header counts them (common subexpressions shared,
+    as :func:`ctgen.codegen.ports.make_function` does)."""
     inputs = [model.q, model.dq] + ([model.p] if model.p is not None else [])
+    return ca.Function("size", inputs, ca.cse([ca.densify(expr)])).n_instructions()
 
-    def size(expr) -> int:
-        return ca.Function("size", inputs, ca.cse([ca.densify(expr)])).n_instructions()
 
-    return size(model.M), size(model.N), law_size(model)
+#: What ``auto`` compares, cheapest first (:func:`smaller_in_most`).
+CORE_MEASURES = (lambda m: _size(m, m.M), lambda m: _size(m, m.N), law_size)
+
+
+def core_sizes(model: SymbolicModel) -> tuple[int, ...]:
+    """SX instructions of the model's M, N and ct_pd, the figures ``auto`` compares."""
+    return tuple(measure(model) for measure in CORE_MEASURES)
 
 
 def smaller_in_most(candidates: list[SymbolicModel]) -> SymbolicModel:
     """The candidate smaller than the other in at least two of M, N and ct_pd
-    (:func:`core_sizes`); the first when neither is. A majority and not one figure, since
-    the two formulations can come within a few instructions: planar2's ct_pd is 57 by
-    Newton-Euler against Lagrange's 60, but its M 12 against 11 and N 28 against 26, and
-    Lagrange is the smaller in most of the rest too (fd, dMu_dq, lin_F)."""
+    (:func:`core_sizes`, measured only until two agree); the first when neither is. A
+    majority and not one figure, since the two formulations can come within a few
+    instructions: planar2's ct_pd is 57 by Newton-Euler against Lagrange's 60, but its M
+    12 against 11 and N 28 against 26, and Lagrange is the smaller in most of the rest
+    too (fd, dMu_dq, lin_F)."""
     first, second = candidates
-    a, b = core_sizes(first), core_sizes(second)
-    second_wins = sum(y < x for x, y in zip(a, b)) >= 2
-    return second if second_wins else first
+    wins = [0, 0]
+    for measure in CORE_MEASURES:
+        a, b = measure(first), measure(second)
+        wins[0] += a < b
+        wins[1] += b < a
+        if max(wins) == 2:
+            break
+    return second if wins[1] == 2 else first
 
 
 def symbolic_model(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> SymbolicModel:
