@@ -10,9 +10,15 @@ from conftest import UR5, assert_input_error, robot_data
 from ctgen import commands, spec
 from ctgen.analysis import excitation
 
-#: The limits hold on the optimisation grid exactly; between its points a trajectory of 5
-#: harmonics can overshoot by a fraction of the curvature over one grid step.
-LIMIT_SLACK = 1e-3
+#: Derivatives and limits off the optimisation grid are checked on this many instants.
+FINE_POINTS = 20001
+
+
+def grid_overshoot(next_derivative: np.ndarray, period: float) -> np.ndarray:
+    """How far a smooth f may pass a limit it meets at the optimisation grid's instants:
+    the error of linear interpolation, (grid step)^2 / 8 times max |f''|, per joint."""
+    step = period / excitation.GRID_POINTS
+    return step**2 / 8 * np.abs(next_derivative).max(axis=0)
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +46,19 @@ def test_derivatives_are_consistent(planar2_excitation):
 def test_stays_within_the_bounds_and_improves_the_condition_number(planar2_excitation):
     robot = spec.load("planar2")
     lower, upper, speed, accel = excitation.bounds(robot, excitation.Settings())
-    q, dq, ddq = planar2_excitation.sample(np.linspace(0, planar2_excitation.period, 5001))
-    assert np.all(q >= lower - LIMIT_SLACK) and np.all(q <= upper + LIMIT_SLACK)
-    assert np.all(np.abs(dq) <= speed + LIMIT_SLACK) and np.all(np.abs(ddq) <= accel + LIMIT_SLACK)
+    # the limits are linear constraints at the grid's instants (SLSQP's result is kept only
+    # if it meets them to 1e-9); between them the trajectory may pass them by the
+    # interpolation error, from its next derivative (jerk and snap by central differences)
+    period = planar2_excitation.period
+    t = np.linspace(0, period, FINE_POINTS)
+    q, dq, ddq = planar2_excitation.sample(t)
+    jerk = np.gradient(ddq, t, axis=0)
+    snap = np.gradient(jerk, t, axis=0)
+    on_grid = 1e-9 * np.maximum(np.abs(lower), np.abs(upper))
+    q_slack = grid_overshoot(ddq, period) + on_grid
+    assert np.all(q >= lower - q_slack) and np.all(q <= upper + q_slack)
+    assert np.all(np.abs(dq) <= speed * (1 + 1e-9) + grid_overshoot(jerk, period))
+    assert np.all(np.abs(ddq) <= accel * (1 + 1e-9) + grid_overshoot(snap, period))
     assert planar2_excitation.condition_number < planar2_excitation.start_condition_number
 
 
