@@ -71,7 +71,8 @@ def regrouped_parameters(chain: Chain, values: dict) -> list[tuple]:
     ----------
     chain : Chain
     values : dict
-        Every parameter symbol of the chain with its number.
+        Parameter symbols of the chain with their numbers; those left out stay symbols
+        (``{}`` regroups in the spec's symbols, exactly, as the tests do).
 
     Returns
     -------
