@@ -65,7 +65,7 @@ def _less(a: Standard, b: Standard) -> Standard:
 
 def regrouped_parameters(chain: Chain, values: dict) -> list[tuple]:
     """Per joint, base to tip: (Standard, viscous, coulomb, armature) with every revolute
-    joint's invariant part moved to its parent (module docstring), in numbers.
+    joint's invariant part moved to its parent (module docstring).
 
     Parameters
     ----------
