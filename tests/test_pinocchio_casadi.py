@@ -105,7 +105,7 @@ def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_p
     planar2, functions = newton_euler_planar2
     assert planar2.nq == 2
     comparison = pinocchio_casadi.side_by_side(planar2, functions, 300, bench.BENCH_CFLAGS,
-                                               lambda ours: bench.ctgen_timing(ours, 300))
+                                               bench.ctgen_side)
     assert comparison.agreed, comparison.differences
     assert set(comparison.ctgen_ns) == set(comparison.pinocchio_ns) == set(pinocchio_casadi.COMPARED)
     assert all(ns > 0 for ns in [*comparison.ctgen_ns.values(), *comparison.pinocchio_ns.values()])
@@ -137,7 +137,7 @@ def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
     planar2, functions = newton_euler_planar2
     wrong = with_inertia_scaled(functions, 1.001)
     comparison = pinocchio_casadi.side_by_side(planar2, wrong, 100, bench.BENCH_CFLAGS,
-                                               lambda ours: bench.ctgen_timing(ours, 100))
+                                               bench.ctgen_side)
     assert not comparison.agreed and comparison.disagreements() == ["M"]
     assert comparison.differences["M"] == pytest.approx(1e-3, rel=1e-6)
     assert "DIFFER beyond 1e-12 in M" in comparison.table()
@@ -148,8 +148,8 @@ def test_bench_exits_1_when_the_outputs_differ(newton_euler_planar2, monkeypatch
 
     wrong = with_inertia_scaled(newton_euler_planar2[1], 1.01)
     monkeypatch.setattr(pinocchio_casadi, "check_prerequisites", lambda spec: None)  # no C++ build here
-    monkeypatch.setattr(pinocchio_casadi, "compare", lambda spec, calls, cflags, time_ctgen: pinocchio_casadi.side_by_side(
-        pinocchio_casadi.compared_spec(spec), wrong, calls, cflags, time_ctgen))
+    monkeypatch.setattr(pinocchio_casadi, "compare", lambda spec, calls, cflags, ctgen_side: pinocchio_casadi.side_by_side(
+        pinocchio_casadi.compared_spec(spec), wrong, calls, cflags, ctgen_side))
     assert main(["bench", "planar2", "--quick", "--pinocchio-casadi", "--calls", "100"]) == 1
     captured = capsys.readouterr()
     assert "DIFFERENT" in captured.out
@@ -182,7 +182,7 @@ def test_pinocchio_casadi_route_matches_ctgen(capsys):
     from ctgen.commands import main
 
     planar2 = spec_stage.load("planar2")
-    comparison = pinocchio_casadi.compare(planar2, 300, bench.BENCH_CFLAGS, lambda ours: bench.ctgen_timing(ours, 300))
+    comparison = pinocchio_casadi.compare(planar2, 300, bench.BENCH_CFLAGS, bench.ctgen_side)
     assert comparison.agreed, comparison.differences
     # Pinocchio's recursive algorithms on 2 joints: more instructions than nothing, fewer than a thousand
     assert all(0 < n < 1000 for n in comparison.pinocchio_instructions.values())

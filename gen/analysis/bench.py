@@ -256,12 +256,13 @@ def build_pinocchio_bench(prefix: Path) -> Path:
                                           {"CMAKE_PREFIX_PATH": str(prefix)})
 
 
-def ctgen_timing(spec: RobotSpec, calls: int) -> tuple[str, dict, Path]:
-    """ctgen_bench's output for ``spec``'s cached code (its state, and its outputs there),
-    its SX instruction counts and the generated folder: what ``pinocchio_casadi.compare``
-    times Pinocchio->CasADi against."""
+def ctgen_side(spec: RobotSpec) -> tuple[str, dict, Path]:
+    """What ``pinocchio_casadi.compare`` needs of ctgen's side: ctgen_bench's output for
+    ``spec``'s cached code (only its state is read, so it runs with the fewest calls: the
+    timing that counts is paired in Pinocchio's program), its SX instruction counts and
+    the generated folder, whose C that program compiles."""
     folder, code = cached_generation(spec)
-    return _bench_output(folder, spec.name, calls, False, "regressor" in code.quantities), code.instructions, folder
+    return _bench_output(folder, spec.name, 1, False, "regressor" in code.quantities), code.instructions, folder
 
 
 def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:
@@ -375,7 +376,7 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     closed_loop_figures(spec, report)
     if with_pinocchio_casadi:
         report.pinocchio_casadi = pinocchio_casadi.compare(spec, calls, BENCH_CFLAGS,
-                                                           lambda ours: ctgen_timing(ours, calls))
+                                                           ctgen_side)
     if not compare:
         return report
     other = "lagrange" if code.formulation == "newton-euler" else "newton-euler"

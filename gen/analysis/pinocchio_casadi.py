@@ -289,7 +289,7 @@ def check_prerequisites(spec: RobotSpec) -> Path:
     return prefix
 
 
-def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
+def compare(spec: RobotSpec, calls: int, cflags: str, ctgen_side) -> Comparison:
     """Time ctgen's C and Pinocchio->CasADi's C of the same model side by side.
 
     Parameters
@@ -300,8 +300,8 @@ def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
         Calls per timed repetition (at most; see bench_timing.h).
     cflags : str
         Compiler flags of ctgen's benchmark, used for Pinocchio's C too.
-    time_ctgen : callable
-        ``time_ctgen(spec) -> (stdout, instructions, folder)``: runs ctgen_bench on the
+    ctgen_side : callable
+        ``ctgen_side(spec) -> (stdout, instructions, folder)``: runs ctgen_bench on the
         code generated for ``spec`` and returns its output (the state, read here),
         ``{quantity: SX instructions}`` and the generated folder, whose C is compiled into
         the timing program beside Pinocchio's.
@@ -313,22 +313,22 @@ def compare(spec: RobotSpec, calls: int, cflags: str, time_ctgen) -> Comparison:
     """
     prefix = check_prerequisites(spec)
     ours = compared_spec(spec)
-    first = time_ctgen(ours)
+    first = ctgen_side(ours)
     functions = pinocchio_functions(spec, parse_timings(first[0])[2], prefix)
-    return side_by_side(ours, functions, calls, cflags, time_ctgen, first, frictionless=ours is not spec)
+    return side_by_side(ours, functions, calls, cflags, ctgen_side, first, frictionless=ours is not spec)
 
 
-def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, time_ctgen, first=None,
+def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, ctgen_side, first=None,
                  frictionless: bool = False) -> Comparison:
     """Emit and compile ``functions`` (``{quantity: casadi.Function}`` named
     ``pinocchio_casadi_<quantity>``, ctgen's inputs) and time them against ctgen's code
     for ``ours``, at the state ctgen_bench prints: one program holds both, times each pair
     in alternating repetitions, and runs PAIRED_ROUNDS times, the best of each kept.
 
-    ``first``, if given, is a first result of ``time_ctgen(ours)`` to reuse;
+    ``first``, if given, is a first result of ``ctgen_side(ours)`` to reuse;
     ``frictionless`` says ``ours`` is the spec with its friction removed.
     """
-    stdout, instructions, generated = first if first is not None else time_ctgen(ours)
+    stdout, instructions, generated = first if first is not None else ctgen_side(ours)
     _, _, state = parse_timings(stdout)
     timer = build_timer(emit_sources(functions), ours.nq, cflags, generated, ours.name)
     best, values = {}, {}

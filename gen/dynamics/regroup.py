@@ -80,7 +80,10 @@ def regrouped_parameters(chain: Chain, values: dict) -> list[tuple]:
         The ``standard`` argument of :func:`ctgen.dynamics.newton_euler.inverse_dynamics`
         and :func:`ctgen.dynamics.crba.inertia_matrix`, before lowering.
     """
-    bodies: list[JointBody] = joint_bodies(chain, lambda value: sp.sympify(value).subs(values))
+    def number(value):
+        return sp.sympify(value).subs(values)
+
+    bodies: list[JointBody] = joint_bodies(chain, number)
     parts = [body.inertial for body in bodies]
     algebra = SympyAlgebra(chain.nq)
     for i in reversed(range(chain.nq)):
@@ -95,7 +98,7 @@ def regrouped_parameters(chain: Chain, values: dict) -> list[tuple]:
             placement = (body.fixed[:3, :3], sp.eye(3), body.fixed[:3, 3])
             parts[i - 1] = added(parts[i - 1], to_parent(algebra, moved, placement))
     return [(Standard(sp.expand(p.mass), p.first_moment.applyfunc(sp.expand), p.inertia.applyfunc(sp.expand)),
-             *(sp.sympify(c).subs(values) for c in coefficients))
+             *(number(c) for c in coefficients))
             for p, coefficients in zip(parts, zip(chain.viscous, chain.coulomb, chain.armature))]
 
 

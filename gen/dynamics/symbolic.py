@@ -304,9 +304,10 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
                           **{dyn.dq[i]: dq[i] for i in range(spec.nq)}}
         sympy_terms = tuple(lower_matrices([fewer_trig_calls(m) for m in (dyn.M, dyn.C, dyn.G, dyn.N)],
                                            joint_bindings))
-    # the regrouped parameters where the numbers are compiled in (with p they would be
-    # sums of its entries, computed on every call)
-    standard = regrouped_bodies(chain, bindings, algebra.constant) if p is None and chain is not None else None
+    # the regrouped parameters, for the recursion only, where the numbers are compiled in
+    # (with p they would be sums of its entries, computed on every call)
+    regroup = p is None and chain is not None and "newton-euler" in formulations
+    standard = regrouped_bodies(chain, bindings, algebra.constant) if regroup else None
     return [_model(spec, chain, algebra, p, names, nominal,
                    formulation_terms(f, chain, algebra, sympy_terms, model_error, standard), f, standard)
             for f in formulations]
