@@ -26,6 +26,9 @@ class SympyAlgebra:
     zeros = staticmethod(sp.zeros)
     eye = staticmethod(sp.eye)
     sign = staticmethod(sp.sign)
+    #: No measure of evaluation cost: choices made by size (the CRBA's meeting frames)
+    #: keep their classical default in sympy, where results are exact anyway.
+    instructions = None
 
     def __init__(self, n: int, symbols: tuple | None = None):
         """Joint symbols q, dq: ``symbols`` if given, else q1..qn, dq1..dqn."""
@@ -100,6 +103,12 @@ class CasadiAlgebra:
     @staticmethod
     def cross(a, b):
         return ca.cross(a, b)
+
+    @staticmethod
+    def instructions(expr) -> int:
+        """SX instructions of ``expr`` as a header counts them (common subexpressions
+        shared, as :func:`ctgen.codegen.ports.make_function` does)."""
+        return ca.Function("size", ca.symvar(expr), ca.cse([ca.densify(expr)])).n_instructions()
 
     @staticmethod
     def diff(matrix, x):
