@@ -37,7 +37,7 @@ extern "C" {
 /* puma560_M: Inertia matrix M(q), by the composite-rigid-body algorithm.
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  M       [6x6]    inertia matrix, symmetric positive definite (kg m^2)
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 272 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 247 SX instructions
  */
 int puma560_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_M_checkout(void);
@@ -133,7 +133,7 @@ int puma560_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
  *   in  1  dq      [6]      joint velocities (rad/s or m/s)
  *   in  2  tau     [6]      joint torques or forces (N m or N)
  *   out 0  qdd     [6]      joint accelerations (rad/s^2 or m/s^2)
- *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 800 SX instructions
+ *   work: sz_arg 3, sz_res 1, sz_iw 0, sz_w 0; 775 SX instructions
  */
 int puma560_fd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_fd_checkout(void);
@@ -325,7 +325,7 @@ int puma560_fk_J_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 /* puma560_Lambda: Task-space inertia of the tip frame (q6): Lambda(q) = (J_t M^-1 J_t^T)^-1, J_t the task rows 1 (x), 2 (y), 3 (z), 4 (rx), 5 (ry), 6 (rz) of J; defined where J_t has full row rank (not at a singularity).
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  Lambda  [6x6]    task-space inertia (kg, kg m, kg m^2 by rows), symmetric positive definite
- *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1348 SX instructions
+ *   work: sz_arg 1, sz_res 1, sz_iw 0, sz_w 0; 1323 SX instructions
  */
 int puma560_Lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_Lambda_checkout(void);
@@ -502,7 +502,7 @@ int puma560_pid_joint_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
  *   in  5  kp      [6]      diagonal of Kp (1/s^2)
  *   in  6  kv      [6]      diagonal of Kv (1/s)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 273 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 252 SX instructions
  */
 int puma560_ct_approx(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_ct_approx_checkout(void);
@@ -570,7 +570,7 @@ int puma560_ct_task_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
  *   in  10 kv_null [6]      posture damping (1/s)
  *   in  11 damping [1]      lambda of the damped least-squares inverse (m); 0: exact inverse
  *   out 0  tau     [6]      joint torques or forces (N m or N)
- *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2511 SX instructions
+ *   work: sz_arg 12, sz_res 1, sz_iw 0, sz_w 0; 2478 SX instructions
  */
 int puma560_osc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_osc_checkout(void);
@@ -594,7 +594,7 @@ int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
  *   out 0  dMu_dq  [6x6]    Jacobian d(M(q) u)/dq, u held (N m / rad)
- *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 797 SX instructions
+ *   work: sz_arg 2, sz_res 1, sz_iw 0, sz_w 0; 699 SX instructions
  */
 int puma560_dMu_dq(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_dMu_dq_checkout(void);
@@ -623,7 +623,7 @@ int puma560_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3259 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 3166 SX instructions
  */
 int puma560_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A1_checkout(void);
@@ -652,7 +652,7 @@ int puma560_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2041 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 1997 SX instructions
  */
 int puma560_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_A2_checkout(void);
@@ -681,7 +681,7 @@ int puma560_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
  *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
- *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4847 SX instructions
+ *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4734 SX instructions
  */
 int puma560_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_lin_F_checkout(void);
