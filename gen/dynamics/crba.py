@@ -162,7 +162,7 @@ def inertia_matrix(chain: Chain, algebra, standard: list | None = None, depths: 
     all the way up (m = j, where the dot product is one component); carrying S_j part of
     the way down can be cheaper, since one S_j carried down serves every i below it while
     each F_i is carried alone. In SX the frames are chosen by instruction count
-    (:func:`meeting_frames`); in sympy the classical one is kept.
+    (:func:`meeting_depths`); in sympy the classical one is kept.
 
     Parameters
     ----------
@@ -243,9 +243,12 @@ class _Powers:
 
     def diagonal(self, i: int):
         """M_ii = S_i^T Ic_i S_i, plus the armature."""
-        body = self.bodies[i]
-        moment, force = self.forces[i, i]
-        return self.algebra.dot(body.axis, moment if body.revolute else force) + body.armature
+        return self._along_axis(i, *self.forces[i, i]) + self.bodies[i].armature
+
+    def _along_axis(self, j: int, moment, force):
+        """S_j^T F for a force F in frame j: one component."""
+        body = self.bodies[j]
+        return self.algebra.dot(body.axis, moment if body.revolute else force)
 
     def force(self, i: int, m: int) -> tuple:
         """F_i as (moment, force) in frame m <= i."""
@@ -264,8 +267,7 @@ class _Powers:
         """M_ji, met in frame m: one component of F_i when m = j, else S_j . F_i."""
         moment, force = self.force(i, m)
         if m == j:
-            body = self.bodies[j]
-            return self.algebra.dot(body.axis, moment if body.revolute else force)
+            return self._along_axis(j, moment, force)
         angular, linear = self.motion(j, m)
         return self.algebra.dot(angular, moment) + self.algebra.dot(linear, force)
 
