@@ -32,12 +32,15 @@ def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_
     assert set(report.other_formulation) == {"ct_pd", "id"} and report.other_formulation["ct_pd"][1] > 0
     times = report.generation
     assert 0 < times.simulate_functions < times.functions == len(report.instructions)
-    assert all(s > 0 for s in (times.load, times.derive, times.emit, times.compile_simulate, times.compile_rest))
+    assert all(s > 0 for s in (times.load, times.derive, times.emit, times.compile_simulate, times.compile_rest,
+                               times.warm, times.command_start))
     table = report.table()
     assert "ct_pd (newton-euler)" in table
     assert re.search(r"spec to compiled C, everything simulate links \(\d+ of \d+ functions\): [0-9.]+ s = load "
                      r"[0-9.]+ \+ derive [0-9.]+ \+ emit [0-9.]+ \+ compile -O2 [0-9.]+ s \(\d+ jobs\)", table)
     assert "spec to compiled C, every function: " in table
+    assert re.search(r"spec to compiled C with a warm cache \(load, cache lookup, the program simulate runs\): "
+                     r"[0-9.]+ s; a ctgen simulate command adds [0-9.]+ s of Python's start and imports", table)
     assert "Pinocchio C++: not timed" in table
 
 

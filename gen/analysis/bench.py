@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -69,6 +70,13 @@ class GenerationTimes:
         Compile (build.OBJECT_FLAGS, ``jobs`` in parallel) the functions ``ctgen simulate``
         links, then all the others.
     simulate_functions, functions, jobs : int
+    warm : float
+        Spec to the program ``simulate`` runs, with everything cached (best of
+        :data:`WARM_REPEATS`, in this process): load, look the generated folder up, find
+        the compiled program.
+    command_start : float
+        What a ``ctgen simulate`` command adds to ``warm`` before it can start: Python's
+        start and the command's imports (best of :data:`WARM_REPEATS`, timed apart).
     """
 
     load: float
@@ -79,6 +87,8 @@ class GenerationTimes:
     simulate_functions: int
     functions: int
     jobs: int
+    warm: float
+    command_start: float
 
     def rows(self) -> list[str]:
         to_simulate = self.load + self.derive + self.emit + self.compile_simulate
@@ -87,7 +97,10 @@ class GenerationTimes:
                  f"functions): {to_simulate:.2f} s = load {self.load:.2f} + derive {self.derive:.2f} + emit "
                  f"{self.emit:.2f} + compile {flags} {self.compile_simulate:.2f} s ({self.jobs} jobs)"),
                 (f"spec to compiled C, every function: {to_simulate + self.compile_rest:.2f} s (compile of the "
-                 f"other {self.functions - self.simulate_functions} {self.compile_rest:.2f} s)")]
+                 f"other {self.functions - self.simulate_functions} {self.compile_rest:.2f} s)"),
+                (f"spec to compiled C with a warm cache (load, cache lookup, the program simulate runs): "
+                 f"{self.warm:.3f} s; a ctgen simulate command adds {self.command_start:.2f} s of Python's start "
+                 f"and imports")]
 
 
 @dataclass
@@ -219,9 +232,14 @@ def is_book_planar2(spec: RobotSpec) -> bool:
     return spec.source.endswith("(built-in)") and spec.digest == spec_stage.load("planar2").digest
 
 
+#: Repetitions of the warm-cache path and of a command's start (best kept).
+WARM_REPEATS = 3
+
+
 def generation_times(load) -> GenerationTimes:
     """Time spec to compiled C afresh: load, derive, emit, then compile what ``simulate``
-    links and then the rest, into a temporary object cache.
+    links and then the rest, into a temporary object cache; then the same with everything
+    cached, as ``simulate`` finds it on its second run, and a command's start apart.
 
     Parameters
     ----------
@@ -246,7 +264,32 @@ def generation_times(load) -> GenerationTimes:
         build.compile_objects(folder, spec.name, root=Path(tmp) / "cache")
         all_compiled = time.perf_counter()
     return GenerationTimes(loaded - start, derived - loaded, emitted - derived, simulate_compiled - begin,
-                           all_compiled - simulate_compiled, len(needed), len(code.quantities), os.cpu_count() or 1)
+                           all_compiled - simulate_compiled, len(needed), len(code.quantities), os.cpu_count() or 1,
+                           warm_generation_time(load), command_start_time())
+
+
+def warm_generation_time(load) -> float:
+    """Seconds from spec to the program ``simulate`` runs with everything cached (best of
+    :data:`WARM_REPEATS`; the first call fills the caches)."""
+    build.build_runtime_program(cached_generation(load())[0], load().name)
+    best = float("inf")
+    for _ in range(WARM_REPEATS):
+        start = time.perf_counter()
+        spec = load()
+        build.build_runtime_program(cached_generation(spec)[0], spec.name)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def command_start_time() -> float:
+    """Seconds for a fresh Python to import what ``ctgen simulate`` imports (best of
+    :data:`WARM_REPEATS`)."""
+    best = float("inf")
+    for _ in range(WARM_REPEATS):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import ctgen.commands.simulate"], check=True)
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def build_pinocchio_bench(prefix: Path) -> Path:

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
@@ -176,6 +175,8 @@ def stack(function: ca.Function, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray)
 
 def _choose_columns(W: np.ndarray) -> tuple[list[int], int]:
     """(base columns in theta's order, rank by pivoted QR) of a stack W."""
+    import scipy.linalg  # here, not at the top: 0.2 s that every command would pay through the pipeline
+
     norms = np.linalg.norm(W, axis=0)
     live = norms > RANK_TOLERANCE * norms.max()
     unit = np.where(live, W / np.where(live, norms, 1.0), 0.0)
@@ -226,6 +227,8 @@ def _rational_point(chain: Chain, algebra: SympyAlgebra, ddq: sp.Matrix, rng) ->
 
 def _exact_coefficients(chain: Chain, values: dict, independent: list, dependent: list, rng) -> sp.Matrix | None:
     """K exactly (module docstring), or None when the exact check fails."""
+    import scipy.linalg  # here, as in _choose_columns
+
     n = chain.nq
     algebra = SympyAlgebra(n)
     ddq = sp.Matrix(sp.symbols(f"ddq1:{n + 1}", real=True))

@@ -20,7 +20,6 @@ from dataclasses import replace
 
 import numpy as np
 import sympy as sp
-from scipy.spatial.transform import Rotation
 
 from ctgen.common.errors import UsageError
 from ctgen.common.text import quoted
@@ -105,6 +104,8 @@ def controller_values(plant: RobotSpec, plant_values: dict, controller: RobotSpe
 
 def _joint_frames(chain: Chain, values: dict, q: np.ndarray) -> list[np.ndarray]:
     """Every joint's frame (after its motion, before B) in the base frame at ``q``, (4, 4) each."""
+    from scipy.spatial.transform import Rotation  # here, not at the top: 0.1-0.2 s every simulate would pay
+
     frames, pose = [], np.eye(4)
     for joint, angle in zip(chain.joints, q):
         before = np.array(joint.before.subs(values).evalf(), dtype=float)
