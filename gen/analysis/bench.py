@@ -271,12 +271,15 @@ def generation_times(load) -> GenerationTimes:
 def warm_generation_time(load) -> float:
     """Seconds from spec to the program ``simulate`` runs with everything cached (best of
     :data:`WARM_REPEATS`; the first call fills the caches)."""
-    build.build_runtime_program(cached_generation(load())[0], load().name)
+    def spec_to_program():
+        spec = load()
+        build.build_runtime_program(cached_generation(spec)[0], spec.name)
+
+    spec_to_program()
     best = float("inf")
     for _ in range(WARM_REPEATS):
         start = time.perf_counter()
-        spec = load()
-        build.build_runtime_program(cached_generation(spec)[0], spec.name)
+        spec_to_program()
         best = min(best, time.perf_counter() - start)
     return best
 
