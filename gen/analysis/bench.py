@@ -270,27 +270,27 @@ def generation_times(load) -> GenerationTimes:
 
 def warm_generation_time(load) -> float:
     """Seconds from spec to the program ``simulate`` runs with everything cached (best of
-    :data:`WARM_REPEATS`; the first call fills the caches)."""
+    :data:`WARM_REPEATS`; a first call fills the caches)."""
     def spec_to_program():
         spec = load()
         build.build_runtime_program(cached_generation(spec)[0], spec.name)
 
     spec_to_program()
-    best = float("inf")
-    for _ in range(WARM_REPEATS):
-        start = time.perf_counter()
-        spec_to_program()
-        best = min(best, time.perf_counter() - start)
-    return best
+    return _best_seconds(spec_to_program)
 
 
 def command_start_time() -> float:
     """Seconds for a fresh Python to import what ``ctgen simulate`` imports (best of
     :data:`WARM_REPEATS`)."""
+    return _best_seconds(lambda: subprocess.run([sys.executable, "-c", "import ctgen.commands.simulate"], check=True))
+
+
+def _best_seconds(action) -> float:
+    """The shortest of :data:`WARM_REPEATS` wall times of ``action()``."""
     best = float("inf")
     for _ in range(WARM_REPEATS):
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import ctgen.commands.simulate"], check=True)
+        action()
         best = min(best, time.perf_counter() - start)
     return best
 
