@@ -13,8 +13,6 @@ import shlex
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import casadi as ca
-
 from ctgen.codegen import emit, functions, kinematics, laws, linearise, regressor
 from ctgen.codegen.ports import GeneratedFunction, Port
 from ctgen.common.errors import UsageError
@@ -264,15 +262,9 @@ def law_size(model: SymbolicModel) -> int:
     return laws.law_function(model, laws.law("ct_pd")).function.n_instructions()
 
 
-def _size(model: SymbolicModel, expr) -> int:
-    """SX instructions of ``expr`` as a header counts them (common subexpressions shared,
-    as :func:`ctgen.codegen.ports.make_function` does)."""
-    inputs = [model.q, model.dq] + ([model.p] if model.p is not None else [])
-    return ca.Function("size", inputs, ca.cse([ca.densify(expr)])).n_instructions()
-
-
-#: What ``auto`` compares, cheapest first (:func:`smaller_in_most`).
-CORE_MEASURES = (lambda m: _size(m, m.M), lambda m: _size(m, m.N), law_size)
+#: What ``auto`` compares, cheapest first (:func:`smaller_in_most`); M and N counted as a
+#: header counts them (:meth:`ctgen.dynamics.algebra.CasadiAlgebra.instructions`).
+CORE_MEASURES = (lambda m: m.algebra.instructions(m.M), lambda m: m.algebra.instructions(m.N), law_size)
 
 
 def core_sizes(model: SymbolicModel) -> tuple[int, ...]:

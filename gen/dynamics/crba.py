@@ -236,9 +236,9 @@ class _Powers:
     def __init__(self, algebra, bodies, frames, composite):
         self.algebra, self.bodies, self.frames = algebra, bodies, frames
         self.forces, self.motions = {}, {}
+        zero = algebra.zeros(3, 1)
         for i, body in enumerate(bodies):
             self.forces[i, i] = _force(algebra, composite[i], body.axis, body.revolute)
-            zero = algebra.zeros(3, 1)
             self.motions[i, i] = (body.axis, zero) if body.revolute else (zero, body.axis)
 
     def diagonal(self, i: int):
