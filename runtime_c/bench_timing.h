@@ -38,27 +38,35 @@ static long calibrated_calls(casadi_fn fn, const casadi_real **arg, casadi_real 
     return calls < 10 ? 10 : (calls > limit ? limit : calls);
 }
 
+/* ns per call of one repetition: `calls` calls of fn, each output read into a volatile sink. */
+static double ns_per_call(casadi_fn fn, const casadi_real **arg, casadi_real **res, casadi_int *iw,
+                          casadi_real *w, long calls)
+{
+    volatile casadi_real sink = 0;
+    double start = now_ns();
+    long k;
+    for (k = 0; k < calls; ++k) {
+        fn(arg, res, iw, w, 0);
+        sink += res[0][0];
+    }
+    (void)sink;
+    return (now_ns() - start) / (double)calls;
+}
+
 /* ns per call of fn, best of CTGEN_BENCH_REPEATS; *calls_used: the limit in, the calls made out. */
 static double best_ns_per_call(casadi_fn fn, const casadi_real **arg, casadi_real **res, casadi_int *iw,
                                casadi_real *w, long *calls_used)
 {
-    volatile casadi_real sink = 0;
     double best = 1e300;
     int r;
-    long k, calls = calibrated_calls(fn, arg, res, iw, w, *calls_used);
+    long calls = calibrated_calls(fn, arg, res, iw, w, *calls_used);
     *calls_used = calls;
     for (r = 0; r < CTGEN_BENCH_REPEATS; ++r) {
-        double start = now_ns(), elapsed;
-        for (k = 0; k < calls; ++k) {
-            fn(arg, res, iw, w, 0);
-            sink += res[0][0];
-        }
-        elapsed = (now_ns() - start) / (double)calls;
+        double elapsed = ns_per_call(fn, arg, res, iw, w, calls);
         if (elapsed < best) {
             best = elapsed;
         }
     }
-    (void)sink;
     return best;
 }
 
@@ -71,30 +79,17 @@ static void best_pair_ns_per_call(casadi_fn a, casadi_fn b, const casadi_real **
                                   casadi_real **res_b, casadi_int *iw, casadi_real *w, long *calls_used,
                                   double *ns_a, double *ns_b)
 {
-    volatile casadi_real sink = 0;
     long limit = *calls_used;
     long calls_a = calibrated_calls(a, arg, res_a, iw, w, limit), calls_b = calibrated_calls(b, arg, res_b, iw, w, limit);
     int r;
-    long k;
     *ns_a = *ns_b = 1e300;
     *calls_used = calls_a < calls_b ? calls_a : calls_b;
     for (r = 0; r < 2 * CTGEN_BENCH_REPEATS; ++r) {
-        double start = now_ns(), elapsed;
-        for (k = 0; k < calls_a; ++k) {
-            a(arg, res_a, iw, w, 0);
-            sink += res_a[0][0];
-        }
-        elapsed = (now_ns() - start) / (double)calls_a;
+        double elapsed = ns_per_call(a, arg, res_a, iw, w, calls_a);
         *ns_a = elapsed < *ns_a ? elapsed : *ns_a;
-        start = now_ns();
-        for (k = 0; k < calls_b; ++k) {
-            b(arg, res_b, iw, w, 0);
-            sink += res_b[0][0];
-        }
-        elapsed = (now_ns() - start) / (double)calls_b;
+        elapsed = ns_per_call(b, arg, res_b, iw, w, calls_b);
         *ns_b = elapsed < *ns_b ? elapsed : *ns_b;
     }
-    (void)sink;
 }
 #endif
 
