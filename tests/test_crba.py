@@ -19,13 +19,18 @@ from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import link_inertia
 
 
+def _sx_chain(robot: str):
+    """(spec, chain, SX algebra over q and dq with the spec's numbers) of a test arm."""
+    s = arm_spec(robot)
+    return s, chain_from_spec(s), CasadiAlgebra(ca.SX.sym("q", s.nq), ca.SX.sym("dq", s.nq),
+                                                {s.symbols[k]: v for k, v in s.parameters})
+
+
 @functools.cache
 def _functions(robot: str):
     """M by the CRBA and tau = RNEA(q, 0, a) without gravity and friction, as CasADi Functions."""
-    s = arm_spec(robot)
-    chain = chain_from_spec(s)
-    q, dq, a = ca.SX.sym("q", s.nq), ca.SX.sym("dq", s.nq), ca.SX.sym("a", s.nq)
-    algebra = CasadiAlgebra(q, dq, {s.symbols[k]: v for k, v in s.parameters})
+    s, chain, algebra = _sx_chain(robot)
+    q, a = algebra.q, ca.SX.sym("a", s.nq)
     M = ca.Function("M", [q], [crba.inertia_matrix(chain, algebra)])
     rnea = ca.Function("rnea", [q, a], [newton_euler.inverse_dynamics(chain, algebra, a, gravity=False, friction=False,
                                                                       moving=False)])
@@ -80,11 +85,8 @@ def test_every_meeting_depth_gives_the_same_inertia(robot):
     # identity: M_ji is a power, the same in every frame between joints j and i, so the
     # classical CRBA (forces carried to j), every motion carried to the tip, and the
     # searched depths all give one M
-    s = arm_spec(robot)
-    chain = chain_from_spec(s)
-    q = ca.SX.sym("q", s.nq)
-    algebra = CasadiAlgebra(q, ca.SX.sym("dq", s.nq), {s.symbols[k]: v for k, v in s.parameters})
-    n = s.nq
+    s, chain, algebra = _sx_chain(robot)
+    q, n = algebra.q, s.nq
     candidates = {"classical": list(range(n)), "at the tip": [n - 1] * n, "searched": None}
     functions = {name: ca.Function("M", [q], [crba.inertia_matrix(chain, algebra, depths=depths)])
                  for name, depths in candidates.items()}
@@ -105,10 +107,7 @@ def test_a_lower_meeting_frame_is_exact_in_sympy():
 
 
 def test_the_search_never_grows_m_and_shrinks_the_ur5s():
-    s = arm_spec("ur5")
-    chain = chain_from_spec(s)
-    q = ca.SX.sym("q", s.nq)
-    algebra = CasadiAlgebra(q, ca.SX.sym("dq", s.nq), {s.symbols[k]: v for k, v in s.parameters})
+    s, chain, algebra = _sx_chain("ur5")
     classical = algebra.instructions(crba.inertia_matrix(chain, algebra, depths=list(range(s.nq))))
     searched = algebra.instructions(crba.inertia_matrix(chain, algebra))
     assert searched < classical
