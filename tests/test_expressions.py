@@ -133,9 +133,10 @@ def test_booleans_are_not_numbers():
         number_to_sympy(True)
 
 
-#: Parsing a short expression takes milliseconds; 5 s covers Python's and sympy's start-up
-#: in a fresh process on a loaded machine; more means the input is being evaluated.
-PARSE_TIME_LIMIT = 5.0
+#: Parsing a short expression takes milliseconds, and Python's and sympy's start-up in a fresh
+#: process about 1 s here; 15 s covers that on a loaded CI machine. The unbounded
+#: evaluation this guards against took minutes.
+PARSE_TIME_LIMIT = 15.0
 
 
 def test_a_tower_of_powers_is_refused_promptly():

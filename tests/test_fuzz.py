@@ -61,7 +61,7 @@ STRICT = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 #: Examples per test from the environment (the long run), else each test's default.
 FUZZ_EXAMPLES = int(os.environ.get("CTGEN_FUZZ_EXAMPLES", "0") or 0)
 LONG_RUN = FUZZ_EXAMPLES > 0
-#: Refusing a spec is a parse and a few checks; generating a small one takes about a second
+#: Refusing a spec is a parse and a few checks; generating planar2 takes about 3 s here
 #: and the slowest a mutation can make here (10 planar joints) a few. 20 s is a hang.
 CASE_TIME_LIMIT = 20
 #: Exit-0 cases compiled per test: compiling is what makes generation slow to test, and the
@@ -1021,16 +1021,19 @@ def test_unmutated_inputs(worker, tmp_path_factory):
 
 # -- regressions: bugs the fuzzer found -------------------------------------------------------------------
 #
-# Each is the smallest input found for one bug, run like a fuzz case (same checks), with
-# REGRESSION_TIME_LIMIT: every input here is a small arm that generates, when it does, in
-# one or two seconds. Three of the hangs share a cause: for arms small enough,
+# Each is the smallest input found for one bug, run like a fuzz case (same checks). An input
+# that should generate gets CASE_TIME_LIMIT, like any fuzz case: planar2 generates in about
+# 3 s here, and a loaded CI machine once took longer than 4 s over one of them
+# (test_regression_power_with_a_symbolic_exponent). An input known to hang gets
+# HANG_PROBE_TIME_LIMIT, so that its expected failure is cheap. Three of the hangs share a cause: for arms small enough,
 # ctgen.dynamics.lagrange.simplified runs sympy's trigsimp (and through it factor) on every
 # entry without a bound, and exact rationals of extreme doubles (1e-300 is a 1000-bit
 # fraction) or powers of sums make that take minutes to hours (a URDF reaches it too: a
 # 1e-300 in the upper arm's <inertial><origin xyz> of URDF_TEXT hangs the same way).
 
-#: A small arm that takes longer than this is hanging; short, so that expected failures are cheap.
-REGRESSION_TIME_LIMIT = 4
+#: How long a known hang runs before it counts as one: its cause runs for minutes, and a short
+#: probe keeps the expected failure cheap.
+HANG_PROBE_TIME_LIMIT = 4
 
 
 def builtin_with(name: str, old: str, new: str) -> bytes:
@@ -1072,7 +1075,7 @@ def regression(worker, tmp_path):
     def check(data: bytes, suffix: str, extra: tuple = (), expect: str | None = None):
         try:
             run_case(worker, tmp_path / "cases", Tally("regression"), data, suffix, extra,
-                     time_limit=REGRESSION_TIME_LIMIT)
+                     time_limit=HANG_PROBE_TIME_LIMIT if expect == HANG else CASE_TIME_LIMIT)
         except AssertionError as exc:
             if expect is not None and expect not in str(exc):
                 raise RuntimeError(f"fails, but not with {expect!r}: {exc}") from None
