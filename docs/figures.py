@@ -172,6 +172,9 @@ FIGURES = {
         "ct_task", "--task-trajectory", "circle", "--radius", "0.1", "--circle-period", "4", "--duration", "8",
         "--timing", "sampled", "--sample-period", "0.001", "--q-rest", "0,-0.785,0,-2.356,0,1.571,0.785",
         "--log-every", "10")),
+    "kinematics-ur5-default-posture": Figure((
+        "simulate", "{robots}/ur_description/urdf/ur5_robot.urdf", "--controller", "osc", "--task-trajectory",
+        "line", "--duration", "2", "--timing", "continuous")),
     "kinematics-ur5-singular-exact": Figure((
         "simulate", "{robots}/ur_description/urdf/ur5_robot.urdf", "--controller", "ct_task", "--task-trajectory",
         "pose", "--q-rest", "0.3,-1.2,1.4,-0.8,0.001,0.4", "--task-delta", "0.0204,-0.06594,0", "--task-rotate",

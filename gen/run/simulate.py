@@ -19,7 +19,7 @@ from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageErr
 from ctgen.common.files import staged_all
 from ctgen.common.text import quoted
 from ctgen.dynamics.model_error import scale_names
-from ctgen.run import build, controller_model, reference_csv
+from ctgen.run import build, controller_model, posture, reference_csv
 from ctgen.run.cache import cached_generation
 from ctgen.run.example import example_3_4_1
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
@@ -51,9 +51,9 @@ INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
 #: The Cartesian references of runtime_c/task_trajectory.h.
 TASK_TRAJECTORIES = ("line", "circle", "pose")
-#: The posture a task-space run holds (and starts its reference from) unless told: this
-#: angle (rad) at every joint, away from the straight-arm and aligned-wrist singularities
-#: that q = 0 is for many arms; the midpoint of a joint's range when it is not inside it.
+#: Where the search for a task-space run's posture starts (ctgen.run.posture): this angle
+#: (rad) at every joint, away from the straight-arm and aligned-wrist singularities that
+#: q = 0 is for many arms; the midpoint of a joint's range when it is not inside it.
 DEFAULT_POSTURE = 0.5
 
 
@@ -413,9 +413,10 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     """The summary of a task-space run: worst position and rotation error of the tip after
     the transient, the posture error qr - q, the torque ranges."""
     ex, e = np.abs(result.block("ex")), np.abs(result.block("e"))
+    held = ", ".join(f"{v:.4g}" for v in result.block("qr")[0])  # the posture: qr of a task-space run
     head = (f"{spec.name}: {options.controller} on a {options.task_trajectory} of the tip, kp = {options.kp}, "
             f"kv = {options.kv}, damping {options.damping or 0:g}, timing {options.timing}, step {options.step:g} s, "
-            f"0 to {options.duration:g} s, {len(result.t)} rows")
+            f"0 to {options.duration:g} s, {len(result.t)} rows\nposture q-rest = [{held}] rad")
     if after.any():
         worst = (f"worst tip error for t >= {t0:g} s: position {ex[after, :3].max():.3e} m, "
                  f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad, "
@@ -427,13 +428,30 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     return f"{head}\n{worst}\n{torque}"
 
 
-def default_posture(spec: RobotSpec) -> list[float]:
+def search_start(spec: RobotSpec) -> list[float]:
     """DEFAULT_POSTURE at every joint, or the midpoint of a joint's range that does not hold it."""
     out = []
     for joint in spec.joints:
         inside = joint.lower is None or joint.upper is None or joint.lower < DEFAULT_POSTURE < joint.upper
         out.append(DEFAULT_POSTURE if inside else 0.5 * (joint.lower + joint.upper))
     return out
+
+
+def default_posture(spec: RobotSpec, code: RunCode) -> list[float]:
+    """The posture of a task-space run not told one: the most manipulable tip position
+    (ctgen.run.posture) found from :func:`search_start`, by the run's own compiled ``J``
+    (the plant's numbers with symbolic parameters: both sides have the same kinematics)."""
+    lib = build.load_library(code.folder, spec.name, ("J", "Lambda"))
+    rank = posture.position_rank(spec.nq, lib["Lambda"].outputs[0].rows)
+    fixed = () if code.plant_p is None else (code.plant_p,)
+
+    def jacobian(q):
+        return lib.J(q, *fixed)
+
+    start = search_start(spec)
+    bounds = posture.search_bounds([j.lower for j in spec.joints], [j.upper for j in spec.joints],
+                                   [j.type == "revolute" for j in spec.joints], start)
+    return [float(v) for v in posture.most_manipulable_posture(jacobian, start, bounds, rank)]
 
 
 def _outside_limits(spec: RobotSpec, result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -641,8 +659,6 @@ def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[Simula
     problem = options.plant_payload.problem() if options.plant_payload is not None else None
     if problem:
         raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
-    if options.task and options.q_rest is None:
-        options = replace(options, q_rest=default_posture(spec))
     options, table = with_reference(options, spec.nq)
     options.check(spec.nq)
     return options, table
@@ -653,4 +669,6 @@ def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResu
     logged run (the parameters of both sides: :func:`run_code`)."""
     options, table = checked_options(spec, options)  # bad input is found before any work
     code = run_code(spec, options)
+    if options.task and options.q_rest is None:
+        options = replace(options, q_rest=default_posture(spec, code))
     return run(code.folder, spec.name, spec.nq, options, code.arguments(), table)
