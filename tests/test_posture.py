@@ -8,10 +8,11 @@ used to diverge in the straight-arm singularity.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import arm_spec
+from conftest import arm_spec, assert_input_error
 
 from ctgen import commands
 from ctgen.analysis import pinocchio_reference
@@ -24,9 +25,14 @@ OPTIMUM_ANGLE = 1e-4
 #: Finite-difference step of the checks below (rad): large enough that a second
 #: difference of log w (of size 1) stands well above the rounding of J (1e-16 / h^2).
 STEP = 1e-3
-#: The first difference of log w at the optimum: L-BFGS-B's projected gradient tolerance
-#: (1e-5) plus the central difference's own error, h^2 times the third derivative (~1).
-STATIONARY = 1e-4
+#: The slope of log w at the default posture: it is rounded to 1e-4 (posture.DECIMALS), so
+#: up to the curvature (a few 1/rad^2) times 5e-5, plus L-BFGS-B's projected gradient
+#: tolerance (1e-5) and the central difference's own error, h^2 times the third derivative.
+STATIONARY = 1e-3
+#: Curvature of log w (1/rad^2) the Hessian's largest eigenvalue may show at a maximum:
+#: its second differences carry h^2 times the fourth derivative (~10) and rounding of
+#: 1e-16 / h^2.
+CURVATURE = 1e-3
 #: The tip follows the default line to the error of the book timing's quintic, a few 1e-8
 #: m (the figures of docs/kinematics.md); a run at the singularity diverges or errs by cm.
 TRACKING = 1e-6
@@ -46,23 +52,51 @@ def test_log_manipulability_is_the_closed_form_of_planar2():
     """det J_v = a1 a2 sin q2 for the planar elbow arm (x, y rows)."""
     for q2 in (0.3, 1.0, 2.5, -0.7):
         J = planar2_jacobian([0.4, q2], a1=1.5, a2=0.8)
-        assert posture.log_manipulability(J, 2) == pytest.approx(math.log(1.5 * 0.8 * abs(math.sin(q2))), abs=1e-14)
-    assert posture.log_manipulability(planar2_jacobian([0.4, 0.0]), 2) < -30  # straight: rounding only
-    assert posture.log_manipulability(planar2_jacobian([0.4, 0.0]), 2, 1e-9) == pytest.approx(
-        math.log(math.sqrt(5.0) + 1e-9) + math.log(1e-9), abs=1e-6)  # the floor: |J_v| = sqrt(5) along the arm
+        assert posture.log_manipulability(J[:3], 2) == pytest.approx(math.log(1.5 * 0.8 * abs(math.sin(q2))), abs=1e-14)
+    straight = planar2_jacobian([0.4, 0.0])
+    assert posture.log_manipulability(straight[:3], 2) < -30  # rounding only
+    assert posture.log_manipulability(straight[:3], 2, 1e-9) == pytest.approx(
+        math.log(math.sqrt(5.0) + 1e-9) + math.log(1e-9), abs=1e-6)  # the floor; |J_v| = sqrt(5) along the arm
 
 
-def test_position_rank():
-    assert posture.position_rank(2, 2) == 2  # planar2: x, y
-    assert posture.position_rank(3, 3) == 3
-    assert posture.position_rank(2, 3) == 2  # two joints cannot span three directions
-    assert posture.position_rank(6, 6) == 3 and posture.position_rank(7, 6) == 3
+def test_the_measure_is_the_position_squared_times_the_determinant():
+    """log w_p^2 w_t: w_p from the position rows' Gram determinant, w_t = |det J| for a
+    square J; a task without the rotation rows counts w_p alone (squared)."""
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(6, 6))
+    w_p = math.sqrt(np.linalg.det(J[:3] @ J[:3].T))
+    assert posture.log_posture_measure(J, 6) == pytest.approx(2 * math.log(w_p) + math.log(abs(np.linalg.det(J))),
+                                                              abs=1e-12)
+    scaled = J.copy()
+    scaled[3:] *= 0.2  # the rotation rows' unit: w_t scales, its maximiser does not move
+    assert posture.log_posture_measure(scaled, 6) - posture.log_posture_measure(J, 6) == pytest.approx(
+        3 * math.log(0.2), abs=1e-12)
+    assert posture.log_posture_measure(planar2_jacobian([0.4, 1.0]), 2) == pytest.approx(2 * math.log(math.sin(1.0)),
+                                                                                         abs=1e-14)
+
+
+def _joint(lower, upper, kind="revolute"):
+    """What search_start and search_bounds read of a JointSpec."""
+    return SimpleNamespace(lower=lower, upper=upper, type=kind)
+
+
+def test_search_start():
+    """START_ANGLE inside a range; a range's midpoint; START_ANGLE in from a lone limit."""
+    joints = [_joint(None, None), _joint(-1.0, 3.0), _joint(-3.0, -1.0), _joint(None, 0.2), _joint(2.0, None)]
+    assert posture.search_start(joints) == [0.5, 0.5, -2.0, 0.2 - 0.5, 2.0 + 0.5]
 
 
 def test_search_bounds():
-    """A range shrunk about its middle; a full turn about the start; a slide held."""
-    bounds = posture.search_bounds([-1.0, None, None], [3.0, None, None], [True, True, False], [0.5, 0.5, 0.2])
-    assert bounds == [(1.0 - 1.8, 1.0 + 1.8), (0.5 - math.pi, 0.5 + math.pi), (0.2, 0.2)]
+    """A range shrunk about its middle and cut to a quarter turn about the start; a lone
+    limit; a slide without a range held; a range the quarter turn does not reach."""
+    joints = [_joint(-1.0, 3.0), _joint(None, None), _joint(None, 0.2), _joint(None, None, "prismatic"),
+              _joint(0.0, 0.4, "prismatic"), _joint(0.3, 100.0)]
+    start = [0.5, 0.5, -0.3, 0.2, 0.2, 0.5]
+    quarter = math.pi / 2
+    expected = [(-0.8, 0.5 + quarter), (0.5 - quarter, 0.5 + quarter), (-0.3 - quarter, 0.2), (0.2, 0.2),
+                (0.02, 0.38), (50.15 - 0.45 * 99.7,) * 2]
+    got = posture.search_bounds(joints, start)
+    assert np.array(got) == pytest.approx(np.array(expected), abs=1e-12)
 
 
 FREE = [(-math.pi, math.pi)] * 2
@@ -78,69 +112,93 @@ def test_the_search_finds_the_right_angled_elbow():
 
 
 def test_the_search_keeps_to_its_bounds():
-    """With q2 held to [0, 1], w = sin q2 is largest at the bound; a slide held by
-    search_bounds stays where it is."""
+    """With q2 held to [0, 1], w = sin q2 is largest at the bound; a start outside the
+    bounds (q2 = 0.5 against [1, 1.2]) is moved in, and w is largest at 1.2."""
     found = posture.most_manipulable_posture(planar2_jacobian, [0.5, 0.5], [FREE[0], (0.0, 1.0)], 2)
     assert found[1] == pytest.approx(1.0, abs=1e-12)
-    found = posture.most_manipulable_posture(planar2_jacobian, [0.5, 0.5], [FREE[0], (0.5, 0.5)], 2)
-    assert found[1] == 0.5
+    found = posture.most_manipulable_posture(planar2_jacobian, [0.5, 0.5], [FREE[0], (1.0, 1.2)], 2)
+    assert found[1] == pytest.approx(1.2, abs=1e-12)
 
 
-def _pinocchio_log_w(reference, frame: str, q, rank: int) -> float:
-    _, _, J, _ = reference.frame(frame, np.asarray(q, dtype=float), np.zeros(len(q)))
-    return posture.log_manipulability(J, rank)
+ARMS = ["planar2", "puma560", "stanford", "ur5", "panda"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ur5", "panda"])
-def test_default_posture_is_a_maximum_of_pinocchios_manipulability(name):
-    """The default posture, found with ctgen's compiled J, is a stationary point and a
-    local maximum of w computed from Pinocchio's frame Jacobian (central differences of
-    log w along every joint away from a bound), and w there exceeds w at the start."""
+@pytest.mark.parametrize("name", ["puma560", "ur5", "panda"])
+def test_default_posture_is_a_maximum_of_the_measure_by_pinocchio(name):
+    """The default posture, found with ctgen's compiled J, is a stationary point and a local
+    maximum of the measure computed from Pinocchio's frame Jacobian: central differences
+    along every joint a bound does not hold, and the Hessian over those joints (second
+    differences) has no positive eigenvalue; and the measure there exceeds the start's."""
     robot = arm_spec(name)
     code = simulate.run_code(robot, simulate.SimulationOptions())
     found = np.array(simulate.default_posture(robot, code))
     reference = pinocchio_reference.reference_for(robot)
-    start = simulate.search_start(robot)
-    bounds = posture.search_bounds([j.lower for j in robot.joints], [j.upper for j in robot.joints],
-                                   [j.type == "revolute" for j in robot.joints], start)
+    start = posture.search_start(robot.joints)
+    bounds = posture.search_bounds(robot.joints, start)
 
-    def log_w(q):
-        return _pinocchio_log_w(reference, robot.tip_frame, q, 3)
+    def measure(q):
+        _, _, J, _ = reference.frame(robot.tip_frame, np.asarray(q, dtype=float), np.zeros(robot.nq))
+        return posture.log_posture_measure(J, 6)
 
-    centre = log_w(found)
-    assert centre > log_w(start) + 0.1
-    for i, (low, high) in enumerate(bounds):
-        if (low is not None and found[i] - STEP < low) or (high is not None and found[i] + STEP > high):
-            continue  # held by a bound: no stationarity to check
-        step = np.zeros(robot.nq)
-        step[i] = STEP
-        up, down = log_w(found + step), log_w(found - step)
-        assert abs(up - down) / (2 * STEP) < STATIONARY, (i, up, down)
-        assert up + down - 2 * centre < 1e-9, (i, up, down, centre)  # not a minimum along any joint
+    assert measure(found) > measure(start) + 0.1
+    free = [i for i, (low, high) in enumerate(bounds) if low + 2 * STEP < found[i] < high - 2 * STEP]
+    assert len(free) >= 3, bounds
+    steps = np.eye(robot.nq) * STEP
+    for i in free:
+        slope = (measure(found + steps[i]) - measure(found - steps[i])) / (2 * STEP)
+        assert abs(slope) < STATIONARY, (i, slope)
+    hessian = np.array([[(measure(found + steps[i] + steps[j]) - measure(found + steps[i] - steps[j])
+                          - measure(found - steps[i] + steps[j]) + measure(found - steps[i] - steps[j]))
+                         / (4 * STEP * STEP) for j in free] for i in free])
+    assert np.linalg.eigvalsh(0.5 * (hessian + hessian.T)).max() < CURVATURE, hessian
+
+
+def _posture_printed(out: str) -> list[float]:
+    return [float(v) for v in out.split("posture --q-rest ")[1].split()[0].split(",")]
 
 
 def test_planar2_follows_the_default_line(capsys):
     """`ctgen simulate planar2 --controller ct_task --task-trajectory line` with every
     default: once the posture was (0.5, 0.5), 1.94 m out of a 2 m reach, and the line of
-    0.1 m along x left the reach, so the run diverged at t = 0.70 s."""
+    0.1 m along x left the reach, so the run diverged at t = 0.70 s. Now the elbow is at a
+    right angle, the closed form's maximum of w."""
     assert commands.main(["simulate", "planar2", "--controller", "ct_task", "--task-trajectory", "line",
                           "--duration", "2"]) == 0
     out = capsys.readouterr().out
-    assert "posture q-rest = [0.5, 1.571] rad" in out
+    assert np.abs(np.array(_posture_printed(out)) - [0.5, math.pi / 2]).max() < OPTIMUM_ANGLE
     position = float(out.split("position ")[1].split(" m")[0])
     assert position < TRACKING
 
 
+def test_the_controllers_numbers_give_the_posture(capsys):
+    """With --ctrl-param the compiled J takes the parameters (J(q, p)): the controller's
+    link lengths, whose closed-form maximum is the same right angle."""
+    assert commands.main(["simulate", "planar2", "--controller", "osc", "--task-trajectory", "circle",
+                          "--ctrl-param", "a1=0.8,a2=1.3", "--duration", "0.5"]) == 0
+    assert np.abs(np.array(_posture_printed(capsys.readouterr().out)) - [0.5, math.pi / 2]).max() < OPTIMUM_ANGLE
+
+
+def test_an_explicit_model_has_no_task_space(tmp_path, capsys):
+    out = tmp_path / "o.csv"
+    assert_input_error(["simulate", "egeland3", "--controller", "osc", "--task-trajectory", "circle",
+                        "--csv", str(out)], capsys, "explicit dynamics", out)
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("law", ["ct_task", "osc"])
 @pytest.mark.parametrize("trajectory", ["line", "circle", "pose"])
-def test_ur5_follows_the_default_references(trajectory):
-    """The UR5 from the default posture, exact inverse (damping 0): once its elbow went
-    straight within half a second on each of these and the run diverged."""
-    robot = arm_spec("ur5")
-    options = simulate.SimulationOptions(controller="osc", task_trajectory=trajectory, duration=2.0, log_every=10)
+@pytest.mark.parametrize("name", ARMS)
+def test_every_arm_follows_the_default_references(name, trajectory, law):
+    """Every arm from its default posture, exact inverse (damping 0), tracks each default
+    reference. From 0.5 rad per joint planar2 and the UR5 diverged on the line and the
+    circle (straight elbow); with the position's w alone the Stanford arm's wrist was
+    singular, and with w_p w_t the Panda's pose run diverged (ctgen.run.posture)."""
+    robot = arm_spec(name)
+    options = simulate.SimulationOptions(controller=law, task_trajectory=trajectory, duration=1.5, log_every=10)
     result = simulate.simulate_spec(robot, options)
     after = result.t >= 1.0
     ex = np.abs(result.block("ex"))
+    rows = [0, 1] if name == "planar2" else list(range(6))  # planar2 controls x and y
     reference_error = 1e-4 if trajectory == "circle" else TRACKING  # the book timing's lag on a circle
-    assert ex[after, :3].max() < reference_error and ex[after, 3:].max() < reference_error
+    assert ex[after][:, rows].max() < reference_error

@@ -13,7 +13,6 @@ from ctgen.common.errors import UsageError
 from ctgen.run import mujoco_plant, posture
 from ctgen.run.example import example_3_4_1
 from ctgen.run.simulate import (
-    DEFAULT_POSTURE,
     MAX_LOG_MB,
     TASK_TRAJECTORIES,
     TIMINGS,
@@ -89,10 +88,11 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
                    help="a Cartesian reference of the tip from its pose at --q-rest: line (quintic in --move-time), "
                         "circle, pose (line plus a slerp turn); --kp/--kv are then the 6 task gains x, y, z, rx, ry, rz")
     g.add_argument("--q-rest", type=options.vector,
-                   help="posture held in the null space, and where the reference starts (rad; default: the posture "
-                        "of greatest manipulability of the tip's position, searched from "
-                        f"{DEFAULT_POSTURE:g} per joint (the midpoint of a joint range without it) within "
-                        f"{posture.RANGE_FRACTION * 100:g}%% of the joint ranges; the summary prints it); the run starts there unless --q0")
+                   help="posture held in the null space, and where the reference starts (rad or m; default: a "
+                        "posture of locally greatest manipulability of the tip, searched from "
+                        f"{posture.START_ANGLE:g} per joint (inside a joint's range) within "
+                        f"{posture.RANGE_FRACTION * 100:g}%% of the joint ranges; the summary prints it); "
+                        "the run starts there unless --q0")
     g.add_argument("--task-delta", type=options.vector, help="line, pose: displacement x,y,z of the tip (m, default 0.1,0,0)")
     g.add_argument("--task-rotate", type=options.vector,
                    help="pose: rotation vector of the turn, base frame (rad, |v| < pi, default 0,0,0.5)")

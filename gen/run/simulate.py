@@ -51,10 +51,6 @@ INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
 #: The Cartesian references of runtime_c/task_trajectory.h.
 TASK_TRAJECTORIES = ("line", "circle", "pose")
-#: Where the search for a task-space run's posture starts (ctgen.run.posture): this angle
-#: (rad) at every joint, away from the straight-arm and aligned-wrist singularities that
-#: q = 0 is for many arms; the midpoint of a joint's range when it is not inside it.
-DEFAULT_POSTURE = 0.5
 
 
 def _example(name: str):
@@ -413,10 +409,10 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     """The summary of a task-space run: worst position and rotation error of the tip after
     the transient, the posture error qr - q, the torque ranges."""
     ex, e = np.abs(result.block("ex")), np.abs(result.block("e"))
-    held = ", ".join(f"{v:.4g}" for v in result.block("qr")[0])  # the posture: qr of a task-space run
+    held = ",".join(repr(float(v)) for v in result.block("qr")[0])  # the posture (qr), as --q-rest takes it
     head = (f"{spec.name}: {options.controller} on a {options.task_trajectory} of the tip, kp = {options.kp}, "
             f"kv = {options.kv}, damping {options.damping or 0:g}, timing {options.timing}, step {options.step:g} s, "
-            f"0 to {options.duration:g} s, {len(result.t)} rows\nposture q-rest = [{held}] rad")
+            f"0 to {options.duration:g} s, {len(result.t)} rows\nposture --q-rest {held}")
     if after.any():
         worst = (f"worst tip error for t >= {t0:g} s: position {ex[after, :3].max():.3e} m, "
                  f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad, "
@@ -428,30 +424,21 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     return f"{head}\n{worst}\n{torque}"
 
 
-def search_start(spec: RobotSpec) -> list[float]:
-    """DEFAULT_POSTURE at every joint, or the midpoint of a joint's range that does not hold it."""
-    out = []
-    for joint in spec.joints:
-        inside = joint.lower is None or joint.upper is None or joint.lower < DEFAULT_POSTURE < joint.upper
-        out.append(DEFAULT_POSTURE if inside else 0.5 * (joint.lower + joint.upper))
-    return out
-
-
 def default_posture(spec: RobotSpec, code: RunCode) -> list[float]:
-    """The posture of a task-space run not told one: the most manipulable tip position
-    (ctgen.run.posture) found from :func:`search_start`, by the run's own compiled ``J``
-    (the plant's numbers with symbolic parameters: both sides have the same kinematics)."""
+    """The posture of a task-space run not told one (ctgen.run.posture), by the run's own
+    compiled ``J`` with the controller's numbers: the reference starts at the controller's
+    fk(q_rest), and the controller's J is the one the law inverts."""
     lib = build.load_library(code.folder, spec.name, ("J", "Lambda"))
-    rank = posture.position_rank(spec.nq, lib["Lambda"].outputs[0].rows)
-    fixed = () if code.plant_p is None else (code.plant_p,)
+    task_rows = lib["Lambda"].outputs[0].rows
+    numbers = () if code.ctrl_p is None else (code.ctrl_p,)
 
     def jacobian(q):
-        return lib.J(q, *fixed)
+        return lib.J(q, *numbers)
 
-    start = search_start(spec)
-    bounds = posture.search_bounds([j.lower for j in spec.joints], [j.upper for j in spec.joints],
-                                   [j.type == "revolute" for j in spec.joints], start)
-    return [float(v) for v in posture.most_manipulable_posture(jacobian, start, bounds, rank)]
+    start = posture.search_start(spec.joints)
+    bounds = posture.search_bounds(spec.joints, start)
+    found = posture.most_manipulable_posture(jacobian, start, bounds, task_rows)
+    return [round(float(v), posture.DECIMALS) + 0.0 for v in found]  # + 0.0: no -0.0 printed
 
 
 def _outside_limits(spec: RobotSpec, result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -659,6 +646,9 @@ def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[Simula
     problem = options.plant_payload.problem() if options.plant_payload is not None else None
     if problem:
         raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
+    if options.task and spec.explicit is not None:
+        raise UsageError(f"--controller {options.controller}: {spec.name} has explicit dynamics and no frames; "
+                         "a task-space law needs a chain")
     options, table = with_reference(options, spec.nq)
     options.check(spec.nq)
     return options, table
