@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import arm_spec, assert_input_error
 
-from ctgen import commands
+from ctgen import commands, spec
 from ctgen.analysis import pinocchio_reference
 from ctgen.run import posture, simulate
 
@@ -33,6 +33,9 @@ STATIONARY = 1e-3
 #: its second differences carry h^2 times the fourth derivative (~10) and rounding of
 #: 1e-16 / h^2.
 CURVATURE = 1e-3
+#: How far a joint w does not depend on may move in a search from a singular start (rad):
+#: the rounding of the zero singular value, bounded by posture.SINGULAR_FLOOR.
+SINGULAR_START = 1e-3
 #: The tip follows the default line to the error of the book timing's quintic, a few 1e-8
 #: m (the figures of docs/kinematics.md); a run at the singularity diverges or errs by cm.
 TRACKING = 1e-6
@@ -88,13 +91,16 @@ def test_search_start():
 
 def test_search_bounds():
     """A range shrunk about its middle and cut to a quarter turn about the start; a lone
-    limit; a slide without a range held; a range the quarter turn does not reach."""
+    limit kept at a distance; a slide without a range held; a slide's range shrunk; a
+    start outside the range, moved into it before the quarter turn is taken."""
     joints = [_joint(-1.0, 3.0), _joint(None, None), _joint(None, 0.2), _joint(None, None, "prismatic"),
               _joint(0.0, 0.4, "prismatic"), _joint(0.3, 100.0)]
     start = [0.5, 0.5, -0.3, 0.2, 0.2, 0.5]
     quarter = math.pi / 2
-    expected = [(-0.8, 0.5 + quarter), (0.5 - quarter, 0.5 + quarter), (-0.3 - quarter, 0.2), (0.2, 0.2),
-                (0.02, 0.38), (50.15 - 0.45 * 99.7,) * 2]
+    margin = 0.05 * math.pi  # 5 % of a range as wide as the window
+    inside = 50.15 - 0.45 * 99.7  # the start 0.5, moved into the range shrunk to 90 %
+    expected = [(-0.8, 0.5 + quarter), (0.5 - quarter, 0.5 + quarter), (-0.3 - quarter, 0.2 - margin), (0.2, 0.2),
+                (0.02, 0.38), (inside, inside + quarter)]
     got = posture.search_bounds(joints, start)
     assert np.array(got) == pytest.approx(np.array(expected), abs=1e-12)
 
@@ -104,11 +110,13 @@ FREE = [(-math.pi, math.pi)] * 2
 
 def test_the_search_finds_the_right_angled_elbow():
     """From planar2's old default (0.5, 0.5): q2 = pi/2, and q1, which w does not depend
-    on, unchanged; from the straight arm, a right angle too."""
+    on, unchanged; from the straight arm (and from rounding off it), a right angle too,
+    with q1 not thrown about by the rounding of the zero singular value."""
     found = posture.most_manipulable_posture(planar2_jacobian, [0.5, 0.5], FREE, 2)
     assert abs(found[0] - 0.5) < OPTIMUM_ANGLE and abs(found[1] - math.pi / 2) < OPTIMUM_ANGLE
-    found = posture.most_manipulable_posture(planar2_jacobian, [0.5, 0.0], FREE, 2)
-    assert abs(abs(found[1]) - math.pi / 2) < OPTIMUM_ANGLE
+    for straight in (0.0, 1e-12):
+        found = posture.most_manipulable_posture(planar2_jacobian, [0.5, straight], FREE, 2)
+        assert abs(abs(found[1]) - math.pi / 2) < OPTIMUM_ANGLE and abs(found[0] - 0.5) < SINGULAR_START, found
 
 
 def test_the_search_keeps_to_its_bounds():
@@ -137,9 +145,9 @@ def test_default_posture_is_a_maximum_of_the_measure_by_pinocchio(name):
     start = posture.search_start(robot.joints)
     bounds = posture.search_bounds(robot.joints, start)
 
-    def measure(q):
+    def measure(q):  # the measure as the search defines it, floor included, of Pinocchio's J
         _, _, J, _ = reference.frame(robot.tip_frame, np.asarray(q, dtype=float), np.zeros(robot.nq))
-        return posture.log_posture_measure(J, 6)
+        return posture.log_posture_measure(J, 6, posture.SINGULAR_FLOOR)
 
     assert measure(found) > measure(start) + 0.1
     free = [i for i, (low, high) in enumerate(bounds) if low + 2 * STEP < found[i] < high - 2 * STEP]
@@ -171,12 +179,56 @@ def test_planar2_follows_the_default_line(capsys):
     assert position < TRACKING
 
 
-def test_the_controllers_numbers_give_the_posture(capsys):
-    """With --ctrl-param the compiled J takes the parameters (J(q, p)): the controller's
-    link lengths, whose closed-form maximum is the same right angle."""
-    assert commands.main(["simulate", "planar2", "--controller", "osc", "--task-trajectory", "circle",
-                          "--ctrl-param", "a1=0.8,a2=1.3", "--duration", "0.5"]) == 0
-    assert np.abs(np.array(_posture_printed(capsys.readouterr().out)) - [0.5, math.pi / 2]).max() < OPTIMUM_ANGLE
+#: planar2 with a third link: its best posture depends on the link lengths, as planar2's does not.
+PLANAR3 = spec.builtin_text("planar2").decode().replace("g = 9.8 ", "a3 = 1.0\nm3 = 1.0\ng = 9.8 ") + """
+[[joints]]
+name = "theta3"
+type = "revolute"
+dh = { a = "a3", alpha = 0, d = 0, theta = 0 }
+mass = "m3"
+com = [0, 0, 0]
+"""
+
+
+def test_the_controllers_numbers_give_the_posture(tmp_path):
+    """With --ctrl-param the compiled J takes the parameters (J(q, p)), and the posture is
+    the controller's: the same as for an arm whose numbers are the controller's, not the
+    plant's own (a planar arm of three links, whose best posture depends on a1)."""
+    path = tmp_path / "planar3.toml"
+    path.write_text(PLANAR3)
+    plant = spec.load(str(path))
+    options = simulate.SimulationOptions(controller="osc", task_trajectory="circle", ctrl_params={"a1": 0.4})
+    ours = simulate.default_posture(plant, simulate.run_code(plant, options))
+    path.write_text(PLANAR3.replace("a1 = 1.0", "a1 = 0.4"))
+    controller = spec.load(str(path))
+    theirs = simulate.default_posture(controller, simulate.run_code(controller, simulate.SimulationOptions()))
+    own = simulate.default_posture(plant, simulate.run_code(plant, simulate.SimulationOptions()))
+    assert ours == theirs and np.abs(np.subtract(ours, own)).max() > 0.05, (ours, theirs, own)
+
+
+#: A prismatic slide along x with a tool 0.1 m out: one joint, J a single column.
+SLIDE = """<robot name="slide">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="prismatic"><parent link="base"/><child link="l1"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="100" velocity="1"/></joint>
+  <joint name="t" type="fixed"><parent link="l1"/><child link="tip"/><origin xyz="0.1 0 0"/></joint>
+</robot>
+"""
+
+
+def test_a_one_joint_arm_follows_the_default_line(tmp_path, capsys):
+    """A one-joint arm (the compiled J's one column comes back flat): the slide along x
+    tracks the default line along x."""
+    path = tmp_path / "slide.urdf"
+    path.write_text(SLIDE)
+    assert commands.main(["simulate", str(path), "--controller", "ct_task", "--task-trajectory", "line",
+                          "--duration", "2"]) == 0
+    out = capsys.readouterr().out
+    assert _posture_printed(out) == [0.5]  # w is the same everywhere: the start
+    assert float(out.split("position ")[1].split(" m")[0]) < TRACKING
 
 
 def test_an_explicit_model_has_no_task_space(tmp_path, capsys):

@@ -90,9 +90,9 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--q-rest", type=options.vector,
                    help="posture held in the null space, and where the reference starts (rad or m; default: a "
                         "posture of locally greatest manipulability of the tip, searched from "
-                        f"{posture.START_ANGLE:g} per joint (inside a joint's range) within "
-                        f"{posture.RANGE_FRACTION * 100:g}%% of the joint ranges; the summary prints it); "
-                        "the run starts there unless --q0")
+                        f"{posture.START_ANGLE:g} per joint (inside a joint's range) within a quarter turn of it and "
+                        f"{posture.RANGE_FRACTION * 100:g}%% of the joint ranges, a slide without both limits held; "
+                        "the summary prints it); the run starts there unless --q0")
     g.add_argument("--task-delta", type=options.vector, help="line, pose: displacement x,y,z of the tip (m, default 0.1,0,0)")
     g.add_argument("--task-rotate", type=options.vector,
                    help="pose: rotation vector of the turn, base frame (rad, |v| < pi, default 0,0,0.5)")

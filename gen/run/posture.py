@@ -25,8 +25,9 @@ forearm (wrist 2 at 0, a wrist singularity) and diverges; with w_p w_t the Panda
 run diverges, its elbow straightening on the way. The search is scipy's L-BFGS-B from the
 start, within a quarter turn of it at every revolute joint and within the joint ranges, so
 the posture is the same on every run and near the start: further away the measure's
-maxima are postures no one holds an arm in (the puma560, which has no limits, folded its
-upper arm back under itself, q2 = -2.58 and q3 = -2.64). It is a local maximum, and it
+maxima are postures no one holds an arm in (the puma560, which has no limits, searched
+within half a turn either way, folded its upper arm back under itself, q2 = -2.58 and
+q3 = -2.64). It is a local maximum, and it
 promises nothing about the floor, collisions or a reference the user chose.
 """
 
@@ -48,16 +49,21 @@ START_ANGLE = 0.5
 RANGE_FRACTION = 0.9
 #: ... and within this of the start at every revolute joint, a quarter turn (module docstring).
 SEARCH_TURN = math.pi / 2
+#: A joint with one limit known keeps this far from it (rad): the 5 % RANGE_FRACTION leaves
+#: at each end of a range as wide as the search's window, 2 SEARCH_TURN.
+LONE_LIMIT_MARGIN = 0.5 * (1 - RANGE_FRACTION) * 2 * SEARCH_TURN
 #: A posture is used rounded to this many decimals (rad or m): the measure is flat at its
 #: maximum, so rounding costs nothing there, and the printed posture is the one run, on a
 #: machine whose last bits of J differ too.
 DECIMALS = 4
 #: L-BFGS-B's iterations: the arms here converge in 10-30.
 MAX_ITERATIONS = 200
-#: The search adds this to every singular value (m or 1): far below any arm's at its
-#: optimum (0.1-2 here), and it gives log w a finite slope to follow from a start at a
-#: singularity, where a singular value is 0 or rounding.
-SINGULAR_FLOOR = 1e-9
+#: The search adds this to every singular value (m or 1). At a singular start a singular
+#: value is 0 or rounding, and its log would give the finite-difference gradient a noise
+#: that pushed a joint w does not depend on to the edge of its quarter turn (planar2
+#: straight at the start: q1 0.5 -> 2.07 or -1.07 with 1e-9). 1e-4 bounds that noise and
+#: is three orders below the arms' singular values at their optimum (0.1-2 here).
+SINGULAR_FLOOR = 1e-4
 
 
 def log_manipulability(A: np.ndarray, count: int, floor: float = 0.0) -> float:
@@ -129,27 +135,27 @@ def search_bounds(joints: list[JointSpec], start: list[float]) -> list[tuple]:
     Returns
     -------
     list of (low, high)
-        RANGE_FRACTION of a joint's range about its middle (a limit itself where only
-        one is known), and for a revolute joint within SEARCH_TURN of its start; a
-        prismatic joint without both limits is held at its start (the tip's w grows
-        without bound with its travel). Where those leave nothing, the joint is held at
-        the point of its range nearest the start.
+        RANGE_FRACTION of a joint's range about its middle; a lone limit moved in by
+        LONE_LIMIT_MARGIN; for a revolute joint, within SEARCH_TURN of its start (moved
+        into the range first); a prismatic joint without both limits held at its start
+        (the tip's w grows without bound with its travel).
     """
     bounds = []
     for joint, at in zip(joints, start):
         low, high = joint.lower, joint.upper
+        if joint.type != "revolute" and (low is None or high is None):
+            bounds.append((at, at))
+            continue
         if low is not None and high is not None:
             middle, half = 0.5 * (low + high), 0.5 * RANGE_FRACTION * (high - low)
             low, high = middle - half, middle + half
-        elif joint.type != "revolute":
-            bounds.append((at, at))
-            continue
-        low = -math.inf if low is None else low
-        high = math.inf if high is None else high
-        near = (max(low, at - SEARCH_TURN), min(high, at + SEARCH_TURN)) if joint.type == "revolute" else (low, high)
-        if near[0] > near[1]:
-            near = (min(max(at, low), high),) * 2
-        bounds.append(near)
+        else:
+            low = -math.inf if low is None else low + LONE_LIMIT_MARGIN
+            high = math.inf if high is None else high - LONE_LIMIT_MARGIN
+        if joint.type == "revolute":
+            at = min(max(at, low), high)
+            low, high = max(low, at - SEARCH_TURN), min(high, at + SEARCH_TURN)
+        bounds.append((low, high))
     return bounds
 
 

@@ -226,10 +226,7 @@ class SimulationOptions:
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints (checked)."""
         self.check(nq)
-
-        def vec(values) -> str:
-            return ",".join(repr(float(v)) for v in values)
-
+        vec = option_vector
         args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
                 "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
                 "--ki", vec(self.ki), "--log-every", str(self.log_every),
@@ -284,6 +281,11 @@ class SimulationOptions:
             if number is not None:
                 args += [flag, repr(float(number))]
         return args
+
+
+def option_vector(values) -> str:
+    """A vector as ctgen_sim's and ctgen simulate's options take it: every digit kept."""
+    return ",".join(repr(float(v)) for v in values)
 
 
 @dataclass(frozen=True)
@@ -409,7 +411,7 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     """The summary of a task-space run: worst position and rotation error of the tip after
     the transient, the posture error qr - q, the torque ranges."""
     ex, e = np.abs(result.block("ex")), np.abs(result.block("e"))
-    held = ",".join(repr(float(v)) for v in result.block("qr")[0])  # the posture (qr), as --q-rest takes it
+    held = option_vector(result.block("qr")[0])  # the posture (qr of a task-space run)
     head = (f"{spec.name}: {options.controller} on a {options.task_trajectory} of the tip, kp = {options.kp}, "
             f"kv = {options.kv}, damping {options.damping or 0:g}, timing {options.timing}, step {options.step:g} s, "
             f"0 to {options.duration:g} s, {len(result.t)} rows\nposture --q-rest {held}")
@@ -433,7 +435,7 @@ def default_posture(spec: RobotSpec, code: RunCode) -> list[float]:
     numbers = () if code.ctrl_p is None else (code.ctrl_p,)
 
     def jacobian(q):
-        return lib.J(q, *numbers)
+        return np.asarray(lib.J(q, *numbers)).reshape(6, -1)  # one joint: CompiledFunction gives a flat column
 
     start = posture.search_start(spec.joints)
     bounds = posture.search_bounds(spec.joints, start)
