@@ -129,6 +129,11 @@ def test_merged_pendulum_has_the_closed_form_gravity_torque():
     ('<link name="bad"><inertial><mass value="1"/><mass value="2"/><inertia ixx="1" iyy="1" izz="1"/></inertial>'
      '</link><joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/></joint>',
      "link[bad].inertial.mass", "appears 2 times"),
+    # reversed limits: every range check and the task-space posture's search would read an empty range
+    ('<link name="bad"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>'
+     '<joint name="j2" type="revolute"><parent link="tool"/><child link="bad"/><axis xyz="0 0 1"/>'
+     '<limit lower="1.5" upper="-1.5" effort="1" velocity="1"/></joint>', "joint[j2].limit",
+     "lower 1.5 is above upper -1.5"),
 ])
 def test_urdf_errors_name_the_element(extra, field, message):
     with pytest.raises(SpecError) as error:

@@ -227,6 +227,8 @@ class _Reader:
         upper = self.number(limit, "upper", f"{where}.limit", None)
         if kind == "continuous":
             lower = upper = None
+        if lower is not None and upper is not None and lower > upper:
+            self.fail(f"{where}.limit", f"lower {lower:g} is above upper {upper:g}")
         return _Joint(
             name=name, type=kind, parent=parent.get("link"), child=child.get("link"),
             origin=self.origin(self.one(element, "origin", where), where), axis=tuple(axis),
