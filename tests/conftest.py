@@ -6,6 +6,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -100,3 +101,11 @@ def arm_spec(name: str, friction: bool = True):
         path, tip = URDF_ARMS[name]
         return spec.load(robot_data(path), selection=spec.ChainSelection(tip=tip, friction=friction))
     return spec.load(name)
+
+
+def planar2_closed_form_jacobian(q, a1: float, a2: float):
+    """The tip's geometric J (6, 2) of the planar elbow arm (Lewis et al., Example 2.2-2),
+    by hand: rows x, y the derivative of (a1 c1 + a2 c12, a1 s1 + a2 s12), row wz = dq1 + dq2."""
+    s1, c1, s12, c12 = np.sin(q[0]), np.cos(q[0]), np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
+    return np.array([[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12], [0.0, 0.0], [0.0, 0.0],
+                     [0.0, 0.0], [1.0, 1.0]])

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PANDA, UR5, assert_input_error, robot_data
+from conftest import PANDA, UR5, assert_input_error, planar2_closed_form_jacobian, robot_data
 from scipy.spatial.transform import Rotation
 
 from ctgen import spec
@@ -147,8 +147,7 @@ def test_planar2_closed_form(planar2_dir, planar2_spec):
         reach = a1 + a2  # the size of the terms summed, which cancel near the base
         assert relative_error(p, [a1 * c1 + a2 * c12, a1 * s1 + a2 * s12, 0], reach) < CLOSED_FORM
         assert relative_error(R, [[c12, -s12, 0], [s12, c12, 0], [0, 0, 1]]) < CLOSED_FORM
-        J = [[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12], [0, 0], [0, 0], [0, 0], [1, 1]]
-        assert relative_error(lib.J(q), J, reach) < CLOSED_FORM
+        assert relative_error(lib.J(q), planar2_closed_form_jacobian(q, a1, a2), reach) < CLOSED_FORM
         w = dq.sum()
         drift = [-a1 * c1 * dq[0] ** 2 - a2 * c12 * w ** 2, -a1 * s1 * dq[0] ** 2 - a2 * s12 * w ** 2, 0, 0, 0, 0]
         assert relative_error(lib.Jdot_dq(q, dq), drift, reach * w ** 2 + a1 * dq[0] ** 2) < CLOSED_FORM

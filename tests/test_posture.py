@@ -12,7 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import arm_spec, assert_input_error
+from conftest import arm_spec, assert_input_error, planar2_closed_form_jacobian
 
 from ctgen import commands, spec
 from ctgen.analysis import pinocchio_reference
@@ -42,13 +42,8 @@ TRACKING = 1e-6
 
 
 def planar2_jacobian(q, a1=1.0, a2=1.0):
-    """The tip's geometric J of the planar elbow arm (Lewis et al., Example 2.2-2), by hand."""
-    s1, c1, s12, c12 = math.sin(q[0]), math.cos(q[0]), math.sin(q[0] + q[1]), math.cos(q[0] + q[1])
-    J = np.zeros((6, 2))
-    J[0] = [-a1 * s1 - a2 * s12, -a2 * s12]
-    J[1] = [a1 * c1 + a2 * c12, a2 * c12]
-    J[5] = [1.0, 1.0]
-    return J
+    """planar2's J by hand, planar2's own link lengths by default."""
+    return planar2_closed_form_jacobian(q, a1, a2)
 
 
 def test_log_manipulability_is_the_closed_form_of_planar2():
