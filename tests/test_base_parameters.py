@@ -3,10 +3,13 @@ arm's closed form, exact coefficients, and ``ctgen derive --base-parameters``.""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import sympy as sp
-from conftest import PANDA, UR5, robot_data
+from conftest import PANDA, UR5, ctgen_env, robot_data
 
 from ctgen import commands, spec
 from ctgen.analysis import pinocchio_reference
@@ -122,3 +125,61 @@ def test_derive_base_parameters_of_explicit_dynamics_is_one_line(capsys):
     assert commands.main(["derive", "egeland3", "--base-parameters"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "no parameter regressor" in err
+
+
+#: A hang probe, not a timing: the exact solve of a decimal gravity never ended (20 minutes
+#: seen) and now takes a second; a loaded CI machine takes a few.
+HANG_LIMIT = 120
+
+
+def planar2_text(old: str, new: str) -> str:
+    text = spec.builtin_text("planar2").decode()
+    assert old in text
+    return text.replace(old, new)
+
+
+@pytest.mark.parametrize("old,new", [
+    ('gravity = [0, "-g", 0]', "gravity = [0, -9.81, 0]"),
+    ('gravity = [0, "-g", 0]', "gravity = [0, -9.80665, 0]"),
+])
+def test_a_decimal_gravity_gives_the_same_exact_base_parameters(tmp_path, old, new):
+    """gravity = [0, -9.81, 0] hung ctgen derive --base-parameters (sympy's fraction-free
+    solve over floating-point polynomials); the base parameters do not depend on g."""
+    path = tmp_path / "planar2_981.toml"
+    path.write_text(planar2_text(old, new))
+    done = subprocess.run([sys.executable, "-m", "ctgen", "derive", str(path), "--base-parameters"],
+                          capture_output=True, text=True, timeout=HANG_LIMIT, env=ctgen_env())
+    assert done.returncode == 0, done.stderr
+    assert "11 base parameters of 26 standard (exact in the spec's parameters)" in done.stdout
+    assert "Izz1R = Ia1 + Izz1 + a1^2 m2" in done.stdout and "mx1R  = a1 m2 + mx1" in done.stdout
+
+
+def test_a_decimal_length_is_exact_and_right():
+    """A link length written as a decimal (a1 = 0.35 in the DH row, not a parameter) enters
+    the exact solve as 7/20 and comes back as the number: Izz1R = Ia1 + Izz1 + 0.1225 m2,
+    and the coefficients reproduce the dependent columns of the regressor."""
+    robot = spec.parse(planar2_text('dh = { a = "a1"', "dh = { a = 0.35").encode(), "planar2_035.toml")
+    chain = chain_from_spec(robot)
+    base = bp.base_parameters(chain, robot.parameter_values)
+    assert base.exact and base.count == 11
+    names = dict(zip(base.names, base.readable()))
+    assert names["Izz1R"] == "Ia1 + Izz1 + 0.1225 m2" and names["mx1R"] == "0.35 m2 + mx1"
+    K = base.numeric_coefficients(robot.parameter_values)
+    Y = bp.numeric_regressor(chain, robot.parameter_values)
+    for q, dq, ddq, _ in random_states(2, 20, seed=14):
+        W = np.array(Y(q, dq, ddq))
+        assert relative_error(W[:, list(base.independent)] @ K, W[:, list(base.dependent)]) < EXACT_TOLERANCE
+
+
+def test_the_exact_solve_is_bounded_before_it_starts(monkeypatch):
+    """Beyond the bounds of SolveSize the coefficients are the double-precision ones, found
+    without starting the solve: the same base parameters, not exact."""
+    robot = spec.load("planar2")
+    chain = chain_from_spec(robot)
+    exact = bp.base_parameters(chain, robot.parameter_values)
+    monkeypatch.setattr(bp, "EXACT_MAX_TERMS", 10)
+    monkeypatch.setattr(bp.DomainMatrix, "solve_den", lambda *a: pytest.fail("the solve started"))
+    numeric = bp.base_parameters(chain, robot.parameter_values)
+    assert not numeric.exact and numeric.independent == exact.independent
+    np.testing.assert_allclose(numeric.numeric_coefficients(robot.parameter_values),
+                               exact.numeric_coefficients(robot.parameter_values), rtol=1e-12, atol=1e-12)

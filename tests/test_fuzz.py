@@ -638,8 +638,21 @@ def names_in(doc: dict) -> list[str]:
 
 MUTATIONS = ("delete", "replace", "hostile_text", "rename_key", "add_key", "nest", "expression", "number",
              "many_joints", "tweak", "tweak")
+#: Numbers as people write them for an arm: 2 to 5 significant digits, 1e-4 to 1e2 in
+#: magnitude (0.4318 m, 9.81 m/s^2, 1.5 kg). A decimal gravity hung the exact base
+#: parameters (issue 23); such numbers are drawn in every tweak, so that the class stays gone.
+PHYSICAL = st.builds(lambda digits, exponent, negative: float(f"{'-' if negative else ''}{digits}e{exponent}"),
+                     st.integers(10, 99999).filter(lambda d: d % 10), st.integers(-8, -1),
+                     st.booleans()).filter(lambda x: 1e-4 <= abs(x) <= 100)
+#: A gravity vector as written in a spec: standard or local g (2 to 5 digits) along an
+#: axis, or a tilted base's components.
+PHYSICAL_GRAVITY = st.one_of(
+    st.tuples(st.sampled_from((9.8, 9.81, 9.807, 9.8066, 9.80665, 9.78, 9.832, 1.62, 3.71)), st.integers(0, 2),
+              st.sampled_from((-1, 1))).map(lambda t: [t[2] * t[0] if i == t[1] else 0 for i in range(3)]),
+    st.lists(PHYSICAL, min_size=3, max_size=3),
+)
 #: Numbers a physical arm might have, and the legal extremes (see legal_extreme).
-PLAUSIBLE = avoid(st.one_of(st.floats(-10, 10), st.integers(-3, 3),
+PLAUSIBLE = avoid(st.one_of(PHYSICAL, st.floats(-10, 10), st.integers(-3, 3),
                             st.sampled_from((0, 0.0, "pi/2", "-pi/2", "2*pi", "0.5*a1", 1e150, -1e150, 1e-300))))
 KEYS = ("name", "description", "gravity", "parameters", "joints", "dynamics", "type", "dh", "mdh", "origin",
         "axis", "mass", "com", "inertia", "viscous", "coulomb", "armature", "xyz", "rpy", "a", "alpha", "d",
@@ -735,7 +748,8 @@ def tweak_spec(doc: dict, data):
             a, b, c, d, e, f = moments
             joint["inertia"] = [[a, d, e], [d, b, f], [e, f, c]]
     else:
-        doc["gravity"] = data.draw(st.lists(PLAUSIBLE, min_size=3, max_size=3), label="gravity")
+        doc["gravity"] = data.draw(st.one_of(PHYSICAL_GRAVITY, st.lists(PLAUSIBLE, min_size=3, max_size=3)),
+                                   label="gravity")
 
 
 @pytest.mark.skipif(CC is None, reason="needs a C compiler")

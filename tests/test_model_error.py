@@ -10,11 +10,12 @@ import pytest
 from conftest import ctgen_env
 from scipy.linalg import expm
 
+import ctgen
 from ctgen import spec
 from ctgen.analysis import gerschgorin, robustness
+from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import SpecError
-from ctgen.dynamics.model_error import scale_names, with_model_error
-from ctgen.dynamics.symbolic import sympy_dynamics
+from ctgen.dynamics.model_error import scale_names, with_scale_parameters
 from ctgen.run import simulate
 
 POINT = np.radians([0.0, 60.0, -60.0])
@@ -24,19 +25,61 @@ INITIAL_ERROR = 1e-4
 LINEAR_AGREEMENT = 2e-2
 
 
-def test_scales_multiply_entries_and_rows():
-    s = spec.load("egeland3c")
-    dyn = sympy_dynamics(s)
-    parameters, symbols, scaled = with_model_error(s, dyn)
-    names = [k for k, _ in parameters]
-    assert names[-9:] == scale_names(3) == ["mc_11", "mc_12", "mc_13", "mc_22", "mc_23", "mc_33",
-                                            "nc_1", "nc_2", "nc_3"]
-    values = {**{symbols[k]: v for k, v in parameters}, symbols["mc_23"]: 1.3, symbols["nc_2"]: 0.0}
-    at = {**values, **dict(zip(dyn.q, POINT)), **dict(zip(dyn.dq, [0.5, -0.2, 0.9]))}
-    M0, M1 = (np.array(m.subs(at).evalf(), dtype=float) for m in (dyn.M, scaled.M))
-    N0, N1 = (np.array(v.subs(at).evalf(), dtype=float).ravel() for v in (dyn.N, scaled.N))
-    np.testing.assert_allclose(M1, M0 * np.array([[1, 1, 1], [1, 1, 1.3], [1, 1.3, 1]]), rtol=1e-12)
-    np.testing.assert_allclose(N1, N0 * np.array([1, 0, 1]), rtol=1e-12)
+def book_planar2(q, dq, m1=1.0, m2=1.0, a1=1.0, a2=1.0, g=9.8):
+    """M and N = V + G of the book's equation (1) (Lewis et al., Example 3.4-1), written out."""
+    c2, s2 = np.cos(q[1]), np.sin(q[1])
+    M = np.array([[(m1 + m2) * a1**2 + m2 * a2**2 + 2 * m2 * a1 * a2 * c2, m2 * a2**2 + m2 * a1 * a2 * c2],
+                  [m2 * a2**2 + m2 * a1 * a2 * c2, m2 * a2**2]])
+    V = np.array([-m2 * a1 * a2 * (2 * dq[0] * dq[1] + dq[1]**2) * s2, m2 * a1 * a2 * dq[0]**2 * s2])
+    G = np.array([(m1 + m2) * g * a1 * np.cos(q[0]) + m2 * g * a2 * np.cos(q[0] + q[1]),
+                  m2 * g * a2 * np.cos(q[0] + q[1])])
+    return M, V + G
+
+
+#: Scales far from 1 and of both signs, each entry and row its own (0 drops a term).
+SCALES = {"mc_11": 0.7, "mc_12": -1.3, "mc_22": 2.5, "nc_1": 0.0, "nc_2": -4.0}
+
+
+@pytest.mark.parametrize("formulation", ["newton-euler", "lagrange"])
+def test_scales_change_every_law_as_the_scaled_model_predicts(formulation):
+    """planar2 --model-error, in each formulation: M, N, id and ct_pd with the scales of p
+    equal mc .* M and nc .* N of the book's closed form (in either formulation, before this
+    test's fix the Newton-Euler id, N and ct_pd ignored the scales)."""
+    robot = ctgen.load("planar2")
+    options = GenerationOptions(model_error=True, formulation=formulation)
+    lib, code = robot.compile(options), robot.generate(options)
+    names = [name for name, _ in robot.spec.parameters] + scale_names(2)
+    assert code.parameter_names == tuple(names) and code.formulation == formulation
+    p = np.array([{"m1": 1.0, "m2": 1.0, "a1": 1.0, "a2": 1.0, "g": 9.8}.get(k, SCALES.get(k)) for k in names])
+    mc = np.array([[SCALES["mc_11"], SCALES["mc_12"]], [SCALES["mc_12"], SCALES["mc_22"]]])
+    nc = np.array([SCALES["nc_1"], SCALES["nc_2"]])
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, dq, qr, dqr, ddqr, qdd = rng.uniform(-2, 2, (6, 2))
+        kp, kv = np.array([100.0, 80.0]), np.array([20.0, 15.0])
+        M, N = book_planar2(q, dq)
+        u = ddqr + kv * (dqr - dq) + kp * (qr - q)
+        np.testing.assert_allclose(lib.M(q, p), mc * M, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(lib.N(q, dq, p).ravel(), nc * N, rtol=1e-12, atol=1e-11)
+        np.testing.assert_allclose(lib.id(q, dq, qdd, p).ravel(), (mc * M) @ qdd + nc * N, rtol=1e-12, atol=1e-11)
+        np.testing.assert_allclose(lib.ct_pd(q, dq, qr, dqr, ddqr, kp, kv, p).ravel(), (mc * M) @ u + nc * N,
+                                   rtol=1e-12, atol=1e-10)
+
+
+def test_scales_act_on_an_arm_derived_in_sx():
+    """A 6-joint arm (derived in SX, never in sympy) takes the scales too: nc_6 = 0 drops the
+    last row of N, mc_11 = 2 doubles M's first entry."""
+    robot = ctgen.load("puma560")
+    lib, code = robot.compile(GenerationOptions(model_error=True)), robot.generate(GenerationOptions(model_error=True))
+    names = list(code.parameter_names)
+    nominal = np.array([value for _, value in code.parameters])
+    scaled = nominal.copy()
+    scaled[names.index("mc_11")], scaled[names.index("nc_6")] = 2.0, 0.0
+    q, dq = np.full(6, 0.3), np.full(6, -0.4)
+    M0, M1 = lib.M(q, nominal), lib.M(q, scaled)
+    N0, N1 = lib.N(q, dq, nominal).ravel(), lib.N(q, dq, scaled).ravel()
+    assert M1[0, 0] == pytest.approx(2 * M0[0, 0], rel=1e-14) and np.array_equal(M1[1:, 1:], M0[1:, 1:])
+    assert N1[5] == 0 and N0[5] != 0 and np.array_equal(N1[:5], N0[:5])
 
 
 def test_scale_names_may_not_clash_with_parameters():
@@ -45,8 +88,11 @@ def test_scale_names_may_not_clash_with_parameters():
             b'form = "mass_matrix"\nconvention = "M qdd + N = tau"\nM = [["mc_11"]]\nN = ["0"]\n')
     clash = spec.parse(text, "clash.toml")
     with pytest.raises(SpecError):
-        with_model_error(clash, sympy_dynamics(clash))
-    assert with_model_error(s, sympy_dynamics(s))[0][-1] == ("nc_2", 1.0)
+        with_scale_parameters(clash)
+    parameters, symbols = with_scale_parameters(s)
+    assert [k for k, _ in parameters] == ["m1", "m2", "a1", "a2", "g", "mc_11", "mc_12", "mc_22", "nc_1", "nc_2"]
+    assert scale_names(3) == ["mc_11", "mc_12", "mc_13", "mc_22", "mc_23", "mc_33", "nc_1", "nc_2", "nc_3"]
+    assert parameters[-1] == ("nc_2", 1.0) and set(symbols) == {k for k, _ in parameters}
 
 
 @pytest.mark.parametrize("beta,duration", [(1.3, 2.0), (1.45, 0.8)])

@@ -51,6 +51,8 @@ def ldl_solve(A: ca.SX, b: ca.SX) -> ca.SX:
 
 def formulation_text(model: SymbolicModel) -> str:
     """How id, ct_pd and N are computed, for the header."""
+    if model.scaled:
+        return "(mc .* M) qdd + nc .* N with the model-error scales of p"
     if model.formulation == "lagrange":
         return "M and N of the Lagrange derivation"
     return "recursive Newton-Euler with the acceleration replaced"
@@ -96,10 +98,11 @@ def coriolis_function(model: SymbolicModel) -> GeneratedFunction:
 
 def forward_dynamics_candidates(model: SymbolicModel, tau: ca.SX) -> dict:
     """The forms of qdd = M^-1 (tau - N) for ``model``: the LDL^T solve with its M and N
-    and, for the Newton-Euler formulation, the articulated-body algorithm
-    (:mod:`ctgen.dynamics.aba`); name -> SX, shape (n, 1)."""
+    and, for the Newton-Euler formulation without model-error scales (which the recursion
+    would bypass), the articulated-body algorithm (:mod:`ctgen.dynamics.aba`); name -> SX,
+    shape (n, 1)."""
     forms = {"ldl": ldl_solve(model.M, tau - model.N)}
-    if model.formulation == "newton-euler":
+    if model.formulation == "newton-euler" and not model.scaled:
         forms["aba"] = aba.forward_dynamics(model.chain, model.algebra, tau)
     return forms
 

@@ -16,7 +16,12 @@ K depends on the kinematics only. For small arms (at most EXACT_MAX_JOINTS joint
 sympy M of at most EXACT_MAX_OPS operations) it is found exactly, in the spec's parameter symbols: the sympy regressor evaluated at points
 where every cos q, sin q is rational (t -> ((1 - t^2)/(1 + t^2), 2t/(1 + t^2))), so that the
 stacked matrices are exact polynomials in the parameters, then an exact solve on a square
-subset of rows, checked on all the other rows. For larger arms K is the least-squares
+subset of rows, checked on all the other rows. Numbers written as decimals (``gravity =
+[0, -9.81, 0]``, a length of 0.4318) enter that solve as the exact fractions they denote
+(:mod:`ctgen.dynamics.exact`). The exact solve's work is bounded
+before it starts: the stacked matrices must have at most EXACT_MAX_TERMS polynomial terms
+in at most EXACT_MAX_SYMBOLS parameter symbols, with coefficients of at most
+EXACT_MAX_COEFFICIENT_BITS bits; beyond that, and for larger arms, K is the least-squares
 solution in double precision (used to all digits), printed to COEFFICIENT_DIGITS
 significant digits.
 """
@@ -32,6 +37,7 @@ from sympy.polys.matrices import DomainMatrix
 
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain
+from ctgen.dynamics.exact import with_decimals, with_fractions
 from ctgen.dynamics.lagrange import link_inertia
 from ctgen.dynamics.regressor import regressor_sx, regressor_sympy, standard_names
 from ctgen.dynamics.symbolic import operation_count
@@ -49,6 +55,13 @@ SEED = 20240610
 #: spatial one with tilted axes (35000) would take 20 s for its sympy regressor alone.
 EXACT_MAX_JOINTS = 3
 EXACT_MAX_OPS = 5000
+#: Bounds on the exact solve's input (:func:`_exact_solve_size`), so that its work is bounded
+#: whatever the numbers: fraction-free elimination grows with the terms of the entries, the
+#: symbols they are polynomials in and the size of their coefficients. Measured here: planar2
+#: 0.2 s (... terms, 5 symbols); planar2 with a symbolic payload ... s (... terms, 15 symbols).
+EXACT_MAX_TERMS = 20000
+EXACT_MAX_SYMBOLS = 16
+EXACT_MAX_COEFFICIENT_BITS = 256
 #: Significant digits of double-precision coefficients when printed (their error, a few
 #: 1e-14 relative, stays far below the last digit, so the text is the same on every machine).
 COEFFICIENT_DIGITS = 10
@@ -225,14 +238,58 @@ def _rational_point(chain: Chain, algebra: SympyAlgebra, ddq: sp.Matrix, rng) ->
     return point
 
 
+@dataclass(frozen=True)
+class SolveSize:
+    """What bounds the work of the exact solve: polynomial terms of all entries, parameter
+    symbols they are polynomials in, and the largest coefficient (numerator plus
+    denominator bits)."""
+
+    terms: int
+    symbols: int
+    coefficient_bits: int
+
+    def affordable(self) -> bool:
+        return (self.terms <= EXACT_MAX_TERMS and self.symbols <= EXACT_MAX_SYMBOLS
+                and self.coefficient_bits <= EXACT_MAX_COEFFICIENT_BITS)
+
+
+def _exact_solve_size(*matrices: DomainMatrix) -> SolveSize | None:
+    """The :class:`SolveSize` of matrices over one domain: the rationals, or polynomials
+    over them; None for any other domain (an algebraic number field, expressions), whose
+    arithmetic has no such bound."""
+    domain = matrices[0].domain
+    if domain.is_ZZ or domain.is_QQ:
+        def terms_of(element):
+            return {(): element}
+        ground, symbols = domain, 0
+    elif domain.is_PolynomialRing and (domain.domain.is_ZZ or domain.domain.is_QQ):
+        def terms_of(element):
+            return element
+        ground, symbols = domain.domain, len(domain.symbols)
+    else:
+        return None
+    terms, bits = 0, 0
+    for matrix in matrices:
+        for row in matrix.to_sdm().values():
+            for element in row.values():
+                coefficients = terms_of(element)
+                terms += len(coefficients)
+                for coefficient in coefficients.values():
+                    exact = ground.to_sympy(coefficient)
+                    bits = max(bits, int(exact.p).bit_length() + int(exact.q).bit_length())
+    return SolveSize(terms, symbols, bits)
+
+
 def _exact_coefficients(chain: Chain, values: dict, independent: list, dependent: list, rng) -> sp.Matrix | None:
-    """K exactly (module docstring), or None when the exact check fails."""
+    """K exactly (module docstring), or None when the exact check fails or the solve would
+    be too large (:class:`SolveSize`)."""
     import scipy.linalg  # here, as in _choose_columns
 
     n = chain.nq
     algebra = SympyAlgebra(n)
     ddq = sp.Matrix(sp.symbols(f"ddq1:{n + 1}", real=True))
     Y = regressor_sympy(chain, algebra, ddq)
+    Y, decimals = with_fractions(Y)  # see ctgen.dynamics.exact
     joints = set(algebra.q) | set(algebra.dq) | set(ddq)
     rows = []
     for _ in range(3 * len(independent) // n + 2):
@@ -250,10 +307,15 @@ def _exact_coefficients(chain: Chain, values: dict, independent: list, dependent
     # minutes for a 3-joint arm where this takes a second
     A = DomainMatrix.from_Matrix(Y1[square, :])
     B = DomainMatrix.from_Matrix(Y2[square, :]).convert_to(A.domain)
+    size = _exact_solve_size(A, B)
+    if size is None or not size.affordable():
+        return None
     X, den = A.solve_den(B)
     K = (X.to_Matrix() / A.domain.to_sympy(den)).applyfunc(lambda e: sp.factor(sp.cancel(e)))
     residual = (Y1 * K - Y2).applyfunc(sp.cancel)
-    return K if residual.is_zero_matrix else None
+    if not residual.is_zero_matrix:
+        return None
+    return with_decimals(K) if decimals else K
 
 
 def _small(chain: Chain) -> bool:

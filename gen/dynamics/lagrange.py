@@ -28,6 +28,14 @@ import sympy as sp
 
 from ctgen.dynamics.algebra import SympyAlgebra
 from ctgen.dynamics.chain import Chain, joint_frames
+from ctgen.dynamics.exact import with_decimals, with_fractions
+
+#: Largest expanded entry (sympy count_ops) that :func:`simplified` trigsimps. trigsimp's
+#: time grows steeply with the size: entries of planar2 with a symbolic payload (at most
+#: 640 operations) take 0.2-1 s each over fractions; an identified planar2 with a 50 kg
+#: payload has entries of 1200 operations, 2-3 s each over fractions and 20-75 s each
+#: over decimals.
+TRIGSIMP_MAX_OPS = 700
 
 
 @dataclass(frozen=True)
@@ -188,15 +196,28 @@ def simplified(dyn: Dynamics) -> Dynamics:
     """The same dynamics with every entry trigonometrically simplified, for display.
 
     Entry-wise ``trigsimp`` is affordable for small arms; code generation does not need
-    it (common subexpressions are shared instead).
+    it (common subexpressions are shared instead). Its work is bounded by the size of what
+    it is given: an expanded entry of more than TRIGSIMP_MAX_OPS operations is kept
+    expanded, and decimals are simplified as fractions (:mod:`ctgen.dynamics.exact`).
     """
 
     def tidy(matrix: sp.Matrix) -> sp.Matrix:
-        return matrix.applyfunc(lambda e: sp.factor_terms(sp.trigsimp(sp.expand(e))))
+        return matrix.applyfunc(lambda e: sp.factor_terms(bounded_trigsimp(e)))
 
     M, C, G, F = tidy(dyn.M), tidy(dyn.C), tidy(dyn.G), dyn.F
     V = tidy(dyn.V)
     return Dynamics(
         dyn.q, dyn.dq, dyn.parameters, M, C, V, G, F, V + F + G,
-        sp.trigsimp(sp.expand(dyn.kinetic)), sp.trigsimp(sp.expand(dyn.potential)),
+        bounded_trigsimp(dyn.kinetic), bounded_trigsimp(dyn.potential),
     )
+
+
+def bounded_trigsimp(expr: sp.Expr) -> sp.Expr:
+    """``trigsimp(expand(expr))`` when the expanded form has at most TRIGSIMP_MAX_OPS
+    operations (sympy count_ops), else the expanded form as it is."""
+    expanded = sp.expand(expr)
+    if sp.count_ops(expanded) > TRIGSIMP_MAX_OPS:
+        return expanded
+    exact, decimals = with_fractions(expanded)
+    out = sp.trigsimp(exact)
+    return with_decimals(out) if decimals else out

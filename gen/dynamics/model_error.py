@@ -4,7 +4,13 @@
 one scale per entry of M on and above the diagonal, ``mc_<i><j>`` (1-based, applied to
 M_ij and M_ji), and one per row of N, ``nc_<i>``, all with nominal value 1:
 
-    M(q; p) -> mc .* M(q; p),   N(q, dq; p) -> nc .* N(q, dq; p)   (G and C likewise).
+    M -> mc .* M,   N -> nc .* N,   G -> nc .* G,   C -> diag(nc) C,
+    id(q, dq, a) = (mc .* M) a + nc .* N.
+
+The scales act on the lowered dynamics of either formulation (:func:`scaled_terms`), the
+same SX expressions whatever derived M and N, so every function built from them (fd, id,
+the control laws, their Jacobians) sees the scaled model; a recursive algorithm that
+would bypass M and N (the articulated-body fd, Newton-Euler's id) is not used then.
 
 The plant is simulated with the nominal p (every scale 1: the true arm) and the
 controller with its own p (``ctgen_sim --ctrl-p``, or ``ctgen simulate --ctrl-param``), so one
@@ -15,12 +21,10 @@ physical parameters, in any combination.
 
 from __future__ import annotations
 
-import dataclasses
-
+import casadi as ca
 import sympy as sp
 
 from ctgen.common.errors import SpecError
-from ctgen.dynamics.lagrange import Dynamics
 from ctgen.spec.types import RobotSpec
 
 
@@ -29,43 +33,32 @@ def scale_names(n: int) -> list[str]:
     return [f"mc_{i + 1}{j + 1}" for i in range(n) for j in range(i, n)] + [f"nc_{i + 1}" for i in range(n)]
 
 
-def with_model_error(spec: RobotSpec, dyn: Dynamics) -> tuple[tuple, dict, Dynamics]:
-    """The spec's parameters with the scales appended, their symbols, and the dynamics
-    scaled by them.
-
-    Returns
-    -------
-    parameters : tuple of (str, float)
-        The spec's, then every scale of :func:`scale_names` with nominal value 1.
-    symbols : dict of str to sympy.Symbol
-    scaled : Dynamics
+def with_scale_parameters(spec: RobotSpec) -> tuple[tuple, dict]:
+    """The spec's parameters with the scales appended (nominal 1), and the symbols of all.
 
     Raises
     ------
     SpecError
         If a spec parameter already has one of the scale names.
     """
-    n = dyn.nq
-    names = scale_names(n)
+    names = scale_names(spec.nq)
     taken = sorted(set(names) & set(spec.symbols))
     if taken:
         raise SpecError(spec.source, f"parameters.{taken[0]}", "clashes with a model-error scale name (--model-error)")
-    symbols = {name: sp.Symbol(name, real=True) for name in names}
-    mc = sp.zeros(n, n)
+    parameters = (*spec.parameters, *((name, 1.0) for name in names))
+    return parameters, {**spec.symbols, **{name: sp.Symbol(name, real=True) for name in names}}
+
+
+def scale_matrices(scales: ca.SX, n: int) -> tuple[ca.SX, ca.SX]:
+    """mc (n x n, symmetric) and nc (n) from the entries of p that :func:`scale_names` names."""
+    entries = dict(zip(scale_names(n), ca.vertsplit(scales)))
+    mc = ca.SX(n, n)
     for i in range(n):
         for j in range(i, n):
-            mc[i, j] = mc[j, i] = symbols[f"mc_{i + 1}{j + 1}"]
-    nc = sp.Matrix([symbols[f"nc_{i + 1}"] for i in range(n)])
+            mc[i, j] = mc[j, i] = entries[f"mc_{i + 1}{j + 1}"]
+    return mc, ca.vertcat(*(entries[f"nc_{i + 1}"] for i in range(n)))
 
-    def rows(vector: sp.Matrix) -> sp.Matrix:
-        return sp.Matrix([nc[i] * vector[i] for i in range(n)])
 
-    M = dyn.M.multiply_elementwise(mc)
-    C = sp.Matrix(n, n, lambda i, j: nc[i] * dyn.C[i, j])
-    scaled = dataclasses.replace(
-        dyn, parameters=(*dyn.parameters, *symbols.values()), M=M, C=C,
-        V=rows(dyn.V), G=rows(dyn.G), F=rows(dyn.F), N=rows(dyn.N),
-        kinetic=(dyn.dq.T * M * dyn.dq)[0, 0] / 2,
-    )
-    parameters = (*spec.parameters, *((name, 1.0) for name in names))
-    return parameters, {**spec.symbols, **symbols}, scaled
+def scaled_terms(M: ca.SX, C: ca.SX, G: ca.SX, N: ca.SX, mc: ca.SX, nc: ca.SX) -> tuple[ca.SX, ...]:
+    """mc .* M, diag(nc) C, nc .* G, nc .* N (module docstring)."""
+    return M * mc, C * ca.repmat(nc, 1, C.shape[1]), G * nc, N * nc

@@ -20,7 +20,8 @@ Two formulations can be built on one derivation (:data:`FORMULATIONS`,
   (O(n)), C = 1/2 dV/d(dq) by AD of it; everything code generation derives from M and N
   (fd, whose ABA alternative is :mod:`ctgen.dynamics.aba`, the Jacobians, the linearised
   closed loop) is then built on these. A small arm's sympy C and G are kept (they are
-  already compact), and with model-error scales M stays the scaled sympy M.
+  already compact). Model-error scales act on the lowered M, C, G and N of either
+  formulation (:mod:`ctgen.dynamics.model_error`).
 - ``lagrange``: M, C, G and N of Lagrange's equations, id = N + M a.
 
 Choosing between them is code generation's business
@@ -39,14 +40,14 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from ctgen.common.errors import SpecError, UsageError
+from ctgen.common.errors import UsageError
 from ctgen.dynamics import crba, newton_euler
 from ctgen.dynamics import explicit as explicit_dynamics
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.lagrange import Dynamics, lagrange, link_inertia, simplified
 from ctgen.dynamics.lower import fewer_trig_calls, lower_matrices
-from ctgen.dynamics.model_error import with_model_error
+from ctgen.dynamics.model_error import scale_matrices, scaled_terms, with_scale_parameters
 from ctgen.dynamics.regroup import regrouped_bodies
 from ctgen.spec.types import RobotSpec
 
@@ -116,6 +117,9 @@ class SymbolicModel:
         entries of p), for numerical work at the nominal arm (base parameters).
     inertia_method : {"crba", "lagrange"}
         How M was built (:func:`formulation_terms`).
+    scaled : bool
+        Whether M, C, G and N carry the model-error scales of p (then id is M a + N, and
+        no recursive algorithm may bypass M and N).
     """
 
     robot: str
@@ -134,6 +138,7 @@ class SymbolicModel:
     algebra: CasadiAlgebra
     nominal_values: dict
     inertia_method: str
+    scaled: bool = False
 
     @property
     def nq(self) -> int:
@@ -215,10 +220,14 @@ def _inputs(parameters: tuple, symbols: dict, n: int, symbolic_parameters: bool)
     return q, dq, None, (), (), {symbols[name]: value for name, value in parameters}
 
 
-def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str, standard: list | None) -> SymbolicModel:
-    """One formulation's model from its M, C, G, N and how M was built (:func:`formulation_terms`)."""
+def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str, standard: list | None,
+           scales: ca.SX | None) -> SymbolicModel:
+    """One formulation's model from its M, C, G, N and how M was built (:func:`formulation_terms`),
+    with M and N scaled by the model-error ``scales`` when given (:mod:`ctgen.dynamics.model_error`)."""
     M, C, G, N, inertia_method = terms
-    if formulation == "lagrange":
+    if scales is not None:
+        M, C, G, N = scaled_terms(M, C, G, N, *scale_matrices(scales, M.shape[0]))
+    if formulation == "lagrange" or scales is not None:
         def inverse(a):
             # N first: CasADi emits the graph depth first from the outputs, so the sines and
             # cosines (all in N for a small arm, M's among them) are computed before the
@@ -229,19 +238,18 @@ def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str, sta
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a, standard=standard)
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
-                         formulation, chain, algebra, spec.parameter_values, inertia_method)
+                         formulation, chain, algebra, spec.parameter_values, inertia_method, scales is not None)
 
 
 def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
-                      scaled: bool, standard: list | None = None) -> tuple:
+                      standard: list | None = None) -> tuple:
     """M, C, G and N of one formulation, in SX, and how M was built ("crba" or "lagrange").
 
     Lagrange: the lowered sympy terms of a small arm (``sympy_terms``), else Lagrange's
     formulas in SX with C = 1/2 dV/d(dq) of the Newton-Euler V. Newton-Euler: M by the
     composite-rigid-body algorithm, N by the recursive Newton-Euler algorithm, and C and
     G from the sympy terms when there are (small arms) or by Newton-Euler (C = 1/2
-    dV/d(dq), G = RNEA(q, 0, 0) without friction); with model-error scales (``scaled``)
-    M stays the scaled sympy M, the scales being entries of that expression. ``standard``,
+    dV/d(dq), G = RNEA(q, 0, 0) without friction). ``standard``,
     the regrouped parameters (:mod:`ctgen.dynamics.regroup`) or None for the chain's own,
     goes to the recursive algorithms.
     """
@@ -256,9 +264,7 @@ def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sy
         return sx.M, newton_euler.coriolis_matrix(chain, algebra), sx.G, sx.N, "lagrange"
     N = newton_euler.inverse_dynamics(chain, algebra, ca.SX.zeros(chain.nq, 1), standard=standard)
     if sympy_terms is not None:
-        M, C, G, _ = sympy_terms
-        if scaled:
-            return M, C, G, N, "lagrange"
+        _, C, G, _ = sympy_terms
         return crba.inertia_matrix(chain, algebra, standard), C, G, N, "crba"
     return (crba.inertia_matrix(chain, algebra, standard), newton_euler.coriolis_matrix(chain, algebra, standard),
             newton_euler.gravity_terms(chain, algebra, standard), N, "crba")
@@ -276,7 +282,7 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
         Keep the spec's parameters as the runtime input ``p`` instead of compiling them in.
     model_error : bool
         Append the model-error scales of :mod:`ctgen.dynamics.model_error` to p (implies
-        symbolic parameters); needs the sympy derivation of a small arm.
+        symbolic parameters).
     formulations : tuple of str
         Entries of :data:`FORMULATIONS`. An explicit model has no chain, hence no
         Newton-Euler form: it is given the Lagrange formulation whatever is asked.
@@ -284,19 +290,17 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
     Raises
     ------
     SpecError
-        ``model_error`` for an arm that is not small.
+        ``model_error`` when a spec parameter has a scale's name.
     """
     spec, chain, dyn = derivation.spec, derivation.chain, derivation.sympy
     if chain is None:
         formulations = ("lagrange",)
     parameters, symbols = spec.parameters, spec.symbols
     if model_error:
-        if dyn is None or not derivation.simplified:
-            raise SpecError(spec.source, "", "--model-error scales the entries of sympy's M and N and "
-                                             f"needs a small arm (at most {SYMPY_MAX_JOINTS} joints)")
-        parameters, symbols, dyn = with_model_error(spec, dyn)
+        parameters, symbols = with_scale_parameters(spec)
         symbolic_parameters = True
     q, dq, p, names, nominal, bindings = _inputs(parameters, symbols, spec.nq, symbolic_parameters)
+    scales = p[len(spec.parameters):] if model_error else None
     algebra = CasadiAlgebra(q, dq, bindings)
     sympy_terms = None
     if dyn is not None:
@@ -309,5 +313,5 @@ def symbolic_models(derivation: Derivation, symbolic_parameters: bool, model_err
     regroup = p is None and chain is not None and "newton-euler" in formulations
     standard = regrouped_bodies(chain, bindings, algebra.constant) if regroup else None
     return [_model(spec, chain, algebra, p, names, nominal,
-                   formulation_terms(f, chain, algebra, sympy_terms, model_error, standard), f, standard)
+                   formulation_terms(f, chain, algebra, sympy_terms, standard), f, standard, scales)
             for f in formulations]
