@@ -67,6 +67,22 @@ RUNTIME_SRCS := status.c trajectory.c task_trajectory.c rk4.c closed_loop.c csv.
 RUNTIME_OBJS := $(RUNTIME_SRCS:%.c=$(BUILD_DIR)/runtime/%.o)
 ROBOT_OBJS := $(BUILD_DIR)/robot/robot_binding.o $(BUILD_DIR)/robot/sim_main.o \
               $(BUILD_DIR)/robot/sample_file.o
+# MUJOCO_DIR=<the mujoco wheel's package folder> builds ctgen_sim with MuJoCo's
+# physics as a plant (--mujoco-model; mujoco_plant.c), linked against the
+# wheel's libmujoco.so.<version> with an rpath to it. MuJoCo's headers are
+# included as system headers: they are not C99-pedantic clean.
+MUJOCO_DIR ?=
+ifneq ($(MUJOCO_DIR),)
+# MUJOCO_LIB: the library's file name (it carries the version), found by default
+MUJOCO_LIB ?= $(notdir $(firstword $(wildcard $(MUJOCO_DIR)/libmujoco.so.*)))
+ifeq ($(wildcard $(MUJOCO_DIR)/$(MUJOCO_LIB)),)
+$(error no libmujoco.so.* in MUJOCO_DIR=$(MUJOCO_DIR))
+endif
+ROBOT_OBJS += $(BUILD_DIR)/robot/mujoco_plant.o
+$(BUILD_DIR)/robot/sim_main.o $(BUILD_DIR)/robot/mujoco_plant.o: \
+    ALL_CPPFLAGS += -DCTGEN_WITH_MUJOCO -isystem $(MUJOCO_DIR)/include
+LDLIBS += $(MUJOCO_DIR)/$(MUJOCO_LIB) -Wl,-rpath,$(MUJOCO_DIR)
+endif
 LIB := $(BUILD_DIR)/libctgen_runtime.a
 SIM := $(BUILD_DIR)/ctgen_sim
 BENCH := $(BUILD_DIR)/ctgen_bench

@@ -3,7 +3,11 @@
  * integrated with fixed-step RK4, in one of three controller timings.
  *
  * The integrated state is x = [q; dq; z], z the controller's own state (an
- * integral term, say; empty for computed-torque PD).
+ * integral term, say; empty for computed-torque PD). A plant given as
+ * forward dynamics is integrated here by RK4 with z; a plant that steps
+ * itself (ctgen_plant.step: MuJoCo's one-stage integrators) takes the
+ * torque the controller commands at the step's start, and z advances by
+ * forward Euler over the step (or at samples, in sampled timing).
  */
 #include "ctgen_defaults.h"
 #include "ctgen_math.h"
@@ -290,8 +294,8 @@ static ctgen_status check_parts(const ctgen_plant *plant,
                                 const ctgen_controller *ctrl,
                                 const ctgen_trajectory *traj)
 {
-    if (plant == NULL || ctrl == NULL || traj == NULL || plant->fd == NULL
-        || ctrl->torque == NULL) {
+    if (plant == NULL || ctrl == NULL || traj == NULL
+        || (plant->fd == NULL && plant->step == NULL) || ctrl->torque == NULL) {
         return CTGEN_ERR_ARG;
     }
     if (plant->nq < 1 || plant->nq > CTGEN_MAX_NQ || ctrl->nq != plant->nq
@@ -386,6 +390,37 @@ static ctgen_status begin_step(closed_loop *cl, const ctgen_sim_config *cfg,
     return CTGEN_OK;
 }
 
+/* One step of a plant that integrates itself: the torque at the step's
+ * start (the law at x(t) with the reference at t, or the held sample), less
+ * the disturbance at t, held over the step; z by forward Euler outside
+ * sampled timing (take_sample advances it there). */
+static ctgen_status self_step(closed_loop *cl, ctgen_real t, ctgen_real h,
+                              ctgen_real *x)
+{
+    const int nq = cl->nq;
+    ctgen_real tau_buf[CTGEN_MAX_NQ], tau_plant[CTGEN_MAX_NQ], zdot[CTGEN_MAX_NZ];
+    const ctgen_real *tau = cl->held_tau;
+    ctgen_reference ref;
+    ctgen_status st;
+    int i;
+    if (cl->timing != CTGEN_TIMING_SAMPLED) {
+        if ((st = ctgen_trajectory_eval(cl->traj, t, &ref)) != CTGEN_OK
+            || (st = eval_torque(cl, t, x, &ref, tau_buf)) != CTGEN_OK
+            || (cl->nz > 0 && (st = eval_ctrl_state_deriv(cl, t, x, &ref, zdot)) != CTGEN_OK)) {
+            return st;
+        }
+        tau = tau_buf;
+    }
+    disturbed_torque(cl, t, tau, tau_plant);
+    if (cl->plant->step(cl->plant->ctx, t, h, tau_plant, x, x + nq) != 0) {
+        return CTGEN_ERR_PLANT;
+    }
+    for (i = 0; cl->timing != CTGEN_TIMING_SAMPLED && i < cl->nz; ++i) {
+        x[2 * nq + i] += h * zdot[i];
+    }
+    return CTGEN_OK;
+}
+
 ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
                             const ctgen_plant *plant,
                             const ctgen_controller *ctrl,
@@ -426,7 +461,8 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
         for (i = 0; i < nx; ++i) {
             x_prev[i] = x[i];
         }
-        st = ctgen_rk4_step(closed_loop_rhs, &cl, nx, t, cfg->step, x);
+        st = plant->fd != NULL ? ctgen_rk4_step(closed_loop_rhs, &cl, nx, t, cfg->step, x)
+                               : self_step(&cl, t, cfg->step, x);
         if (st == CTGEN_OK && !state_finite(x, nx)) {
             st = CTGEN_ERR_DIVERGED;
         }

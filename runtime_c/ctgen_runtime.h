@@ -371,11 +371,27 @@ typedef int (*ctgen_fd_fn)(void *ctx, const ctgen_real *q,
                            const ctgen_real *dq, const ctgen_real *tau,
                            ctgen_real *qdd);
 
-/** The simulated arm. */
+/**
+ * One step of a plant that integrates itself (MuJoCo's Euler and implicit
+ * integrators): q, dq advanced in place from t to t + h under the torque
+ * tau [N m], held over the step. Arrays of length nq. Returns 0 on success,
+ * non-zero when the plant cannot take the step (its state went bad).
+ */
+typedef int (*ctgen_plant_step_fn)(void *ctx, ctgen_real t, ctgen_real h,
+                                   const ctgen_real *tau, ctgen_real *q,
+                                   ctgen_real *dq);
+
+/** The simulated arm, one of two kinds. With fd (the generated forward
+ * dynamics, or MuJoCo's mj_forward) the loop integrates it by RK4 and the
+ * controller is evaluated at every stage, as the timing says. With step
+ * instead (fd NULL) the plant integrates itself: the loop evaluates the
+ * controller once per step, at its start, and holds the torque over it
+ * (a controller state z then advances by forward Euler, or at samples). */
 typedef struct ctgen_plant {
-    int nq;            /**< number of joints */
-    ctgen_fd_fn fd;    /**< forward dynamics */
-    void *ctx;         /**< passed to fd (e.g. a ctgen_robot) */
+    int nq;                    /**< number of joints */
+    ctgen_fd_fn fd;            /**< forward dynamics, or NULL */
+    ctgen_plant_step_fn step;  /**< a step of its own, used when fd is NULL */
+    void *ctx;                 /**< passed to fd or step (e.g. a ctgen_robot) */
 } ctgen_plant;
 
 /**

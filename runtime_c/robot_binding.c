@@ -288,6 +288,7 @@ ctgen_plant ctgen_robot_plant(ctgen_robot *robot)
     ctgen_plant plant;
     plant.nq = CTGEN_ROBOT_NQ;
     plant.fd = robot_fd;
+    plant.step = NULL;
     plant.ctx = robot;
     return plant;
 }

@@ -20,6 +20,11 @@
 #include "robot_binding.h"
 #include "sample_file.h"
 #include "task_trajectory.h"
+#ifdef CTGEN_WITH_MUJOCO
+#include <mujoco/mujoco.h>
+
+#include "mujoco_plant.h"
+#endif
 
 #define PROGRAM "ctgen_sim"
 
@@ -42,7 +47,9 @@ typedef enum opt_id {
     OPT_SEED, OPT_NOISY_FEEDBACK, OPT_TRAJ_FILE,
     /* task-space runs (task_trajectory.h) */
     OPT_TASK_TRAJ, OPT_Q_REST, OPT_TASK_DELTA, OPT_TASK_ROTATE, OPT_RADIUS, OPT_CIRCLE_PERIOD,
-    OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL, OPT_DAMPING, N_OPTS
+    OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL, OPT_DAMPING,
+    /* MuJoCo as the plant (mujoco_plant.h) */
+    OPT_MUJOCO_MODEL, N_OPTS
 } opt_id;
 
 typedef struct option_spec {
@@ -95,6 +102,7 @@ static const option_spec options[N_OPTS] = {
     {"kp-null", "V", "task runs: posture stiffness in the null space [1/s^2] (default 25)"},
     {"kv-null", "V", "task runs: posture damping in the null space [1/s] (default 10)"},
     {"damping", "L", "task runs: lambda of the damped least-squares inverse, >= 0 (default 0, the exact inverse)"},
+    {"mujoco-model", "FILE", "MuJoCo's physics as the plant: a binary model (MJB) ctgen prepared (a build with MUJOCO_DIR)"},
 };
 
 /* Defaults of the task-space runs (documented in the table above). */
@@ -132,6 +140,7 @@ typedef struct sim_request {
     ctgen_task_settings task_settings;
     ctgen_real q_rest[CTGEN_MAX_NQ];
     ctgen_task_trajectory task_traj;
+    const char *mujoco_model;   /* NULL: the generated fd is the plant */
 } sim_request;
 
 /* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
@@ -768,6 +777,27 @@ static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
     return check_timing(raw, cfg);
 }
 
+/* --mujoco-model FILE: MuJoCo's physics as the plant, whose parameters are
+ * in the model (so no --plant-p); only in a build with MuJoCo. */
+static int parse_mujoco_model(const raw_args *raw, sim_request *req)
+{
+    req->mujoco_model = raw->value[OPT_MUJOCO_MODEL];
+    if (req->mujoco_model == NULL) {
+        return 0;
+    }
+#ifndef CTGEN_WITH_MUJOCO
+    return option_error(OPT_MUJOCO_MODEL, "this ctgen_sim was built without MuJoCo (make MUJOCO_DIR=...)");
+#else
+    if (req->mujoco_model[0] == '\0') {
+        return option_error(OPT_MUJOCO_MODEL, "empty file name");
+    }
+    if (raw->value[OPT_PLANT_P] != NULL) {
+        return option_error(OPT_PLANT_P, "not used with --mujoco-model (the plant's parameters are in the model)");
+    }
+    return 0;
+#endif
+}
+
 /* Pass two: every value interpreted and checked. */
 static int build_request(const raw_args *raw, sim_request *req)
 {
@@ -790,7 +820,8 @@ static int build_request(const raw_args *raw, sim_request *req)
         || (rc = build_noise(raw, nq, req)) != 0
         || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
         || (rc = parse_params(raw, OPT_PLANT_P, req->plant_p, &req->plant_p_given)) != 0
-        || (rc = parse_params(raw, OPT_CTRL_P, req->ctrl_p, &req->ctrl_p_given)) != 0) {
+        || (rc = parse_params(raw, OPT_CTRL_P, req->ctrl_p, &req->ctrl_p_given)) != 0
+        || (rc = parse_mujoco_model(raw, req)) != 0) {
         return rc;
     }
     return 0;
@@ -877,7 +908,53 @@ static int build_task_trajectory(sim_request *req, ctgen_robot *robot)
     return 0;
 }
 
-static int run(sim_request *req)
+/* The MuJoCo plant of a run, when there is one (closed by run()). */
+#ifdef CTGEN_WITH_MUJOCO
+typedef ctgen_mujoco_plant mujoco_slot;
+
+/* MuJoCo's warnings are not printed: its default handler writes them to
+ * standard output, where the CSV goes, and to a MUJOCO_LOG.TXT in the working
+ * folder. The one that matters to a run, an unstable state, ends it as the
+ * runtime's divergence does (mujoco_plant.c), with one line. */
+static void mujoco_warning(const char *message)
+{
+    (void)message;
+}
+#else
+typedef struct mujoco_slot {
+    int unused;
+} mujoco_slot;
+#endif
+
+/* --mujoco-model: the plant becomes MuJoCo's physics, loaded into slot. */
+static int open_mujoco_plant(const char *path, mujoco_slot *slot, ctgen_plant *plant)
+{
+#ifdef CTGEN_WITH_MUJOCO
+    char message[FILENAME_MAX + 100];
+    mju_user_warning = mujoco_warning;
+    if (ctgen_mujoco_plant_open(slot, path, ctgen_robot_nq(), message, sizeof message) != CTGEN_OK) {
+        return option_error(OPT_MUJOCO_MODEL, "%s", message);
+    }
+    *plant = ctgen_mujoco_plant_interface(slot);
+    return 0;
+#else
+    (void)path;
+    (void)slot;
+    (void)plant;
+    return option_error(OPT_MUJOCO_MODEL, "this ctgen_sim was built without MuJoCo");
+#endif
+}
+
+static void close_mujoco_plant(mujoco_slot *slot)
+{
+#ifdef CTGEN_WITH_MUJOCO
+    ctgen_mujoco_plant_close(slot);
+#else
+    (void)slot;
+#endif
+}
+
+static int run_with(sim_request *req, mujoco_slot *mujoco)
 {
     ctgen_robot robot;
     ctgen_task_logger logger;
@@ -910,6 +987,9 @@ static int run(sim_request *req)
         row_ctx = &noisy_log;
     }
     plant = ctgen_robot_plant(&robot);
+    if (req->mujoco_model != NULL && (rc = open_mujoco_plant(req->mujoco_model, mujoco, &plant)) != 0) {
+        return rc;
+    }
     if (req->task && (rc = build_task_trajectory(req, &robot)) != 0) {
         return rc;
     }
@@ -941,6 +1021,16 @@ static int run(sim_request *req)
         return EXIT_FAILURE;
     }
     return EXIT_SUCCESS;
+}
+
+static int run(sim_request *req)
+{
+    mujoco_slot mujoco;
+    int rc;
+    memset(&mujoco, 0, sizeof mujoco);
+    rc = run_with(req, &mujoco);
+    close_mujoco_plant(&mujoco);
+    return rc;
 }
 
 int main(int argc, char **argv)

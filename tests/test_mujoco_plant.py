@@ -15,7 +15,7 @@ from conftest import PANDA, UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
 from ctgen.analysis import validate
-from ctgen.common.errors import SimulationError
+from ctgen.common.errors import SimulationError, SpecError
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.run.simulate import SimulationOptions, simulate_spec, summary
 
@@ -200,6 +200,56 @@ def test_a_urdf_payload_may_be_a_thin_rod_on_a_link_of_any_name(tmp_path):
     assert np.abs(runtime).max() > 1e-3  # the unknown payload is felt
 
 
-def test_noise_and_csv_references_are_the_runtimes_only(planar2_spec):
-    with pytest.raises(Exception, match="not available with --plant mujoco"):
-        mujoco_plant.simulate(planar2_spec, SimulationOptions(noise_q=[1e-3]))
+def _reference_csv(path, duration: float = 1.0, h: float = 0.01) -> str:
+    """Samples t, qr, dqr, ddqr of a two-joint cosine move (written out by hand)."""
+    t = np.arange(0.0, duration + h / 2, h)
+    w = 2 * np.pi / duration
+    rows = [[tk, 0.2 * np.cos(w * tk), -0.1 * np.cos(w * tk), -0.2 * w * np.sin(w * tk), 0.1 * w * np.sin(w * tk),
+             -0.2 * w * w * np.cos(w * tk), 0.1 * w * w * np.cos(w * tk)] for tk in t]
+    path.write_text("t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n" + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    return str(path)
+
+
+def test_a_csv_reference_is_the_same_loop_in_both_plants(planar2_spec, tmp_path):
+    """Every option of the runtime works with MuJoCo as the plant: the loop is the runtime's
+    (before, the Python copy of the loop refused CSV references)."""
+    options = SimulationOptions(trajectory="csv", trajectory_file=_reference_csv(tmp_path / "ref.csv"))
+    worst, runtime, _ = _agreement(planar2_spec, options)
+    assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-6, worst
+
+
+def test_noise_and_noisy_feedback_are_the_same_in_both_plants(planar2_spec):
+    options = SimulationOptions(noise_q=[1e-3], noise_dq=[1e-2], noisy_feedback=True, seed=7, duration=2.0)
+    worst, runtime, _ = _agreement(planar2_spec, options)
+    assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-4, worst
+
+
+def test_a_task_space_run_is_the_same_in_both_plants(planar2_spec):
+    options = SimulationOptions(controller="ct_task", task_trajectory="line", duration=1.5, timing="continuous")
+    runtime = simulate_spec(planar2_spec, options)
+    mujoco = mujoco_plant.simulate(planar2_spec, options)
+    assert mujoco.columns == runtime.columns and "ex1" in runtime.columns
+    worst = max(np.abs(mujoco.block(name) - runtime.block(name)).max() for name in ("q", "x", "ex"))
+    assert worst < SAME_LOOP, worst
+
+
+def test_a_controller_spec_is_the_same_in_both_plants(planar2_spec, tmp_path):
+    """--controller-spec: the controller believes link 2 is 30 % heavier; both plants are
+    the simulated spec's arm, and both logs show the same (large) error."""
+    wrong = tmp_path / "heavy.toml"
+    wrong.write_text(spec.builtin_text("planar2").decode().replace("m2 = 1.0", "m2 = 1.3"))
+    options = SimulationOptions(controller_spec=spec.load(str(wrong)), duration=2.0)
+    worst, runtime, _ = _agreement(planar2_spec, options)
+    nominal = simulate_spec(planar2_spec, SimulationOptions(duration=2.0)).block("e")
+    assert worst < SAME_LOOP, worst
+    assert np.abs(runtime[1000:]).max() > WRONG_MODEL_GROWTH * np.abs(nominal[1000:]).max()
+
+
+def test_a_joint_mujoco_cannot_name_is_refused(planar2_spec, monkeypatch):
+    """A joint MuJoCo's model does not have by its name (U+FFFE was accepted, looked up as
+    -1, and the last joint driven instead) is one line naming the joint."""
+    original = mujoco_plant.mujoco_module().mj_name2id
+    monkeypatch.setattr(mujoco_plant.mujoco_module(), "mj_name2id",
+                        lambda model, kind, name: -1 if name == "theta1" else original(model, kind, name))
+    with pytest.raises(SpecError, match="theta1"):
+        mujoco_plant.simulate(planar2_spec, SimulationOptions(duration=0.01))

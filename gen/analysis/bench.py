@@ -27,7 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ctgen.analysis import pinocchio_casadi
@@ -48,11 +48,12 @@ BENCH_CFLAGS = " ".join(build.DEFAULT_CFLAGS)
 #: the Panda's Lagrange set (300,000, 8 MB of C) takes gcc -O3 over five minutes, and its
 #: instruction counts already say how it compares.
 OTHER_FORMULATION_TIMING_MAX = 60000
-#: Closed-loop steps timed in each plant (best of CLOSED_LOOP_REPEATS runs): the C runtime
-#: runs about a million steps a second, the MuJoCo loop, which calls the controller from
-#: Python at every RK4 stage, some ten thousand, so each gets a run of a few tenths of a second.
+#: Closed-loop steps timed in each plant (best of CLOSED_LOOP_REPEATS runs), both in the one
+#: C loop of ctgen_sim: with the generated plant about a million steps a second, with
+#: MuJoCo's (mj_forward at each RK4 stage) some tens of thousands, so each gets a run of a
+#: few tenths of a second and the program's start stays small beside it.
 RUNTIME_LOOP_STEPS = 200000
-MUJOCO_LOOP_STEPS = 2000
+MUJOCO_LOOP_STEPS = 20000
 CLOSED_LOOP_REPEATS = 3
 
 
@@ -134,9 +135,10 @@ class BenchReport:
         rows = [f"closed loop ct_pd, book timing, RK4 at the default step: C runtime {runtime:,.0f} steps/s"]
         if "mujoco" in self.closed_loop:
             mujoco = self.closed_loop["mujoco"]
+            physics = self.closed_loop["mujoco physics"]
             rows.append(f"closed loop with MuJoCo as the plant: {mujoco:,.0f} steps/s (C runtime / MuJoCo "
-                        f"= {runtime / mujoco:.1f}); MuJoCo's physics alone, torque held: "
-                        f"{self.closed_loop['mujoco physics']:,.0f} steps/s")
+                        f"= {runtime / mujoco:.1f}); MuJoCo's physics alone (mj_step, RK4, torque held, "
+                        f"from Python): {physics:,.0f} steps/s; loop / physics = {mujoco / physics:.2f}")
         else:
             rows.append(f"closed loop with MuJoCo as the plant: {self.closed_loop_note}")
         return rows
@@ -353,8 +355,8 @@ def _best_rate(steps: int, run_once) -> float:
 
 def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
     """Closed-loop steps per second of ct_pd in the C runtime (ctgen_sim, two rows logged)
-    and with MuJoCo as the plant, then MuJoCo's mj_step alone with the initial torque held
-    (what the plant costs without the controller calls from Python); into ``report``."""
+    with the generated plant and with MuJoCo's, then MuJoCo's mj_step alone with the
+    initial torque held (what MuJoCo's physics costs without a controller); into ``report``."""
     options = simulation.SimulationOptions()
     runtime = simulation.SimulationOptions(duration=RUNTIME_LOOP_STEPS * options.step, log_every=RUNTIME_LOOP_STEPS)
     folder, _ = cached_generation(spec)
@@ -362,21 +364,27 @@ def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
     report.closed_loop["runtime"] = _best_rate(RUNTIME_LOOP_STEPS, lambda: simulation.run(
         folder, spec.name, spec.nq, runtime))
     try:
-        arm = mujoco_plant.mujoco_arm(spec, options.step)
+        mujoco = mujoco_plant.mujoco_module()
+        long_run, _, code = simulation.prepared_run(
+            spec, simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS))
+        arm = mujoco_plant.plant_arm(spec, long_run)
     except (UsageError, SpecError) as exc:
         report.closed_loop_note = f"not timed: {exc}"
         return
-    mujoco = simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS)
-    loop = mujoco_plant.closed_loop(spec, mujoco)  # model and controller built outside the timing
-    report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, loop.run)
-    start = mujoco_plant.simulate(spec, simulation.SimulationOptions(duration=options.step))
-    data = arm.mujoco.MjData(arm.model)
+    variables = mujoco_plant.build_variables(mujoco)
+    with mujoco_plant.saved_model(arm) as model:
+        arguments = mujoco_plant.plant_arguments(model, code)
+        start = simulation.run(code.folder, spec.name, spec.nq, replace(long_run, duration=options.step), arguments,
+                               None, variables)  # builds ctgen_sim with MuJoCo once, outside the timing
+        report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, lambda: simulation.run(
+            code.folder, spec.name, spec.nq, long_run, arguments, None, variables))
+    data = mujoco.MjData(arm.model)
     data.qpos[arm.qpos], data.qvel[arm.dofs] = start.block("q")[0], start.block("dq")[0]
     data.qfrc_applied[arm.dofs] = start.block("tau")[0]
 
     def physics():
         for _ in range(MUJOCO_LOOP_STEPS):
-            arm.mujoco.mj_step(arm.model, data)
+            mujoco.mj_step(arm.model, data)
 
     report.closed_loop["mujoco physics"] = _best_rate(MUJOCO_LOOP_STEPS, physics)
 

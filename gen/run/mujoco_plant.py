@@ -1,63 +1,55 @@
-"""Run, MuJoCo plant: the generated controller against MuJoCo's physics (``ctgen simulate --plant mujoco``).
+"""Run, MuJoCo plant: MuJoCo's physics as the plant of the C runtime's one closed loop (``ctgen simulate --plant mujoco``).
 
-The closed loop of the C runtime (runtime_c/closed_loop.c), step for step, with MuJoCo as
-the plant: the generated control law, compiled from the same C that goes to firmware and
-called through the build cache (:class:`ctgen.run.build.BoundCall`), is evaluated on
-MuJoCo's state, its torque minus the disturbance applied as ``qfrc_applied``, and MuJoCo's
-own integrator (RK4 with the run's step by default) advances the arm. The controller is
-MuJoCo's control callback (``mjcb_control``), which MuJoCo calls at every stage of an RK4
-step with the stage's time and state, so each timing means what it means in the runtime:
+There is one closed loop, runtime_c/closed_loop.c; this module only prepares MuJoCo's model
+of the arm. ``ctgen_sim`` built against the ``mujoco`` wheel's libmujoco
+(runtime_c/mujoco_plant.c, make ``MUJOCO_DIR``) loads it and uses MuJoCo as the plant, so
+every option and law of the runtime works with it (CSV references, noise, task-space laws,
+``--controller-spec``), and the two plants' logs compare line for line:
 
-- ``book``: the reference of the step's start, the law at every stage's state;
-- ``continuous``: the reference and the law at every stage's time and state;
-- ``sampled``: the torque latched at each sample, held through the stages (only the
-  disturbance follows the stage time).
-
-A law's integral state z, which the runtime integrates in the same RK4 step as q and dq,
-is integrated here by the same RK4 tableau from the stage values of dz (forward Euler with
-MuJoCo's one-stage integrators; at samples, as the firmware does, in sampled timing).
+- ``rk4`` (default): MuJoCo is forward dynamics (``mj_forward``: qacc from qpos, qvel and
+  ``qfrc_applied``), integrated by the runtime's RK4 with the controller called at every
+  stage as the timing says, exactly as the generated plant is;
+- ``euler``, ``implicit``, ``implicitfast``: MuJoCo steps itself (``mj_step``) under the
+  torque the controller commands at each step's start, held over the step (a law's
+  integral state by forward Euler), as a one-stage integrator's control callback sees it.
 
 MuJoCo's joint-limit constraints and contacts are disabled: ctgen's plant has neither
 (the summary counts the rows beyond a joint's limits instead). The model is the exported
 MJCF of a chain spec (:func:`ctgen.codegen.mjcf.chain_mjcf`, which takes a parameter set of
 its own: the plant's parameters enter there) or the URDF itself through MuJoCo's parser
-(:func:`ctgen.codegen.mjcf.prepared_urdf`; a payload would be a body added to the
-``MjSpec``). mujoco is an optional dependency: ``pip install 'ctgen[mujoco]'``.
-
-MuJoCo's callbacks are global to the process: one MuJoCo closed loop runs at a time (the
-previous callback is put back after each run).
+(:func:`ctgen.codegen.mjcf.prepared_urdf`; a payload is a body added to the ``MjSpec``),
+compiled here, checked joint by joint against the spec and handed to ``ctgen_sim`` as a
+binary model (MJB: meshes and options included, nothing for the C side to resolve). mujoco
+is an optional dependency: ``pip install 'ctgen[mujoco]'``.
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
 from ctgen.codegen import mjcf
-from ctgen.codegen.laws import law as law_record
-from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
-from ctgen.common.text import one_line
-from ctgen.run import build
+from ctgen.common.errors import SpecError, UsageError
+from ctgen.common.text import one_line, quoted
 from ctgen.run.simulate import (
+    RunCode,
     SimulationOptions,
     SimulationResult,
-    checked_options,
-    run_code,
+    plant_overrides,
+    prepared_run,
+    run,
+    simulation_spec,
 )
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, body_index
 from ctgen.spec.types import RobotSpec
 
-#: ``--mujoco-integrator`` names and MuJoCo's (mjtIntegrator). Only RK4 is the runtime's.
+#: ``--mujoco-integrator`` names and MuJoCo's (mjtIntegrator). ``rk4`` is the runtime's RK4
+#: over MuJoCo's forward dynamics; the others are MuJoCo's own steps (module docstring).
 INTEGRATORS = {"rk4": "mjINT_RK4", "euler": "mjINT_EULER", "implicit": "mjINT_IMPLICIT",
                "implicitfast": "mjINT_IMPLICITFAST"}
-#: Where each RK4 stage sits: the fraction of h that the stage state is advanced by along
-#: the previous stage's derivative (classical RK4, runtime_c/rk4.c and MuJoCo's tableau).
-RK4_ADVANCE = (0.0, 0.5, 0.5, 1.0)
-#: ctgen_sim's tolerance on "the sample period is an integer multiple of the step"
-#: (runtime_c/ctgen_runtime.h CTGEN_SAMPLE_RATIO_RTOL, or 16 ulps when larger).
-SAMPLE_RATIO_RTOL = max(1e-9, 16 * np.finfo(float).eps)
 
 
 def mujoco_module():
@@ -120,6 +112,11 @@ class MujocoArm:
             raise SpecError(spec.source, "", f"MuJoCo's model has {model.nv} degrees of freedom, ctgen's chain "
                                              f"{spec.nq}")
         ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name) for j in spec.joints]
+        for joint, index in zip(spec.joints, ids):
+            # -1 (a name MuJoCo could not keep) would index the last joint: another joint driven
+            if index < 0 or mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, index) != joint.name:
+                raise SpecError(spec.source, f"joints.{quoted(joint.name)}", "is not a joint of MuJoCo's model of "
+                                                                             "the arm (a name MuJoCo cannot hold?)")
         self.qpos = np.array([model.jnt_qposadr[i] for i in ids])
         self.dofs = np.array([model.jnt_dofadr[i] for i in ids])
         self.data = mujoco.MjData(model)
@@ -249,264 +246,70 @@ def _gravity_in_base(mujoco, model, spec: RobotSpec) -> np.ndarray:
     return data.xmat[body].reshape(3, 3) @ gravity
 
 
-def _vector(values, n: int) -> np.ndarray:
-    values = [float(v) for v in values]
-    return np.array(values * n if len(values) == 1 else values)
-
-
-class Trajectory:
-    """The runtime's reference trajectories (runtime_c/trajectory.c), the same formulas
-    in the same order of operations: qr(t), dqr(t), ddqr(t), each (nq,)."""
-
-    def __init__(self, options: SimulationOptions, nq: int):
-        self.kind = options.trajectory
-        if self.kind == "sine":
-            self.amp, self.offset = _vector(options.amplitude, nq), _vector(options.offset, nq)
-            self.phase = (_vector(options.phase, nq) if options.phase is not None
-                          else np.array([i * math.pi / 2 for i in range(nq)]))
-            self.omega = 2 * math.pi / options.period
-        else:
-            self.start, self.end = _vector(options.q_start, nq), _vector(options.q_end, nq)
-            self.move_time = options.move_time
-
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if self.kind == "sine":
-            angle = self.omega * t + self.phase
-            s, c = np.sin(angle), np.cos(angle)
-            return self.offset + self.amp * s, self.amp * self.omega * c, -self.amp * self.omega * self.omega * s
-        T = self.move_time
-        s = ds = dds = 0.0
-        if t >= T:
-            s = 1.0
-        elif t > 0:
-            u = t / T
-            u2 = u * u
-            s = u2 * u * (10 + u * (-15 + 6 * u))
-            ds = u2 * (30 + u * (-60 + 30 * u))
-            dds = u * (60 + u * (-180 + 120 * u))
-        delta = self.end - self.start
-        return self.start + delta * s, delta * ds / T, delta * dds / (T * T)
-
-
-class Controller:
-    """One generated control law bound to its gains (and p): the torque, saturated, and
-    dz at a state and reference, as runtime_c/robot_binding.c and controller_step.c call it."""
-
-    def __init__(self, call: build.BoundCall, name: str, options: SimulationOptions, nq: int, p: list | None):
-        record = law_record(name)
-        self.call = call
-        ports = iter(call.inputs)
-        self.q, self.dq, self.qr, self.dqr = (next(ports) for _ in range(4))
-        self.ddqr = next(ports) if record.reference_acceleration else None
-        self.z = next(ports) if record.integral else None
-        next(ports)[:] = _vector(options.kp, nq)
-        next(ports)[:] = _vector(options.kv, nq)
-        if record.integral:
-            next(ports)[:] = _vector(options.ki, nq)
-        if p is not None:
-            next(ports)[:] = p
-        self.integral = record.integral
-        self.tau_max = _vector(options.tau_max, nq) if options.tau_max is not None else None
-
-    def __call__(self, q, dq, z, reference) -> tuple[np.ndarray, np.ndarray | None]:
-        self.q[:], self.dq[:] = q, dq
-        self.qr[:], self.dqr[:] = reference[0], reference[1]
-        if self.ddqr is not None:
-            self.ddqr[:] = reference[2]
-        if self.integral:
-            self.z[:] = z
-        self.call()
-        tau = self.call.outputs[0].copy()
-        if self.tau_max is not None:
-            tau = np.where(tau > self.tau_max, self.tau_max, np.where(tau < -self.tau_max, -self.tau_max, tau))
-        return tau, (self.call.outputs[1].copy() if self.integral else None)
-
-
-def step_counts(options: SimulationOptions) -> tuple[int, int]:
-    """Steps of the run and steps per controller sample, as ctgen_sim counts them
-    (round, not floor: 0.3 / 0.1 is 2.9999999999999996); UsageError as ctgen_sim's."""
-    steps = math.floor(options.duration / options.step + 0.5)
-    period = options.sample_period if options.timing == "sampled" and options.sample_period else options.step
-    ratio = math.floor(period / options.step + 0.5)
-    if ratio < 1 or abs(period - ratio * options.step) > SAMPLE_RATIO_RTOL * period:
-        raise UsageError(f"--sample-period: {period:.17g} s is not a positive integer multiple of the step "
-                         f"{options.step:.17g} s")
-    return steps, ratio
-
-
-class ClosedLoop:
-    """One closed-loop run with MuJoCo as the plant (module docstring for the timings)."""
-
-    def __init__(self, arm: MujocoArm, controller: Controller, options: SimulationOptions, nq: int):
-        self.arm, self.controller, self.options, self.nq = arm, controller, options, nq
-        self.trajectory = Trajectory(options, nq)
-        self.h = options.step
-        self.rk4 = arm.model.opt.integrator == arm.mujoco.mjtIntegrator.mjINT_RK4
-        self.stages = 4 if self.rk4 else 1
-        self.dist_const = _vector(options.disturbance, nq)
-        self.dist_amp = _vector(options.disturbance_amp, nq) if options.disturbance_amp is not None else np.zeros(nq)
-        self.dist_period = options.disturbance_period or 0.0
-        mujoco = arm.mujoco
-        self.bad = [int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                     mujoco.mjtWarning.mjWARN_BADQACC)]
-        self._reset()
-
-    def _reset(self) -> None:
-        """The controller's state at t = 0: no integral, nothing held, no failure."""
-        self.z = np.zeros(self.nq)
-        self.zdot = [np.zeros(self.nq) for _ in range(self.stages)]
-        self.held_reference = None
-        self.held_tau = np.zeros(self.nq)
-        self.stage = 0
-        self.failure = None
-
-    def disturbance(self, t: float) -> np.ndarray:
-        """tau_d(t) (runtime_c/closed_loop.c disturbed_torque)."""
-        if self.dist_period == 0:
-            return self.dist_const
-        return self.dist_const + self.dist_amp * math.sin(2 * math.pi * t / self.dist_period)
-
-    def control(self, model, data) -> None:
-        """mjcb_control: the torque at one integrator stage, into qfrc_applied."""
-        try:
-            stage = self.stage
-            self.stage += 1
-            t = data.time
-            if self.options.timing == "sampled":
-                tau = self.held_tau
-            else:
-                q, dq = data.qpos[self.arm.qpos], data.qvel[self.arm.dofs]
-                reference = self.held_reference if self.options.timing == "book" else self.trajectory(t)
-                z = self.z
-                if self.controller.integral and stage > 0:
-                    z = self.z + (RK4_ADVANCE[stage] * self.h) * self.zdot[stage - 1]
-                tau, dz = self.controller(q, dq, z, reference)
-                if dz is not None:
-                    self.zdot[stage] = dz
-            data.qfrc_applied[self.arm.dofs] = tau - self.disturbance(t)
-        except Exception as exc:  # noqa: BLE001 (raised again after mj_step, which cannot pass it on)
-            self.failure = exc
-            data.qfrc_applied[:] = math.nan
-
-    def _advance_integral(self) -> None:
-        """z over the step: RK4 of the stage values of dz, or forward Euler."""
-        if not self.controller.integral or self.options.timing == "sampled":
-            return
-        if self.rk4:
-            k1, k2, k3, k4 = self.zdot
-            self.z = self.z + (self.h / 6) * (k1 + 2 * (k2 + k3) + k4)
-        else:
-            self.z = self.z + self.h * self.zdot[0]
-
-    def _initial_state(self, data) -> None:
-        """q0, dq0 as ctgen_sim sets them: on the reference, at rest at 0, or as given."""
-        options, arm = self.options, self.arm
-        q0, dq0 = self.trajectory(0.0)[:2]
-        if options.start == "zero":
-            q0, dq0 = np.zeros(self.nq), np.zeros(self.nq)
-        q0 = _vector(options.q0, self.nq) if options.q0 is not None else q0
-        dq0 = _vector(options.dq0, self.nq) if options.dq0 is not None else dq0
-        data.qpos[arm.qpos], data.qvel[arm.dofs] = q0, dq0
-
-    def _begin_step(self, k: int, steps: int, per_sample: int, data, rows: list) -> None:
-        """What is due at t_k before the step (closed_loop.c begin_step): the reference
-        and its hold, a controller sample, the log row with the torque applied from t_k."""
-        t = k * self.h  # from the step index, as the runtime's, so it does not drift
-        q, dq = data.qpos[self.arm.qpos].copy(), data.qvel[self.arm.dofs].copy()
-        reference = self.held_reference = self.trajectory(t)
-        sampled = self.options.timing == "sampled"
-        if sampled and k % per_sample == 0:
-            self.held_tau, dz = self.controller(q, dq, self.z, reference)
-            if dz is not None and k < steps:  # no interval follows the last instant
-                self.z = self.z + (per_sample * self.h) * dz
-        if k % self.options.log_every == 0:
-            tau = self.held_tau if sampled else self.controller(q, dq, self.z, reference)[0]
-            rows.append(np.concatenate([[t], q, dq, reference[0], reference[0] - q, tau]))
-
-    def _step(self, k: int, steps: int, data) -> None:
-        """One mj_step from t_k, the controller called at each stage; then z."""
-        mujoco = self.arm.mujoco
-        data.time, self.stage = k * self.h, 0
-        mujoco.mj_step(self.arm.model, data)
-        if self.failure is not None:
-            raise self.failure
-        # MuJoCo resets the state after a bad acceleration (and evaluates it once more):
-        # its warning counters tell
-        if (not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
-                or any(data.warning[w].number for w in self.bad)):
-            raise SimulationError(f"simulation diverged: the state became non-finite in the step from "
-                                  f"t = {k * self.h:.17g} s (step {k + 1} of {steps})")
-        if self.stage != self.stages:
-            raise BuildError(f"MuJoCo {mujoco.__version__} called the controller {self.stage} times in a step, "
-                             f"not {self.stages}: its integrator is not the one this loop is written for")
-        self._advance_integral()
-
-    def run(self) -> SimulationResult:
-        """The whole run; the logged rows with the runtime's columns."""
-        mujoco = self.arm.mujoco
-        steps, per_sample = step_counts(self.options)
-        self._reset()
-        data = mujoco.MjData(self.arm.model)
-        self._initial_state(data)
-        rows = []
-        previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(self.control)
-        # divergence shows in data.warning; the messages would go to a MUJOCO_LOG.TXT
-        with collected_warnings(mujoco, []):
-            try:
-                for k in range(steps + 1):
-                    self._begin_step(k, steps, per_sample, data, rows)
-                    if k < steps:
-                        self._step(k, steps, data)
-            finally:
-                mujoco.set_mjcb_control(previous)
-        return _result(np.array(rows), self.nq)
-
-
-def _result(data: np.ndarray, nq: int) -> SimulationResult:
-    """The logged run with the runtime's columns and number format (runtime_c/csv.c)."""
-    columns = ("t",) + tuple(f"{g}{i}" for g in ("q", "dq", "qr", "e", "tau") for i in range(1, nq + 1))
-    lines = [",".join(columns)] + [",".join(format(v, ".17g") for v in row) for row in data]
-    return SimulationResult(columns, data, "\n".join(lines) + "\n")
-
-
 def plant_label(integrator: str) -> str:
     """How the summary names the plant: ``MuJoCo 4.0.1 rk4``."""
     return f"MuJoCo {mujoco_module().__version__} {integrator}"
 
 
-def closed_loop(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> ClosedLoop:
-    """The closed loop of ``options`` with MuJoCo as the plant, built (model compiled,
-    controller loaded from the build cache) and ready to :meth:`ClosedLoop.run` (again).
+def build_variables(mujoco) -> dict:
+    """The make variables of a ``ctgen_sim`` with MuJoCo as a plant: the wheel's folder
+    and its library's file name (which carries the version, so a new wheel is a new build)."""
+    folder = Path(mujoco.__file__).parent
+    libraries = sorted(folder.glob("libmujoco.so.*"))
+    if not libraries:
+        raise UsageError(f"--plant mujoco: the mujoco package in {folder} has no libmujoco.so.* to link against")
+    return {"MUJOCO_DIR": str(folder), "MUJOCO_LIB": libraries[0].name}
+
+
+def plant_arm(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> MujocoArm:
+    """MuJoCo's model of the plant of a run of ``spec`` with (checked) ``options``: the
+    spec with the plant's payload and parameters, at the run's step with ``integrator``;
+    its joints checked to be the chain's, in order, as ctgen_sim reads them."""
+    if spec.explicit is not None:
+        raise SpecError(spec.source, "", "--plant mujoco needs a chain: an explicit-dynamics spec has no bodies "
+                                         "for MuJoCo to simulate")
+    plant = simulation_spec(spec, options)
+    arm = mujoco_arm(plant, options.step, integrator, {**dict(plant.parameters), **plant_overrides(spec, options)})
+    if not (np.array_equal(arm.qpos, np.arange(spec.nq)) and np.array_equal(arm.dofs, np.arange(spec.nq))):
+        raise SpecError(spec.source, "", "MuJoCo orders the arm's joints otherwise than the chain "
+                                         f"(qpos {arm.qpos.tolist()}); the plant cannot map them")
+    return arm
+
+
+@contextlib.contextmanager
+def saved_model(arm: MujocoArm):
+    """The path of ``arm``'s model saved as MJB in a temporary folder, removed after."""
+    with tempfile.TemporaryDirectory(prefix="ctgen-mujoco-") as folder:
+        path = Path(folder) / "plant.mjb"
+        arm.mujoco.mj_saveModel(arm.model, str(path), None)
+        yield path
+
+
+def plant_arguments(model: Path, code: RunCode) -> tuple[str, ...]:
+    """ctgen_sim's arguments of a MuJoCo plant: its model, and the controller's p (the
+    plant's parameters are in the model)."""
+    return ("--mujoco-model", str(model), *code.controller_arguments())
+
+
+def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> SimulationResult:
+    """The C runtime's closed loop of ``options`` with MuJoCo as the plant; the logged run,
+    with the runtime's columns and numbers (ctgen.run.simulate.run).
 
     Parameters
     ----------
     spec : RobotSpec
         A chain spec or a URDF (not explicit dynamics: SpecError).
     options : SimulationOptions
-        As for the C runtime; ``ctrl_params`` give the controller a model of its own.
+        As for the C runtime. The plant's parameters (``plant_params``, ``plant_payload``)
+        are built into MuJoCo's model; the controller's (``ctrl_params``,
+        ``controller_spec``) go to the generated law as in the runtime.
     integrator : str
         A key of INTEGRATORS; ``rk4`` is the runtime's integrator.
     """
-    for name, given in (("--trajectory csv", options.trajectory == "csv"),
-                        (f"--controller {options.controller}", options.task),
-                        ("--noise-q/--noise-dq/--noise-tau", options.noise_q or options.noise_dq or options.noise_tau),
-                        ("--controller-spec", options.controller_spec is not None)):
-        if given:
-            raise UsageError(f"{name}: not available with --plant mujoco (the C runtime's plant has it)")
-    options, _ = checked_options(spec, options)
-    step_counts(options)
-    code = run_code(spec, options)
-    names = [k for k, _ in code.spec.parameters]
-    plant = dict(zip(names, code.plant_p)) if code.plant_p is not None else None
-    arm = mujoco_arm(code.spec, options.step, integrator, plant)
-    function = build.load_library(code.folder, spec.name, [options.controller])[options.controller]
-    controller = Controller(function.bound(), options.controller, options, spec.nq,
-                            list(code.ctrl_p) if code.ctrl_p is not None else None)
-    return ClosedLoop(arm, controller, options, spec.nq)
-
-
-def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> SimulationResult:
-    """The logged run of :func:`closed_loop`, with the columns and numbers of the C
-    runtime's (ctgen.run.simulate.run)."""
-    return closed_loop(spec, options, integrator).run()
+    mujoco = mujoco_module()
+    if spec.explicit is not None:
+        plant_arm(spec, options, integrator)  # the one-line refusal, before any work
+    options, table, code = prepared_run(spec, options)
+    with saved_model(plant_arm(spec, options, integrator)) as model:
+        return run(code.folder, spec.name, spec.nq, options, plant_arguments(model, code), table,
+                   build_variables(mujoco))

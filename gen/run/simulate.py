@@ -290,7 +290,7 @@ def option_vector(values) -> str:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Logged closed-loop run: one row per logged step, columns as in DESIGN.md."""
+    """Logged closed-loop run: one row per logged step, columns as in docs/contracts.md, "CSV columns"."""
 
     columns: tuple
     data: np.ndarray
@@ -342,19 +342,20 @@ def with_reference(options: SimulationOptions, nq: int) -> tuple[SimulationOptio
 
 
 def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
-        extra: tuple = (), table: str | None = None) -> SimulationResult:
+        extra: tuple = (), table: str | None = None, variables: dict | None = None) -> SimulationResult:
     """Build ``ctgen_sim`` for the generated robot and run it with ``options`` (and the
     ``extra`` ctgen_sim arguments); return the logged run.
 
     The CSV comes through a pipe (ctgen_sim's standard output), and a CSV trajectory's
     samples through another (its standard input; ``table``, or read from
     ``options.trajectory_file``), so no temporary file is left behind whatever happens to
-    either process.
+    either process. ``variables`` are make variables of the build (``MUJOCO_DIR``: a
+    ctgen_sim with MuJoCo as a plant, ctgen.run.mujoco_plant).
     """
     if table is None:
         options, table = with_reference(options, nq)
     arguments = options.arguments(nq)
-    program = build.build_runtime_program(generated_dir, robot)
+    program = build.build_runtime_program(generated_dir, robot, variables=variables)
     done = subprocess.run([str(program), *arguments, *extra], input=table or "", capture_output=True, text=True)
     if done.returncode == 2:
         raise UsageError(done.stderr.strip().removeprefix("ctgen_sim: "))
@@ -585,8 +586,11 @@ class RunCode:
         """``--plant-p`` and ``--ctrl-p`` for ctgen_sim (none with compiled-in numbers)."""
         if self.plant_p is None:
             return ()
-        return ("--plant-p", ",".join(repr(v) for v in self.plant_p),
-                "--ctrl-p", ",".join(repr(v) for v in self.ctrl_p))
+        return ("--plant-p", ",".join(repr(v) for v in self.plant_p), *self.controller_arguments())
+
+    def controller_arguments(self) -> tuple[str, ...]:
+        """``--ctrl-p`` alone, for a plant whose parameters are elsewhere (MuJoCo's model)."""
+        return () if self.ctrl_p is None else ("--ctrl-p", ",".join(repr(v) for v in self.ctrl_p))
 
 
 def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
@@ -656,11 +660,19 @@ def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[Simula
     return options, table
 
 
-def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
-    """Generate (cached), build and simulate a loaded spec in the C runtime; return the
-    logged run (the parameters of both sides: :func:`run_code`)."""
-    options, table = checked_options(spec, options)  # bad input is found before any work
+def prepared_run(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None, RunCode]:
+    """What a run of ``spec`` needs before the plant is chosen: the options checked (bad
+    input is found before any work), with a task run's default posture; the reference
+    table of a CSV trajectory; the generated code (:func:`run_code`)."""
+    options, table = checked_options(spec, options)
     code = run_code(spec, options)
     if options.task and options.q_rest is None:
         options = replace(options, q_rest=default_posture(spec, code))
+    return options, table, code
+
+
+def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
+    """Generate (cached), build and simulate a loaded spec in the C runtime; return the
+    logged run (the parameters of both sides: :func:`run_code`)."""
+    options, table, code = prepared_run(spec, options)
     return run(code.folder, spec.name, spec.nq, options, code.arguments(), table)

@@ -357,8 +357,30 @@ static ctgen_plant make_plant(ctgen_fd_fn fd, void *ctx)
     ctgen_plant p;
     p.nq = 1;
     p.fd = fd;
+    p.step = NULL;
     p.ctx = ctx;
     return p;
+}
+
+/* A plant that steps itself: q'' = tau held over the step, integrated
+ * exactly (q += h dq + h^2 tau / 2, dq += h tau); records each step's tau. */
+typedef struct stepping_plant {
+    int n;
+    ctgen_real tau[MAX_RECORDED];
+} stepping_plant;
+
+static int exact_step(void *ctx, ctgen_real t, ctgen_real h, const ctgen_real *tau,
+                      ctgen_real *q, ctgen_real *dq)
+{
+    stepping_plant *sp = (stepping_plant *)ctx;
+    (void)t;
+    if (sp->n < MAX_RECORDED) {
+        sp->tau[sp->n] = tau[0];
+    }
+    ++sp->n;
+    q[0] += h * dq[0] + h * h * tau[0] / 2;
+    dq[0] += h * tau[0];
+    return q[0] > R(1e6) ? 1 : 0;
 }
 
 static ctgen_controller make_law(ctgen_torque_fn torque)
@@ -511,6 +533,47 @@ static void test_controller_state(tally *tl)
     CHECK_CLOSE(tl, res.z[0], 0.5, TOL(1e-13), "sampled: z advanced once per sample");
 
     law.state_deriv = NULL;
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_ERR_ARG);
+}
+
+/* A plant that steps itself gets the torque of the step's start, held; the
+ * controller state advances by forward Euler (sampled: at samples). */
+static void test_self_stepping_plant(tally *tl)
+{
+    static stepping_plant sp;
+    ctgen_sim_config cfg = make_config(CTGEN_TIMING_CONTINUOUS, 0.5, 0.001);
+    ctgen_plant plant = make_plant(NULL, &sp);
+    ctgen_controller law = make_law(torque_is_state);
+    ctgen_trajectory traj = unit_sine();
+    ctgen_sim_result res;
+    double q = 0, dq = 0, worst = 0;
+    int k;
+
+    plant.step = exact_step;
+    law.n_state = 1;
+    law.state_deriv = state_rate_one;
+    memset(&sp, 0, sizeof sp);
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK(tl, sp.n == 500);
+    /* z_k = k h (Euler of z' = 1), tau_k = z_k held over step k */
+    for (k = 0; k < 500; ++k) {
+        const double d = fabs((double)sp.tau[k] - (double)((ctgen_real)k * R(0.001)));
+        worst = d > worst ? d : worst;
+        q += 0.001 * dq + 0.001 * 0.001 * (double)sp.tau[k] / 2;
+        dq += 0.001 * (double)sp.tau[k];
+    }
+    CHECK_CLOSE(tl, worst, 0.0, TOL(1e-13), "self-stepping: tau_k = z(t_k) held");
+    CHECK_CLOSE(tl, res.z[0], 0.5, TOL(1e-12), "self-stepping: z by forward Euler");
+    CHECK_CLOSE(tl, res.q[0], q, TOL(1e-13), "self-stepping: q from the held torques");
+
+    cfg.timing = CTGEN_TIMING_SAMPLED;
+    cfg.sample_period = R(0.1);
+    memset(&sp, 0, sizeof sp);
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK_CLOSE(tl, sp.tau[150], 0.1, TOL(1e-13), "self-stepping, sampled: the sample at 0.1 s held");
+    CHECK_CLOSE(tl, res.z[0], 0.5, TOL(1e-13), "self-stepping, sampled: z once per sample");
+
+    plant.step = NULL;
     CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_ERR_ARG);
 }
 
@@ -796,6 +859,7 @@ int main(void)
     test_sampled_hold(&tl);
     test_book_and_continuous(&tl);
     test_controller_state(&tl);
+    test_self_stepping_plant(&tl);
     test_config_checks(&tl);
     test_logging_cadence(&tl);
     test_failures(&tl);
