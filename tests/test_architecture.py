@@ -1,4 +1,4 @@
-"""Architecture of the ctgen package (DESIGN.md, "Shape of gen/"): stages import downwards
+"""Architecture of the ctgen package (docs/contracts.md, "Stages"): stages import downwards
 only, there are no import circles, and no library module imports the command line."""
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ FD_ACCURACY = 1e-6
 #: One compiled expression against the same closed form by numpy: rounding only.
 ROUNDING = 1e-12
 
-# DESIGN.md's table of required functions: inputs in order, then output shapes.
+# The table of docs/contracts.md, "Required functions": inputs in order, then output shapes.
 REQUIRED_PORTS = {
     "M": (["q"], [(2, 2)]),
     "N": (["q", "dq"], [(2, 1)]),

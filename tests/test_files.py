@@ -1,5 +1,5 @@
 """Common, files (gen/common/files.py): every output is written atomically, complete or
-absent, and an existing file survives any failure (DESIGN.md, "Every output file ...")."""
+absent, and an existing file survives any failure (docs/contracts.md, "Output files")."""
 
 from __future__ import annotations
 

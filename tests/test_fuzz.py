@@ -1,6 +1,6 @@
 """Fuzzing ``ctgen generate``: mutated built-in specs and a small URDF, drawn by hypothesis.
 
-The contract (DESIGN.md, "Bad input"), for ANY input spec: ``ctgen generate SPEC -o OUT``
+The contract (docs/contracts.md, "Bad input"), for ANY input spec: ``ctgen generate SPEC -o OUT``
 either exits 0 and writes C that compiles under ``-std=c99 -Wall -Wextra -Werror -pedantic``,
 or exits 2 with exactly one line on stderr and nothing written (OUT absent, or unchanged when
 it existed); never a traceback, another exit status, a hang past CASE_TIME_LIMIT, or a file
@@ -55,7 +55,7 @@ from hypothesis import strategies as st
 from ctgen import spec as spec_stage
 
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-#: The project's promise for generated C (DESIGN.md, "Generated C API").
+#: The project's promise for generated C (docs/contracts.md, "Files and compilers").
 STRICT = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
 #: Examples per test from the environment (the long run), else each test's default.

@@ -7,7 +7,7 @@ import pytest
 import reference_planar2 as book
 
 #: Generated C and the numpy transcription compute the same closed forms in double
-#: precision, so they differ by rounding only (DESIGN.md asks for 1e-12 relative).
+#: precision, so they differ by rounding only (docs/verification.md, "Tolerances": 1e-12 relative).
 RELATIVE = 1e-12
 #: Central differences of a smooth O(10) function with step 1e-6: error ~1e-9.
 FD_STEP = 1e-6

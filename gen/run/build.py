@@ -30,7 +30,8 @@ import numpy as np
 from ctgen.common.errors import BuildError
 from ctgen.run.cache import cache_dir, content_digest
 
-#: Flags every build of generated code must pass (DESIGN.md): any warning is an error.
+#: Flags every build of generated code must pass (docs/contracts.md, "Files and compilers"):
+#: any warning is an error.
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 #: Optimisation of generated code everywhere ctgen compiles it (simulate, validate, bench);
 #: -O2 keeps IEEE semantics (no -ffast-math). -O3 compiles the Panda's functions in the
@@ -317,7 +318,7 @@ class CompiledFunction:
     -----
     Ports are read from the generated code itself (``_n_in``, ``_sparsity_in``,
     ``_work``), so the harness relies on nothing but the CasADi C API. Every port must be
-    dense, as DESIGN.md promises.
+    dense, as docs/contracts.md, "Calling convention" promises.
     """
 
     def __init__(self, library: ctypes.CDLL, name: str):
@@ -354,7 +355,8 @@ class CompiledFunction:
         # with colind[0] = 0, so the third entry tells the two apart.
         dense = pattern[2] == 1 or pattern[2 + cols] == rows * cols
         if not dense:
-            raise BuildError(f"{self.name}: port {index} is sparse; DESIGN.md requires dense ports")
+            raise BuildError(f"{self.name}: port {index} is sparse; the generated C API has dense ports only "
+                             '(docs/contracts.md, "Calling convention")')
         return Shape(rows, cols)
 
     def __call__(self, *inputs) -> list[np.ndarray]:

@@ -28,8 +28,8 @@ from ctgen.run import build
 from ctgen.run.simulate import parse_csv
 from ctgen.spec.types import RobotSpec
 
-#: Warning flags of every target build (DESIGN.md plus -Wconversion, which the generated
-#: code and the runtime keep in double and in float).
+#: Warning flags of every target build (docs/contracts.md, "Files and compilers", plus
+#: -Wconversion, which the generated code and the runtime keep in double and in float).
 TARGET_WARNINGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion")
 #: The floating-point unit of a Cortex-M4F: single precision in hardware, hard-float ABI;
 #: -ffreestanding because there is no hosted C library (it also stops GCC turning copy
@@ -236,7 +236,7 @@ def call_differences(reference_output: str, other_output: str) -> dict:
             for key in reference}
 
 
-#: Columns of a logged run compared on a common scale (DESIGN.md's CSV columns): each
+#: Columns of a logged run compared on a common scale (docs/contracts.md, "CSV columns"): each
 #: quantity's columns share one, and e<i> = qr<i> - q<i> is rounded relative to the
 #: positions it is the difference of, so it shares the positions' scale.
 COLUMN_GROUPS = (("t",), ("q", "qr", "e"), ("dq",), ("tau",))

@@ -7,7 +7,7 @@ of two forms (``[dynamics] form = ...``):
 ``"mass_matrix"``
     ``M`` (n x n) and the nonlinear vector, with a declared sign convention: either
     ``convention = "M qdd = n + tau"`` with ``n = [...]`` (Egeland 1986, eq. 44) or
-    ``convention = "M qdd + N = tau"`` with ``N = [...]`` (ctgen's own, DESIGN.md).
+    ``convention = "M qdd + N = tau"`` with ``N = [...]`` (ctgen's own, docs/contracts.md, "Calling convention").
 ``"lagrangian"``
     ``T`` (kinetic energy, quadratic in dq) and ``V`` (potential energy, a function of
     q); then M = d^2 T / d dq^2, V(q, dq) by the Christoffel symbols of M and
