@@ -777,6 +777,43 @@ def test_toml_mutations(worker, tmp_path_factory):
     tally.run(case)
 
 
+#: The chain built-ins whose numbers the physical-number fuzz rewrites (puma560 and stanford,
+#: seconds per generation, in long runs).
+PHYSICAL_BUILTINS = ("planar2",) + (("puma560", "stanford") if LONG_RUN else ())
+
+
+def number_paths(doc: dict) -> list[tuple]:
+    """Paths of the numbers of a document (not booleans), the leaves a physical value may take."""
+    return [p for p in all_paths(doc)
+            if isinstance(container(doc, p)[p[-1]], (int, float)) and not isinstance(container(doc, p)[p[-1]], bool)]
+
+
+@pytest.mark.skipif(CC is None, reason="needs a C compiler")
+def test_physical_number_mutations(worker, tmp_path_factory):
+    """Chain built-ins with their numbers written as people write them (a decimal gravity
+    vector, masses and lengths of 2 to 5 significant digits): every case generates or is
+    refused with one line within CASE_TIME_LIMIT. ``gravity = [0, -9.81, 0]`` hung the exact
+    base parameters (issue 23); the other fuzz tests seldom reach a valid spec with such
+    numbers, this one always starts from one."""
+    root = fuzz_root(tmp_path_factory, "physical")
+    tally = Tally("physical")
+    parsed = {name: tomllib.loads(spec_stage.builtin_text(name).decode()) for name in PHYSICAL_BUILTINS}
+
+    @fuzz_settings(6)
+    @given(data=st.data())
+    def case(data):
+        name = data.draw(st.sampled_from(PHYSICAL_BUILTINS), label="built-in")
+        doc = copy.deepcopy(parsed[name])
+        doc["gravity"] = data.draw(PHYSICAL_GRAVITY, label="gravity")
+        leaves = number_paths(doc)
+        for path in data.draw(st.lists(st.sampled_from(leaves), max_size=4, unique=True), label="numbers"):
+            container(doc, path)[path[-1]] = data.draw(PHYSICAL, label=repr(path))
+        extra = data.draw(st.sampled_from(((), ("--symbolic-params",))), label="options")
+        run_case(worker, root, tally, toml_document(doc), ".toml", extra)
+
+    tally.run(case)
+
+
 # -- raw bytes -------------------------------------------------------------------------------------
 
 INTERESTING_BYTES = (b"[", b"]", b"{", b"}", b'"', b"'", b"\\", b"\n", b"=", b"#", b",", b".", b"\x00", b"\xff",
