@@ -379,14 +379,18 @@ def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
         report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, lambda: simulation.run(
             code.folder, spec.name, spec.nq, long_run, arguments, None, variables))
     data = mujoco.MjData(arm.model)
-    data.qpos[arm.qpos], data.qvel[arm.dofs] = start.block("q")[0], start.block("dq")[0]
-    data.qfrc_applied[arm.dofs] = start.block("tau")[0]
 
     def physics():
+        # every repeat from the run's start (held long enough, the torque lets an arm fall
+        # until MuJoCo calls its state unstable and resets it)
+        mujoco.mj_resetData(arm.model, data)
+        data.qpos[arm.qpos], data.qvel[arm.dofs] = start.block("q")[0], start.block("dq")[0]
+        data.qfrc_applied[arm.dofs] = start.block("tau")[0]
         for _ in range(MUJOCO_LOOP_STEPS):
             mujoco.mj_step(arm.model, data)
 
-    report.closed_loop["mujoco physics"] = _best_rate(MUJOCO_LOOP_STEPS, physics)
+    with mujoco_plant.collected_warnings(mujoco, []):  # not MuJoCo's stdout and MUJOCO_LOG.TXT
+        report.closed_loop["mujoco physics"] = _best_rate(MUJOCO_LOOP_STEPS, physics)
 
 
 def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
