@@ -6,6 +6,7 @@ import re
 import sys
 
 import pytest
+from specs import ONE_JOINT
 
 from ctgen import spec
 from ctgen.analysis import bench, validate
@@ -47,8 +48,7 @@ def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_
 def test_bench_of_another_robot_has_no_book_row(tmp_path):
     from ctgen.codegen import pipeline
 
-    arm = spec.parse(b'name = "one"\ngravity = [0, 0, -9.8]\n[[joints]]\ntype = "revolute"\n'
-                     b'dh = {a = 1, alpha = 0, d = 0, theta = 0}\nmass = 1\n', "one.toml")
+    arm = spec.parse(ONE_JOINT.encode(), "one.toml")
     assert not bench.is_book_planar2(arm)
     pipeline.generate(arm).write(tmp_path)
     report = bench.run(arm, calls=500, generated_dir=tmp_path, compare=False)

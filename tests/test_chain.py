@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from scipy.spatial.transform import Rotation
+from specs import JOINT_ROW, PLACED_JOINT, PLANAR2_MDH, PLANAR2_ORIGIN, SLIDER
 
 from ctgen import spec
 from ctgen.common import geometry
@@ -37,51 +38,11 @@ def _numeric(expr, values: dict) -> np.ndarray:
     return np.array(sp.Matrix(expr).subs(values).evalf(), dtype=float)
 
 
-# A planar elbow arm in the three placements a spec may use; the tip is a2 beyond the
+# The planar elbow arm in the three placements a spec may use: the built-in planar2
+# (standard DH), specs.PLANAR2_MDH and specs.PLANAR2_ORIGIN. The tip is a2 beyond the
 # last joint along its link's x axis (DH: the last frame's origin; MDH and origin:
 # frame 2 sits at the elbow, so the tip is frame 2 times Tx(a2)).
-_PARAMETERS = """
-gravity = [0, "-g", 0]
-[parameters]
-a1 = 0.7
-a2 = 0.4
-g = 9.8
-"""
-PLANAR_DH = f"""name = "dh2"
-{_PARAMETERS}
-[[joints]]
-type = "revolute"
-dh = {{ a = "a1", alpha = 0, d = 0, theta = 0 }}
-mass = 1
-[[joints]]
-type = "revolute"
-dh = {{ a = "a2", alpha = 0, d = 0, theta = 0 }}
-mass = 1
-""".encode()
-PLANAR_MDH = f"""name = "mdh2"
-{_PARAMETERS}
-[[joints]]
-type = "revolute"
-mdh = {{ a = 0, alpha = 0, d = 0, theta = 0 }}
-mass = 1
-[[joints]]
-type = "revolute"
-mdh = {{ a = "a1", alpha = 0, d = 0, theta = 0 }}
-mass = 1
-""".encode()
-PLANAR_ORIGIN = f"""name = "origin2"
-{_PARAMETERS}
-[[joints]]
-type = "revolute"
-origin = {{ xyz = [0, 0, 0] }}
-axis = [0, 0, 1]
-mass = 1
-[[joints]]
-type = "revolute"
-origin = {{ xyz = ["a1", 0, 0] }}
-axis = [0, 0, 1]
-mass = 1
-""".encode()
+PLANAR_DH = spec.builtin_text("planar2")
 
 
 def _tip_by_hand(s):
@@ -90,7 +51,7 @@ def _tip_by_hand(s):
                       s["a1"] * sp.sin(q1) + s["a2"] * sp.sin(q1 + q2), 0])
 
 
-@pytest.mark.parametrize("text, tip_offset", [(PLANAR_DH, False), (PLANAR_MDH, True), (PLANAR_ORIGIN, True)],
+@pytest.mark.parametrize("text, tip_offset", [(PLANAR_DH, False), (PLANAR2_MDH, True), (PLANAR2_ORIGIN, True)],
                          ids=["dh", "mdh", "origin"])
 def test_planar_arm_tip_position(text, tip_offset):
     arm, s = _planar_chain(text)
@@ -108,25 +69,11 @@ def test_dh_elbow_frame_is_at_the_elbow():
     assert _is_zero(elbow - sp.Matrix([s["a1"] * sp.cos(q1), s["a1"] * sp.sin(q1), 0]))
 
 
-# General rows, alpha, d and theta offsets all non-zero, against the closed forms.
-_ROW = """name = "row"
-gravity = [0, 0, -9.81]
-[parameters]
-a = 0.3
-alpha = 0.5
-d = 0.2
-theta = 0.1
-[[joints]]
-type = "revolute"
-{placement} = {{ a = "a", alpha = "alpha", d = "d", theta = "theta" }}
-mass = 1
-"""
-
-
+# General rows (specs.JOINT_ROW), alpha, d and theta offsets all non-zero, against the closed forms.
 def test_standard_dh_row_matches_the_textbook_matrix():
     # Spong, Hutchinson and Vidyasagar eq. 3.10: A = Rz(theta) Tz(d) Tx(a) Rx(alpha),
     # with the joint variable added to theta.
-    robot = spec.parse(_ROW.format(placement="dh").encode(), "test")
+    robot = spec.parse(JOINT_ROW.format(placement="dh").encode(), "test")
     s = robot.symbols
     (joint,) = chain.chain_from_spec(robot).joints
     th, al = q + s["theta"], s["alpha"]
@@ -140,7 +87,7 @@ def test_standard_dh_row_matches_the_textbook_matrix():
 
 def test_modified_dh_row_matches_the_textbook_matrix():
     # Craig eq. 3.6: T = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i).
-    robot = spec.parse(_ROW.format(placement="mdh").encode(), "test")
+    robot = spec.parse(JOINT_ROW.format(placement="mdh").encode(), "test")
     s = robot.symbols
     (joint,) = chain.chain_from_spec(robot).joints
     th, al, d = q + s["theta"], s["alpha"], s["d"]
@@ -196,15 +143,7 @@ def test_rotation_rpy_is_urdf_fixed_axis_convention():
 
 
 def test_origin_placement_applies_xyz_then_rpy():
-    text = b"""name = "origin1"
-gravity = [0, 0, -9.81]
-[[joints]]
-type = "revolute"
-origin = { xyz = [0.1, 0.2, 0.3], rpy = [0.3, -0.7, 1.9] }
-axis = [0, 0, 1]
-mass = 1
-"""
-    (joint,) = chain.chain_from_spec(spec.parse(text, "test")).joints
+    (joint,) = chain.chain_from_spec(spec.parse(PLACED_JOINT, "test")).joints
     at_zero = _numeric(_transform(joint, 0), {})
     np.testing.assert_allclose(at_zero[:3, 3], [0.1, 0.2, 0.3], atol=ROUNDING)
     np.testing.assert_allclose(at_zero[:3, :3], Rotation.from_euler("xyz", [0.3, -0.7, 1.9]).as_matrix(),
@@ -212,15 +151,7 @@ mass = 1
 
 
 def test_prismatic_motion_translates_along_the_unit_axis():
-    text = b"""name = "slider"
-gravity = [0, 0, -9.81]
-[[joints]]
-type = "prismatic"
-origin = { xyz = [0, 0, 0] }
-axis = [1, 2, 2]
-mass = 1
-"""
-    (joint,) = chain.chain_from_spec(spec.parse(text, "test")).joints
+    (joint,) = chain.chain_from_spec(spec.parse(SLIDER, "test")).joints
     assert joint.kind == "prismatic"
     motion = chain.joint_motion(joint, q)
     # |(1, 2, 2)| = 3: the unit axis is (1, 2, 2) / 3, so q metres move (q/3, 2q/3, 2q/3).
@@ -230,7 +161,7 @@ mass = 1
 
 
 def test_prismatic_dh_joint_moves_along_z():
-    robot = spec.parse(_ROW.format(placement="dh").replace('"revolute"', '"prismatic"').encode(), "test")
+    robot = spec.parse(JOINT_ROW.format(placement="dh").replace('"revolute"', '"prismatic"').encode(), "test")
     (joint,) = chain.chain_from_spec(robot).joints
     # Standard DH, prismatic: the joint variable adds to d, the translation along z
     # before the a, alpha part; so the frame origin moves by q along the base z axis.

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import UR5, assert_input_error, robot_data
+from specs import planar2_with
 
 from ctgen import spec
 from ctgen.analysis import excitation, identification, pinocchio_reference
@@ -39,10 +40,8 @@ FAR_BELOW = 100.0
 
 
 def _planar2_variant(tmp_path, old: str, new: str):
-    text = spec.builtin_text("planar2").decode()
-    assert old in text
     path = tmp_path / "planar2_variant.toml"
-    path.write_text(text.replace(old, new))
+    path.write_text(planar2_with(old, new))
     return path
 
 

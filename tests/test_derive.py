@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import sympy as sp
 from conftest import ctgen_env
+from specs import PRISMATIC_XY, SPATIAL_ARM
 
 from ctgen import spec
 from ctgen.analysis.rnea import NewtonEuler
@@ -108,40 +109,6 @@ def test_simplified_form_of_decimals_is_the_same_dynamics():
                                        rtol=1e-12, atol=1e-14)
 
 
-SPATIAL_ARM = b"""
-name = "spatial3"
-gravity = [0, 0, "-g"]
-[parameters]
-g = 9.81
-L = 0.4
-[[joints]]
-type = "revolute"
-origin = { xyz = [0, 0, 0.3], rpy = [0, 0, 0] }
-axis = [0, 0, 1]
-mass = 2.0
-com = [0.02, 0.01, 0.1]
-inertia = { ixx = 0.03, iyy = 0.025, izz = 0.01, ixy = 0.001 }
-viscous = 0.3
-armature = 0.05
-[[joints]]
-type = "revolute"
-origin = { xyz = [0.05, 0, 0.1], rpy = [1.5707963267948966, 0, 0.3] }
-axis = [0, 1, 1]
-mass = 1.5
-com = ["L/2", 0, 0.02]
-inertia = [[0.004, 0, 0.0005], [0, 0.03, 0], [0.0005, 0, 0.03]]
-coulomb = 0.2
-[[joints]]
-type = "prismatic"
-origin = { xyz = ["L", 0, 0], rpy = [0, -0.4, 0] }
-axis = [1, 0, 0.2]
-mass = 0.8
-com = [0.1, 0.02, 0]
-inertia = { ixx = 0.001, iyy = 0.006, izz = 0.006 }
-viscous = 1.2
-"""
-
-
 def test_spatial_arm_matches_newton_euler():
     """A 3-D arm with offsets, tilted axes, a prismatic joint, inertia, friction, armature:
     Lagrange (sympy, lambdified) against the numeric recursive Newton-Euler."""
@@ -178,22 +145,7 @@ def test_identities_of_the_derivation():
 
 def test_prismatic_cartesian_closed_form():
     """Two perpendicular prismatic joints carrying a mass: M = diag(m1 + m2, m2), G = (m1+m2) g, 0."""
-    robot = spec.parse(b"""
-name = "xy"
-gravity = [0, 0, -9.8]
-[[joints]]
-type = "prismatic"
-origin = { xyz = [0, 0, 0] }
-axis = [0, 0, 1]
-mass = 3.0
-[[joints]]
-type = "prismatic"
-origin = { xyz = [0.1, 0, 0] }
-axis = [1, 0, 0]
-mass = 2.0
-viscous = 0.5
-coulomb = 0.1
-""", "xy.toml")
+    robot = spec.parse(PRISMATIC_XY, "xy.toml")
     dyn = _lagrange(robot)
     assert dyn.M == sp.diag(5, 2)
     assert sp.simplify(dyn.G - sp.Matrix([5 * 9.8, 0])) == sp.zeros(2, 1)

@@ -10,6 +10,7 @@ import pytest
 import reference_egeland3 as paper
 import sympy as sp
 from conftest import ctgen_env
+from specs import EXPLICIT_MASS_MATRIX, LAGRANGIAN_PLANAR2, replaced
 
 from ctgen import spec
 from ctgen.common.errors import SpecError
@@ -41,26 +42,6 @@ def test_egeland_specs_are_the_paper_equations(name, corrected):
                                    rtol=SAME_FORMULA_TOLERANCE, atol=1e-10)
 
 
-LAGRANGIAN_PLANAR2 = b'''
-name = "lagrange2"
-[parameters]
-m1 = 1.0
-m2 = 1.0
-a1 = 1.0
-a2 = 1.0
-g = 9.8
-[[joints]]
-name = "theta1"
-[[joints]]
-name = "theta2"
-[dynamics]
-form = "lagrangian"
-# point masses at the link tips, typed from the positions x = a1 c1 + a2 c12, y = a1 s1 + a2 s12
-T = "m1/2*a1**2*dq1**2 + m2/2*(a1**2*dq1**2 + a2**2*(dq1 + dq2)**2 + 2*a1*a2*cos(q2)*dq1*(dq1 + dq2))"
-V = "m1*g*a1*sin(q1) + m2*g*(a1*sin(q1) + a2*sin(q1 + q2))"
-'''
-
-
 def test_lagrangian_form_gives_the_chain_dynamics_of_planar2():
     explicit = sympy_dynamics(spec.parse(LAGRANGIAN_PLANAR2, "lagrange2.toml"))
     chain = sympy_dynamics(spec.load("planar2"))
@@ -75,22 +56,7 @@ def test_potential_from_gravity_integrates_a_gradient():
     assert sp.simplify(potential_from_gravity(G, q) - P) == 0
 
 
-MASS_MATRIX = '''
-name = "bad"
-[parameters]
-a = 1.0
-[[joints]]
-name = "j1"
-[[joints]]
-name = "j2"
-[dynamics]
-form = "mass_matrix"
-convention = "M qdd + N = tau"
-M = [["a", 0], [0, "a"]]
-N = ["0", "a*dq1"]
-'''
-
-
+# Each case breaks one field of specs.EXPLICIT_MASS_MATRIX.
 @pytest.mark.parametrize("edit,field", [
     (("convention = \"M qdd + N = tau\"", "convention = \"M qdd = tau + N\""), "dynamics.convention"),
     (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"), "dynamics.M"),
@@ -98,11 +64,11 @@ N = ["0", "a*dq1"]
     (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a*dq1\", 0], [0, \"a\"]]"), "dynamics.M[0][0]"),
     (("a = 1.0", "q1 = 1.0"), "parameters.q1"),
     (("form = \"mass_matrix\"", "form = \"mass_matrix\"\nextra = 1"), "dynamics.extra"),
-    (("name = \"bad\"", "name = \"bad\"\ngravity = [0, 0, -9.8]"), "gravity"),
+    (("name = \"mass_matrix2\"", "name = \"mass_matrix2\"\ngravity = [0, 0, -9.8]"), "gravity"),
     (("N = [\"0\", \"a*dq1\"]", "N = [\"0\", \"b*dq1\"]"), "dynamics.N[1]"),
 ])
 def test_bad_explicit_specs_name_the_field(edit, field):
-    text = MASS_MATRIX.replace(*edit)
+    text = replaced(EXPLICIT_MASS_MATRIX, *edit)
     with pytest.raises(SpecError) as raised:
         spec.parse(text.encode(), "bad.toml")
     assert raised.value.field == field
@@ -110,7 +76,7 @@ def test_bad_explicit_specs_name_the_field(edit, field):
 
 def test_bad_explicit_spec_on_the_command_line_is_one_line_exit_2(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text(MASS_MATRIX.replace("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"))
+    path.write_text(replaced(EXPLICIT_MASS_MATRIX, "M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"))
     out = tmp_path / "out"
     done = subprocess.run([sys.executable, "-m", "ctgen", "generate", str(path), "-o", str(out)],
                           capture_output=True, text=True, env=ctgen_env())

@@ -10,6 +10,7 @@ from fractions import Fraction
 
 import pytest
 import sympy as sp
+from specs import ONE_JOINT, replaced
 
 from ctgen import spec
 from ctgen.common.errors import SpecError
@@ -91,15 +92,7 @@ def test_unknown_name_lists_the_parameters():
 
 
 def test_a_spec_field_reports_its_path():
-    text = b"""name = "arm"
-gravity = [0, 0, -9.81]
-[parameters]
-m1 = 1.0
-[[joints]]
-type = "revolute"
-dh = { a = 1, alpha = 0, d = 0, theta = 0 }
-mass = "__import__('os').getpid()"
-"""
+    text = replaced(ONE_JOINT, "mass = 1.0", "mass = \"__import__('os').getpid()\"").encode()
     with pytest.raises(SpecError) as caught:
         spec.parse(text, "arm.toml")
     assert caught.value.field == "joints[0].mass"

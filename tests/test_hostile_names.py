@@ -1,4 +1,4 @@
-"""Hostile names: text from an input never becomes code (DESIGN.md, "Habits that keep it good").
+"""Hostile names: text from an input never becomes code (docs/contracts.md, "Habits").
 
 Every string of CORPUS goes through every place where an input puts text into the generated
 files: a TOML spec's description and joint name, the spec's file name, ``--name``, a URDF's
@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from specs import ONE_JOINT, replaced
 
 import ctgen.codegen
 from ctgen import commands
@@ -37,8 +38,9 @@ CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 NM = shutil.which("nm")
 pytestmark = pytest.mark.skipif(CC is None or NM is None, reason="needs a C compiler and nm")
 
-#: The project's promise for generated C (DESIGN.md), without the -trigraphs of -std=c99
-#: spelled out, then with it: gcc's GNU modes turn trigraphs off, -std=c99 turns them on.
+#: The project's promise for generated C (docs/contracts.md, "Files and compilers"), without
+#: the -trigraphs of -std=c99 spelled out, then with it: gcc's GNU modes turn trigraphs off,
+#: -std=c99 turns them on.
 STRICT = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 FLAG_SETS = (STRICT, (*STRICT, "-trigraphs"))
 #: A constructor that runs before main: if it ever compiles, the test's folder gets a file.
@@ -137,18 +139,10 @@ def xml_attribute(value: str) -> str:
 
 
 def one_joint_toml(description: str = "one revolute joint", joint: str = "j1") -> str:
-    return f"""name = "one"
-description = {toml_string(description)}
-gravity = [0, 0, -9.81]
-
-[[joints]]
-name = {toml_string(joint)}
-type = "revolute"
-dh = {{a = 0.5, alpha = 0, d = 0, theta = 0}}
-mass = 1.0
-com = [-0.25, 0, 0]
-inertia = {{ixx = 0.001, iyy = 0.02, izz = 0.02}}
-"""
+    """specs.ONE_JOINT with ``description`` and the joint's name ``joint`` (as TOML strings,
+    which quote every '"', so neither can match the other's line)."""
+    text = replaced(ONE_JOINT, 'name = "j1"', f"name = {toml_string(joint)}")
+    return replaced(text, 'description = "one revolute joint"', f"description = {toml_string(description)}")
 
 
 def urdf(robot: str = "arm", joint: str = "shoulder", link: str = "tool", second_moving: bool = False) -> str:

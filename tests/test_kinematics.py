@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from conftest import PANDA, UR5, assert_input_error, planar2_closed_form_jacobian, robot_data
 from scipy.spatial.transform import Rotation
+from specs import planar2_with
 
 from ctgen import spec
 from ctgen.analysis import pinocchio_reference
@@ -226,6 +227,6 @@ def test_frame_option_emits_the_frame(tmp_path):
 def test_a_hostile_frame_name_reaches_the_header_only_escaped():
     """The tip frame's name (a joint's, free text) is quoted in the header's comments
     through c_comment: it cannot close the comment."""
-    text = spec.builtin_text("planar2").replace(b'name = "theta2"', b'name = "*/ int injected; /*"')
+    text = planar2_with('name = "theta2"', 'name = "*/ int injected; /*"').encode()
     header = pipeline.generate(spec.parse(text, "hostile.toml")).files["planar2.h"]
     assert "int injected" in header and "*/ int injected" not in header

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import DOUBLE_PENDULUM, UR5, robot_data
+from specs import planar2_with
 from test_hostile_names import CORPUS, toml_string
 
 from ctgen import spec
@@ -61,8 +62,7 @@ def test_a_locked_urdf_joint_is_fixed_at_its_value():
 
 
 def test_friction_damping_and_armature_map_to_mujoco_joints():
-    text = spec.builtin_text("planar2").decode().replace(
-        'mass = "m2"', 'mass = "m2"\nviscous = 0.25\ncoulomb = 0.5\narmature = 0.125')
+    text = planar2_with('mass = "m2"', 'mass = "m2"\nviscous = 0.25\ncoulomb = 0.5\narmature = 0.125')
     path_spec = spec.toml.parse(text.encode(), "planar2_friction.toml", None, "planar2_friction.toml")
     model = mujoco.MjModel.from_xml_string(mjcf.chain_mjcf(path_spec, 1e-3))
     joint = model.joint("theta2")
@@ -105,7 +105,7 @@ def test_explicit_dynamics_have_no_bodies():
 def test_hostile_joint_names_reach_mujoco_intact(entry):
     """Every legal joint name of the hostile corpus is written through xml_attribute:
     MuJoCo's parser reads the document and gives back exactly that name."""
-    text = spec.builtin_text("planar2").decode().replace('name = "theta2"', f"name = {toml_string(entry.text)}")
+    text = planar2_with('name = "theta2"', f"name = {toml_string(entry.text)}")
     robot = spec.toml.parse(text.encode(), "hostile.toml", None, "hostile.toml")
     document = mjcf.chain_mjcf(robot, 1e-3)
     model = mujoco.MjModel.from_xml_string(document)

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import PANDA, UR5, robot_data
-from test_derive import SPATIAL_ARM
+from specs import SPATIAL_ARM
 
 from ctgen import spec
 from ctgen.analysis.rnea import NewtonEuler

@@ -7,6 +7,7 @@ import dataclasses
 import re
 
 import pytest
+from specs import planar2_with, replaced
 
 from ctgen import commands
 from ctgen import spec as spec_stage
@@ -15,7 +16,8 @@ from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.commands import generate as generate_verb
 from ctgen.common.errors import SpecError, UsageError
 
-#: DESIGN.md's required functions; the header may list more.
+#: Required functions of every spec, explicit dynamics too (docs/contracts.md, "Required functions");
+#: the header may list more.
 REQUIRED = ("M", "N", "G", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
 
 
@@ -187,10 +189,9 @@ def _code_outside_comments(c_text: str) -> str:
 
 
 def test_text_from_the_spec_never_becomes_code(tmp_path):
-    # DESIGN.md: "Text from an input (names, descriptions) never becomes code".
-    text = spec_stage.builtin_text("planar2").decode()
-    text = text.replace('description = "', 'description = "x */ int injected_description; /* ', 1)
-    text = text.replace('name = "theta1"', 'name = "theta1 */ int injected_joint; /*"', 1)
+    # docs/contracts.md, "Habits": "Text from an input (names, descriptions) never becomes code".
+    text = planar2_with('description = "', 'description = "x */ int injected_description; /* ')
+    text = replaced(text, 'name = "theta1"', 'name = "theta1 */ int injected_joint; /*"')
     path = tmp_path / "evil.toml"
     path.write_text(text)
     try:
@@ -211,7 +212,7 @@ def test_an_edited_spec_regenerates_in_place(tmp_path):
     out = tmp_path / "out"
     first = pipeline.generate(spec_stage.load(str(path)))
     first.write(out)
-    path.write_text(original.replace("m2 = 1.0", "m2 = 1.5"))
+    path.write_text(planar2_with("m2 = 1.0", "m2 = 1.5"))
     second = pipeline.generate(spec_stage.load(str(path)))
     assert second.spec_digest != first.spec_digest and second.spec_source == first.spec_source == "arm.toml"
     second.write(out)

@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from conftest import arm_spec, assert_input_error, planar2_closed_form_jacobian
+from specs import PLANAR3
 
 from ctgen import commands, spec
 from ctgen.analysis import pinocchio_reference
@@ -172,17 +173,6 @@ def test_planar2_follows_the_default_line(capsys):
     assert np.abs(np.array(_posture_printed(out)) - [0.5, math.pi / 2]).max() < OPTIMUM_ANGLE
     position = float(out.split("position ")[1].split(" m")[0])
     assert position < TRACKING
-
-
-#: planar2 with a third link: its best posture depends on the link lengths, as planar2's does not.
-PLANAR3 = spec.builtin_text("planar2").decode().replace("g = 9.8 ", "a3 = 1.0\nm3 = 1.0\ng = 9.8 ") + """
-[[joints]]
-name = "theta3"
-type = "revolute"
-dh = { a = "a3", alpha = 0, d = 0, theta = 0 }
-mass = "m3"
-com = [0, 0, 0]
-"""
 
 
 def test_the_controllers_numbers_give_the_posture(tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import reference_planar2 as book
+from specs import ROTATING_SLIDER
 
 from ctgen import spec
 from ctgen.analysis.rnea import NewtonEuler
@@ -21,21 +22,7 @@ def test_planar2_newton_euler_equals_equation_1(planar2_spec):
 def test_rotating_prismatic_closed_form():
     """A slider of mass m at radius r on an arm turning about vertical z (no gravity effect):
     tau_theta = (I + m r^2) thdd + 2 m r rdot thdot, f_r = m rdd - m r thdot^2."""
-    robot = spec.parse(b"""
-name = "rp"
-gravity = [0, 0, -9.8]
-[[joints]]
-type = "revolute"
-origin = {}
-axis = [0, 0, 1]
-mass = 0
-[[joints]]
-type = "prismatic"
-origin = {}
-axis = [1, 0, 0]
-mass = 2.0
-inertia = { ixx = 0.1, iyy = 0.1, izz = 0.15 }
-""", "rp.toml")
+    robot = spec.parse(ROTATING_SLIDER, "rp.toml")
     ne = NewtonEuler(robot)
     m, inertia = 2.0, 0.15
     rng = np.random.default_rng(2)

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 from conftest import ctgen_env
+from specs import planar2_with, replaced
 
 from ctgen import spec
 from ctgen.analysis import robustness
@@ -123,8 +124,7 @@ def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_pa
     from test_linearise import _loop
 
     heavy = tmp_path / "heavy.toml"
-    text = spec.builtin_text("planar2").decode().replace("m2 = 1.0", "m2 = 1.5").replace('name = "planar2"',
-                                                                                         'name = "heavy"')
+    text = replaced(planar2_with("m2 = 1.0", "m2 = 1.5"), 'name = "planar2"', 'name = "heavy"')
     heavy.write_text(text)
     evaluator = robustness.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
     f, s = _loop("planar2", True)

@@ -8,55 +8,12 @@ import sys
 import pytest
 import sympy as sp
 from conftest import INVALID_SPECS, ctgen_env
+from specs import EXPRESSION_ARM, PLANAR2_MDH, PLANAR2_ORIGIN, SLIDER, replaced
 
 from ctgen import commands, spec
 from ctgen.common.errors import SpecError
 from ctgen.dynamics import chain as model
 from ctgen.dynamics import lagrange as derive
-
-PLANAR2_MDH = b"""
-name = "planar2_mdh"
-gravity = [0, "-g", 0]
-[parameters]
-m1 = 1.0
-m2 = 1.0
-a1 = 1.0
-a2 = 1.0
-g = 9.8
-[[joints]]
-type = "revolute"
-mdh = { a = 0, alpha = 0, d = 0, theta = 0 }
-mass = "m1"
-com = ["a1", 0, 0]
-[[joints]]
-type = "revolute"
-mdh = { a = "a1", alpha = 0, d = 0, theta = 0 }
-mass = "m2"
-com = ["a2", 0, 0]
-"""
-
-PLANAR2_ORIGIN = b"""
-name = "planar2_urdf_style"
-gravity = [0, "-g", 0]
-[parameters]
-m1 = 1.0
-m2 = 1.0
-a1 = 1.0
-a2 = 1.0
-g = 9.8
-[[joints]]
-type = "revolute"
-origin = { xyz = [0, 0, 0], rpy = [0, 0, 0] }
-axis = [0, 0, 1]
-mass = "m1"
-com = ["a1", 0, 0]
-[[joints]]
-type = "revolute"
-origin = { xyz = ["a1", 0, 0] }
-axis = [0, 0, 2]
-mass = "m2"
-com = ["a2", 0, 0]
-"""
 
 
 def test_builtin_planar2_loads(planar2_spec):
@@ -88,18 +45,7 @@ def test_three_placements_give_the_same_arm(planar2_spec, text):
 
 
 def test_expressions_reference_parameters():
-    robot = spec.parse(b"""
-name = "expr"
-gravity = [0, 0, "-g"]
-[parameters]
-g = 9.81
-m = 2.0
-payload = 0.5
-[[joints]]
-type = "revolute"
-dh = { a = "0.5*sqrt(4)", alpha = "pi/2", d = 0, theta = "-pi/4" }
-mass = "m + payload"
-""", "expr.toml")
+    robot = spec.parse(EXPRESSION_ARM, "expr.toml")
     joint = robot.joints[0]
     assert joint.mass == robot.symbols["m"] + robot.symbols["payload"]
     assert joint.dh["alpha"] == sp.pi / 2
@@ -154,15 +100,7 @@ def test_unknown_robot_and_urdf_are_errors():
 
 
 def test_point_mass_default_and_zero_mass_allowed():
-    robot = spec.parse(b"""
-name = "massless"
-gravity = [0, 0, -9.8]
-[[joints]]
-type = "prismatic"
-origin = {}
-axis = [1, 0, 0]
-mass = 0
-""", "m.toml")
+    robot = spec.parse(replaced(SLIDER, b"mass = 1", b"mass = 0"), "m.toml")
     assert robot.joints[0].inertia == sp.zeros(3, 3)
     assert robot.joints[0].mass == 0
 

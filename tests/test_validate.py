@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from specs import planar2_with
 
 from ctgen import spec
 from ctgen.analysis import validate
@@ -26,8 +27,7 @@ def test_builtin_dh_arms_validate():
 
 def test_validation_catches_a_wrong_model(tmp_path, planar2_spec):
     """C generated for m2 = 1.1 kg, checked against the references for m2 = 1 kg, must fail."""
-    heavier = spec.parse(
-        spec.builtin_text("planar2").replace(b"m2 = 1.0 ", b"m2 = 1.1 "), "heavier.toml")
+    heavier = spec.parse(planar2_with("m2 = 1.0 ", "m2 = 1.1 ").encode(), "heavier.toml")
     assert dict(heavier.parameters)["m2"] == 1.1
     pipeline.generate(heavier).write(tmp_path)
     report = validate.validate(planar2_spec, samples=5, generated_dir=tmp_path)
