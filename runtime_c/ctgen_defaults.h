@@ -2,7 +2,7 @@
  * ctgen_defaults.h -- Lewis, Dawson and Abdallah, Example 3.4-1, as the
  * defaults of the simulator: written here once and read from here by the C
  * runtime (ctgen_sim, ctgen_sim_config_default) and by ctgen's Python side
- * (ctgen simulate, ctgen demo, ctgen robustness; ctgen.run.example reads
+ * (ctgen simulate, ctgen demo, ctgen robustness; ctgen.simulate.example reads
  * the #define lines below, one "name value" pair each).
  *
  * Two-link arm tracking theta1_d = 0.1 sin(2 pi t / 2), theta2_d = 0.1

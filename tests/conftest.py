@@ -45,10 +45,10 @@ def planar2_dir(planar2_spec, tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def planar2_lib(planar2_dir):
-    from ctgen.analysis import validate
-    from ctgen.run import build
+    from ctgen.build import host
+    from ctgen.verify import validate
 
-    return build.load_library(planar2_dir, "planar2", validate.QUANTITIES)
+    return host.load_library(planar2_dir, "planar2", validate.QUANTITIES)
 
 
 def assert_input_error(argv, capsys, message: str, output: Path) -> None:

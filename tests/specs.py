@@ -283,3 +283,31 @@ type = "revolute"
 dh = { a = "0.5*sqrt(4)", alpha = "pi/2", d = 0, theta = "-pi/4" }
 mass = "m + payload"
 """
+
+
+#: planar2 as ``ctgen identify -o`` writes it: every number inline, to 17 digits.
+#: test_derive derives it with a 50 kg payload (7.5 minutes of trigsimp over decimals,
+#: before the bound of ctgen.dynamics.lagrange.simplified).
+IDENTIFIED_PLANAR2 = """name = "identified"
+gravity = [0.0, -9.8, 0.0]
+[[joints]]
+name = "theta1"
+type = "revolute"
+dh = { a = 1.0, alpha = 0.0, d = 0.0, theta = 0.0 }
+mass = 1.0073848344151894
+com = [-0.01128352943535571, -0.0001121823568581827, -1.7613617377005117e-18]
+inertia = { ixx = 0.00832298893624809, iyy = 0.0113913368271793, izz = 0.008213614908956224, ixy = -7.819160972152233e-05, ixz = -3.845138708455568e-18, iyz = 2.4326476543212316e-17 }
+viscous = 0.19876031871005562
+coulomb = 0.0005305834875148081
+armature = 0.0037286989337773054
+[[joints]]
+name = "theta2"
+type = "revolute"
+dh = { a = 1.0, alpha = 0.0, d = 0.0, theta = 0.0 }
+mass = 1.5039016757898607
+com = [-0.002608444329635695, 0.00013655584320468756, 0.0]
+inertia = { ixx = 0.003815129570261628, iyy = 7.410358329251743e-05, izz = 0.0038525379557121653, ixy = 8.66381883935191e-06, ixz = 0.0, iyz = 0.0 }
+viscous = 0.19966722774271986
+coulomb = 0.0008169312135302659
+armature = 2.3793356615489382e-06
+"""

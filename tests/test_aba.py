@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from conftest import arm_spec
 
-from ctgen.analysis import pinocchio_reference
 from ctgen.codegen.functions import ldl_solve
 from ctgen.common.verification import EXACT_TOLERANCE, SCALE_FLOOR
 from ctgen.dynamics import aba, newton_euler
 from ctgen.dynamics.algebra import CasadiAlgebra
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import lagrange
+from ctgen.verify import pinocchio_reference
 
 #: An LDL^T or ABA solve loses about cond(M) eps: the arms' M at the states drawn below
 #: have condition numbers up to about 1e3, hence 1e3 times the tolerance of exact forms.

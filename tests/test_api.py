@@ -1,4 +1,4 @@
-"""The Python API (gen/api.py, ``import ctgen``): load, compile, simulate, validate,
+"""The Python API (gen/ctgen/api.py, ``import ctgen``): load, compile, simulate, validate,
 generate and robustness on the built-in robots, and the runnable quickstart example."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import pytest
 from conftest import REPO, ctgen_env
 
 import ctgen
-from ctgen.analysis.robustness import make_settings
 from ctgen.common.errors import SpecError
+from ctgen.robustness.egeland import make_settings
 
-#: planar2's numbers (gen/robots/planar2.toml).
+#: planar2's numbers (gen/ctgen/robots/planar2.toml).
 M1 = M2 = A1 = A2 = 1.0
 G = 9.8
 #: The compiled closed form against numpy's evaluation of the textbook's: a few dozen

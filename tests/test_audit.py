@@ -10,7 +10,7 @@ import sympy as sp
 from conftest import ctgen_env
 
 from ctgen import spec
-from ctgen.analysis import audit
+from ctgen.verify import audit
 
 J11, J22, J23, J33, M2, M3 = sp.symbols("J11 J22 J23 J33 M2 M3", real=True)
 q1, q2, q3 = sp.symbols("q1:4", real=True)

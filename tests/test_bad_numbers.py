@@ -1,5 +1,5 @@
-"""Hostile numbers (gen/spec/expressions.py, the number checks of gen/spec/toml.py and
-gen/spec/urdf.py): every one is refused through the command line as one line on stderr that
+"""Hostile numbers (gen/ctgen/spec/expressions.py, the number checks of gen/ctgen/spec/toml.py and
+gen/ctgen/spec/urdf.py): every one is refused through the command line as one line on stderr that
 names the file and the field, exit status 2, nothing written, and promptly; legal numbers
 near the limits still load."""
 

@@ -93,7 +93,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
 
 
 def test_csv_and_plot_appear_together_or_not_at_all(tmp_path, capsys, monkeypatch):
-    from ctgen.run import plot
+    from ctgen.simulate import plot
 
     csv, png = tmp_path / "run.csv", tmp_path / "run.png"
     csv.write_text("the previous run\n")
@@ -110,12 +110,12 @@ def test_csv_and_plot_appear_together_or_not_at_all(tmp_path, capsys, monkeypatc
 
 
 def test_robustness_json_and_figures_appear_together(tmp_path, capsys, monkeypatch):
-    from ctgen.analysis import robustness_plot
+    from ctgen.robustness import plot
 
     def broken(result, paths):
         raise OSError(28, "No space left on device", str(paths[0]))
 
-    monkeypatch.setattr(robustness_plot, "figures", broken)
+    monkeypatch.setattr(plot, "figures", broken)
     status = commands.main(["robustness", "egeland3", "--velocity-grid", "2", "--angle-step", "30",
                             "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "figs")])
     assert status == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1

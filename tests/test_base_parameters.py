@@ -12,10 +12,10 @@ import sympy as sp
 from conftest import PANDA, UR5, ctgen_env, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis import pinocchio_reference
 from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
 from ctgen.dynamics import base_parameters as bp
 from ctgen.dynamics.chain import chain_from_spec
+from ctgen.verify import pinocchio_reference
 
 #: Singular values of a unit-column stack above this count towards its rank: exact
 #: dependencies leave rounding (1e-15), excited parameters stand above 1e-3 here. Columns

@@ -9,11 +9,12 @@ import pytest
 from specs import ONE_JOINT
 
 from ctgen import spec
-from ctgen.analysis import bench, validate
+from ctgen.bench import timing
+from ctgen.verify import validate
 
 
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
-    report = bench.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
+    report = timing.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
     names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, "regressor", "regressor_base")}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
@@ -27,8 +28,8 @@ def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
 
 
 def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_dir, monkeypatch):
-    monkeypatch.setattr(bench, "pinocchio_prefix", lambda: None)  # the C++ build is minutes long
-    report = bench.run(planar2_spec, calls=500, generated_dir=planar2_dir, load=lambda: spec.load("planar2"))
+    monkeypatch.setattr(timing, "pinocchio_prefix", lambda: None)  # the C++ build is minutes long
+    report = timing.run(planar2_spec, calls=500, generated_dir=planar2_dir, load=lambda: spec.load("planar2"))
     assert report.formulation == "lagrange"
     assert set(report.other_formulation) == {"ct_pd", "id"} and report.other_formulation["ct_pd"][1] > 0
     times = report.generation
@@ -49,9 +50,9 @@ def test_bench_of_another_robot_has_no_book_row(tmp_path):
     from ctgen.codegen import pipeline
 
     arm = spec.parse(ONE_JOINT.encode(), "one.toml")
-    assert not bench.is_book_planar2(arm)
+    assert not timing.is_book_planar2(arm)
     pipeline.generate(arm).write(tmp_path)
-    report = bench.run(arm, calls=500, generated_dir=tmp_path, compare=False)
+    report = timing.run(arm, calls=500, generated_dir=tmp_path, compare=False)
     assert "one_ct_pd" in report.ns_per_call and report.book_ns is None
     assert "one_regressor" in report.ns_per_call and "one_regressor_base" in report.ns_per_call
 
@@ -59,7 +60,7 @@ def test_bench_of_another_robot_has_no_book_row(tmp_path):
 def test_bench_of_explicit_dynamics_has_no_regressor(tmp_path):
     """egeland3 has no bodies: ctgen_bench is built without the regressor cases."""
     robot = spec.load("egeland3")
-    report = bench.run(robot, calls=200, compare=False)
+    report = timing.run(robot, calls=200, compare=False)
     assert "egeland3_ct_pd" in report.ns_per_call and "egeland3_regressor" not in report.ns_per_call
 
 
@@ -67,17 +68,17 @@ def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatc
     """Steps per second of the same loop in the C runtime and with MuJoCo as the plant,
     side by side; without the mujoco wheel, the row says why it is missing."""
     pytest.importorskip("mujoco")
-    monkeypatch.setattr(bench, "RUNTIME_LOOP_STEPS", 2000)
-    monkeypatch.setattr(bench, "MUJOCO_LOOP_STEPS", 50)
-    report = bench.BenchReport("planar2", 1, "lagrange", {}, {})
-    bench.closed_loop_figures(planar2_spec, report)
+    monkeypatch.setattr(timing, "RUNTIME_LOOP_STEPS", 2000)
+    monkeypatch.setattr(timing, "MUJOCO_LOOP_STEPS", 50)
+    report = timing.BenchReport("planar2", 1, "lagrange", {}, {})
+    timing.closed_loop_figures(planar2_spec, report)
     assert set(report.closed_loop) == {"runtime", "mujoco", "mujoco physics"}
     assert all(rate > 0 for rate in report.closed_loop.values())
     rows = report.closed_loop_rows()
     assert "C runtime" in rows[0] and "C runtime / MuJoCo = " in rows[1]
     monkeypatch.setitem(sys.modules, "mujoco", None)
-    missing = bench.BenchReport("planar2", 1, "lagrange", {}, {})
-    bench.closed_loop_figures(planar2_spec, missing)
+    missing = timing.BenchReport("planar2", 1, "lagrange", {}, {})
+    timing.closed_loop_figures(planar2_spec, missing)
     assert set(missing.closed_loop) == {"runtime"}
     assert "pip install 'ctgen[mujoco]'" in missing.closed_loop_rows()[1]
 
@@ -85,7 +86,7 @@ def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatc
 def test_bench_compiles_with_the_flags_of_every_other_build():
     """ctgen_bench links the very objects validate and simulate compiled: the same flags,
     in the same order, are the same cache keys."""
-    from ctgen.run import build
+    from ctgen.build import host
 
-    assert build.generated_object_flags({"CFLAGS": bench.BENCH_CFLAGS}) == build.OBJECT_FLAGS
-    assert build.generated_object_flags({}) == build.OBJECT_FLAGS
+    assert host.generated_object_flags({"CFLAGS": timing.BENCH_CFLAGS}) == host.OBJECT_FLAGS
+    assert host.generated_object_flags({}) == host.OBJECT_FLAGS

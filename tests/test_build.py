@@ -1,4 +1,4 @@
-"""Run, build (gen/run/build.py) and run, cache (gen/run/cache.py): cached compilation,
+"""Build, host (gen/ctgen/build/host.py) and build, cache (gen/ctgen/build/cache.py): cached compilation,
 cache keys, the ctypes binding of generated functions and the cached generation."""
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from ctgen import spec as spec_stage
+import ctgen.spec
+from ctgen.build import cache, host
 from ctgen.codegen import pipeline
-from ctgen.run import build, cache
 
-#: planar2's numbers (gen/robots/planar2.toml): unit point masses on unit links.
+#: planar2's numbers (gen/ctgen/robots/planar2.toml): unit point masses on unit links.
 M1 = M2 = A1 = A2 = 1.0
 #: Finite differences of the O(10) N with step 1e-6: truncation h^2 |N'''| ~ 1e-11 and
 #: rounding eps |N| / h ~ 2e-9, so 1e-6 (absolute, N m per rad) is a wide margin.
@@ -62,20 +62,20 @@ def header_ports(header: str) -> dict:
 
 
 def test_compile_library_is_cached(planar2_dir, planar2_lib, monkeypatch):
-    first = build.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
+    first = host.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
     assert first == planar2_lib.path and first.exists()
     stamp = first.stat().st_mtime_ns
 
     def no_compiler(command, cwd=None):
         raise AssertionError(f"recompiled: {command}")
 
-    monkeypatch.setattr(build, "run_tool", no_compiler)
-    second = build.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
+    monkeypatch.setattr(host, "run_tool", no_compiler)
+    second = host.compile_library(planar2_dir, "planar2", quantities=tuple(planar2_lib.functions))
     assert second == first
     assert second.stat().st_mtime_ns == stamp
     # Other flags are another key, so another library (and here: a compile).
     with pytest.raises(AssertionError, match="recompiled"):
-        build.compile_library(planar2_dir, "planar2", ("-O0",))
+        host.compile_library(planar2_dir, "planar2", ("-O0",))
 
 
 def test_content_digest_changes_with_one_byte(tmp_path):
@@ -166,7 +166,7 @@ def test_unknown_attribute_names_the_robot(planar2_lib):
 
 def test_cached_generation_is_generated_once_and_its_manifest_round_trips(tmp_path, monkeypatch):
     monkeypatch.setenv("CTGEN_CACHE", str(tmp_path / "cache"))
-    spec = spec_stage.load("planar2")
+    spec = ctgen.spec.load("planar2")
     folder, fresh = cache.cached_generation(spec)
     assert folder.parent == tmp_path / "cache" / "generated"
     assert sorted(p.name for p in folder.iterdir()) == sorted([*fresh.files, pipeline.MANIFEST])
@@ -189,7 +189,7 @@ def test_cached_generation_is_generated_once_and_its_manifest_round_trips(tmp_pa
 
 def test_cached_generation_keys_on_the_options(tmp_path, monkeypatch):
     monkeypatch.setenv("CTGEN_CACHE", str(tmp_path / "cache"))
-    spec = spec_stage.load("planar2")
+    spec = ctgen.spec.load("planar2")
     folder, _ = cache.cached_generation(spec)
     symbolic_folder, symbolic = cache.cached_generation(spec, pipeline.GenerationOptions(symbolic_parameters=True))
     assert symbolic_folder != folder
@@ -251,14 +251,14 @@ def test_each_function_is_its_own_cached_object_and_recompiles_alone(planar2_dir
                                                                      logging_compiler):
     folder = tmp_path / "planar2"
     shutil.copytree(planar2_dir, folder)
-    first = build.compile_objects(folder, "planar2", ("M", "N", "fd"))
+    first = host.compile_objects(folder, "planar2", ("M", "N", "fd"))
     assert [p.name for p in first] == ["planar2_M.o", "planar2_N.o", "planar2_fd.o"]
     assert sorted(logging_compiler()) == ["planar2_M.c", "planar2_N.c", "planar2_fd.c"]
-    assert build.compile_objects(folder, "planar2", ("fd", "M", "N")) == [first[2], first[0], first[1]]
+    assert host.compile_objects(folder, "planar2", ("fd", "M", "N")) == [first[2], first[0], first[1]]
     assert len(logging_compiler()) == 3  # all cached
     source = folder / "planar2_N.c"
     source.write_text(source.read_text() + "/* changed */\n")
-    again = build.compile_objects(folder, "planar2", ("M", "N", "fd"))
+    again = host.compile_objects(folder, "planar2", ("M", "N", "fd"))
     assert logging_compiler()[3:] == ["planar2_N.c"]  # the changed function only
     assert again[0] == first[0] and again[2] == first[2] and again[1] != first[1]
     assert _objects(fresh_cache) == ["planar2_M.o", "planar2_N.o", "planar2_N.o", "planar2_fd.o"]
@@ -270,20 +270,20 @@ def test_concurrent_builds_of_the_same_objects_agree(planar2_dir, fresh_cache):
     appears complete or not at all, and both callers get the same paths."""
     quantities = ("M", "N", "G", "C", "fd", "id")
     with ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(lambda _: build.compile_objects(planar2_dir, "planar2", quantities), range(2)))
+        results = list(pool.map(lambda _: host.compile_objects(planar2_dir, "planar2", quantities), range(2)))
     assert results[0] == results[1] and all(p.exists() for p in results[0])
     assert len(_objects(fresh_cache)) == len(quantities) and not list(fresh_cache.rglob("*.partial"))
 
 
 def test_a_program_links_only_the_functions_it_calls(planar2_dir, tmp_path, fresh_cache):
-    library = build.static_library(build.compile_objects(planar2_dir, "planar2"), "planar2")
+    library = host.static_library(host.compile_objects(planar2_dir, "planar2"), "planar2")
     (tmp_path / "main.c").write_text(
         '#include "planar2.h"\nint main(void) {\n'
         "  const casadi_real q[2] = {0.1, 0.2}, z[2] = {0, 0};\n"
         "  const casadi_real *arg[planar2_ct_pd_SZ_ARG] = {q, z, q, z, z, z, z};\n"
         "  casadi_real tau[2];\n  casadi_real *res[planar2_ct_pd_SZ_RES] = {tau};\n"
         "  return planar2_ct_pd(arg, res, 0, 0, 0);\n}\n")
-    build.run_tool(["cc", *build.STRICT_FLAGS, f"-I{planar2_dir}", "main.c", str(library), "-lm", "-o", "app"],
+    host.run_tool(["cc", *host.STRICT_FLAGS, f"-I{planar2_dir}", "main.c", str(library), "-lm", "-o", "app"],
                    cwd=tmp_path)
     defined = subprocess.run(["nm", "--defined-only", str(tmp_path / "app")], capture_output=True, text=True,
                              check=True).stdout
@@ -295,7 +295,7 @@ def test_a_program_links_only_the_functions_it_calls(planar2_dir, tmp_path, fres
 
 def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing(planar2_dir, fresh_cache,
                                                                                 logging_compiler):
-    program = build.build_runtime_program(planar2_dir, "planar2")
+    program = host.build_runtime_program(planar2_dir, "planar2")
     generated = [name for name in logging_compiler() if name.startswith("planar2_")]
     # ctgen_sim calls fd and the control laws (and the tip's fk for the task laws), not M
     # or the linearisation: only those were compiled
@@ -306,12 +306,12 @@ def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing
     assert " T planar2_fd\n" in defined and " T planar2_lin_F\n" not in defined
     count = len(logging_compiler())
     # the ctypes library of the same functions reuses the objects: it links, compiles nothing
-    library = build.load_library(planar2_dir, "planar2", ("fd", "ct_pd"))
+    library = host.load_library(planar2_dir, "planar2", ("fd", "ct_pd"))
     assert len(logging_compiler()) == count
     np.testing.assert_allclose(library.fd([0.1, 0.2], [0, 0], library.ct_pd([0.1, 0.2], [0, 0], [0.1, 0.2],
                                                                          [0, 0], [0, 0], [1, 1], [1, 1])),
                                [0, 0], atol=ROUNDING)
-    assert build.build_runtime_program(planar2_dir, "planar2") == program  # cached as a whole
+    assert host.build_runtime_program(planar2_dir, "planar2") == program  # cached as a whole
     assert len(logging_compiler()) == count
     assert not [p for p in fresh_cache.rglob("*") if p.name.endswith(".partial")]
 
@@ -320,5 +320,5 @@ def test_a_missing_source_names_it(planar2_dir, tmp_path, fresh_cache):
     folder = tmp_path / "planar2"
     shutil.copytree(planar2_dir, folder)
     os.remove(folder / "planar2_fd.c")
-    with pytest.raises(build.BuildError, match=r"planar2_fd.c: missing \(the header lists fd\)"):
-        build.compile_objects(folder, "planar2")
+    with pytest.raises(host.BuildError, match=r"planar2_fd.c: missing \(the header lists fd\)"):
+        host.compile_objects(folder, "planar2")

@@ -1,4 +1,4 @@
-"""Dynamics, chain (gen/dynamics/chain.py) and common, geometry (gen/common/geometry.py):
+"""Dynamics, chain (gen/ctgen/dynamics/chain.py) and common, geometry (gen/ctgen/common/geometry.py):
 joint placements, rotations and motions against transforms worked by hand."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Commands (gen/commands/): the help of every option, the deprecated --control-law, the
+"""Commands (gen/ctgen/commands/): the help of every option, the deprecated --control-law, the
 guarded overwrite of another robot's code and ``derivatives --json``, through
 ``ctgen.commands.main`` in this process (stdout and stderr by capsys)."""
 

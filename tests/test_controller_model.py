@@ -1,4 +1,4 @@
-"""``simulate --controller-spec`` (ctgen.run.controller_model) and the identification loop
+"""``simulate --controller-spec`` (ctgen.simulate.controller_model) and the identification loop
 closed with it, plant to controller.
 
 planar2: a controller spec with another link mass gives the run of ``--ctrl-param`` with
@@ -18,11 +18,12 @@ from conftest import UR5, assert_input_error, robot_data
 from specs import planar2_with
 
 from ctgen import spec
-from ctgen.analysis import excitation, identification, pinocchio_reference
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.regressor import standard_values
-from ctgen.run import simulate
+from ctgen.identify import excitation, identification
+from ctgen.simulate import closed_loop
 from ctgen.spec.payload import Payload
+from ctgen.verify import pinocchio_reference
 
 #: Two formulations of one controller (compiled-in vs run-time parameters, other code
 #: paths) agree to rounding over a run of the closed loop (rad).
@@ -46,8 +47,8 @@ def _planar2_variant(tmp_path, old: str, new: str):
 
 
 def _run(robot, **settings):
-    options = simulate.SimulationOptions(timing="continuous", duration=2.0, **settings)
-    return simulate.simulate_spec(robot, options).block("e")
+    options = closed_loop.SimulationOptions(timing="continuous", duration=2.0, **settings)
+    return closed_loop.simulate_spec(robot, options).block("e")
 
 
 def test_controller_spec_equals_ctrl_param(tmp_path):
@@ -107,9 +108,9 @@ def test_ur5_plant_to_controller(tmp_path):
                     plant_payload=PAYLOAD)
 
     def worst(controller, **noise):
-        options = simulate.SimulationOptions(controller_spec=controller, **settings, **noise)
-        result = simulate.simulate_spec(robot, options)
-        after = result.t >= simulate.transient_time(options)
+        options = closed_loop.SimulationOptions(controller_spec=controller, **settings, **noise)
+        result = closed_loop.simulate_spec(robot, options)
+        after = result.t >= closed_loop.transient_time(options)
         return result, np.abs(result.block("e")[after]).max(axis=0)
 
     log, wrong = worst(robot, noise_q=[ANGLE_NOISE], noise_tau=[TORQUE_NOISE], seed=1)

@@ -11,9 +11,9 @@ import reference_planar2 as book
 from conftest import assert_input_error
 
 from ctgen import commands
+from ctgen.build import host
 from ctgen.codegen.laws import law_names
-from ctgen.run import build
-from ctgen.run.simulate import parse_csv
+from ctgen.simulate.closed_loop import parse_csv
 
 ALL_LAWS = law_names("joint")
 KP, KV, KI = 100.0, 20.0, 100.0
@@ -32,7 +32,7 @@ def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
     list of known laws (printed for an unknown one) is the catalog, in catalog order."""
     import subprocess
 
-    program = build.build_runtime_program(planar2_dir, "planar2")
+    program = host.build_runtime_program(planar2_dir, "planar2")
     done = subprocess.run([str(program), "--controller", "nonesuch", "--t-end", "0.01"], capture_output=True, text=True)
     assert done.returncode == 2
     known = done.stderr.split("known:")[1].split()
@@ -45,7 +45,7 @@ def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
 
 @pytest.fixture(scope="module")
 def laws(planar2_dir):
-    return build.load_library(planar2_dir, "planar2", ALL_LAWS)
+    return host.load_library(planar2_dir, "planar2", ALL_LAWS)
 
 
 def _law_inputs(name, q, dq, z, qr, dqr, ddqr):

@@ -11,12 +11,12 @@ import pytest
 import sympy as sp
 from conftest import arm_spec
 
-from ctgen.analysis import pinocchio_reference
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.dynamics import crba, newton_euler
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import link_inertia
+from ctgen.verify import pinocchio_reference
 
 
 def _sx_chain(robot: str):

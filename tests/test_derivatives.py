@@ -9,7 +9,7 @@ import numpy as np
 from conftest import ctgen_env
 
 from ctgen import spec
-from ctgen.analysis import derivatives
+from ctgen.verify import derivatives
 
 
 def test_all_routes_agree_on_planar2():

@@ -8,12 +8,12 @@ import sys
 import numpy as np
 import sympy as sp
 from conftest import ctgen_env
-from specs import PRISMATIC_XY, SPATIAL_ARM
+from specs import IDENTIFIED_PLANAR2, PRISMATIC_XY, SPATIAL_ARM
 
 from ctgen import spec
-from ctgen.analysis.rnea import NewtonEuler
 from ctgen.dynamics import chain as model
 from ctgen.dynamics import lagrange as derive
+from ctgen.verify.numeric_reference import NewtonEuler
 
 
 def _book_planar2(symbols, q, dq):
@@ -55,32 +55,6 @@ def test_simplified_form_is_the_same_dynamics(planar2_spec):
     tidy = derive.simplified(dyn)
     for a, b in [(dyn.M, tidy.M), (dyn.C, tidy.C), (dyn.G, tidy.G), (dyn.N, tidy.N)]:
         assert sp.simplify(a - b) == sp.zeros(*a.shape)
-
-
-#: planar2 as ``ctgen identify -o`` writes it: every number inline, to 17 digits.
-IDENTIFIED_PLANAR2 = """name = "identified"
-gravity = [0.0, -9.8, 0.0]
-[[joints]]
-name = "theta1"
-type = "revolute"
-dh = { a = 1.0, alpha = 0.0, d = 0.0, theta = 0.0 }
-mass = 1.0073848344151894
-com = [-0.01128352943535571, -0.0001121823568581827, -1.7613617377005117e-18]
-inertia = { ixx = 0.00832298893624809, iyy = 0.0113913368271793, izz = 0.008213614908956224, ixy = -7.819160972152233e-05, ixz = -3.845138708455568e-18, iyz = 2.4326476543212316e-17 }
-viscous = 0.19876031871005562
-coulomb = 0.0005305834875148081
-armature = 0.0037286989337773054
-[[joints]]
-name = "theta2"
-type = "revolute"
-dh = { a = 1.0, alpha = 0.0, d = 0.0, theta = 0.0 }
-mass = 1.5039016757898607
-com = [-0.002608444329635695, 0.00013655584320468756, 0.0]
-inertia = { ixx = 0.003815129570261628, iyy = 7.410358329251743e-05, izz = 0.0038525379557121653, ixy = 8.66381883935191e-06, ixz = 0.0, iyz = 0.0 }
-viscous = 0.19966722774271986
-coulomb = 0.0008169312135302659
-armature = 2.3793356615489382e-06
-"""
 
 
 def test_an_identified_arm_with_a_payload_derives_in_bounded_time(tmp_path):

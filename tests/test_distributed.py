@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from ctgen import spec
-from ctgen.analysis import region
-from ctgen.run import distributed, sweep
+from ctgen.robustness import distributed, region, sweep
 from ctgen.spec import uncertain
 
 pytest.importorskip("distributed")

@@ -10,9 +10,9 @@ import pytest
 from conftest import REPO, ctgen_env, have
 
 from ctgen import spec
+from ctgen.build.host import STRICT_FLAGS
 from ctgen.codegen import emit, pipeline
 from ctgen.common.files import write_folder
-from ctgen.run.build import STRICT_FLAGS
 
 GENERATED = REPO / "generated"
 

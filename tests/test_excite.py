@@ -8,7 +8,7 @@ import pytest
 from conftest import UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis import excitation
+from ctgen.identify import excitation
 
 #: Derivatives and limits off the optimisation grid are checked on this many instants.
 FINE_POINTS = 20001

@@ -1,4 +1,4 @@
-"""Spec, expressions (gen/spec/expressions.py): the arithmetic a spec field may hold, and
+"""Spec, expressions (gen/ctgen/spec/expressions.py): the arithmetic a spec field may hold, and
 everything else refused with a SpecError that names the field, never evaluated."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Common, files (gen/common/files.py): every output is written atomically, complete or
+"""Common, files (gen/ctgen/common/files.py): every output is written atomically, complete or
 absent, and an existing file survives any failure (docs/contracts.md, "Output files")."""
 
 from __future__ import annotations

@@ -52,7 +52,7 @@ import pytest
 from hypothesis import HealthCheck, Phase, currently_in_test_context, given, note, settings
 from hypothesis import strategies as st
 
-from ctgen import spec as spec_stage
+import ctgen.spec
 
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 #: The project's promise for generated C (docs/contracts.md, "Files and compilers").
@@ -757,7 +757,7 @@ def test_toml_mutations(worker, tmp_path_factory):
     """Built-in specs with one to four mutations: exit 0 and C that compiles, or exit 2 and one line."""
     root = fuzz_root(tmp_path_factory, "toml")
     tally = Tally("toml")
-    parsed = {name: tomllib.loads(spec_stage.builtin_text(name).decode()) for name in TOML_BUILTINS}
+    parsed = {name: tomllib.loads(ctgen.spec.builtin_text(name).decode()) for name in TOML_BUILTINS}
     for name, doc in parsed.items():  # the writer round-trips every built-in
         assert tomllib.loads(toml_document(doc).decode()) == doc, name
 
@@ -797,7 +797,7 @@ def test_physical_number_mutations(worker, tmp_path_factory):
     numbers, this one always starts from one."""
     root = fuzz_root(tmp_path_factory, "physical")
     tally = Tally("physical")
-    parsed = {name: tomllib.loads(spec_stage.builtin_text(name).decode()) for name in PHYSICAL_BUILTINS}
+    parsed = {name: tomllib.loads(ctgen.spec.builtin_text(name).decode()) for name in PHYSICAL_BUILTINS}
 
     @fuzz_settings(6)
     @given(data=st.data())
@@ -830,7 +830,7 @@ def test_byte_mutations(worker, tmp_path_factory):
     """Flipped, inserted, deleted and repeated bytes in the TOML of built-ins and in the URDF."""
     root = fuzz_root(tmp_path_factory, "bytes")
     tally = Tally("bytes")
-    sources = {f"{name}.toml": without_comment_lines(spec_stage.builtin_text(name))
+    sources = {f"{name}.toml": without_comment_lines(ctgen.spec.builtin_text(name))
                for name in ("planar2", "egeland3", "egeland3c")}
     sources["arm.urdf"] = URDF_TEXT.encode()
 
@@ -1058,11 +1058,11 @@ def test_unmutated_inputs(worker, tmp_path_factory):
     tally = Tally("plain")
     try:
         for name in ("planar2", "egeland3c"):
-            doc = tomllib.loads(spec_stage.builtin_text(name).decode())
+            doc = tomllib.loads(ctgen.spec.builtin_text(name).decode())
             assert run_case(worker, root, tally, toml_document(doc), ".toml") == 0
         assert run_case(worker, root, tally, URDF_TEXT.encode(), ".urdf") == 0
         assert tally.counts["compiled"] == 3
-        planar2 = spec_stage.builtin_text("planar2")
+        planar2 = ctgen.spec.builtin_text("planar2")
         assert run_case(worker, root, tally, planar2, ".toml", preexisting="planar2") == 0
         assert run_case(worker, root, tally, planar2.replace(b"m1 = 1.0", b"m1 = 1.5"), ".toml",
                         preexisting="planar2") == 2
@@ -1088,7 +1088,7 @@ HANG_PROBE_TIME_LIMIT = 4
 
 
 def builtin_with(name: str, old: str, new: str) -> bytes:
-    text = spec_stage.builtin_text(name).decode()
+    text = ctgen.spec.builtin_text(name).decode()
     assert text.count(old) >= 1, old
     return text.replace(old, new, 1).encode()
 
@@ -1138,10 +1138,10 @@ HANG = "hang: still running"
 RECURSION = "RecursionError"
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: a valid power of a sum (exponent within MAX_EXPONENT) makes "
-                                       "lagrange.simplified (trigsimp, factor) run for minutes")
 def test_regression_power_of_sum_in_a_chain(regression):
-    regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2)**64"'), ".toml", expect=HANG)
+    """Once a hang (lagrange.simplified's trigsimp of 68-term entries ran for minutes): its
+    work is bounded by TRIGSIMP_MAX_TERMS now, and the spec generates (3.5 s here)."""
+    regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2)**64"'), ".toml")
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: the same power in an explicit model makes "
@@ -1151,19 +1151,19 @@ def test_regression_power_of_sum_in_an_explicit_model(regression):
                expect=HANG)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: a legal tiny number (1e-300 >= MIN_MAGNITUDE; "
-                                                              "1e-100 takes 10 s) makes lagrange.simplified run for minutes")
 def test_regression_tiny_centre_of_mass(regression):
-    regression(builtin_with("planar2", "com = [0, 0, 0]", "com = [1e-300, 0, 0]"), ".toml", expect=HANG)
+    """Once a hang (a legal 1e-300, 1/10^300 as a fraction, made trigsimp run for minutes;
+    98 s seen): bounded by TRIGSIMP_MAX_NUMBER_BITS, it generates (2.8 s here)."""
+    regression(builtin_with("planar2", "com = [0, 0, 0]", "com = [1e-300, 0, 0]"), ".toml")
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: an axis with a legal huge component makes "
-                                                              "lagrange.simplified run for minutes")
 def test_regression_axis_with_a_huge_component(regression):
+    """Once a hang (lagrange.simplified ran for minutes): trigsimp's work is bounded now
+    (TRIGSIMP_MAX_OPS, decimals as fractions) and the spec generates."""
     text = builtin_with("planar2", 'dh = { a = "a1", alpha = 0, d = 0, theta = 0 }',
                         'origin = { xyz = ["a1", 0, 0] }\naxis = [0.1, 1e150, 0.1]').decode()
     text = text.replace('dh = { a = "a2", alpha = 0, d = 0, theta = 0 }', 'origin = { xyz = ["a2", 0, 0] }\naxis = [0, 0, 1]')
-    regression(text.encode(), ".toml", expect=HANG)
+    regression(text.encode(), ".toml")
 
 
 def test_regression_power_with_a_symbolic_exponent(regression):

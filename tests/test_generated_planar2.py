@@ -83,11 +83,11 @@ def test_ports_are_dense_and_named(planar2_lib):
 
 def test_symbolic_params_take_p_last(tmp_path, planar2_spec):
     """With --symbolic-params the numbers are an input: heavier links change M as eq. (1) says."""
+    from ctgen.build import host
     from ctgen.codegen import pipeline
-    from ctgen.run import build
 
     pipeline.generate(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=True)).write(tmp_path)
-    lib = build.load_library(tmp_path, "planar2", ["M", "N", "ct_pd"])
+    lib = host.load_library(tmp_path, "planar2", ["M", "N", "ct_pd"])
     assert lib["M"].input_names == ["q", "p"]
     rng = np.random.default_rng(9)
     for _ in range(50):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ctgen.analysis import gerschgorin as g
+from ctgen.robustness import gerschgorin as g
 
 # Closed forms and numpy's SVD/eig agree to rounding: matrices of norm <= ~1e3.
 ROUNDING_TOLERANCE = 1e-10

@@ -28,8 +28,8 @@ import pytest
 from specs import ONE_JOINT, replaced
 
 import ctgen.codegen
+import ctgen.spec
 from ctgen import commands
-from ctgen import spec as spec_stage
 from ctgen.commands.options import merged
 from ctgen.common import text
 from ctgen.common.errors import SpecError
@@ -365,9 +365,9 @@ def test_bad_robot_names_are_one_line_naming_the_option(name, problem, tmp_path,
 def test_urdf_robot_names_become_identifiers():
     for given, name in (("Panda (v2)", "panda_v2"), ("Two-Link Arm!", "two_link_arm"), ("__UR5__", "ur5"),
                         ("2link", "r_2link"), ("a___b", "a_b")):
-        assert spec_stage.urdf.robot_name(given) == name
+        assert ctgen.spec.urdf.robot_name(given) == name
         assert text.identifier_problem(name) is None
-    robot = spec_stage.urdf.parse(urdf(robot="Panda (v2)").encode(), "arm.urdf")
+    robot = ctgen.spec.urdf.parse(urdf(robot="Panda (v2)").encode(), "arm.urdf")
     assert robot.name == "panda_v2" and robot.description.startswith("Panda (v2) from arm.urdf")
 
 
@@ -384,7 +384,7 @@ def test_urdf_names_must_be_present_and_unique(change, message):
     document = urdf()
     assert change[0] in document
     with pytest.raises(SpecError) as caught:
-        spec_stage.urdf.parse(document.replace(*change, 1).encode(), "arm.urdf")
+        ctgen.spec.urdf.parse(document.replace(*change, 1).encode(), "arm.urdf")
     assert str(caught.value).startswith(message), str(caught.value)
 
 
@@ -394,7 +394,7 @@ def test_urdf_names_must_be_present_and_unique(change, message):
 def test_reserved_parameter_names(name):
     spec_text = one_joint_toml().replace("\n[[joints]]", f"\n[parameters]\n{name} = 0.5\n\n[[joints]]", 1)
     with pytest.raises(SpecError) as caught:
-        spec_stage.parse(spec_text.encode(), "arm.toml")
+        ctgen.spec.parse(spec_text.encode(), "arm.toml")
     message = str(caught.value)
     assert message.startswith(f"arm.toml: parameters.{name}: ") and "\n" not in message, message
 
@@ -402,13 +402,13 @@ def test_reserved_parameter_names(name):
 def test_parameter_names_that_are_not_identifiers_are_cited_on_one_line():
     spec_text = one_joint_toml().replace("\n[[joints]]", '\n[parameters]\n"a\\nb */" = 0.5\n\n[[joints]]', 1)
     with pytest.raises(SpecError, match=r"^arm.toml: parameters.'a\\nb \*/': parameter names must be"):
-        spec_stage.parse(spec_text.encode(), "arm.toml")
+        ctgen.spec.parse(spec_text.encode(), "arm.toml")
 
 
 def test_explicit_specs_check_joint_names_too():
-    spec_text = spec_stage.builtin_text("egeland3").decode().replace('name = "q1"', 'name = "q\\u202e1"', 1)
+    spec_text = ctgen.spec.builtin_text("egeland3").decode().replace('name = "q1"', 'name = "q\\u202e1"', 1)
     with pytest.raises(SpecError, match=r"joints\[0\]\.name: contains an invisible format character \(U\+202E\)"):
-        spec_stage.parse(spec_text.encode(), "egeland3.toml")
+        ctgen.spec.parse(spec_text.encode(), "egeland3.toml")
 
 
 # -- the gate itself ---------------------------------------------------------------------

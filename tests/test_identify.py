@@ -13,10 +13,11 @@ import pytest
 from conftest import UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis import excitation, identification, pinocchio_reference
 from ctgen.dynamics.base_parameters import base_parameters
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.regressor import standard_values
+from ctgen.identify import excitation, identification
+from ctgen.verify import pinocchio_reference
 
 STEP = 0.002  # s, the logging step
 TORQUE_NOISE = 0.05  # N m, standard deviation of the seeded noise on every logged torque

@@ -15,11 +15,11 @@ from scipy.spatial.transform import Rotation
 from specs import planar2_with
 
 from ctgen import spec
-from ctgen.analysis import pinocchio_reference
+from ctgen.build import host
 from ctgen.codegen import kinematics, pipeline
 from ctgen.common.errors import SpecError
 from ctgen.common.verification import FD_TOLERANCE, central_difference, derivative_error, relative_error
-from ctgen.run import build
+from ctgen.verify import pinocchio_reference
 
 #: ctgen (SX, products of the chain's transforms) and Pinocchio (its own recursions) are
 #: independent double-precision computations of a few hundred flops on O(1) numbers:
@@ -138,7 +138,7 @@ def test_task_inertia_is_the_inverse_of_J_Minv_JT(arm):
 def test_planar2_closed_form(planar2_dir, planar2_spec):
     """x = a1 c1 + a2 c12, y = a1 s1 + a2 s12, z = 0; J its derivative; w = dq1 + dq2 about
     z; compiled C."""
-    lib = build.load_library(planar2_dir, "planar2", ("fk", "J", "Jdot_dq"))
+    lib = host.load_library(planar2_dir, "planar2", ("fk", "J", "Jdot_dq"))
     a1, a2 = (dict(planar2_spec.parameters)[k] for k in ("a1", "a2"))
     rng = np.random.default_rng(2)
     for _ in range(50):

@@ -18,15 +18,15 @@ from specs import planar2_with
 from test_hostile_names import CORPUS, toml_string
 
 from ctgen import spec
-from ctgen.analysis import validate
+from ctgen.build import host
+from ctgen.build.cache import cached_generation
 from ctgen.codegen import mjcf
 from ctgen.common.errors import SpecError
 from ctgen.common.verification import EXACT_TOLERANCE, relative_error
-from ctgen.run import build
-from ctgen.run.cache import cached_generation
+from ctgen.verify import validate
 
 mujoco = pytest.importorskip("mujoco")
-from ctgen.run.mujoco_plant import mujoco_arm  # noqa: E402 (after the skip: it imports mujoco)
+from ctgen.simulate.mujoco_plant import mujoco_arm  # noqa: E402 (after the skip: it imports mujoco)
 
 
 def worst_errors(robot: spec.RobotSpec) -> tuple[float, float]:
@@ -48,7 +48,7 @@ def test_a_wrong_mass_in_the_mjcf_is_caught():
     """The comparison can fail: MuJoCo's model of a link 10 % heavier disagrees."""
     robot = spec.load("planar2")
     arm = mujoco_arm(robot, 1e-3, parameters={"m2": 1.1})
-    lib = build.load_library(cached_generation(robot)[0], robot.name, ["M"])
+    lib = host.load_library(cached_generation(robot)[0], robot.name, ["M"])
     q = np.array([0.3, -0.7])
     assert relative_error(lib.M(q), arm.terms(q, np.zeros(2))[0]) > 0.01
 

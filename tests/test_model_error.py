@@ -12,11 +12,11 @@ from scipy.linalg import expm
 
 import ctgen
 from ctgen import spec
-from ctgen.analysis import gerschgorin, robustness
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import SpecError
 from ctgen.dynamics.model_error import scale_names, with_scale_parameters
-from ctgen.run import simulate
+from ctgen.robustness import egeland, gerschgorin
+from ctgen.simulate import closed_loop
 
 POINT = np.radians([0.0, 60.0, -60.0])
 #: Initial error (rad) small enough that the linearisation predicts the nonlinear loop
@@ -100,11 +100,11 @@ def test_c_simulation_of_a_mismatched_loop_follows_the_linearisation(beta, durat
     """beta = 1.3: stable though the radius test fails (r_3 > 10); beta = 1.45: M_C is
     indefinite and the loop diverges. Either way the C simulation of the nonlinear loop
     follows exp(F t) of the linearisation from a small initial error."""
-    options = simulate.SimulationOptions(
+    options = closed_loop.SimulationOptions(
         kp=[100.0], kv=[20.0], amplitude=[0.0], offset=list(POINT), q0=list(POINT + INITIAL_ERROR), dq0=[0.0],
         duration=duration, timing="continuous", ctrl_params={"mc_23": beta})
-    result = simulate.simulate_spec(spec.load("egeland3c"), options)
-    evaluator = robustness.LoopEvaluator(spec.load("egeland3c"))
+    result = closed_loop.simulate_spec(spec.load("egeland3c"), options)
+    evaluator = egeland.LoopEvaluator(spec.load("egeland3c"))
     mc = np.ones((3, 3))
     mc[1, 2] = mc[2, 1] = beta
     A1, A2 = evaluator.evaluate(POINT[None], np.zeros((1, 3)), np.full(3, 100.0), np.full(3, 20.0), mc, np.ones(3))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ctgen import spec
-from ctgen.analysis import monte_carlo, region
+from ctgen.robustness import monte_carlo, region
 from ctgen.spec import uncertain
 
 

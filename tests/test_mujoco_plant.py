@@ -1,4 +1,4 @@
-"""Run, MuJoCo plant: the generated controller with MuJoCo's physics as the plant, against
+"""Simulate, MuJoCo plant: the generated controller with MuJoCo's physics as the plant, against
 the C runtime's own closed loop, and MuJoCo's M and N of URDF arms against the generated ones.
 
 MuJoCo is an implementation of rigid-body dynamics and RK4 that no one here wrote; with the
@@ -14,13 +14,13 @@ import pytest
 from conftest import PANDA, UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis import validate
 from ctgen.common.errors import SimulationError, SpecError
 from ctgen.common.verification import EXACT_TOLERANCE
-from ctgen.run.simulate import SimulationOptions, simulate_spec, summary
+from ctgen.simulate.closed_loop import SimulationOptions, simulate_spec, summary
+from ctgen.verify import validate
 
 pytest.importorskip("mujoco")
-from ctgen.run import mujoco_plant
+from ctgen.simulate import mujoco_plant
 
 #: The two plants run the same RK4 on the same dynamics in a different order of
 #: operations: rounding (1e-16 per step) accumulated over a few thousand steps of a stable

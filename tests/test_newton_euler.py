@@ -9,11 +9,11 @@ from conftest import PANDA, UR5, robot_data
 from specs import SPATIAL_ARM
 
 from ctgen import spec
-from ctgen.analysis.rnea import NewtonEuler
 from ctgen.codegen import pipeline
 from ctgen.dynamics import symbolic
 from ctgen.dynamics.algebra import CasadiAlgebra
 from ctgen.dynamics.symbolic import FORMULATIONS
+from ctgen.verify.numeric_reference import NewtonEuler
 
 #: Two formulations of the same dynamics in double precision (the issue asks 1e-10).
 FORMULATIONS_AGREE = 1e-10

@@ -9,7 +9,7 @@ import reference_planar2 as book
 from conftest import assert_input_error
 from scipy import stats
 
-from ctgen.run.simulate import SimulationOptions, run
+from ctgen.simulate.closed_loop import SimulationOptions, run
 
 STD_Q, STD_DQ, STD_TAU = 1e-3, 2e-2, 0.5
 #: Sample mean and standard deviation of N normal draws: the mean's standard error is

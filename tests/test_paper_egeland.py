@@ -13,15 +13,15 @@ import pytest
 import reference_egeland3 as paper
 
 from ctgen import spec
-from ctgen.analysis import robustness
+from ctgen.robustness import egeland
 
 POINT = np.radians([0.0, 60.0, -60.0])
 
 
 def _analysis(robot):
-    settings = robustness.make_settings(3, [100.0], [20.0], velocity_bound=1.0, velocity_grid=5,
+    settings = egeland.make_settings(3, [100.0], [20.0], velocity_bound=1.0, velocity_grid=5,
                                         angle_step=1.0, ratio="derived")
-    return robustness.analyse(spec.load(robot), settings, ((0, 0),), ((1, 2), (2, 1)))
+    return egeland.analyse(spec.load(robot), settings, ((0, 0),), ((1, 2), (2, 1)))
 
 
 @pytest.fixture(scope="module")

@@ -8,15 +8,15 @@ import pytest
 from conftest import DOUBLE_PENDULUM, UR5, assert_input_error, robot_data
 
 from ctgen import Payload, commands, spec
-from ctgen.analysis import pinocchio_reference
+from ctgen.build import host
+from ctgen.build.cache import cached_generation
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import SpecError
 from ctgen.common.verification import EXACT_TOLERANCE, relative_error
-from ctgen.run import build
-from ctgen.run.cache import cached_generation
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, parse_option
+from ctgen.verify import pinocchio_reference
 
-#: planar2's nominal numbers (gen/robots/planar2.toml).
+#: planar2's nominal numbers (gen/ctgen/robots/planar2.toml).
 M1, M2, A1, A2, G = 1.0, 1.0, 1.0, 1.0, 9.8
 #: A payload beyond the tip of link 2: mass (kg), offset along link 2 (m) and its moment of
 #: inertia about z (kg m^2), the only one a planar arm feels (a flat disc in the x-y plane:
@@ -48,7 +48,7 @@ def _payload(load) -> Payload:
 
 def _library(robot, options=None):
     folder, code = cached_generation(robot, options or GenerationOptions())
-    return build.load_library(folder, robot.name, ("M", "N")), code
+    return host.load_library(folder, robot.name, ("M", "N")), code
 
 
 def _states(n, seed=3):

@@ -9,7 +9,7 @@ import sympy as sp
 from conftest import DOUBLE_PENDULUM, PANDA, UR5, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis import validate
+from ctgen.verify import validate
 
 
 def _panda():
@@ -25,7 +25,7 @@ def test_generated_code_agrees_with_pinocchio(name, samples):
              "double_pendulum": lambda: spec.load(robot_data(DOUBLE_PENDULUM))}.get(name, lambda: spec.load(name))()
     report = validate.validate_against_pinocchio(robot, samples=samples)
     assert report.passed, report.table()
-    # the dynamics, then the tip's kinematics and the task-space laws (ctgen.analysis.validate.KINEMATICS)
+    # the dynamics, then the tip's kinematics and the task-space laws (ctgen.verify.validate.KINEMATICS)
     assert {c.quantity for c in report.checks} == {"M", "N", "G", "id", "fd", "ct_pd", "dN_dq", "dN_ddq",
                                                    *validate.KINEMATICS}
 

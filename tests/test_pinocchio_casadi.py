@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from conftest import PANDA, UR5, robot_data
 
-from ctgen import spec as spec_stage
-from ctgen.analysis import bench, pinocchio_casadi
+import ctgen.spec
+from ctgen.bench import pinocchio_casadi, timing
 from ctgen.codegen.pipeline import GenerationOptions, function_set, symbolic_model
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.spec.types import ChainSelection
@@ -57,7 +57,7 @@ def test_export_holds_locked_joints_at_their_values(tmp_path):
     """The exported Panda (fingers locked, one at 2 cm) is Pinocchio's full URDF model with
     the fingers held there: same joint torques at the bench state."""
     path = robot_data(PANDA)
-    arm = spec_stage.load(path, selection=ChainSelection(tip="panda_hand", locks={"panda_finger_joint1": 0.02}))
+    arm = ctgen.spec.load(path, selection=ChainSelection(tip="panda_hand", locks={"panda_finger_joint1": 0.02}))
     state = bench_state(arm.nq)
     pinocchio_casadi.export_model(arm, state, tmp_path / "model.txt")
     model, line = read_model_text(tmp_path / "model.txt")
@@ -76,13 +76,13 @@ def test_export_holds_locked_joints_at_their_values(tmp_path):
 
 
 def test_friction_is_left_out_of_ctgens_side_only_where_there_is_some():
-    panda = spec_stage.load(robot_data(PANDA), selection=ChainSelection(tip="panda_hand"))
+    panda = ctgen.spec.load(robot_data(PANDA), selection=ChainSelection(tip="panda_hand"))
     assert pinocchio_casadi.has_friction(panda)  # <dynamics damping="0.003">
     ours = pinocchio_casadi.compared_spec(panda)
     assert ours is not panda and not pinocchio_casadi.has_friction(ours)
-    no_friction = spec_stage.load(robot_data(PANDA), selection=ChainSelection(tip="panda_hand", friction=False))
+    no_friction = ctgen.spec.load(robot_data(PANDA), selection=ChainSelection(tip="panda_hand", friction=False))
     assert pinocchio_casadi.compared_spec(no_friction) is no_friction
-    ur5 = spec_stage.load(robot_data(UR5))  # damping="0.0"
+    ur5 = ctgen.spec.load(robot_data(UR5))  # damping="0.0"
     assert pinocchio_casadi.compared_spec(ur5) is ur5
 
 
@@ -95,7 +95,7 @@ def renamed(function: casadi.Function, name: str) -> casadi.Function:
 def newton_euler_planar2():
     """planar2's ct_pd, id, M, fd and N by ctgen's Newton-Euler formulation, under the
     names and inputs of Pinocchio's functions."""
-    planar2 = spec_stage.load("planar2")
+    planar2 = ctgen.spec.load("planar2")
     model = symbolic_model(planar2, GenerationOptions(formulation="newton-euler"))
     functions = {f.quantity: f.function for f in function_set(model)}
     return planar2, {q: renamed(functions[q], f"{pinocchio_casadi.PREFIX}_{q}") for q in pinocchio_casadi.COMPARED}
@@ -104,14 +104,14 @@ def newton_euler_planar2():
 def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_planar2):
     planar2, functions = newton_euler_planar2
     assert planar2.nq == 2
-    comparison = pinocchio_casadi.side_by_side(planar2, functions, 300, bench.BENCH_CFLAGS,
-                                               bench.ctgen_side)
+    comparison = pinocchio_casadi.side_by_side(planar2, functions, 300, timing.BENCH_CFLAGS,
+                                               timing.ctgen_side)
     assert comparison.agreed, comparison.differences
     assert set(comparison.ctgen_ns) == set(comparison.pinocchio_ns) == set(pinocchio_casadi.COMPARED)
     assert all(ns > 0 for ns in [*comparison.ctgen_ns.values(), *comparison.pinocchio_ns.values()])
     assert comparison.pinocchio_instructions == {q: f.n_instructions() for q, f in functions.items()}
     table = comparison.table().splitlines()
-    assert f"compiled {bench.BENCH_CFLAGS}" in table[0] and "without friction" not in table[0]
+    assert f"compiled {timing.BENCH_CFLAGS}" in table[0] and "without friction" not in table[0]
     rows = {line.split()[0]: line.split() for line in table[2:-2]}
     assert list(rows) == list(pinocchio_casadi.COMPARED)
     for quantity, row in rows.items():  # function, ctgen ns, Pinocchio ns, ratio, instructions of both
@@ -136,8 +136,8 @@ def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
     """An inertia matrix 0.1 % off (a different arm, as a wrong lock would make) is caught."""
     planar2, functions = newton_euler_planar2
     wrong = with_inertia_scaled(functions, 1.001)
-    comparison = pinocchio_casadi.side_by_side(planar2, wrong, 100, bench.BENCH_CFLAGS,
-                                               bench.ctgen_side)
+    comparison = pinocchio_casadi.side_by_side(planar2, wrong, 100, timing.BENCH_CFLAGS,
+                                               timing.ctgen_side)
     assert not comparison.agreed and comparison.disagreements() == ["M"]
     assert comparison.differences["M"] == pytest.approx(1e-3, rel=1e-6)
     assert "DIFFER beyond 1e-12 in M" in comparison.table()
@@ -181,8 +181,8 @@ def test_pinocchio_casadi_route_matches_ctgen(capsys):
     arm with a joint locked at 0.3 rad: outputs equal to 1e-12, the table printed."""
     from ctgen.commands import main
 
-    planar2 = spec_stage.load("planar2")
-    comparison = pinocchio_casadi.compare(planar2, 300, bench.BENCH_CFLAGS, bench.ctgen_side)
+    planar2 = ctgen.spec.load("planar2")
+    comparison = pinocchio_casadi.compare(planar2, 300, timing.BENCH_CFLAGS, timing.ctgen_side)
     assert comparison.agreed, comparison.differences
     # Pinocchio's recursive algorithms on 2 joints: more instructions than nothing, fewer than a thousand
     assert all(0 < n < 1000 for n in comparison.pinocchio_instructions.values())

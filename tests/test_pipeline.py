@@ -1,4 +1,4 @@
-"""Codegen, pipeline (gen/codegen/pipeline.py): options, the generated code as data, the
+"""Codegen, pipeline (gen/ctgen/codegen/pipeline.py): options, the generated code as data, the
 formulation ``auto`` picks, the banner's regenerate command and the guarded write."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import re
 import pytest
 from specs import planar2_with, replaced
 
+import ctgen.spec
 from ctgen import commands
-from ctgen import spec as spec_stage
 from ctgen.codegen import pipeline
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.commands import generate as generate_verb
@@ -23,7 +23,7 @@ REQUIRED = ("M", "N", "G", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
 
 @pytest.fixture(scope="module")
 def planar2_code():
-    return pipeline.generate(spec_stage.load("planar2"))
+    return pipeline.generate(ctgen.spec.load("planar2"))
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +33,8 @@ def variant_spec(tmp_path_factory):
     folder = tmp_path_factory.mktemp("specs") / "deep" / "folder"
     folder.mkdir(parents=True)
     path = folder / "arm.toml"
-    path.write_bytes(spec_stage.builtin_text("planar2") + b"\n# a variant: another digest\n")
-    return spec_stage.load(str(path))
+    path.write_bytes(ctgen.spec.builtin_text("planar2") + b"\n# a variant: another digest\n")
+    return ctgen.spec.load(str(path))
 
 
 @pytest.fixture(scope="module")
@@ -109,13 +109,13 @@ def test_auto_takes_lagrange_for_planar2(planar2_code):
 
 def test_auto_takes_newton_euler_for_puma560():
     # Six joints: the closed form grows as O(n^3) terms, the recursion as O(n).
-    assert pipeline.generate(spec_stage.load("puma560")).formulation == "newton-euler"
+    assert pipeline.generate(ctgen.spec.load("puma560")).formulation == "newton-euler"
 
 
 def test_regenerate_command_of_a_builtin():
-    planar2 = spec_stage.load("planar2")
+    planar2 = ctgen.spec.load("planar2")
     assert pipeline.regenerate_command(planar2, GenerationOptions()) == "ctgen generate planar2 --name planar2"
-    assert (pipeline.regenerate_command(spec_stage.load("planar2", "arm"), GenerationOptions(symbolic_parameters=True))
+    assert (pipeline.regenerate_command(ctgen.spec.load("planar2", "arm"), GenerationOptions(symbolic_parameters=True))
             == "ctgen generate planar2 --name arm --symbolic-params")
     with_selection = dataclasses.replace(planar2, load_options=("--tip link2",))
     assert (pipeline.regenerate_command(with_selection, GenerationOptions(formulation="lagrange"))
@@ -195,7 +195,7 @@ def test_text_from_the_spec_never_becomes_code(tmp_path):
     path = tmp_path / "evil.toml"
     path.write_text(text)
     try:
-        robot = spec_stage.load(str(path))
+        robot = ctgen.spec.load(str(path))
     except SpecError:
         return  # refusing such names is one correct answer
     code = pipeline.generate(robot)
@@ -207,13 +207,13 @@ def test_an_edited_spec_regenerates_in_place(tmp_path):
     """The user story: a payload changes, the spec is edited and generated again into the
     same folder. Same file, new contents: allowed without --force."""
     path = tmp_path / "arm.toml"
-    original = spec_stage.builtin_text("planar2").decode()
+    original = ctgen.spec.builtin_text("planar2").decode()
     path.write_text(original)
     out = tmp_path / "out"
-    first = pipeline.generate(spec_stage.load(str(path)))
+    first = pipeline.generate(ctgen.spec.load(str(path)))
     first.write(out)
     path.write_text(planar2_with("m2 = 1.0", "m2 = 1.5"))
-    second = pipeline.generate(spec_stage.load(str(path)))
+    second = pipeline.generate(ctgen.spec.load(str(path)))
     assert second.spec_digest != first.spec_digest and second.spec_source == first.spec_source == "arm.toml"
     second.write(out)
     assert (out / "planar2.h").read_text() == second.files["planar2.h"]
@@ -221,12 +221,12 @@ def test_an_edited_spec_regenerates_in_place(tmp_path):
 
 def test_a_copy_of_the_same_spec_may_regenerate_the_folder(tmp_path):
     """Same contents under another file name: the same spec digest, so not another spec."""
-    text = spec_stage.builtin_text("planar2")
+    text = ctgen.spec.builtin_text("planar2")
     (tmp_path / "a.toml").write_bytes(text)
     (tmp_path / "b.toml").write_bytes(text)
     out = tmp_path / "out"
-    pipeline.generate(spec_stage.load(str(tmp_path / "a.toml"))).write(out)
-    pipeline.generate(spec_stage.load(str(tmp_path / "b.toml"))).write(out)
+    pipeline.generate(ctgen.spec.load(str(tmp_path / "a.toml"))).write(out)
+    pipeline.generate(ctgen.spec.load(str(tmp_path / "b.toml"))).write(out)
     assert "Spec: b.toml" in (out / "planar2.h").read_text()
 
 

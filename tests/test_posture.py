@@ -1,4 +1,4 @@
-"""The default posture of a task-space run (ctgen.run.posture, simulate.default_posture):
+"""The default posture of a task-space run (ctgen.simulate.posture, closed_loop.default_posture):
 Yoshikawa's manipulability against planar2's closed form, the search's optimum against the
 closed form and, on the UR5 and the Panda, against Pinocchio's Jacobian (a stationary
 point and a local maximum of w found by finite differences); and the default runs that
@@ -16,8 +16,8 @@ from conftest import arm_spec, assert_input_error, planar2_closed_form_jacobian
 from specs import PLANAR3
 
 from ctgen import commands, spec
-from ctgen.analysis import pinocchio_reference
-from ctgen.run import posture, simulate
+from ctgen.simulate import closed_loop, posture
+from ctgen.verify import pinocchio_reference
 
 #: The search's optimum is L-BFGS-B's, on a finite-difference gradient (steps of 1e-8):
 #: w is flat at its maximum, so the angle is good to about the square root of its
@@ -135,8 +135,8 @@ def test_default_posture_is_a_maximum_of_the_measure_by_pinocchio(name):
     along every joint a bound does not hold, and the Hessian over those joints (second
     differences) has no positive eigenvalue; and the measure there exceeds the start's."""
     robot = arm_spec(name)
-    code = simulate.run_code(robot, simulate.SimulationOptions())
-    found = np.array(simulate.default_posture(robot, code))
+    code = closed_loop.run_code(robot, closed_loop.SimulationOptions())
+    found = np.array(closed_loop.default_posture(robot, code))
     reference = pinocchio_reference.reference_for(robot)
     start = posture.search_start(robot.joints)
     bounds = posture.search_bounds(robot.joints, start)
@@ -182,12 +182,12 @@ def test_the_controllers_numbers_give_the_posture(tmp_path):
     path = tmp_path / "planar3.toml"
     path.write_text(PLANAR3)
     plant = spec.load(str(path))
-    options = simulate.SimulationOptions(controller="osc", task_trajectory="circle", ctrl_params={"a1": 0.4})
-    ours = simulate.default_posture(plant, simulate.run_code(plant, options))
+    options = closed_loop.SimulationOptions(controller="osc", task_trajectory="circle", ctrl_params={"a1": 0.4})
+    ours = closed_loop.default_posture(plant, closed_loop.run_code(plant, options))
     path.write_text(PLANAR3.replace("a1 = 1.0", "a1 = 0.4"))
     controller = spec.load(str(path))
-    theirs = simulate.default_posture(controller, simulate.run_code(controller, simulate.SimulationOptions()))
-    own = simulate.default_posture(plant, simulate.run_code(plant, simulate.SimulationOptions()))
+    theirs = closed_loop.default_posture(controller, closed_loop.run_code(controller, closed_loop.SimulationOptions()))
+    own = closed_loop.default_posture(plant, closed_loop.run_code(plant, closed_loop.SimulationOptions()))
     assert ours == theirs and np.abs(np.subtract(ours, own)).max() > 0.05, (ours, theirs, own)
 
 
@@ -230,10 +230,10 @@ def test_every_arm_follows_the_default_references(name, trajectory, law):
     """Every arm from its default posture, exact inverse (damping 0), tracks each default
     reference. From 0.5 rad per joint planar2 and the UR5 diverged on the line and the
     circle (straight elbow); with the position's w alone the Stanford arm's wrist was
-    singular, and with w_p w_t the Panda's pose run diverged (ctgen.run.posture)."""
+    singular, and with w_p w_t the Panda's pose run diverged (ctgen.simulate.posture)."""
     robot = arm_spec(name)
-    options = simulate.SimulationOptions(controller=law, task_trajectory=trajectory, duration=1.5, log_every=10)
-    result = simulate.simulate_spec(robot, options)
+    options = closed_loop.SimulationOptions(controller=law, task_trajectory=trajectory, duration=1.5, log_every=10)
+    result = closed_loop.simulate_spec(robot, options)
     after = result.t >= 1.0
     ex = np.abs(result.block("ex"))
     rows = [0, 1] if name == "planar2" else list(range(6))  # planar2 controls x and y

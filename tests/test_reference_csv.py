@@ -1,4 +1,4 @@
-"""Reference trajectories from CSV samples (ctgen.run.reference_csv, runtime_c/trajectory.c):
+"""Reference trajectories from CSV samples (ctgen.simulate.reference_csv, runtime_c/trajectory.c):
 the built-in sine again from its samples, holding after the end, and every bad file."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import reference_planar2 as book
 from conftest import assert_input_error
 
 from ctgen.common.errors import SpecError
-from ctgen.run import reference_csv
-from ctgen.run.simulate import SimulationOptions, run
+from ctgen.simulate import reference_csv
+from ctgen.simulate.closed_loop import SimulationOptions, run
 
 AMPLITUDE, PERIOD = 0.1, 2.0
 OMEGA = 2 * math.pi / PERIOD

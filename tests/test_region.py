@@ -13,9 +13,8 @@ import pytest
 from conftest import PANDA, UR5, ctgen_env, robot_data
 
 from ctgen import spec
-from ctgen.analysis import region
 from ctgen.codegen.pipeline import GenerationOptions, symbolic_model
-from ctgen.run import distributed, sweep
+from ctgen.robustness import distributed, region, sweep
 from ctgen.spec import uncertain
 
 # Central differences of step 1e-6 on a loop of norm ~1e3: truncation ~1e-9, rounding ~1e-7.
@@ -88,7 +87,7 @@ def _pinocchio_crossing(path: str, arm, point: dict, high: float) -> float:
     Pinocchio's crba and computeRNEADerivatives on the URDF with the payload appended."""
     import pinocchio as pin
 
-    from ctgen.analysis import pinocchio_reference as ref
+    from ctgen.verify import pinocchio_reference as ref
 
     base = ref.model_from_urdf(path, arm, {})
     n = base.nv

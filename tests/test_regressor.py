@@ -8,7 +8,6 @@ import pytest
 from conftest import PANDA, UR5, robot_data
 
 from ctgen import spec
-from ctgen.analysis import pinocchio_reference
 from ctgen.codegen import functions, pipeline, regressor
 from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
 from ctgen.dynamics.regressor import (
@@ -18,6 +17,7 @@ from ctgen.dynamics.regressor import (
     standard_parameters,
     standard_values,
 )
+from ctgen.verify import pinocchio_reference
 
 ARMS = ("planar2", "puma560", "stanford", "panda", "ur5")
 SAMPLES = 50
@@ -124,9 +124,9 @@ def test_header_names_every_column(planar2_dir):
 
 
 def test_compiled_regressor_agrees_with_its_casadi_function(planar2_dir):
-    from ctgen.run import build
+    from ctgen.build import host
 
-    lib = build.load_library(planar2_dir, "planar2", ("regressor", "regressor_base"))
+    lib = host.load_library(planar2_dir, "planar2", ("regressor", "regressor_base"))
     arm = _Arm("planar2")
     for q, dq, ddq, _ in random_states(2, 20, seed=9):
         assert relative_error(lib["regressor"](q, dq, ddq)[0], np.array(arm.Y(q, dq, ddq))) < EXACT_TOLERANCE

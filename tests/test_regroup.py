@@ -12,7 +12,6 @@ import pytest
 import sympy as sp
 from conftest import arm_spec
 
-from ctgen.analysis import pinocchio_reference
 from ctgen.common.verification import EXACT_TOLERANCE
 from ctgen.dynamics import crba, newton_euler, regroup
 from ctgen.dynamics.algebra import CasadiAlgebra, SympyAlgebra
@@ -20,6 +19,7 @@ from ctgen.dynamics.base_parameters import base_parameters
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.lagrange import lagrange
 from ctgen.dynamics.regressor import standard_values
+from ctgen.verify import pinocchio_reference
 
 ARMS = ["puma560", "stanford", "panda", "ur5"]
 

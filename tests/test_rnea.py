@@ -7,7 +7,7 @@ import reference_planar2 as book
 from specs import ROTATING_SLIDER
 
 from ctgen import spec
-from ctgen.analysis.rnea import NewtonEuler
+from ctgen.verify.numeric_reference import NewtonEuler
 
 
 def test_planar2_newton_euler_equals_equation_1(planar2_spec):

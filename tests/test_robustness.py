@@ -12,9 +12,9 @@ from conftest import ctgen_env
 from specs import planar2_with, replaced
 
 from ctgen import spec
-from ctgen.analysis import robustness
-from ctgen.run import build
-from ctgen.run.cache import cached_generation
+from ctgen.build import host
+from ctgen.build.cache import cached_generation
+from ctgen.robustness import egeland
 
 # Boundaries are bisected to 2^-60 of a bracket of width <= 5e-4: far below this.
 BOUNDARY_TOLERANCE = 1e-9
@@ -23,7 +23,7 @@ M22, M23, M33 = 18.1 + 8.0 + 6.67, 4.0 + 6.67, 6.67
 
 
 def _settings(n, grid=2, step=30.0):
-    return robustness.make_settings(n, [100.0], [20.0], velocity_bound=1.0, velocity_grid=grid,
+    return egeland.make_settings(n, [100.0], [20.0], velocity_bound=1.0, velocity_grid=grid,
                                     angle_step=step, ratio="derived")
 
 
@@ -31,7 +31,7 @@ def _settings(n, grid=2, step=30.0):
 def egeland3c_result():
     s = spec.load("egeland3c")
     settings = _settings(3)
-    return robustness.analyse(s, settings, ((0, 0),), ((1, 2), (2, 1))), s, settings
+    return egeland.analyse(s, settings, ((0, 0),), ((1, 2), (2, 1))), s, settings
 
 
 def test_alpha_ranges_against_closed_forms(egeland3c_result):
@@ -66,8 +66,8 @@ def test_beta_ranges_against_closed_forms(egeland3c_result):
 
 def test_exact_eigenvalues_are_numpys_eigenvalues_of_the_generated_F(egeland3c_result):
     result, s, settings = egeland3c_result
-    library = build.load_library(cached_generation(s)[0], s.name, ("lin_F",))
-    box = robustness.velocity_box(3, settings.velocity_bound, settings.velocity_grid)
+    library = host.load_library(cached_generation(s)[0], s.name, ("lin_F",))
+    box = egeland.velocity_box(3, settings.velocity_bound, settings.velocity_grid)
     expected = []
     for dq in box:
         F = library["lin_F"](settings.point, dq, np.zeros(3), settings.kp, settings.kv, np.ones((3, 3)),
@@ -113,9 +113,9 @@ def test_bad_options_are_one_line_exit_2(options, tmp_path):
 
 
 def test_interval_side_bisects_a_known_boundary():
-    assert robustness.interval_side(lambda s: s < 1.2345, +1.0) == pytest.approx(1.2345, abs=BOUNDARY_TOLERANCE)
-    assert robustness.interval_side(lambda s: s > -3.5, -1.0) == pytest.approx(-3.5, abs=BOUNDARY_TOLERANCE)
-    assert robustness.interval_side(lambda s: np.ones_like(s, dtype=bool), +1.0) is None
+    assert egeland.interval_side(lambda s: s < 1.2345, +1.0) == pytest.approx(1.2345, abs=BOUNDARY_TOLERANCE)
+    assert egeland.interval_side(lambda s: s > -3.5, -1.0) == pytest.approx(-3.5, abs=BOUNDARY_TOLERANCE)
+    assert egeland.interval_side(lambda s: np.ones_like(s, dtype=bool), +1.0) is None
 
 
 def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_path):
@@ -126,7 +126,7 @@ def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_pa
     heavy = tmp_path / "heavy.toml"
     text = replaced(planar2_with("m2 = 1.0", "m2 = 1.5"), 'name = "planar2"', 'name = "heavy"')
     heavy.write_text(text)
-    evaluator = robustness.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
+    evaluator = egeland.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
     f, s = _loop("planar2", True)
     p = np.array([v for _, v in s.parameters])
     pc = p.copy()

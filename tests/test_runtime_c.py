@@ -7,15 +7,15 @@ import subprocess
 import pytest
 from conftest import have
 
-from ctgen.run import build
-from ctgen.run.simulate import CONTROLLERS, TASK_CONTROLLERS, TASK_TRAJECTORIES
+from ctgen.build import host
+from ctgen.simulate.closed_loop import CONTROLLERS, TASK_CONTROLLERS, TASK_TRAJECTORIES
 
 STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
 SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 
 
 def _make(target, build_dir, planar2_dir=None, **variables):
-    command = ["make", "--no-print-directory", "-C", str(build.runtime_dir()), f"BUILD_DIR={build_dir}"]
+    command = ["make", "--no-print-directory", "-C", str(host.runtime_dir()), f"BUILD_DIR={build_dir}"]
     if planar2_dir is not None:
         command += ["ROBOT=planar2", f"GEN_DIR={planar2_dir}"]
     command += [f"{k}={v}" for k, v in variables.items()]

@@ -9,7 +9,7 @@ from conftest import assert_input_error
 from scipy.linalg import expm
 
 from ctgen import commands
-from ctgen.run.simulate import SimulationOptions, run
+from ctgen.simulate.closed_loop import SimulationOptions, run
 
 KP, KV = 100.0, 20.0
 H = 1e-3
@@ -161,7 +161,7 @@ def _worst_error(result, after=1.0):
 
 def test_plant_param_equal_to_the_controllers_is_the_nominal_run():
     from ctgen import spec
-    from ctgen.run.simulate import simulate_spec
+    from ctgen.simulate.closed_loop import simulate_spec
 
     nominal = simulate_spec(spec.load("planar2"), SimulationOptions())
     same = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.0}))
@@ -177,7 +177,7 @@ def test_a_plant_payload_at_the_tip_is_a_heavier_tip_mass():
     """planar2's link 2 is a point mass m2 at its frame's origin: a point payload there is
     physically the same arm as m2 + payload (an independent formulation of the plant)."""
     from ctgen import Payload, spec
-    from ctgen.run.simulate import simulate_spec
+    from ctgen.simulate.closed_loop import simulate_spec
 
     robot = spec.load("planar2")
     loaded = simulate_spec(robot, SimulationOptions(plant_payload=Payload(0.5)))

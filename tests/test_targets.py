@@ -1,4 +1,4 @@
-"""Targets (ctgen.run.targets): host gcc/clang, aarch64 under qemu against the host,
+"""Targets (ctgen.build.targets): host gcc/clang, aarch64 under qemu against the host,
 Cortex-M4F static libraries in double and float, the float-versus-double error of every
 generated function, and the generated CMakeLists.txt used by add_subdirectory."""
 
@@ -12,10 +12,10 @@ import pytest
 from conftest import assert_input_error, have
 
 from ctgen import commands
+from ctgen.build import host as build_stage
+from ctgen.build import targets
 from ctgen.common.errors import BuildError
-from ctgen.run import build as build_stage
-from ctgen.run import targets
-from ctgen.run.simulate import parse_csv
+from ctgen.simulate.closed_loop import parse_csv
 
 #: float has eps = 6.0e-8. The worst function is fd, whose LDL^T solve amplifies rounding
 #: by about cond(M) (below 40 for planar2) over a few dozen flops; 1e-4 bounds that with

@@ -13,9 +13,9 @@ from conftest import PANDA, UR5, assert_input_error, robot_data
 from scipy.spatial.transform import Rotation
 
 from ctgen import commands, spec
-from ctgen.analysis import pinocchio_reference
 from ctgen.codegen import kinematics, laws, pipeline
-from ctgen.run import simulate
+from ctgen.simulate import closed_loop
+from ctgen.verify import pinocchio_reference
 
 #: The laws and Pinocchio's aba/frame acceleration are independent double-precision
 #: computations through M^-1 and (J M^-1 J^T)^-1: rounding times their condition
@@ -138,10 +138,10 @@ def test_planar2_task_error_decays_like_the_closed_form(law):
     robot = spec.load("planar2")
     q_rest, q0 = [0.3, 1.2], [0.35, 1.1]
     kp, kv = 49.0, 10.0  # wn = 7, zeta = 5/7: an underdamped decay, not the double pole
-    options = simulate.SimulationOptions(controller=law, kp=[kp], kv=[kv], task_trajectory="line",
+    options = closed_loop.SimulationOptions(controller=law, kp=[kp], kv=[kv], task_trajectory="line",
                                          q_rest=q_rest, q0=q0, timing="continuous", duration=1.5,
                                          task_delta=[0.1, -0.05, 0.0], move_time=1.0, log_every=10)
-    result = simulate.simulate_spec(robot, options)
+    result = closed_loop.simulate_spec(robot, options)
     ex = result.block("ex")[:, :2]
     expected = _closed_form(result.t, ex[0], [0.0, 0.0], kp, kv)
     assert np.abs(ex[0]).min() > 1e-2  # a real initial error
@@ -150,9 +150,9 @@ def test_planar2_task_error_decays_like_the_closed_form(law):
 
 def test_task_columns_of_the_csv():
     robot = spec.load("planar2")
-    options = simulate.SimulationOptions(controller="ct_task", task_trajectory="circle", q_rest=[0.3, 1.2],
+    options = closed_loop.SimulationOptions(controller="ct_task", task_trajectory="circle", q_rest=[0.3, 1.2],
                                          duration=0.2, log_every=50)
-    result = simulate.simulate_spec(robot, options)
+    result = closed_loop.simulate_spec(robot, options)
     assert result.columns[-18:] == tuple(f"{g}{k}" for g in ("x", "xr", "ex") for k in range(1, 7))
     np.testing.assert_allclose(result.block("ex")[:, :3], result.block("xr")[:, :3] - result.block("x")[:, :3],
                                atol=1e-15)

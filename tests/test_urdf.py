@@ -8,9 +8,9 @@ import sympy as sp
 from conftest import PANDA, UR5, robot_data
 
 from ctgen import commands, spec
-from ctgen.analysis.rnea import NewtonEuler
 from ctgen.common.errors import SpecError
 from ctgen.spec import urdf
+from ctgen.verify.numeric_reference import NewtonEuler
 
 
 def _panda(**selection):

@@ -6,9 +6,9 @@ import pytest
 from specs import planar2_with
 
 from ctgen import spec
-from ctgen.analysis import validate
 from ctgen.codegen import pipeline
 from ctgen.common.verification import central_difference
+from ctgen.verify import validate
 
 
 def test_planar2_validates(planar2_spec, planar2_dir):

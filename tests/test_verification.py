@@ -1,4 +1,4 @@
-"""Common, verification (gen/common/verification.py): relative errors, central differences,
+"""Common, verification (gen/ctgen/common/verification.py): relative errors, central differences,
 residuals and the Check/Report rows every ``ctgen validate``/``derivatives`` table prints."""
 
 from __future__ import annotations

@@ -17,9 +17,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from ctgen import spec as spec_stage
-from ctgen.run import build
-from ctgen.run.cache import cached_generation
+import ctgen.spec
+from ctgen.build import host
+from ctgen.build.cache import cached_generation
 from ctgen.spec.types import ChainSelection
 
 LEVELS = ("-O2", "-O3")
@@ -29,7 +29,7 @@ CALLS = "200000"
 
 def compile_seconds(folder: Path, robot: str, quantity: str, level: str, out: Path) -> float:
     start = time.perf_counter()
-    build.run_tool([build.compiler(), *build.STRICT_FLAGS, level, "-fPIC", "-c", str(folder / f"{robot}_{quantity}.c"),
+    host.run_tool([host.compiler(), *host.STRICT_FLAGS, level, "-fPIC", "-c", str(folder / f"{robot}_{quantity}.c"),
                     "-o", str(out / f"{quantity}{level}.o")])
     return time.perf_counter() - start
 
@@ -50,13 +50,13 @@ def main() -> None:
     parser.add_argument("spec")
     parser.add_argument("--tip")
     args = parser.parse_args()
-    robot = spec_stage.load(args.spec, selection=ChainSelection(tip=args.tip))
+    robot = ctgen.spec.load(args.spec, selection=ChainSelection(tip=args.tip))
     folder, code = cached_generation(robot)
     order = sorted(code.quantities, key=lambda q: -(folder / f"{robot.name}_{q}.c").stat().st_size)
     with tempfile.TemporaryDirectory() as tmp:
         seconds = {(q, level): compile_seconds(folder, robot.name, q, level, Path(tmp)) for q in order for level in LEVELS}
-    cflags = {level: " ".join((build.STRICT_FLAGS[0], level, *build.STRICT_FLAGS[1:])) for level in LEVELS}
-    programs = {level: build.build_runtime_program(folder, robot.name, "ctgen_bench",
+    cflags = {level: " ".join((host.STRICT_FLAGS[0], level, *host.STRICT_FLAGS[1:])) for level in LEVELS}
+    programs = {level: host.build_runtime_program(folder, robot.name, "ctgen_bench",
                                                    {"CFLAGS": cflags[level], "BENCH_REGRESSOR": "yes"})
                 for level in LEVELS}
     ns = best_ns(programs)

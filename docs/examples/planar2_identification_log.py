@@ -13,8 +13,8 @@ import numpy as np
 import sympy as sp
 
 from ctgen import spec
-from ctgen.analysis import excitation
 from ctgen.codegen import functions, pipeline
+from ctgen.identify import excitation
 
 STEP = 0.01  # s
 NOISE = 0.02  # N m

@@ -23,8 +23,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ctgen.analysis.bench import BENCH_CFLAGS
-from ctgen.run import build
+from ctgen.bench.timing import BENCH_CFLAGS
+from ctgen.build import host
 
 SOURCE = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -65,7 +65,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         source, program = Path(tmp) / "trig_cost.c", Path(tmp) / "trig_cost"
         source.write_text(SOURCE.replace("@N@", str(n)))
-        build.run_tool([build.compiler(), *BENCH_CFLAGS.split(), str(source), "-o", str(program), "-lm"])
+        host.run_tool([host.compiler(), *BENCH_CFLAGS.split(), str(source), "-o", str(program), "-lm"])
         subprocess.run([str(program)], check=True, env=dict(os.environ))
     return 0
 

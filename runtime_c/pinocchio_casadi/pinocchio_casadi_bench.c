@@ -1,6 +1,6 @@
 /*
  * pinocchio_casadi_bench.c -- the C that CasADi emits for Pinocchio<casadi::SX>'s functions
- * (pinocchio_casadi.cpp, emitted by gen/analysis/pinocchio_casadi.py as pinocchio_casadi.c),
+ * (pinocchio_casadi.cpp, emitted by gen/ctgen/bench/pinocchio_casadi.py as pinocchio_casadi.c),
  * timed beside ctgen's own C of the same arm, in this one program, at the state ctgen_bench
  * prints: each pair in alternating repetitions (bench_timing.h), so that a slow spell of a
  * shared machine falls on both sides of a ratio.

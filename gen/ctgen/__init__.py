@@ -1,0 +1,32 @@
+"""ctgen: symbolic computed-torque code generation for robot arms.
+
+Stages, one sub-package each, data flowing one way (import-linter checks it):
+``spec`` -> ``dynamics`` -> ``codegen`` -> ``build`` -> ``simulate`` -> ``verify`` :
+``identify`` : ``robustness`` : ``bench`` (one layer of siblings) -> ``api`` -> ``commands``,
+with ``common`` beneath them all. The Python API (:mod:`ctgen.api`) is re-exported here::
+
+    import ctgen
+    lib = ctgen.load("planar2").compile()
+    lib.M([0.1, 0.2])
+"""
+
+
+from ctgen.common.version import __version__
+
+__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
+           "SimulationOptions", "SimulationResult", "__version__", "builtin_robots", "load"]
+
+
+def __getattr__(name: str):
+    """The API's names, imported from :mod:`ctgen.api` when first used (PEP 562), so that
+    importing one stage (``ctgen simulate`` with a warm cache) does not import them all:
+    the robustness stage alone (scipy.stats, ...) takes longer than a cached simulation."""
+    if name in __all__:
+        from ctgen import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'ctgen' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *__all__])

@@ -1,0 +1,1 @@
+"""Bench: nanoseconds per call of the generated functions, beside Pinocchio and its code generation."""

@@ -1,0 +1,386 @@
+"""Build, targets: compile the generated C and the runtime for a named target
+(``ctgen build SPEC --target NAME``), run it where a runner exists, report sizes.
+
+Targets: the host (``cc``, ``gcc``, ``clang``), ``aarch64-linux-gnu`` (statically linked,
+run under ``qemu-aarch64``) and ``cortex-m4f`` (``arm-none-eabi-gcc``: a freestanding static
+library of the generated functions, the controller table, the controller step and the
+trajectories, with its text/data/bss sizes and a check that it calls nothing beyond libm
+and the compiler's own runtime; and the simulator linked with newlib's semihosting
+library, run on QEMU's mps2-an386 Cortex-M4 board). Every build uses the strict flags and
+``REAL=double`` or ``float``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ctgen.build import host
+from ctgen.codegen.pipeline import generate
+from ctgen.common.errors import BuildError
+from ctgen.common.files import write_text
+from ctgen.common.run_log import parse_csv
+from ctgen.common.verification import relative_error
+from ctgen.spec.types import RobotSpec
+
+#: Warning flags of every target build (docs/contracts.md, "Files and compilers", plus
+#: -Wconversion, which the generated code and the runtime keep in double and in float).
+TARGET_WARNINGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion")
+#: The floating-point unit of a Cortex-M4F: single precision in hardware, hard-float ABI;
+#: -ffreestanding because there is no hosted C library (it also stops GCC turning copy
+#: and zeroing loops into memcpy/memset calls, which the firmware library must not make).
+CORTEX_M4F_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-ffreestanding")
+#: Two IEEE-754 builds of the same C (no FMA contraction under -std=c99) differ only where
+#: their libm results do (newlib's sin is not glibc's): an ulp here and there, which the
+#: stable closed loop does not amplify. Relative to the size of each quantity over all
+#: joints (column_relative_difference), measured on Example 3.4-1: 0 for aarch64/glibc in
+#: both precisions; for the Cortex-M4F/newlib 6.2e-16 in double and 4.0e-7 in float. 1e-12 in double and 1e-4 in
+#: float (eps 6e-8: about 1700 ulps) leave wide margins that a miscompiled or wrongly
+#: typed build would not stay within.
+CROSS_RUN_RTOL = {"double": 1e-12, "float": 1e-4}
+#: Samples of the float-versus-double comparison of every generated function.
+PRECISION_SAMPLES = 200
+PRECISIONS = ("double", "float")
+
+
+@dataclass(frozen=True)
+class Target:
+    """A toolchain and what can be done with its output.
+
+    Attributes
+    ----------
+    name : str
+    cc, ar : str
+        Compiler and archiver commands.
+    cflags, ldflags : tuple of str
+        Target flags added to TARGET_WARNINGS, and link flags.
+    runner : tuple of str
+        Command prefix that runs a target program on this machine; empty for the host.
+    size_tool : str
+        The binutils ``size`` of the toolchain.
+    packages : str
+        Debian packages that provide the toolchain (and runner), for the error message.
+    startup : str
+        Start-up file of ``runtime_c`` linked first into the programs, or "".
+    semihosting : bool
+        The programs are bare-metal images: ``runner`` is a QEMU system emulator that
+        loads them with ``-kernel`` and passes argv and stdio by semihosting. The
+        firmware library is then freestanding and checked for libc calls.
+    """
+
+    name: str
+    cc: str
+    ar: str
+    cflags: tuple
+    ldflags: tuple
+    runner: tuple
+    size_tool: str
+    packages: str
+    startup: str = ""
+    semihosting: bool = False
+
+    def command(self, program: Path, arguments: list) -> list:
+        """The command line that runs ``program arguments`` for this target here."""
+        if not self.semihosting:
+            return [*self.runner, str(program), *arguments]
+        # QEMU's option syntax: commas inside a value are written twice.
+        argv = ",".join(f"arg={a.replace(',', ',,')}" for a in [program.name, *arguments])
+        return [*self.runner, "-semihosting-config", f"enable=on,target=native,{argv}", "-kernel", str(program)]
+
+
+TARGETS = {
+    "host": Target("host", host.compiler(), "ar", (), (), (), "size", "gcc"),
+    "host-gcc": Target("host-gcc", "gcc", "ar", (), (), (), "size", "gcc"),
+    "host-clang": Target("host-clang", "clang", "ar", (), (), (), "size", "clang"),
+    "aarch64-linux-gnu": Target("aarch64-linux-gnu", "aarch64-linux-gnu-gcc", "aarch64-linux-gnu-ar", (),
+                                ("-static",), ("qemu-aarch64",), "aarch64-linux-gnu-size",
+                                "gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user"),
+    "cortex-m4f": Target("cortex-m4f", "arm-none-eabi-gcc", "arm-none-eabi-ar", CORTEX_M4F_FLAGS,
+                         ("--specs=rdimon.specs", "-Wl,--section-start=.vectors=0x0"),
+                         ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
+                          "-serial", "none"),
+                         "arm-none-eabi-size", "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm",
+                         startup="startup_mps2_an386.c", semihosting=True),
+}
+
+
+def require_tools(target: Target, run: bool) -> None:
+    """BuildError naming the Debian packages when a tool of ``target`` is missing."""
+    tools = [target.cc, target.ar, "make"] + (list(target.runner)[:1] if run else [])
+    missing = [t for t in tools if shutil.which(t) is None]
+    if missing:
+        raise BuildError(f"target {target.name}: {', '.join(missing)} not found "
+                         f"(Debian: apt-get install {target.packages})")
+
+
+@dataclass(frozen=True)
+class TargetBuild:
+    """What one ``make`` for one target and precision produced."""
+
+    target: Target
+    real: str
+    folder: Path
+    robot: str
+
+    @property
+    def firmware_library(self) -> Path:
+        return self.folder / f"libctgen_{self.robot}_firmware.a"
+
+    @property
+    def simulator(self) -> Path:
+        return self.folder / "ctgen_sim"
+
+    @property
+    def caller(self) -> Path:
+        return self.folder / "ctgen_call"
+
+
+def make_target(target: Target, real: str, generated_dir: Path, robot: str, folder: Path) -> TargetBuild:
+    """Build the firmware library, ctgen_sim and ctgen_call for ``target`` in ``real``."""
+    folder = Path(folder).resolve()
+    cflags = " ".join((*TARGET_WARNINGS, *target.cflags))
+    startup = [f"STARTUP={host.runtime_dir() / target.startup}"] if target.startup else []
+    host.run_tool(["make", "--no-print-directory", f"-j{os.cpu_count() or 1}", "-C", str(host.runtime_dir()),
+                    f"ROBOT={robot}",
+                    f"GEN_DIR={Path(generated_dir).resolve()}", f"BUILD_DIR={folder}", f"CC={target.cc}",
+                    f"AR={target.ar}", f"CFLAGS={cflags}", f"LDFLAGS={' '.join(target.ldflags)}",
+                    f"REAL={real}", *startup, "firmware", "sim", "call"])
+    return TargetBuild(target, real, folder, robot)
+
+
+def run_program(built: TargetBuild, program: Path, arguments: list) -> str:
+    """Run a program of ``built`` (under its runner) and return its standard output."""
+    command = built.target.command(program, arguments)
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BuildError(f"{' '.join(command)} exited {done.returncode}: {done.stderr.strip()}")
+    return done.stdout
+
+
+# -- what the reports print -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """Section sizes in bytes: code and constants (text), initialised data, zeroed data."""
+
+    text: int
+    data: int
+    bss: int
+
+
+def library_sizes(target: Target, library: Path) -> dict:
+    """Sizes per object of a static library and their total (key ``"total"``)."""
+    out = host.run_tool([target.size_tool, "-t", str(library)])
+    sizes = {}
+    for line in out.splitlines()[1:]:
+        fields = line.split()
+        text, data, bss = (int(v) for v in fields[:3])
+        # "text data bss dec hex NAME (ex LIBRARY)", the last row "(TOTALS)"
+        name = "total" if fields[5] == "(TOTALS)" else fields[5]
+        sizes[name] = Sizes(text, data, bss)
+    return sizes
+
+
+def _defined_symbols(target: Target, archive: str) -> set:
+    out = host.run_tool([target.cc.replace("gcc", "nm"), "--defined-only", "-g", archive])
+    return {line.split()[-1] for line in out.splitlines() if len(line.split()) == 3}
+
+
+def external_calls(target: Target, library: Path) -> dict:
+    """Undefined symbols of ``library`` by where the toolchain defines them.
+
+    Returns
+    -------
+    dict with keys ``libm``, ``compiler runtime`` (libgcc: soft-float and helpers) and
+    ``other`` (anything else, e.g. libc's memcpy), each a sorted list of names. The
+    toolchain's own libm.a and libgcc.a for these flags are asked, not a list of names.
+    """
+    flags = [*target.cflags]
+    nm = target.cc.replace("gcc", "nm")
+    out = host.run_tool([nm, "-u", str(library)])
+    undefined = {line.split()[-1] for line in out.splitlines() if line.strip().startswith("U ")}
+    undefined -= _defined_symbols(target, str(library))
+    libm = host.run_tool([target.cc, *flags, "-print-file-name=libm.a"]).strip()
+    libgcc = host.run_tool([target.cc, *flags, "-print-libgcc-file-name"]).strip()
+    in_libm, in_libgcc = _defined_symbols(target, libm), _defined_symbols(target, libgcc)
+    return {
+        "libm": sorted(s for s in undefined if s in in_libm),
+        "compiler runtime": sorted(s for s in undefined - in_libm if s in in_libgcc),
+        "other": sorted(s for s in undefined if s not in in_libm and s not in in_libgcc),
+    }
+
+
+def parse_call_output(text: str) -> dict:
+    """ctgen_call's lines into {(function, port): array of shape (samples, size)}."""
+    rows: dict = {}
+    for line in text.splitlines():
+        name, _sample, port, *values = line.split(",")
+        rows.setdefault((name, int(port)), []).append([float(v) for v in values])
+    return {key: np.array(value) for key, value in rows.items()}
+
+
+def call_differences(reference_output: str, other_output: str) -> dict:
+    """Worst relative difference of two ctgen_call runs (float against double, or a target
+    against the host) per function and output port: max over samples of
+    max|y_other - y_reference| / max(max|y_reference|, SCALE_FLOOR)."""
+    reference, other = parse_call_output(reference_output), parse_call_output(other_output)
+    if reference.keys() != other.keys():
+        raise BuildError("the two builds evaluated different functions")
+    return {key: max(relative_error(o, r) for o, r in zip(other[key], reference[key]))
+            for key in reference}
+
+
+#: Columns of a logged run compared on a common scale (docs/contracts.md, "CSV columns"): each
+#: quantity's columns share one, and e<i> = qr<i> - q<i> is rounded relative to the
+#: positions it is the difference of, so it shares the positions' scale.
+COLUMN_GROUPS = (("t",), ("q", "qr", "e"), ("dq",), ("tau",))
+
+
+def _group(column: str) -> str:
+    prefix = column.rstrip("0123456789")
+    for group in COLUMN_GROUPS:
+        if prefix in group:
+            return group[0]
+    return column
+
+
+def column_relative_difference(csv_a: str, csv_b: str) -> tuple[float, str, int]:
+    """Worst max|a - b| / scale over the columns of two logged runs, the column where it
+    is, and the number of values compared.
+
+    The scale of a column is that of its quantity over every joint and the whole run
+    (:data:`COLUMN_GROUPS`: max |q|, |qr| together for positions and errors, max |dq| for
+    velocities, max |tau| of all joints for torques), so that a joint whose torque stays
+    near zero is judged against the arm's torques, not against its own rounding.
+    """
+    a, b = parse_csv(csv_a), parse_csv(csv_b)
+    if a.columns != b.columns or a.data.shape != b.data.shape:
+        raise BuildError("the two runs logged different tables")
+    magnitude = np.abs(b.data).max(axis=0)
+    groups = [_group(c) for c in b.columns]
+    group_scale = {g: max(m for m, h in zip(magnitude, groups) if h == g) for g in set(groups)}
+    scale = np.maximum(np.array([group_scale[g] for g in groups]), np.finfo(float).tiny)
+    relative = np.abs(a.data - b.data).max(axis=0) / scale
+    worst = int(np.argmax(relative))
+    return float(relative[worst]), b.columns[worst], int(a.data.size)
+
+
+# -- ctgen build --------------------------------------------------------------------------
+
+
+def grouped_sizes(sizes: dict, robot: str) -> dict:
+    """:func:`library_sizes` with the generated functions' objects (``<robot>_*.o``, one
+    per function) summed into one row, ``<robot>_*.o (<count>)``; the rest as they are."""
+    generated = [s for name, s in sizes.items() if name.startswith(f"{robot}_") and name.endswith(".o")]
+    row = Sizes(*(sum(getattr(s, f) for s in generated) for f in ("text", "data", "bss")))
+    rest = {name: s for name, s in sizes.items() if not (name.startswith(f"{robot}_") and name.endswith(".o"))}
+    return {f"{robot}_*.o ({len(generated)})": row, **rest}
+
+
+#: What a firmware's control loop calls in the firmware library: the binding's set-up and
+#: the controller step (README's example).
+CONTROLLER_STEP_SYMBOLS = ("ctgen_robot_init", "ctgen_robot_controller", "ctgen_controller_step")
+
+
+def controller_step_link(built: TargetBuild, quantities: tuple) -> tuple[Sizes, tuple]:
+    """What a firmware that calls CONTROLLER_STEP_SYMBOLS links from the firmware library
+    (a relocatable link that pulls only the archive members those need; libm and the
+    compiler runtime aside): its sizes and the generated functions in it."""
+    linked = built.folder / "controller_step.o"
+    host.run_tool([built.target.cc, "-nostdlib", "-r", *(f"-Wl,-u,{s}" for s in CONTROLLER_STEP_SYMBOLS),
+                    str(built.firmware_library), "-o", str(linked)])
+    text, data, bss = (int(v) for v in host.run_tool([built.target.size_tool, str(linked)]).splitlines()[1].split()[:3])
+    defined = _defined_symbols(built.target, str(linked))
+    return Sizes(text, data, bss), tuple(q for q in quantities if f"{built.robot}_{q}" in defined)
+
+
+def _sizes_lines(built: TargetBuild, quantities: tuple) -> list[str]:
+    sizes = grouped_sizes(library_sizes(built.target, built.firmware_library), built.robot)
+    lines = [(f"{built.firmware_library.name} ({built.real}): text, data, bss in bytes; a program links "
+              "only the functions it calls"),
+             f"  {'object':<22} {'text':>7} {'data':>6} {'bss':>6}"]
+    for name, s in sizes.items():
+        lines.append(f"  {name:<22} {s.text:>7} {s.data:>6} {s.bss:>6}")
+    step, linked = controller_step_link(built, quantities)
+    lines.append(f"  a controller step links {step.text} bytes of text, {step.data} data, {step.bss} bss "
+                 f"({len(linked)} of the {len(quantities)} generated functions: {' '.join(linked)})")
+    if not built.target.semihosting:
+        return lines  # a hosted C library provides memset and friends; nothing to check
+    calls = external_calls(built.target, built.firmware_library)
+    for kind in ("libm", "compiler runtime", "other"):
+        lines.append(f"  calls into {kind}: {' '.join(calls[kind]) or '(none)'}")
+    if calls["other"]:
+        raise BuildError(f"{built.firmware_library.name} calls {' '.join(calls['other'])}, "
+                         "which is neither libm nor the compiler runtime")
+    return lines
+
+
+def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> list[str]:
+    """Example 3.4-1 and every generated function on the target and on the host reference
+    build (same precision), compared. The CSV comes through stdout, which semihosting
+    carries too."""
+    arguments = ["--controller", "ct_pd"]
+    target_csv = csv_dir / f"{built.target.name}.csv"
+    target_text = run_program(built, built.simulator, arguments)
+    write_text(target_csv, target_text)
+    where = f"under {built.target.runner[0]}" if built.target.runner else "natively"
+    lines = [f"ran Example 3.4-1 ({built.real}) {where}: wrote {target_csv}"]
+    if reference is built:
+        return lines
+    tolerance = CROSS_RUN_RTOL[built.real]
+    host_csv = csv_dir / f"host-reference-{built.real}.csv"  # kept beside the target's, to compare by hand
+    host_text = run_program(reference, reference.simulator, arguments)
+    write_text(host_csv, host_text)
+    worst, column, count = column_relative_difference(target_text, host_text)
+    verdict = "ok" if worst <= tolerance else "FAILED"
+    in_column = f" in column {column}" if worst > 0 else ""
+    lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
+                 f"{in_column} over {count} values (tolerance {tolerance:g}) {verdict}")
+    samples = [str(PRECISION_SAMPLES)]
+    differences = call_differences(run_program(reference, reference.caller, samples),
+                                   run_program(built, built.caller, samples))
+    (name, port), worst = max(differences.items(), key=lambda item: item[1])
+    verdict = "ok" if worst <= tolerance else "FAILED"
+    lines.append(f"{built.target.name} vs host, every generated function at {PRECISION_SAMPLES} inputs: "
+                 f"worst relative difference {worst:.3e} ({name}) {verdict}")
+    return lines
+
+
+def precision_report(double_build: TargetBuild, float_build: TargetBuild, samples: int) -> list[str]:
+    errors = call_differences(run_program(double_build, double_build.caller, [str(samples)]),
+                              run_program(float_build, float_build.caller, [str(samples)]))
+    lines = [f"float vs double, {samples} seeded random inputs, worst relative error:"]
+    lines += [f"  {name + ('' if port == 0 else f' (output {port})'):<28} {err:.3e}"
+              for (name, port), err in errors.items()]
+    return lines
+
+
+def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: bool) -> list[str]:
+    """Generate ``spec`` into ``out/<robot>``, build every precision in ``reals`` into
+    ``out/<real>``; sizes for every build; with ``run``, the target against the host;
+    for float on a target that runs (the host, or any with ``run``), the float-versus-double
+    error of every function, measured on that target."""
+    code = generate(spec)
+    generated = out / spec.name
+    code.write(generated, force=True)  # build products, regenerated at will
+    sources = [name for name in code.files if name.endswith(".c")]
+    lines = [f"wrote {generated} (CMakeLists.txt, {spec.name}.h, {len(sources)} sources {spec.name}_<quantity>.c)"]
+    for real in reals:
+        built = make_target(target, real, generated, spec.name, out / real)
+        lines.append(f"built {target.name} ({real}) with {target.cc}: " + ", ".join(
+            str(p) for p in (built.firmware_library, built.simulator, built.caller) if p.exists()))
+        lines += _sizes_lines(built, code.quantities)
+        if run:
+            host = built if target.name == "host" else make_target(
+                TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
+            lines += _run_lines(built, host, out / real)
+        if real == "float" and (run or not target.runner):
+            double = make_target(target, "double", generated, spec.name, out / "double")
+            lines += precision_report(double, built, PRECISION_SAMPLES)
+    return lines

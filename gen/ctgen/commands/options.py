@@ -1,0 +1,217 @@
+"""Commands, options: the option types and option groups that several verbs share.
+
+Input errors (a bad spec, a bad option value) print one line on stderr and exit with
+status 2 (:class:`Parser`, and :func:`ctgen.commands.main` for errors found later).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+import ctgen.spec
+from ctgen.common.errors import UsageError
+from ctgen.common.text import quoted
+from ctgen.spec.expressions import magnitude_problem
+from ctgen.spec.payload import Payload, parse_option
+from ctgen.spec.types import ChainSelection, RobotSpec
+
+EXIT_INPUT_ERROR = 2
+EXIT_CHECK_FAILED = 1
+#: Ctrl-C: the shell's convention, 128 + SIGINT.
+EXIT_INTERRUPTED = 130
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the project's convention: one line on stderr, exit status 2."""
+
+    def error(self, message):
+        self.exit(EXIT_INPUT_ERROR, f"{self.prog}: {message}\n")
+
+
+# -- option types ---------------------------------------------------------------------------
+
+
+def vector(text: str) -> list:
+    """``1.5`` or ``1,2,3`` -> list of finite floats."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {quoted(text)}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"non-finite value in {quoted(text)}")
+    return values
+
+
+def positive_vector(text: str) -> list:
+    values = vector(text)
+    if not all(v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be > 0, got {quoted(text)}")
+    return values
+
+
+def finite(text: str) -> float:
+    """One finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {quoted(text)}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {quoted(text)}")
+    return value
+
+
+def positive(text: str) -> float:
+    """One finite number > 0."""
+    value = finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {quoted(text)}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {quoted(text)}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {quoted(text)}")
+    return value
+
+
+def assignments(text: str) -> dict:
+    """``name=value,name=value`` -> dict, values finite numbers."""
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not sep or not name.strip() or not math.isfinite(number):
+            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {quoted(text)}")
+        problem = magnitude_problem(number)
+        if problem:
+            raise argparse.ArgumentTypeError(f"{quoted(name.strip())}: {problem}")
+        out[name.strip()] = number
+    return out
+
+
+def payload(text: str) -> Payload:
+    """``MASS[,CX,CY,CZ[,IXX,IYY,IZZ,IXY,IXZ,IYZ]]`` -> Payload (checked when attached)."""
+    try:
+        return parse_option(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: What ``--payload`` and ``--plant-payload`` take, for their help texts.
+PAYLOAD_HELP = ("MASS[,CX,CY,CZ[,IXX,IYY,IZZ,IXY,IXZ,IYZ]]: kg; centre of mass in the body's frame (m, "
+                "default 0); inertia about that centre (kg m^2, default 0)")
+
+
+def merged(dicts: list) -> dict:
+    """The dicts of a repeatable ``assignments`` option as one (later values win)."""
+    return {k: v for d in dicts for k, v in d.items()}
+
+
+# -- option groups --------------------------------------------------------------------------
+
+
+def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
+    """SPEC, --name and the URDF chain selection (every verb but demo)."""
+    parser.add_argument("spec", metavar="SPEC",
+                        help="built-in robot name (e.g. planar2), or path to a .toml spec or a .urdf")
+    parser.add_argument("--name", help="override the robot name, the prefix of every C symbol")
+    urdf = parser.add_argument_group("URDF input")
+    urdf.add_argument("--base", metavar="LINK", help="first link of the chain (default: the root)")
+    urdf.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the end of the longest chain)")
+    urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=assignments, action="append", default=[],
+                      help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
+    urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
+    group = parser.add_argument_group("payload")
+    group.add_argument("--payload", type=payload, metavar="MASS[,...]",
+                       help=f"a payload merged into a body (replaces the spec's [payload]): {PAYLOAD_HELP}")
+    group.add_argument("--payload-link", metavar="NAME",
+                       help="the body carrying --payload: a joint's name or a URDF link (default the last moving body)")
+
+
+def selection(args) -> ChainSelection:
+    return ChainSelection(base=args.base, tip=args.tip, locks=merged(args.lock), friction=not args.no_friction)
+
+
+def payload_argument(args) -> Payload | None:
+    """The --payload of the command line on its --payload-link, or None."""
+    if args.payload is None:
+        if args.payload_link is not None:
+            raise UsageError("--payload-link needs --payload")
+        return None
+    return Payload(args.payload.mass, args.payload.com, args.payload.inertia, args.payload_link)
+
+
+def load_spec(args) -> RobotSpec:
+    """The spec named on the command line, with a URDF's chain selection and a payload."""
+    return ctgen.spec.load(args.spec, args.name, selection(args), payload_argument(args))
+
+
+def add_samples(parser: argparse.ArgumentParser, default: int) -> None:
+    parser.add_argument("--samples", type=positive_int, default=default, help=f"random states (default {default})")
+    parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+
+
+def add_outputs(parser: argparse.ArgumentParser, csv: str | None = None, plot: str | None = None) -> None:
+    csv_default = f" (default {csv})" if csv else ""
+    plot_default = f" (default {plot})" if plot else ""
+    parser.add_argument("--csv", metavar="F", default=csv, help=f"write the logged run as CSV{csv_default}")
+    parser.add_argument("--plot", metavar="F", default=plot, help=f"write a PNG of errors and torques{plot_default}")
+
+
+# -- output paths, checked before any work ---------------------------------------------------
+
+
+def _writable_folder(folder: Path) -> bool:
+    return os.access(folder, os.W_OK | os.X_OK)
+
+
+def check_output_file(path: str, option: str, suffixes: tuple = ()) -> Path:
+    """UsageError unless a file can be written at ``path`` (its folder exists and is
+    writable, it is not a folder, and it ends in one of ``suffixes`` if given)."""
+    target = Path(path)
+    if target.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: is a folder, not a file")
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {quoted(path)}: must end in {' or '.join(suffixes)}")
+    folder = target.parent
+    if not folder.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: the folder {quoted(str(folder))} does not exist")
+    if not _writable_folder(folder):
+        raise UsageError(f"{option} {quoted(path)}: the folder {quoted(str(folder))} is not writable")
+    return target
+
+
+def check_output_folder(path: str, option: str) -> Path:
+    """UsageError unless ``path`` is a writable folder or can be made one (its nearest
+    existing ancestor is a writable folder)."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: exists and is not a folder")
+    ancestor = target
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise UsageError(f"{option} {quoted(path)}: {quoted(str(ancestor))} is a file, not a folder")
+    if not _writable_folder(ancestor):
+        raise UsageError(f"{option} {quoted(path)}: {quoted(str(ancestor))} is not writable")
+    return target
+
+
+def check_outputs(args) -> None:
+    """The --csv (any name) and --plot (a .png) of simulate and demo."""
+    if args.csv:
+        check_output_file(args.csv, "--csv")
+    if args.plot:
+        check_output_file(args.plot, "--plot", (".png",))
+    if args.csv and args.plot and Path(args.csv).resolve() == Path(args.plot).resolve():
+        raise UsageError("--csv and --plot name the same file")

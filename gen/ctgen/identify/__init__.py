@@ -1,0 +1,1 @@
+"""Identify: excitation trajectories and base-parameter identification from logged data."""

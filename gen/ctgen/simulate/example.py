@@ -1,0 +1,53 @@
+"""Simulate, example: Lewis et al. Example 3.4-1, the defaults of simulation and analysis.
+
+The numbers are written once, in the C runtime's ``ctgen_defaults.h``; this module reads
+its ``#define CTGEN_DEFAULT_<NAME> <value>`` lines, so ``ctgen_sim``, ``ctgen simulate``,
+``ctgen demo`` and ``ctgen robustness`` cannot disagree.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from dataclasses import dataclass
+
+from ctgen.build.host import runtime_dir
+
+_DEFINE = re.compile(r"^#define CTGEN_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
+
+
+@dataclass(frozen=True)
+class Example341:
+    """The book's example: gains, reference, integration (SI units, rad).
+
+    Attributes
+    ----------
+    t_end, step : float
+        Simulated time and RK4 step (s).
+    kp, kv, ki : float
+        Gains of every joint (1/s^2, 1/s, 1/s^3 for the computed-torque laws).
+    amp, period, offset : float
+        The sine reference qr_i = offset + amp sin(2 pi t / period + (i - 1) pi / 2).
+    q_start, q_end, move_time : float
+        The default rest-to-rest quintic.
+    """
+
+    t_end: float
+    step: float
+    kp: float
+    kv: float
+    ki: float
+    amp: float
+    period: float
+    offset: float
+    q_start: float
+    q_end: float
+    move_time: float
+
+
+@functools.cache
+def example_3_4_1() -> Example341:
+    """The values of ``runtime_c/ctgen_defaults.h``."""
+    text = (runtime_dir() / "ctgen_defaults.h").read_text()
+    values = {name.lower(): float(value) for name, value in _DEFINE.findall(text)}
+    return Example341(**values)

@@ -1,0 +1,290 @@
+"""Verify, audit (``ctgen audit``): is a dynamic model physically consistent, and if not, where?
+
+Rigid-body dynamics M(q) qdd + V(q, dq) + G(q) = tau has three structural properties, and
+a model typed in by hand (or recovered from a scan) can violate each:
+
+1. M is symmetric and positive definite over the joint range.
+2. The velocity terms come from M: V_k = sum_ij Gamma_kij dq_i dq_j with the Christoffel
+   symbols Gamma_kij = 1/2 (dM_ki/dq_j + dM_kj/dq_i - dM_ij/dq_k). Conversely the
+   symbols determine the gradient of M, dM_ij/dq_k = Gamma_ijk + Gamma_jik, so the
+   velocity terms either imply an inertia matrix (when that gradient is integrable) or
+   are not the velocity terms of any inertia matrix.
+3. G is the gradient of one potential: dG_i/dq_j = dG_j/dq_i.
+
+Where M and the velocity terms disagree, the audit decides entry by entry which side to
+believe: an entry of M is corrected when the velocity terms imply an integrable gradient
+for it that differs from the given one (several printed terms then agree with each other
+against one entry); the velocity terms are corrected where they imply no inertia matrix.
+The corrected expressions are reported in the model's own sign convention. The constant
+the velocity terms cannot determine is kept from the given entry (its mean over the
+revolute joint angles). Zero tests are numeric, at seeded random joint states and
+randomly perturbed parameters, so no simplification has to succeed for a check to be
+right; the printed expressions are simplified for reading only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ctgen.dynamics.algebra import SympyAlgebra
+from ctgen.dynamics.explicit import potential_from_gravity
+from ctgen.dynamics.lagrange import Dynamics, coriolis_matrix
+from ctgen.dynamics.symbolic import sympy_dynamics
+from ctgen.spec.explicit import DEFAULT_RANGE
+from ctgen.spec.types import RobotSpec
+
+#: Joint states (and parameter perturbations) at which each identity is tested.
+ZERO_TEST_POINTS = 24
+#: An expression is zero when it stays below this, relative to the size of the terms it
+#: compares (all O(1) to O(100) here), at every test point: identities that hold exactly
+#: leave double-precision rounding, about 1e-14 relative, so 1e-9 has a wide margin and
+#: no misprinted term (a coefficient, at least 1e-3 of the others) hides below it.
+ZERO_RELATIVE_TOLERANCE = 1e-9
+#: Parameters are scaled by random factors in this range for the zero tests, so that a
+#: coincidence of the nominal numbers cannot make an inconsistent term vanish.
+PARAMETER_PERTURBATION = (0.5, 1.5)
+#: Points of the joint range at which M is checked positive definite.
+DEFINITENESS_POINTS = 4000
+SEED = 20260
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One inconsistency (or note) of a model.
+
+    Attributes
+    ----------
+    check : str
+        Which property: "M symmetric", "M positive definite", "M from velocity terms",
+        "velocity terms from M", "gravity from a potential", "velocity terms quadratic".
+    entry : str
+        Where, e.g. ``M[1,1]`` or ``n[2]`` (1-based, the model's own names).
+    problem : str
+    given, corrected : str
+        The expression as given and as corrected (empty when not applicable).
+    failure : bool
+        False for notes that do not make the model inconsistent.
+    """
+
+    check: str
+    entry: str
+    problem: str
+    given: str = ""
+    corrected: str = ""
+    failure: bool = True
+
+
+@dataclass(frozen=True)
+class AuditReport:
+    """What the audit found; ``corrected`` holds the consistent M, V and G."""
+
+    robot: str
+    findings: tuple
+    checks: tuple
+    corrected_M: sp.Matrix
+    corrected_V: sp.Matrix
+    corrected_G: sp.Matrix
+
+    @property
+    def consistent(self) -> bool:
+        return not any(f.failure for f in self.findings)
+
+    def text(self) -> str:
+        lines = [f"ctgen audit {self.robot}: physical consistency of the model"]
+        lines += [f"  {name:<28} {'ok' if ok else 'INCONSISTENT'}" for name, ok in self.checks]
+        for f in self.findings:
+            lines.append(f"{'inconsistent' if f.failure else 'note'}: {f.check}: {f.entry}: {f.problem}")
+            if f.given:
+                lines.append(f"    given:     {f.given}")
+            if f.corrected:
+                lines.append(f"    corrected: {f.corrected}")
+        lines.append("model is consistent" if self.consistent else
+                     f"{sum(f.failure for f in self.findings)} inconsistent term(s)")
+        return "\n".join(lines)
+
+
+class _ZeroTest:
+    """Numeric zero tests of expressions in q, dq and the parameters (see module doc)."""
+
+    def __init__(self, dyn: Dynamics, nominal: dict, ranges: tuple):
+        rng = np.random.default_rng(SEED)
+        self.symbols = [*dyn.q, *dyn.dq, *nominal]
+        points = []
+        for _ in range(ZERO_TEST_POINTS):
+            q = [rng.uniform(lo, hi) for lo, hi in ranges]
+            dq = list(rng.uniform(-2.0, 2.0, size=len(ranges)))
+            p = [v * rng.uniform(*PARAMETER_PERTURBATION) for v in nominal.values()]
+            points.append(q + dq + p)
+        self.points = np.array(points).T
+
+    def values(self, expr: sp.Expr) -> np.ndarray:
+        f = sp.lambdify(self.symbols, expr, "numpy")
+        return np.broadcast_to(np.asarray(f(*self.points), dtype=float), self.points.shape[1:])
+
+    def is_zero(self, difference: sp.Expr, *compared: sp.Expr) -> bool:
+        scale = max([1.0, *(float(np.max(np.abs(self.values(e)))) for e in compared)])
+        return bool(np.max(np.abs(self.values(difference))) <= ZERO_RELATIVE_TOLERANCE * scale)
+
+
+def christoffel_from_velocity_terms(V: sp.Matrix, dq: sp.Matrix) -> list:
+    """Gamma[k][i][j] = 1/2 d^2 V_k / d dq_i d dq_j, the symbols a quadratic V implies."""
+    n = len(dq)
+    return [[[sp.expand(V[k].diff(dq[i], dq[j]) / 2) for j in range(n)] for i in range(n)] for k in range(n)]
+
+
+def implied_inertia_gradient(gamma: list, n: int) -> list:
+    """dM_ij/dq_k = Gamma_ijk + Gamma_jik, as grad[i][j] = [d/dq_1, ..., d/dq_n]."""
+    return [[[gamma[i][j][k] + gamma[j][i][k] for k in range(n)] for j in range(n)] for i in range(n)]
+
+
+def angle_mean(expr: sp.Expr, angles: list) -> sp.Expr:
+    """The constant Fourier coefficient of a trigonometric polynomial in ``angles``."""
+    if not angles:
+        return expr
+    expanded = sp.expand(expr.rewrite(sp.exp))
+    angle_set = set(angles)
+    return sp.simplify(sum((t for t in sp.Add.make_args(expanded) if not (t.free_symbols & angle_set)),
+                           sp.Integer(0)))
+
+
+def _tidy(expr: sp.Expr) -> str:
+    """Readable form: trigonometric simplification, then sin^2 written as 1 - cos^2 (the
+    form inertia matrices are usually printed in)."""
+    simple = sp.trigsimp(sp.expand(expr))
+    squares = simple.replace(lambda e: e.is_Pow and e.exp == 2 and getattr(e.base, "func", None) == sp.sin,
+                             lambda e: 1 - sp.cos(e.base.args[0]) ** 2)
+    return str(sp.factor_terms(sp.expand(squares)))
+
+
+def _integrable(gradient: list, q: sp.Matrix, zero: _ZeroTest) -> bool:
+    n = len(q)
+    return all(zero.is_zero(gradient[a].diff(q[b]) - gradient[b].diff(q[a]),
+                            gradient[a].diff(q[b]), gradient[b].diff(q[a]))
+               for a in range(n) for b in range(a + 1, n))
+
+
+def _nonlinear_names(spec: RobotSpec) -> tuple[str, int]:
+    """How the model writes its vector: ('n', -1) for M qdd = n + tau, ('N', +1) otherwise."""
+    if spec.explicit is not None and spec.explicit.convention == "M qdd = n + tau":
+        return "n", -1
+    return "N", 1
+
+
+def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
+    """Check ``dyn`` (the dynamics of ``spec``, unsimplified) for physical consistency.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        For names, nominal parameters, joint types and ranges.
+    dyn : Dynamics
+        From :func:`ctgen.dynamics.symbolic.sympy_dynamics`.
+    """
+    n = dyn.nq
+    q, dq = dyn.q, dyn.dq
+    ranges = spec.explicit.ranges if spec.explicit is not None else (DEFAULT_RANGE,) * n
+    zero = _ZeroTest(dyn, spec.parameter_values, ranges)
+    vec_name, sign = _nonlinear_names(spec)
+    angles = [q[i] for i, j in enumerate(spec.joints) if j.type == "revolute"]
+    findings: list[Finding] = []
+    M = dyn.M
+
+    symmetric = True
+    for i in range(n):
+        for j in range(i + 1, n):
+            if not zero.is_zero(M[i, j] - M[j, i], M[i, j], M[j, i]):
+                symmetric = False
+                findings.append(Finding("M symmetric", f"M[{i + 1},{j + 1}]", f"differs from M[{j + 1},{i + 1}]",
+                                        str(M[i, j]), str(M[j, i])))
+    findings += _definiteness(M, q, spec, ranges)
+
+    # velocity terms: the quadratic part in dq, and what it implies about M
+    V = dyn.V.applyfunc(sp.expand)
+    gamma = christoffel_from_velocity_terms(V, dq)
+    quadratic = sp.Matrix([sum((gamma[k][i][j] * dq[i] * dq[j] for i in range(n) for j in range(n)), sp.Integer(0))
+                           for k in range(n)])
+    for k in range(n):
+        rest = V[k] - quadratic[k]
+        if not zero.is_zero(rest, V[k]):
+            findings.append(Finding("velocity terms quadratic", f"{vec_name}[{k + 1}]",
+                                    "has velocity terms that are not quadratic in dq (friction?); "
+                                    "they are left out of the Christoffel checks", _tidy(sign * rest), failure=False))
+    implied = implied_inertia_gradient(gamma, n)
+    # Rows of V whose symbols imply a non-integrable gradient for some entry of M are
+    # wrong themselves, so they cannot be used to correct M.
+    unreliable_rows = {r for i in range(n) for j in range(i, n)
+                       if not _integrable(implied[i][j], q, zero) for r in (i, j)}
+    corrected_M = sp.Matrix(M)
+    for i in range(n):
+        for j in range(i, n):
+            given_gradient = [M[i, j].diff(v) for v in q]
+            if all(zero.is_zero(a - b, a, b) for a, b in zip(implied[i][j], given_gradient)):
+                continue
+            if i in unreliable_rows or j in unreliable_rows:
+                continue  # entry (i, j) is implied by rows i and j of V only
+            rebuilt = potential_from_gravity(sp.Matrix(implied[i][j]), q)
+            rebuilt = rebuilt - angle_mean(rebuilt, angles) + angle_mean(M[i, j], angles)
+            if not angles:
+                rebuilt = rebuilt - rebuilt.subs({v: 0 for v in q}) + M[i, j].subs({v: 0 for v in q})
+            corrected_M[i, j] = corrected_M[j, i] = sp.expand(rebuilt)
+            findings.append(Finding(
+                "M from velocity terms", f"M[{i + 1},{j + 1}]",
+                "disagrees with the Christoffel symbols of the velocity terms, which imply the corrected entry",
+                _tidy(M[i, j]), _tidy(rebuilt)))
+
+    corrected_V = (coriolis_matrix(corrected_M, SympyAlgebra(len(q), (q, dq))) * dq).applyfunc(sp.expand)
+    G = dyn.G.applyfunc(sp.expand)
+    corrected_G = sp.Matrix([potential_from_gravity(G, q).diff(v) for v in q]).applyfunc(sp.expand)
+    velocity_rows = [k for k in range(n) if not zero.is_zero(quadratic[k] - corrected_V[k], quadratic[k],
+                                                             corrected_V[k])]
+    gravity_rows = [k for k in range(n) if not zero.is_zero(G[k] - corrected_G[k], G[k], corrected_G[k])]
+    for k in velocity_rows:
+        findings.append(Finding(
+            "velocity terms from M", f"{vec_name}[{k + 1}] (velocity terms)",
+            f"differs from the Christoffel terms of the {'corrected ' if corrected_M != M else ''}inertia matrix by "
+            f"{_tidy(sign * (corrected_V[k] - quadratic[k]))}",
+            _tidy(sign * quadratic[k]), _tidy(sign * corrected_V[k])))
+    for k in gravity_rows:
+        findings.append(Finding(
+            "gravity from a potential", f"{vec_name}[{k + 1}] (gravity terms)",
+            f"is not the gradient of one potential with the other rows; the potential "
+            f"P = {_tidy(potential_from_gravity(G, q))} (tau = ... + dP/dq) changes it by "
+            f"{_tidy(sign * (corrected_G[k] - G[k]))}",
+            _tidy(sign * G[k]), _tidy(sign * corrected_G[k])))
+
+    checks = (
+        ("M symmetric", symmetric),
+        ("M positive definite", not any(f.check == "M positive definite" for f in findings)),
+        ("M from velocity terms", not any(f.check == "M from velocity terms" for f in findings)),
+        ("velocity terms from M", not velocity_rows),
+        ("gravity from a potential", not gravity_rows),
+    )
+    return AuditReport(spec.name, tuple(findings), checks, corrected_M, corrected_V, corrected_G)
+
+
+def _definiteness(M: sp.Matrix, q: sp.Matrix, spec: RobotSpec, ranges: tuple) -> list:
+    """M positive definite at the nominal parameters over a seeded sample of the range."""
+    f = sp.lambdify(list(q), M.subs(spec.parameter_values), "numpy")
+    rng = np.random.default_rng(SEED)
+    low = np.array([r[0] for r in ranges])
+    high = np.array([r[1] for r in ranges])
+    samples = low + (high - low) * rng.random((DEFINITENESS_POINTS, len(ranges)))
+    corners = np.array(np.meshgrid(*[[a, b] for a, b in ranges])).reshape(len(ranges), -1).T
+    worst, where = np.inf, None
+    for point in np.vstack([samples, corners]):
+        value = np.array(f(*point), dtype=float).reshape(M.shape)
+        smallest = float(np.linalg.eigvalsh((value + value.T) / 2)[0])
+        if smallest < worst:
+            worst, where = smallest, point
+    if worst > 0:
+        return []
+    return [Finding("M positive definite", "M", f"smallest eigenvalue {worst:.6g} at q = "
+                    f"{np.array2string(where, precision=4)} rad (nominal parameters)")]
+
+
+def run(spec: RobotSpec) -> AuditReport:
+    """Audit a loaded spec (chain or explicit)."""
+    return audit(spec, sympy_dynamics(spec))

@@ -1,0 +1,315 @@
+"""Verify, validate: every generated C function against independent numeric references.
+
+References: numeric recursive Newton-Euler (``ctgen.verify.numeric_reference``, a second formulation), the
+identities of rigid-body dynamics (M symmetric positive definite, Mdot - 2C skew,
+fd(id(q, dq, a)) = a) and central finite differences for the Jacobians. The generated C
+is compiled and called through ctypes at seeded random states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ctgen.build import host
+from ctgen.build.cache import cached_generation
+from ctgen.codegen.kinematics import task_rows
+from ctgen.codegen.pipeline import symbolic_model
+from ctgen.common.verification import (
+    EXACT_TOLERANCE,
+    FD_STEP,
+    FD_TOLERANCE,
+    SCALE_FLOOR,
+    Check,
+    Report,
+    central_difference,
+    derivative_error,
+    random_states,
+    relative_error,
+    solve_error,
+)
+from ctgen.simulate import mujoco_plant
+from ctgen.spec.types import RobotSpec
+from ctgen.verify.numeric_reference import NewtonEuler
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """Axis times angle of a rotation matrix by way of its unit quaternion (Shepperd's
+    choice of the largest component): a route independent of the generated law's."""
+    trace = np.trace(R)
+    candidates = [trace, R[0, 0], R[1, 1], R[2, 2]]
+    k = int(np.argmax(candidates))
+    if k == 0:
+        w = 0.5 * np.sqrt(1 + trace)
+        v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (4 * w)
+    else:
+        i, j, m = k - 1, k % 3, (k + 1) % 3
+        v = np.zeros(3)
+        v[i] = 0.5 * np.sqrt(1 + 2 * R[i, i] - trace)
+        w = (R[m, j] - R[j, m]) / (4 * v[i])
+        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
+        v[m] = (R[m, i] + R[i, m]) / (4 * v[i])
+    if w < 0:
+        w, v = -w, -v
+    norm = np.linalg.norm(v)
+    return v * (2 * np.arctan2(norm, w) / norm) if norm > 0 else 2 * v
+
+
+def _task_inputs(rng, n: int, p: np.ndarray, R: np.ndarray) -> tuple:
+    """Seeded task-law inputs near the pose (p, R): pr, Rr, dxr, ddxr, qr, kp, kv, kp_null, kv_null."""
+    turn = rng.uniform(-0.3, 0.3, 3)
+    angle = np.linalg.norm(turn)
+    K = np.array([[0, -turn[2], turn[1]], [turn[2], 0, -turn[0]], [-turn[1], turn[0], 0]]) / angle
+    Rr = (np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K) @ R
+    return (p + rng.uniform(-0.05, 0.05, 3), Rr, rng.uniform(-0.5, 0.5, 6), rng.uniform(-2, 2, 6),
+            rng.uniform(-1, 1, n), rng.uniform(50, 150, 6), rng.uniform(10, 30, 6),
+            rng.uniform(5, 40, n), rng.uniform(2, 10, n))
+
+
+def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dict) -> list[Check]:
+    """fk, J, Jdot_dq, Lambda and the task laws of ``lib`` against ``references``.
+
+    Parameters
+    ----------
+    lib : GeneratedLibrary
+        With KINEMATICS and M.
+    references : dict
+        ``pose(q) -> (p, R)``, ``jacobian(q)`` (None: central differences of pose),
+        ``drift(q, dq)`` (None: central differences of the C J along dq), ``M(q)``,
+        ``N(q, dq)``, ``nq``, ``rows`` (the task rows).
+    names : dict
+        How each reference is named in the report.
+    """
+    checks = {
+        "fk": Check("fk", names["fk"], EXACT_TOLERANCE),
+        "J": Check("J", names["J"], EXACT_TOLERANCE if references["jacobian"] else FD_TOLERANCE),
+        "Jdot_dq": Check("Jdot_dq", names["Jdot_dq"], EXACT_TOLERANCE if references["drift"] else FD_TOLERANCE),
+        "fk_J": Check("fk_J", "the fk reference above, and J (checked above)", EXACT_TOLERANCE),
+        "Lambda": Check("Lambda", "residual of Lambda (J M^-1 J^T) = I", TASK_TOLERANCE),
+        "ct_task": Check("ct_task", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
+        "osc": Check("osc", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
+    }
+    rows = list(references["rows"])
+    rng = np.random.default_rng(seed + 2)
+    for q, dq, _, _ in random_states(references["nq"], samples, seed):
+        p, R = lib["fk"](q)
+        p_ref, R_ref = references["pose"](q)
+        checks["fk"].record(max(relative_error(p, p_ref), relative_error(R, R_ref)))
+        J = lib["J"](q)[0]
+        together = lib["fk_J"](q)
+        checks["fk_J"].record(max(relative_error(together[0], p_ref), relative_error(together[1], R_ref),
+                                  relative_error(together[2], J)))
+        if references["jacobian"]:
+            J_ref = references["jacobian"](q)
+            checks["J"].record(relative_error(J, J_ref))
+        else:
+            linear = central_difference(lambda x: references["pose"](x)[0], q)
+            dR = central_difference(lambda x: references["pose"](x)[1].ravel(order="F"), q)
+            angular = np.array([[(dR[:, j].reshape(3, 3, order="F") @ R_ref.T)[a, b] for j in range(len(q))]
+                                for a, b in ((2, 1), (0, 2), (1, 0))])
+            checks["J"].record(derivative_error(J, np.vstack([linear, angular]), np.concatenate([p_ref, R_ref.ravel()])))
+        drift = lib["Jdot_dq"](q, dq)[0]
+        if references["drift"]:
+            checks["Jdot_dq"].record(relative_error(drift, references["drift"](q, dq)))
+        else:
+            fd = central_difference(lambda h, q=q, dq=dq: lib["J"](q + h[0] * dq)[0] @ dq, np.zeros(1)).ravel()
+            checks["Jdot_dq"].record(derivative_error(drift, fd, J @ dq))
+        M, N, Jt = references["M"](q), references["N"](q, dq), J[rows]
+        inverse = Jt @ np.linalg.solve(M, Jt.T)
+        if np.linalg.cond(inverse) > TASK_CONDITION_MAX:
+            continue  # near a singularity: Lambda is not defined there, the laws need damping
+        checks["Lambda"].record(float(np.abs(lib["Lambda"](q)[0] @ inverse - np.eye(len(rows))).max()))
+        inputs = _task_inputs(rng, len(q), p_ref, R_ref)
+        pr, Rr, dxr, ddxr, _, kp, kv, _, _ = inputs
+        error = np.concatenate([pr - p_ref, rotation_vector(Rr @ R_ref.T)])
+        commanded = (ddxr + kv * (dxr - J @ dq) + kp * error)[rows]
+        for law in ("ct_task", "osc"):
+            tau = lib[law](q, dq, *inputs, np.zeros(1))[0]
+            achieved = (J @ np.linalg.solve(M, tau - N) + drift)[rows]
+            checks[law].record(relative_error(achieved, commanded))
+    return list(checks.values())
+
+QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
+#: The tip's kinematics and the task-space laws, checked on every chain.
+KINEMATICS = ("fk", "J", "fk_J", "Jdot_dq", "Lambda", "ct_task", "osc")
+#: Task-space laws and Lambda go through (J M^-1 J^T)^-1: rounding grows with its
+#: condition number; states where it exceeds this are skipped as near-singular ...
+TASK_CONDITION_MAX = 1e6
+#: ... and the rest are held to rounding amplified by it (1e-16 x 1e6, two orders of margin).
+TASK_TOLERANCE = 1e-8
+
+
+def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=None) -> Report:
+    """Run every check on the generated C of ``spec``; return the report.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    samples : int
+        Random states per check.
+    seed : int
+    generated_dir : path, optional
+        Where the generated C is; by default it is generated into the build cache.
+    """
+    if generated_dir is None:
+        generated_dir, _ = cached_generation(spec)
+    lib = host.load_library(generated_dir, spec.name, QUANTITIES + KINEMATICS)
+    ne = NewtonEuler(spec)
+    n = spec.nq
+    rne = "recursive Newton-Euler (numpy)"
+    checks = {
+        "M": Check("M", "RNEA columns id(q,0,e_i) - id(q,0,0)", EXACT_TOLERANCE),
+        "N": Check("N", f"{rne}, id(q,dq,0)", EXACT_TOLERANCE),
+        "G": Check("G", f"{rne}, id(q,0,0)", EXACT_TOLERANCE),
+        "C": Check("C", "C dq = V, RNEA without gravity and friction", EXACT_TOLERANCE),
+        "id": Check("id", rne, EXACT_TOLERANCE),
+        "fd": Check("fd", "residual of M_rnea qdd = tau - N_rnea", EXACT_TOLERANCE),
+        "fd_id": Check("fd", "identity fd(q, dq, id(q, dq, a)) = a, residual", EXACT_TOLERANCE),
+        "ct_pd": Check("ct_pd", "M_rnea u + N_rnea, u = ddqr + kv e' + kp e", EXACT_TOLERANCE),
+        "dN_dq": Check("dN_dq", "central differences of RNEA N", FD_TOLERANCE),
+        "dN_ddq": Check("dN_ddq", "central differences of RNEA N", FD_TOLERANCE),
+        "sym": Check("M", "symmetry, |M - M^T| / |M|", EXACT_TOLERANCE),
+        "pd": Check("M", "positive definite: 1 if min eig <= 0", 0.0),
+        "skew": Check("C", "Mdot - 2C skew (Mdot by central diff.)", FD_TOLERANCE),
+    }
+    rng = np.random.default_rng(seed + 1)
+    for q, dq, qdd, tau in random_states(n, samples, seed):
+        M = lib["M"](q)[0]
+        M_ref = ne.inertia_matrix(q)
+        N_ref = ne.nonlinear_terms(q, dq)
+        G_ref = ne.gravity_terms(q)
+        checks["M"].record(relative_error(M, M_ref))
+        checks["N"].record(relative_error(lib["N"](q, dq)[0], N_ref))
+        checks["G"].record(relative_error(lib["G"](q)[0], G_ref))
+        C = lib["C"](q, dq)[0]
+        V_ref = ne.inverse_dynamics(q, dq, np.zeros(n), gravity=False, friction=False)
+        # V sums terms of size |dM/dq| |dq|^2 ~ |M| |dq|^2 that cancel near singular poses
+        checks["C"].record(relative_error(C @ dq, V_ref, np.abs(M).max() * np.abs(dq).max() ** 2))
+        checks["id"].record(relative_error(lib["id"](q, dq, qdd)[0], ne.inverse_dynamics(q, dq, qdd)))
+        checks["fd"].record(solve_error(M_ref, lib["fd"](q, dq, tau)[0], tau - N_ref))
+        round_trip = lib["fd"](q, dq, lib["id"](q, dq, qdd)[0])[0]
+        checks["fd_id"].record(solve_error(M_ref, round_trip, M_ref @ qdd))
+        qr, dqr, ddqr = rng.uniform(-1, 1, (3, n))
+        kp, kv = rng.uniform(10, 200, n), rng.uniform(5, 40, n)
+        u = ddqr + kv * (dqr - dq) + kp * (qr - q)
+        checks["ct_pd"].record(relative_error(lib["ct_pd"](q, dq, qr, dqr, ddqr, kp, kv)[0], M_ref @ u + N_ref))
+        checks["dN_dq"].record(derivative_error(
+            lib["dN_dq"](q, dq)[0], central_difference(lambda x: ne.nonlinear_terms(x, dq), q), N_ref))
+        checks["dN_ddq"].record(derivative_error(
+            lib["dN_ddq"](q, dq)[0], central_difference(lambda x: ne.nonlinear_terms(q, x), dq), N_ref))
+        checks["sym"].record(relative_error(M, M.T))
+        checks["pd"].record(0.0 if np.linalg.eigvalsh(M).min() > 0 else 1.0)
+        M_dot = (lib["M"](q + FD_STEP * dq)[0] - lib["M"](q - FD_STEP * dq)[0]) / (2 * FD_STEP)
+        S = M_dot - 2 * C
+        # relative to the size of Mdot: S + S^T must vanish for skew-symmetric S
+        checks["skew"].record(float(np.abs(S + S.T).max() / max(np.abs(M_dot).max(), SCALE_FLOOR)))
+    tip = spec.frame(spec.tip_frame)
+    offset = np.array(tip.offset.subs(spec.parameter_values).evalf(), dtype=float)
+
+    def pose(q):
+        T = ne.frame_pose(q, tip.body, offset)
+        return T[:3, 3], T[:3, :3]
+
+    references = {"pose": pose, "jacobian": None, "drift": None, "M": ne.inertia_matrix, "N": ne.nonlinear_terms,
+                  "nq": n, "rows": task_rows_of(spec)}
+    names = {"fk": "product of the chain's transforms (numpy)", "J": "central differences of the numpy fk",
+             "Jdot_dq": "central differences of J along dq"}
+    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
+
+
+def task_rows_of(spec: RobotSpec) -> tuple:
+    """The task rows of the generated laws (ctgen.codegen.kinematics.task_rows)."""
+    return task_rows(symbolic_model(spec))
+#: Pinocchio and ctgen are independent double-precision implementations of different
+#: algorithms (ABA against an LDL^T solve, for instance), and ctgen snaps URDF angles within
+#: 30 ulps of k pi/2: 1e-9 relative is the agreement the issue asks for.
+PINOCCHIO_TOLERANCE = 1e-9
+
+
+def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int = 1,
+                               locks: dict | None = None) -> Report:
+    """Every generated function against Pinocchio's algorithms on the same arm.
+
+    The code is generated without friction, which Pinocchio does not model.
+    """
+    from ctgen.verify import pinocchio_reference  # needs the pin wheel
+
+    reference = pinocchio_reference.reference_for(spec, locks)
+    frictionless = pinocchio_reference.without_friction(spec)
+    folder, _ = cached_generation(frictionless)
+    lib = host.load_library(folder, spec.name, QUANTITIES + KINEMATICS)
+    pinocchio = "Pinocchio"
+    checks = {
+        "M": Check("M", f"{pinocchio} crba", PINOCCHIO_TOLERANCE),
+        "N": Check("N", f"{pinocchio} nonLinearEffects", PINOCCHIO_TOLERANCE),
+        "G": Check("G", f"{pinocchio} computeGeneralizedGravity", PINOCCHIO_TOLERANCE),
+        "id": Check("id", f"{pinocchio} rnea", PINOCCHIO_TOLERANCE),
+        "fd": Check("fd", f"{pinocchio} aba", PINOCCHIO_TOLERANCE),
+        "ct_pd": Check("ct_pd", f"{pinocchio} rnea(q, dq, ddqr + kv e' + kp e)", PINOCCHIO_TOLERANCE),
+        "dN_dq": Check("dN_dq", f"{pinocchio} computeRNEADerivatives dtau_dq", PINOCCHIO_TOLERANCE),
+        "dN_ddq": Check("dN_ddq", f"{pinocchio} computeRNEADerivatives dtau_dv", PINOCCHIO_TOLERANCE),
+    }
+    n = spec.nq
+    rng = np.random.default_rng(seed + 1)
+    for q, dq, qdd, tau in random_states(n, samples, seed):
+        M_ref = reference.M(q)
+        checks["M"].record(relative_error(lib["M"](q)[0], M_ref))
+        checks["N"].record(relative_error(lib["N"](q, dq)[0], reference.N(q, dq)))
+        checks["G"].record(relative_error(lib["G"](q)[0], reference.G(q)))
+        checks["id"].record(relative_error(lib["id"](q, dq, qdd)[0], reference.id(q, dq, qdd)))
+        checks["fd"].record(relative_error(lib["fd"](q, dq, tau)[0], reference.fd(q, dq, tau)))
+        qr, dqr, ddqr = rng.uniform(-1, 1, (3, n))
+        kp, kv = rng.uniform(10, 200, n), rng.uniform(5, 40, n)
+        u = ddqr + kv * (dqr - dq) + kp * (qr - q)
+        checks["ct_pd"].record(relative_error(lib["ct_pd"](q, dq, qr, dqr, ddqr, kp, kv)[0], reference.id(q, dq, u)))
+        dN_dq, dN_ddq = reference.dN(q, dq)
+        checks["dN_dq"].record(relative_error(lib["dN_dq"](q, dq)[0], dN_dq))
+        checks["dN_ddq"].record(relative_error(lib["dN_ddq"](q, dq)[0], dN_ddq))
+    tip = spec.tip_frame
+    references = {"pose": lambda q: reference.frame(tip, q, np.zeros(n))[:2],
+                  "jacobian": lambda q: reference.frame(tip, q, np.zeros(n))[2],
+                  "drift": lambda q, dq: reference.frame(tip, q, dq)[3], "M": reference.M, "N": reference.N,
+                  "nq": n, "rows": task_rows_of(frictionless)}
+    names = {"fk": f"{pinocchio} framesForwardKinematics ({tip})",
+             "J": f"{pinocchio} getFrameJacobian LOCAL_WORLD_ALIGNED",
+             "Jdot_dq": f"{pinocchio} getFrameClassicalAcceleration"}
+    # the kinematics to EXACT_TOLERANCE (the issue's 1e-12): products of a few transforms
+    # each way, no solves, and ctgen's pi/2 snapping moves them by far less
+    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
+
+
+#: MuJoCo's CRBA and RNE and the generated C are exact formulations in double precision
+#: (the MIN_MASS/MIN_INERTIA floors of ctgen.codegen.mjcf add 1e-14 at most): rounding.
+MUJOCO_TOLERANCE = EXACT_TOLERANCE
+#: Forward dynamics is a linear solve on both sides, whose forward error grows with cond(M)
+#: (1e4 on wrists with small inertias): the Pinocchio tolerance.
+MUJOCO_SOLVE_TOLERANCE = PINOCCHIO_TOLERANCE
+
+
+def validate_against_mujoco(spec: RobotSpec, samples: int = 200, seed: int = 1) -> Report:
+    """M, N, G, id and fd of the generated C against MuJoCo's on the same arm: the
+    exported MJCF of a chain spec, a URDF through MuJoCo's own parser
+    (ctgen.simulate.mujoco_plant). Friction off on both sides (MuJoCo's frictionloss is a
+    constraint, not ctgen's Fc sign(dq)); armature on both."""
+    from ctgen.verify import pinocchio_reference
+
+    arm = mujoco_plant.mujoco_arm(spec, 1e-3).without_friction()
+    with_friction = any(j.viscous != 0 or j.coulomb != 0 for j in spec.joints)
+    # an arm without friction keeps its own cache entry (the Panda's C is generated once)
+    folder, _ = cached_generation(pinocchio_reference.without_friction(spec) if with_friction else spec)
+    lib = host.load_library(folder, spec.name, ("M", "N", "G", "fd", "id"))
+    checks = {
+        "M": Check("M", "MuJoCo mj_fullM", MUJOCO_TOLERANCE),
+        "N": Check("N", "MuJoCo qfrc_bias", MUJOCO_TOLERANCE),
+        "G": Check("G", "MuJoCo qfrc_bias at dq = 0", MUJOCO_TOLERANCE),
+        "id": Check("id", "MuJoCo mj_inverse", MUJOCO_TOLERANCE),
+        "fd": Check("fd", "MuJoCo mj_forward qacc", MUJOCO_SOLVE_TOLERANCE),
+    }
+    zero = np.zeros(spec.nq)
+    for q, dq, qdd, tau in random_states(spec.nq, samples, seed):
+        M, bias = arm.terms(q, dq)
+        checks["M"].record(relative_error(lib.M(q), M))
+        checks["N"].record(relative_error(lib.N(q, dq), bias))
+        checks["G"].record(relative_error(lib.G(q), arm.terms(q, zero)[1]))
+        checks["id"].record(relative_error(lib.id(q, dq, qdd), arm.inverse(q, dq, qdd)))
+        checks["fd"].record(relative_error(lib.fd(q, dq, tau), arm.forward(q, dq, tau)))
+    return Report(spec.name, samples, list(checks.values()))
