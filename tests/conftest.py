@@ -15,8 +15,15 @@ INVALID_SPECS = Path(__file__).parent / "specs_invalid"
 
 @pytest.fixture(scope="session", autouse=True)
 def private_cache(tmp_path_factory):
-    """Every build of the session goes to one fresh cache, never the user's."""
-    cache = tmp_path_factory.mktemp("ctgen-cache")
+    """Every build of the session goes to one fresh cache, never the user's, shared by the
+    session's xdist workers (their base folders have one parent), so that an arm is
+    generated and compiled once, not once per worker: the cache is content-addressed and
+    every entry appears whole (ctgen.common.files.publish_once, atomic renames)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        cache = tmp_path_factory.getbasetemp().parent / "ctgen-cache"
+        cache.mkdir(exist_ok=True)
+    else:
+        cache = tmp_path_factory.mktemp("ctgen-cache")
     previous = os.environ.get("CTGEN_CACHE")
     os.environ["CTGEN_CACHE"] = str(cache)
     yield cache

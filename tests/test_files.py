@@ -279,3 +279,52 @@ def test_a_written_file_has_the_mode_open_would_give(tmp_path):
         os.umask(mask)
     for path in (written, tmp_path / "plot.png"):
         assert stat.S_IMODE(path.stat().st_mode) == 0o644, oct(path.stat().st_mode)
+
+
+# -- publish_once: immutable cache entries, shared by processes ------------------------------
+
+
+def test_publish_once_writes_a_whole_folder_and_nothing_beside_it(tmp_path):
+    entry = tmp_path / "key"
+    files.publish_once(entry, {"a.c": "int a;\n", "m.json": "{}\n"}, "m.json")
+    assert sorted(p.name for p in entry.iterdir()) == ["a.c", "m.json"]
+    assert (entry / "a.c").read_text() == "int a;\n" and [p.name for p in tmp_path.iterdir()] == ["key"]
+
+
+def test_publish_once_keeps_the_copy_published_first(tmp_path):
+    entry = tmp_path / "key"
+    files.publish_once(entry, {"a.c": "first\n", "m.json": "{}\n"}, "m.json")
+    files.publish_once(entry, {"a.c": "second\n", "m.json": "{}\n"}, "m.json")
+    assert (entry / "a.c").read_text() == "first\n" and [p.name for p in tmp_path.iterdir()] == ["key"]
+
+
+def test_publish_once_moves_a_half_written_folder_aside(tmp_path):
+    entry = tmp_path / "key"
+    entry.mkdir()
+    (entry / "a.c").write_text("half\n")  # an older ctgen killed before its manifest
+    files.publish_once(entry, {"a.c": "whole\n", "m.json": "{}\n"}, "m.json")
+    assert (entry / "a.c").read_text() == "whole\n" and (entry / "m.json").exists()
+
+
+_RACER = """
+import sys
+from ctgen.common import files
+for i in range(int(sys.argv[2])):
+    files.publish_once(f"{sys.argv[1]}/k{i % 5}", {"a.c": "x" * 100000, "m.json": "{}"}, "m.json")
+    entry = f"{sys.argv[1]}/k{i % 5}"
+    assert open(entry + "/a.c").read() == "x" * 100000 and open(entry + "/m.json").read() == "{}"
+"""
+
+
+def test_processes_publishing_the_same_entries_each_see_them_whole(tmp_path):
+    """Two processes publishing the same five entries 40 times each, reading each back at
+    once: no missing file, no partial one (write_folder's swap, used for the cache before,
+    made readers of another process's entry find it missing a hundred times a run)."""
+    import subprocess
+    import sys
+
+    racers = [subprocess.Popen([sys.executable, "-c", _RACER, str(tmp_path), "40"], stderr=subprocess.PIPE, text=True)
+              for _ in range(2)]
+    errors = [r.communicate(timeout=120)[1] for r in racers]
+    assert [r.returncode for r in racers] == [0, 0], errors
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"k{i}" for i in range(5)]

@@ -23,7 +23,7 @@ from ctgen.codegen.pipeline import (
     from_manifest,
     generate,
 )
-from ctgen.common.files import write_folder, write_text
+from ctgen.common.files import publish_once
 from ctgen.common.version import __version__
 from ctgen.spec.types import RobotSpec
 
@@ -81,6 +81,5 @@ def cached_generation(spec: RobotSpec, options: GenerationOptions = GenerationOp
     if manifest.exists():
         return folder, from_manifest(json.loads(manifest.read_text()))
     code = generate(spec, options)
-    write_folder(folder, code.files)
-    write_text(manifest, json.dumps(code.manifest(), indent=1) + "\n")
+    publish_once(folder, {**code.files, MANIFEST: json.dumps(code.manifest(), indent=1) + "\n"}, MANIFEST)
     return folder, code

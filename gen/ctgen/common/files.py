@@ -160,6 +160,42 @@ def write_folder(folder: Path | str, files: Mapping[str, str], drop: Iterable[st
     return [folder / name for name in sorted(files)]
 
 
+def publish_once(folder: Path | str, files: Mapping[str, str], marker: str) -> Path:
+    """Write a folder that never changes once complete (an entry of a content-addressed
+    cache) so that no process sees part of it: the files go into a staging folder beside
+    it, renamed into place whole. When another process published the same entry first,
+    its copy stays and this one is discarded (the key says the contents are the same). A
+    folder there without ``marker`` (a file of ``files``) is not an entry but what an
+    older ctgen left half-written: it is moved aside first.
+
+    Returns
+    -------
+    Path
+        ``folder``.
+    """
+    folder = Path(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{folder.name}-", dir=folder.parent))
+    try:
+        for name, text in sorted(files.items()):
+            (staging / name).write_text(text, encoding="utf-8", newline="\n")
+        os.chmod(staging, 0o777 & ~_umask())
+        for attempt in range(2):
+            try:
+                os.rename(staging, folder)
+                break
+            except OSError:
+                if (folder / marker).exists():
+                    break  # another process's complete copy
+                if attempt == 0 and folder.is_dir():
+                    os.rename(folder, tempfile.mkdtemp(prefix=f"{OLD_PREFIX}{folder.name}-", dir=folder.parent))
+                    continue
+                raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return folder
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
