@@ -434,7 +434,8 @@ typedef int (*ctgen_ctrl_state_fn)(void *ctx, ctgen_real t,
 
 /** A controller: a torque law, optionally with its own state z (zero at
  * t = 0). In continuous and book timing z is integrated with the plant by
- * RK4; in sampled timing it is updated once per sample by forward Euler,
+ * RK4 (by forward Euler over each step with a plant that steps itself); in
+ * sampled timing it is updated once per sample by forward Euler,
  * z += Ts * zdot, as a digital controller would. */
 typedef struct ctgen_controller {
     const char *name;                /**< e.g. "ct_pd" */
@@ -462,7 +463,10 @@ typedef struct ctgen_gains {
 /* Closed-loop simulation (closed_loop.c)                              */
 /* ------------------------------------------------------------------ */
 
-/** When the controller sees the state and the reference. */
+/** When the controller sees the state and the reference. The stages below
+ * are those of the loop's RK4 of a plant's fd; a plant that steps itself
+ * (ctgen_plant.step) has none, and its torque law is evaluated once per
+ * step, at its start, in continuous and book timing alike. */
 typedef enum ctgen_timing {
     /** Torque law at every RK4 stage, stage state and reference at the
      * stage time: exact continuous-time control. */
@@ -570,8 +574,9 @@ ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
 
 /**
  * Simulate the closed loop from cfg->q0, cfg->dq0 at t = 0 to
- * t = round(t_end / h) h, with fixed-step RK4 and the controller timing of
- * cfg->timing, handing logged rows to row_fn.
+ * t = round(t_end / h) h, with fixed-step RK4 of the plant's fd (or the
+ * plant's own step: ctgen_plant) and the controller timing of cfg->timing,
+ * handing logged rows to row_fn.
  *
  * Parameters
  * ----------
@@ -594,7 +599,8 @@ ctgen_status ctgen_sim_check_config(const ctgen_sim_config *cfg,
  * -------
  * ctgen_status
  *     CTGEN_OK; any error of ctgen_sim_check_config; CTGEN_ERR_NQ for
- *     mismatched sizes; CTGEN_ERR_ARG for a non-finite initial state;
+ *     mismatched sizes; CTGEN_ERR_ARG for a plant with neither fd nor step
+ *     or a non-finite initial state;
  *     CTGEN_ERR_PLANT or CTGEN_ERR_CONTROLLER when a callback fails;
  *     CTGEN_ERR_DIVERGED when the state becomes non-finite after a step
  *     (result then holds the last finite state); CTGEN_ERR_LOG when row_fn

@@ -37,13 +37,16 @@ static int joints_are_the_arms(const mjModel *m, int nq)
 ctgen_status ctgen_mujoco_plant_open(ctgen_mujoco_plant *plant, const char *path, int nq,
                                      char *error, size_t error_size)
 {
+    set_error(error, error_size, "%s", "");
     if (plant == NULL || path == NULL) {
+        set_error(error, error_size, "%s", "no plant or no model path");
         return CTGEN_ERR_ARG;
     }
     plant->model = NULL;
     plant->data = NULL;
     plant->nq = nq;
     if (nq < 1 || nq > CTGEN_MAX_NQ) {
+        set_error(error, error_size, "%s", "the arm's joints are out of range");
         return CTGEN_ERR_NQ;
     }
     plant->model = mj_loadModel(path, NULL);
@@ -91,20 +94,28 @@ static void load_state(ctgen_mujoco_plant *p, const ctgen_real *q, const ctgen_r
     }
 }
 
-/* How many times MuJoCo has found a bad qpos, qvel or qacc (|x| > mjMAXVAL
- * or not finite), after which it resets its state. */
-static int bad_state_count(const mjData *d)
+/* MuJoCo's counts of bad qpos, qvel and qacc (|x| > mjMAXVAL or not finite),
+ * zeroed before each call: after a reset it zeroes them itself and counts one,
+ * so a count compared with the one before could miss a second bad state. */
+static void clear_bad_state_counts(mjData *d)
 {
-    return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number
-           + d->warning[mjWARN_BADQACC].number;
+    d->warning[mjWARN_BADQPOS].number = 0;
+    d->warning[mjWARN_BADQVEL].number = 0;
+    d->warning[mjWARN_BADQACC].number = 0;
 }
 
-/* out = NaN when MuJoCo found the state bad since `before` (it has reset its
- * own), else MuJoCo's values: the loop then reports divergence, as mj_step's
- * checks would have ended the run. */
-static void copy_out(const mjData *d, int before, int nq, const mjtNum *from, ctgen_real *out)
+static int bad_state(const mjData *d)
 {
-    const int bad = bad_state_count(d) != before;
+    return d->warning[mjWARN_BADQPOS].number > 0 || d->warning[mjWARN_BADQVEL].number > 0
+           || d->warning[mjWARN_BADQACC].number > 0;
+}
+
+/* out = NaN when MuJoCo found the state bad (it has reset its own), else
+ * MuJoCo's values: the loop then reports divergence, as mj_step's checks
+ * would have ended the run. */
+static void copy_out(const mjData *d, int nq, const mjtNum *from, ctgen_real *out)
+{
+    const int bad = bad_state(d);
     int i;
     for (i = 0; i < nq; ++i) {
         out[i] = bad ? (ctgen_real)NAN : (ctgen_real)from[i];
@@ -117,13 +128,13 @@ static int mujoco_fd(void *ctx, const ctgen_real *q, const ctgen_real *dq,
                      const ctgen_real *tau, ctgen_real *qdd)
 {
     ctgen_mujoco_plant *p = (ctgen_mujoco_plant *)ctx;
-    const int before = bad_state_count(p->data);
+    clear_bad_state_counts(p->data);
     load_state(p, q, dq, tau);
     mj_checkPos(p->model, p->data);
     mj_checkVel(p->model, p->data);
     mj_forward(p->model, p->data);
     mj_checkAcc(p->model, p->data);
-    copy_out(p->data, before, p->nq, p->data->qacc, qdd);
+    copy_out(p->data, p->nq, p->data->qacc, qdd);
     return 0;
 }
 
@@ -132,13 +143,13 @@ static int mujoco_step(void *ctx, ctgen_real t, ctgen_real h, const ctgen_real *
                        ctgen_real *q, ctgen_real *dq)
 {
     ctgen_mujoco_plant *p = (ctgen_mujoco_plant *)ctx;
-    const int before = bad_state_count(p->data);
+    clear_bad_state_counts(p->data);
     load_state(p, q, dq, tau);
     p->model->opt.timestep = (mjtNum)h;
     p->data->time = (mjtNum)t;
     mj_step(p->model, p->data);
-    copy_out(p->data, before, p->nq, p->data->qpos, q);
-    copy_out(p->data, before, p->nq, p->data->qvel, dq);
+    copy_out(p->data, p->nq, p->data->qpos, q);
+    copy_out(p->data, p->nq, p->data->qvel, dq);
     return 0;
 }
 

@@ -930,7 +930,7 @@ typedef struct mujoco_slot {
 static int open_mujoco_plant(const char *path, mujoco_slot *slot, ctgen_plant *plant)
 {
 #ifdef CTGEN_WITH_MUJOCO
-    char message[FILENAME_MAX + 100];
+    char message[FILENAME_MAX + 100] = "";
     mju_user_warning = mujoco_warning;
     if (ctgen_mujoco_plant_open(slot, path, ctgen_robot_nq(), message, sizeof message) != CTGEN_OK) {
         return option_error(OPT_MUJOCO_MODEL, "%s", message);

@@ -298,14 +298,6 @@ def test_publish_once_keeps_the_copy_published_first(tmp_path):
     assert (entry / "a.c").read_text() == "first\n" and [p.name for p in tmp_path.iterdir()] == ["key"]
 
 
-def test_publish_once_moves_a_half_written_folder_aside(tmp_path):
-    entry = tmp_path / "key"
-    entry.mkdir()
-    (entry / "a.c").write_text("half\n")  # an older ctgen killed before its manifest
-    files.publish_once(entry, {"a.c": "whole\n", "m.json": "{}\n"}, "m.json")
-    assert (entry / "a.c").read_text() == "whole\n" and (entry / "m.json").exists()
-
-
 _RACER = """
 import sys
 from ctgen.common import files

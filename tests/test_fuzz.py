@@ -1076,11 +1076,12 @@ def test_unmutated_inputs(worker, tmp_path_factory):
 # that should generate gets CASE_TIME_LIMIT, like any fuzz case: planar2 generates in about
 # 3 s here, and a loaded CI machine once took longer than 4 s over one of them
 # (test_regression_power_with_a_symbolic_exponent). An input known to hang gets
-# HANG_PROBE_TIME_LIMIT, so that its expected failure is cheap. Three of the hangs share a cause: for arms small enough,
-# ctgen.dynamics.lagrange.simplified runs sympy's trigsimp (and through it factor) on every
-# entry without a bound, and exact rationals of extreme doubles (1e-300 is a 1000-bit
-# fraction) or powers of sums make that take minutes to hours (a URDF reaches it too: a
-# 1e-300 in the upper arm's <inertial><origin xyz> of URDF_TEXT hangs the same way).
+# HANG_PROBE_TIME_LIMIT, so that its expected failure is cheap. Three former hangs shared a
+# cause: ctgen.dynamics.lagrange.simplified ran sympy's trigsimp on every entry without a
+# bound, and exact rationals of extreme doubles (1e-300 is a 1000-bit fraction) or powers
+# of sums made that take minutes to hours; its work is bounded now (terms counted before
+# expanding, operations, number sizes) and they generate. The one hang left is sympy's
+# integrate of an explicit model's potential.
 
 #: How long a known hang runs before it counts as one: its cause runs for minutes, and a short
 #: probe keeps the expected failure cheap.
@@ -1123,10 +1124,10 @@ URDF_LOOP = urdf_with(('<parent link="base"/><child link="upper"/>', '<parent li
 def regression(worker, tmp_path):
     """Run one case; with ``expect``, its failure must say ``expect`` (any other failure is
     raised as a RuntimeError, which the xfail marks, raises=AssertionError, do not accept)."""
-    def check(data: bytes, suffix: str, extra: tuple = (), expect: str | None = None):
+    def check(data: bytes, suffix: str, extra: tuple = (), expect: str | None = None) -> int:
         try:
-            run_case(worker, tmp_path / "cases", Tally("regression"), data, suffix, extra,
-                     time_limit=HANG_PROBE_TIME_LIMIT if expect == HANG else CASE_TIME_LIMIT)
+            return run_case(worker, tmp_path / "cases", Tally("regression"), data, suffix, extra,
+                            time_limit=HANG_PROBE_TIME_LIMIT if expect == HANG else CASE_TIME_LIMIT)
         except AssertionError as exc:
             if expect is not None and expect not in str(exc):
                 raise RuntimeError(f"fails, but not with {expect!r}: {exc}") from None
@@ -1141,7 +1142,7 @@ RECURSION = "RecursionError"
 def test_regression_power_of_sum_in_a_chain(regression):
     """Once a hang (lagrange.simplified's trigsimp of 68-term entries ran for minutes): its
     work is bounded by TRIGSIMP_MAX_TERMS now, and the spec generates (3.5 s here)."""
-    regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2)**64"'), ".toml")
+    assert regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2)**64"'), ".toml") == 0
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: the same power in an explicit model makes "
@@ -1151,10 +1152,17 @@ def test_regression_power_of_sum_in_an_explicit_model(regression):
                expect=HANG)
 
 
+def test_regression_power_of_a_longer_sum_in_a_chain(regression):
+    """Once a hang (found by review): sympy's expand of (m1 + m2 + a1 + a2)**64, 47905
+    terms, ran before the trigsimp bound looked at the result; the bound is counted
+    before expanding now (lagrange.expanded_terms)."""
+    assert regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2 + a1 + a2)**64"'), ".toml") == 0
+
+
 def test_regression_tiny_centre_of_mass(regression):
     """Once a hang (a legal 1e-300, 1/10^300 as a fraction, made trigsimp run for minutes;
     98 s seen): bounded by TRIGSIMP_MAX_NUMBER_BITS, it generates (2.8 s here)."""
-    regression(builtin_with("planar2", "com = [0, 0, 0]", "com = [1e-300, 0, 0]"), ".toml")
+    assert regression(builtin_with("planar2", "com = [0, 0, 0]", "com = [1e-300, 0, 0]"), ".toml") == 0
 
 
 def test_regression_axis_with_a_huge_component(regression):
@@ -1163,7 +1171,7 @@ def test_regression_axis_with_a_huge_component(regression):
     text = builtin_with("planar2", 'dh = { a = "a1", alpha = 0, d = 0, theta = 0 }',
                         'origin = { xyz = ["a1", 0, 0] }\naxis = [0.1, 1e150, 0.1]').decode()
     text = text.replace('dh = { a = "a2", alpha = 0, d = 0, theta = 0 }', 'origin = { xyz = ["a2", 0, 0] }\naxis = [0, 0, 1]')
-    regression(text.encode(), ".toml")
+    assert regression(text.encode(), ".toml") == 0
 
 
 def test_regression_power_with_a_symbolic_exponent(regression):

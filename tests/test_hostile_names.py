@@ -249,7 +249,11 @@ def run_ctgen(argv: list, capsys) -> tuple[int, str]:
 
 
 def pwned_files(*folders: Path) -> list:
-    return [p for folder in folders if folder.is_dir() for p in folder.rglob("PWNED")]
+    """Every file named PWNED under ``folders``. os.walk, not rglob: the build cache is the
+    session's, shared with the other xdist worker, whose staging folders come and go while
+    this walks (rglob raises FileNotFoundError then, os.walk passes over them)."""
+    return [Path(root) / "PWNED" for folder in folders if folder.is_dir()
+            for root, _, names in os.walk(folder) if "PWNED" in names]
 
 
 # -- the corpus --------------------------------------------------------------------------

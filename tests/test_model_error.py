@@ -80,6 +80,12 @@ def test_scales_act_on_an_arm_derived_in_sx():
     N0, N1 = lib.N(q, dq, nominal).ravel(), lib.N(q, dq, scaled).ravel()
     assert M1[0, 0] == pytest.approx(2 * M0[0, 0], rel=1e-14) and np.array_equal(M1[1:, 1:], M0[1:, 1:])
     assert N1[5] == 0 and N0[5] != 0 and np.array_equal(N1[:5], N0[:5])
+    # id and fd carry the same scales (the recursive id and the articulated-body fd would
+    # bypass M and N): id = M1 a + N1 from the library's own scaled M and N, fd(id(a)) = a
+    a = np.linspace(-1.0, 1.0, 6)
+    tau = lib.id(q, dq, a, scaled).ravel()
+    np.testing.assert_allclose(tau, M1 @ a + N1, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(lib.fd(q, dq, tau, scaled).ravel(), a, rtol=1e-9, atol=1e-9)
 
 
 def test_scale_names_may_not_clash_with_parameters():

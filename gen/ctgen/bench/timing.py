@@ -369,16 +369,17 @@ def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
         long_run, _, code = simulation.prepared_run(
             spec, simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS))
         arm = mujoco_plant.plant_arm(spec, long_run)
-    except (UsageError, SpecError) as exc:
+        variables = mujoco_plant.build_variables(mujoco)
+        with mujoco_plant.saved_model(arm) as model:
+            arguments = mujoco_plant.plant_arguments(model, code)
+            start = simulation.run(code.folder, spec.name, spec.nq, replace(long_run, duration=options.step),
+                                   arguments, None, variables)  # builds ctgen_sim with MuJoCo once, outside the timing
+            report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, lambda: simulation.run(
+                code.folder, spec.name, spec.nq, long_run, arguments, None, variables))
+    except (UsageError, SpecError, BuildError) as exc:  # no mujoco wheel, no libmujoco to link, a URDF it refuses
         report.closed_loop_note = f"not timed: {exc}"
+        report.closed_loop.pop("mujoco", None)
         return
-    variables = mujoco_plant.build_variables(mujoco)
-    with mujoco_plant.saved_model(arm) as model:
-        arguments = mujoco_plant.plant_arguments(model, code)
-        start = simulation.run(code.folder, spec.name, spec.nq, replace(long_run, duration=options.step), arguments,
-                               None, variables)  # builds ctgen_sim with MuJoCo once, outside the timing
-        report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, lambda: simulation.run(
-            code.folder, spec.name, spec.nq, long_run, arguments, None, variables))
     data = mujoco.MjData(arm.model)
 
     def physics():

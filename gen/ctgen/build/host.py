@@ -381,33 +381,6 @@ class CompiledFunction:
                 for out, shape in zip(outputs, self.outputs)]
 
 
-    def bound(self) -> BoundCall:
-        """This function with buffers of its own, for a loop that calls it many times."""
-        return BoundCall(self)
-
-
-class BoundCall:
-    """A :class:`CompiledFunction` bound once to fixed buffers: write the inputs into
-    ``inputs[i]`` (flat float arrays, column-major), call, read ``outputs[i]``. Nothing is
-    allocated or converted per call, so a closed loop in Python (ctgen.simulate.mujoco_plant)
-    calls the generated C at close to its own cost.
-    """
-
-    def __init__(self, function: CompiledFunction):
-        self.function = function
-        self.inputs = [np.zeros(shape.size) for shape in function.inputs]
-        self.outputs = [np.zeros(shape.size) for shape in function.outputs]
-        pointer = ctypes.POINTER(casadi_real)
-        self._arg = (pointer * max(function.sz_arg, 1))(*(a.ctypes.data_as(pointer) for a in self.inputs))
-        self._res = (pointer * max(function.sz_res, 1))(*(a.ctypes.data_as(pointer) for a in self.outputs))
-        self._iw = (casadi_int * max(function.sz_iw, 1))()
-        self._w = (casadi_real * max(function.sz_w, 1))()
-
-    def __call__(self) -> None:
-        if self.function._eval(self._arg, self._res, self._iw, self._w, 0) != 0:
-            raise RuntimeError(f"{self.function.name} returned an error")
-
-
 class GeneratedLibrary:
     """The compiled functions of one robot, by quantity.
 

@@ -164,9 +164,9 @@ def publish_once(folder: Path | str, files: Mapping[str, str], marker: str) -> P
     """Write a folder that never changes once complete (an entry of a content-addressed
     cache) so that no process sees part of it: the files go into a staging folder beside
     it, renamed into place whole. When another process published the same entry first,
-    its copy stays and this one is discarded (the key says the contents are the same). A
-    folder there without ``marker`` (a file of ``files``) is not an entry but what an
-    older ctgen left half-written: it is moved aside first.
+    its copy stays and this one is discarded (the key says the contents are the same):
+    the rename fails when ``folder`` exists, and ``marker`` (a file of ``files``) in it
+    says that it is such a copy.
 
     Returns
     -------
@@ -180,16 +180,10 @@ def publish_once(folder: Path | str, files: Mapping[str, str], marker: str) -> P
         for name, text in sorted(files.items()):
             (staging / name).write_text(text, encoding="utf-8", newline="\n")
         os.chmod(staging, 0o777 & ~_umask())
-        for attempt in range(2):
-            try:
-                os.rename(staging, folder)
-                break
-            except OSError:
-                if (folder / marker).exists():
-                    break  # another process's complete copy
-                if attempt == 0 and folder.is_dir():
-                    os.rename(folder, tempfile.mkdtemp(prefix=f"{OLD_PREFIX}{folder.name}-", dir=folder.parent))
-                    continue
+        try:
+            os.rename(staging, folder)
+        except OSError:
+            if not (folder / marker).exists():  # not another process's complete copy
                 raise
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -58,7 +58,8 @@ EXACT_MAX_OPS = 5000
 #: Bounds on the exact solve's input (:func:`_exact_solve_size`), so that its work is bounded
 #: whatever the numbers: fraction-free elimination grows with the terms of the entries, the
 #: symbols they are polynomials in and the size of their coefficients. Measured here: planar2
-#: 0.2 s (... terms, 5 symbols); planar2 with a symbolic payload ... s (... terms, 15 symbols).
+#: 0.4 s (122 terms in a1 and g); planar2 with gravity [0, -9.81, 0] 0.4 s (122 terms, 45-bit
+#: coefficients); an identified planar2, all numbers, 0.2 s (94 terms, no symbols).
 EXACT_MAX_TERMS = 20000
 EXACT_MAX_SYMBOLS = 16
 EXACT_MAX_COEFFICIENT_BITS = 256

@@ -26,7 +26,19 @@ def with_fractions(expr):
     return (expr.xreplace({f: fraction(f) for f in decimals}), True) if decimals else (expr, False)
 
 
+def is_decimal(number: sp.Rational) -> bool:
+    """Whether a fraction is a decimal's (its denominator 2^a 5^b): 981/100, 1/4, not 1/3."""
+    q = int(number.q)
+    for p in (2, 5):
+        while q % p == 0:
+            q //= p
+    return q == 1
+
+
 def with_decimals(expr):
-    """``expr`` with every non-integer rational as a double-precision Float: the inverse of
-    :func:`with_fractions` up to the last bit."""
-    return expr.xreplace({r: sp.Float(r) for r in expr.atoms(sp.Rational) if not r.is_Integer})
+    """``expr`` with the fractions :func:`with_fractions` makes (those of decimals) as
+    double-precision Floats again, up to the last bit; the derivation's own fractions
+    (1/3) and exponents (sqrt(x) = x**(1/2), which the lowering turns into sqrt) stay exact."""
+    exponents = {p.exp for p in expr.atoms(sp.Pow)}
+    return expr.xreplace({r: sp.Float(r) for r in expr.atoms(sp.Rational)
+                          if not r.is_Integer and r not in exponents and is_decimal(r)})

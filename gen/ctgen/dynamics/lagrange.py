@@ -22,6 +22,7 @@ arms): the arithmetic is a strategy object from :mod:`ctgen.dynamics.algebra`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import sympy as sp
@@ -40,6 +41,11 @@ TRIGSIMP_MAX_OPS = 700
 #: operations (planar2 with a symbolic payload: at most 53 terms; a mass of (m1 + m2)**64
 #: expands into 68 terms of 600 operations, 3.8 s of trigsimp for one entry).
 TRIGSIMP_MAX_TERMS = 60
+#: Largest expansion, by :func:`expanded_terms`' upper bound (which ignores cancellations:
+#: planar2's Christoffel entries count dozens and expand to a few), that :func:`simplified`
+#: expands at all: expand of a few thousand terms takes well under a second; (m1 + m2 +
+#: a1 + a2)**64 has 47905 and took 18 s, a longer sum minutes.
+EXPAND_MAX_TERMS = 2000
 #: ... and whose numbers, as fractions, have at most this many bits (numerator and
 #: denominator): a decimal of 17 digits has about 110; 1e-300, a legal centre of mass, is
 #: 1/10^300 (1000 bits), over which trigsimp ran for minutes.
@@ -220,10 +226,28 @@ def simplified(dyn: Dynamics) -> Dynamics:
     )
 
 
+def expanded_terms(expr: sp.Expr) -> int:
+    """An upper bound on the terms of ``expand(expr)``, counted without expanding: a sum
+    adds its terms' counts, a product multiplies them, a power n of k terms has at most
+    C(n + k - 1, k - 1); anything else (a symbol, sin q) is one term."""
+    if expr.is_Add:
+        return sum(expanded_terms(a) for a in expr.args)
+    if expr.is_Mul:
+        return math.prod(expanded_terms(a) for a in expr.args)
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
+        k = expanded_terms(expr.base)
+        return math.comb(int(expr.exp) + k - 1, k - 1)
+    return 1
+
+
 def bounded_trigsimp(expr: sp.Expr) -> sp.Expr:
     """``trigsimp(expand(expr))`` when the expanded form has at most TRIGSIMP_MAX_OPS
     operations (sympy count_ops) in at most TRIGSIMP_MAX_TERMS terms, and its numbers, as fractions, at most
-    TRIGSIMP_MAX_NUMBER_BITS bits each; else the expanded form as it is."""
+    TRIGSIMP_MAX_NUMBER_BITS bits each; else the expanded form as it is. An entry whose
+    expansion could have more than EXPAND_MAX_TERMS terms (:func:`expanded_terms`, counted
+    before expanding, which alone can take minutes) is returned as it is."""
+    if expanded_terms(expr) > EXPAND_MAX_TERMS:
+        return expr  # not even expanded: (m1 + m2 + a1 + a2)**64 has 47905 terms
     expanded = sp.expand(expr)
     if sp.count_ops(expanded) > TRIGSIMP_MAX_OPS or len(sp.Add.make_args(expanded)) > TRIGSIMP_MAX_TERMS:
         return expanded
