@@ -19,7 +19,6 @@ import re
 import shutil
 import subprocess
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -29,6 +28,7 @@ import numpy as np
 
 from ctgen.build.cache import cache_dir, content_digest
 from ctgen.common.errors import BuildError
+from ctgen.common.pools import thread_pool
 
 #: Flags every build of generated code must pass (docs/contracts.md, "Files and compilers"):
 #: any warning is an error.
@@ -148,7 +148,7 @@ def compile_objects(generated_dir: Path, robot: str, quantities=None, flags: tup
             [compiler(), *flags, f"-I{generated_dir}", "-c", str(source), "-o", str(partial)]))
 
     if missing:
-        with ThreadPoolExecutor(max_workers=min(len(missing), os.cpu_count() or 1)) as pool:
+        with thread_pool(min(len(missing), os.cpu_count() or 1)) as pool:
             list(pool.map(compile_one, missing))
     return targets
 

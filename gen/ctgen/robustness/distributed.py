@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import os
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Self
 
 from tqdm import tqdm
 
 from ctgen.common.errors import UsageError
+from ctgen.common.pools import thread_pool
 from ctgen.robustness import sweep
 
 #: Seconds to wait for an existing scheduler before giving up.
@@ -92,7 +92,7 @@ class Runner:
         """``[task(evaluator, chunk) for chunk in chunks]``, in chunk order."""
         with _progress(label, len(chunks)) as progress:
             if self._client is None:
-                with ThreadPoolExecutor(max_workers=os.cpu_count()) as pool:
+                with thread_pool(os.cpu_count() or 1) as pool:
                     futures = [pool.submit(_run, task, chunk, self.image) for chunk in chunks]
                     results = []
                     for future in futures:
