@@ -22,7 +22,7 @@ typedef struct closed_loop {
     ctgen_timing timing;
     int nq;
     int nz;
-    ctgen_reference held_ref;           /* book: reference at step start */
+    ctgen_reference step_ref;           /* reference at step start (book: held over it) */
     ctgen_real held_tau[CTGEN_MAX_NQ];  /* sampled: zero-order-hold torque */
 } closed_loop;
 
@@ -142,7 +142,7 @@ static ctgen_status stage_reference(const closed_loop *cl, ctgen_real t,
                                     const ctgen_reference **ref)
 {
     if (cl->timing == CTGEN_TIMING_BOOK) {
-        *ref = &cl->held_ref;
+        *ref = &cl->step_ref;
         return CTGEN_OK;
     }
     *ref = buf;
@@ -163,6 +163,20 @@ static ctgen_status eval_torque(const closed_loop *cl, ctgen_real t,
         ctgen_saturate(tau, cl->cfg->tau_max, nq);
     }
     return CTGEN_OK;
+}
+
+/* The torque applied at t: the held sample in sampled timing, else the law
+ * at (t, x) with ref, evaluated into buf. */
+static ctgen_status applied_torque(const closed_loop *cl, ctgen_real t,
+                                   const ctgen_real *x, const ctgen_reference *ref,
+                                   ctgen_real *buf, const ctgen_real **tau)
+{
+    if (cl->timing == CTGEN_TIMING_SAMPLED) {
+        *tau = cl->held_tau;
+        return CTGEN_OK;
+    }
+    *tau = buf;
+    return eval_torque(cl, t, x, ref, buf);
 }
 
 /* tau - tau_d(t): what is left of the actuator torque after the
@@ -199,20 +213,18 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
     const closed_loop *cl = (const closed_loop *)ctx;
     const int nq = cl->nq;
     ctgen_real tau_buf[CTGEN_MAX_NQ], tau_plant[CTGEN_MAX_NQ];
-    const ctgen_real *tau = cl->held_tau;
+    const ctgen_real *tau = NULL;
     ctgen_reference ref_buf;
     const ctgen_reference *ref = NULL;
     ctgen_status st;
     int i;
 
-    if (cl->timing != CTGEN_TIMING_SAMPLED) {
-        if ((st = stage_reference(cl, t, &ref_buf, &ref)) != CTGEN_OK) {
-            return (int)st;
-        }
-        if ((st = eval_torque(cl, t, x, ref, tau_buf)) != CTGEN_OK) {
-            return (int)st;
-        }
-        tau = tau_buf;
+    if (cl->timing != CTGEN_TIMING_SAMPLED
+        && (st = stage_reference(cl, t, &ref_buf, &ref)) != CTGEN_OK) {
+        return (int)st;
+    }
+    if ((st = applied_torque(cl, t, x, ref, tau_buf, &tau)) != CTGEN_OK) {
+        return (int)st;
     }
     for (i = 0; i < nq; ++i) {
         xdot[i] = x[nq + i];
@@ -254,15 +266,12 @@ static ctgen_status log_row(const closed_loop *cl, long k, ctgen_real t,
                             ctgen_row_fn row_fn, void *row_ctx)
 {
     ctgen_real e[CTGEN_MAX_NQ], tau_buf[CTGEN_MAX_NQ];
-    const ctgen_real *tau = cl->held_tau;
+    const ctgen_real *tau = NULL;
     ctgen_log_row row;
     ctgen_status st;
     int i;
-    if (cl->timing != CTGEN_TIMING_SAMPLED) {
-        if ((st = eval_torque(cl, t, x, ref, tau_buf)) != CTGEN_OK) {
-            return st;
-        }
-        tau = tau_buf;
+    if ((st = applied_torque(cl, t, x, ref, tau_buf, &tau)) != CTGEN_OK) {
+        return st;
     }
     for (i = 0; i < cl->nq; ++i) {
         e[i] = ref->qr[i] - x[i];
@@ -373,9 +382,7 @@ static ctgen_status begin_step(closed_loop *cl, const ctgen_sim_config *cfg,
     if ((st = ctgen_trajectory_eval(cl->traj, t, &ref)) != CTGEN_OK) {
         return st;
     }
-    if (cl->timing == CTGEN_TIMING_BOOK) {
-        cl->held_ref = ref;
-    }
+    cl->step_ref = ref;
     if (cl->timing == CTGEN_TIMING_SAMPLED && k % steps_per_sample == 0) {
         const ctgen_real ts = (ctgen_real)steps_per_sample * cfg->step;
         /* No z update at the final instant: no interval follows it, and
@@ -398,24 +405,20 @@ static ctgen_status self_step(closed_loop *cl, ctgen_real t, ctgen_real h,
                               ctgen_real *x)
 {
     const int nq = cl->nq;
+    const int euler_z = cl->timing != CTGEN_TIMING_SAMPLED && cl->nz > 0;
     ctgen_real tau_buf[CTGEN_MAX_NQ], tau_plant[CTGEN_MAX_NQ], zdot[CTGEN_MAX_NZ];
-    const ctgen_real *tau = cl->held_tau;
-    ctgen_reference ref;
+    const ctgen_real *tau = NULL;
     ctgen_status st;
     int i;
-    if (cl->timing != CTGEN_TIMING_SAMPLED) {
-        if ((st = ctgen_trajectory_eval(cl->traj, t, &ref)) != CTGEN_OK
-            || (st = eval_torque(cl, t, x, &ref, tau_buf)) != CTGEN_OK
-            || (cl->nz > 0 && (st = eval_ctrl_state_deriv(cl, t, x, &ref, zdot)) != CTGEN_OK)) {
-            return st;
-        }
-        tau = tau_buf;
+    if ((st = applied_torque(cl, t, x, &cl->step_ref, tau_buf, &tau)) != CTGEN_OK
+        || (euler_z && (st = eval_ctrl_state_deriv(cl, t, x, &cl->step_ref, zdot)) != CTGEN_OK)) {
+        return st;
     }
     disturbed_torque(cl, t, tau, tau_plant);
     if (cl->plant->step(cl->plant->ctx, t, h, tau_plant, x, x + nq) != 0) {
         return CTGEN_ERR_PLANT;
     }
-    for (i = 0; cl->timing != CTGEN_TIMING_SAMPLED && i < cl->nz; ++i) {
+    for (i = 0; euler_z && i < cl->nz; ++i) {
         x[2 * nq + i] += h * zdot[i];
     }
     return CTGEN_OK;

@@ -364,22 +364,16 @@ def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
     simulation.run(folder, spec.name, spec.nq, runtime)  # builds ctgen_sim once, outside the timing
     report.closed_loop["runtime"] = _best_rate(RUNTIME_LOOP_STEPS, lambda: simulation.run(
         folder, spec.name, spec.nq, runtime))
+    long_run = simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS)
     try:
-        mujoco = mujoco_plant.mujoco_module()
-        long_run, _, code = simulation.prepared_run(
-            spec, simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS))
-        arm = mujoco_plant.plant_arm(spec, long_run)
-        variables = mujoco_plant.build_variables(mujoco)
-        with mujoco_plant.saved_model(arm) as model:
-            arguments = mujoco_plant.plant_arguments(model, code)
-            start = simulation.run(code.folder, spec.name, spec.nq, replace(long_run, duration=options.step),
-                                   arguments, None, variables)  # builds ctgen_sim with MuJoCo once, outside the timing
-            report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, lambda: simulation.run(
-                code.folder, spec.name, spec.nq, long_run, arguments, None, variables))
+        with mujoco_plant.prepared(spec, long_run) as plant:
+            # builds ctgen_sim with MuJoCo once, outside the timing
+            start = plant.run(replace(plant.options, duration=options.step))
+            report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, plant.run)
     except (UsageError, SpecError, BuildError) as exc:  # no mujoco wheel, no libmujoco to link, a URDF it refuses
         report.closed_loop_note = f"not timed: {exc}"
-        report.closed_loop.pop("mujoco", None)
         return
+    mujoco, arm = plant.arm.mujoco, plant.arm
     data = mujoco.MjData(arm.model)
 
     def physics():

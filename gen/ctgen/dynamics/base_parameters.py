@@ -41,6 +41,7 @@ from ctgen.dynamics.exact import with_decimals, with_fractions
 from ctgen.dynamics.lagrange import link_inertia
 from ctgen.dynamics.regressor import regressor_sx, regressor_sympy, standard_names
 from ctgen.dynamics.symbolic import operation_count
+from ctgen.spec.expressions import exact_bits
 
 #: A column of the unit-column stack W is independent of the ones before it when its QR
 #: diagonal exceeds this: exact dependencies leave rounding, about 1e-15, and parameters
@@ -276,8 +277,7 @@ def _exact_solve_size(*matrices: DomainMatrix) -> SolveSize | None:
                 coefficients = terms_of(element)
                 terms += len(coefficients)
                 for coefficient in coefficients.values():
-                    exact = ground.to_sympy(coefficient)
-                    bits = max(bits, int(exact.p).bit_length() + int(exact.q).bit_length())
+                    bits = max(bits, exact_bits(ground.to_sympy(coefficient)))
     return SolveSize(terms, symbols, bits)
 
 

@@ -30,6 +30,7 @@ import sympy as sp
 from ctgen.dynamics.algebra import SympyAlgebra
 from ctgen.dynamics.chain import Chain, joint_frames
 from ctgen.dynamics.exact import with_decimals, with_fractions
+from ctgen.spec.expressions import exact_bits
 
 #: Largest expanded entry (sympy count_ops) that :func:`simplified` trigsimps. trigsimp's
 #: time grows steeply with the size: entries of planar2 with a symbolic payload (at most
@@ -211,8 +212,8 @@ def simplified(dyn: Dynamics) -> Dynamics:
 
     Entry-wise ``trigsimp`` is affordable for small arms; code generation does not need
     it (common subexpressions are shared instead). Its work is bounded by the size of what
-    it is given: an expanded entry of more than TRIGSIMP_MAX_OPS operations is kept
-    expanded, and decimals are simplified as fractions (:mod:`ctgen.dynamics.exact`).
+    it is given (:func:`bounded_trigsimp`), and decimals are simplified as fractions
+    (:mod:`ctgen.dynamics.exact`).
     """
 
     def tidy(matrix: sp.Matrix) -> sp.Matrix:
@@ -242,8 +243,8 @@ def expanded_terms(expr: sp.Expr) -> int:
 
 def bounded_trigsimp(expr: sp.Expr) -> sp.Expr:
     """``trigsimp(expand(expr))`` when the expanded form has at most TRIGSIMP_MAX_OPS
-    operations (sympy count_ops) in at most TRIGSIMP_MAX_TERMS terms, and its numbers, as fractions, at most
-    TRIGSIMP_MAX_NUMBER_BITS bits each; else the expanded form as it is. An entry whose
+    operations (sympy count_ops) in at most TRIGSIMP_MAX_TERMS terms, and its numbers, as
+    fractions, at most TRIGSIMP_MAX_NUMBER_BITS bits each; else the expanded form as it is. An entry whose
     expansion could have more than EXPAND_MAX_TERMS terms (:func:`expanded_terms`, counted
     before expanding, which alone can take minutes) is returned as it is."""
     if expanded_terms(expr) > EXPAND_MAX_TERMS:
@@ -252,7 +253,7 @@ def bounded_trigsimp(expr: sp.Expr) -> sp.Expr:
     if sp.count_ops(expanded) > TRIGSIMP_MAX_OPS or len(sp.Add.make_args(expanded)) > TRIGSIMP_MAX_TERMS:
         return expanded
     exact, decimals = with_fractions(expanded)
-    if any(int(r.p).bit_length() + int(r.q).bit_length() > TRIGSIMP_MAX_NUMBER_BITS for r in exact.atoms(sp.Rational)):
+    if any(exact_bits(r) > TRIGSIMP_MAX_NUMBER_BITS for r in exact.atoms(sp.Rational)):
         return expanded
     out = sp.trigsimp(exact)
     return with_decimals(out) if decimals else out

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -265,9 +266,6 @@ def plant_arm(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk
     """MuJoCo's model of the plant of a run of ``spec`` with (checked) ``options``: the
     spec with the plant's payload and parameters, at the run's step with ``integrator``;
     its joints checked to be the chain's, in order, as ctgen_sim reads them."""
-    if spec.explicit is not None:
-        raise SpecError(spec.source, "", "--plant mujoco needs a chain: an explicit-dynamics spec has no bodies "
-                                         "for MuJoCo to simulate")
     plant = simulation_spec(spec, options)
     arm = mujoco_arm(plant, options.step, integrator, {**dict(plant.parameters), **plant_overrides(spec, options)})
     if not (np.array_equal(arm.qpos, np.arange(spec.nq)) and np.array_equal(arm.dofs, np.arange(spec.nq))):
@@ -276,19 +274,58 @@ def plant_arm(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk
     return arm
 
 
+@dataclass(frozen=True)
+class PlantRun:
+    """A run with MuJoCo as the plant, ready for ctgen_sim (while :func:`prepared` lasts,
+    which keeps the saved model).
+
+    Attributes
+    ----------
+    options : SimulationOptions
+        Checked (:func:`ctgen.simulate.closed_loop.prepared_run`).
+    arm : MujocoArm
+        The plant's model, as saved for ctgen_sim.
+    """
+
+    robot: str
+    nq: int
+    options: SimulationOptions
+    table: str | None
+    code: RunCode
+    arm: MujocoArm
+    arguments: tuple
+    variables: dict
+
+    def run(self, options: SimulationOptions | None = None) -> SimulationResult:
+        """The logged run of ``options`` (by default the prepared ones: same plant, same code)."""
+        return run(self.code.folder, self.robot, self.nq, options or self.options, self.arguments, self.table,
+                   self.variables)
+
+
 @contextlib.contextmanager
-def saved_model(arm: MujocoArm):
-    """The path of ``arm``'s model saved as MJB in a temporary folder, removed after."""
+def prepared(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4"):
+    """The :class:`PlantRun` of ``spec`` and ``options``: the options checked and the code
+    generated as for the runtime's plant, MuJoCo's model of the plant saved as MJB in a
+    temporary folder (removed after), the controller's p and the build's make variables.
+
+    Raises
+    ------
+    SpecError
+        For an explicit-dynamics spec (no bodies), before any work.
+    """
+    mujoco = mujoco_module()
+    if spec.explicit is not None:
+        raise SpecError(spec.source, "", "--plant mujoco needs a chain: an explicit-dynamics spec has no bodies "
+                                         "for MuJoCo to simulate")
+    options, table, code = prepared_run(spec, options)
+    arm = plant_arm(spec, options, integrator)
+    variables = build_variables(mujoco)
     with tempfile.TemporaryDirectory(prefix="ctgen-mujoco-") as folder:
-        path = Path(folder) / "plant.mjb"
-        arm.mujoco.mj_saveModel(arm.model, str(path), None)
-        yield path
-
-
-def plant_arguments(model: Path, code: RunCode) -> tuple[str, ...]:
-    """ctgen_sim's arguments of a MuJoCo plant: its model, and the controller's p (the
-    plant's parameters are in the model)."""
-    return ("--mujoco-model", str(model), *code.controller_arguments())
+        model = Path(folder) / "plant.mjb"
+        mujoco.mj_saveModel(arm.model, str(model), None)
+        # the plant's parameters are in the model; the controller's p goes to the law
+        arguments = ("--mujoco-model", str(model), *code.controller_arguments())
+        yield PlantRun(spec.name, spec.nq, options, table, code, arm, arguments, variables)
 
 
 def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4") -> SimulationResult:
@@ -306,10 +343,5 @@ def simulate(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4
     integrator : str
         A key of INTEGRATORS; ``rk4`` is the runtime's integrator.
     """
-    mujoco = mujoco_module()
-    if spec.explicit is not None:
-        plant_arm(spec, options, integrator)  # the one-line refusal, before any work
-    options, table, code = prepared_run(spec, options)
-    with saved_model(plant_arm(spec, options, integrator)) as model:
-        return run(code.folder, spec.name, spec.nq, options, plant_arguments(model, code), table,
-                   build_variables(mujoco))
+    with prepared(spec, options, integrator) as plant:
+        return plant.run()

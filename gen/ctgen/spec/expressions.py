@@ -135,7 +135,7 @@ def _shape_problem(tree: ast.AST) -> str | None:
     return None
 
 
-def _exact_bits(value: sp.Expr) -> int:
+def exact_bits(value: sp.Expr) -> int:
     """Bits of an exact rational (numerator plus denominator), 0 for anything else."""
     if isinstance(value, sp.Rational):
         return int(value.p).bit_length() + int(value.q).bit_length()
@@ -217,7 +217,7 @@ def parse_expression(
         return value
 
     def exact_checked(node: ast.AST, result: sp.Expr) -> sp.Expr:
-        if _exact_bits(result) > MAX_EXACT_BITS:
+        if exact_bits(result) > MAX_EXACT_BITS:
             fail(f"{part(node)} is an exact fraction of more than {MAX_EXACT_BITS} bits")
         if (isinstance(result, sp.Pow) and result.exp.is_Number and abs(result.exp) > MAX_EXPONENT
                 and result.base.free_symbols):  # sympy folded (x**a)**b into one power
