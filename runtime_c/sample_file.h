@@ -1,6 +1,6 @@
 /*
  * sample_file.h -- read a reference trajectory's samples from a CSV file
- * (ctgen_sim --traj csv --traj-file FILE). Host programs only: the table is
+ * (ctgen_sim --trajectory csv --trajectory-file FILE). Host programs only: the table is
  * allocated on the heap, since its size is the file's; the runtime library
  * itself never allocates (ctgen_trajectory_init_samples takes the arrays).
  */

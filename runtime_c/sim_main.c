@@ -1,14 +1,16 @@
 /*
  * sim_main.c -- ctgen_sim, the command-line closed-loop simulator for one
- * bound robot. `ctgen_sim --help` lists the options; README.md describes
- * them. Exit status: 0 success, 1 other runtime failure (I/O, a failing
- * generated function), 2 bad options, 3 simulation diverged.
+ * bound robot. `ctgen_sim --help` lists the options, which are declared once
+ * in sim_options.h; README.md describes them. Exit status: 0 success, 1 other
+ * runtime failure (I/O, a failing generated function), 2 bad options, 3
+ * simulation diverged.
  *
  * Arguments are parsed in two passes: first every option is matched to
  * its raw text (unknown or value-less options fail here; a repeated
- * option overrides the earlier one), then
- * each value is interpreted and checked. Nothing is written until both
- * passes succeed.
+ * option overrides the earlier one), then each value is interpreted and
+ * checked by its entry of the table (kind, size, scope), and the options
+ * are checked against each other. Nothing is written until both passes
+ * succeed.
  */
 #include <errno.h>
 #include <stdarg.h>
@@ -19,6 +21,7 @@
 #include "ctgen_math.h"
 #include "robot_binding.h"
 #include "sample_file.h"
+#include "sim_options.h"
 #include "task_trajectory.h"
 #ifdef CTGEN_WITH_MUJOCO
 #include <mujoco/mujoco.h>
@@ -37,75 +40,38 @@ enum {
 #define CLI_MAX_VALUES \
     (CTGEN_ROBOT_NP > CTGEN_MAX_NQ ? CTGEN_ROBOT_NP : CTGEN_MAX_NQ)
 
+/* The KIND and SIZE columns of sim_options.h. */
+typedef enum value_kind {
+    NUMBER, POSITIVE, NONNEGATIVE, COUNT, SEED, CHOICE, LAW, SWITCH, PATH
+} value_kind;
+typedef enum value_size {
+    ONE, JOINTS, GAINS, POINT, PARAMS
+} value_size;
 
 typedef enum opt_id {
-    OPT_T_END, OPT_STEP, OPT_TIMING, OPT_SAMPLE_PERIOD, OPT_CONTROLLER,
-    OPT_KP, OPT_KV, OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
-    OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME, OPT_Q0, OPT_DQ0, OPT_PLANT_P,
-    OPT_CTRL_P, OPT_LOG_EVERY, OPT_CSV, OPT_KI, OPT_TAU_MAX, OPT_DIST,
-    OPT_DIST_AMP, OPT_DIST_PERIOD, OPT_NOISE_Q, OPT_NOISE_DQ, OPT_NOISE_TAU,
-    OPT_SEED, OPT_NOISY_FEEDBACK, OPT_TRAJ_FILE,
-    /* task-space runs (task_trajectory.h) */
-    OPT_TASK_TRAJ, OPT_Q_REST, OPT_TASK_DELTA, OPT_TASK_ROTATE, OPT_RADIUS, OPT_CIRCLE_PERIOD,
-    OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL, OPT_DAMPING,
-    /* MuJoCo as the plant (mujoco_plant.h) */
-    OPT_MUJOCO_MODEL, N_OPTS
+#define X(id, flag, field, kind, size, scope, meta, help) OPT_##id,
+    CTGEN_SIM_OPTIONS(X)
+#undef X
+    N_OPTS
 } opt_id;
 
 typedef struct option_spec {
     const char *name;   /* without the leading "--" */
-    const char *arg;    /* metavariable for --help */
+    value_kind kind;
+    value_size size;
+    int scope;          /* S_ bits: the references it is used with */
+    const char *arg;    /* metavariable for --help; a CHOICE's choices */
     const char *help;
 } option_spec;
 
 /* Indexed by opt_id. */
 static const option_spec options[N_OPTS] = {
-    {"t-end", "S", "final time [s], > 0 (default 5)"},
-    {"step", "H", "RK4 step [s], > 0 (default 0.001)"},
-    {"timing", "MODE", "continuous | book | sampled (default book)"},
-    {"sample-period", "TS", "controller sample period [s], sampled timing only; an integer multiple of --step (default: the step)"},
-    {"controller", "NAME", "torque law (default ct_pd)"},
-    {"kp", "V", "proportional gains [1/s^2] (default 100)"},
-    {"kv", "V", "derivative gains [1/s] (default 20)"},
-    {"traj", "KIND", "sine | quintic (default sine)"},
-    {"amp", "V", "sine amplitudes [rad] (default 0.1)"},
-    {"period", "S", "sine period [s], > 0 (default 2)"},
-    {"phase", "V", "sine phases [rad] (default (i-1)*pi/2)"},
-    {"offset", "V", "sine offsets [rad] (default 0)"},
-    {"q-start", "V", "quintic start positions [rad] (default 0)"},
-    {"q-end", "V", "quintic end positions [rad] (default 0.5)"},
-    {"move-time", "S", "quintic move duration [s], > 0 (default 1)"},
-    {"q0", "V", "initial positions [rad] (default qr(0))"},
-    {"dq0", "V", "initial velocities [rad/s] (default dqr(0))"},
-    {"plant-p", "V", "plant parameters, exactly NP values (default nominal; only when NP > 0)"},
-    {"ctrl-p", "V", "controller parameters, exactly NP values (default nominal; only when NP > 0)"},
-    {"log-every", "K", "log a row every K steps, integer >= 1 (default 1)"},
-    {"csv", "FILE", "output file (default stdout)"},
-    {"ki", "V", "integral gains of ct_pid [1/s^3] and pid_joint [N m/(rad s)] (default 100)"},
-    {"tau-max", "V", "torque limits [N m], > 0: saturate every commanded torque (default none)"},
-    {"disturbance", "V", "constant disturbance torque tau_d [N m] (default 0)"},
-    {"disturbance-amp", "V", "amplitude of a sinusoidal disturbance [N m] (needs --disturbance-period)"},
-    {"disturbance-period", "S", "period of the sinusoidal disturbance [s], > 0"},
-    {"noise-q", "V", "std of Gaussian noise on the logged q [rad], >= 0 (default 0)"},
-    {"noise-dq", "V", "std of Gaussian noise on the logged dq [rad/s], >= 0 (default 0)"},
-    {"noise-tau", "V", "std of Gaussian noise on the logged tau [N m], >= 0 (default 0)"},
-    {"seed", "N", "seed of the noise, an integer in [0, 2^64) (default 1)"},
-    {"noisy-feedback", "0|1", "1: the controller sees the noisy q and dq too (default 0: the true state)"},
-    {"traj-file", "FILE", "--traj csv: samples t,qr1..,dqr1..,ddqr1.. ('-': standard input)"},
-    {"task-trajectory", "KIND", "line | circle | pose: a Cartesian reference of the tip for ct_task and osc, from fk(q-rest)"},
-    {"q-rest", "V", "task runs: posture held in the null space and start of the reference [rad] (default 0.5)"},
-    {"task-delta", "V", "line, pose: displacement of the tip x,y,z [m] (default 0.1,0,0)"},
-    {"task-rotate", "V", "pose: rotation vector of the turn, base frame [rad], |v| < pi (default 0,0,0.5)"},
-    {"radius", "R", "circle: radius [m], > 0 (default 0.05)"},
-    {"circle-period", "S", "circle: time of one turn [s], > 0 (default 2)"},
-    {"normal", "V", "circle: normal of its plane x,y,z (default 0,0,1)"},
-    {"kp-null", "V", "task runs: posture stiffness in the null space [1/s^2] (default 25)"},
-    {"kv-null", "V", "task runs: posture damping in the null space [1/s] (default 10)"},
-    {"damping", "L", "task runs: lambda of the damped least-squares inverse, >= 0 (default 0, the exact inverse)"},
-    {"mujoco-model", "FILE", "MuJoCo's physics as the plant: a binary model (MJB) ctgen prepared (a build with MUJOCO_DIR)"},
+#define X(id, flag, field, kind, size, scope, meta, help) {flag, kind, size, scope, meta, help},
+    CTGEN_SIM_OPTIONS(X)
+#undef X
 };
 
-/* Defaults of the task-space runs (documented in the table above). */
+/* Defaults of the task-space runs (documented in the table). */
 #define TASK_DEFAULT_Q_REST 0.5
 #define TASK_DEFAULT_DELTA_X 0.1
 #define TASK_DEFAULT_ROTATE_Z 0.5
@@ -132,10 +98,11 @@ typedef struct sim_request {
     int noisy;                  /* a --noise-* option was given */
     int noisy_feedback;
     ctgen_noise noise;
-    ctgen_sample_table samples; /* --traj csv; freed by main */
+    ctgen_sample_table samples; /* --trajectory csv; freed by main */
     /* Task-space runs: the reference is built in run(), from fk(q_rest)
      * with the controller's parameters. */
     int task;
+    int scope;                  /* the S_ bit of the run's reference */
     ctgen_real kp_null[CTGEN_MAX_NQ], kv_null[CTGEN_MAX_NQ], damping;
     ctgen_task_settings task_settings;
     ctgen_real q_rest[CTGEN_MAX_NQ];
@@ -224,6 +191,8 @@ static int collect_args(int argc, char **argv, raw_args *raw, int *done)
     return 0;
 }
 
+/* -- values, by the table's KIND and SIZE -------------------------------- */
+
 /* One finite number occupying all of text[0..len). Returns 0 on success. */
 static int parse_number(const char *text, size_t len, ctgen_real *out)
 {
@@ -245,35 +214,49 @@ static int parse_number(const char *text, size_t len, ctgen_real *out)
     return ctgen_is_finite(*out) ? 0 : -1;
 }
 
-static int parse_scalar(const raw_args *raw, opt_id id, ctgen_real *out)
+/* How many values an option of this SIZE takes in this run; *broadcast:
+ * whether one value may stand for all. */
+static int size_count(value_size size, int task, int *broadcast)
 {
-    const char *s = raw->value[id];
-    if (s == NULL) {
-        return 0;
+    *broadcast = size == JOINTS || size == GAINS;
+    switch (size) {
+    case ONE:
+        return 1;
+    case JOINTS:
+        return ctgen_robot_nq();
+    case GAINS:
+        return task ? 6 : ctgen_robot_nq();
+    case POINT:
+        return 3;
+    case PARAMS:
+        return ctgen_robot_np();
     }
-    if (parse_number(s, strlen(s), out) != 0) {
-        return option_error(id, "not a finite number: '%s'", s);
+    return 1;
+}
+
+/* The sign rule of the option's KIND; 0 when v keeps it. */
+static int sign_problem(opt_id id, int index, ctgen_real v)
+{
+    const value_kind kind = options[id].kind;
+    if (kind == POSITIVE && !(v > 0)) {
+        return option_error(id, "value %d must be > 0, got %.17g", index + 1, (double)v);
+    }
+    if (kind == NONNEGATIVE && !(v >= 0)) {
+        return option_error(id, "value %d must be >= 0, got %.17g", index + 1, (double)v);
     }
     return 0;
 }
 
-static int parse_positive(const raw_args *raw, opt_id id, ctgen_real *out)
-{
-    int rc = parse_scalar(raw, id, out);
-    if (rc == 0 && !(*out > 0)) {
-        return option_error(id, "must be > 0, got '%s'", raw->value[id]);
-    }
-    return rc;
-}
-
-/* Comma-separated values into out[0..n): exactly n values, or (when
- * broadcast) one value repeated n times. Not given: out untouched. */
-static int parse_vector(const raw_args *raw, opt_id id, int n, int broadcast,
-                        ctgen_real *out)
+/* The numbers of a NUMBER, POSITIVE or NONNEGATIVE option into out (its
+ * size_count of them, one broadcast where the size allows). Not given: out
+ * untouched. */
+static int parse_reals(const raw_args *raw, opt_id id, int task, ctgen_real *out)
 {
     const char *s = raw->value[id];
     ctgen_real vals[CLI_MAX_VALUES];
-    int count = 0, i;
+    int broadcast;
+    const int n = size_count(options[id].size, task, &broadcast);
+    int count = 0, i, rc;
     if (s == NULL) {
         return 0;
     }
@@ -287,6 +270,9 @@ static int parse_vector(const raw_args *raw, opt_id id, int n, int broadcast,
         if (parse_number(s, len, &v) != 0) {
             return option_error(id, "value %d is not a finite number: '%.*s'",
                                 count + 1, (int)len, s);
+        }
+        if ((rc = sign_problem(id, count, v)) != 0) {
+            return rc;
         }
         if (count < CLI_MAX_VALUES) {
             vals[count] = v;
@@ -314,9 +300,38 @@ static int parse_vector(const raw_args *raw, opt_id id, int n, int broadcast,
     return 0;
 }
 
-static int parse_log_every(const raw_args *raw, long *out)
+/* A CHOICE or SWITCH: the index of the value among the '|'-separated
+ * choices of the table's META, which for a CHOICE is the order of its C
+ * enum. Not given: out untouched. */
+static int parse_choice(const raw_args *raw, opt_id id, int *out)
 {
-    const char *s = raw->value[OPT_LOG_EVERY];
+    const char *s = raw->value[id];
+    const char *choice = options[id].arg;
+    const size_t len = s != NULL ? strlen(s) : 0;
+    int index = 0;
+    if (s == NULL) {
+        return 0;
+    }
+    for (;;) {
+        const char *bar = strchr(choice, '|');
+        const size_t n = bar != NULL ? (size_t)(bar - choice) : strlen(choice);
+        if (n == len && strncmp(choice, s, n) == 0) {
+            *out = index;
+            return 0;
+        }
+        if (bar == NULL) {
+            break;
+        }
+        choice = bar + 1;
+        ++index;
+    }
+    return option_error(id, "expected one of %s, got '%s'", options[id].arg, s);
+}
+
+/* A COUNT: a decimal integer >= 1. */
+static int parse_count(const raw_args *raw, opt_id id, long *out)
+{
+    const char *s = raw->value[id];
     char *end;
     long v;
     if (s == NULL) {
@@ -325,27 +340,46 @@ static int parse_log_every(const raw_args *raw, long *out)
     errno = 0;
     v = strtol(s, &end, 10);
     if (end == s || *end != '\0' || errno == ERANGE || v < 1) {
-        return option_error(OPT_LOG_EVERY, "expected an integer >= 1, got '%s'", s);
+        return option_error(id, "expected an integer >= 1, got '%s'", s);
     }
     *out = v;
     return 0;
 }
 
-static int parse_timing(const raw_args *raw, ctgen_timing *out)
+/* A SEED: a decimal integer in [0, 2^64). */
+static int parse_seed(const raw_args *raw, opt_id id, uint64_t *out)
 {
-    const char *s = raw->value[OPT_TIMING];
+    const char *s = raw->value[id];
+    uint64_t v = 0;
+    const char *c;
     if (s == NULL) {
         return 0;
     }
-    if (strcmp(s, "continuous") == 0) {
-        *out = CTGEN_TIMING_CONTINUOUS;
-    } else if (strcmp(s, "book") == 0) {
-        *out = CTGEN_TIMING_BOOK;
-    } else if (strcmp(s, "sampled") == 0) {
-        *out = CTGEN_TIMING_SAMPLED;
-    } else {
-        return option_error(OPT_TIMING, "expected continuous, book or sampled, got '%s'", s);
+    for (c = s; *c != '\0'; ++c) {
+        const uint64_t digit = (uint64_t)(*c - '0');
+        if (*c < '0' || *c > '9' || v > (UINT64_MAX - digit) / 10) {
+            return option_error(id, "expected an integer in [0, 2^64), got '%s'", s);
+        }
+        v = 10 * v + digit;
     }
+    if (c == s) {
+        return option_error(id, "empty");
+    }
+    *out = v;
+    return 0;
+}
+
+/* A PATH: a non-empty file name. Not given: out untouched. */
+static int parse_file(const raw_args *raw, opt_id id, const char **out)
+{
+    const char *s = raw->value[id];
+    if (s == NULL) {
+        return 0;
+    }
+    if (s[0] == '\0') {
+        return option_error(id, "empty file name");
+    }
+    *out = s;
     return 0;
 }
 
@@ -370,23 +404,69 @@ static int parse_controller(const raw_args *raw, const char **out)
     return EXIT_USAGE;
 }
 
-/* Options of one trajectory kind must not be given with the other: a
- * --q-end ignored because --traj was left at sine is a silent mistake. */
-static int reject_foreign(const raw_args *raw, const opt_id *ids, int n,
-                          const char *kind)
+/* -- scopes: which reference an option belongs to ------------------------ */
+
+/* The references of a scope's bits, as the options that choose them:
+ * "--trajectory quintic or --task-trajectory line or pose". */
+static void scope_text(int scope, char *out, size_t size)
 {
+    static const char *const names[] = {"sine", "quintic", "csv", "line", "circle", "pose"};
+    size_t used = 0;
+    int part, bit;
+    out[0] = '\0';
+    if (scope == S_JOINT || scope == S_TASK) {
+        snprintf(out, size, scope == S_JOINT ? "a joint-space law (not with --task-trajectory)"
+                                             : "--task-trajectory (a task-space law)");
+        return;
+    }
+    for (part = 0; part < 2; ++part) {
+        int first = 1, last = -1;
+        for (bit = 3 * part; bit < 3 * part + 3; ++bit) {
+            last = (scope >> bit) & 1 ? bit : last;
+        }
+        for (bit = 3 * part; bit < 3 * part + 3 && used < size; ++bit) {
+            if (!((scope >> bit) & 1)) {
+                continue;
+            }
+            used += (size_t)snprintf(out + used, size - used, "%s%s%s",
+                                     first ? (used > 0 ? " or " : "") : (bit == last ? " or " : ", "),
+                                     first ? (part == 0 ? "--trajectory " : "--task-trajectory ") : "",
+                                     names[bit]);
+            first = 0;
+        }
+    }
+}
+
+/* The run's reference as a scope bit: --trajectory's (default sine) for a
+ * joint law, --task-trajectory's for a task law. */
+static int run_scope(const raw_args *raw, int task)
+{
+    int index = 0;
+    const opt_id kind = task ? OPT_TASK_TRAJECTORY : OPT_TRAJECTORY;
+    if (parse_choice(raw, kind, &index) != 0) {
+        return -1;
+    }
+    return 1 << (index + (task ? 3 : 0));
+}
+
+/* Every option given is used with the run's reference (the table's scope). */
+static int check_scopes(const raw_args *raw, int scope)
+{
+    char text[160];
     int i;
-    for (i = 0; i < n; ++i) {
-        if (raw->value[ids[i]] != NULL) {
-            return option_error(ids[i], "only used with --traj %s", kind);
+    for (i = 0; i < N_OPTS; ++i) {
+        if (raw->value[i] != NULL && !(options[i].scope & scope)) {
+            scope_text(options[i].scope, text, sizeof text);
+            return option_error((opt_id)i, "only used with %s", text);
         }
     }
     return 0;
 }
 
+/* -- pass two: the run's settings ---------------------------------------- */
+
 static int build_sine(const raw_args *raw, int nq, ctgen_trajectory *traj)
 {
-    static const opt_id quintic_only[] = {OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME};
     ctgen_real amp[CTGEN_MAX_NQ], phase[CTGEN_MAX_NQ], offset[CTGEN_MAX_NQ];
     ctgen_real period = CTGEN_R(CTGEN_DEFAULT_PERIOD);
     int i, rc;
@@ -395,22 +475,20 @@ static int build_sine(const raw_args *raw, int nq, ctgen_trajectory *traj)
         phase[i] = (ctgen_real)i * CTGEN_PI / CTGEN_R(2);
         offset[i] = CTGEN_R(CTGEN_DEFAULT_OFFSET);
     }
-    if ((rc = reject_foreign(raw, quintic_only, 3, "quintic")) != 0
-        || (rc = parse_vector(raw, OPT_AMP, nq, 1, amp)) != 0
-        || (rc = parse_positive(raw, OPT_PERIOD, &period)) != 0
-        || (rc = parse_vector(raw, OPT_PHASE, nq, 1, phase)) != 0
-        || (rc = parse_vector(raw, OPT_OFFSET, nq, 1, offset)) != 0) {
+    if ((rc = parse_reals(raw, OPT_AMPLITUDE, 0, amp)) != 0
+        || (rc = parse_reals(raw, OPT_PERIOD, 0, &period)) != 0
+        || (rc = parse_reals(raw, OPT_PHASE, 0, phase)) != 0
+        || (rc = parse_reals(raw, OPT_OFFSET, 0, offset)) != 0) {
         return rc;
     }
     if (ctgen_trajectory_init_sine(traj, nq, amp, period, phase, offset) != CTGEN_OK) {
-        return option_error(OPT_TRAJ, "invalid sine parameters");
+        return option_error(OPT_TRAJECTORY, "invalid sine parameters");
     }
     return 0;
 }
 
 static int build_quintic(const raw_args *raw, int nq, ctgen_trajectory *traj)
 {
-    static const opt_id sine_only[] = {OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET};
     ctgen_real q_start[CTGEN_MAX_NQ], q_end[CTGEN_MAX_NQ];
     ctgen_real move_time = CTGEN_R(CTGEN_DEFAULT_MOVE_TIME);
     int i, rc;
@@ -418,82 +496,50 @@ static int build_quintic(const raw_args *raw, int nq, ctgen_trajectory *traj)
         q_start[i] = CTGEN_R(CTGEN_DEFAULT_Q_START);
         q_end[i] = CTGEN_R(CTGEN_DEFAULT_Q_END);
     }
-    if ((rc = reject_foreign(raw, sine_only, 4, "sine")) != 0
-        || (rc = parse_vector(raw, OPT_Q_START, nq, 1, q_start)) != 0
-        || (rc = parse_vector(raw, OPT_Q_END, nq, 1, q_end)) != 0
-        || (rc = parse_positive(raw, OPT_MOVE_TIME, &move_time)) != 0) {
+    if ((rc = parse_reals(raw, OPT_Q_START, 0, q_start)) != 0
+        || (rc = parse_reals(raw, OPT_Q_END, 0, q_end)) != 0
+        || (rc = parse_reals(raw, OPT_MOVE_TIME, 0, &move_time)) != 0) {
         return rc;
     }
     if (ctgen_trajectory_init_quintic(traj, nq, q_start, q_end, move_time) != CTGEN_OK) {
-        return option_error(OPT_TRAJ, "invalid quintic parameters");
+        return option_error(OPT_TRAJECTORY, "invalid quintic parameters");
     }
     return 0;
 }
 
-/* --traj csv --traj-file FILE: the samples, read into req->samples. */
+/* --trajectory csv --trajectory-file FILE: the samples, read into req->samples. */
 static int build_samples(const raw_args *raw, int nq, sim_request *req)
 {
-    static const opt_id others[] = {OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
-                                    OPT_Q_START, OPT_Q_END, OPT_MOVE_TIME};
     char message[512];
+    const char *path = NULL;
     ctgen_samples view;
     int rc;
-    if ((rc = reject_foreign(raw, others, 7, "sine or quintic")) != 0) {
+    if ((rc = parse_file(raw, OPT_TRAJECTORY_FILE, &path)) != 0) {
         return rc;
     }
-    if (raw->value[OPT_TRAJ_FILE] == NULL) {
-        return option_error(OPT_TRAJ_FILE, "--traj csv needs --traj-file FILE");
+    if (path == NULL) {
+        return option_error(OPT_TRAJECTORY_FILE, "--trajectory csv needs --trajectory-file FILE");
     }
-    if (ctgen_sample_table_read(raw->value[OPT_TRAJ_FILE], nq, &req->samples, message,
-                                sizeof message) != 0) {
-        return option_error(OPT_TRAJ_FILE, "%s", message);
+    if (ctgen_sample_table_read(path, nq, &req->samples, message, sizeof message) != 0) {
+        return option_error(OPT_TRAJECTORY_FILE, "%s", message);
     }
     view = ctgen_sample_table_view(&req->samples);
     if (ctgen_trajectory_init_samples(&req->traj, nq, &view) != CTGEN_OK) {
-        return option_error(OPT_TRAJ_FILE, "invalid samples");
+        return option_error(OPT_TRAJECTORY_FILE, "invalid samples");
     }
     return 0;
 }
 
 static int build_trajectory(const raw_args *raw, int nq, sim_request *req)
 {
-    const char *kind = raw->value[OPT_TRAJ];
-    if ((kind == NULL || strcmp(kind, "csv") != 0) && raw->value[OPT_TRAJ_FILE] != NULL) {
-        return option_error(OPT_TRAJ_FILE, "only used with --traj csv");
-    }
-    if (kind == NULL || strcmp(kind, "sine") == 0) {
+    switch (req->scope) {
+    case S_QUINTIC:
+        return build_quintic(raw, nq, &req->traj);
+    case S_CSV:
+        return build_samples(raw, nq, req);
+    default:
         return build_sine(raw, nq, &req->traj);
     }
-    if (strcmp(kind, "quintic") == 0) {
-        return build_quintic(raw, nq, &req->traj);
-    }
-    if (strcmp(kind, "csv") == 0) {
-        return build_samples(raw, nq, req);
-    }
-    return option_error(OPT_TRAJ, "expected sine, quintic or csv, got '%s'", kind);
-}
-
-/* --seed: a decimal integer in [0, 2^64). */
-static int parse_seed(const raw_args *raw, uint64_t *out)
-{
-    const char *s = raw->value[OPT_SEED];
-    uint64_t v = 0;
-    const char *c;
-    if (s == NULL) {
-        return 0;
-    }
-    for (c = s; *c != '\0'; ++c) {
-        const uint64_t digit = (uint64_t)(*c - '0');
-        if (*c < '0' || *c > '9' || v > (UINT64_MAX - digit) / 10) {
-            return option_error(OPT_SEED, "expected an integer in [0, 2^64), got '%s'", s);
-        }
-        v = 10 * v + digit;
-    }
-    if (c == s) {
-        return option_error(OPT_SEED, "empty");
-    }
-    *out = v;
-    return 0;
 }
 
 /* --noise-q/--noise-dq/--noise-tau, --seed, --noisy-feedback. */
@@ -502,30 +548,20 @@ static int build_noise(const raw_args *raw, int nq, sim_request *req)
     static const opt_id stds[] = {OPT_NOISE_Q, OPT_NOISE_DQ, OPT_NOISE_TAU};
     ctgen_real values[3][CTGEN_MAX_NQ];
     uint64_t seed = 1;
-    const char *feedback = raw->value[OPT_NOISY_FEEDBACK];
     int g, i, rc;
     for (g = 0; g < 3; ++g) {
         for (i = 0; i < nq; ++i) {
             values[g][i] = 0;
         }
-        if ((rc = parse_vector(raw, stds[g], nq, 1, values[g])) != 0) {
+        if ((rc = parse_reals(raw, stds[g], 0, values[g])) != 0) {
             return rc;
-        }
-        for (i = 0; i < nq; ++i) {
-            if (values[g][i] < 0) {
-                return option_error(stds[g], "a standard deviation must be >= 0, got %g",
-                                    (double)values[g][i]);
-            }
         }
         req->noisy |= raw->value[stds[g]] != NULL;
     }
-    if ((rc = parse_seed(raw, &seed)) != 0) {
+    if ((rc = parse_seed(raw, OPT_SEED, &seed)) != 0
+        || (rc = parse_choice(raw, OPT_NOISY_FEEDBACK, &req->noisy_feedback)) != 0) {
         return rc;
     }
-    if (feedback != NULL && strcmp(feedback, "0") != 0 && strcmp(feedback, "1") != 0) {
-        return option_error(OPT_NOISY_FEEDBACK, "expected 0 or 1, got '%s'", feedback);
-    }
-    req->noisy_feedback = feedback != NULL && strcmp(feedback, "1") == 0;
     if (ctgen_noise_init(&req->noise, nq, seed, values[0], values[1], values[2]) != CTGEN_OK) {
         return option_error(OPT_NOISE_Q, "invalid noise settings");
     }
@@ -538,14 +574,14 @@ static int build_initial_state(const raw_args *raw, int nq, sim_request *req)
     ctgen_reference ref0;
     int i, rc;
     if (ctgen_trajectory_eval(&req->traj, 0, &ref0) != CTGEN_OK) {
-        return option_error(OPT_TRAJ, "cannot evaluate the trajectory");
+        return option_error(OPT_TRAJECTORY, "cannot evaluate the trajectory");
     }
     for (i = 0; i < nq; ++i) {
         req->cfg.q0[i] = ref0.qr[i];
         req->cfg.dq0[i] = ref0.dqr[i];
     }
-    if ((rc = parse_vector(raw, OPT_Q0, nq, 1, req->cfg.q0)) != 0
-        || (rc = parse_vector(raw, OPT_DQ0, nq, 1, req->cfg.dq0)) != 0) {
+    if ((rc = parse_reals(raw, OPT_Q0, 0, req->cfg.q0)) != 0
+        || (rc = parse_reals(raw, OPT_DQ0, 0, req->cfg.dq0)) != 0) {
         return rc;
     }
     return 0;
@@ -553,23 +589,21 @@ static int build_initial_state(const raw_args *raw, int nq, sim_request *req)
 
 static int parse_params(const raw_args *raw, opt_id id, ctgen_real *p, int *given)
 {
-    const int np = ctgen_robot_np();
     if (raw->value[id] == NULL) {
         return 0;
     }
-    if (np == 0) {
+    if (ctgen_robot_np() == 0) {
         return option_error(id, "robot '%s' has no runtime parameters "
                                 "(generate it with --symbolic-params)",
                             ctgen_robot_name());
     }
     *given = 1;
-    return parse_vector(raw, id, np, 0, p);
+    return parse_reals(raw, id, 0, p);
 }
 
 /* kp and kv: nq joint gains, or for a task law the six task gains. */
-static int build_gains(const raw_args *raw, int nq, sim_request *req)
+static int build_gains(const raw_args *raw, sim_request *req)
 {
-    const int n = req->task ? 6 : nq;
     ctgen_gains *gains = &req->gains;
     int i, rc;
     for (i = 0; i < CTGEN_MAX_NQ; ++i) {
@@ -580,16 +614,13 @@ static int build_gains(const raw_args *raw, int nq, sim_request *req)
         req->kv_null[i] = CTGEN_R(TASK_DEFAULT_KV_NULL);
     }
     req->damping = 0;
-    if ((rc = parse_vector(raw, OPT_KP, n, 1, gains->kp)) != 0
-        || (rc = parse_vector(raw, OPT_KV, n, 1, gains->kv)) != 0
-        || (rc = parse_vector(raw, OPT_KI, nq, 1, gains->ki)) != 0
-        || (rc = parse_vector(raw, OPT_KP_NULL, nq, 1, req->kp_null)) != 0
-        || (rc = parse_vector(raw, OPT_KV_NULL, nq, 1, req->kv_null)) != 0
-        || (rc = parse_scalar(raw, OPT_DAMPING, &req->damping)) != 0) {
+    if ((rc = parse_reals(raw, OPT_KP, req->task, gains->kp)) != 0
+        || (rc = parse_reals(raw, OPT_KV, req->task, gains->kv)) != 0
+        || (rc = parse_reals(raw, OPT_KI, req->task, gains->ki)) != 0
+        || (rc = parse_reals(raw, OPT_KP_NULL, req->task, req->kp_null)) != 0
+        || (rc = parse_reals(raw, OPT_KV_NULL, req->task, req->kv_null)) != 0
+        || (rc = parse_reals(raw, OPT_DAMPING, req->task, &req->damping)) != 0) {
         return rc;
-    }
-    if (!(req->damping >= 0)) {
-        return option_error(OPT_DAMPING, "must be >= 0, got '%s'", raw->value[OPT_DAMPING]);
     }
     return 0;
 }
@@ -597,56 +628,27 @@ static int build_gains(const raw_args *raw, int nq, sim_request *req)
 /* --task-trajectory and its options; the start pose comes later (run). */
 static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
 {
-    static const opt_id joint_only[] = {OPT_TRAJ, OPT_AMP, OPT_PERIOD, OPT_PHASE, OPT_OFFSET,
-                                        OPT_Q_START, OPT_Q_END};
-    static const opt_id circle_only[] = {OPT_RADIUS, OPT_CIRCLE_PERIOD, OPT_NORMAL};
-    static const opt_id path_only[] = {OPT_TASK_DELTA, OPT_MOVE_TIME};
     ctgen_task_settings *ts = &req->task_settings;
-    const char *kind = raw->value[OPT_TASK_TRAJ];
     int i, rc;
     for (i = 0; i < nq; ++i) {
         req->q_rest[i] = CTGEN_R(TASK_DEFAULT_Q_REST);
     }
     for (i = 0; i < 3; ++i) {
         ts->delta[i] = i == 0 ? CTGEN_R(TASK_DEFAULT_DELTA_X) : CTGEN_R(0);
-        ts->rotation[i] = i == 2 ? CTGEN_R(TASK_DEFAULT_ROTATE_Z) : CTGEN_R(0);
+        ts->rotation[i] = i == 2 && req->scope == S_POSE ? CTGEN_R(TASK_DEFAULT_ROTATE_Z) : CTGEN_R(0);
         ts->normal[i] = i == 2 ? CTGEN_R(1) : CTGEN_R(0);
     }
+    ts->kind = req->scope == S_LINE ? CTGEN_TASK_LINE : req->scope == S_POSE ? CTGEN_TASK_POSE : CTGEN_TASK_CIRCLE;
     ts->move_time = CTGEN_R(CTGEN_DEFAULT_MOVE_TIME);
     ts->radius = CTGEN_R(TASK_DEFAULT_RADIUS);
     ts->period = CTGEN_R(TASK_DEFAULT_CIRCLE_PERIOD);
-    if (strcmp(kind, "line") == 0 || strcmp(kind, "pose") == 0) {
-        ts->kind = kind[0] == 'l' ? CTGEN_TASK_LINE : CTGEN_TASK_POSE;
-        if (ts->kind == CTGEN_TASK_LINE) {
-            ts->rotation[2] = 0;
-            if (raw->value[OPT_TASK_ROTATE] != NULL) {
-                return option_error(OPT_TASK_ROTATE, "only used with --task-trajectory pose");
-            }
-        }
-        rc = reject_foreign(raw, circle_only, 3, "circle");
-    } else if (strcmp(kind, "circle") == 0) {
-        static const opt_id rotate[] = {OPT_TASK_ROTATE};
-        ts->kind = CTGEN_TASK_CIRCLE;
-        rc = reject_foreign(raw, path_only, 2, "line or pose");
-        if (rc == 0) {
-            rc = reject_foreign(raw, rotate, 1, "pose");
-        }
-    } else {
-        return option_error(OPT_TASK_TRAJ, "expected line, circle or pose, got '%s'", kind);
-    }
-    for (i = 0; rc == 0 && i < (int)(sizeof joint_only / sizeof joint_only[0]); ++i) {
-        if (raw->value[joint_only[i]] != NULL) {
-            rc = option_error(joint_only[i], "not used with --task-trajectory (a joint trajectory option)");
-        }
-    }
-    if (rc != 0
-        || (rc = parse_vector(raw, OPT_Q_REST, nq, 1, req->q_rest)) != 0
-        || (rc = parse_vector(raw, OPT_TASK_DELTA, 3, 0, ts->delta)) != 0
-        || (rc = parse_vector(raw, OPT_TASK_ROTATE, 3, 0, ts->rotation)) != 0
-        || (rc = parse_vector(raw, OPT_NORMAL, 3, 0, ts->normal)) != 0
-        || (rc = parse_positive(raw, OPT_MOVE_TIME, &ts->move_time)) != 0
-        || (rc = parse_positive(raw, OPT_RADIUS, &ts->radius)) != 0
-        || (rc = parse_positive(raw, OPT_CIRCLE_PERIOD, &ts->period)) != 0) {
+    if ((rc = parse_reals(raw, OPT_Q_REST, 1, req->q_rest)) != 0
+        || (rc = parse_reals(raw, OPT_TASK_DELTA, 1, ts->delta)) != 0
+        || (rc = parse_reals(raw, OPT_TASK_ROTATE, 1, ts->rotation)) != 0
+        || (rc = parse_reals(raw, OPT_NORMAL, 1, ts->normal)) != 0
+        || (rc = parse_reals(raw, OPT_MOVE_TIME, 1, &ts->move_time)) != 0
+        || (rc = parse_reals(raw, OPT_RADIUS, 1, &ts->radius)) != 0
+        || (rc = parse_reals(raw, OPT_CIRCLE_PERIOD, 1, &ts->period)) != 0) {
         return rc;
     }
     if (!(ts->rotation[0] * ts->rotation[0] + ts->rotation[1] * ts->rotation[1]
@@ -660,34 +662,27 @@ static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
         req->cfg.q0[i] = req->q_rest[i];
         req->cfg.dq0[i] = 0;
     }
-    if ((rc = parse_vector(raw, OPT_Q0, nq, 1, req->cfg.q0)) != 0
-        || (rc = parse_vector(raw, OPT_DQ0, nq, 1, req->cfg.dq0)) != 0) {
+    if ((rc = parse_reals(raw, OPT_Q0, 1, req->cfg.q0)) != 0
+        || (rc = parse_reals(raw, OPT_DQ0, 1, req->cfg.dq0)) != 0) {
         return rc;
     }
     return 0;
 }
 
-/* A task law needs a Cartesian reference and a joint law a joint one; the
- * options of the other kind are errors. */
-static int check_task_options(const raw_args *raw, int task)
+/* A task law needs a Cartesian reference and a joint law a joint one; then
+ * every option given must belong to the reference (check_scopes). */
+static int build_scope(const raw_args *raw, sim_request *req)
 {
-    static const opt_id task_only[] = {OPT_Q_REST, OPT_TASK_DELTA, OPT_TASK_ROTATE, OPT_RADIUS,
-                                       OPT_CIRCLE_PERIOD, OPT_NORMAL, OPT_KP_NULL, OPT_KV_NULL,
-                                       OPT_DAMPING};
-    int i;
-    if (task && raw->value[OPT_TASK_TRAJ] == NULL) {
+    req->task = ctgen_robot_controller_is_task(req->controller);
+    if (req->task && raw->value[OPT_TASK_TRAJECTORY] == NULL) {
         return option_error(OPT_CONTROLLER, "'%s' is a task-space law: give --task-trajectory line, circle or pose",
-                            raw->value[OPT_CONTROLLER]);
+                            req->controller);
     }
-    if (!task && raw->value[OPT_TASK_TRAJ] != NULL) {
-        return option_error(OPT_TASK_TRAJ, "needs a task-space --controller (ct_task or osc)");
+    if (!req->task && raw->value[OPT_TASK_TRAJECTORY] != NULL) {
+        return option_error(OPT_TASK_TRAJECTORY, "needs a task-space --controller (ct_task or osc)");
     }
-    for (i = 0; !task && i < (int)(sizeof task_only / sizeof task_only[0]); ++i) {
-        if (raw->value[task_only[i]] != NULL) {
-            return option_error(task_only[i], "only used with --task-trajectory");
-        }
-    }
-    return 0;
+    req->scope = run_scope(raw, req->task);
+    return req->scope < 0 ? EXIT_USAGE : check_scopes(raw, req->scope);
 }
 
 /* Step count and sample ratio, with messages naming the option at fault. */
@@ -696,10 +691,10 @@ static int check_timing(const raw_args *raw, const ctgen_sim_config *cfg)
     ctgen_status st;
     const ctgen_real ratio = cfg->t_end / cfg->step;
     if (!(ratio <= (ctgen_real)CTGEN_MAX_STEPS)) {
-        return option_error(OPT_T_END, "t-end / step exceeds %ld steps", CTGEN_MAX_STEPS);
+        return option_error(OPT_DURATION, "duration / step exceeds %ld steps", CTGEN_MAX_STEPS);
     }
     if (!(ratio >= CTGEN_R(0.5))) {
-        return option_error(OPT_T_END, "shorter than half a step");
+        return option_error(OPT_DURATION, "shorter than half a step");
     }
     if (cfg->timing != CTGEN_TIMING_SAMPLED && raw->value[OPT_SAMPLE_PERIOD] != NULL) {
         return option_error(OPT_SAMPLE_PERIOD, "only used with --timing sampled");
@@ -717,21 +712,15 @@ static int check_timing(const raw_args *raw, const ctgen_sim_config *cfg)
     return 0;
 }
 
-/* --tau-max: all limits > 0. */
+/* --tau-max: all limits > 0 (the table's kind). */
 static int build_saturation(const raw_args *raw, int nq, ctgen_sim_config *cfg)
 {
     int i, rc;
     if (raw->value[OPT_TAU_MAX] == NULL) {
         return 0;
     }
-    if ((rc = parse_vector(raw, OPT_TAU_MAX, nq, 1, cfg->tau_max)) != 0) {
+    if ((rc = parse_reals(raw, OPT_TAU_MAX, 0, cfg->tau_max)) != 0) {
         return rc;
-    }
-    for (i = 0; i < nq; ++i) {
-        if (!(cfg->tau_max[i] > 0)) {
-            return option_error(OPT_TAU_MAX, "limit %d must be > 0, got %g", i + 1,
-                                (double)cfg->tau_max[i]);
-        }
     }
     /* Joints beyond nq are never clipped, but the check wants them valid. */
     for (i = nq; i < CTGEN_MAX_NQ; ++i) {
@@ -742,17 +731,16 @@ static int build_saturation(const raw_args *raw, int nq, ctgen_sim_config *cfg)
 }
 
 /* --disturbance, --disturbance-amp with --disturbance-period. */
-static int build_disturbance(const raw_args *raw, int nq, ctgen_sim_config *cfg)
+static int build_disturbance(const raw_args *raw, ctgen_sim_config *cfg)
 {
     int rc;
-    if ((raw->value[OPT_DIST_AMP] == NULL) != (raw->value[OPT_DIST_PERIOD] == NULL)) {
-        return option_error(raw->value[OPT_DIST_AMP] == NULL ? OPT_DIST_PERIOD : OPT_DIST_AMP,
+    if ((raw->value[OPT_DISTURBANCE_AMP] == NULL) != (raw->value[OPT_DISTURBANCE_PERIOD] == NULL)) {
+        return option_error(raw->value[OPT_DISTURBANCE_AMP] == NULL ? OPT_DISTURBANCE_PERIOD : OPT_DISTURBANCE_AMP,
                             "--disturbance-amp and --disturbance-period go together");
     }
-    if ((rc = parse_vector(raw, OPT_DIST, nq, 1, cfg->dist_const)) != 0
-        || (rc = parse_vector(raw, OPT_DIST_AMP, nq, 1, cfg->dist_amp)) != 0
-        || (raw->value[OPT_DIST_PERIOD] != NULL
-            && (rc = parse_positive(raw, OPT_DIST_PERIOD, &cfg->dist_period)) != 0)) {
+    if ((rc = parse_reals(raw, OPT_DISTURBANCE, 0, cfg->dist_const)) != 0
+        || (rc = parse_reals(raw, OPT_DISTURBANCE_AMP, 0, cfg->dist_amp)) != 0
+        || (rc = parse_reals(raw, OPT_DISTURBANCE_PERIOD, 0, &cfg->dist_period)) != 0) {
         return rc;
     }
     return 0;
@@ -760,18 +748,18 @@ static int build_disturbance(const raw_args *raw, int nq, ctgen_sim_config *cfg)
 
 static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
 {
-    int rc;
-    ctgen_sim_config_default(cfg);
-    if ((rc = parse_positive(raw, OPT_T_END, &cfg->t_end)) != 0
-        || (rc = parse_positive(raw, OPT_STEP, &cfg->step)) != 0
-        || (rc = parse_timing(raw, &cfg->timing)) != 0
-        || (rc = parse_log_every(raw, &cfg->log_every)) != 0) {
+    int rc, timing = (int)cfg->timing;
+    if ((rc = parse_reals(raw, OPT_DURATION, 0, &cfg->t_end)) != 0
+        || (rc = parse_reals(raw, OPT_STEP, 0, &cfg->step)) != 0
+        || (rc = parse_choice(raw, OPT_TIMING, &timing)) != 0
+        || (rc = parse_count(raw, OPT_LOG_EVERY, &cfg->log_every)) != 0) {
         return rc;
     }
+    cfg->timing = (ctgen_timing)timing;
     cfg->sample_period = cfg->step;
-    if ((rc = parse_positive(raw, OPT_SAMPLE_PERIOD, &cfg->sample_period)) != 0
+    if ((rc = parse_reals(raw, OPT_SAMPLE_PERIOD, 0, &cfg->sample_period)) != 0
         || (rc = build_saturation(raw, ctgen_robot_nq(), cfg)) != 0
-        || (rc = build_disturbance(raw, ctgen_robot_nq(), cfg)) != 0) {
+        || (rc = build_disturbance(raw, cfg)) != 0) {
         return rc;
     }
     return check_timing(raw, cfg);
@@ -781,16 +769,13 @@ static int build_config(const raw_args *raw, ctgen_sim_config *cfg)
  * in the model (so no --plant-p); only in a build with MuJoCo. */
 static int parse_mujoco_model(const raw_args *raw, sim_request *req)
 {
-    req->mujoco_model = raw->value[OPT_MUJOCO_MODEL];
-    if (req->mujoco_model == NULL) {
-        return 0;
+    int rc = parse_file(raw, OPT_MUJOCO_MODEL, &req->mujoco_model);
+    if (rc != 0 || req->mujoco_model == NULL) {
+        return rc;
     }
 #ifndef CTGEN_WITH_MUJOCO
     return option_error(OPT_MUJOCO_MODEL, "this ctgen_sim was built without MuJoCo (make MUJOCO_DIR=...)");
 #else
-    if (req->mujoco_model[0] == '\0') {
-        return option_error(OPT_MUJOCO_MODEL, "empty file name");
-    }
     if (raw->value[OPT_PLANT_P] != NULL) {
         return option_error(OPT_PLANT_P, "not used with --mujoco-model (the plant's parameters are in the model)");
     }
@@ -804,18 +789,13 @@ static int build_request(const raw_args *raw, sim_request *req)
     const int nq = ctgen_robot_nq();
     int rc;
     memset(req, 0, sizeof *req);
+    ctgen_sim_config_default(&req->cfg);
     req->controller = "ct_pd";
-    req->csv_path = raw->value[OPT_CSV];
-    if (req->csv_path != NULL && req->csv_path[0] == '\0') {
-        return option_error(OPT_CSV, "empty file name");
-    }
-    if ((rc = build_config(raw, &req->cfg)) != 0
-        || (rc = parse_controller(raw, &req->controller)) != 0) {
-        return rc;
-    }
-    req->task = ctgen_robot_controller_is_task(req->controller);
-    if ((rc = check_task_options(raw, req->task)) != 0
-        || (rc = build_gains(raw, nq, req)) != 0
+    if ((rc = parse_file(raw, OPT_CSV, &req->csv_path)) != 0
+        || (rc = parse_controller(raw, &req->controller)) != 0
+        || (rc = build_scope(raw, req)) != 0
+        || (rc = build_config(raw, &req->cfg)) != 0
+        || (rc = build_gains(raw, req)) != 0
         || (rc = req->task ? build_task_settings(raw, nq, req) : build_trajectory(raw, nq, req)) != 0
         || (rc = build_noise(raw, nq, req)) != 0
         || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
@@ -903,7 +883,7 @@ static int build_task_trajectory(sim_request *req, ctgen_robot *robot)
         || ctgen_task_trajectory_init(&req->task_traj, &req->task_settings, ctgen_robot_nq(), req->q_rest,
                                       p0, R0) != CTGEN_OK
         || ctgen_trajectory_init_task(&req->traj, &req->task_traj) != CTGEN_OK) {
-        return option_error(OPT_TASK_TRAJ, "cannot build the reference from fk(q-rest)");
+        return option_error(OPT_TASK_TRAJECTORY, "cannot build the reference from fk(q-rest)");
     }
     return 0;
 }

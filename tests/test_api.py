@@ -14,6 +14,7 @@ from conftest import REPO, ctgen_env
 import ctgen
 from ctgen.common.errors import SpecError
 from ctgen.robustness.egeland import make_settings
+from ctgen.simulate.options import from_fields
 
 #: planar2's numbers (gen/ctgen/robots/planar2.toml).
 M1 = M2 = A1 = A2 = 1.0
@@ -78,7 +79,7 @@ def test_compiled_N_is_the_textbook_closed_form(lib, q, dq):
 
 
 def test_simulate_ends_at_the_duration(robot):
-    run = robot.simulate(ctgen.SimulationOptions(duration=1.0))
+    run = robot.simulate(from_fields({"timing.duration": 1.0}))
     assert isinstance(run, ctgen.SimulationResult)
     assert run.t[0] == 0.0
     assert run.t[-1] == pytest.approx(1.0, abs=TIME_ROUNDING)
@@ -88,7 +89,7 @@ def test_simulate_ends_at_the_duration(robot):
 
 def test_simulate_with_mujoco_as_the_plant(robot):
     pytest.importorskip("mujoco")
-    options = ctgen.SimulationOptions(duration=0.5)
+    options = from_fields({"timing.duration": 0.5})
     mujoco, runtime = robot.simulate(options, plant="mujoco"), robot.simulate(options)
     assert mujoco.columns == runtime.columns
     assert np.abs(mujoco.block("q") - runtime.block("q")).max() < 1e-9  # the same loop (test_mujoco_plant.py)

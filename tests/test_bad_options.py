@@ -26,13 +26,13 @@ def _rejected(argv, capsys, message: str) -> str:
 
 
 @pytest.mark.parametrize("options, message", [
-    (["--kv", "0"], "--kp and --kv must be > 0"),
-    (["--wn", "0"], "--kp and --kv must be > 0"),
-    (["--kp", "-1"], "--kp and --kv must be > 0"),
-    (["--zeta", "0", "--wn", "10"], "--kp and --kv must be > 0"),
+    (["--kv", "0"], "--kv: every value must be > 0"),
+    (["--wn", "0"], "--kp: every value must be > 0"),
+    (["--kp", "-1"], "--kp: every value must be > 0"),
+    (["--zeta", "0", "--wn", "10"], "--kv: every value must be > 0"),
     (["--controller", "ct_pid", "--ki", "3000"], "0 < ki < kp kv"),  # kp kv = 2000
-    (["--controller", "pid_joint", "--ki", "0"], "--ki must be > 0"),
-    (["--step", "10"], "--step 10 s is longer than --duration 5 s"),
+    (["--controller", "pid_joint", "--ki", "0"], "--ki: every value must be > 0"),
+    (["--step", "10"], "--step: 10 s is longer than --duration 5 s"),
     (["--duration", "1e6"], "--log-every"),  # 1e9 rows of CSV
     (["--amplitude", "1e308"], "--amplitude: every value must be finite"),
     (["--kp", "1,2,3"], "--kp: expected 1 or 2 values"),

@@ -22,6 +22,7 @@ from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.regressor import standard_values
 from ctgen.identify import excitation, identification
 from ctgen.simulate import closed_loop
+from ctgen.simulate.options import from_fields
 from ctgen.spec.payload import Payload
 from ctgen.verify import pinocchio_reference
 
@@ -46,19 +47,19 @@ def _planar2_variant(tmp_path, old: str, new: str):
     return path
 
 
-def _run(robot, **settings):
-    options = closed_loop.SimulationOptions(timing="continuous", duration=2.0, **settings)
+def _run(robot, fields: dict):
+    options = from_fields({"timing.mode": "continuous", "timing.duration": 2.0, **fields})
     return closed_loop.simulate_spec(robot, options).block("e")
 
 
 def test_controller_spec_equals_ctrl_param(tmp_path):
     robot = spec.load("planar2")
     other = spec.load(str(_planar2_variant(tmp_path, "m2 = 1.0 ", "m2 = 1.7 ")))
-    by_spec = _run(robot, controller_spec=other)
-    by_param = _run(robot, ctrl_params={"m2": 1.7})
+    by_spec = _run(robot, {"model.spec": other})
+    by_param = _run(robot, {"model.params": {"m2": 1.7}})
     assert np.abs(by_spec - by_param).max() < SAME_RUN
     assert np.abs(by_param).max() > 1e3 * SAME_RUN  # the mismatch is seen at all
-    assert np.abs(_run(robot, controller_spec=robot)).max() < np.abs(by_param).max() / 1e3
+    assert np.abs(_run(robot, {"model.spec": robot})).max() < np.abs(by_param).max() / 1e3
 
 
 @pytest.mark.parametrize("controller, message", [
@@ -104,16 +105,16 @@ def test_ur5_plant_to_controller(tmp_path):
     trajectory = excitation.optimise(robot, excitation.Settings(iterations=8))
     reference = tmp_path / "traj.csv"
     reference.write_text(excitation.csv_text(trajectory, 0.001))
-    settings = dict(trajectory="csv", trajectory_file=str(reference), duration=None, timing="continuous",
-                    plant_payload=PAYLOAD)
+    settings = {"reference.kind": "csv", "reference.file": str(reference), "timing.duration": None,
+                "timing.mode": "continuous", "plant.payload": PAYLOAD}
 
-    def worst(controller, **noise):
-        options = closed_loop.SimulationOptions(controller_spec=controller, **settings, **noise)
+    def worst(controller, noise: dict | None = None):
+        options = from_fields({"model.spec": controller, **settings, **(noise or {})})
         result = closed_loop.simulate_spec(robot, options)
         after = result.t >= closed_loop.transient_time(options)
         return result, np.abs(result.block("e")[after]).max(axis=0)
 
-    log, wrong = worst(robot, noise_q=[ANGLE_NOISE], noise_tau=[TORQUE_NOISE], seed=1)
+    log, wrong = worst(robot, {"noise.q": [ANGLE_NOISE], "noise.tau": [TORQUE_NOISE], "noise.seed": 1})
     data = tmp_path / "log.csv"
     data.write_text(log.csv_text)
     model = identification.identification_model(robot)

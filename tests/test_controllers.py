@@ -33,7 +33,7 @@ def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
     import subprocess
 
     program = host.build_runtime_program(planar2_dir, "planar2")
-    done = subprocess.run([str(program), "--controller", "nonesuch", "--t-end", "0.01"], capture_output=True, text=True)
+    done = subprocess.run([str(program), "--controller", "nonesuch", "--duration", "0.01"], capture_output=True, text=True)
     assert done.returncode == 2
     known = done.stderr.split("known:")[1].split()
     assert tuple(known) == law_names()  # joint laws, then the task laws (<R>_TASK_CONTROLLERS)

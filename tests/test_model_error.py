@@ -17,6 +17,7 @@ from ctgen.common.errors import SpecError
 from ctgen.dynamics.model_error import scale_names, with_scale_parameters
 from ctgen.robustness import egeland, gerschgorin
 from ctgen.simulate import closed_loop
+from ctgen.simulate.options import from_fields
 
 POINT = np.radians([0.0, 60.0, -60.0])
 #: Initial error (rad) small enough that the linearisation predicts the nonlinear loop
@@ -106,9 +107,7 @@ def test_c_simulation_of_a_mismatched_loop_follows_the_linearisation(beta, durat
     """beta = 1.3: stable though the radius test fails (r_3 > 10); beta = 1.45: M_C is
     indefinite and the loop diverges. Either way the C simulation of the nonlinear loop
     follows exp(F t) of the linearisation from a small initial error."""
-    options = closed_loop.SimulationOptions(
-        kp=[100.0], kv=[20.0], amplitude=[0.0], offset=list(POINT), q0=list(POINT + INITIAL_ERROR), dq0=[0.0],
-        duration=duration, timing="continuous", ctrl_params={"mc_23": beta})
+    options = from_fields({"law.kp": [100.0], "law.kv": [20.0], "reference.amplitude": [0.0], "reference.offset": list(POINT), "initial.q": list(POINT + INITIAL_ERROR), "initial.dq": [0.0], "timing.duration": duration, "timing.mode": "continuous", "model.params": {"mc_23": beta}})
     result = closed_loop.simulate_spec(spec.load("egeland3c"), options)
     evaluator = egeland.LoopEvaluator(spec.load("egeland3c"))
     mc = np.ones((3, 3))

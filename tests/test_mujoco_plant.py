@@ -16,11 +16,12 @@ from conftest import PANDA, UR5, assert_input_error, robot_data
 from ctgen import commands, spec
 from ctgen.common.errors import SimulationError, SpecError
 from ctgen.common.verification import EXACT_TOLERANCE
-from ctgen.simulate.closed_loop import SimulationOptions, simulate_spec, summary
+from ctgen.simulate.closed_loop import simulate_spec, summary
 from ctgen.verify import validate
 
 pytest.importorskip("mujoco")
 from ctgen.simulate import mujoco_plant
+from ctgen.simulate.options import SimulationOptions, from_fields
 
 #: The two plants run the same RK4 on the same dynamics in a different order of
 #: operations: rounding (1e-16 per step) accumulated over a few thousand steps of a stable
@@ -51,28 +52,28 @@ def _agreement(robot, options: SimulationOptions) -> tuple[float, np.ndarray, np
 
 
 @pytest.mark.parametrize("settings", [
-    {}, {"timing": "continuous", "controller": "ct_pid", "q0": [0.05, -0.05]},
-    {"timing": "sampled", "sample_period": 0.005, "controller": "ct_pid"},
-    {"timing": "continuous", "controller": "pid_joint", "tau_max": [30.0, 10.0], "disturbance": [0.5],
-     "disturbance_amp": [1.0], "disturbance_period": 0.3},
-    {"trajectory": "quintic", "controller": "ct_approx", "start": "zero"},
+    {}, {"timing.mode": "continuous", "law.controller": "ct_pid", "initial.q": [0.05, -0.05]},
+    {"timing.mode": "sampled", "timing.sample_period": 0.005, "law.controller": "ct_pid"},
+    {"timing.mode": "continuous", "law.controller": "pid_joint", "law.tau_max": [30.0, 10.0],
+     "disturbance.constant": [0.5], "disturbance.amplitude": [1.0], "disturbance.period": 0.3},
+    {"reference.kind": "quintic", "law.controller": "ct_approx", "initial.q": [0.0], "initial.dq": [0.0]},
 ], ids=["book", "continuous-pid", "sampled-pid", "saturated-disturbed", "quintic"])
 def test_example_3_4_1_in_mujoco_is_the_runtime_loop(planar2_spec, settings):
-    worst, runtime, _ = _agreement(planar2_spec, SimulationOptions(**settings))
+    worst, runtime, _ = _agreement(planar2_spec, from_fields(settings))
     assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-6, worst
 
 
 def test_damping_and_armature_are_the_same_in_both_plants():
     text = spec.builtin_text("planar2").decode().replace('mass = "m2"', 'mass = "m2"\nviscous = 0.4\narmature = 0.2')
     robot = spec.toml.parse(text.encode(), "damped.toml", None, "damped.toml")
-    worst, _, _ = _agreement(robot, SimulationOptions(controller="pd_gravity"))
+    worst, _, _ = _agreement(robot, from_fields({"law.controller": "pd_gravity"}))
     assert worst < SAME_LOOP, worst
 
 
 def test_a_wrong_controller_model_grows_the_same_error_in_both_plants(planar2_spec):
-    nominal, _, _ = _agreement(planar2_spec, SimulationOptions(duration=3.0))
-    worst, _, mujoco = _agreement(planar2_spec, SimulationOptions(duration=3.0, ctrl_params={"m2": 1.3}))
-    right = simulate_spec(planar2_spec, SimulationOptions(duration=3.0)).block("e")
+    nominal, _, _ = _agreement(planar2_spec, from_fields({"timing.duration": 3.0}))
+    worst, _, mujoco = _agreement(planar2_spec, from_fields({"timing.duration": 3.0, "model.params": {"m2": 1.3}}))
+    right = simulate_spec(planar2_spec, from_fields({"timing.duration": 3.0})).block("e")
     assert worst < SAME_LOOP and nominal < SAME_LOOP, (worst, nominal)
     assert np.abs(mujoco[1000:]).max() > WRONG_MODEL_GROWTH * np.abs(right[1000:]).max()
 
@@ -80,7 +81,7 @@ def test_a_wrong_controller_model_grows_the_same_error_in_both_plants(planar2_sp
 def test_another_integrator_is_another_loop(planar2_spec):
     """--mujoco-integrator euler runs MuJoCo's semi-implicit Euler: the arm still tracks,
     but the loop is no longer the runtime's RK4."""
-    options = SimulationOptions(duration=2.0)
+    options = from_fields({"timing.duration": 2.0})
     runtime = simulate_spec(planar2_spec, options).block("e")
     euler = mujoco_plant.simulate(planar2_spec, options, "euler").block("e")
     assert SAME_LOOP < np.abs(euler - runtime).max() < 1e-3
@@ -90,7 +91,7 @@ def test_divergence_is_reported_in_the_runtimes_words(planar2_spec, capsys):
     """RK4 at h = 10 ms cannot integrate a 1e4 rad/s loop: the errors explode (the
     runtime's grow past 1e30 rad). MuJoCo calls |qacc| > 1e10 divergence, resets its
     state and warns; that is one line and exit status 1, as the runtime's divergence is."""
-    options = SimulationOptions(kp=[1e8], kv=[2e4], step=0.01, duration=3.0)
+    options = from_fields({"law.kp": [1e8], "law.kv": [2e4], "timing.step": 0.01, "timing.duration": 3.0})
     assert np.abs(simulate_spec(planar2_spec, options).block("e")).max() > 1e30
     with pytest.raises(SimulationError, match="diverged: the state became non-finite in the step from t = "):
         mujoco_plant.simulate(planar2_spec, options)
@@ -103,7 +104,7 @@ def test_the_command_prints_the_runtime_summary_with_the_plant_named(planar2_spe
     assert commands.main(["simulate", "planar2", "--plant", "mujoco", "--duration", "2",
                           "--csv", str(tmp_path / "m.csv")]) == 0
     out = capsys.readouterr().out.splitlines()
-    options = SimulationOptions(duration=2.0)
+    options = from_fields({"timing.duration": 2.0})
     expected = summary(planar2_spec, simulate_spec(planar2_spec, options), options).splitlines()
     assert out[0] == expected[0] + f", plant MuJoCo {sys.modules['mujoco'].__version__} rk4"
     assert out[1:3] == expected[1:3]
@@ -158,10 +159,10 @@ def test_panda_trajectory_in_mujoco_is_the_runtime_loop(panda):
 def test_a_plant_payload_the_controller_does_not_know_is_the_same_plant_in_both(planar2_spec):
     # the exported MJCF takes the plant's parameters (the payload merged into link 2)
     from ctgen.spec.payload import Payload
-    options = SimulationOptions(plant_payload=Payload.from_values([0.5, 0.1, 0.0, 0.0]), duration=2.0)
+    options = from_fields({"plant.payload": Payload.from_values([0.5, 0.1, 0.0, 0.0]), "timing.duration": 2.0})
     worst, runtime, _ = _agreement(planar2_spec, options)
     assert worst < SAME_LOOP
-    nominal = simulate_spec(planar2_spec, SimulationOptions(duration=2.0)).block("e")
+    nominal = simulate_spec(planar2_spec, from_fields({"timing.duration": 2.0})).block("e")
     assert np.abs(runtime).max() > WRONG_MODEL_GROWTH * np.abs(nominal[len(nominal) // 2:]).max()
 
 
@@ -169,7 +170,7 @@ def test_a_urdf_payload_is_a_body_in_mujoco():
     # a URDF reaches MuJoCo through its own parser: the payload is a welded body there
     from ctgen.spec.payload import Payload
     robot = spec.load(robot_data(UR5), selection=spec.ChainSelection(friction=False))
-    options = SimulationOptions(plant_payload=Payload.from_values([2.0, 0.0, 0.0, 0.05]), duration=1.0)
+    options = from_fields({"plant.payload": Payload.from_values([2.0, 0.0, 0.0, 0.05]), "timing.duration": 1.0})
     worst, runtime, _ = _agreement(robot, options)
     assert worst < SAME_LOOP
     assert np.abs(runtime).max() > 1e-3  # the unknown payload is felt
@@ -194,7 +195,7 @@ def test_a_urdf_payload_may_be_a_thin_rod_on_a_link_of_any_name(tmp_path):
     path.write_text(ROD_ARM_URDF)
     robot = spec.load(str(path))
     rod = Payload.from_values([1.0, 0.2, 0.0, 0.0, 0.0, 0.01, 0.01, 0.0, 0.0, 0.0])
-    options = SimulationOptions(plant_payload=rod, duration=0.5)
+    options = from_fields({"plant.payload": rod, "timing.duration": 0.5})
     worst, runtime, _ = _agreement(robot, options)
     assert worst < SAME_LOOP
     assert np.abs(runtime).max() > 1e-3  # the unknown payload is felt
@@ -213,19 +214,19 @@ def _reference_csv(path, duration: float = 1.0, h: float = 0.01) -> str:
 def test_a_csv_reference_is_the_same_loop_in_both_plants(planar2_spec, tmp_path):
     """Every option of the runtime works with MuJoCo as the plant: the loop is the runtime's
     (before, the Python copy of the loop refused CSV references)."""
-    options = SimulationOptions(trajectory="csv", trajectory_file=_reference_csv(tmp_path / "ref.csv"))
+    options = from_fields({"reference.kind": "csv", "reference.file": _reference_csv(tmp_path / "ref.csv")})
     worst, runtime, _ = _agreement(planar2_spec, options)
     assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-6, worst
 
 
 def test_noise_and_noisy_feedback_are_the_same_in_both_plants(planar2_spec):
-    options = SimulationOptions(noise_q=[1e-3], noise_dq=[1e-2], noisy_feedback=True, seed=7, duration=2.0)
+    options = from_fields({"noise.q": [1e-3], "noise.dq": [1e-2], "noise.feedback": True, "noise.seed": 7, "timing.duration": 2.0})
     worst, runtime, _ = _agreement(planar2_spec, options)
     assert worst < SAME_LOOP and np.abs(runtime).max() > 1e-4, worst
 
 
 def test_a_task_space_run_is_the_same_in_both_plants(planar2_spec):
-    options = SimulationOptions(controller="ct_task", task_trajectory="line", duration=1.5, timing="continuous")
+    options = from_fields({"law.controller": "ct_task", "reference.task": "line", "timing.duration": 1.5, "timing.mode": "continuous"})
     runtime = simulate_spec(planar2_spec, options)
     mujoco = mujoco_plant.simulate(planar2_spec, options)
     assert mujoco.columns == runtime.columns and "ex1" in runtime.columns
@@ -238,9 +239,9 @@ def test_a_controller_spec_is_the_same_in_both_plants(planar2_spec, tmp_path):
     the simulated spec's arm, and both logs show the same (large) error."""
     wrong = tmp_path / "heavy.toml"
     wrong.write_text(spec.builtin_text("planar2").decode().replace("m2 = 1.0", "m2 = 1.3"))
-    options = SimulationOptions(controller_spec=spec.load(str(wrong)), duration=2.0)
+    options = from_fields({"model.spec": spec.load(str(wrong)), "timing.duration": 2.0})
     worst, runtime, _ = _agreement(planar2_spec, options)
-    nominal = simulate_spec(planar2_spec, SimulationOptions(duration=2.0)).block("e")
+    nominal = simulate_spec(planar2_spec, from_fields({"timing.duration": 2.0})).block("e")
     assert worst < SAME_LOOP, worst
     assert np.abs(runtime[1000:]).max() > WRONG_MODEL_GROWTH * np.abs(nominal[1000:]).max()
 
@@ -252,4 +253,4 @@ def test_a_joint_mujoco_cannot_name_is_refused(planar2_spec, monkeypatch):
     monkeypatch.setattr(mujoco_plant.mujoco_module(), "mj_name2id",
                         lambda model, kind, name: -1 if name == "theta1" else original(model, kind, name))
     with pytest.raises(SpecError, match="theta1"):
-        mujoco_plant.simulate(planar2_spec, SimulationOptions(duration=0.01))
+        mujoco_plant.simulate(planar2_spec, from_fields({"timing.duration": 0.01}))

@@ -9,7 +9,8 @@ import reference_planar2 as book
 from conftest import assert_input_error
 from scipy import stats
 
-from ctgen.simulate.closed_loop import SimulationOptions, run
+from ctgen.simulate.closed_loop import run
+from ctgen.simulate.options import from_fields
 
 STD_Q, STD_DQ, STD_TAU = 1e-3, 2e-2, 0.5
 #: Sample mean and standard deviation of N normal draws: the mean's standard error is
@@ -23,15 +24,15 @@ KS_LEVEL = 1e-3
 SAME_LAW = 1e-10
 
 
-def _run(planar2_dir, **kw):
-    return run(planar2_dir, "planar2", 2, SimulationOptions(**kw))
+def _run(planar2_dir, fields: dict | None = None):
+    return run(planar2_dir, "planar2", 2, from_fields(fields or {}))
 
 
 @pytest.fixture(scope="module")
 def runs(planar2_dir):
     """The nominal run and the same run with noise on every channel (default 5 s)."""
-    noisy = {"noise_q": [STD_Q], "noise_dq": [STD_DQ], "noise_tau": [STD_TAU], "seed": 7}
-    return _run(planar2_dir), _run(planar2_dir, **noisy)
+    noisy = {"noise.q": [STD_Q], "noise.dq": [STD_DQ], "noise.tau": [STD_TAU], "noise.seed": 7}
+    return _run(planar2_dir), _run(planar2_dir, noisy)
 
 
 def test_noise_is_on_the_log_only(runs):
@@ -59,12 +60,12 @@ def test_logged_noise_has_the_asked_for_statistics(runs, block, std):
 
 def test_the_seed_reproduces_and_changes_the_noise(planar2_dir, runs):
     _, noisy = runs
-    again = _run(planar2_dir, noise_q=[STD_Q], noise_dq=[STD_DQ], noise_tau=[STD_TAU], seed=7)
+    again = _run(planar2_dir, {"noise.q": [STD_Q], "noise.dq": [STD_DQ], "noise.tau": [STD_TAU], "noise.seed": 7})
     assert again.csv_text == noisy.csv_text
-    other = _run(planar2_dir, noise_q=[STD_Q], noise_dq=[STD_DQ], noise_tau=[STD_TAU], seed=8)
+    other = _run(planar2_dir, {"noise.q": [STD_Q], "noise.dq": [STD_DQ], "noise.tau": [STD_TAU], "noise.seed": 8})
     assert not np.array_equal(other.block("q"), noisy.block("q"))
     # one channel's noise does not depend on whether another is on
-    q_only = _run(planar2_dir, noise_q=[STD_Q], seed=7)
+    q_only = _run(planar2_dir, {"noise.q": [STD_Q], "noise.seed": 7})
     np.testing.assert_array_equal(q_only.block("q"), noisy.block("q"))
     np.testing.assert_array_equal(q_only.block("tau"), runs[0].block("tau"))
 
@@ -72,11 +73,11 @@ def test_the_seed_reproduces_and_changes_the_noise(planar2_dir, runs):
 def test_noisy_feedback_feeds_the_logged_measurement_to_the_law(planar2_dir, planar2_lib):
     """--noisy-feedback: the logged torque is ct_pd evaluated at the logged (noisy) q and
     dq, and the loop now differs from the nominal one; zero noise changes nothing."""
-    kw = {"timing": "continuous", "duration": 1.0}
-    nominal = _run(planar2_dir, **kw)
-    silent = _run(planar2_dir, noisy_feedback=True, **kw)
+    kw = {"timing.mode": "continuous", "timing.duration": 1.0}
+    nominal = _run(planar2_dir, kw)
+    silent = _run(planar2_dir, {"noise.feedback": True, **kw})
     np.testing.assert_array_equal(silent.data, nominal.data)
-    fed = _run(planar2_dir, noise_q=[STD_Q], noise_dq=[STD_DQ], noisy_feedback=True, **kw)
+    fed = _run(planar2_dir, {"noise.q": [STD_Q], "noise.dq": [STD_DQ], "noise.feedback": True, **kw})
     assert np.abs(fed.block("e") - nominal.block("e")).max() > STD_Q / 10
     kp, kv = np.full(2, 100.0), np.full(2, 20.0)
     worst = 0.0
@@ -89,7 +90,7 @@ def test_noisy_feedback_feeds_the_logged_measurement_to_the_law(planar2_dir, pla
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--noise-q", "-0.1"], "--noise-q: a standard deviation must be >= 0"),
+    (["--noise-q", "-0.1"], "--noise-q: every value must be >= 0"),
     (["--noise-tau", "1,2,3"], "--noise-tau: expected 1 or 2 values"),
     (["--seed", "-3"], "--seed: must be an integer in [0, 2^64)"),
 ])

@@ -17,6 +17,7 @@ from specs import PLANAR3
 
 from ctgen import commands, spec
 from ctgen.simulate import closed_loop, posture
+from ctgen.simulate.options import SimulationOptions, from_fields
 from ctgen.verify import pinocchio_reference
 
 #: The search's optimum is L-BFGS-B's, on a finite-difference gradient (steps of 1e-8):
@@ -135,7 +136,7 @@ def test_default_posture_is_a_maximum_of_the_measure_by_pinocchio(name):
     along every joint a bound does not hold, and the Hessian over those joints (second
     differences) has no positive eigenvalue; and the measure there exceeds the start's."""
     robot = arm_spec(name)
-    code = closed_loop.run_code(robot, closed_loop.SimulationOptions())
+    code = closed_loop.run_code(robot, SimulationOptions())
     found = np.array(closed_loop.default_posture(robot, code))
     reference = pinocchio_reference.reference_for(robot)
     start = posture.search_start(robot.joints)
@@ -182,12 +183,12 @@ def test_the_controllers_numbers_give_the_posture(tmp_path):
     path = tmp_path / "planar3.toml"
     path.write_text(PLANAR3)
     plant = spec.load(str(path))
-    options = closed_loop.SimulationOptions(controller="osc", task_trajectory="circle", ctrl_params={"a1": 0.4})
+    options = from_fields({"law.controller": "osc", "reference.task": "circle", "model.params": {"a1": 0.4}})
     ours = closed_loop.default_posture(plant, closed_loop.run_code(plant, options))
     path.write_text(PLANAR3.replace("a1 = 1.0", "a1 = 0.4"))
     controller = spec.load(str(path))
-    theirs = closed_loop.default_posture(controller, closed_loop.run_code(controller, closed_loop.SimulationOptions()))
-    own = closed_loop.default_posture(plant, closed_loop.run_code(plant, closed_loop.SimulationOptions()))
+    theirs = closed_loop.default_posture(controller, closed_loop.run_code(controller, SimulationOptions()))
+    own = closed_loop.default_posture(plant, closed_loop.run_code(plant, SimulationOptions()))
     assert ours == theirs and np.abs(np.subtract(ours, own)).max() > 0.05, (ours, theirs, own)
 
 
@@ -232,7 +233,7 @@ def test_every_arm_follows_the_default_references(name, trajectory, law):
     circle (straight elbow); with the position's w alone the Stanford arm's wrist was
     singular, and with w_p w_t the Panda's pose run diverged (ctgen.simulate.posture)."""
     robot = arm_spec(name)
-    options = closed_loop.SimulationOptions(controller=law, task_trajectory=trajectory, duration=1.5, log_every=10)
+    options = from_fields({"law.controller": law, "reference.task": trajectory, "timing.duration": 1.5, "logging.every": 10})
     result = closed_loop.simulate_spec(robot, options)
     after = result.t >= 1.0
     ex = np.abs(result.block("ex"))

@@ -12,7 +12,8 @@ from conftest import assert_input_error
 
 from ctgen.common.errors import SpecError
 from ctgen.simulate import reference_csv
-from ctgen.simulate.closed_loop import SimulationOptions, run
+from ctgen.simulate.closed_loop import run
+from ctgen.simulate.options import from_fields
 
 AMPLITUDE, PERIOD = 0.1, 2.0
 OMEGA = 2 * math.pi / PERIOD
@@ -43,8 +44,8 @@ def hermite_error_bound(dt: float, derivative: int) -> float:
     return scale * dt ** (6 - derivative) / math.factorial(6 - derivative)
 
 
-def _run(planar2_dir, **kw):
-    return run(planar2_dir, "planar2", 2, SimulationOptions(**kw))
+def _run(planar2_dir, fields: dict | None = None):
+    return run(planar2_dir, "planar2", 2, from_fields(fields or {}))
 
 
 @pytest.mark.parametrize("timing", ["book", "continuous"])
@@ -54,8 +55,8 @@ def test_the_sine_from_its_samples_is_the_built_in_sine(planar2_dir, tmp_path, t
     that plus the bound on kp qr + kv dqr + ddqr over kp (the static gain of the critically
     damped error dynamics, whose impulse response is positive)."""
     dt = 0.01
-    built_in = _run(planar2_dir, timing=timing)
-    sampled = _run(planar2_dir, timing=timing, trajectory="csv", trajectory_file=_sine_csv(tmp_path / "s.csv", dt))
+    built_in = _run(planar2_dir, {"timing.mode": timing})
+    sampled = _run(planar2_dir, {"timing.mode": timing, "reference.kind": "csv", "reference.file": _sine_csv(tmp_path / "s.csv", dt)})
     bound_q = hermite_error_bound(dt, 0)
     forcing = 100 * bound_q + 20 * hermite_error_bound(dt, 1) + hermite_error_bound(dt, 2)
     rounding = 1e-13  # the two runs' own rounding over 5000 steps, as SAME_SCHEME in test_simulate
@@ -66,11 +67,10 @@ def test_the_sine_from_its_samples_is_the_built_in_sine(planar2_dir, tmp_path, t
 
 def test_interpolation_error_falls_as_the_sixth_power_of_the_sample_interval(planar2_dir, tmp_path):
     """Quintic Hermite: halving the interval divides the reference's error by 2^6 = 64."""
-    built_in = _run(planar2_dir, timing="continuous")
+    built_in = _run(planar2_dir, {"timing.mode": "continuous"})
     errors = []
     for dt in (0.2, 0.1):
-        sampled = _run(planar2_dir, timing="continuous", trajectory="csv",
-                       trajectory_file=_sine_csv(tmp_path / f"s{dt}.csv", dt))
+        sampled = _run(planar2_dir, {"timing.mode": "continuous", "reference.kind": "csv", "reference.file": _sine_csv(tmp_path / f"s{dt}.csv", dt)})
         errors.append(np.abs(sampled.block("qr") - built_in.block("qr")).max())
     assert 40 < errors[0] / errors[1] < 100
     assert errors[0] < hermite_error_bound(0.2, 0)
@@ -78,7 +78,7 @@ def test_interpolation_error_falls_as_the_sixth_power_of_the_sample_interval(pla
 
 def test_the_reference_is_held_after_the_last_sample(planar2_dir, tmp_path):
     path = _sine_csv(tmp_path / "short.csv", 0.01, t_end=1.0)
-    result = _run(planar2_dir, trajectory="csv", trajectory_file=path, duration=3.0)
+    result = _run(planar2_dir, {"reference.kind": "csv", "reference.file": path, "timing.duration": 3.0})
     after = result.t > 1.0
     last = reference_csv.read(path, 2).qr[-1]
     np.testing.assert_array_equal(result.block("qr")[after], np.tile(last, (after.sum(), 1)))
@@ -86,9 +86,9 @@ def test_the_reference_is_held_after_the_last_sample(planar2_dir, tmp_path):
 
 
 def test_column_order_and_other_columns_do_not_matter(planar2_dir, tmp_path):
-    plain = _run(planar2_dir, trajectory="csv", trajectory_file=_sine_csv(tmp_path / "a.csv", 0.05), duration=1.0)
+    plain = _run(planar2_dir, {"reference.kind": "csv", "reference.file": _sine_csv(tmp_path / "a.csv", 0.05), "timing.duration": 1.0})
     shuffled = _sine_csv(tmp_path / "b.csv", 0.05, columns=["ddqr2", "qr1", "tau1", "t", "dqr2", "qr2", "ddqr1", "dqr1"])
-    other = _run(planar2_dir, trajectory="csv", trajectory_file=shuffled, duration=1.0)
+    other = _run(planar2_dir, {"reference.kind": "csv", "reference.file": shuffled, "timing.duration": 1.0})
     assert other.csv_text == plain.csv_text
 
 
@@ -140,7 +140,7 @@ def test_unreadable_and_binary_trajectory_files(tmp_path, capsys):
 def test_options_that_go_together(tmp_path, capsys):
     csv = tmp_path / "run.csv"
     assert_input_error(["simulate", "planar2", "--trajectory", "csv", "--csv", str(csv)], capsys,
-                       "--trajectory csv and --trajectory-file F go together", csv)
+                       "--trajectory-file: needed with --trajectory csv", csv)
 
 
 def test_a_byte_order_mark_and_crlf_line_ends_are_read(tmp_path):

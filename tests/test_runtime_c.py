@@ -8,7 +8,7 @@ import pytest
 from conftest import have
 
 from ctgen.build import host
-from ctgen.simulate.closed_loop import CONTROLLERS, TASK_CONTROLLERS, TASK_TRAJECTORIES
+from ctgen.simulate.options import CONTROLLERS, TASK_CONTROLLERS, TASK_REFERENCES
 
 STRICT = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow"
 SANITIZE = "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
@@ -81,9 +81,9 @@ def _loop_runs(program, tmp_path, t_end, every_variant=True):
         variants = LOOP_VARIANTS if every_variant else LOOP_VARIANTS[i % len(LOOP_VARIANTS):][:1]
         for j, variant in enumerate(variants):
             # a task-space law tracks a Cartesian reference of planar2's tip: each kind in turn
-            task = (["--task-trajectory", TASK_TRAJECTORIES[(i + j) % len(TASK_TRAJECTORIES)], "--q-rest", "0.3,1.2"]
+            task = (["--task-trajectory", TASK_REFERENCES[(i + j) % len(TASK_REFERENCES)], "--q-rest", "0.3,1.2"]
                     if controller in TASK_CONTROLLERS else [])
-            yield [str(program), "--controller", controller, "--t-end", t_end, *variant, *task,
+            yield [str(program), "--controller", controller, "--duration", t_end, *variant, *task,
                    "--csv", str(tmp_path / "o.csv")]
 
 

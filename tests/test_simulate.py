@@ -9,7 +9,8 @@ from conftest import assert_input_error
 from scipy.linalg import expm
 
 from ctgen import commands
-from ctgen.simulate.closed_loop import SimulationOptions, run
+from ctgen.simulate.closed_loop import run
+from ctgen.simulate.options import SimulationOptions, from_fields
 
 KP, KV = 100.0, 20.0
 H = 1e-3
@@ -18,8 +19,8 @@ H = 1e-3
 SAME_SCHEME = 1e-10
 
 
-def _run(planar2_dir, **kw):
-    return run(planar2_dir, "planar2", 2, SimulationOptions(**kw))
+def _run(planar2_dir, fields: dict | None = None):
+    return run(planar2_dir, "planar2", 2, from_fields(fields or {}))
 
 
 def _start_on_trajectory():
@@ -28,7 +29,7 @@ def _start_on_trajectory():
 
 
 def test_csv_columns_are_the_documented_ones(planar2_dir):
-    result = _run(planar2_dir, duration=0.01)
+    result = _run(planar2_dir, {"timing.duration": 0.01})
     assert result.columns == ("t", "q1", "q2", "dq1", "dq2", "qr1", "qr2", "e1", "e2", "tau1", "tau2")
     assert len(result.t) == 11
     np.testing.assert_allclose(result.block("e"), result.block("qr") - result.block("q"), atol=1e-15)
@@ -37,7 +38,7 @@ def test_csv_columns_are_the_documented_ones(planar2_dir):
 @pytest.mark.parametrize("timing, sample_period", [("book", None), ("continuous", None), ("sampled", 0.01)])
 def test_c_simulation_matches_python_rk4(planar2_dir, timing, sample_period):
     """Example 3.4-1 over 5 s: the C loop and a numpy loop written from the book agree."""
-    result = _run(planar2_dir, timing=timing, sample_period=sample_period)
+    result = _run(planar2_dir, {"timing.mode": timing, "timing.sample_period": sample_period})
     t, x = book.closed_loop(_start_on_trajectory(), 5.0, H, timing=timing, sample_period=sample_period)
     np.testing.assert_allclose(result.t, t, atol=1e-12)
     assert np.max(np.abs(result.block("q") - x[:, :2])) < SAME_SCHEME
@@ -67,7 +68,7 @@ def _held_reference_error(t_end, h):
 
 def test_book_timing_error_is_what_the_reference_hold_explains(planar2_dir):
     """Exact model, start on the trajectory: the whole tracking error is the reference lag."""
-    result = _run(planar2_dir, timing="book")
+    result = _run(planar2_dir, {"timing.mode": "book"})
     predicted = _held_reference_error(5.0, H)
     assert np.max(np.abs(result.block("e") - predicted)) < 1e-9
     # and its size is about half a step of lag, (h/2) max|dqr| = (h/2) 0.1 (2 pi / 2)
@@ -77,7 +78,7 @@ def test_book_timing_error_is_what_the_reference_hold_explains(planar2_dir):
 
 
 def test_continuous_timing_tracks_to_integration_accuracy(planar2_dir):
-    result = _run(planar2_dir, timing="continuous")
+    result = _run(planar2_dir, {"timing.mode": "continuous"})
     assert np.abs(result.block("e")).max() < 1e-10
 
 
@@ -85,7 +86,7 @@ def test_continuous_timing_tracks_to_integration_accuracy(planar2_dir):
 def test_error_from_rest_decays_like_critical_damping(planar2_dir, timing, allowance):
     """From q = 0, dq = 0, e obeys e'' + 20 e' + 100 e = 0: e(t) = (e0 + (e0' + 10 e0) t) e^{-10 t},
     exactly with continuous timing, and up to the reference-hold error with the book's timing."""
-    result = _run(planar2_dir, timing=timing, start="zero")
+    result = _run(planar2_dir, {"timing.mode": timing, "initial.q": [0.0], "initial.dq": [0.0]})
     qr0, dqr0, _ = book.sine_reference(0.0)
     t = result.t[:, None]
     predicted = (qr0 + (dqr0 + 10 * qr0) * t) * np.exp(-10 * t)
@@ -96,7 +97,7 @@ def test_error_from_rest_decays_like_critical_damping(planar2_dir, timing, allow
 def test_sampled_torque_is_held_and_error_grows_with_the_sample_period(planar2_dir):
     worst = []
     for ts in (0.002, 0.005, 0.01, 0.02):
-        result = _run(planar2_dir, timing="sampled", sample_period=ts)
+        result = _run(planar2_dir, {"timing.mode": "sampled", "timing.sample_period": ts})
         tau = result.block("tau")
         per = int(round(ts / H))
         for k in range(0, len(tau) - per, per):
@@ -107,8 +108,7 @@ def test_sampled_torque_is_held_and_error_grows_with_the_sample_period(planar2_d
 
 
 def test_quintic_move_ends_at_rest_on_target(planar2_dir):
-    result = _run(planar2_dir, trajectory="quintic", q_start=[0.0, 0.0], q_end=[0.5, -0.3], move_time=1.0,
-                  duration=1.5, timing="continuous")
+    result = _run(planar2_dir, {"reference.kind": "quintic", "reference.q_start": [0.0, 0.0], "reference.q_end": [0.5, -0.3], "reference.move_time": 1.0, "timing.duration": 1.5, "timing.mode": "continuous"})
     np.testing.assert_allclose(result.block("qr")[-1], [0.5, -0.3], atol=1e-15)
     np.testing.assert_allclose(result.block("q")[-1], [0.5, -0.3], atol=1e-9)
     assert np.abs(result.block("dq")[-1]).max() < 1e-9
@@ -136,8 +136,8 @@ def test_wn_zeta_is_kp_kv(tmp_path):
     (["--timing", "sampled", "--sample-period", "0.0015"], "sample"),
     (["--kp", "1,2,3"], "expected 1 or 2 values"),
     (["--kp", "100", "--wn", "10"], "alternatives"),
-    (["--step", "-1"], "must be a positive number"),
-    (["--sample-period", "0.01"], "needs --timing sampled"),
+    (["--step", "-1"], "--step: every value must be > 0"),
+    (["--sample-period", "0.01"], "--sample-period: only used with --timing sampled"),
 ])
 def test_bad_simulation_options_are_one_line_exit_2(tmp_path, capsys, argv, message):
     csv = tmp_path / "x.csv"
@@ -164,12 +164,12 @@ def test_plant_param_equal_to_the_controllers_is_the_nominal_run():
     from ctgen.simulate.closed_loop import simulate_spec
 
     nominal = simulate_spec(spec.load("planar2"), SimulationOptions())
-    same = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.0}))
+    same = simulate_spec(spec.load("planar2"), from_fields({"plant.params": {"m2": 1.0}}))
     assert np.max(np.abs(same.data - nominal.data)) < SAME_MODEL
     # in the one build with p, plant and controller given the same values are one run, bit for bit
-    controller_side = simulate_spec(spec.load("planar2"), SimulationOptions(ctrl_params={"m2": 1.0}))
+    controller_side = simulate_spec(spec.load("planar2"), from_fields({"model.params": {"m2": 1.0}}))
     assert same.csv_text == controller_side.csv_text
-    heavier = simulate_spec(spec.load("planar2"), SimulationOptions(plant_params={"m2": 1.5}))
+    heavier = simulate_spec(spec.load("planar2"), from_fields({"plant.params": {"m2": 1.5}}))
     assert _worst_error(nominal) < HELD_REFERENCE_ERROR < 10 * HELD_REFERENCE_ERROR < _worst_error(heavier)
 
 
@@ -180,11 +180,11 @@ def test_a_plant_payload_at_the_tip_is_a_heavier_tip_mass():
     from ctgen.simulate.closed_loop import simulate_spec
 
     robot = spec.load("planar2")
-    loaded = simulate_spec(robot, SimulationOptions(plant_payload=Payload(0.5)))
-    heavier = simulate_spec(robot, SimulationOptions(plant_params={"m2": 1.5}))
+    loaded = simulate_spec(robot, from_fields({"plant.payload": Payload(0.5)}))
+    heavier = simulate_spec(robot, from_fields({"plant.params": {"m2": 1.5}}))
     assert np.max(np.abs(loaded.data - heavier.data)) < SAME_MODEL
     # the controller that knows the payload tracks as the nominal loop does
-    known = simulate_spec(robot, SimulationOptions(plant_payload=Payload(0.5), ctrl_params={"payload_mass": 0.5}))
+    known = simulate_spec(robot, from_fields({"plant.payload": Payload(0.5), "model.params": {"payload_mass": 0.5}}))
     assert _worst_error(known) < HELD_REFERENCE_ERROR < 10 * HELD_REFERENCE_ERROR < _worst_error(loaded)
 
 

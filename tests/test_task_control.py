@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from ctgen import commands, spec
 from ctgen.codegen import kinematics, laws, pipeline
 from ctgen.simulate import closed_loop
+from ctgen.simulate.options import from_fields
 from ctgen.verify import pinocchio_reference
 
 #: The laws and Pinocchio's aba/frame acceleration are independent double-precision
@@ -138,9 +139,7 @@ def test_planar2_task_error_decays_like_the_closed_form(law):
     robot = spec.load("planar2")
     q_rest, q0 = [0.3, 1.2], [0.35, 1.1]
     kp, kv = 49.0, 10.0  # wn = 7, zeta = 5/7: an underdamped decay, not the double pole
-    options = closed_loop.SimulationOptions(controller=law, kp=[kp], kv=[kv], task_trajectory="line",
-                                         q_rest=q_rest, q0=q0, timing="continuous", duration=1.5,
-                                         task_delta=[0.1, -0.05, 0.0], move_time=1.0, log_every=10)
+    options = from_fields({"law.controller": law, "law.kp": [kp], "law.kv": [kv], "reference.task": "line", "reference.q_rest": q_rest, "initial.q": q0, "timing.mode": "continuous", "timing.duration": 1.5, "reference.delta": [0.1, -0.05, 0.0], "reference.move_time": 1.0, "logging.every": 10})
     result = closed_loop.simulate_spec(robot, options)
     ex = result.block("ex")[:, :2]
     expected = _closed_form(result.t, ex[0], [0.0, 0.0], kp, kv)
@@ -150,8 +149,7 @@ def test_planar2_task_error_decays_like_the_closed_form(law):
 
 def test_task_columns_of_the_csv():
     robot = spec.load("planar2")
-    options = closed_loop.SimulationOptions(controller="ct_task", task_trajectory="circle", q_rest=[0.3, 1.2],
-                                         duration=0.2, log_every=50)
+    options = from_fields({"law.controller": "ct_task", "reference.task": "circle", "reference.q_rest": [0.3, 1.2], "timing.duration": 0.2, "logging.every": 50})
     result = closed_loop.simulate_spec(robot, options)
     assert result.columns[-18:] == tuple(f"{g}{k}" for g in ("x", "xr", "ex") for k in range(1, 7))
     np.testing.assert_allclose(result.block("ex")[:, :3], result.block("xr")[:, :3] - result.block("x")[:, :3],
@@ -162,7 +160,7 @@ def test_task_columns_of_the_csv():
 @pytest.mark.parametrize("argv, message", [
     (["--controller", "ct_task"], "--task-trajectory"),
     (["--controller", "ct_pd", "--task-trajectory", "line"], "needs a task-space --controller"),
-    (["--controller", "ct_pd", "--damping", "0.1"], "needs a task-space --controller"),
+    (["--controller", "ct_pd", "--damping", "0.1"], "--damping: only used with --task-trajectory"),
     (["--controller", "osc", "--task-trajectory", "line", "--kp", "1,2,3"], "6 task gains"),
     (["--controller", "osc", "--task-trajectory", "circle", "--task-delta", "0,0,1"], "only used with"),
     (["--controller", "osc", "--task-trajectory", "pose", "--task-rotate", "4,0,0"], "< pi"),

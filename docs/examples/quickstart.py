@@ -58,7 +58,7 @@ print(f"fd(q, dq, id(q, dq, a)) = a within {ROUNDING:g}: {bool(np.abs(recovered 
 # Simulate Lewis et al. Example 3.4-1 in the C runtime: PD computed torque with
 # kp = 100, kv = 20 tracking a sine reference. The defaults are the book's; here only
 # the duration changes. Tracking errors are columns e1, e2 of the logged run.
-run = robot.simulate(ctgen.SimulationOptions(duration=2.0))
+run = robot.simulate(ctgen.SimulationOptions(timing=ctgen.Timing(duration=2.0)))
 after_transient = run.t >= 1.0
 worst = np.abs(run.block("e")[after_transient]).max(axis=0)
 print(f"simulated {run.t[-1]:g} s in {len(run.t)} rows; worst |e| after 1 s: "

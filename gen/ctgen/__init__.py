@@ -13,8 +13,10 @@ with ``common`` beneath them all. The Python API (:mod:`ctgen.api`) is re-export
 
 from ctgen.common.version import __version__
 
-__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
-           "SimulationOptions", "SimulationResult", "__version__", "builtin_robots", "load"]
+__all__ = ["ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
+           "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
+           "SimulationResult", "Timing", "__version__", "builtin_robots",
+           "load"]
 
 
 def __getattr__(name: str):

@@ -5,7 +5,7 @@ data (numpy arrays and dataclasses) instead of printing.
 >>> robot = ctgen.load("planar2")                 # built-in, .toml or .urdf
 >>> lib = robot.compile()                         # generated and compiled once, cached
 >>> M = lib.M([0.1, 0.2])                         # (2, 2) numpy array, kg m^2
->>> run = robot.simulate(ctgen.SimulationOptions(duration=2.0))
+>>> run = robot.simulate(ctgen.SimulationOptions(timing=ctgen.Timing(duration=2.0)))
 >>> run.block("e").shape                          # tracking errors, one column per joint
 (2001, 2)
 >>> robot.validate(samples=20).passed
@@ -34,8 +34,20 @@ from ctgen.robustness import egeland as robustness_stage
 from ctgen.robustness import region as region_stage
 from ctgen.robustness.distributed import Cluster
 from ctgen.simulate import mujoco_plant
-from ctgen.simulate.closed_loop import SimulationOptions, SimulationResult, simulate_spec
+from ctgen.simulate.closed_loop import SimulationResult, simulate_spec
 from ctgen.simulate.example import example_3_4_1
+from ctgen.simulate.options import (
+    ControllerModel,
+    Disturbance,
+    Initial,
+    Law,
+    Logging,
+    Noise,
+    Plant,
+    Reference,
+    SimulationOptions,
+    Timing,
+)
 from ctgen.spec.payload import Payload
 from ctgen.spec.types import ChainSelection, RobotSpec
 from ctgen.spec.uncertain import parse_option
@@ -44,8 +56,9 @@ from ctgen.verify import derivatives as derivatives_stage
 from ctgen.verify import validate as validate_stage
 from ctgen.verify.audit import AuditReport
 
-__all__ = ["GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Payload", "Report", "Robot", "RobustnessResult",
-           "SimulationOptions", "SimulationResult", "builtin_robots", "load"]
+__all__ = ["ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
+           "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
+           "SimulationResult", "Timing", "builtin_robots", "load"]
 
 
 def builtin_robots() -> list[str]:

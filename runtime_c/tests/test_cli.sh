@@ -66,10 +66,10 @@ echo "worst |e|: book (t > 0.5 s) $book, continuous $cont, sampled Ts = 10 ms (t
 if within "$book" 1.4e-4 1.8e-4; then ok; else fail "book worst |e| $book not ~1.6e-4"; fi
 if within "$cont" 0 1e-9; then ok; else fail "continuous worst |e| $cont not at RK4 level"; fi
 
-expect_status 0 --traj quintic --q-end 0.3 --move-time 1 --log-every 10
+expect_status 0 --trajectory quintic --q-end 0.3 --move-time 1 --log-every 10
 if [ "$(wc -l <"$TMP/out.csv")" -eq 502 ]; then ok; else fail "log-every rows"; fi
 expect_status 0 --q0 0 --q0 0.01          # repeated option: last wins
-expect_status 0 --kp=50 --kv=10 --t-end=0.1
+expect_status 0 --kp=50 --kv=10 --duration=0.1
 
 seventeen=1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17
 expect_status 2 --bogus 1
@@ -78,12 +78,12 @@ expect_status 2 --kp
 expect_status 2 --kp "$seventeen"
 expect_status 2 --kp 1,,2
 expect_status 2 --step nan
-expect_status 2 --amp inf
-expect_status 2 --t-end 0
-expect_status 2 --t-end -1
-expect_status 2 --t-end 1e-5
+expect_status 2 --amplitude inf
+expect_status 2 --duration 0
+expect_status 2 --duration -1
+expect_status 2 --duration 1e-5
 expect_status 2 --timing fast
-expect_status 2 --traj line
+expect_status 2 --trajectory line
 expect_status 2 --controller nope
 expect_status 2 --log-every 0
 expect_status 2 --log-every 1.5
@@ -91,7 +91,7 @@ expect_status 2 --period 0
 expect_status 2 --timing sampled --sample-period 0.0015
 expect_status 2 --timing sampled --sample-period 0.0005
 expect_status 2 --timing book --sample-period 0.01
-expect_status 2 --traj quintic --amp 0.1
+expect_status 2 --trajectory quintic --amplitude 0.1
 expect_status 2 --q-end 1
 if [ "$np" -eq 0 ]; then
     expect_status 2 --plant-p 1

@@ -27,7 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ctgen.bench import pinocchio_casadi
@@ -39,6 +39,7 @@ from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
 from ctgen.simulate import closed_loop as simulation
 from ctgen.simulate import mujoco_plant
+from ctgen.simulate.options import Logging, SimulationOptions, Timing, with_value
 from ctgen.spec.types import RobotSpec
 
 #: The flags of every other build of generated code (host.DEFAULT_CFLAGS, -O2: -O3 is no
@@ -354,21 +355,26 @@ def _best_rate(steps: int, run_once) -> float:
     return steps / best
 
 
+def loop_options(duration: float, log_every: int) -> SimulationOptions:
+    """Example 3.4-1's run over ``duration`` seconds, logging every ``log_every`` steps."""
+    return SimulationOptions(timing=Timing(duration=duration), logging=Logging(every=log_every))
+
+
 def closed_loop_figures(spec: RobotSpec, report: BenchReport) -> None:
     """Closed-loop steps per second of ct_pd in the C runtime (ctgen_sim, two rows logged)
     with the generated plant and with MuJoCo's, then MuJoCo's mj_step alone with the
     initial torque held (what MuJoCo's physics costs without a controller); into ``report``."""
-    options = simulation.SimulationOptions()
-    runtime = simulation.SimulationOptions(duration=RUNTIME_LOOP_STEPS * options.step, log_every=RUNTIME_LOOP_STEPS)
+    step = Timing().step
+    runtime = loop_options(RUNTIME_LOOP_STEPS * step, RUNTIME_LOOP_STEPS)
     folder, _ = cached_generation(spec)
     simulation.run(folder, spec.name, spec.nq, runtime)  # builds ctgen_sim once, outside the timing
     report.closed_loop["runtime"] = _best_rate(RUNTIME_LOOP_STEPS, lambda: simulation.run(
         folder, spec.name, spec.nq, runtime))
-    long_run = simulation.SimulationOptions(duration=MUJOCO_LOOP_STEPS * options.step, log_every=MUJOCO_LOOP_STEPS)
+    long_run = loop_options(MUJOCO_LOOP_STEPS * step, MUJOCO_LOOP_STEPS)
     try:
         with mujoco_plant.prepared(spec, long_run) as plant:
             # builds ctgen_sim with MuJoCo once, outside the timing
-            start = plant.run(replace(plant.options, duration=options.step))
+            start = plant.run(with_value(plant.options, "timing.duration", step))
             report.closed_loop["mujoco"] = _best_rate(MUJOCO_LOOP_STEPS, plant.run)
     except (UsageError, SpecError, BuildError) as exc:  # no mujoco wheel, no libmujoco to link, a URDF it refuses
         report.closed_loop_note = f"not timed: {exc}"

@@ -6,7 +6,8 @@ import argparse
 
 import ctgen.spec
 from ctgen.commands import options
-from ctgen.simulate.closed_loop import SimulationOptions, simulate_spec, summary, write_outputs
+from ctgen.simulate.closed_loop import simulate_spec, summary, write_outputs
+from ctgen.simulate.options import SimulationOptions
 
 HELP = "Example 3.4-1 end to end on planar2"
 CSV = "ctgen-demo.csv"

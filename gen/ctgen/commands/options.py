@@ -71,6 +71,14 @@ def positive(text: str) -> float:
     return value
 
 
+def integer(text: str) -> int:
+    """One integer (its range is the option's to check)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {quoted(text)}") from None
+
+
 def positive_int(text: str) -> int:
     try:
         value = int(text)

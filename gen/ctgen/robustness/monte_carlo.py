@@ -29,6 +29,7 @@ from ctgen.common.errors import SimulationError
 from ctgen.robustness import region as region_stage
 from ctgen.robustness import sweep
 from ctgen.simulate import closed_loop
+from ctgen.simulate.options import Law, Logging, Reference, SimulationOptions, Timing
 from ctgen.spec.uncertain import UncertainModel
 
 #: Last-third error above this many times the middle third's: the error grows.
@@ -77,10 +78,11 @@ def run(model: UncertainModel, loop: region_stage.Loop, box: region_stage.Region
     for theta in draws(model, count, rng):
         omega, centre, amplitude, phase = reference(box, rng)
         period = 2 * math.pi / omega
-        options = closed_loop.SimulationOptions(kp=loop.kp.tolist(), kv=loop.kv.tolist(), trajectory="sine",
-                                             amplitude=amplitude.tolist(), period=period, phase=phase.tolist(),
-                                             offset=centre.tolist(), duration=period, step=STEP,
-                                             timing="continuous", log_every=10)
+        options = SimulationOptions(
+            law=Law(kp=loop.kp.tolist(), kv=loop.kv.tolist()),
+            reference=Reference(kind="sine", amplitude=amplitude.tolist(), period=period, phase=phase.tolist(),
+                                offset=centre.tolist()),
+            timing=Timing(duration=period, step=STEP, mode="continuous"), logging=Logging(every=10))
         p = model.plant_parameters(theta)
         extra = closed_loop.RunCode(spec, folder, tuple(float(v) for v in p),
                                  tuple(float(v) for v in model.nominal_p)).arguments()

@@ -6,16 +6,14 @@ CSV the C program writes; all integration happens in C.
 
 from __future__ import annotations
 
-import math
 import subprocess
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from ctgen.build import host
 from ctgen.build.cache import cached_generation
-from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
 from ctgen.common.files import staged_all
@@ -23,7 +21,7 @@ from ctgen.common.run_log import SimulationResult, parse_csv
 from ctgen.common.text import quoted
 from ctgen.dynamics.model_error import scale_names
 from ctgen.simulate import controller_model, posture, reference_csv
-from ctgen.simulate.example import example_3_4_1
+from ctgen.simulate.options import INTEGRAL_CONTROLLERS, OptionError, SimulationOptions, flags_as_fields, option_vector
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
 from ctgen.spec.types import RobotSpec, bodies_problem
 
@@ -35,278 +33,23 @@ EXIT_DIVERGED = 3
 #: initial error has decayed by e^-10 (times the (1 + wn t) factor of a double pole).
 TRANSIENT_TIME_CONSTANTS = 10.0
 
-#: Largest magnitude of any option value (gains, angles, torques): far beyond any arm's,
-#: and small enough that products of a few of them stay far from overflow.
-MAX_MAGNITUDE = 1e12
-#: The logged run is read back into memory for the summary: a larger one needs --large-output.
-MAX_LOG_MB = 500.0
-
-TIMINGS = ("book", "continuous", "sampled")
-TRAJECTORIES = ("sine", "quintic", "csv")
-#: Largest seed of the noise generator (ctgen_sim reads an unsigned 64-bit integer).
-MAX_SEED = 2**64 - 1
-#: The laws ``--controller`` takes: the catalog's (ctgen.codegen.laws).
-CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
-#: Laws with an integral state, which read ki.
-INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
-#: Laws that track a Cartesian reference of the tip (``--task-trajectory``).
-TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
-#: The Cartesian references of runtime_c/task_trajectory.h.
-TASK_TRAJECTORIES = ("line", "circle", "pose")
-
-
-def _example(name: str):
-    """A default from Example 3.4-1 (ctgen.simulate.example), as a dataclass field factory."""
-    return field(default_factory=lambda: getattr(example_3_4_1(), name))
-
-
-def _example_vector(name: str):
-    return field(default_factory=lambda: [getattr(example_3_4_1(), name)])
-
-
-@dataclass
-class SimulationOptions:
-    """Everything that defines one closed-loop run; vectors have one entry per joint.
-
-    Defaults are the textbook's Example 3.4-1 (ctgen.simulate.example). Gains are in the
-    units of the law (ctgen.codegen.laws); torques in N m, times in s, angles in rad.
-    """
-
-    controller: str = DEFAULT_LAW
-    kp: list = _example_vector("kp")
-    kv: list = _example_vector("kv")
-    ki: list = _example_vector("ki")  # ct_pid, pid_joint only
-    tau_max: list | None = None  # torque saturation limits (N m); None: unlimited
-    disturbance: list = field(default_factory=lambda: [0.0])  # constant tau_d (N m)
-    disturbance_amp: list | None = None  # sinusoidal tau_d amplitude (N m) ...
-    disturbance_period: float | None = None  # ... and period (s)
-    trajectory: str = "sine"
-    amplitude: list = _example_vector("amp")
-    period: float = _example("period")
-    phase: list | None = None  # default (i - 1) pi / 2: sin for joint 1, cos for joint 2
-    offset: list = _example_vector("offset")
-    q_start: list = _example_vector("q_start")
-    q_end: list = _example_vector("q_end")
-    move_time: float = _example("move_time")
-    duration: float | None = _example("t_end")  # None: a CSV trajectory's last t
-    step: float = _example("step")
-    timing: str = "book"
-    sample_period: float | None = None
-    start: str = "trajectory"  # or "zero", or explicit q0/dq0
-    q0: list | None = None
-    dq0: list | None = None
-    log_every: int = 1
-    #: The controller's own model, by parameter name: spec parameters (a second parameter
-    #: set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on entries of
-    #: M_C, nc_i on rows of N_C); the plant keeps the nominal values. Empty: the plant's model.
-    ctrl_params: dict = field(default_factory=dict)
-    #: The simulated plant's own values of spec parameters (payload ones included), by name;
-    #: the controller keeps the spec's. Empty: the spec's values.
-    plant_params: dict = field(default_factory=dict)
-    #: The plant's payload (its numbers; the body is the spec's payload's, else the last):
-    #: the plant-side values of payload_mass, payload_cx, ...; plant_params override them.
-    #: A spec without a payload is given one of nominal zero, which the controller keeps.
-    plant_payload: Payload | None = None
-    #: ``trajectory = "csv"``: the file of samples t, qr<i>, dqr<i>, ddqr<i>
-    #: (ctgen.simulate.reference_csv), interpolated by quintic Hermite, held after the end.
-    trajectory_file: str | None = None
-    #: Standard deviations of Gaussian noise added to the logged q (rad), dq (rad/s) and
-    #: tau (N m): one value or one per joint; None is none. Seeded by ``seed``.
-    noise_q: list | None = None
-    noise_dq: list | None = None
-    noise_tau: list | None = None
-    seed: int = 1
-    #: The controller sees the noisy q and dq (else the loop runs on the true state and
-    #: only the log is noisy).
-    noisy_feedback: bool = False
-    #: The controller's model is this second spec's (the same joints and kinematics; its
-    #: own masses, inertias, friction and armature: ctgen.simulate.controller_model), the plant
-    #: the simulated spec's. None: the simulated spec's (with ctrl_params).
-    controller_spec: RobotSpec | None = None
-    #: Allow a logged run larger than MAX_LOG_MB.
-    large_output: bool = False
-    #: Task-space runs (``controller`` in TASK_CONTROLLERS): the Cartesian reference of the
-    #: tip from fk(q_rest) (runtime_c/task_trajectory.h), its parameters (m, rad, s), the
-    #: null-space posture gains (1/s^2, 1/s) and the damping lambda of J#. kp and kv are
-    #: then the six task gains (x, y, z, rx, ry, rz), one value or six.
-    task_trajectory: str | None = None
-    q_rest: list | None = None
-    task_delta: list | None = None
-    task_rotate: list | None = None
-    radius: float | None = None
-    circle_period: float | None = None
-    normal: list | None = None
-    kp_null: list | None = None
-    kv_null: list | None = None
-    damping: float | None = None
-
-    @property
-    def task(self) -> bool:
-        """Whether the controller is a task-space law."""
-        return self.controller in TASK_CONTROLLERS
-
-    def check(self, nq: int) -> None:
-        """UsageError, naming the option, for a value no closed loop of ``nq`` joints can
-        run with (MAX_MAGNITUDE, MAX_LOG_MB, stable gains; ctgen_sim checks the rest)."""
-        def each(name: str, values) -> list:
-            values = [float(v) for v in values]
-            if len(values) not in (1, nq):
-                raise UsageError(f"--{name}: expected 1 or {nq} values, got {len(values)}")
-            if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
-                raise UsageError(f"--{name}: every value must be finite and at most {MAX_MAGNITUDE:g} in magnitude")
-            return values * (nq if len(values) == 1 else 1)
-
-        gains = 6 if self.task else nq
-
-        def each_gain(name: str, values) -> list:
-            if not self.task:
-                return each(name, values)
-            values = [float(v) for v in values]
-            if len(values) not in (1, gains):
-                raise UsageError(f"--{name}: expected 1 value or 6 task gains (x, y, z, rx, ry, rz), got {len(values)}")
-            for v in values:
-                each(name, [v])  # finite and in range
-            return values * gains if len(values) == 1 else values
-
-        kp, kv = each_gain("kp", self.kp), each_gain("kv", self.kv)
-        self.check_task(nq, each)
-        if min(kp) <= 0 or min(kv) <= 0:
-            raise UsageError("--kp and --kv must be > 0: the error dynamics e'' + kv e' + kp e = 0 "
-                             "are stable only for positive gains")
-        law = next(law for law in CONTROL_LAWS if law.name == self.controller)
-        if law.integral:
-            ki = each("ki", self.ki)
-            if min(ki) <= 0:
-                raise UsageError(f"--ki must be > 0 for {law.name}")
-            if law.name == "ct_pid" and any(i >= p * v for i, p, v in zip(ki, kp, kv)):
-                raise UsageError("--ki: ct_pid is stable only for 0 < ki < kp kv (Routh-Hurwitz on "
-                                 "e''' + kv e'' + kp e' + ki e = 0)")
-        for name in ("disturbance", "amplitude", "offset", "q_start", "q_end"):
-            each(name.replace("_", "-"), getattr(self, name))
-        for name in ("tau_max", "disturbance_amp", "phase", "q0", "dq0"):
-            if getattr(self, name) is not None:
-                each(name.replace("_", "-"), getattr(self, name))
-        for name in ("noise_q", "noise_dq", "noise_tau"):
-            if getattr(self, name) is not None and min(each(name.replace("_", "-"), getattr(self, name))) < 0:
-                raise UsageError(f"--{name.replace('_', '-')}: a standard deviation must be >= 0")
-        if not (isinstance(self.seed, int) and 0 <= self.seed <= MAX_SEED):
-            raise UsageError(f"--seed: must be an integer in [0, 2^64), got {self.seed!r}")
-        if (self.trajectory == "csv") != (self.trajectory_file is not None):
-            raise UsageError("--trajectory csv and --trajectory-file F go together")
-        if self.step > self.duration:
-            raise UsageError(f"--step {self.step:g} s is longer than --duration {self.duration:g} s")
-        megabytes = self.log_bytes(nq) / 1e6
-        if megabytes > MAX_LOG_MB and not self.large_output:
-            raise UsageError(f"the logged run would be about {megabytes:.0f} MB (at most {MAX_LOG_MB:g} MB): "
-                             "log fewer rows with --log-every, or pass --large-output")
-
-    def check_task(self, nq: int, each) -> None:
-        """UsageError for task options without a task law, or the other way round."""
-        given = [name for name in ("q_rest", "task_delta", "task_rotate", "radius", "circle_period", "normal",
-                                   "kp_null", "kv_null", "damping") if getattr(self, name) is not None]
-        if not self.task:
-            if self.task_trajectory is not None or given:
-                first = "task_trajectory" if self.task_trajectory is not None else given[0]
-                raise UsageError(f"--{first.replace('_', '-')}: needs a task-space --controller "
-                                 f"({', '.join(TASK_CONTROLLERS)})")
-            return
-        if self.task_trajectory not in TASK_TRAJECTORIES:
-            raise UsageError(f"--controller {self.controller} tracks the tip: give --task-trajectory "
-                             f"{', '.join(TASK_TRAJECTORIES)}")
-        for name in ("q_rest", "kp_null", "kv_null"):
-            if getattr(self, name) is not None:
-                each(name.replace("_", "-"), getattr(self, name))
-        if self.damping is not None and not (math.isfinite(self.damping) and 0 <= self.damping <= MAX_MAGNITUDE):
-            raise UsageError("--damping: must be finite and >= 0")
-
-    def log_bytes(self, nq: int) -> float:
-        """About how many bytes of CSV the run logs (rows of 1 + 5 nq numbers of ~24
-        characters, 18 more in a task-space run)."""
-        rows = self.duration / self.step / self.log_every + 1
-        return rows * (1 + 5 * nq + (18 if self.task else 0)) * 24
-
-    def arguments(self, nq: int) -> list[str]:
-        """The ``ctgen_sim`` command-line arguments for an arm of ``nq`` joints (checked)."""
-        self.check(nq)
-        vec = option_vector
-        args = ["--t-end", repr(self.duration), "--step", repr(self.step), "--timing", self.timing,
-                "--controller", self.controller, "--kp", vec(self.kp), "--kv", vec(self.kv),
-                "--ki", vec(self.ki), "--log-every", str(self.log_every),
-                "--disturbance", vec(self.disturbance)]
-        if self.tau_max is not None:
-            args += ["--tau-max", vec(self.tau_max)]
-        if (self.disturbance_amp is None) != (self.disturbance_period is None):
-            raise UsageError("--disturbance-amp and --disturbance-period go together")
-        if self.disturbance_amp is not None:
-            args += ["--disturbance-amp", vec(self.disturbance_amp),
-                     "--disturbance-period", repr(self.disturbance_period)]
-        if self.sample_period is not None:
-            args += ["--sample-period", repr(self.sample_period)]
-        if self.task:
-            args += self.task_arguments(vec)
-        elif self.trajectory == "sine":
-            args += ["--traj", "sine"]
-            phase = self.phase if self.phase is not None else [i * math.pi / 2 for i in range(nq)]
-            args += ["--amp", vec(self.amplitude), "--period", repr(self.period),
-                     "--phase", vec(phase), "--offset", vec(self.offset)]
-        elif self.trajectory == "quintic":
-            args += ["--traj", "quintic", "--q-start", vec(self.q_start), "--q-end", vec(self.q_end),
-                     "--move-time", repr(self.move_time)]
-        else:
-            args += ["--traj", "csv", "--traj-file", "-"]  # the table comes on standard input (reference_input)
-        for option, values in (("--noise-q", self.noise_q), ("--noise-dq", self.noise_dq),
-                               ("--noise-tau", self.noise_tau)):
-            if values is not None:
-                args += [option, vec(values)]
-        args += ["--seed", str(self.seed), "--noisy-feedback", "1" if self.noisy_feedback else "0"]
-        if self.start == "zero":
-            args += ["--q0", vec([0.0]), "--dq0", vec([0.0])]
-        if self.q0 is not None:
-            args += ["--q0", vec(self.q0)]
-        if self.dq0 is not None:
-            args += ["--dq0", vec(self.dq0)]
-        return args
-
-    def task_arguments(self, vec) -> list[str]:
-        """ctgen_sim's options of a task-space run: the reference and its parameters, the
-        posture and its gains, the damping (the values given; ctgen_sim has the defaults)."""
-        args = ["--task-trajectory", self.task_trajectory]
-        if self.task_trajectory in ("line", "pose"):
-            args += ["--move-time", repr(self.move_time)]
-        for flag, value in (("--q-rest", self.q_rest), ("--task-delta", self.task_delta),
-                            ("--task-rotate", self.task_rotate), ("--normal", self.normal),
-                            ("--kp-null", self.kp_null), ("--kv-null", self.kv_null)):
-            if value is not None:
-                args += [flag, vec(value)]
-        for flag, number in (("--radius", self.radius), ("--circle-period", self.circle_period),
-                             ("--damping", self.damping)):
-            if number is not None:
-                args += [flag, repr(float(number))]
-        return args
-
-
-def option_vector(values) -> str:
-    """A vector as ctgen_sim's and ctgen simulate's options take it: every digit kept."""
-    return ",".join(repr(float(v)) for v in values)
-
 
 def with_reference(options: SimulationOptions, nq: int) -> tuple[SimulationOptions, str | None]:
     """The options with a duration, and the table of a CSV reference trajectory for
     ctgen_sim's standard input (the file read and validated, ctgen.simulate.reference_csv;
-    None for the other trajectories). A CSV trajectory's last t is the default duration."""
-    if (options.trajectory == "csv") != (options.trajectory_file is not None):
-        raise UsageError("--trajectory csv and --trajectory-file F go together")
-    if options.trajectory_file is None:
-        if options.duration is None:
-            raise UsageError("--duration: needed unless --trajectory csv gives one")
+    None for the other references). A CSV reference's last t is the default duration."""
+    reference, timing = options.reference, options.timing
+    if options.reference_kind != "csv" or reference.file is None:
         return options, None
-    samples = reference_csv.read(options.trajectory_file, nq)
-    if options.duration is None and not samples.end >= options.step:
-        # the duration is the file's: say so, not "--duration" the user never gave
-        raise SpecError(options.trajectory_file, "column t",
+    samples = reference_csv.read(reference.file, nq)
+    if timing.duration is None and not samples.end >= timing.step:
+        # the duration is the file's: say so, not "timing.duration" the user never gave
+        raise SpecError(reference.file, "column t",
                         f"the last sample's t = {samples.end!r} s is the run's duration, shorter than "
-                        f"--step {options.step:g} s; give --duration or later samples")
-    return (replace(options, duration=samples.end) if options.duration is None else options), samples.table_text()
+                        f"timing.step {timing.step:g} s; give timing.duration or later samples")
+    if timing.duration is None:
+        options = replace(options, timing=replace(timing, duration=samples.end))
+    return options, samples.table_text()
 
 
 def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
@@ -316,7 +59,7 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
 
     The CSV comes through a pipe (ctgen_sim's standard output), and a CSV trajectory's
     samples through another (its standard input; ``table``, or read from
-    ``options.trajectory_file``), so no temporary file is left behind whatever happens to
+    ``options.reference.file``), so no temporary file is left behind whatever happens to
     either process. ``variables`` are make variables of the build (``MUJOCO_DIR``: a
     ctgen_sim with MuJoCo as a plant, ctgen.simulate.mujoco_plant).
     """
@@ -326,7 +69,8 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
     program = host.build_runtime_program(generated_dir, robot, variables=variables)
     done = subprocess.run([str(program), *arguments, *extra], input=table or "", capture_output=True, text=True)
     if done.returncode == 2:
-        raise UsageError(done.stderr.strip().removeprefix("ctgen_sim: "))
+        # ctgen_sim names its flags; below the command line, errors name fields
+        raise UsageError(flags_as_fields(done.stderr.strip().removeprefix("ctgen_sim: ")))
     if done.returncode == EXIT_DIVERGED:
         raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
     if done.returncode != 0:
@@ -336,7 +80,7 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
 
 def transient_time(options: SimulationOptions) -> float:
     """End of the start-up transient: TRANSIENT_TIME_CONSTANTS / min(zeta wn)."""
-    decay = min(kv / 2 for kv in options.kv)  # zeta wn = kv / 2 for s^2 + kv s + kp
+    decay = min(kv / 2 for kv in options.law.kv)  # zeta wn = kv / 2 for s^2 + kv s + kp
     return TRANSIENT_TIME_CONSTANTS / decay
 
 
@@ -352,15 +96,15 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
     if result.task:
         return task_summary(spec, result, options, t0, after, tau)
     lines = [
-        f"{robot}: {options.controller}, kp = {options.kp}, kv = {options.kv}, "
-        + (f"ki = {options.ki}, " if options.controller in INTEGRAL_CONTROLLERS else "")
-        + f"timing {options.timing}, step {options.step:g} s, "
-        f"0 to {options.duration if options.duration is not None else float(result.t[-1]):g} s, "
+        f"{robot}: {options.law.controller}, kp = {options.law.kp}, kv = {options.law.kv}, "
+        + (f"ki = {options.law.ki}, " if options.law.controller in INTEGRAL_CONTROLLERS else "")
+        + f"timing {options.timing.mode}, step {options.timing.step:g} s, "
+        f"0 to {options.timing.duration if options.timing.duration is not None else float(result.t[-1]):g} s, "
         f"{len(result.t)} rows"
-        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.ctrl_params.items()))
-        + (f", controller model {options.controller_spec.source}" if options.controller_spec else "")
-        + (f", plant payload {options.plant_payload.option()}" if options.plant_payload else "")
-        + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant_params.items()))
+        + "".join(f", controller model {k} = {v:g}" for k, v in sorted(options.model.params.items()))
+        + (f", controller model {options.model.spec.source}" if options.model.spec else "")
+        + (f", plant payload {options.plant.payload.option()}" if options.plant.payload else "")
+        + "".join(f", plant {k} = {v:g}" for k, v in sorted(options.plant.params.items()))
         + (f", plant {plant}" if plant else ""),
         f"worst |e| for t >= {t0:g} s: " + ", ".join(
             f"e{i + 1} {errors[:, i].max():.3e}" for i in range(errors.shape[1])) if after.any() else
@@ -381,9 +125,9 @@ def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationO
     the transient, the posture error qr - q, the torque ranges."""
     ex, e = np.abs(result.block("ex")), np.abs(result.block("e"))
     held = option_vector(result.block("qr")[0])  # the posture (qr of a task-space run)
-    head = (f"{spec.name}: {options.controller} on a {options.task_trajectory} of the tip, kp = {options.kp}, "
-            f"kv = {options.kv}, damping {options.damping or 0:g}, timing {options.timing}, step {options.step:g} s, "
-            f"0 to {options.duration:g} s, {len(result.t)} rows\nposture --q-rest {held}")
+    head = (f"{spec.name}: {options.law.controller} on a {options.reference.task} of the tip, kp = {options.law.kp}, "
+            f"kv = {options.law.kv}, damping {options.law.damping or 0:g}, timing {options.timing.mode}, step {options.timing.step:g} s, "
+            f"0 to {options.timing.duration:g} s, {len(result.t)} rows\nposture --q-rest {held}")
     if after.any():
         worst = (f"worst tip error for t >= {t0:g} s: position {ex[after, :3].max():.3e} m, "
                  f"rotation {ex[after, 3:].max():.3e} rad; posture |qr - q| up to {e[after].max():.3e} rad, "
@@ -470,21 +214,21 @@ def parameter_vectors(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: di
 
     Raises
     ------
-    UsageError
-        Naming the option, for a name that is not a parameter of the spec (or, on the
+    OptionError
+        Naming the field, for a name that is not a parameter of the spec (or, on the
         controller's side, a model-error scale), with the names there are.
     """
     names = [k for k, _ in spec.parameters] + (scale_names(spec.nq) if with_scales else [])
     nominal = [v for _, v in spec.parameters] + [1.0] * (len(names) - len(spec.parameters))
     spec_names = [k for k, _ in spec.parameters]
-    for option, overrides, known in (("--ctrl-param", ctrl_overrides, spec_names + scale_names(spec.nq)),
-                                     ("--plant-param", plant_overrides, spec_names)):
+    for option, overrides, known in (("model.params", ctrl_overrides, spec_names + scale_names(spec.nq)),
+                                     ("plant.params", plant_overrides, spec_names)):
         unknown = sorted(set(overrides) - set(known))
         if unknown:
-            extra = (" (model-error scales are the controller's: --ctrl-param)"
+            extra = (" (model-error scales are the controller's: model.params)"
                      if unknown[0] in scale_names(spec.nq) else "")
-            listed = ", ".join(known) if known else "none; a payload adds payload_mass, ... (--payload)"
-            raise UsageError(f"{option}: {spec.name} has no parameter {unknown[0]!r}{extra} (known: {listed})")
+            listed = ", ".join(known) if known else "none; a payload adds payload_mass, ... (the spec's [payload])"
+            raise OptionError(option, f"{spec.name} has no parameter {unknown[0]!r}{extra} (known: {listed})")
 
     def vector(overrides: dict) -> tuple:
         return tuple(float(overrides.get(k, v)) for k, v in zip(names, nominal))
@@ -494,40 +238,39 @@ def parameter_vectors(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: di
 
 def plant_overrides(spec: RobotSpec, options: SimulationOptions) -> dict:
     """The plant's parameter values by name: its payload's numbers, then plant_params."""
-    payload = dict(zip(PAYLOAD_PARAMETERS, options.plant_payload.values)) if options.plant_payload else {}
-    return {**payload, **options.plant_params}
+    payload = dict(zip(PAYLOAD_PARAMETERS, options.plant.payload.values)) if options.plant.payload else {}
+    return {**payload, **options.plant.params}
 
 
 def simulation_spec(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
     """The spec a run generates from: ``spec``, with a payload of nominal zero on its last
     body when the plant has a payload and the spec none (so that p has its entries)."""
-    if options.plant_payload is None or spec.payload is not None:
+    if options.plant.payload is None or spec.payload is not None:
         return spec
-    return attach(spec, zero_payload(spec), spec.source, "--plant-payload")
+    return attach(spec, zero_payload(spec), spec.source, "plant.payload")
 
 
 def plant_problem(spec: RobotSpec, values: dict) -> None:
     """Refuse a plant that is not physical with its parameters at ``values`` ({name:
-    number}): a payload whose own numbers are not (as ``--plant-payload``), or a body with
+    number}): a payload whose own numbers are not (as ``plant.payload``), or a body with
     a negative mass, a non-physical inertia, or no finite value (a payload cancelling its
     body's mass), which the spec readers refuse at the nominal values.
 
     Raises
     ------
-    UsageError
-        Naming ``--plant-param`` (or ``--plant-payload``), the body and the problem.
+    OptionError
+        Naming ``plant.params`` (or ``plant.payload``), the body and the problem.
     """
     overridden = ", ".join(f"{k} = {v!r}" for k, v in values.items() if k not in dict(spec.parameters)
                            or v != dict(spec.parameters)[k])
     if spec.payload is not None:
         problem = Payload.from_values([values[name] for name in PAYLOAD_PARAMETERS]).problem()
         if problem:
-            raise UsageError(f"--plant-param/--plant-payload: with {overridden}, the plant's payload "
-                             f"{problem[0]}: {problem[1]}")
+            raise OptionError("plant.payload", f"with {overridden}, the plant's payload "
+                                               f"{problem[0]}: {problem[1]}")
     problem = bodies_problem(spec, values)
     if problem:
-        raise UsageError(f"--plant-param/--plant-payload: with {overridden}, the plant's {problem[0]}: "
-                         f"{problem[1]}")
+        raise OptionError("plant.params", f"with {overridden}, the plant's {problem[0]}: {problem[1]}")
 
 
 @dataclass(frozen=True)
@@ -564,18 +307,18 @@ class RunCode:
 def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
     """Generate (cached) the code of a run.
 
-    A controller model of its own (``options.ctrl_params``) or a plant of its own
-    (``plant_params``, ``plant_payload``) needs the parameters as a runtime input: the
+    A controller model of its own (``options.model.params``) or a plant of its own
+    (``options.plant``) needs the parameters as a runtime input: the
     code is generated with symbolic parameters then, and with the model-error scales when
     one of them is named.
     """
-    if options.controller_spec is not None:
+    if options.model.spec is not None:
         return controller_spec_code(spec, options)
-    if not (options.ctrl_params or options.plant_params or options.plant_payload):
+    if not (options.model.params or options.plant.params or options.plant.payload):
         return RunCode(spec, cached_generation(spec)[0])
     spec = simulation_spec(spec, options)
-    with_scales = bool(set(options.ctrl_params) & set(scale_names(spec.nq)))
-    plant_p, ctrl_p = parameter_vectors(spec, options.ctrl_params, plant_overrides(spec, options), with_scales)
+    with_scales = bool(set(options.model.params) & set(scale_names(spec.nq)))
+    plant_p, ctrl_p = parameter_vectors(spec, options.model.params, plant_overrides(spec, options), with_scales)
     names = [k for k, _ in spec.parameters]
     plant_problem(spec, dict(zip(names, plant_p)))
     folder, _ = cached_generation(spec, GenerationOptions(symbolic_parameters=True, model_error=with_scales))
@@ -583,30 +326,30 @@ def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
 
 
 def controller_spec_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
-    """The code of a run whose controller's model is ``options.controller_spec``: the
+    """The code of a run whose controller's model is ``options.model.spec``: the
     plant spec with its dynamic numbers as parameters (ctgen.simulate.controller_model), the
-    plant's numbers (its payload and ``plant_params`` in) and the controller spec's.
+    plant's numbers (its payload and ``plant.params`` in) and the controller spec's.
 
     Raises
     ------
-    UsageError
-        For ``ctrl_params`` beside it, or a controller spec with other joints or kinematics.
+    OptionError
+        For ``model.params`` beside it, or a controller spec with other joints or kinematics.
     """
-    if options.ctrl_params:
-        raise UsageError("--ctrl-param and --controller-spec are alternatives: the controller's model is the "
-                         "controller spec's (edit its numbers there)")
+    if options.model.params:
+        raise OptionError("model.params", "model.params and model.spec are alternatives: the controller's model "
+                                          "is the controller spec's (edit its numbers there)")
     if spec.explicit is not None:
-        raise UsageError(f"--controller-spec: {spec.name} has explicit dynamics and no bodies; "
-                         "a second controller model needs a chain")
+        raise OptionError("model.spec", f"{spec.name} has explicit dynamics and no bodies; "
+                                        "a second controller model needs a chain")
     spec = simulation_spec(spec, options)
     plant_p, _ = parameter_vectors(spec, {}, plant_overrides(spec, options), False)
     names = [k for k, _ in spec.parameters]
     plant_problem(spec, dict(zip(names, plant_p)))
     values = {spec.symbols[k]: v for k, v in zip(names, plant_p)}
-    controller = options.controller_spec
+    controller = options.model.spec
     problem = controller_model.kinematics_problem(spec, values, controller)
     if problem:
-        raise UsageError(f"--controller-spec {quoted(controller.source)}: {problem}")
+        raise OptionError("model.spec", f"{quoted(controller.source)}: {problem}")
     model = controller_model.parametrised(spec)
     plant = plant_p + tuple(controller_model.body_values(spec, values))
     ctrl = plant_p + tuple(controller_model.controller_values(spec, values, controller))
@@ -617,12 +360,10 @@ def controller_spec_code(spec: RobotSpec, options: SimulationOptions) -> RunCode
 def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None]:
     """``options`` checked for ``spec`` before any work, with the reference table of a CSV
     trajectory read (:func:`with_reference`)."""
-    problem = options.plant_payload.problem() if options.plant_payload is not None else None
-    if problem:
-        raise UsageError(f"--plant-payload.{problem[0]}: {problem[1]}")
     if options.task and spec.explicit is not None:
-        raise UsageError(f"--controller {options.controller}: {spec.name} has explicit dynamics and no frames; "
-                         "a task-space law needs a chain")
+        raise OptionError("law.controller", f"{options.law.controller}: {spec.name} has explicit dynamics and no "
+                                            "frames; a task-space law needs a chain")
+    options.check_values(spec.nq)
     options, table = with_reference(options, spec.nq)
     options.check(spec.nq)
     return options, table
@@ -634,8 +375,8 @@ def prepared_run(spec: RobotSpec, options: SimulationOptions) -> tuple[Simulatio
     table of a CSV trajectory; the generated code (:func:`run_code`)."""
     options, table = checked_options(spec, options)
     code = run_code(spec, options)
-    if options.task and options.q_rest is None:
-        options = replace(options, q_rest=default_posture(spec, code))
+    if options.task and options.reference.q_rest is None:
+        options = replace(options, reference=replace(options.reference, q_rest=default_posture(spec, code)))
     return options, table, code
 
 

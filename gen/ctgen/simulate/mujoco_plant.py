@@ -37,13 +37,13 @@ from ctgen.common.errors import SpecError, UsageError
 from ctgen.common.text import one_line, quoted
 from ctgen.simulate.closed_loop import (
     RunCode,
-    SimulationOptions,
     SimulationResult,
     plant_overrides,
     prepared_run,
     run,
     simulation_spec,
 )
+from ctgen.simulate.options import SimulationOptions
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, body_index
 from ctgen.spec.types import RobotSpec
 
@@ -267,7 +267,7 @@ def plant_arm(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk
     spec with the plant's payload and parameters, at the run's step with ``integrator``;
     its joints checked to be the chain's, in order, as ctgen_sim reads them."""
     plant = simulation_spec(spec, options)
-    arm = mujoco_arm(plant, options.step, integrator, {**dict(plant.parameters), **plant_overrides(spec, options)})
+    arm = mujoco_arm(plant, options.timing.step, integrator, {**dict(plant.parameters), **plant_overrides(spec, options)})
     if not (np.array_equal(arm.qpos, np.arange(spec.nq)) and np.array_equal(arm.dofs, np.arange(spec.nq))):
         raise SpecError(spec.source, "", "MuJoCo orders the arm's joints otherwise than the chain "
                                          f"(qpos {arm.qpos.tolist()}); the plant cannot map them")
