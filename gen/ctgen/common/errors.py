@@ -31,6 +31,20 @@ class UsageError(Exception):
     """A bad command-line option value; printed as one line, exit status 2."""
 
 
+class OptionError(UsageError):
+    """An option value that cannot be used, as one line naming its field (``law.kp: ...``,
+    the fields of ctgen.simulate.options.SimulationOptions).
+
+    The message may name other fields too; the command line writes every field named as
+    its flag (ctgen.commands.simulate.as_flags).
+    """
+
+    def __init__(self, name: str, problem: str):
+        self.field = name
+        self.problem = problem
+        super().__init__(f"{name}: {problem}")
+
+
 class SimulationError(Exception):
     """The closed loop could not be completed (the state diverged); exit status 1."""
 

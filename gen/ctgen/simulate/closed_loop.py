@@ -15,13 +15,13 @@ import numpy as np
 from ctgen.build import host
 from ctgen.build.cache import cached_generation
 from ctgen.codegen.pipeline import GenerationOptions
-from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
+from ctgen.common.errors import BuildError, OptionError, SimulationError, SpecError, UsageError
 from ctgen.common.files import staged_all
 from ctgen.common.run_log import SimulationResult, parse_csv
 from ctgen.common.text import quoted
 from ctgen.dynamics.model_error import scale_names
 from ctgen.simulate import controller_model, posture, reference_csv
-from ctgen.simulate.options import INTEGRAL_CONTROLLERS, OptionError, SimulationOptions, flags_as_fields, option_vector
+from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, flags_as_fields, option_vector
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
 from ctgen.spec.types import RobotSpec, bodies_problem
 

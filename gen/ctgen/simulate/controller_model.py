@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 import sympy as sp
 
-from ctgen.common.errors import UsageError
+from ctgen.common.errors import OptionError
 from ctgen.common.text import quoted
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, JOINT_FIELDS, body_inertial, standard_values
@@ -55,8 +55,8 @@ def parametrised(spec: RobotSpec) -> RobotSpec:
     names = parameter_names(spec.nq)
     taken = sorted(set(names) & set(spec.symbols))
     if taken:
-        raise UsageError(f"--controller-spec: {spec.source} has a parameter called {taken[0]!r}, a name the "
-                         "controller's model needs; rename it")
+        raise OptionError("model.spec", f"{spec.source} has a parameter called {taken[0]!r}, a name the "
+                                        "controller's model needs; rename it")
     symbols = {name: sp.Symbol(name, real=True) for name in names}
     joints = []
     for i, joint in enumerate(spec.joints):

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ctgen.codegen import mjcf
-from ctgen.common.errors import SpecError, UsageError
+from ctgen.common.errors import OptionError, SpecError, UsageError
 from ctgen.common.text import one_line, quoted
 from ctgen.simulate.closed_loop import (
     RunCode,
@@ -58,7 +58,7 @@ def mujoco_module():
     try:
         import mujoco
     except ImportError:
-        raise UsageError("--plant mujoco needs the mujoco package: pip install 'ctgen[mujoco]'") from None
+        raise UsageError("MuJoCo's physics needs the mujoco package: pip install 'ctgen[mujoco]'") from None
     return mujoco
 
 
@@ -178,7 +178,7 @@ def model_spec(spec: RobotSpec, step: float, integrator: str = "rk4", parameters
         values = {**dict(spec.parameters), **(parameters or {})}
         unknown = sorted(set(values) - set(PAYLOAD_PARAMETERS))
         if unknown:  # a URDF's only named parameters are its payload's
-            raise UsageError(f"--plant-param: {spec.name} has no parameter {unknown[0]!r}")
+            raise OptionError("plant.params", f"{spec.name} has no parameter {unknown[0]!r}")
         model, geometry = _parsed(mujoco, mjcf.prepared_urdf(spec, keep_collision=True), spec), "collision geometry"
         try:
             model.compile()
@@ -258,7 +258,7 @@ def build_variables(mujoco) -> dict:
     folder = Path(mujoco.__file__).parent
     libraries = sorted(folder.glob("libmujoco.so.*"))
     if not libraries:
-        raise UsageError(f"--plant mujoco: the mujoco package in {folder} has no libmujoco.so.* to link against")
+        raise UsageError(f"MuJoCo as the plant: the mujoco package in {folder} has no libmujoco.so.* to link against")
     return {"MUJOCO_DIR": str(folder), "MUJOCO_LIB": libraries[0].name}
 
 
@@ -315,7 +315,7 @@ def prepared(spec: RobotSpec, options: SimulationOptions, integrator: str = "rk4
     """
     mujoco = mujoco_module()
     if spec.explicit is not None:
-        raise SpecError(spec.source, "", "--plant mujoco needs a chain: an explicit-dynamics spec has no bodies "
+        raise SpecError(spec.source, "", "MuJoCo as the plant needs a chain: an explicit-dynamics spec has no bodies "
                                          "for MuJoCo to simulate")
     options, table, code = prepared_run(spec, options)
     arm = plant_arm(spec, options, integrator)

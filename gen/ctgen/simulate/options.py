@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, fields, replace
 
 from ctgen.build.host import runtime_dir
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
-from ctgen.common.errors import UsageError
+from ctgen.common.errors import OptionError
 from ctgen.simulate.example import example_3_4_1
 from ctgen.spec.payload import Payload
 from ctgen.spec.types import RobotSpec
@@ -45,19 +45,6 @@ TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task"
 #: The references of a run, in the order of sim_options.h's S_ bits: joint ones, then the tip's.
 JOINT_REFERENCES = ("sine", "quintic", "csv")
 TASK_REFERENCES = ("line", "circle", "pose")
-
-
-class OptionError(UsageError):
-    """A run's options cannot be run: one line naming the field (``law.kp: ...``).
-
-    The message may name other fields too; the command line writes every field named as
-    its flag (ctgen.commands.simulate).
-    """
-
-    def __init__(self, name: str, problem: str):
-        self.field = name
-        self.problem = problem
-        super().__init__(f"{name}: {problem}")
 
 
 # -- the table ------------------------------------------------------------------------------
