@@ -23,7 +23,7 @@ H = 1e-3
 #: rounding with three orders of margin.
 SAME_FORMULA = 1e-12
 #: The C runtime and the numpy loop run the same RK4 on the same equations; they differ
-#: by rounding accumulated over the steps (as in tests/test_simulate.py).
+#: by rounding accumulated over the steps (as in tests/simulate/test_closed_loop.py).
 SAME_SCHEME = 1e-10
 
 

@@ -77,7 +77,7 @@ def test_beta_matrices_reproduce_up_to_sign_and_a_few_percent(printed):
 
 def test_beta_range(printed):
     # paper: 0.85 < beta < 1.15 from r_i < 10. ctgen: 0.899 < beta < 1.101 (closed form in
-    # tests/test_robustness.py); even the paper's own matrices give 1 -+ 10/95.7 -- does not reproduce
+    # tests/robustness/test_robustness.py); even the paper's own matrices give 1 -+ 10/95.7 -- does not reproduce
     low, high = printed["inertia_error"]["beta"]["radius"]
     assert low == pytest.approx(0.89896, abs=1e-4) and high == pytest.approx(1.10104, abs=1e-4)
     paper_rows = np.sqrt(np.array([[110.0, 67.0], [320.0, 100.0]]) ** 2 / 100

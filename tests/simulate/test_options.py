@@ -22,7 +22,7 @@ from ctgen.simulate import closed_loop, mujoco_plant
 from ctgen.simulate import options as run
 from ctgen.spec.payload import Payload
 
-#: The two plants run the same loop (tests/test_mujoco_plant.py: SAME_LOOP).
+#: The two plants run the same loop (tests/simulate/test_mujoco_plant.py: SAME_LOOP).
 SAME_LOOP = 1e-9
 #: Short runs: each option is run twice in each plant.
 DURATION = 0.05
