@@ -18,6 +18,7 @@ from ctgen.build import host
 from ctgen.build.cache import cached_generation
 from ctgen.commands import simulate as simulate_command
 from ctgen.common.errors import UsageError
+from ctgen.common.run_log import parse_csv
 from ctgen.simulate import closed_loop, mujoco_plant
 from ctgen.simulate import options as run
 from ctgen.spec.payload import Payload
@@ -69,6 +70,11 @@ def sample(entry: run.Option, folder) -> object:
 def options_with(entry: run.Option, given, duration: float = DURATION) -> run.SimulationOptions:
     """A run of planar2 that uses the option at ``given``: the reference of its scope
     (a task law for a tip reference, a file for csv), its companions."""
+    return run.from_fields(fields_with(entry, given, duration))
+
+
+def fields_with(entry: run.Option, given, duration: float = DURATION) -> dict:
+    """The fields of :func:`options_with`."""
     kind = next(k for k in run.JOINT_REFERENCES + run.TASK_REFERENCES if k in entry.scope)
     if entry.field in ("reference.kind", "reference.task") and given in entry.choices:
         kind = given
@@ -80,7 +86,31 @@ def options_with(entry: run.Option, given, duration: float = DURATION) -> run.Si
     fields[entry.field] = given
     if kind == "csv" and entry.field != "reference.file":
         fields["reference.file"] = sample(run.option("reference.file"), FOLDER[0])
-    return run.from_fields(fields)
+    return fields
+
+
+def command_line(fields: dict) -> list[str]:
+    """``ctgen simulate``'s options that give these fields."""
+    argv = []
+    for name, given in fields.items():
+        entry = run.option(name)
+        argv += [f"--{entry.flag}", *option_text(entry, given)]
+    return argv
+
+
+def option_text(entry: run.Option, given) -> list[str]:
+    """The text after ``--<flag>`` that gives the value (none for a switch)."""
+    if entry.kind == "SWITCH":
+        return []
+    if entry.kind == "ASSIGNMENTS":
+        return [",".join(f"{k}={v!r}" for k, v in given.items())]
+    if entry.kind == "PAYLOAD":
+        return [given.option()]
+    if entry.kind == "SPEC":
+        return [given.source]
+    if entry.kind in ("CHOICE", "LAW", "PATH"):
+        return [str(given)]
+    return [run.argument_text(entry, given)]
 
 
 #: A folder for the files sample() writes (set by the module's fixture).
@@ -129,10 +159,8 @@ def test_the_command_line_sets_the_field(entry):
     parser = argparse.ArgumentParser()
     simulate_command.add_arguments(parser)
     given = sample(entry, FOLDER[0])
-    texts = {"SWITCH": [], "ASSIGNMENTS": ["m2=1.2"], "PAYLOAD": ["0.3"], "SPEC": [str(FOLDER[0] / "heavy.toml")]}
-    text = texts.get(entry.kind, [run.argument_text(entry, given)] if entry.kind not in ("CHOICE", "LAW", "PATH")
-                     else [str(given)])
-    settings = simulate_command.simulation_options(parser.parse_args(["planar2", f"--{entry.flag}", *text]))
+    argv = ["planar2", f"--{entry.flag}", *option_text(entry, given)]
+    settings = simulate_command.simulation_options(parser.parse_args(argv))
     got = run.value(settings, entry.field)
     if entry.kind == "SPEC":
         assert got.source == given.source
@@ -181,12 +209,14 @@ def test_a_value_given_reaches_ctgen_sim(entry):
 
 
 @pytest.mark.parametrize("entry", run.run_options(), ids=lambda o: o.field)
-def test_every_option_runs_with_mujoco_as_the_plant(planar2_spec, entry):
-    """The loop is one: each option, given, runs with MuJoCo as the plant, and the two
+def test_every_option_runs_with_mujoco_as_the_plant(entry, tmp_path, capsys):
+    """The loop is one: ``ctgen simulate --plant mujoco`` takes each option, and the two
     plants' logs agree line for line (task-space, CSV and controller-spec runs among them)."""
-    options = options_with(entry, sample(entry, FOLDER[0]))
-    runtime = closed_loop.simulate_spec(planar2_spec, options)
-    mujoco = mujoco_plant.simulate(planar2_spec, options)
+    argv = ["simulate", "planar2", *command_line(fields_with(entry, sample(entry, FOLDER[0])))]
+    logs = {plant: tmp_path / f"{plant}.csv" for plant in simulate_command.PLANTS}
+    for plant, log in logs.items():
+        assert commands.main([*argv, "--plant", plant, "--csv", str(log)]) == 0, capsys.readouterr().err
+    runtime, mujoco = (parse_csv(log.read_text()) for log in logs.values())
     assert mujoco.columns == runtime.columns
     np.testing.assert_array_equal(mujoco.t, runtime.t)
     worst = np.abs(mujoco.data - runtime.data).max()
