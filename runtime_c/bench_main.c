@@ -42,9 +42,11 @@
     MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
          MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
 /* CTGEN_BENCH_REGRESSOR (make BENCH_REGRESSOR=yes, a chain's code): the parameter regressors
-   too, whose output Y (NQ x 13 NQ) is the largest. */
+   too (Y and the Slotine-Li Yr), whose output (NQ x 13 NQ) is the largest. */
 #ifdef CTGEN_BENCH_REGRESSOR
-#define MAX_OF(what) MAX2(MAX_DYNAMICS(what), MAX2(SZ(regressor, what), SZ(regressor_base, what)))
+#define MAX_REGRESSORS(what) \
+    MAX2(MAX2(SZ(regressor, what), SZ(regressor_base, what)), MAX2(SZ(regressor_sl, what), SZ(regressor_sl_base, what)))
+#define MAX_OF(what) MAX2(MAX_DYNAMICS(what), MAX_REGRESSORS(what))
 #define BENCH_OUT (13 * NQ * NQ)
 #else
 #define MAX_OF(what) MAX_DYNAMICS(what)
@@ -114,6 +116,8 @@ static const bench_case cases[] = {
 #ifdef CTGEN_BENCH_REGRESSOR
     BENCH_CASE(regressor, 3),
     BENCH_CASE(regressor_base, 3),
+    BENCH_CASE(regressor_sl, 4),
+    BENCH_CASE(regressor_sl_base, 4),
 #endif
 };
 

@@ -38,7 +38,9 @@ add_library(planar2 STATIC
   planar2_lin_A2.c
   planar2_lin_F.c
   planar2_regressor.c
-  planar2_regressor_base.c)
+  planar2_regressor_base.c
+  planar2_regressor_sl.c
+  planar2_regressor_sl_base.c)
 add_library(ctgen::planar2 ALIAS planar2)
 target_include_directories(planar2 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(planar2 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -38,7 +38,9 @@ add_library(puma560 STATIC
   puma560_lin_A2.c
   puma560_lin_F.c
   puma560_regressor.c
-  puma560_regressor_base.c)
+  puma560_regressor_base.c
+  puma560_regressor_sl.c
+  puma560_regressor_sl_base.c)
 add_library(ctgen::puma560 ALIAS puma560)
 target_include_directories(puma560 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(puma560 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

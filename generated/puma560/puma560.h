@@ -881,6 +881,58 @@ int puma560_regressor_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
 #define puma560_regressor_base_SZ_RES 1
 #define puma560_regressor_base_SZ_IW 0
 #define puma560_regressor_base_SZ_W 0
+/* puma560_regressor_sl: Slotine-Li regressor: Yr theta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), C the Christoffel Coriolis matrix of <r>_C (dM/dt - 2C skew-symmetric), F = fv dq + fc sign(dq); the columns (entries of theta) of <r>_regressor. With dqr = dq and ddqr = ddq it is the regressor Y.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  dqr     [6]      reference velocity (rad/s or m/s), e.g. dq_d + Lambda e
+ *   in  3  ddqr    [6]      reference acceleration (rad/s^2 or m/s^2), e.g. ddq_d + Lambda de
+ *   out 0  Yr      [6x78]   Slotine-Li regressor, columns of Y
+ *   work: sz_arg 4, sz_res 1, sz_iw 0, sz_w 0; 3032 SX instructions
+ */
+int puma560_regressor_sl(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_regressor_sl_checkout(void);
+void puma560_regressor_sl_release(int mem);
+void puma560_regressor_sl_incref(void);
+void puma560_regressor_sl_decref(void);
+casadi_int puma560_regressor_sl_n_in(void);
+casadi_int puma560_regressor_sl_n_out(void);
+casadi_real puma560_regressor_sl_default_in(casadi_int i);
+const char* puma560_regressor_sl_name_in(casadi_int i);
+const char* puma560_regressor_sl_name_out(casadi_int i);
+const casadi_int* puma560_regressor_sl_sparsity_in(casadi_int i);
+const casadi_int* puma560_regressor_sl_sparsity_out(casadi_int i);
+int puma560_regressor_sl_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_regressor_sl_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_regressor_sl_SZ_ARG 4
+#define puma560_regressor_sl_SZ_RES 1
+#define puma560_regressor_sl_SZ_IW 0
+#define puma560_regressor_sl_SZ_W 0
+/* puma560_regressor_sl_base: Base Slotine-Li regressor: Yr_b beta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), the columns of Yr for the 52 base parameters beta of <r>_regressor_base, in its order.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  dqr     [6]      reference velocity (rad/s or m/s), e.g. dq_d + Lambda e
+ *   in  3  ddqr    [6]      reference acceleration (rad/s^2 or m/s^2), e.g. ddq_d + Lambda de
+ *   out 0  Yr_b    [6x52]   base Slotine-Li regressor, columns of Y_b
+ *   work: sz_arg 4, sz_res 1, sz_iw 0, sz_w 0; 2448 SX instructions
+ */
+int puma560_regressor_sl_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_regressor_sl_base_checkout(void);
+void puma560_regressor_sl_base_release(int mem);
+void puma560_regressor_sl_base_incref(void);
+void puma560_regressor_sl_base_decref(void);
+casadi_int puma560_regressor_sl_base_n_in(void);
+casadi_int puma560_regressor_sl_base_n_out(void);
+casadi_real puma560_regressor_sl_base_default_in(casadi_int i);
+const char* puma560_regressor_sl_base_name_in(casadi_int i);
+const char* puma560_regressor_sl_base_name_out(casadi_int i);
+const casadi_int* puma560_regressor_sl_base_sparsity_in(casadi_int i);
+const casadi_int* puma560_regressor_sl_base_sparsity_out(casadi_int i);
+int puma560_regressor_sl_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_regressor_sl_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_regressor_sl_base_SZ_ARG 4
+#define puma560_regressor_sl_base_SZ_RES 1
+#define puma560_regressor_sl_base_SZ_IW 0
+#define puma560_regressor_sl_base_SZ_W 0
 void puma560_casadi_version(int* major, int* minor, int* patch);
 int puma560_casadi_int_size(void);
 int puma560_casadi_real_size(void);
@@ -889,7 +941,7 @@ int puma560_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base)
+#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

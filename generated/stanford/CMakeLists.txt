@@ -38,7 +38,9 @@ add_library(stanford STATIC
   stanford_lin_A2.c
   stanford_lin_F.c
   stanford_regressor.c
-  stanford_regressor_base.c)
+  stanford_regressor_base.c
+  stanford_regressor_sl.c
+  stanford_regressor_sl_base.c)
 add_library(ctgen::stanford ALIAS stanford)
 target_include_directories(stanford PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(stanford PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -1,8 +1,12 @@
 """The parameter regressor: tau = Y theta against the generated id, against Pinocchio's
-rnea and column for column against Pinocchio's computeJointTorqueRegressor; Y_b beta = Y theta."""
+rnea and column for column against Pinocchio's computeJointTorqueRegressor; Y_b beta = Y theta.
+The Slotine-Li regressor: Yr theta against Pinocchio's M ddqr + C dqr + g (crba,
+computeCoriolisMatrix, computeGeneralizedGravity), Yr = Y at dqr = dq, and the generated
+dM/dt - 2C skew-symmetric (M by the composite-rigid-body algorithm, C by Newton-Euler)."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 from conftest import PANDA, UR5, robot_data
@@ -39,6 +43,7 @@ class _Arm:
         self.model = pipeline.symbolic_model(self.spec)
         built = {f.quantity: f.function for f in regressor.regressor_functions(self.model)}
         self.Y, self.Y_b = built["regressor"], built["regressor_base"]
+        self.Yr, self.Yr_b = built["regressor_sl"], built["regressor_sl_base"]
         self.id = functions.inverse_dynamics_function(self.model).function
         self.theta = standard_values(self.model.chain, self.spec.parameter_values)
         self.base = regressor.model_base_parameters(self.model)
@@ -98,6 +103,55 @@ def test_base_regressor_times_beta_is_regressor_times_theta(arm):
         assert relative_error(Y_b @ (P @ theta), Y @ theta, scale=np.abs(Y * theta).max()) < EXACT_TOLERANCE
 
 
+def _friction(arm, dq) -> np.ndarray:
+    """The spec's viscous and Coulomb torques at dq (Pinocchio has no joint friction)."""
+    n = arm.spec.nq
+    return arm.theta[10 * n::3] * dq + arm.theta[10 * n + 1::3] * np.sign(dq)
+
+
+def test_slotine_li_regressor_is_pinocchios_m_ddqr_c_dqr_g(arm):
+    """Yr theta = M ddqr + C(q, dq) dqr + g + F(dq), each term Pinocchio's (its C the
+    Christoffel matrix), at states where dqr and ddqr are not dq and ddq."""
+    rng = np.random.default_rng(11)
+    ref = arm.pinocchio
+    for q, dq, ddqr, _ in random_states(arm.spec.nq, SAMPLES, seed=12):
+        dqr = rng.normal(size=arm.spec.nq)
+        Yr = np.array(arm.Yr(q, dq, dqr, ddqr))
+        expected = ref.M(q) @ ddqr + ref.C(q, dq) @ dqr + ref.G(q) + _friction(arm, dq)
+        assert relative_error(Yr @ arm.theta, expected, scale=np.abs(Yr * arm.theta).max()) < EXACT_TOLERANCE
+
+
+def test_slotine_li_regressor_at_the_measured_velocity_is_the_regressor(arm):
+    """dqr = dq: C dq is the velocity term, so Yr(q, dq, dq, a) = Y(q, dq, a), column for column."""
+    for q, dq, ddq, _ in random_states(arm.spec.nq, 10, seed=13):
+        Y = np.array(arm.Y(q, dq, ddq))
+        assert relative_error(np.array(arm.Yr(q, dq, dq, ddq)), Y) < EXACT_TOLERANCE
+
+
+def test_base_slotine_li_regressor_is_its_base_columns(arm):
+    """Yr_b is Yr's columns of the base parameters, so Yr_b (P theta) = Yr theta for any theta."""
+    rng = np.random.default_rng(14)
+    P = arm.base.projection(arm.spec.parameter_values)
+    for q, dq, ddqr, dqr in random_states(arm.spec.nq, 10, seed=15):
+        theta = rng.normal(size=arm.theta.size)
+        Yr = np.array(arm.Yr(q, dq, dqr, ddqr))
+        Yr_b = np.array(arm.Yr_b(q, dq, dqr, ddqr))
+        assert np.array_equal(Yr_b, Yr[:, list(arm.base.independent)])
+        assert relative_error(Yr_b @ (P @ theta), Yr @ theta, scale=np.abs(Yr * theta).max()) < EXACT_TOLERANCE
+
+
+def test_dm_dt_minus_2c_is_skew_symmetric(arm):
+    """x^T (dM/dt - 2C) x = 0: the generated M (composite rigid bodies) differentiated along
+    dq, against the generated C (Newton-Euler's 1/2 dV/d(dq)), two independent routes."""
+    model = arm.model
+    dM = ca.reshape(ca.jtimes(ca.vec(model.M), model.q, model.dq), model.nq, model.nq)
+    skew = ca.Function("skew", [model.q, model.dq], [dM - 2 * model.C, ca.fabs(dM) + 2 * ca.fabs(model.C)])
+    for q, dq, _, _ in random_states(arm.spec.nq, SAMPLES, seed=16):
+        A, size = (np.array(x) for x in skew(q, dq))
+        assert np.abs(A + A.T).max() < EXACT_TOLERANCE * max(size.max(), 1.0), np.abs(A + A.T).max()
+    assert np.abs(np.array(skew(np.full(arm.spec.nq, 0.3), np.full(arm.spec.nq, 0.7))[0])).max() > 1e-3
+
+
 def test_standard_parameters_round_trip_to_mass_com_and_inertia():
     """body_inertial inverts the parallel-axis step of standard_parameters (puma560's link 2
     has an offset centre of mass and a rotated frame)."""
@@ -126,11 +180,16 @@ def test_header_names_every_column(planar2_dir):
 def test_compiled_regressor_agrees_with_its_casadi_function(planar2_dir):
     from ctgen.build import host
 
-    lib = host.load_library(planar2_dir, "planar2", ("regressor", "regressor_base"))
+    lib = host.load_library(planar2_dir, "planar2", ("regressor", "regressor_base", "regressor_sl",
+                                                      "regressor_sl_base"))
     arm = _Arm("planar2")
-    for q, dq, ddq, _ in random_states(2, 20, seed=9):
+    for q, dq, ddq, dqr in random_states(2, 20, seed=9):
         assert relative_error(lib["regressor"](q, dq, ddq)[0], np.array(arm.Y(q, dq, ddq))) < EXACT_TOLERANCE
         assert relative_error(lib["regressor_base"](q, dq, ddq)[0], np.array(arm.Y_b(q, dq, ddq))) < EXACT_TOLERANCE
+        assert relative_error(lib["regressor_sl"](q, dq, dqr, ddq)[0],
+                              np.array(arm.Yr(q, dq, dqr, ddq))) < EXACT_TOLERANCE
+        assert relative_error(lib["regressor_sl_base"](q, dq, dqr, ddq)[0],
+                              np.array(arm.Yr_b(q, dq, dqr, ddq))) < EXACT_TOLERANCE
 
 
 def test_explicit_dynamics_have_no_regressor():

@@ -131,14 +131,23 @@ def test_ctrl_c_is_one_line_and_status_130(tmp_path):
     """A sweep of some 30 million linearisations (several minutes on two cores, so it
     cannot end first on a fast machine), interrupted once it has surely begun: on a loaded
     machine the derivation before it took more than the 8 s this test first waited."""
-    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "egeland3", "--velocity-grid", "50"],
+    # -X faulthandler: a hang is answered below by SIGABRT, on which the child prints where
+    # each of its threads is, so that a failure says where it hung
+    process = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "ctgen", "robustness", "egeland3",
+                                "--velocity-grid", "50"],
                                cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(20)
     process.send_signal(signal.SIGINT)
-    # a hang probe, not a latency: in two of five full runs of 2026-12-24 (both fresh clones)
-    # the answer took longer than 60 s under the suite's load, while alone and under a
-    # synthetic load it comes within 1 s; the cause is not found yet (issue 23's note)
-    _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
+    # a hang probe, not a latency: in three of about eight full runs in fresh clones (the
+    # last on 2026-12-25) the answer took longer than this under the suite's load, while
+    # alone and beside two busy loops it comes within 2 s; the cause is not found yet
+    # (issue 23's note), hence the stacks
+    try:
+        _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
+    except subprocess.TimeoutExpired:
+        process.send_signal(signal.SIGABRT)
+        _, err = process.communicate(timeout=60)
+        pytest.fail(f"no answer {INTERRUPT_HANG_LIMIT} s after SIGINT; the child's threads:\n{err[-6000:]}")
     assert process.returncode == 130, err
     assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
 

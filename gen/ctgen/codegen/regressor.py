@@ -1,8 +1,10 @@
-"""Codegen, regressor: the parameter regressor Y and the base regressor Y_b, one builder per quantity.
+"""Codegen, regressor: the parameter regressors, one builder per quantity.
 
 ``<r>_regressor(q, dq, ddq) -> Y`` with tau = Y theta exactly (theta: the standard
 parameters of :mod:`ctgen.dynamics.regressor`), and ``<r>_regressor_base(q, dq, ddq) -> Y_b``
-with tau = Y_b beta (beta: the base parameters of :mod:`ctgen.dynamics.base_parameters`).
+with tau = Y_b beta (beta: the base parameters of :mod:`ctgen.dynamics.base_parameters`);
+the Slotine-Li regressors ``<r>_regressor_sl(q, dq, dqr, ddqr) -> Yr`` and
+``<r>_regressor_sl_base``, Yr theta = M ddqr + C(q, dq) dqr + G + F(dq), in the same columns.
 The header lists every column by name, and each base column as its combination of
 standard parameters. An explicit-dynamics spec has no bodies, hence no regressor.
 """
@@ -14,7 +16,7 @@ import casadi as ca
 from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, vector
 from ctgen.common.text import c_comment
 from ctgen.dynamics.base_parameters import BaseParameters, base_parameters
-from ctgen.dynamics.regressor import column_meaning, regressor_sx, standard_names
+from ctgen.dynamics.regressor import column_meaning, regressor_sx, slotine_li_regressor_sx, standard_names
 from ctgen.dynamics.symbolic import SymbolicModel
 
 
@@ -23,6 +25,14 @@ def _inputs(model: SymbolicModel) -> tuple[list, ca.SX]:
     ddq = ca.SX.sym("ddq", n)
     return [(q_port(n), model.q), (dq_port(n), model.dq),
             (vector("ddq", n, "joint accelerations (rad/s^2 or m/s^2)"), ddq)], ddq
+
+
+def _reference_inputs(model: SymbolicModel) -> tuple[list, ca.SX, ca.SX]:
+    n = model.nq
+    dqr, ddqr = ca.SX.sym("dqr", n), ca.SX.sym("ddqr", n)
+    return [(q_port(n), model.q), (dq_port(n), model.dq),
+            (vector("dqr", n, "reference velocity (rad/s or m/s), e.g. dq_d + Lambda e"), dqr),
+            (vector("ddqr", n, "reference acceleration (rad/s^2 or m/s^2), e.g. ddq_d + Lambda de"), ddqr)], dqr, ddqr
 
 
 def _column_lines(entries: list[str]) -> str:
@@ -64,8 +74,33 @@ def base_regressor_function(model: SymbolicModel, base: BaseParameters) -> Gener
                          [(Port("Y_b", n, base.count, "base regressor, columns listed above"), Y_b)], doc)
 
 
+def slotine_li_function(model: SymbolicModel) -> GeneratedFunction:
+    n = model.nq
+    inputs, dqr, ddqr = _reference_inputs(model)
+    Yr = slotine_li_regressor_sx(model.chain, model.algebra, dqr, ddqr)
+    doc = ("Slotine-Li regressor: Yr theta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), C the Christoffel "
+           "Coriolis matrix of <r>_C (dM/dt - 2C skew-symmetric), F = fv dq + fc sign(dq); the columns "
+           "(entries of theta) of <r>_regressor. With dqr = dq and ddqr = ddq it is the regressor Y.")
+    return make_function(model, "regressor_sl", inputs,
+                         [(Port("Yr", n, len(standard_names(n)), "Slotine-Li regressor, columns of Y"), Yr)], doc)
+
+
+def base_slotine_li_function(model: SymbolicModel, base: BaseParameters) -> GeneratedFunction:
+    n = model.nq
+    inputs, dqr, ddqr = _reference_inputs(model)
+    Yr = slotine_li_regressor_sx(model.chain, model.algebra, dqr, ddqr)
+    Yr_b = ca.horzcat(*(Yr[:, j] for j in base.independent))
+    doc = (f"Base Slotine-Li regressor: Yr_b beta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), the columns "
+           f"of Yr for the {base.count} base parameters beta of <r>_regressor_base, in its order.")
+    return make_function(model, "regressor_sl_base", inputs,
+                         [(Port("Yr_b", n, base.count, "base Slotine-Li regressor, columns of Y_b"), Yr_b)], doc)
+
+
 def regressor_functions(model: SymbolicModel) -> list[GeneratedFunction]:
-    """regressor and regressor_base, or none for an explicit-dynamics model (no bodies)."""
+    """regressor, regressor_base and the Slotine-Li regressor_sl, regressor_sl_base, or none
+    for an explicit-dynamics model (no bodies)."""
     if model.chain is None:
         return []
-    return [regressor_function(model), base_regressor_function(model, model_base_parameters(model))]
+    base = model_base_parameters(model)
+    return [regressor_function(model), base_regressor_function(model, base), slotine_li_function(model),
+            base_slotine_li_function(model, base)]

@@ -10,6 +10,11 @@ Newton-Euler (:func:`ctgen.dynamics.newton_euler.inverse_dynamics`, run with the
 symbols) with respect to theta, which is exact because the torque is linear in theta.
 The same recursion runs in SX (code generation) or in sympy (small arms, where the base
 parameters get exact symbolic coefficients, :mod:`ctgen.dynamics.base_parameters`).
+
+The Slotine-Li regressor Yr(q, dq, dqr, ddqr) (:func:`slotine_li_regressor_sx`) has the
+same columns: Yr theta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), with C the Christoffel
+Coriolis matrix of :func:`ctgen.dynamics.newton_euler.coriolis_matrix` (dM/dt - 2C skew),
+which the adaptive laws need (Slotine and Li 1987).
 """
 
 from __future__ import annotations
@@ -82,6 +87,35 @@ def regressor_sx(chain: Chain, algebra: CasadiAlgebra, ddq: ca.SX) -> ca.SX:
     theta = ca.SX.sym("theta", standard_count(chain.nq))
     tau = inverse_dynamics(chain, algebra, ddq, standard=_standard_bodies(theta, chain.nq, algebra))
     return ca.jacobian(tau, theta)
+
+
+def slotine_li_regressor_sx(chain: Chain, algebra: CasadiAlgebra, dqr: ca.SX, ddqr: ca.SX) -> ca.SX:
+    """Yr(q, dq, dqr, ddqr) in SX, shape (n, 13 n), the columns of :func:`regressor_sx`:
+    Yr theta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq).
+
+    M ddqr + G (the armature in M) is Newton-Euler at rest with acceleration ddqr; C dqr is
+    the directional derivative (1/2) dV/d(dq) . dqr of the velocity terms V = C(q, dq) dq,
+    the generated C's own construction, so the two agree to rounding and dM/dt - 2C stays
+    skew; F(dq) = fv dq + fc sign(dq) is the joint's friction at the measured velocity.
+
+    Parameters
+    ----------
+    chain : Chain
+    algebra : CasadiAlgebra
+        Holds q, dq.
+    dqr, ddqr : casadi.SX, shape (n, 1)
+        Reference velocity and acceleration (the law's dqr + Lambda e, ddqr + Lambda de).
+    """
+    n = chain.nq
+    theta = ca.SX.sym("theta", standard_count(n))
+    standard = _standard_bodies(theta, n, algebra)
+    at_rest = inverse_dynamics(chain, algebra, ddqr, standard=standard, moving=False)
+    velocity = inverse_dynamics(chain, algebra, ca.SX.zeros(n, 1), gravity=False, friction=False, standard=standard)
+    coriolis = ca.jtimes(velocity, algebra.dq, dqr) / 2
+    dq = algebra.dq
+    friction = ca.vertcat(*(viscous * dq[i] + coulomb * algebra.sign(dq[i])
+                            for i, (_, viscous, coulomb, _) in enumerate(standard)))
+    return ca.jacobian(at_rest + coriolis + friction, theta)
 
 
 def regressor_sympy(chain: Chain, algebra: SympyAlgebra, ddq: sp.Matrix) -> sp.Matrix:

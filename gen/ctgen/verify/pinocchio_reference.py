@@ -179,6 +179,10 @@ class PinocchioReference:
     def N(self, q, dq):
         return self.pin.nonLinearEffects(self.model, self.data, self.config(q), np.asarray(dq, float)).copy()
 
+    def C(self, q, dq):
+        """Pinocchio's Coriolis matrix (computeCoriolisMatrix: the Christoffel one, dM/dt - 2C skew)."""
+        return self.pin.computeCoriolisMatrix(self.model, self.data, self.config(q), np.asarray(dq, float)).copy()
+
     def G(self, q):
         return self.pin.computeGeneralizedGravity(self.model, self.data, self.config(q)).copy()
 
