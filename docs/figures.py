@@ -71,7 +71,7 @@ class Figure:
 
 _SECONDS = r"[0-9.]+ s\b"
 #: The sweep timing of ``ctgen robustness`` (an example from one machine, not compared).
-_THROUGHPUT = (r"in [0-9.]+ s = [0-9.e+]+ points per minute \(CasADi map of A1, A2 "
+_THROUGHPUT = (r"in [0-9.]+ s = [0-9.e+]+ points per minute \(compiled A1, A2 "
                r"alone: [0-9.e+]+ per minute\)")
 #: The MuJoCo version in a summary's plant (any 4.x gives the same loop to rounding).
 _MUJOCO = r"MuJoCo [0-9]+\.[0-9]+\.[0-9]+"

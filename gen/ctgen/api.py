@@ -32,7 +32,7 @@ from ctgen.dynamics.lagrange import Dynamics
 from ctgen.dynamics.symbolic import display_dynamics
 from ctgen.robustness import egeland as robustness_stage
 from ctgen.robustness import region as region_stage
-from ctgen.robustness.distributed import Cluster
+from ctgen.robustness.distributed import TLS, Cluster
 from ctgen.simulate import mujoco_plant
 from ctgen.simulate.closed_loop import SimulationResult, simulate_spec
 from ctgen.simulate.example import example_3_4_1
@@ -220,10 +220,13 @@ class Robot:
         return RobustnessResult(data)
 
     def robustness_region(self, uncertain: tuple = (), kp: float = 100.0, kv: float = 20.0, samples: int = 1024,
-                          seed: int = 1, scheduler: str | None = None, workers: int | None = None) -> RegionResult:
+                          seed: int = 1, scheduler: str | None = None, workers: int | None = None,
+                          tls: TLS | None = None) -> RegionResult:
         """Physical uncertainty over the operating region (``ctgen robustness --uncertain``):
-        ``uncertain`` as ``("payload.mass=0:20", ...)``; the region from the spec's limits."""
+        ``uncertain`` as ``("payload.mass=0:20", ...)``; the region from the spec's limits;
+        the sweeps on this process's threads, ``workers`` local Dask processes or the
+        cluster at ``scheduler`` (``tls://...`` with the client's ``TLS`` files)."""
         gains = robustness_stage.make_settings(self.nq, [kp], [kv])
         done = region_stage.study(self.spec, [parse_option(t) for t in uncertain], gains.kp, gains.kv,
-                                  samples=samples, seed=seed, cluster=Cluster(scheduler, workers))
+                                  samples=samples, seed=seed, cluster=Cluster(scheduler, workers, tls))
         return RegionResult(done.result)

@@ -288,8 +288,7 @@ def test_readme_firmware_example_builds_and_links(target, real, generated, tmp_p
              "entry.c", "control.o", str(built.firmware_library), "-lm", "-o", "image"]
     done = subprocess.run(image, cwd=tmp_path, capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
-    nm = toolchain.cc.replace("gcc", "nm") if toolchain.cc.endswith("gcc") else "nm"
-    linked = set(subprocess.run([nm, "--defined-only", str(tmp_path / "image")], capture_output=True, text=True,
+    linked = set(subprocess.run([toolchain.binutil("nm"), "--defined-only", str(tmp_path / "image")], capture_output=True, text=True,
                                 check=True).stdout.split())
     assert {"planar2_ct_pid", "planar2_fd"} <= linked
     assert not {"planar2_M", "planar2_lin_F", "planar2_regressor", "planar2_dMu_dq"} & linked
@@ -330,3 +329,12 @@ def test_an_error_column_is_judged_against_the_positions():
     target[0][7] = 2e-9
     worst, column, _ = targets.column_relative_difference(_run_csv(target), _run_csv(host))
     assert column == "e1" and worst == pytest.approx(1e-9 / 2.0)
+
+
+def test_build_for_the_host_runs_as_a_user_runs_it(tmp_path, capsys):
+    """``ctgen build planar2 --target host --run`` failed for everyone: nm's name was
+    derived from ``cc`` by replacing "gcc" (issue 23); the verb itself, not a workaround."""
+    assert commands.main(["build", "planar2", "--target", "host", "--real", "both", "--run", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "a controller step links" in out and "ran Example 3.4-1 (double) natively" in out, out
+    assert "float vs double" in out, out

@@ -230,3 +230,16 @@ def test_a_hostile_frame_name_reaches_the_header_only_escaped():
     text = planar2_with('name = "theta2"', 'name = "*/ int injected; /*"').encode()
     header = pipeline.generate(spec.parse(text, "hostile.toml")).files["planar2.h"]
     assert "int injected" in header and "*/ int injected" not in header
+
+
+def test_a_frame_whose_function_takes_a_tip_functions_name_is_refused(tmp_path, capsys):
+    """A joint named J and --frame J: the header declared <r>_fk_J twice (the tip's pose
+    with J, and frame J's pose) with one source file (issue 23); the names are unique by
+    construction now, or the frame is refused with one line."""
+    path = tmp_path / "jointj.toml"
+    path.write_text(planar2_with('name = "theta1"', 'name = "J"'))
+    out = tmp_path / "out"
+    assert_input_error(["generate", str(path), "-o", str(out), "--frame", "J"], capsys,
+                       "its function planar2_fk_J would have the name of the tip's function", out)
+    code = pipeline.generate(spec.load(str(path)))
+    assert len(code.quantities) == len(set(code.quantities))

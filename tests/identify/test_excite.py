@@ -83,3 +83,17 @@ def test_excite_writes_the_trajectory_csv(tmp_path, capsys):
 def test_excite_of_explicit_dynamics_is_one_line(tmp_path, capsys):
     assert_input_error(["excite", "egeland3", "-o", str(tmp_path / "t.csv")], capsys, "no parameter regressor",
                        tmp_path / "t.csv")
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--dt", "1e-7"], "MB of CSV"),
+    (["--dt", "1e-300"], "MB of CSV"),
+    (["--periods", "100000"], "MB of CSV"),
+    (["--harmonics", "100000"], "at most 50"),
+    (["--seed", "-1"], "must be >= 0"),
+])
+def test_options_that_ask_for_too_much_are_one_line(extra, message, tmp_path, capsys):
+    """These ended in MemoryError or ValueError tracebacks (issue 23); now refused before
+    the optimiser runs, nothing written."""
+    out = tmp_path / "traj.csv"
+    assert_input_error(["excite", "planar2", "-o", str(out), *extra], capsys, message, out)

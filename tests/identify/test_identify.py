@@ -6,11 +6,12 @@ parameters within 3 standard deviations. Bad input gets one line and exit 2."""
 from __future__ import annotations
 
 import json
+import os
 import tomllib
 
 import numpy as np
 import pytest
-from conftest import UR5, assert_input_error, robot_data
+from conftest import REPO, UR5, assert_input_error, robot_data
 
 from ctgen import commands, spec
 from ctgen.dynamics.base_parameters import base_parameters
@@ -182,3 +183,46 @@ def test_written_spec_has_the_same_kinematics(ur5, logs, tmp_path):
     for _ in range(10):
         state = [rng.uniform(-3, 3, 6), rng.normal(size=6), rng.normal(size=6)]
         assert np.allclose(np.array(again(*state)), np.array(original(*state)), atol=1e-12)
+
+
+PLANAR2_LOG = REPO / "docs" / "examples" / "planar2_log.csv"
+
+
+def test_a_data_files_name_cannot_write_toml(tmp_path):
+    """The data file's name goes into the written spec's first comment: a newline in it
+    wrote a payload line into the spec (issue 23); now it stays in the comment."""
+    data = tmp_path / "log\npayload = { mass = 50.0 }\n[parameters]\n#.csv"
+    data.write_bytes(PLANAR2_LOG.read_bytes())
+    out = tmp_path / "identified.toml"
+    assert commands.main(["identify", "planar2", str(data), "-o", str(out)]) == 0
+    text = out.read_text()
+    assert "payload" not in tomllib.loads(text) and "parameters" not in tomllib.loads(text)
+    assert text.splitlines()[0].endswith("log\\x0apayload = { mass = 50.0 }\\x0a[parameters]\\x0a#.csv")
+    assert spec.load(str(out)).payload is None
+
+
+@pytest.mark.parametrize("option", ["--json", "-o"])
+def test_an_output_over_the_data_is_refused(tmp_path, capsys, option):
+    """``identify D.csv --json D.csv`` replaced its input and exited 0; now one line, the
+    data kept byte for byte (through another spelling of the path too)."""
+    data = tmp_path / "log.toml" if option == "-o" else tmp_path / "log.csv"
+    data.write_bytes(PLANAR2_LOG.read_bytes())
+    other_spelling = str(tmp_path / "." / data.name)
+    try:
+        status = commands.main(["identify", "planar2", str(data), option, other_spelling])
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 2 and "is the input DATA.csv" in capsys.readouterr().err
+    assert data.read_bytes() == PLANAR2_LOG.read_bytes()
+
+
+def test_a_fifo_and_a_device_are_one_line_not_a_hang(tmp_path, capsys):
+    """A FIFO without a writer blocked in open() for ever; /dev/zero ended in a
+    MemoryError traceback: both go through the bounded reader now."""
+    fifo = tmp_path / "data.csv"
+    os.mkfifo(fifo)
+    assert_input_error(["identify", "planar2", str(fifo)], capsys, "the file is empty", tmp_path / "none")
+    assert_input_error(["identify", "planar2", "/dev/zero"], capsys, "not a regular file or a pipe",
+                       tmp_path / "none")
+    assert_input_error(["identify", "planar2", str(PLANAR2_LOG), "--validate", "/dev/zero"], capsys,
+                       "not a regular file or a pipe", tmp_path / "none")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_input_error
 
 from ctgen import spec
 from ctgen.robustness import distributed, region, sweep
@@ -101,3 +102,92 @@ def test_unreachable_scheduler_is_a_usage_error(monkeypatch):
     image = sweep.LibraryImage("x", "0", b"", 1, 0)
     with pytest.raises(UsageError, match="cannot connect"):
         distributed.Runner(image, distributed.Cluster(scheduler=f"tcp://127.0.0.1:{_free_port()}"))
+
+
+@pytest.fixture(scope="module")
+def tls_files(tmp_path_factory):
+    """One self-signed certificate and key (distributed's Security.temporary, by the
+    cryptography package) as PEM files: CA, scheduler, worker and client certificate alike."""
+    from distributed import Security
+
+    temporary = Security.temporary()
+    folder = tmp_path_factory.mktemp("tls")
+    (folder / "cert.pem").write_text(temporary.tls_ca_file)
+    (folder / "key.pem").write_text(temporary.tls_client_key)
+    return distributed.TLS(str(folder / "cert.pem"), str(folder / "cert.pem"), str(folder / "key.pem"))
+
+
+@pytest.fixture(scope="module")
+def tls_cluster(tmp_path_factory, tls_files):
+    """``dask scheduler --protocol tls`` and one ``dask worker``, both requiring the
+    certificate: the recipe of docs/robustness.md."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    port = _free_port()
+    address = f"tls://127.0.0.1:{port}"
+    files = ["--tls-ca-file", tls_files.ca_file, "--tls-cert", tls_files.cert, "--tls-key", tls_files.key]
+    processes = [subprocess.Popen([dask, "scheduler", "--protocol", "tls", "--host", "127.0.0.1", "--port", str(port),
+                                   "--no-dashboard", *files], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    folder = tmp_path_factory.mktemp("tls-worker")
+    env = {**os.environ, "CTGEN_CACHE": str(folder / "cache")}
+    processes.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard",
+                                       "--local-directory", str(folder), *files], cwd=folder, env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    from dask.distributed import Client
+
+    try:
+        with Client(address, timeout=STARTUP, security=tls_files.security()) as client:
+            client.wait_for_workers(1, timeout=STARTUP)
+        yield address, port
+    finally:
+        for process in reversed(processes):
+            process.terminate()
+        for process in processes:
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+def test_a_tls_cluster_gives_the_serial_result(tls_cluster, tls_files, serial):
+    address, _ = tls_cluster
+    assert _analyse(distributed.Cluster(scheduler=address, tls=tls_files)) == serial
+
+
+def test_a_tls_cluster_refuses_a_client_without_the_certificate(tls_cluster, monkeypatch):
+    """What makes the recipe safe: a client that does not speak TLS with a certificate the
+    cluster's CA signed is not let in (it cannot run code on the workers)."""
+    from ctgen.common.errors import UsageError
+
+    monkeypatch.setattr(distributed, "CONNECT_TIMEOUT", 3)
+    _, port = tls_cluster
+    image = sweep.LibraryImage("x", "0", b"", 1, 0)
+    with pytest.raises(UsageError, match="cannot connect"):
+        distributed.Runner(image, distributed.Cluster(scheduler=f"tcp://127.0.0.1:{port}"))
+
+
+@pytest.mark.parametrize("address, message", [
+    ("notaurl", "is not tcp://HOST:PORT or tls://HOST:PORT"),
+    ("http://127.0.0.1:8786", "is not tcp://HOST:PORT"),
+    ("inproc://x", "is not tcp://HOST:PORT"),
+    ("ucx://127.0.0.1:8786", "is not tcp://HOST:PORT"),
+    ("tcp://127.0.0.1:8786\n", "is not tcp://HOST:PORT"),
+    ("", "is not tcp://HOST:PORT"),
+    ("tcp://127.0.0.1:0", "the port must be in 1..65535"),
+    ("tcp://127.0.0.1:70000", "the port must be in 1..65535"),
+    ("tls://127.0.0.1:8786", "needs --tls-ca-file, --tls-cert and --tls-key"),
+])
+def test_a_scheduler_address_that_is_not_one_is_one_line(address, message, tmp_path, capsys):
+    """These were tracebacks (ValueError, TypeError) or, for "", a silent run on threads (issue 23)."""
+    out = tmp_path / "out.json"
+    assert_input_error(["robustness", "puma560", "--uncertain", "payload.mass=0:2", "--scheduler", address,
+                        "--json", str(out)], capsys, message, out)
+
+
+def test_tls_files_go_together(tmp_path, capsys, tls_files):
+    out = tmp_path / "out.json"
+    assert_input_error(["robustness", "puma560", "--uncertain", "payload.mass=0:2", "--tls-cert", tls_files.cert,
+                        "--json", str(out)], capsys, "go together", out)
+    assert_input_error(["robustness", "puma560", "--uncertain", "payload.mass=0:2", "--scheduler",
+                        "tcp://127.0.0.1:8786", "--tls-ca-file", tls_files.ca_file, "--tls-cert", tls_files.cert,
+                        "--tls-key", tls_files.key, "--json", str(out)], capsys, "need a tls:// address", out)

@@ -4,12 +4,14 @@ the built-in sine again from its samples, holding after the end, and every bad f
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import reference_planar2 as book
 from conftest import assert_input_error
 
+from ctgen import commands
 from ctgen.common.errors import SpecError
 from ctgen.simulate import reference_csv
 from ctgen.simulate.closed_loop import run
@@ -168,3 +170,21 @@ def test_devices_and_fifos_are_refused_without_hanging(tmp_path, capsys, monkeyp
     csv = tmp_path / "run.csv"
     argv = ["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", special, "--csv", str(csv)]
     assert_input_error(argv, capsys, message, csv)
+
+
+def test_an_output_over_the_reference_is_refused(tmp_path, capsys):
+    """``simulate --trajectory-file R.csv --csv R.csv`` replaced its reference and exited 0
+    (issue 23); now one line, the reference kept byte for byte."""
+    reference = Path(_sine_csv(tmp_path / "r.csv", 0.05))
+    before = reference.read_bytes()
+    for option in ("--csv", "--plot"):
+        target = tmp_path / ("r.csv" if option == "--csv" else "r.png")
+        if option == "--plot":
+            reference = reference.rename(target)
+        try:
+            status = commands.main(["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", str(reference),
+                                    option, str(tmp_path / "." / target.name)])
+        except SystemExit as exc:
+            status = exc.code
+        assert status == 2 and "is the input --trajectory-file" in capsys.readouterr().err
+        assert reference.read_bytes() == before

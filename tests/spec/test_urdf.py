@@ -167,3 +167,17 @@ def test_generate_panda_from_the_command_line(tmp_path, capsys):
     header = (out / "panda.h").read_text()
     assert "#define PANDA_NQ 7" in header
     assert "Regenerate: ctgen generate panda.urdf --name panda --tip panda_hand" in header
+
+
+@pytest.mark.parametrize("character", ["\ufffe", "\uffff", "\ufdd0", "\U0010ffff"])
+def test_a_noncharacter_in_a_name_is_refused_at_load(character):
+    """U+FFFE in a joint's name was accepted, written into MJCF literally, looked up by
+    MuJoCo as -1 and the last joint driven instead (issue 23): refused when read, in a
+    URDF's names and a TOML spec's alike."""
+    hostile = TWO_LINKS.replace('joint name="shoulder"', f'joint name="sh{character}"').encode()
+    # XML cannot carry U+FFFE and U+FFFF at all: the parser refuses those files itself
+    with pytest.raises(SpecError, match="a noncharacter" if character not in "\ufffe\uffff" else ""):
+        urdf.parse(hostile, "two.urdf")
+    with pytest.raises(SpecError, match="a noncharacter"):
+        spec.parse(spec.builtin_text("planar2").replace(b'name = "theta1"',
+                                                        f'name = "t{character}"'.encode()), "bad.toml")

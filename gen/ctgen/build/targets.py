@@ -84,6 +84,12 @@ class Target:
     startup: str = ""
     semihosting: bool = False
 
+    def binutil(self, tool: str) -> str:
+        """The toolchain's binutils program ``tool`` (``nm``): ``size_tool``'s prefix and
+        ``tool``, so ``arm-none-eabi-nm`` beside ``arm-none-eabi-size`` and plain ``nm`` for
+        the host's ``cc``, ``gcc`` and ``clang`` alike (the compiler's name says nothing)."""
+        return self.size_tool[: -len("size")] + tool
+
     def command(self, program: Path, arguments: list) -> list:
         """The command line that runs ``program arguments`` for this target here."""
         if not self.semihosting:
@@ -188,7 +194,7 @@ def library_sizes(target: Target, library: Path) -> dict:
 
 
 def _defined_symbols(target: Target, archive: str) -> set:
-    out = host.run_tool([target.cc.replace("gcc", "nm"), "--defined-only", "-g", archive])
+    out = host.run_tool([target.binutil("nm"), "--defined-only", "-g", archive])
     return {line.split()[-1] for line in out.splitlines() if len(line.split()) == 3}
 
 
@@ -202,8 +208,7 @@ def external_calls(target: Target, library: Path) -> dict:
     toolchain's own libm.a and libgcc.a for these flags are asked, not a list of names.
     """
     flags = [*target.cflags]
-    nm = target.cc.replace("gcc", "nm")
-    out = host.run_tool([nm, "-u", str(library)])
+    out = host.run_tool([target.binutil("nm"), "-u", str(library)])
     undefined = {line.split()[-1] for line in out.splitlines() if line.strip().startswith("U ")}
     undefined -= _defined_symbols(target, str(library))
     libm = host.run_tool([target.cc, *flags, "-print-file-name=libm.a"]).strip()

@@ -136,9 +136,20 @@ def rotation_vector(R: ca.SX) -> ca.SX:
     return ca.if_else(c < 0, angle * axis, near)
 
 
+#: The tip's kinematic functions (:func:`kinematics_functions`), whose names no frame's may take.
+TIP_QUANTITIES = ("fk", "J", "Jdot_dq", "fk_J", "Lambda")
+
+
+def frame_quantities(name: str) -> tuple[str, str, str]:
+    """The functions of one ``--frame``: ``fk_<name>``, ``J_<name>``, ``Jdot_dq_<name>``."""
+    return f"fk_{name}", f"J_{name}", f"Jdot_dq_{name}"
+
+
 def check_frames(spec: RobotSpec, frames: tuple) -> None:
-    """The frames asked for by ``--frame`` exist in ``spec`` and their names can be part
-    of a C name; else SpecError naming the spec and ``--frame``."""
+    """The frames asked for by ``--frame`` exist in ``spec``, their names can be part of a
+    C name, and their functions' names are not the tip's (a frame named ``J`` would declare
+    ``<r>_fk_J`` beside the tip's; frames of different names have different functions, and
+    GenerationOptions drops a frame given twice); else SpecError naming the spec and ``--frame``."""
     names = [f.name for f in spec.frames]
     for name in frames:
         if not names:
@@ -149,6 +160,11 @@ def check_frames(spec: RobotSpec, frames: tuple) -> None:
         problem = frame_name_problem(name)
         if problem:
             raise SpecError(spec.source, "--frame", f"frame {problem}")
+        clash = sorted(set(TIP_QUANTITIES) & set(frame_quantities(name)))
+        if clash:
+            raise SpecError(spec.source, "--frame", f"frame {quoted(name)}: its function {spec.name}_{clash[0]} "
+                                                   "would have the name of the tip's function; rename the joint or "
+                                                   "link, or generate without this frame")
 
 
 # -- one builder per emitted quantity --------------------------------------------------
@@ -230,13 +246,11 @@ def kinematics_functions(model: SymbolicModel, frames: tuple = ()) -> list[Gener
     none for a model without a chain. The frames are checked (:func:`check_frames`)."""
     if not has_kinematics(model):
         return []
-    out = []
     tip = frame_kinematics(model, model.chain.tip)
-    for name in (model.chain.tip, *frames):
-        kin = tip if not out else frame_kinematics(model, name)
-        suffix = "" if not out else f"_{name}"
-        out += [fk_function(model, kin, f"fk{suffix}"), jacobian_function(model, kin, f"J{suffix}"),
-                drift_function(model, kin, f"Jdot_dq{suffix}")]
-        if len(out) == 3:
-            out += [pose_and_jacobian_function(model, kin), task_inertia_function(model, kin, task_rows(model))]
+    out = [fk_function(model, tip, "fk"), jacobian_function(model, tip, "J"), drift_function(model, tip, "Jdot_dq"),
+           pose_and_jacobian_function(model, tip), task_inertia_function(model, tip, task_rows(model))]
+    for name in frames:
+        kin = frame_kinematics(model, name)
+        fk, jacobian, drift = frame_quantities(name)
+        out += [fk_function(model, kin, fk), jacobian_function(model, kin, jacobian), drift_function(model, kin, drift)]
     return out

@@ -21,6 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     if args.json:
         options.check_output_file(args.json, "--json")
+        options.check_not_inputs([("--json", args.json)], [("SPEC", args.spec)])
     report = derivatives.compare(options.load_spec(args), samples=args.samples, seed=args.seed)
     print(report.table())
     if args.json:

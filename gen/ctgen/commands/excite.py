@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from ctgen.commands import options
+from ctgen.common.errors import UsageError
 from ctgen.common.files import write_text
 from ctgen.identify import excitation
 
@@ -37,9 +38,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     if args.output:
         options.check_output_file(args.output, "-o", (".csv",))
+        options.check_not_inputs([("-o", args.output)], [("SPEC", args.spec)])
     settings = excitation.Settings(args.harmonics, args.period, args.q_max, args.dq_max, args.ddq_max,
                                    args.iterations, args.seed)
-    found = excitation.optimise(options.load_spec(args), settings)
+    robot = options.load_spec(args)
+    problem = excitation.output_problem(settings, robot.nq, args.dt, args.periods)
+    if problem:
+        raise UsageError(problem)
+    found = excitation.optimise(robot, settings)
     print(f"condition number of the stacked base regressor: {found.condition_number:.4g} "
           f"(start {found.start_condition_number:.4g}; {args.harmonics} harmonics, period {args.period:g} s)")
     if args.output:

@@ -34,6 +34,8 @@ def run(args) -> int:
         outputs.append(options.check_output_file(args.json, "--json"))
     if args.spec_out:
         outputs.append(options.check_output_file(args.spec_out, "-o", (".toml",)))
+    options.check_not_inputs([("--json", args.json), ("-o", args.spec_out)],
+                             [("SPEC", args.spec), ("DATA.csv", args.data), ("--validate", args.validate)])
     robot = options.load_spec(args)
     model = identification.identification_model(robot)
     samples = identification.samples_from_csv(args.data, robot.nq, args.cutoff)

@@ -215,6 +215,26 @@ def check_output_folder(path: str, option: str) -> Path:
     return target
 
 
+def _same_file(a: str, b: str) -> bool:
+    """Whether two paths name one file: the same inode when both exist (a link, another
+    spelling of the path), else the same resolved path."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return Path(a).resolve() == Path(b).resolve()
+
+
+def check_not_inputs(outputs: list, inputs: list) -> None:
+    """UsageError when an output (option, path) is one of the command's input files
+    (option, path): writing it would replace what the command reads. Paths that are None
+    are not given."""
+    for out_option, out_path in outputs:
+        for in_option, in_path in inputs:
+            if out_path and in_path and Path(in_path).exists() and _same_file(out_path, in_path):
+                raise UsageError(f"{out_option} {quoted(str(out_path))}: is the input {in_option}; "
+                                 "write the output elsewhere")
+
+
 def check_outputs(args) -> None:
     """The --csv (any name) and --plot (a .png) of simulate and demo."""
     if args.csv:

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import ctgen.spec
 from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.common.files import staged_all
+from ctgen.common.text import quoted
 from ctgen.robustness import distributed, egeland, gerschgorin, monte_carlo, plot, region
 from ctgen.robustness.plot import FIGURE_NAMES
 from ctgen.simulate.example import example_3_4_1
@@ -84,7 +86,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, default=1, help="seed of the scrambled Sobol sequence (default 1)")
     g.add_argument("--workers", type=options.positive_int,
                    help="run the sweeps on a Dask LocalCluster of this many worker processes (default: threads)")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the sweeps on an existing Dask cluster")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the sweeps on an existing Dask cluster (tcp:// or tls://; a cluster runs whatever "
+                        "its clients send: bind it to a private interface or require TLS, docs/robustness.md)")
+    g.add_argument("--tls-ca-file", metavar="PEM", help="with a tls:// scheduler: the CA of the cluster's certificates")
+    g.add_argument("--tls-cert", metavar="PEM", help="with a tls:// scheduler: this client's certificate")
+    g.add_argument("--tls-key", metavar="PEM", help="with a tls:// scheduler: this client's private key")
     g.add_argument("--monte-carlo", type=int, default=0, metavar="K",
                    help="K closed-loop simulations in the C runtime with parameters from the uncertainty box")
 
@@ -92,11 +99,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     if args.json:
         options.check_output_file(args.json, "--json")
+        options.check_not_inputs([("--json", args.json)], [("SPEC", args.spec), ("--controller-spec", args.controller_spec)])
     folder = options.check_output_folder(args.plot, "--plot") if args.plot else None
     spec = options.load_spec(args)
     analysis = args.analysis or ("region" if args.uncertain or spec.explicit is None else "egeland")
     if analysis == "egeland":
-        if args.uncertain or args.region or args.acceleration_bound or args.workers or args.scheduler \
+        if args.uncertain or args.region or args.acceleration_bound or args.workers or args.scheduler or args.tls_cert \
                 or args.monte_carlo:
             raise UsageError("--uncertain, --region, --acceleration-bound, --workers, --scheduler and --monte-carlo "
                              "belong to the region analysis (--analysis region)")
@@ -131,6 +139,18 @@ def egeland_analysis(args, spec) -> dict:
     return egeland.analyse(spec, settings, alpha_entries=alpha, beta_entries=beta, controller=controller)
 
 
+def cluster(args) -> distributed.Cluster:
+    """Where the sweeps run: --scheduler (with its TLS files), --workers, or threads."""
+    files = (args.tls_ca_file, args.tls_cert, args.tls_key)
+    if any(files) and not all(files):
+        raise UsageError("--tls-ca-file, --tls-cert and --tls-key go together")
+    for option, path in zip(("--tls-ca-file", "--tls-cert", "--tls-key"), files):
+        if path and not Path(path).is_file():
+            raise UsageError(f"{option} {quoted(path)}: no such file")
+    tls = distributed.TLS(*files) if all(files) else None
+    return distributed.Cluster(args.scheduler, args.workers, tls)
+
+
 def real_arm(args, spec) -> dict:
     if args.controller_spec or args.point:
         raise UsageError("--controller-spec and --point belong to the Egeland analysis (--analysis egeland)")
@@ -139,7 +159,7 @@ def real_arm(args, spec) -> dict:
     settings = egeland.make_settings(spec.nq, args.kp, args.kv)  # the gains checked as for egeland
     done = region.study(spec, args.uncertain, settings.kp, settings.kv, args.ratio, args.region, args.velocity_bound,
                         args.acceleration_bound, args.samples, args.seed,
-                        distributed.Cluster(args.scheduler, args.workers), figures=bool(args.plot))
+                        cluster(args), figures=bool(args.plot))
     result = done.result
     if args.monte_carlo:
         result["monte_carlo"] = monte_carlo.run(done.model, done.loop, done.region, result, args.monte_carlo,

@@ -120,6 +120,9 @@ def run(args) -> int:
 
 def run_simulation(args) -> int:
     options.check_outputs(args)
+    options.check_not_inputs([("--csv", args.csv), ("--plot", args.plot)],
+                             [("SPEC", args.spec), ("--trajectory-file", getattr(args, "reference.file")),
+                              ("--controller-spec", getattr(args, "model.spec"))])
     settings = simulation_options(args)
     if args.plant != "mujoco" and args.mujoco_integrator is not None:
         raise UsageError("--mujoco-integrator needs --plant mujoco")

@@ -25,7 +25,11 @@ its header, the CMakeLists.txt and error messages only through these functions:
   text as :func:`c_comment` writes it, so no input can end the attribute, open an element
   or make the document malformed;
 - :func:`quoted` and :func:`shown` to cite an offending input in a one-line message;
-- :func:`toml_string` for a name or description in a TOML spec that ctgen writes.
+- :func:`toml_string` for a name or description in a TOML spec that ctgen writes, and
+  :func:`toml_comment` for text in one of its ``#`` comments (a data file's name): one
+  line, every character TOML forbids in a comment (controls but tab, DEL) and every line
+  or paragraph separator written as ``\\xHH``/``\\uXXXX`` text, so no input can end the
+  comment and start a key or a table.
 """
 
 from __future__ import annotations
@@ -68,6 +72,17 @@ DESCRIPTION_MAX = 1000
 #: surrogates (Cs, not encodable) and line or paragraph separators (Zl, Zp).
 _REFUSED_CATEGORIES = {"Cc": "a control character", "Cf": "an invisible format character",
                        "Cs": "a lone surrogate", "Zl": "a line separator", "Zp": "a paragraph separator"}
+
+
+def is_noncharacter(ch: str) -> bool:
+    """Whether ``ch`` is one of Unicode's 66 noncharacters (U+FDD0..U+FDEF and the last two
+    code points of every plane, U+FFFE, U+FFFF, ...): never for interchange, and XML, hence
+    MuJoCo's model, cannot carry them (a joint so named was looked up as -1 and the last
+    joint driven instead)."""
+    code = ord(ch)
+    return 0xFDD0 <= code <= 0xFDEF or (code & 0xFFFE) == 0xFFFE
+
+
 #: Names that :func:`shown` writes as they are inside a message's field path.
 _PLAIN = re.compile(r"[A-Za-z0-9_.:+-]{1,40}")
 
@@ -170,14 +185,14 @@ def _identifier_rule_broken(name: str) -> str:
 def text_problem(text, limit: int = NAME_MAX) -> str | None:
     """Why ``text`` cannot be a name (or, with ``limit=DESCRIPTION_MAX``, a description),
     or None if it can: a non-empty string of at most ``limit`` characters without the
-    invisible or line-breaking characters of _REFUSED_CATEGORIES. Any other Unicode is
-    allowed (the emitted C escapes it)."""
+    invisible or line-breaking characters of _REFUSED_CATEGORIES and without noncharacters
+    (:func:`is_noncharacter`). Any other Unicode is allowed (the emitted C escapes it)."""
     if not isinstance(text, str):
         return f"must be a string, got {type(text).__name__}"
     if len(text) > limit:
         return f"is longer than {limit} characters ({len(text)}): {quoted(text)}"
     for position, ch in enumerate(text):
-        kind = _REFUSED_CATEGORIES.get(unicodedata.category(ch))
+        kind = "a noncharacter" if is_noncharacter(ch) else _REFUSED_CATEGORIES.get(unicodedata.category(ch))
         if kind:
             return f"contains {kind} (U+{ord(ch):04X}) at position {position}: {quoted(text)}"
     return None
@@ -206,6 +221,11 @@ def one_line(message: str) -> str:
     written as ``\\xHH``, so an error is always the one line the contract promises."""
     return "".join(ch if ch.isprintable() or ch == " " else f"\\x{ord(ch):02x}" if ord(ch) < 0x100
                    else f"\\u{ord(ch):04x}" for ch in message)
+
+
+def toml_comment(text: str) -> str:
+    """``text`` made safe after ``#`` in a TOML spec that ctgen writes (module doc)."""
+    return one_line(text)
 
 
 def toml_string(text: str) -> str:

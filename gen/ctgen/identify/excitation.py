@@ -37,6 +37,13 @@ RANGE_MARGIN = 0.9
 DEFAULT_Q_MAX = 1.5
 DEFAULT_DQ_MAX = 2.0
 DEFAULT_DDQ_MAX = 5.0
+#: Most harmonics per joint: the optimiser has 2 n K unknowns and a dense Jacobian of its
+#: constraints on GRID_POINTS instants; 50 is far beyond what identification needs (5).
+MAX_HARMONICS = 50
+#: Largest CSV written (MB), as simulate's log: the rows are made in memory first.
+MAX_CSV_MB = 500.0
+#: Characters per number of the CSV (round-trip repr and a comma), for its size.
+CSV_NUMBER_CHARS = 24
 
 
 @dataclass(frozen=True)
@@ -183,6 +190,22 @@ def optimise(spec: RobotSpec, settings: Settings = Settings()) -> Excitation:
     a, b = X[:, :K - 1] @ E_a.T, X[:, K - 1:] @ E_b.T
     q0 = middle + X @ offset
     return Excitation(a, b, q0, settings.period, float(np.exp(log_condition(x))), float(start))
+
+
+def output_problem(settings: Settings, n: int, step: float, periods: int) -> str | None:
+    """Why ``ctgen excite`` cannot run with these options for an arm of ``n`` joints, or
+    None: the harmonics within MAX_HARMONICS, a seed >= 0, and the CSV within MAX_CSV_MB
+    (``--dt 1e-7`` or ``--periods 100000`` asked for gigabytes and ended in a MemoryError)."""
+    if settings.harmonics > MAX_HARMONICS:
+        return f"--harmonics {settings.harmonics}: at most {MAX_HARMONICS}"
+    if settings.seed < 0:
+        return f"--seed {settings.seed}: must be >= 0"
+    rows = periods * settings.period / step + 1
+    megabytes = rows * (1 + 3 * n) * CSV_NUMBER_CHARS / 1e6
+    if not megabytes <= MAX_CSV_MB:
+        return (f"--dt {step:g} over --periods {periods} of {settings.period:g} s is {rows:.3g} rows, about "
+                f"{megabytes:.3g} MB of CSV (at most {MAX_CSV_MB:g} MB): a larger --dt or fewer periods")
+    return None
 
 
 def csv_text(excitation: Excitation, step: float, periods: int = 1) -> str:

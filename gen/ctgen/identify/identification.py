@@ -29,6 +29,7 @@ the same base parameters, the one nearest the spec's.
 from __future__ import annotations
 
 import csv
+import io
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,12 +40,16 @@ import scipy.signal
 import sympy as sp
 
 from ctgen.build.host import compile_function
+from ctgen.common import files
 from ctgen.common.errors import SpecError
-from ctgen.common.text import quoted, toml_string
+from ctgen.common.text import quoted, toml_comment, toml_string
 from ctgen.dynamics.base_parameters import BaseParameters, base_parameters, numeric_base_regressor
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, JOINT_FIELDS, body_inertial, standard_values
 from ctgen.spec.types import RobotSpec
+
+#: Largest data file read (MB): a 7-joint arm at 1 kHz for an hour, with dq, is about 400 MB of text.
+MAX_DATA_MB = 500.0
 
 #: Low-pass cut-off of the derivative filter when none is given (Hz): ten times the top
 #: harmonic of ``ctgen excite``'s default trajectory (5 harmonics of a 10 s period).
@@ -183,7 +188,9 @@ def read_csv(path: Path | str, n: int) -> tuple[np.ndarray, dict]:
     """
     source = str(path)
     try:
-        with open(path, newline="", encoding="utf-8", errors="replace") as handle:
+        # the bounded reader: a FIFO without a writer reads as empty, a device is refused
+        text = files.read_input(path, "the data", MAX_DATA_MB).decode("utf-8", errors="replace")
+        with io.StringIO(text, newline="") as handle:
             first = handle.readline()  # not the csv iterator: the numeric reader goes on from here
             if not first.strip():
                 raise SpecError(source, "header", "the file is empty")
@@ -462,7 +469,7 @@ def spec_text(spec: RobotSpec, chain: Chain, theta: np.ndarray, note: str) -> st
 
     values = spec.parameter_values
     n = spec.nq
-    lines = [f"# Written by ctgen identify --physical: {note}",
+    lines = [f"# Written by ctgen identify --physical: {toml_comment(note)}",
              f"name = {toml_string(spec.name)}",
              f"description = {toml_string(spec.description)}",
              f"gravity = {_vector(_value(g, values) for g in spec.gravity)}", ""]

@@ -9,16 +9,22 @@ the results come back in chunk order:
 - ``local`` (default): threads of this process, one per core (the C and LAPACK calls
   release the GIL);
 - a ``LocalCluster`` of ``workers`` Dask worker processes on this machine (nothing to start);
-- an existing Dask cluster at ``scheduler`` (``tcp://HOST:PORT``). The compiled library
-  reaches the workers as task data (:class:`ctgen.robustness.sweep.LibraryImage`, scattered once
-  to every worker), and each loads it from a private temporary folder, so no file system
-  is shared; the workers need ctgen installed (the same version) and a C library, not a
-  compiler.
+- an existing Dask cluster at ``scheduler`` (``tcp://HOST:PORT``, or ``tls://HOST:PORT``
+  with the client's :class:`TLS` files). The compiled library reaches the workers as task
+  data (:class:`ctgen.robustness.sweep.LibraryImage`, scattered once to every worker), and
+  each loads it from a private temporary folder, so no file system is shared; the workers
+  need ctgen installed (the same version) and a C library, not a compiler.
+
+A Dask cluster runs whatever code its clients send (``Client.run``), as the user its
+workers run as: a scheduler that anyone can reach is a remote shell for them. The local
+cluster listens on 127.0.0.1 only; an existing one should be bound to a private interface
+or require TLS with client certificates (docs/robustness.md has both recipes).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import sys
 from dataclasses import dataclass
 from typing import Self
@@ -27,19 +33,69 @@ from tqdm import tqdm
 
 from ctgen.common.errors import UsageError
 from ctgen.common.pools import thread_pool
+from ctgen.common.text import one_line, quoted
 from ctgen.robustness import sweep
 
 #: Seconds to wait for an existing scheduler before giving up.
 CONNECT_TIMEOUT = 20
+#: A scheduler's address: tcp:// or tls://, a host name, an IPv4 address or an IPv6 one in
+#: brackets, and a port.
+SCHEDULER_ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?):([0-9]{1,5})")
+
+
+@dataclass(frozen=True)
+class TLS:
+    """A TLS client's files (PEM): the certificate authority that signed the cluster's
+    certificates, and this client's certificate and key, which the scheduler checks."""
+
+    ca_file: str
+    cert: str
+    key: str
+
+    def security(self):
+        """distributed's Security: these files, encryption required."""
+        from distributed import Security
+
+        return Security(tls_ca_file=self.ca_file, tls_client_cert=self.cert, tls_client_key=self.key,
+                        require_encryption=True)
+
+
+def scheduler_problem(address: str, tls: TLS | None) -> str | None:
+    """Why ``address`` (with these TLS files or none) cannot name a scheduler, or None."""
+    match = SCHEDULER_ADDRESS.fullmatch(address)
+    if match is None:
+        return f"{quoted(address)} is not tcp://HOST:PORT or tls://HOST:PORT"
+    if not 0 < int(match.group(3)) < 65536:
+        return f"{quoted(address)}: the port must be in 1..65535"
+    if match.group(1) == "tls" and tls is None:
+        return f"{quoted(address)}: a tls:// scheduler needs --tls-ca-file, --tls-cert and --tls-key"
+    if match.group(1) == "tcp" and tls is not None:
+        return f"{quoted(address)}: the TLS files need a tls:// address"
+    return None
 
 
 @dataclass(frozen=True)
 class Cluster:
-    """Where chunks run: ``scheduler`` (an address), else ``workers`` local Dask processes,
-    else (both None) this process's threads."""
+    """Where chunks run: ``scheduler`` (an address, with ``tls`` files for a tls:// one),
+    else ``workers`` local Dask processes, else (both None) this process's threads.
+
+    Raises
+    ------
+    UsageError
+        For an address that is not one (:func:`scheduler_problem`), an empty one included.
+    """
 
     scheduler: str | None = None
     workers: int | None = None
+    tls: TLS | None = None
+
+    def __post_init__(self):
+        if self.scheduler is not None:
+            problem = scheduler_problem(self.scheduler, self.tls)
+            if problem:
+                raise UsageError(f"--scheduler {problem}")
+        elif self.tls is not None:
+            raise UsageError("--tls-ca-file, --tls-cert and --tls-key belong to --scheduler tls://HOST:PORT")
 
     @property
     def label(self) -> str:
@@ -79,13 +135,16 @@ class Runner:
 
         try:
             if self.cluster.scheduler:
-                self._client = Client(self.cluster.scheduler, timeout=CONNECT_TIMEOUT)
+                security = self.cluster.tls.security() if self.cluster.tls else None
+                self._client = Client(self.cluster.scheduler, timeout=CONNECT_TIMEOUT, security=security)
             else:
+                # the scheduler and workers on the loopback interface only: nobody else can reach them
                 self._local_cluster = LocalCluster(n_workers=self.cluster.workers, threads_per_worker=1,
-                                                   processes=True, dashboard_address=":0")
+                                                   processes=True, dashboard_address="127.0.0.1:0", host="127.0.0.1")
                 self._client = Client(self._local_cluster)
-        except (OSError, TimeoutError) as exc:
-            raise UsageError(f"--scheduler {self.cluster.scheduler}: cannot connect ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - refused, timed out, a bad certificate, not a Dask server
+            where = f"--scheduler {self.cluster.scheduler}" if self.cluster.scheduler else "the local Dask cluster"
+            raise UsageError(one_line(f"{where}: cannot connect ({type(exc).__name__}: {exc})")) from None
         self._image_future = self._client.scatter(self.image, broadcast=True)
 
     def map(self, task, chunks: list, label: str) -> list:

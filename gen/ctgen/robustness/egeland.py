@@ -31,6 +31,7 @@ import casadi as ca
 import numpy as np
 from tqdm import tqdm
 
+from ctgen.build.host import compile_function
 from ctgen.codegen import linearise
 from ctgen.codegen.pipeline import symbolic_model
 from ctgen.common.errors import UsageError
@@ -107,8 +108,19 @@ def progress_bar(label: str, total: int) -> tqdm:
                 disable=not sys.stderr.isatty())
 
 
+def batch_size(total: int) -> int:
+    """The states per compiled call for ``total`` states: the power of two that holds them
+    (at least 256), at most BATCH, so that a sweep compiles a few sizes, not one per call."""
+    return min(BATCH, max(256, 1 << max(total - 1, 1).bit_length()))
+
+
 class LoopEvaluator:
-    """Batched A1, A2 of a robot's linearised closed loop (ctgen.codegen.linearise), numbers compiled in.
+    """Batched A1, A2 of a robot's linearised closed loop (ctgen.codegen.linearise), numbers
+    compiled in, evaluated by the loop compiled to C over a batch of states per call
+    (:func:`ctgen.build.host.compile_function`): numpy arrays in and out. CasADi's own
+    evaluator was slower, and converting its results (``DM.__array__``) did not return
+    for minutes when a Ctrl-C came during it under load (the stacks of
+    tests/commands/test_bad_options.py's hang probe).
 
     The controller's model is the robot's own, or ``controller``'s (a second spec with the
     same joints), in either case scaled by mc_scale and nc_scale.
@@ -151,8 +163,11 @@ class LoopEvaluator:
         A1 = np.empty((total, n, n))
         A2 = np.empty((total, n, n))
         start = time.perf_counter()
-        size = min(BATCH, total)
-        batched = self._mapped.setdefault(size, self.function.map(size) if size > 1 else self.function)
+        size = batch_size(total)
+        if size not in self._mapped:
+            self._mapped[size] = compile_function(self.function, size)[0]
+        batched = self._mapped[size]
+        gains = [np.tile(np.asarray(v, float).reshape(n, 1), (1, size)) for v in (kp, kv, nc_scale)]
         for begin in range(0, total, size):
             end = min(begin + size, total)
             pad = size - (end - begin)
@@ -160,7 +175,7 @@ class LoopEvaluator:
             dqb = np.pad(dq[begin:end], ((0, pad), (0, 0)), mode="edge").T
             # a batch of n x n inputs is their horizontal concatenation
             mcb = np.pad(mc[begin:end], ((0, pad), (0, 0), (0, 0)), mode="edge").transpose(1, 0, 2).reshape(n, -1)
-            a1, a2 = batched(qb, dqb, np.zeros((n, size)), kp, kv, mcb, nc_scale)
+            a1, a2 = batched(qb, dqb, np.zeros((n, size)), gains[0], gains[1], mcb, gains[2])
             A1[begin:end] = np.asarray(a1).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
             A2[begin:end] = np.asarray(a2).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
             if progress is not None:
@@ -560,5 +575,5 @@ def summary(result: dict) -> str:
     if t["points_per_minute"]:
         lines.append(f"sweeps: {t['points']} linearisations (A1, A2, radii, eigenvalues of F) in "
                      f"{t['seconds']:.2f} s = {t['points_per_minute']:.3g} points per minute "
-                     f"(CasADi map of A1, A2 alone: {t['linearisation_points_per_minute']:.3g} per minute)")
+                     f"(compiled A1, A2 alone: {t['linearisation_points_per_minute']:.3g} per minute)")
     return "\n".join(lines)
