@@ -28,6 +28,18 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _stop(processes: list) -> None:
+    """Terminate the cluster's processes, workers first; kill what does not end."""
+    for process in reversed(processes):
+        process.terminate()
+    for process in processes:
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """``dask scheduler`` and two ``dask worker`` processes, each worker with an empty build
@@ -50,14 +62,7 @@ def cluster(tmp_path_factory):
             client.wait_for_workers(2, timeout=STARTUP)
         yield address
     finally:
-        for process in reversed(processes):
-            process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        _stop(processes)
 
 
 def _analyse(cluster: distributed.Cluster):
@@ -139,14 +144,7 @@ def tls_cluster(tmp_path_factory, tls_files):
             client.wait_for_workers(1, timeout=STARTUP)
         yield address, port
     finally:
-        for process in reversed(processes):
-            process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        _stop(processes)
 
 
 def test_a_tls_cluster_gives_the_serial_result(tls_cluster, tls_files, serial):
