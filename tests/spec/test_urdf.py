@@ -176,7 +176,7 @@ def test_a_noncharacter_in_a_name_is_refused_at_load(character):
     URDF's names and a TOML spec's alike."""
     hostile = TWO_LINKS.replace('joint name="shoulder"', f'joint name="sh{character}"').encode()
     # XML cannot carry U+FFFE and U+FFFF at all: the parser refuses those files itself
-    with pytest.raises(SpecError, match="a noncharacter" if character not in "\ufffe\uffff" else ""):
+    with pytest.raises(SpecError, match="a noncharacter" if character not in "\ufffe\uffff" else None):
         urdf.parse(hostile, "two.urdf")
     with pytest.raises(SpecError, match="a noncharacter"):
         spec.parse(spec.builtin_text("planar2").replace(b'name = "theta1"',
