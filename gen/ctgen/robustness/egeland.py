@@ -117,10 +117,10 @@ def batch_size(total: int) -> int:
 class LoopEvaluator:
     """Batched A1, A2 of a robot's linearised closed loop (ctgen.codegen.linearise), numbers
     compiled in, evaluated by the loop compiled to C over a batch of states per call
-    (:func:`ctgen.build.host.compile_function`): numpy arrays in and out. CasADi's own
-    evaluator was slower, and converting its results (``DM.__array__``) did not return
-    for minutes when a Ctrl-C came during it under load (the stacks of
-    tests/commands/test_bad_options.py's hang probe).
+    (:func:`ctgen.build.host.compile_function`): numpy arrays in and out, about 8 times
+    the rate of CasADi's own evaluator of the mapped function (docs/robustness.md's
+    ``ctgen robustness egeland3 --velocity-grid 11 --angle-step 0.1``: A1 and A2 alone
+    1.36e8 linearisations per minute against 1.67e7, one machine, not side by side).
 
     The controller's model is the robot's own, or ``controller``'s (a second spec with the
     same joints), in either case scaled by mc_scale and nc_scale.
