@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 
 import pytest
 from conftest import ctgen_env
@@ -126,40 +125,34 @@ def test_robustness_json_and_figures_appear_together(tmp_path, capsys, monkeypat
 
 #: Seconds a Ctrl-C'd command may take to answer before it counts as a hang.
 INTERRUPT_HANG_LIMIT = 180
-#: Seconds before a second Ctrl-C (a first one has been lost; see the test).
-FIRST_ANSWER = 30
+
+
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT at its default disposition. A shell starts a
+    background job (``pytest ... &`` from a script) with SIGINT ignored, every process
+    below it inherits that, and a Python started with SIGINT ignored leaves it so: the
+    Ctrl-C of this test was lost in every such run (the child went on and finished its
+    sweep), which looked like a hang under load."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_ctrl_c_is_one_line_and_status_130(tmp_path):
-    """A sweep of some 30 million linearisations (several minutes on two cores, so it
-    cannot end first on a fast machine), interrupted once it has surely begun: on a loaded
-    machine the derivation before it took more than the 8 s this test first waited."""
+    """A sweep of some 30 million linearisations (minutes on two cores, so it cannot end
+    first on a fast machine), interrupted once it has surely begun: on a loaded machine
+    the derivation before it took more than the 8 s this test first waited."""
     # -X faulthandler: a hang is answered below by SIGABRT, on which the child prints where
     # each of its threads is, so that a failure says where it hung
     process = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "ctgen", "robustness", "egeland3",
-                                "--velocity-grid", "50"],
-                               cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                "--velocity-grid", "50"], cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
     time.sleep(20)
     process.send_signal(signal.SIGINT)
-    # In fresh-clone runs under the suite's load the first SIGINT has gone unanswered (3 of
-    # about 10 runs; once the child then finished its whole sweep with status 0, once its
-    # stacks showed the sweep still running normally): the signal was lost, not a hang in
-    # the handling, and alone, beside busy loops and at 1.5 to 24 s it is always answered
-    # within 2 s. The cause is not found (issue 23's note); a user would press Ctrl-C
-    # again, and so does this test, saying so in a warning, so the loss stays visible.
     try:
-        _, err = process.communicate(timeout=FIRST_ANSWER)
+        _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
     except subprocess.TimeoutExpired:
-        warnings.warn(f"ctgen robustness did not answer a first SIGINT within {FIRST_ANSWER} s; sent another",
-                      stacklevel=1)
-        process.send_signal(signal.SIGINT)
-        try:
-            _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
-        except subprocess.TimeoutExpired:
-            process.send_signal(signal.SIGABRT)
-            _, err = process.communicate(timeout=60)
-            pytest.fail(f"no answer {INTERRUPT_HANG_LIMIT} s after a second SIGINT; the child's threads:\n"
-                        f"{err[-6000:]}")
+        process.send_signal(signal.SIGABRT)
+        _, err = process.communicate(timeout=60)
+        pytest.fail(f"no answer {INTERRUPT_HANG_LIMIT} s after SIGINT; the child's threads:\n{err[-6000:]}")
     assert process.returncode == 130, err
     assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
 
