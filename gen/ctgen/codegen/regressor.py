@@ -44,6 +44,12 @@ def model_base_parameters(model: SymbolicModel) -> BaseParameters:
     return base_parameters(model.chain, model.nominal_values)
 
 
+def base_columns(Y: ca.SX, base: BaseParameters) -> ca.SX:
+    """The columns of a regressor (Y or the Slotine-Li Yr, the columns of theta) for the base
+    parameters beta, in their order."""
+    return ca.horzcat(*(Y[:, j] for j in base.independent))
+
+
 def regressor_function(model: SymbolicModel) -> GeneratedFunction:
     n = model.nq
     inputs, ddq = _inputs(model)
@@ -61,8 +67,7 @@ def regressor_function(model: SymbolicModel) -> GeneratedFunction:
 def base_regressor_function(model: SymbolicModel, base: BaseParameters) -> GeneratedFunction:
     n = model.nq
     inputs, ddq = _inputs(model)
-    Y = regressor_sx(model.chain, model.algebra, ddq)
-    Y_b = ca.horzcat(*(Y[:, j] for j in base.independent))
+    Y_b = base_columns(regressor_sx(model.chain, model.algebra, ddq), base)
     how = ("exact in the spec's parameters" if base.exact
            else "coefficients in double precision at the nominal parameters")
     doc = (f"Base regressor: tau = Y_b beta, Y_b = the columns of Y for the {base.count} base parameters "
@@ -88,8 +93,7 @@ def slotine_li_function(model: SymbolicModel) -> GeneratedFunction:
 def base_slotine_li_function(model: SymbolicModel, base: BaseParameters) -> GeneratedFunction:
     n = model.nq
     inputs, dqr, ddqr = _reference_inputs(model)
-    Yr = slotine_li_regressor_sx(model.chain, model.algebra, dqr, ddqr)
-    Yr_b = ca.horzcat(*(Yr[:, j] for j in base.independent))
+    Yr_b = base_columns(slotine_li_regressor_sx(model.chain, model.algebra, dqr, ddqr), base)
     doc = (f"Base Slotine-Li regressor: Yr_b beta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), the columns "
            f"of Yr for the {base.count} base parameters beta of <r>_regressor_base, in its order.")
     return make_function(model, "regressor_sl_base", inputs,
