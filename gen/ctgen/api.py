@@ -26,7 +26,7 @@ from pathlib import Path
 import ctgen.spec
 from ctgen.build.cache import cached_generation
 from ctgen.build.host import GeneratedLibrary, load_library
-from ctgen.codegen.pipeline import GeneratedCode, GenerationOptions, generate
+from ctgen.codegen.pipeline import GeneratedCode, GenerationOptions, generate, generation_spec
 from ctgen.common.verification import Report
 from ctgen.dynamics.lagrange import Dynamics
 from ctgen.dynamics.symbolic import display_dynamics
@@ -166,8 +166,10 @@ class Robot:
         return display_dynamics(self.spec)
 
     def generate(self, options: GenerationOptions = GenerationOptions()) -> GeneratedCode:
-        """The generated C as text and data (nothing written; ``.write(folder)`` writes it)."""
-        return generate(self.spec, options)
+        """The generated C as text and data (nothing written; ``.write(folder)`` writes it).
+        With ``options.symbolic_parameters`` a URDF arm's p is its inertial parameters theta
+        (ctgen.dynamics.inertial_parameters)."""
+        return generate(generation_spec(self.spec, options), options)
 
     def compile(self, options: GenerationOptions = GenerationOptions()) -> GeneratedLibrary:
         """Generate and compile (both cached) and bind every generated function.
@@ -176,7 +178,7 @@ class Robot:
         ``tau, dz = lib.ct_pid(...)``; inputs are array-likes of the port sizes, matrices
         come back as 2-D arrays. With ``options.symbolic_parameters`` each takes ``p`` last.
         """
-        folder, code = cached_generation(self.spec, options)
+        folder, code = cached_generation(generation_spec(self.spec, options), options)
         return load_library(Path(folder), self.spec.name, code.quantities)
 
     def simulate(self, options: SimulationOptions | None = None, plant: str = "runtime",

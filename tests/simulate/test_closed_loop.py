@@ -215,3 +215,58 @@ def test_a_csv_trajectory_shorter_than_a_step_names_the_file_not_duration(tmp_pa
     assert_input_error(["simulate", "planar2", "--trajectory", "csv", "--trajectory-file", str(path), "--csv", str(csv)],
                        capsys, f"{path}: column t: the last sample's t = 4e-09 s is the run's duration, shorter than "
                                "--step 0.001 s", csv)
+
+
+def _edited_ur5(tmp_path, mass: float, damping: float):
+    """The UR5's URDF with the upper arm's mass changed at a constant first moment m c and
+    inertia about the joint frame (what theta's m alone changes), and the elbow's viscous
+    friction set: the plant of ``--plant-param upper_arm_link_m=..,elbow_joint_fv=..`` read
+    by the URDF parser instead. The file's upper arm: 8.393 kg at z = 0.28 m, Ixx = Iyy =
+    0.22689067591 kg m^2 about the centre."""
+    from conftest import UR5, robot_data
+
+    m0, z0, i0 = 8.393, 0.28, 0.22689067591
+    z1 = m0 * z0 / mass
+    i1 = i0 + m0 * z0 ** 2 - mass * z1 ** 2
+    old = ('<mass value="8.393"/>\n      <origin rpy="0 0 0" xyz="0.0 0.0 0.28"/>\n      '
+           '<inertia ixx="0.22689067591" ixy="0.0" ixz="0.0" iyy="0.22689067591"')
+    new = (f'<mass value="{mass!r}"/>\n      <origin rpy="0 0 0" xyz="0.0 0.0 {z1!r}"/>\n      '
+           f'<inertia ixx="{i1!r}" ixy="0.0" ixz="0.0" iyy="{i1!r}"')
+    elbow = '<limit effort="150.0" lower="-3.14159265359" upper="3.14159265359" velocity="3.15"/>\n    '
+    text = open(robot_data(UR5)).read()
+    assert text.count(old) == 1 and text.count(elbow + '<dynamics damping="0.0"') == 1
+    text = text.replace(old, new).replace(elbow + '<dynamics damping="0.0"', elbow + f'<dynamics damping="{damping!r}"')
+    path = tmp_path / "ur5_robot.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_a_urdf_plants_inertial_parameters_are_the_edited_urdfs_plant(tmp_path):
+    """``--plant-param`` with a URDF arm's theta names (ctgen.dynamics.inertial_parameters):
+    the run equals the nominal controller on the plant of a URDF file edited to those
+    numbers, read by the URDF parser with compiled-in numbers; and MuJoCo's plant, edited
+    through its MjSpec, agrees."""
+    from conftest import UR5, robot_data
+
+    from ctgen import spec
+    from ctgen.simulate import mujoco_plant
+    from ctgen.simulate.closed_loop import simulate_spec
+
+    fields = {"timing.duration": 0.5, "plant.params": {"upper_arm_link_m": 10.4, "elbow_joint_fv": 2.0}}
+    ur5 = spec.load(robot_data(UR5))
+    by_p = simulate_spec(ur5, from_fields(fields))
+    edited = spec.load(str(_edited_ur5(tmp_path, 10.4, 2.0)))
+    by_file = simulate_spec(edited, from_fields({"timing.duration": 0.5, "model.spec": ur5}))
+    nominal = simulate_spec(ur5, from_fields({"timing.duration": 0.5}))
+    assert np.max(np.abs(by_p.data - by_file.data)) < 1e-9 < np.max(np.abs(by_p.data - nominal.data))
+    in_mujoco = mujoco_plant.simulate(ur5, from_fields(fields))
+    assert np.max(np.abs(by_p.data - in_mujoco.data)) < 1e-9
+
+
+def test_an_unknown_plant_param_of_a_urdf_names_its_inertial_parameters(tmp_path, capsys):
+    from conftest import UR5, robot_data
+
+    csv = tmp_path / "run.csv"
+    assert_input_error(["simulate", robot_data(UR5), "--plant-param", "upper_arm_m=9", "--csv", str(csv)], capsys,
+                       "or the URDF's inertial parameters shoulder_link_m, ..., wrist_3_joint_Ia (78; ctgen generate "
+                       "--symbolic-params lists them)", csv)

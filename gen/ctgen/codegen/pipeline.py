@@ -17,6 +17,7 @@ from ctgen.codegen import emit, functions, kinematics, laws, linearise, regresso
 from ctgen.codegen.ports import GeneratedFunction, Port
 from ctgen.common.errors import UsageError
 from ctgen.common.files import write_folder
+from ctgen.dynamics.inertial_parameters import is_urdf_arm, with_inertial_parameters
 from ctgen.dynamics.symbolic import FORMULATIONS, SymbolicModel, derive, symbolic_models
 from ctgen.spec.types import RobotSpec
 
@@ -329,6 +330,16 @@ def emit_code(spec: RobotSpec, options: GenerationOptions, lowered: LoweredFunct
                                f.function.n_instructions(), emitted.work[f.quantity]) for f in generated)
     return GeneratedCode(spec.name, spec.digest, emit.banner_source(spec), options, model.formulation, parameters,
                          infos, emitted.files)
+
+
+def generation_spec(spec: RobotSpec, options: GenerationOptions) -> RobotSpec:
+    """The spec ``ctgen generate`` and the Python API generate from: ``spec``, or under
+    symbolic parameters a URDF arm with its inertial numbers (theta) as parameters, so its
+    ``p`` is not empty (:mod:`ctgen.dynamics.inertial_parameters`). The closed loop, the
+    robustness analysis and the other internal users generate from the spec they build."""
+    if options.symbolic_parameters and is_urdf_arm(spec):
+        return with_inertial_parameters(spec)
+    return spec
 
 
 def generate(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> GeneratedCode:

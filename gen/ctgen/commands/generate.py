@@ -14,6 +14,7 @@ from ctgen.codegen.pipeline import (
     check_overwrite,
     generate,
     generated_file_names,
+    generation_spec,
 )
 from ctgen.commands import options
 
@@ -31,7 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of GenerationOptions."""
     parser.add_argument("--symbolic-params", action="store_true",
-                        help="keep the spec's parameters as a runtime input p of every function")
+                        help="keep the spec's parameters as a runtime input p of every function (a URDF arm's: its "
+                             "inertial parameters, 10 per body and friction and armature per joint, named by link "
+                             "and joint)")
     parser.add_argument("--formulation", choices=FORMULATION_CHOICES, default=None,
                         help="how id, ct_pd and N are computed: recursive Newton-Euler, Lagrange's M a + N, "
                              "or auto (default), the one with fewer operations")
@@ -57,11 +60,12 @@ def generation_options(args) -> GenerationOptions:
 
 
 def run(args) -> int:
-    spec = options.load_spec(args)
+    generation = generation_options(args)
+    spec = generation_spec(options.load_spec(args), generation)
     out = options.check_output_folder(args.output or str(Path("generated") / spec.name), "-o")
     if not args.force:
         check_overwrite(out, generated_file_names(spec.name), spec.digest, banner_source(spec))  # before the work: a quick refusal
-    code = generate(spec, generation_options(args))
+    code = generate(spec, generation)
     written = code.write(out, force=args.force)
     for line in written_lines(written, code.robot, code.quantities):
         print(line)

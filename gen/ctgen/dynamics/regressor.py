@@ -39,8 +39,8 @@ FIELD_MEANINGS = {
     "fv": "viscous friction (N m s/rad or N s/m)", "fc": "Coulomb friction (N m or N)",
     "Ia": "armature, reflected rotor inertia (kg m^2 or kg)",
 }
-# Entries (row, column) of the 3x3 inertia for BODY_FIELDS[4:].
-_INERTIA_ENTRIES = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
+#: Entries (row, column) of the 3x3 inertia for BODY_FIELDS[4:].
+INERTIA_ENTRIES = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
 
 
 def standard_count(n: int) -> int:
@@ -66,7 +66,7 @@ def _standard_bodies(theta, n: int, algebra) -> list:
     for i in range(n):
         p = [theta[width * i + k] for k in range(width)]
         inertia = algebra.zeros(3, 3)
-        for value, (r, c) in zip(p[4:], _INERTIA_ENTRIES):
+        for value, (r, c) in zip(p[4:], INERTIA_ENTRIES):
             inertia[r, c] = value
             inertia[c, r] = value
         joint = [theta[width * n + len(JOINT_FIELDS) * i + k] for k in range(len(JOINT_FIELDS))]
@@ -134,7 +134,7 @@ def standard_parameters(chain: Chain) -> list[sp.Expr]:
     bodies, joints = [], []
     for i, (joint, link) in enumerate(zip(chain.joints, chain.links)):
         mass, first_moment, origin = joint_frame_standard(joint, link)
-        bodies += [mass, *first_moment, *(origin[r, c] for r, c in _INERTIA_ENTRIES)]
+        bodies += [mass, *first_moment, *(origin[r, c] for r, c in INERTIA_ENTRIES)]
         joints += [chain.viscous[i], chain.coulomb[i], chain.armature[i]]
     return [sp.sympify(e) for e in bodies + joints]
 
@@ -150,7 +150,7 @@ def body_inertial(theta: np.ndarray, body: int) -> tuple[float, np.ndarray, np.n
     p = theta[len(BODY_FIELDS) * body:len(BODY_FIELDS) * (body + 1)]
     mass, first = p[0], np.asarray(p[1:4], float)
     origin = np.zeros((3, 3))
-    for value, (r, c) in zip(p[4:], _INERTIA_ENTRIES):
+    for value, (r, c) in zip(p[4:], INERTIA_ENTRIES):
         origin[r, c] = origin[c, r] = value
     com = first / mass if mass > 0 else np.zeros(3)
     centroidal = origin - mass * (com @ com * np.eye(3) - np.outer(com, com))

@@ -19,6 +19,7 @@ from ctgen.common.errors import BuildError, OptionError, SimulationError, SpecEr
 from ctgen.common.files import staged_all
 from ctgen.common.run_log import SimulationResult, parse_csv
 from ctgen.common.text import quoted
+from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, with_inertial_parameters
 from ctgen.dynamics.model_error import scale_names
 from ctgen.simulate import controller_model, posture, reference_csv
 from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, flags_as_fields, option_vector
@@ -228,6 +229,8 @@ def parameter_vectors(spec: RobotSpec, ctrl_overrides: dict, plant_overrides: di
             extra = (" (model-error scales are the controller's: model.params)"
                      if unknown[0] in scale_names(spec.nq) else "")
             listed = ", ".join(known) if known else "none; a payload adds payload_mass, ... (the spec's [payload])"
+            if is_urdf_arm(spec) and not set(parameter_names(spec)) & set(known):
+                listed += f"; or the URDF's inertial parameters {inertial_names_text(spec)}"
             raise OptionError(option, f"{spec.name} has no parameter {unknown[0]!r}{extra} (known: {listed})")
 
     def vector(overrides: dict) -> tuple:
@@ -240,6 +243,24 @@ def plant_overrides(spec: RobotSpec, options: SimulationOptions) -> dict:
     """The plant's parameter values by name: its payload's numbers, then plant_params."""
     payload = dict(zip(PAYLOAD_PARAMETERS, options.plant.payload.values)) if options.plant.payload else {}
     return {**payload, **options.plant.params}
+
+
+def inertial_names_text(spec: RobotSpec) -> str:
+    """The inertial parameters of a URDF arm, shortly (``ctgen generate --symbolic-params``
+    lists them all)."""
+    names = parameter_names(spec)
+    return f"{names[0]}, ..., {names[-1]} ({len(names)}; ctgen generate --symbolic-params lists them)"
+
+
+def with_named_inertial_parameters(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
+    """``spec``, or a URDF arm with its inertial parameters theta as parameters
+    (ctgen.dynamics.inertial_parameters) when either side names one of them
+    (``--plant-param upper_arm_link_m=9``, ``--ctrl-param elbow_joint_fv=0.5``): only
+    then, as theta in p costs the compiled-in numbers' regrouping."""
+    named = set(options.model.params) | set(options.plant.params)
+    if is_urdf_arm(spec) and named & set(parameter_names(spec)):
+        return with_inertial_parameters(spec)
+    return spec
 
 
 def simulation_spec(spec: RobotSpec, options: SimulationOptions) -> RobotSpec:
@@ -316,7 +337,7 @@ def run_code(spec: RobotSpec, options: SimulationOptions) -> RunCode:
         return controller_spec_code(spec, options)
     if not (options.model.params or options.plant.params or options.plant.payload):
         return RunCode(spec, cached_generation(spec)[0])
-    spec = simulation_spec(spec, options)
+    spec = with_named_inertial_parameters(simulation_spec(spec, options), options)
     with_scales = bool(set(options.model.params) & set(scale_names(spec.nq)))
     plant_p, ctrl_p = parameter_vectors(spec, options.model.params, plant_overrides(spec, options), with_scales)
     names = [k for k, _ in spec.parameters]
@@ -341,7 +362,7 @@ def controller_spec_code(spec: RobotSpec, options: SimulationOptions) -> RunCode
     if spec.explicit is not None:
         raise OptionError("model.spec", f"{spec.name} has explicit dynamics and no bodies; "
                                         "a second controller model needs a chain")
-    spec = simulation_spec(spec, options)
+    spec = with_named_inertial_parameters(simulation_spec(spec, options), options)
     plant_p, _ = parameter_vectors(spec, {}, plant_overrides(spec, options), False)
     names = [k for k, _ in spec.parameters]
     plant_problem(spec, dict(zip(names, plant_p)))

@@ -35,6 +35,8 @@ import numpy as np
 from ctgen.codegen import mjcf
 from ctgen.common.errors import OptionError, SpecError, UsageError
 from ctgen.common.text import one_line, quoted
+from ctgen.dynamics.inertial_parameters import parameter_names, with_inertial_parameters
+from ctgen.dynamics.regressor import BODY_FIELDS, INERTIA_ENTRIES, JOINT_FIELDS, body_inertial
 from ctgen.simulate.closed_loop import (
     RunCode,
     SimulationResult,
@@ -176,8 +178,8 @@ def model_spec(spec: RobotSpec, step: float, integrator: str = "rk4", parameters
         geometry = "capsules"
     else:
         values = {**dict(spec.parameters), **(parameters or {})}
-        unknown = sorted(set(values) - set(PAYLOAD_PARAMETERS))
-        if unknown:  # a URDF's only named parameters are its payload's
+        unknown = sorted(set(values) - set(PAYLOAD_PARAMETERS) - set(parameter_names(spec)))
+        if unknown:  # a URDF's only named parameters are its payload's and its inertial ones
             raise OptionError("plant.params", f"{spec.name} has no parameter {unknown[0]!r}")
         model, geometry = _parsed(mujoco, mjcf.prepared_urdf(spec, keep_collision=True), spec), "collision geometry"
         try:
@@ -185,12 +187,52 @@ def model_spec(spec: RobotSpec, step: float, integrator: str = "rk4", parameters
         except ValueError as exc:
             model = _parsed(mujoco, mjcf.prepared_urdf(spec, keep_collision=False), spec)
             geometry = f"no meshes ({one_line(str(exc).splitlines()[0])})"
+        _set_inertial_parameters(model, spec, values)
         _add_payload(model, spec, values)
         model.option.gravity = _gravity_in_base(mujoco, _compiled(mujoco, model, spec), spec)
     model.option.timestep = step
     model.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
     model.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
     return model, geometry
+
+
+def _standard(mass: float, com, inertia: np.ndarray) -> np.ndarray:
+    """The ten standard parameters (BODY_FIELDS) of a body's mass, centre and inertia about it."""
+    com = np.asarray(com, float)
+    origin = inertia + mass * (com @ com * np.eye(3) - np.outer(com, com))
+    return np.array([mass, *(mass * com), *(origin[r, c] for r, c in INERTIA_ENTRIES)])
+
+
+def _set_inertial_parameters(model, spec: RobotSpec, values: dict) -> None:
+    """A URDF arm's inertial parameters theta (ctgen.dynamics.inertial_parameters) in
+    ``values`` as edits of the MjSpec. ctgen's body i is the URDF link its joint moves with
+    the fixed links below it merged in; MuJoCo keeps those as bodies of their own
+    (``fusestatic`` off), so the link's MuJoCo body is given the difference theta - theta_0,
+    in the joint frame, which is that body's frame. Friction and armature are the joint's
+    damping, frictionloss and armature."""
+    names = parameter_names(spec)
+    if not set(values) & set(names):
+        return
+    nominal = dict(with_inertial_parameters(spec).parameters)
+    theta = np.array([float(values.get(k, nominal[k])) for k in names])
+    delta = theta - np.array([nominal[k] for k in names])
+    width, n = len(BODY_FIELDS), spec.nq
+    for i, joint in enumerate(spec.joints):
+        change = delta[width * i:width * (i + 1)]
+        if change.any():
+            body = model.body(joint.link)
+            ixx, iyy, izz, ixy, ixz, iyz = body.fullinertia
+            own = _standard(body.mass, body.ipos, np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+            mass, com, inertia = body_inertial(own + change, 0)
+            tensor = mjcf.floored_inertia(inertia)
+            body.mass, body.ipos, body.explicitinertial = mass, com, True
+            body.fullinertia = [tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2], tensor[1, 2]]
+        start = width * n + len(JOINT_FIELDS) * i
+        viscous, coulomb, armature = theta[start:start + len(JOINT_FIELDS)]
+        if delta[start:start + len(JOINT_FIELDS)].any():
+            dof = model.joint(joint.name)
+            dof.damping = [viscous, *dof.damping[1:]]
+            dof.frictionloss, dof.armature = coulomb, armature
 
 
 def _add_payload(model, spec: RobotSpec, values: dict) -> None:
