@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 from pathlib import Path
@@ -116,3 +117,19 @@ def planar2_closed_form_jacobian(q, a1: float, a2: float):
     s1, c1, s12, c12 = np.sin(q[0]), np.cos(q[0]), np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
     return np.array([[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12], [0.0, 0.0], [0.0, 0.0],
                      [0.0, 0.0], [1.0, 1.0]])
+
+
+@functools.lru_cache(maxsize=None)
+def own_model_loop(robot: str, symbolic: bool = False):
+    """The linearised loop of ``robot``'s controller on its own model, as one CasADi
+    Function of (q, dq, ddqr, kp, kv, mc, nc[, p]) -> (A1, A2, F), and the spec."""
+    import casadi as ca
+
+    from ctgen import spec
+    from ctgen.codegen import linearise, pipeline
+
+    s = spec.load(robot)
+    model = pipeline.symbolic_model(s, pipeline.GenerationOptions(symbolic_parameters=symbolic))
+    loop = linearise.scaled_own_model(model)
+    inputs = [sx for _, sx in loop.inputs] + ([model.p] if model.p is not None else [])
+    return ca.Function("loop", inputs, [loop.A1, loop.A2, loop.F]), s

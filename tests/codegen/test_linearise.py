@@ -2,33 +2,19 @@
 
 from __future__ import annotations
 
-import functools
-
-import casadi as ca
 import numpy as np
 import pytest
 import reference_planar2 as book
-
-from ctgen import spec
-from ctgen.codegen import linearise, pipeline
+from conftest import own_model_loop
 
 # Closed forms versus an LDL^T solve of a well-conditioned 2x2 or 3x3: rounding only.
 ROUNDING_TOLERANCE = 1e-9
 
 
-@functools.lru_cache(maxsize=None)
-def _loop(robot: str, symbolic: bool = False):
-    s = spec.load(robot)
-    model = pipeline.symbolic_model(s, pipeline.GenerationOptions(symbolic_parameters=symbolic))
-    loop = linearise.scaled_own_model(model)
-    inputs = [sx for _, sx in loop.inputs] + ([model.p] if model.p is not None else [])
-    return ca.Function("loop", inputs, [loop.A1, loop.A2, loop.F]), s
-
-
 @pytest.mark.parametrize("robot", ["planar2", "egeland3c", "egeland3"])
 def test_exact_model_gives_the_nominal_decoupled_loop(robot):
     # hand: M_C = M, N_C = N  =>  A1 = M^-1 (-M Kp) = -Kp and A2 = -Kv at any state
-    f, s = _loop(robot)
+    f, s = own_model_loop(robot)
     n = s.nq
     rng = np.random.default_rng(5)
     for _ in range(10):
@@ -42,7 +28,7 @@ def test_exact_model_gives_the_nominal_decoupled_loop(robot):
 
 def test_no_compensation_on_planar2_against_the_book_equations():
     # hand: n_C = 0 and dq = 0, ddq = 0: A1 = M^-1 (-dG/dq - M Kp), A2 = M^-1 (-dV/d(dq)) = 0
-    f, _ = _loop("planar2")
+    f, _ = own_model_loop("planar2")
     rng = np.random.default_rng(6)
     kp, kv = np.array([100.0, 100.0]), np.array([20.0, 20.0])
     for _ in range(10):
@@ -59,7 +45,7 @@ def test_no_compensation_on_planar2_against_the_book_equations():
 
 def test_no_compensation_velocity_terms_on_planar2():
     # hand: n_C = 0: A2 = M^-1 (-dV/d(dq) - M Kv) with V of the book's equation (1)
-    f, _ = _loop("planar2")
+    f, _ = own_model_loop("planar2")
     q, dq = np.array([0.3, -0.7]), np.array([0.9, -1.3])
     h = -book.M2 * book.A1 * book.A2 * np.sin(q[1])
     dV = np.array([[2 * h * dq[1], 2 * h * (dq[0] + dq[1])], [-2 * h * dq[0], 0.0]])
@@ -72,7 +58,7 @@ def test_no_compensation_velocity_terms_on_planar2():
 def test_alpha_scales_the_first_block_only():
     # hand: M_C = diag(alpha, 1, 1) .* M with M block diagonal (M12 = M13 = 0 in eq 45):
     # M^-1 M_C = diag(alpha, 1, 1), so A1_11 = -alpha kp and nothing else changes
-    f, _ = _loop("egeland3")
+    f, _ = own_model_loop("egeland3")
     kp, kv = np.full(3, 100.0), np.full(3, 20.0)
     mc = np.ones((3, 3))
     mc[0, 0] = 0.7
@@ -86,7 +72,7 @@ def test_alpha_scales_the_first_block_only():
 def test_controller_parameters_are_a_separate_input():
     # hand: planar2 with every mass doubled in the controller only: M_C = 2 M, N_C = 2 N;
     # at dq = 0, ddq = 0: A1 = M^-1 (dG/dq - 2 M Kp) ... = dG/dq-term + (-2 Kp)
-    f, s = _loop("planar2", symbolic=True)
+    f, s = own_model_loop("planar2", symbolic=True)
     p = np.array([v for _, v in s.parameters])
     names = [k for k, _ in s.parameters]
     pc = p.copy()

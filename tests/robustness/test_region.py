@@ -10,7 +10,7 @@ import sys
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import PANDA, UR5, ctgen_env, robot_data
+from conftest import PANDA, UR5, assert_input_error, ctgen_env, robot_data
 
 from ctgen import spec
 from ctgen.codegen.pipeline import GenerationOptions, symbolic_model
@@ -188,3 +188,11 @@ def test_bad_options_are_one_line_exit_2(options, message, tmp_path):
                           cwd=tmp_path, capture_output=True, text=True, env=ctgen_env(), check=False)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
     assert not (tmp_path / "x.json").exists()
+
+
+def test_a_box_holding_a_plant_without_a_linearisation_is_one_line(tmp_path, capsys):
+    """planar2 without its first mass has a singular M(q) stretched out or folded (a
+    LinAlgError on NaN from deep in the ray search before): one line naming the plant and q."""
+    out = tmp_path / "region.json"
+    assert_input_error(["robustness", "planar2", "--uncertain", "theta1.mass=0:2", "--json", str(out)], capsys,
+                       "--uncertain: with theta1.mass = 0 the plant's linearised loop is not finite at q = [", out)

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ctgen_env
+from conftest import ctgen_env, own_model_loop
 from specs import planar2_with, replaced
 
 from ctgen import spec
@@ -121,13 +121,11 @@ def test_interval_side_bisects_a_known_boundary():
 def test_second_spec_as_the_controller_model_equals_controller_parameters(tmp_path):
     """Two routes to the same mismatch: planar2's controller believing m2 = 1.5 kg, once as a
     second spec (--controller-spec) and once as the controller's parameters pc."""
-    from test_linearise import _loop
-
     heavy = tmp_path / "heavy.toml"
     text = replaced(planar2_with("m2 = 1.0", "m2 = 1.5"), 'name = "planar2"', 'name = "heavy"')
     heavy.write_text(text)
     evaluator = egeland.LoopEvaluator(spec.load("planar2"), spec.load(str(heavy)))
-    f, s = _loop("planar2", True)
+    f, s = own_model_loop("planar2", True)
     p = np.array([v for _, v in s.parameters])
     pc = p.copy()
     pc[[k for k, _ in s.parameters].index("m2")] = 1.5

@@ -177,9 +177,16 @@ def margins(evaluator, loop: Loop, x: np.ndarray, p: np.ndarray) -> np.ndarray:
     shape (N, 3) (1/s)."""
     n = evaluator.n
     A1, A2 = evaluator(x[:, :n], x[:, n:2 * n], x[:, 2 * n:], p, loop.kp, loop.kv, loop.pc)
-    exact = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).real.max(axis=-1)
+    # a plant whose M(q) is singular (planar2 without its first mass, stretched out) has no
+    # linearisation there: its rows are NaN, for the caller to name (Analysis.checked)
+    finite = np.isfinite(A1).all(axis=(-2, -1)) & np.isfinite(A2).all(axis=(-2, -1))
+    out = np.full((len(x), 3), np.nan)
+    A1, A2 = A1[finite], A2[finite]
+    exact = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).real.max(axis=-1, initial=-np.inf)
     r = gerschgorin.radii(A1, A2, loop.kp, loop.kv, loop.ratio)
-    return np.stack([exact, (r - loop.disk).max(axis=-1), (r - loop.rigorous).max(axis=-1)], axis=-1)
+    out[finite] = np.stack([exact, (r - loop.disk).max(axis=-1, initial=-np.inf),
+                            (r - loop.rigorous).max(axis=-1, initial=-np.inf)], axis=-1)
+    return out
 
 
 def thresholds() -> np.ndarray:
@@ -224,7 +231,20 @@ class Analysis:
         if len(x) > self.chunk:
             return self.sweep(x, theta, "bisection", counted=False)
         self.points += len(x)
-        return margins(self.local, self.loop, x, self.model.plant_parameters(theta))
+        return self.checked(margins(self.local, self.loop, x, self.model.plant_parameters(theta)), x, theta)
+
+    def checked(self, m: np.ndarray, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """``m``, the margins at (x, theta), or a UsageError naming the first plant in the box
+        whose loop has no linearisation (a singular M(q), numbers out of range)."""
+        bad = np.flatnonzero(np.isnan(m).any(axis=1))
+        if bad.size == 0:
+            return m
+        k, n = bad[0], self.local.n
+        at = theta[k] if np.ndim(theta) == 2 else theta
+        values = ", ".join(f"{name} = {value:g}" for name, value in zip(self.model.names, at))
+        q = ", ".join(f"{v:.4g}" for v in x[k, :n])
+        raise UsageError(f"--uncertain: with {values} the plant's linearised loop is not finite at q = [{q}] "
+                         "(its M(q) is singular there, or its numbers out of range): the box must hold arms only")
 
     def sweep(self, x: np.ndarray, theta: np.ndarray, label: str, counted: bool = True) -> np.ndarray:
         """Margins (N, 3) in chunks on the runner; ``counted`` in the sweep's throughput."""
@@ -233,6 +253,7 @@ class Analysis:
         size = self.chunk
         chunks = [(self.loop, x[i:i + size], p[i:i + size]) for i in range(0, len(x), size)]
         out = np.concatenate(self.runner.map(chunk_margins, chunks, label)) if chunks else np.empty((0, 3))
+        out = self.checked(out, x, theta)
         if counted:
             self.sweep_seconds += time.perf_counter() - start
             self.sweep_points += len(x)
