@@ -140,9 +140,12 @@ def test_a_joint_that_never_moves_is_named(ur5, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda lines: [lines[0].replace("tau3", "torque3")] + lines[1:], "no column 'tau3'"),
-    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "nan", 1)] + lines[6:], "not finite"),
-    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "x1", 1)] + lines[6:], "is not a number"),
+    (lambda lines: [lines[0].replace("tau3", "torque3")] + lines[1:],
+     "line 1: missing column 'tau3' (the data needs t, q1..q6, tau1..tau6; dq1..dq6 optional)"),
+    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "nan", 1)] + lines[6:],
+     "line 6, column q2: must be a finite number"),
+    (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[2], "x1", 1)] + lines[6:],
+     "line 6, column q2: not a number: 'x1'"),
     (lambda lines: lines[:10], "too few samples"),
 ])
 def test_bad_data_is_one_line(ur5, logs, tmp_path, capsys, edit, message):
@@ -221,8 +224,59 @@ def test_a_fifo_and_a_device_are_one_line_not_a_hang(tmp_path, capsys):
     MemoryError traceback: both go through the bounded reader now."""
     fifo = tmp_path / "data.csv"
     os.mkfifo(fifo)
-    assert_input_error(["identify", "planar2", str(fifo)], capsys, "the file is empty", tmp_path / "none")
+    assert_input_error(["identify", "planar2", str(fifo)], capsys, f"{fifo}: empty file", tmp_path / "none")
     assert_input_error(["identify", "planar2", "/dev/zero"], capsys, "not a regular file or a pipe",
                        tmp_path / "none")
     assert_input_error(["identify", "planar2", str(PLANAR2_LOG), "--validate", "/dev/zero"], capsys,
                        "not a regular file or a pipe", tmp_path / "none")
+
+
+def _planar2_log_edited(path, edit) -> str:
+    """docs/examples/planar2_log.csv (t, q1, q2, dq1, dq2, tau1, tau2 every 10 ms) with
+    ``edit(rows)`` applied to its rows, each a list of fields, the header first."""
+    rows = [line.split(",") for line in PLANAR2_LOG.read_text().splitlines()]
+    path.write_text("".join(",".join(row) + "\n" for row in edit(rows)))
+    return str(path)
+
+
+def _bogus_tau1_first(rows):
+    """A second tau1 column, of zeros, before the logged one: the first of two was read (residual 38.9 N m)."""
+    return [row[:5] + (["tau1"] if k == 0 else ["0"]) + row[5:] for k, row in enumerate(rows)]
+
+
+def _underscored(rows):
+    """1_000 as line 3's tau1: float() reads 1000."""
+    rows[2][5] = "1_000"
+    return rows
+
+
+def _times_apart(step):
+    def edit(rows):
+        for k, row in enumerate(rows[1:]):
+            row[0] = repr(k * step)
+        return rows
+    return edit
+
+
+def _long_header(rows):
+    """A header line of 20 MB: it became a csv field-limit traceback."""
+    rows[0].append("x" * 20_000_000)
+    return [rows[0]] + [row + ["0"] for row in rows[1:]]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_bogus_tau1_first, "line 1, column 7: column 'tau1' appears twice (also column 6)"),
+    (_underscored, "line 3, column tau1: not a number: '1_000'"),
+    # LinAlgError in filtfilt, and scipy's butter refusing a cut-off of 0
+    (_times_apart(1e-300), "t: the samples are 1e-300 s apart; at least 1e-06 s"),
+    (_times_apart(5e-324), "t: the samples are 4.94e-324 s apart; at least 1e-06 s"),
+    # 20 kHz with the default 5 Hz cut-off: the filter's coefficients lose the positions
+    (_times_apart(5e-5), "--cutoff: 5 Hz is below 0.001 of the Nyquist frequency 10000 Hz"),
+    (_long_header, "line 1: the header row is longer than 100000 bytes"),
+])
+def test_bad_identification_data_is_one_line_naming_the_file(tmp_path, capsys, edit, message):
+    """Data ``identify`` took silently (a second tau1, 1_000) or with a traceback (samples
+    1e-300 s apart, a 20 MB header) in issue 23: exit 2, one line naming the file."""
+    data = _planar2_log_edited(tmp_path / "data.csv", edit)
+    out = tmp_path / "id.json"
+    assert_input_error(["identify", "planar2", data, "--json", str(out)], capsys, f"{data}: {message}", out)

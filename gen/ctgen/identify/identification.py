@@ -2,13 +2,14 @@
 squares, and a physically consistent full parameter set (``ctgen identify``).
 
 The data are a CSV with the simulator's columns (``t``, ``q<i>``, ``dq<i>``, ``tau<i>``;
-others ignored, ``dq`` optional). Velocities (when absent) and accelerations come from a
-zero-phase filtered derivative: positions (or the logged velocities) through a Butterworth
-low-pass run forwards and backwards (scipy ``filtfilt``), then central differences. The
-torques are left as logged: their noise stays white, so the residual gives honest
-standard deviations (filtered, its samples would be correlated and the deviations too
-small by the square root of the oversampling). The ends, where the filter has no past,
-are cut.
+others ignored, ``dq`` optional), read by the rules of every CSV input
+(:mod:`ctgen.common.csv_table`), at uniform times. Velocities (when absent) and
+accelerations come from a zero-phase filtered derivative: positions (or the logged
+velocities) through a Butterworth low-pass run forwards and backwards (scipy
+``filtfilt``), then central differences. The torques are left as logged: their noise stays
+white, so the residual gives honest standard deviations (filtered, its samples would be
+correlated and the deviations too small by the square root of the oversampling). The ends,
+where the filter has no past, are cut.
 
 The base regressor Y_b (:mod:`ctgen.dynamics.base_parameters`) is compiled once per arm
 into the build cache and evaluated over the samples in C (Panda: 5 us a state, against
@@ -28,8 +29,7 @@ the same base parameters, the one nearest the spec's.
 
 from __future__ import annotations
 
-import csv
-import io
+import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,16 +40,13 @@ import scipy.signal
 import sympy as sp
 
 from ctgen.build.host import compile_function
-from ctgen.common import files
+from ctgen.common import csv_table
 from ctgen.common.errors import SpecError
-from ctgen.common.text import quoted, toml_comment, toml_string
+from ctgen.common.text import toml_comment, toml_string
 from ctgen.dynamics.base_parameters import BaseParameters, base_parameters, numeric_base_regressor
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, JOINT_FIELDS, body_inertial, standard_values
 from ctgen.spec.types import RobotSpec
-
-#: Largest data file read (MB): a 7-joint arm at 1 kHz for an hour, with dq, is about 400 MB of text.
-MAX_DATA_MB = 500.0
 
 #: Low-pass cut-off of the derivative filter when none is given (Hz): ten times the top
 #: harmonic of ``ctgen excite``'s default trajectory (5 harmonics of a 10 s period).
@@ -59,6 +56,17 @@ FILTER_ORDER = 4
 #: Samples are uniform when every step is within this of the median (relative): the
 #: simulator logs fixed steps, printed to 17 digits.
 UNIFORM_STEP = 1e-6
+#: Shortest sample period (s), a log at 1 MHz: beyond any joint controller's (servo loops
+#: run at 1 to 40 kHz). Samples 1e-300 s apart made the derivatives overflow and the filter
+#: fail with a traceback (issue 23); from this period on, with every value at most
+#: csv_table.MAX_VALUE, dq stays below 1e18 and ddq below 1e30.
+MIN_STEP = 1e-6
+#: Lowest cut-off the filter takes, as a fraction of the Nyquist frequency. Below it the
+#: Butterworth filter's transfer-function coefficients (scipy's b, a) lose the precision the
+#: filtered positions need; measured against the same filter in second-order sections, the
+#: filtered signal is off by 4e-6 of its amplitude at 1e-3, 1.5e-4 at 5e-4 and 2e11 at 3e-5,
+#: and below about 1e-7 filtfilt's initial state is a singular linear system.
+MIN_CUTOFF_RATIO = 1e-3
 #: At least this many samples after the ends are cut, and at least as many rows as base
 #: parameters times this (fewer leave the standard deviations meaningless).
 MIN_SAMPLES = 20
@@ -171,85 +179,28 @@ class Identification:
 
 
 def read_csv(path: Path | str, n: int) -> tuple[np.ndarray, dict]:
-    """The columns ``t``, ``q1..qn``, ``tau1..taun`` and, if present, ``dq1..dqn`` of a CSV.
-
-    The header names are only compared with the expected ones, never used otherwise.
+    """The columns ``t``, ``q1..qn``, ``tau1..taun`` and, if present, ``dq1..dqn`` of a CSV,
+    read by the rules of every CSV input (:mod:`ctgen.common.csv_table`).
 
     Returns
     -------
     t : numpy.ndarray, shape (N,)
+        Sample times (s).
     columns : dict
-        ``"q"``, ``"tau"`` and maybe ``"dq"``, each shape (N, n).
+        ``"q"`` (rad or m), ``"tau"`` (N m or N) and maybe ``"dq"`` (rad/s or m/s), each
+        shape (N, n).
 
     Raises
     ------
     SpecError
-        A missing column, a value that is not a finite number, a row of the wrong length.
+        Naming the file, the line and column, and what breaks the rules.
     """
-    source = str(path)
-    try:
-        # the bounded reader: a FIFO without a writer reads as empty, a device is refused
-        text = files.read_input(path, "the data", MAX_DATA_MB).decode("utf-8", errors="replace")
-        with io.StringIO(text, newline="") as handle:
-            first = handle.readline()  # not the csv iterator: the numeric reader goes on from here
-            if not first.strip():
-                raise SpecError(source, "header", "the file is empty")
-            header = [h.strip() for h in next(csv.reader([first]))]
-            wanted = {"t": ["t"], "q": [f"q{i + 1}" for i in range(n)], "tau": [f"tau{i + 1}" for i in range(n)]}
-            velocities = [f"dq{i + 1}" for i in range(n)]
-            if all(v in header for v in velocities):
-                wanted["dq"] = velocities
-            for names in wanted.values():
-                for name in names:
-                    if name not in header:
-                        raise SpecError(source, "header", f"no column {name!r} (needs t, q1..q{n}, tau1..tau{n}; "
-                                                          f"dq1..dq{n} optional)")
-            index = {name: header.index(name) for names in wanted.values() for name in names}
-            columns = [index[name] for names in wanted.values() for name in names]
-            body = handle.tell()
-            try:  # numpy's C reader; on any problem the rows are read again one by one to name it
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", UserWarning)  # no rows: "too few samples" follows
-                    data = np.loadtxt(handle, delimiter=",", usecols=columns, ndmin=2, dtype=float)
-            except ValueError:
-                handle.seek(body)
-                data = _checked_rows(source, csv.reader(handle), header, index, wanted)
-    except OSError as exc:
-        raise SpecError(source, "", f"cannot read it ({exc.strerror})") from None
-    data = data.reshape(-1, len(columns))  # no rows at all: shape (0, columns)
-    bad = np.flatnonzero(~np.all(np.isfinite(data), axis=1))
-    if len(bad):
-        raise SpecError(source, f"data row {bad[0] + 1}", "holds a value that is not finite (NaN or infinity)")
-    out, start = {}, 1
-    for key, names in wanted.items():
-        if key != "t":
-            out[key] = data[:, start:start + n]
-            start += n
-    return data[:, 0], out
-
-
-def _checked_rows(source: str, reader, header: list, index: dict, wanted: dict) -> np.ndarray:
-    """The rows read one by one, for the message that names the first bad one."""
-    rows = []
-    for line, row in enumerate(reader, start=2):
-        if not row:
-            continue
-        if len(row) != len(header):
-            raise SpecError(source, f"line {line}", f"has {len(row)} fields, the header {len(header)}")
-        fields = [row[index[name]] for names in wanted.values() for name in names]
-        bad = [f for f in fields if not _is_number(f)]
-        if bad:
-            raise SpecError(source, f"line {line}", f"{quoted(bad[0])} is not a number")
-        rows.append([float(f) for f in fields])
-    return np.array(rows, dtype=float).reshape(len(rows), -1)
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    q, tau, dq = ([f"{group}{i + 1}" for i in range(n)] for group in ("q", "tau", "dq"))
+    table = csv_table.read_table(path, "the data", ["t", *q, *tau], [dq])
+    columns = {"q": table.block(q), "tau": table.block(tau)}
+    if dq[0] in table.names:
+        columns["dq"] = table.block(dq)
+    return table.column("t"), columns
 
 
 def samples_from_csv(path: Path | str, n: int, cutoff: float | None = None) -> Samples:
@@ -264,29 +215,60 @@ def samples_from_csv(path: Path | str, n: int, cutoff: float | None = None) -> S
     cutoff : float, optional
         Low-pass cut-off (Hz), DEFAULT_CUTOFF_HZ by default; at or above the Nyquist
         frequency nothing is filtered.
+
+    Raises
+    ------
+    SpecError
+        The file breaks the rules of a CSV input, or its samples are too few, not at uniform
+        times, closer than MIN_STEP, or too fast for the filter at ``cutoff``.
     """
     source = str(path)
     t, columns = read_csv(path, n)
     if t.size < MIN_SAMPLES:
         raise SpecError(source, "", f"too few samples: {t.size} rows (at least {MIN_SAMPLES})")
+    step = _sample_period(t, source)
+    rate = 1.0 / step
+    cutoff = DEFAULT_CUTOFF_HZ if cutoff is None else cutoff
+    filtering = _filters(cutoff, rate, source)
+    edge = max(2, int(np.ceil(rate / cutoff))) if filtering else 2
+    keep = slice(edge, t.size - edge)
+    if t[keep].size < MIN_SAMPLES:  # before filtering: it would be work thrown away
+        raise SpecError(source, "", f"too few samples: {t.size} rows, {t[keep].size} once the filter's ends are "
+                                    f"cut (at least {MIN_SAMPLES}; a higher --cutoff cuts less)")
+    filtered = _low_pass(cutoff, rate) if filtering else (lambda x: x)
+    q = filtered(columns["q"])
+    dq = filtered(columns["dq"]) if "dq" in columns else np.gradient(q, step, axis=0)
+    ddq = np.gradient(dq, step, axis=0)
+    return Samples(t[keep], columns["q"][keep], dq[keep], ddq[keep], columns["tau"][keep])
+
+
+def _sample_period(t: np.ndarray, source: str) -> float:
+    """The period (s) of the sample times ``t``, shape (N,), refused unless uniform and at
+    least MIN_STEP."""
     steps = np.diff(t)
     step = float(np.median(steps))
     if not step > 0 or np.max(np.abs(steps - step)) > UNIFORM_STEP * step:
         raise SpecError(source, "t", "the samples must be at uniform, increasing times")
-    rate = 1.0 / step
-    cutoff = DEFAULT_CUTOFF_HZ if cutoff is None else cutoff
-    if not cutoff > 0:
-        raise SpecError(source, "--cutoff", f"must be positive, got {cutoff}")
-    filtered = (lambda x: x) if cutoff >= rate / 2 else _low_pass(cutoff, rate)
-    q = filtered(columns["q"])
-    dq = filtered(columns["dq"]) if "dq" in columns else np.gradient(q, step, axis=0)
-    ddq = np.gradient(dq, step, axis=0)
-    edge = 2 if cutoff >= rate / 2 else max(2, int(np.ceil(rate / cutoff)))
-    keep = slice(edge, t.size - edge)
-    if t[keep].size < MIN_SAMPLES:
-        raise SpecError(source, "", f"too few samples: {t.size} rows, {t[keep].size} once the filter's ends are "
-                                    f"cut (at least {MIN_SAMPLES}; a higher --cutoff cuts less)")
-    return Samples(t[keep], columns["q"][keep], dq[keep], ddq[keep], columns["tau"][keep])
+    if step < MIN_STEP * (1 - UNIFORM_STEP):  # a log at 1 MHz passes, its rounded times too
+        raise SpecError(source, "t", f"the samples are {step:.3g} s apart; at least {MIN_STEP:g} s, a log of at "
+                                     f"most {1 / MIN_STEP:g} Hz")
+    return step
+
+
+def _filters(cutoff: float, rate: float, source: str) -> bool:
+    """Whether samples at ``rate`` (Hz) are low-pass filtered at ``cutoff`` (Hz): not at or
+    above the Nyquist frequency; refused below MIN_CUTOFF_RATIO of it."""
+    if not (cutoff > 0 and math.isfinite(cutoff)):
+        raise SpecError(source, "--cutoff", f"must be a positive number, got {cutoff}")
+    nyquist = rate / 2
+    if cutoff >= nyquist:
+        return False
+    if cutoff < MIN_CUTOFF_RATIO * nyquist:
+        raise SpecError(source, "--cutoff", f"{cutoff:g} Hz is below {MIN_CUTOFF_RATIO:g} of the Nyquist frequency "
+                                            f"{nyquist:g} Hz of samples {1 / rate:.3g} s apart, where the filter "
+                                            f"loses its precision: at least {MIN_CUTOFF_RATIO * nyquist:g} Hz, "
+                                            f"or the data decimated")
+    return True
 
 
 def _low_pass(cutoff: float, rate: float):
