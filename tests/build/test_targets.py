@@ -15,6 +15,7 @@ from ctgen import commands
 from ctgen.build import host as build_stage
 from ctgen.build import targets
 from ctgen.common.errors import BuildError
+from ctgen.common.verification import relative_error
 from ctgen.simulate.closed_loop import parse_csv
 
 #: float has eps = 6.0e-8. The worst function is fd, whose LDL^T solve amplifies rounding
@@ -40,11 +41,16 @@ def _needs(*tools):
 
 
 @pytest.fixture(scope="module")
-def generated(tmp_path_factory, planar2_spec):
+def planar2_code(planar2_spec):
     from ctgen.codegen import pipeline
 
+    return pipeline.generate(planar2_spec)
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory, planar2_code):
     folder = tmp_path_factory.mktemp("targets") / "planar2"
-    pipeline.generate(planar2_spec).write(folder)
+    planar2_code.write(folder)
     return folder
 
 
@@ -338,3 +344,169 @@ def test_build_for_the_host_runs_as_a_user_runs_it(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "a controller step links" in out and "ran Example 3.4-1 (double) natively" in out, out
     assert "float vs double" in out, out
+
+
+# -- the comparison of every generated function, judged on the conditioning --------------
+
+
+def _call(built, samples, seed=targets.CALL_SEED):
+    return targets.run_program(built, built.caller, [str(samples), str(seed)])
+
+
+def _plant(output: str, function: str, sample: int, factor: float) -> str:
+    """``output`` of ctgen_call with every value of one function's port 0 at one sample
+    multiplied by ``factor``: a difference as a miscompiled function would make."""
+    lines = output.splitlines()
+    for i, line in enumerate(lines):
+        name, at, port, *values = line.split(",")
+        if (name, int(at), int(port)) == (function, sample, 0):
+            lines[i] = ",".join([name, at, port, *(repr(float(v) * factor) for v in values)])
+            return "\n".join(lines) + "\n"
+    raise AssertionError(f"{function} sample {sample} not in the output")
+
+
+@pytest.mark.parametrize("seed", [targets.CALL_SEED, 7])
+def test_call_inputs_are_the_inputs_ctgen_call_evaluates(seed, planar2_code, generated, host_builds):
+    """call_inputs reproduces runtime_c/call_main.c's draws: every function evaluated at
+    them through ctypes gives ctgen_call's own outputs, in double, to the last bits."""
+    outputs = targets.parse_call_output(_call(host_builds["double"], 3, seed))
+    inputs = targets.call_inputs(planar2_code.functions, 3, planar2_code.parameters, seed)
+    lib = build_stage.load_library(generated, "planar2", planar2_code.quantities)
+    for quantity in planar2_code.quantities:
+        for sample in range(3):
+            for port, value in enumerate(lib[quantity](*inputs[quantity][sample])):
+                reference = outputs[(f"planar2_{quantity}", port)][sample]
+                assert relative_error(value.ravel(order="F"), reference) <= 1e-14, (quantity, sample, port)
+
+
+def test_task_conditions_are_the_books(planar2_code, generated):
+    """The condition Lambda is judged by, at ctgen_call's inputs, from the book's M and J
+    (Lewis et al., typed by hand) rather than from ctgen: the same numbers."""
+    import reference_planar2 as book
+    from conftest import planar2_closed_form_jacobian
+
+    conditions = targets.task_conditions(generated, "planar2", planar2_code.functions, 50)
+    assert set(conditions) == {("planar2_Lambda", 0), ("planar2_osc", 0)}
+    expected = []
+    for (q,) in targets.call_inputs(planar2_code.functions, 50)["Lambda"]:
+        J = planar2_closed_form_jacobian(q, book.A1, book.A2)[:2]  # the task rows x, y
+        expected.append(targets.task_condition(J @ np.linalg.solve(book.inertia_matrix(q), J.T)))
+    np.testing.assert_allclose(conditions[("planar2_Lambda", 0)], expected, rtol=1e-6)
+    assert np.all(conditions[("planar2_osc", 0)] >= 1)
+
+
+@pytest.fixture(scope="module")
+def judged_planar2(planar2_code, generated, host_builds):
+    """ctgen_call in double and in float on the host (float against double differs more
+    than any target from the host in one precision) and the conditions of its inputs."""
+    samples = targets.PRECISION_SAMPLES
+    conditions = targets.task_conditions(generated, "planar2", planar2_code.functions, samples)
+    return _call(host_builds["double"], samples), _call(host_builds["float"], samples), conditions
+
+
+def test_well_conditioned_inputs_of_the_task_inertia_are_compared(judged_planar2):
+    double, single, conditions = judged_planar2
+    (name, worst), judged = targets.compare_calls(double, single, "float", conditions)
+    assert worst <= targets.CROSS_RUN_RTOL["float"] and name not in {"planar2_Lambda", "planar2_osc"}
+    assert [r.key for r in judged] == [("planar2_Lambda", 0), ("planar2_osc", 0)]
+    for result in judged:
+        condition = conditions[result.key]
+        assert result.passed, result
+        assert result.set_aside == int((condition > targets.TASK_CONDITION_MAX).sum())
+        assert result.compared + result.set_aside == targets.PRECISION_SAMPLES
+        # the planar arm's seeded states come near its stretched-arm singularity, yet most
+        # are well conditioned and judged against little more than the plain tolerance
+        well = condition <= 100
+        assert well.sum() >= 100 and result.compared >= well.sum()
+    lines = targets.call_comparison_lines("host float vs double", double, single, "float", conditions)
+    assert lines[0].startswith("host float vs double, every generated function at 200 inputs: worst relative "
+                               "difference ") and lines[0].endswith("; planar2_Lambda, planar2_osc below) ok")
+    assert lines[1].startswith("  planar2_Lambda by cond(J_t M^-1 J_t^T), unit diagonal: 0 of 200 inputs set aside "
+                               "as near-singular (cond > 1e+06); nearest its tolerance 0.0001 + 4 eps cond: ")
+    assert len(lines) == 3 and all(line.endswith(" ok") for line in lines)
+
+
+def test_a_planted_difference_in_a_well_conditioned_input_fails(judged_planar2):
+    """The set-aside cannot hide a real difference: 1 % in Lambda at its best-conditioned
+    input, or 0.1 % in fd at one input, fails the comparison."""
+    double, single, conditions = judged_planar2
+    best = int(np.argmin(conditions[("planar2_Lambda", 0)]))
+    assert targets.allowed_difference("float", conditions[("planar2_Lambda", 0)][best]) < 1e-3
+    lines = targets.call_comparison_lines("planted", double, _plant(single, "planar2_Lambda", best, 1.01), "float",
+                                          conditions)
+    assert lines[0].endswith(" ok") and lines[1].endswith(" FAILED") and lines[2].endswith(" ok")
+    assert ": 1.000e-02 at cond " in lines[1]
+    lines = targets.call_comparison_lines("planted", double, _plant(single, "planar2_fd", 17, 1.001), "float",
+                                          conditions)
+    assert lines[0].endswith("(planar2_fd; planar2_Lambda, planar2_osc below) FAILED")
+    # a difference of the size of Lambda itself fails at every input, whatever its condition
+    wrong = single
+    for sample in range(targets.PRECISION_SAMPLES):
+        wrong = _plant(wrong, "planar2_osc", sample, 1.5)
+    assert targets.compare_calls(double, wrong, "float", conditions)[1][1].passed is False
+
+
+def test_only_near_singular_inputs_are_set_aside_and_counted():
+    """judge_conditioned on known numbers: the input with cond above TASK_CONDITION_MAX is
+    set aside and counted, every other one is judged against 1e-4 + 4 eps cond, and a
+    non-finite difference at a compared input fails."""
+    eps = targets.MACHINE_EPSILON["float"]
+    conditions = np.array([10.0, 1e5, 2e6, np.inf, 1e3])
+    allowed = 1e-4 + 4 * eps * conditions
+    differences = np.array([0.5 * allowed[0], 0.9 * allowed[1], 0.7, np.nan, 0.1 * allowed[4]])
+    result = targets.judge_conditioned(differences, conditions, "float", ("r_Lambda", 0))
+    assert (result.compared, result.set_aside) == (3, 2) and result.passed
+    assert result.worst == pytest.approx(0.9) and result.condition == 1e5
+    line = targets.conditioned_line(result, "float")
+    assert line.startswith("  r_Lambda by cond(J_t M^-1 J_t^T), unit diagonal: 2 of 5 inputs set aside as "
+                           "near-singular (cond > 1e+06); nearest its tolerance 0.0001 + 4 eps cond: 4.301e-02 "
+                           "at cond 1.00e+05 (tolerance 4.8e-02) ok")
+    differences[1] = 1.1 * allowed[1]
+    assert not targets.judge_conditioned(differences, conditions, "float", ("r_Lambda", 0)).passed
+    differences[1], differences[4] = 0.0, np.nan
+    failed = targets.judge_conditioned(differences, conditions, "float", ("r_Lambda", 0))
+    assert not failed.passed and targets.conditioned_line(failed, "float").endswith("FAILED")
+    none = targets.judge_conditioned(np.zeros(2), np.array([np.inf, 1e7]), "double", ("r_osc", 0))
+    assert (none.compared, none.set_aside) == (0, 2)
+    assert targets.conditioned_line(none, "double").endswith("2 of 2 inputs set aside as near-singular "
+                                                             "(cond > 1e+06); none compared")
+    # in double the same condition allows a million times less
+    assert targets.allowed_difference("double", 1e5) == pytest.approx(1e-12 + 4 * 2.220446e-16 * 1e5)
+
+
+#: The arm of issue 23: ctgen build --target cortex-m4f --real float --run failed on it.
+UR3 = "ur_description/urdf/ur3_robot.urdf"
+
+
+@pytest.mark.slow
+@_needs("arm-none-eabi-gcc", "qemu-system-arm")
+def test_ur3_float_firmware_agrees_with_the_host_and_a_planted_difference_fails(tmp_path, capsys):
+    """Issue 23: the UR3's float build on the Cortex-M4F agreed with the host everywhere
+    but in Lambda, which was judged at near-singular states on the plain tolerance
+    (4.3e-4 against 1e-4 at cond 1.5e6 unscaled): it passes now, and a 1 % difference in
+    Lambda or 0.1 % in M planted into the target's own output still fails."""
+    from conftest import robot_data
+
+    from ctgen import spec
+    from ctgen.codegen import pipeline
+
+    urdf = robot_data(UR3)
+    assert commands.main(["build", urdf, "--tip", "tool0", "--target", "cortex-m4f", "--real", "float", "--run",
+                          "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "cortex-m4f vs host, every generated function at 200 inputs: worst relative difference" in out
+    assert re.search(r"^  ur3_Lambda by cond\(J_t M\^-1 J_t\^T\), unit diagonal: \d+ of 200 inputs set aside "
+                     r"as near-singular \(cond > 1e\+06\); nearest its tolerance .* ok$", out, re.MULTILINE), out
+    code = pipeline.generate(spec.load(urdf, selection=spec.ChainSelection(tip="tool0")))
+    conditions = targets.task_conditions(tmp_path / "ur3", "ur3", code.functions, targets.PRECISION_SAMPLES)
+    target = targets.TargetBuild(targets.TARGETS["cortex-m4f"], "float", tmp_path / "float", "ur3")
+    host = targets.TargetBuild(targets.TARGETS["host"], "float", tmp_path / "host-reference-float", "ur3")
+    on_host, on_target = _call(host, targets.PRECISION_SAMPLES), _call(target, targets.PRECISION_SAMPLES)
+    assert all(line.endswith(" ok") for line in targets.call_comparison_lines("m4f", on_host, on_target, "float",
+                                                                              conditions))
+    best = int(np.argmin(conditions[("ur3_Lambda", 0)]))
+    planted = targets.call_comparison_lines("m4f", on_host, _plant(on_target, "ur3_Lambda", best, 1.01), "float",
+                                            conditions)
+    assert planted[1].startswith("  ur3_Lambda") and planted[1].endswith(" FAILED")
+    planted = targets.call_comparison_lines("m4f", on_host, _plant(on_target, "ur3_M", 3, 1.001), "float", conditions)
+    assert planted[0].endswith(" FAILED")

@@ -72,3 +72,60 @@ def test_mujoco_reads_the_urdf_itself_and_catches_a_wrong_reading():
     report = validate.validate_against_mujoco(replace(robot, name="tampered", joints=tuple(joints)), samples=5)
     assert {"M", "G", "id"} <= {c.quantity for c in report.checks if not c.passed}
     assert validate.validate_against_mujoco(robot, samples=5).passed
+
+
+def _independent_near_singular_count(samples: int, seed: int) -> int:
+    """States of validate's draw where the book's planar2 has cond(J M^-1 J^T), unit
+    diagonal, above TASK_CONDITION_MAX: J and M by hand (Lewis et al.), not from ctgen."""
+    import numpy as np
+    import reference_planar2 as book
+    from conftest import planar2_closed_form_jacobian
+
+    from ctgen.build.targets import TASK_CONDITION_MAX, task_condition
+    from ctgen.common.verification import random_states
+
+    count = 0
+    for q, _, _, _ in random_states(2, samples, seed):
+        J = planar2_closed_form_jacobian(q, book.A1, book.A2)[:2]  # the task rows x, y
+        count += task_condition(J @ np.linalg.solve(book.inertia_matrix(q), J.T)) > TASK_CONDITION_MAX
+    return count
+
+
+def test_validate_says_how_many_near_singular_states_it_set_aside(planar2_spec, planar2_dir):
+    """Seed 91 draws q2 = 3.14156 (folded back, cond 1.2e8) as its 5th state: Lambda and
+    the task laws are not judged there, and the table says so; the other states are."""
+    report = validate.validate(planar2_spec, samples=8, seed=91, generated_dir=planar2_dir)
+    assert report.passed, report.table()
+    (set_aside,) = report.set_aside
+    assert set_aside.quantities == validate.NEAR_SINGULAR_CHECKS == ("Lambda", "ct_task", "osc")
+    assert set_aside.count == _independent_near_singular_count(8, 91) == 1
+    lines = report.table().splitlines()
+    assert lines[-2] == ("Lambda, ct_task, osc: 1 of 8 states set aside as near-singular "
+                         "(cond(J_t M^-1 J_t^T), unit diagonal, > 1e+06)")
+    assert lines[-1] == "all checks passed"
+    assert report.to_dict()["set_aside"] == [{"quantities": ("Lambda", "ct_task", "osc"), "count": 1,
+                                              "reason": set_aside.reason}]
+
+
+def test_validate_verb_prints_the_set_aside_states(capsys):
+    from ctgen import commands
+
+    assert commands.main(["validate", "planar2", "--samples", "8", "--seed", "91"]) == 0
+    assert "Lambda, ct_task, osc: 1 of 8 states set aside as near-singular" in capsys.readouterr().out
+
+
+def test_the_task_condition_ignores_units_and_sees_singularities():
+    """A mobility whose rows are in m and rad is badly scaled, not singular: its plain
+    cond_2 is 1e8, the scaled one 1; a rank-deficient one (a singular pose) is inf."""
+    import numpy as np
+
+    from ctgen.build.targets import task_condition
+
+    units = np.diag([1e4, 1e-4])
+    assert np.linalg.cond(units) == pytest.approx(1e8) and task_condition(units) == pytest.approx(1.0)
+    coupled = np.array([[1.0, 0.5], [0.5, 1.0]])
+    D = np.diag([100.0, 0.01])
+    assert task_condition(D @ coupled @ D) == pytest.approx(task_condition(coupled)) == pytest.approx(3.0)
+    J = np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0]])  # dependent rows
+    assert task_condition(J @ J.T) > 1e15
+    assert task_condition(np.zeros((2, 2))) == np.inf and task_condition(np.full((2, 2), np.nan)) == np.inf

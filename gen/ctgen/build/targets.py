@@ -8,6 +8,11 @@ trajectories, with its text/data/bss sizes and a check that it calls nothing bey
 and the compiler's own runtime; and the simulator linked with newlib's semihosting
 library, run on QEMU's mps2-an386 Cortex-M4 board). Every build uses the strict flags and
 ``REAL=double`` or ``float``.
+
+``--run`` compares the target's Example 3.4-1 and ctgen_call with a host build of the same
+precision. Lambda and osc, through (J_t M^-1 J_t^T + lambda^2 I)^-1, are judged on the
+scale of that matrix's condition at each input (reproduced on the host, in double); inputs
+above TASK_CONDITION_MAX are set aside as near-singular and counted (docs/c-api.md, Targets).
 """
 
 from __future__ import annotations
@@ -46,6 +51,31 @@ CROSS_RUN_RTOL = {"double": 1e-12, "float": 1e-4}
 #: Samples of the float-versus-double comparison of every generated function.
 PRECISION_SAMPLES = 200
 PRECISIONS = ("double", "float")
+#: The seed ctgen_call is run with (its own default): :func:`call_inputs` draws the same inputs.
+CALL_SEED = 1
+#: Lambda = (J_t M^-1 J_t^T)^-1 and the laws through it invert the task-space mobility
+#: A = J_t M^-1 J_t^T: their rounding grows with its condition (:func:`task_condition`),
+#: without bound at a singularity of J_t, where Lambda is not defined. States where it
+#: exceeds this are set aside as near-singular, by ``ctgen validate`` (in double, where the
+#: rest is held to 1e-16 x 1e6 amplified rounding) and by ``ctgen build --run`` (in either
+#: precision): one threshold.
+TASK_CONDITION_MAX = 1e6
+#: Unit of rounding of each precision (the spacing of numbers at 1).
+MACHINE_EPSILON = {"double": float(np.finfo(np.float64).eps), "float": float(np.finfo(np.float32).eps)}
+#: Two builds of an inversion of A whose A differ by ``delta`` (relative) differ by up to
+#: about cond delta in the result (first order): a few units of rounding in A, from a libm
+#: result that differs by an ulp (the Cortex-M4F's newlib against glibc) or from float
+#: against double. Measured on the UR3 in float (200 inputs, cond 33 to 4.2e4): 0.33 eps
+#: cond at most where cond exceeds 1e3, target against host and float against double alike,
+#: and at most 0.08 of what 4 allows (allowed_difference). 4 keeps that below 0.5 up to
+#: TASK_CONDITION_MAX in float, so a difference of the size of Lambda itself still fails at
+#: every input compared.
+CONDITION_ULPS = 4
+#: Generated functions whose output goes through (J_t M^-1 J_t^T + lambda^2 I)^-1: the name
+#: of their damping input (None: undamped) and the matrix as printed (docs/kinematics.md).
+#: ct_task inverts the kinematic J_t J_t^T + lambda^2 I instead, without M, and its
+#: differences stay at the plain tolerance's level (2.4e-6 on the UR3 in float).
+TASK_INERTIA_QUANTITIES = {"Lambda": (None, "J_t M^-1 J_t^T"), "osc": ("damping", "J_t M^-1 J_t^T + lambda^2 I")}
 
 
 @dataclass(frozen=True)
@@ -230,15 +260,201 @@ def parse_call_output(text: str) -> dict:
     return {key: np.array(value) for key, value in rows.items()}
 
 
+def sample_differences(reference_output: str, other_output: str) -> dict:
+    """Relative difference of two ctgen_call runs per function, output port and sample:
+    {(function, port): array over samples of max|y_other - y_reference| /
+    max(max|y_reference|, SCALE_FLOOR)}."""
+    reference, other = parse_call_output(reference_output), parse_call_output(other_output)
+    if reference.keys() != other.keys() or any(reference[k].shape != other[k].shape for k in reference):
+        raise BuildError("the two builds evaluated different functions")
+    return {key: np.array([relative_error(o, r) for o, r in zip(other[key], reference[key])])
+            for key in reference}
+
+
 def call_differences(reference_output: str, other_output: str) -> dict:
     """Worst relative difference of two ctgen_call runs (float against double, or a target
-    against the host) per function and output port: max over samples of
-    max|y_other - y_reference| / max(max|y_reference|, SCALE_FLOOR)."""
-    reference, other = parse_call_output(reference_output), parse_call_output(other_output)
-    if reference.keys() != other.keys():
-        raise BuildError("the two builds evaluated different functions")
-    return {key: max(relative_error(o, r) for o, r in zip(other[key], reference[key]))
-            for key in reference}
+    against the host) per function and output port: the maximum over samples of
+    :func:`sample_differences`, every sample counted (the float-versus-double report)."""
+    return {key: float(d.max()) for key, d in sample_differences(reference_output, other_output).items()}
+
+
+# -- ctgen_call's inputs and the conditioning of the task-space quantities -------------------
+
+
+def _xorshift64(state: int) -> int:
+    """runtime_c/call_main.c's next_random: the same sequence on every target."""
+    state ^= (state << 13) & 0xFFFFFFFFFFFFFFFF
+    state ^= state >> 7
+    return state ^ ((state << 17) & 0xFFFFFFFFFFFFFFFF)
+
+
+def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: int = CALL_SEED) -> dict:
+    """The inputs ctgen_call (runtime_c/call_main.c) evaluates every function at, in double.
+
+    ctgen_call draws, sample by sample and function by function in header order, each
+    entry of each input k 2^-19 with k = x mod (2^21 + 1) - 2^20 of its xorshift64 stream
+    from ``seed``; the last input is ``p`` at its nominal values when the robot has one.
+    The draws are exact in both precisions, so these are the inputs of every build.
+
+    Parameters
+    ----------
+    functions : tuple of FunctionInfo
+        Every generated function in header order (``GeneratedCode.functions``).
+    samples : int
+    parameters : tuple of (str, float)
+        ``GeneratedCode.parameters``: the nominal ``p`` (empty when compiled in).
+    seed : int
+
+    Returns
+    -------
+    dict
+        ``{quantity: [[input arrays, column-major] for each sample]}``.
+    """
+    nominal = np.array([value for _, value in parameters], dtype=float)
+    state, drawn = seed, {f.quantity: [] for f in functions}
+    for _ in range(samples):
+        for f in functions:
+            arguments = []
+            for i, port in enumerate(f.inputs):
+                if len(parameters) > 0 and i == len(f.inputs) - 1:
+                    arguments.append(nominal)
+                    continue
+                values = []
+                for _ in range(port.rows * port.cols):
+                    state = _xorshift64(state)
+                    values.append((state % 2097153 - 1048576) / 524288.0)
+                arguments.append(np.array(values))
+            drawn[f.quantity].append(arguments)
+    return drawn
+
+
+def task_condition(mobility: np.ndarray) -> float:
+    """The condition number of the task-space mobility A = J_t M^-1 J_t^T (+ lambda^2 I)
+    with its units divided out: cond_2(D A D), D = diag(A)^-1/2.
+
+    A's rows are in m and rad: its plain cond_2 measures the ratio of an arm's inertias
+    and lengths as well as its distance from a singularity (with its light wrist the Puma
+    560 exceeds TASK_CONDITION_MAX at 162 of the 300 states of its validation against
+    Pinocchio, scaled at 4). Scaled to a unit diagonal (Jacobi scaling, within a factor n
+    of the best diagonal scaling, van der Sluis 1969), A is singular where and only where
+    A is, and it predicts the rounding of Lambda relative to Lambda's largest entry: on
+    the UR3 in float at most 0.33 eps cond where cond exceeds 1e3, where the plain cond_2
+    overstates it up to a hundredfold (inputs of plain cond 1.2e4 and scaled cond 90).
+    inf where A is not finite or a diagonal entry is not positive (a zero row of J_t:
+    singular).
+    """
+    mobility = np.asarray(mobility, dtype=float)
+    diagonal = np.diag(mobility)
+    if not np.all(np.isfinite(mobility)) or not np.all(diagonal > 0):
+        return np.inf
+    scale = 1 / np.sqrt(diagonal)
+    return float(np.linalg.cond(scale[:, None] * mobility * scale[None, :]))
+
+
+def mobility_condition(task_inertia: np.ndarray, damping: float = 0.0) -> float:
+    """:func:`task_condition` of A + damping^2 I, A = J_t M^-1 J_t^T = Lambda^-1, from
+    Lambda in double (inf where Lambda is not finite or not invertible: A singular)."""
+    task_inertia = np.asarray(task_inertia, dtype=float)
+    if not np.all(np.isfinite(task_inertia)):
+        return np.inf
+    try:
+        mobility = np.linalg.inv(task_inertia)
+    except np.linalg.LinAlgError:
+        return np.inf
+    return task_condition(mobility + damping**2 * np.eye(len(task_inertia)))
+
+
+def task_conditions(generated_dir: Path, robot: str, functions: tuple, samples: int,
+                    parameters: tuple = ()) -> dict:
+    """:func:`task_condition` of J_t M^-1 J_t^T (+ lambda^2 I) at every ctgen_call input of
+    each function of TASK_INERTIA_QUANTITIES: ``{(<robot>_<quantity>, 0): array over samples}``.
+
+    Computed on the host in double from the generated Lambda at the same q (the inputs
+    are reproduced by :func:`call_inputs`), so it depends on neither build compared.
+    """
+    present = {f.quantity: f for f in functions if f.quantity in TASK_INERTIA_QUANTITIES}
+    if "Lambda" not in present:
+        return {}
+    task_inertia = host.load_library(generated_dir, robot, ("Lambda",))["Lambda"]
+    inputs = call_inputs(functions, samples, parameters)
+    conditions = {}
+    for quantity, f in present.items():
+        names = [port.name for port in f.inputs]
+        damping = TASK_INERTIA_QUANTITIES[quantity][0]
+        conditions[(f"{robot}_{quantity}", 0)] = np.array([
+            mobility_condition(task_inertia(args[names.index("q")])[0],
+                               float(args[names.index(damping)][0]) if damping else 0.0)
+            for args in inputs[quantity]])
+    return conditions
+
+
+@dataclass(frozen=True)
+class ConditionedDifference:
+    """One output port through (J_t M^-1 J_t^T + lambda^2 I)^-1, judged on its conditioning.
+
+    Attributes
+    ----------
+    key : (str, int)
+        Function and output port.
+    compared, set_aside : int
+        Inputs judged, and inputs set aside as near-singular (cond > TASK_CONDITION_MAX).
+    worst : float
+        The largest relative difference at a compared input divided by what is allowed
+        there, CROSS_RUN_RTOL + CONDITION_ULPS eps cond: passed when at most 1.
+    difference, condition : float
+        The relative difference and cond at that input.
+    """
+
+    key: tuple
+    compared: int
+    set_aside: int
+    worst: float
+    difference: float
+    condition: float
+
+    @property
+    def passed(self) -> bool:
+        return self.worst <= 1.0
+
+
+def allowed_difference(real: str, condition) -> np.ndarray:
+    """What two builds in ``real`` may differ by, relative, in a result of condition ``condition``:
+    CROSS_RUN_RTOL plus CONDITION_ULPS units of rounding amplified by the condition."""
+    return CROSS_RUN_RTOL[real] + CONDITION_ULPS * MACHINE_EPSILON[real] * np.asarray(condition, dtype=float)
+
+
+def judge_conditioned(differences: np.ndarray, conditions: np.ndarray, real: str, key: tuple) -> ConditionedDifference:
+    """Set aside the inputs with cond > TASK_CONDITION_MAX; judge the rest against
+    :func:`allowed_difference` (a non-finite difference at a compared input fails)."""
+    kept = conditions <= TASK_CONDITION_MAX
+    if not kept.any():
+        return ConditionedDifference(key, 0, len(conditions), 0.0, 0.0, np.nan)
+    differences, conditions = differences[kept], conditions[kept]
+    ratio = np.where(np.isfinite(differences), differences, np.inf) / allowed_difference(real, conditions)
+    at = int(np.argmax(ratio))
+    return ConditionedDifference(key, int(kept.sum()), int((~kept).sum()), float(ratio[at]),
+                                 float(differences[at]), float(conditions[at]))
+
+
+def compare_calls(reference_output: str, other_output: str, real: str, conditions: dict) -> tuple:
+    """Two ctgen_call runs in ``real`` compared: the worst port of the plainly judged ones
+    and the conditioned ports (the keys of ``conditions``) judged on their conditioning.
+
+    Returns
+    -------
+    ((function, port), worst relative difference) of the ports held to CROSS_RUN_RTOL, and
+    a list of :class:`ConditionedDifference`, one per key of ``conditions``.
+    """
+    differences = sample_differences(reference_output, other_output)
+    samples = len(next(iter(differences.values())))
+    conditioned = []
+    for key, condition in conditions.items():
+        if key not in differences or len(condition) != samples:
+            raise BuildError(f"{key[0]}: no ctgen_call output at the {len(condition)} inputs expected")
+        conditioned.append(judge_conditioned(differences[key], condition, real, key))
+    plain = {key: float(np.where(np.isfinite(d), d, np.inf).max()) for key, d in differences.items()
+             if key not in conditions}
+    return max(plain.items(), key=lambda item: item[1]), conditioned
 
 
 #: Columns of a logged run compared on a common scale (docs/contracts.md, "CSV columns"): each
@@ -326,10 +542,37 @@ def _sizes_lines(built: TargetBuild, quantities: tuple) -> list[str]:
     return lines
 
 
-def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> list[str]:
+def conditioned_line(result: ConditionedDifference, real: str) -> str:
+    """One port of :func:`compare_calls` judged on its conditioning, as ``ctgen build`` prints it."""
+    name = result.key[0] + ("" if result.key[1] == 0 else f" (output {result.key[1]})")
+    quantity = result.key[0].rsplit("_", 1)[-1]  # <robot>_Lambda, <robot>_osc
+    matrix = TASK_INERTIA_QUANTITIES[quantity][1] if quantity in TASK_INERTIA_QUANTITIES else "its matrix"
+    head = (f"  {name} by cond({matrix}), unit diagonal: {result.set_aside} of "
+            f"{result.compared + result.set_aside} inputs set aside as near-singular (cond > {TASK_CONDITION_MAX:g})")
+    if result.compared == 0:
+        return head + "; none compared"
+    return (head + f"; nearest its tolerance {CROSS_RUN_RTOL[real]:g} + {CONDITION_ULPS} eps cond: "
+            f"{result.difference:.3e} at cond {result.condition:.2e} (tolerance "
+            f"{float(allowed_difference(real, result.condition)):.1e}) {'ok' if result.passed else 'FAILED'}")
+
+
+def call_comparison_lines(label: str, reference_output: str, other_output: str, real: str,
+                          conditions: dict) -> list[str]:
+    """The lines ``ctgen build --run`` prints for two ctgen_call runs in ``real``: the worst
+    difference of the functions held to CROSS_RUN_RTOL, then one line per function judged
+    on its conditioning (:func:`compare_calls`)."""
+    ((name, _port), worst), conditioned = compare_calls(reference_output, other_output, real, conditions)
+    verdict = "ok" if worst <= CROSS_RUN_RTOL[real] else "FAILED"
+    below = f"; {', '.join(r.key[0] for r in conditioned)} below" if conditioned else ""
+    lines = [f"{label}, every generated function at {PRECISION_SAMPLES} inputs: "
+             f"worst relative difference {worst:.3e} ({name}{below}) {verdict}"]
+    return lines + [conditioned_line(result, real) for result in conditioned]
+
+
+def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path, conditions: dict) -> list[str]:
     """Example 3.4-1 and every generated function on the target and on the host reference
-    build (same precision), compared. The CSV comes through stdout, which semihosting
-    carries too."""
+    build (same precision), compared; ``conditions`` (:func:`task_conditions`) for the
+    task-space quantities. The CSV comes through stdout, which semihosting carries too."""
     arguments = ["--controller", "ct_pd"]
     target_csv = csv_dir / f"{built.target.name}.csv"
     target_text = run_program(built, built.simulator, arguments)
@@ -347,14 +590,10 @@ def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path) -> lis
     in_column = f" in column {column}" if worst > 0 else ""
     lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
                  f"{in_column} over {count} values (tolerance {tolerance:g}) {verdict}")
-    samples = [str(PRECISION_SAMPLES)]
-    differences = call_differences(run_program(reference, reference.caller, samples),
-                                   run_program(built, built.caller, samples))
-    (name, port), worst = max(differences.items(), key=lambda item: item[1])
-    verdict = "ok" if worst <= tolerance else "FAILED"
-    lines.append(f"{built.target.name} vs host, every generated function at {PRECISION_SAMPLES} inputs: "
-                 f"worst relative difference {worst:.3e} ({name}) {verdict}")
-    return lines
+    arguments = [str(PRECISION_SAMPLES), str(CALL_SEED)]
+    return lines + call_comparison_lines(f"{built.target.name} vs host",
+                                         run_program(reference, reference.caller, arguments),
+                                         run_program(built, built.caller, arguments), built.real, conditions)
 
 
 def precision_report(double_build: TargetBuild, float_build: TargetBuild, samples: int) -> list[str]:
@@ -376,6 +615,7 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
     code.write(generated, force=True)  # build products, regenerated at will
     sources = [name for name in code.files if name.endswith(".c")]
     lines = [f"wrote {generated} (CMakeLists.txt, {spec.name}.h, {len(sources)} sources {spec.name}_<quantity>.c)"]
+    conditions = None
     for real in reals:
         built = make_target(target, real, generated, spec.name, out / real)
         lines.append(f"built {target.name} ({real}) with {target.cc}: " + ", ".join(
@@ -384,7 +624,10 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
         if run:
             host = built if target.name == "host" else make_target(
                 TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
-            lines += _run_lines(built, host, out / real)
+            if host is not built and conditions is None:  # the same inputs in every precision
+                conditions = task_conditions(generated, spec.name, code.functions, PRECISION_SAMPLES,
+                                             code.parameters)
+            lines += _run_lines(built, host, out / real, conditions)
         if real == "float" and (run or not target.runner):
             double = make_target(target, "double", generated, spec.name, out / "double")
             lines += precision_report(double, built, PRECISION_SAMPLES)

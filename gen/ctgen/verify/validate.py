@@ -8,10 +8,13 @@ is compiled and called through ctypes at seeded random states.
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field
+
 import numpy as np
 
 from ctgen.build import host
 from ctgen.build.cache import cached_generation
+from ctgen.build.targets import TASK_CONDITION_MAX, task_condition
 from ctgen.codegen.kinematics import task_rows
 from ctgen.codegen.pipeline import symbolic_model
 from ctgen.common.verification import (
@@ -65,8 +68,62 @@ def _task_inputs(rng, n: int, p: np.ndarray, R: np.ndarray) -> tuple:
             rng.uniform(5, 40, n), rng.uniform(2, 10, n))
 
 
-def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dict) -> list[Check]:
-    """fk, J, Jdot_dq, Lambda and the task laws of ``lib`` against ``references``.
+#: The checks a near-singular state is set aside for: Lambda and the task laws, through
+#: (J_t M^-1 J_t^T)^-1, which is not defined at a singularity of J_t.
+NEAR_SINGULAR_CHECKS = ("Lambda", "ct_task", "osc")
+
+
+@dataclass
+class SetAside:
+    """States a report did not judge some checks at, and why."""
+
+    quantities: tuple
+    count: int
+    reason: str
+
+    def line(self, samples: int) -> str:
+        return f"{', '.join(self.quantities)}: {self.count} of {samples} states set aside as {self.reason}"
+
+
+@dataclass
+class ValidationReport(Report):
+    """A :class:`Report` that also says how many states it set aside, for which checks."""
+
+    set_aside: list = field(default_factory=list)
+
+    def table(self) -> str:
+        """:meth:`Report.table` with a line per :class:`SetAside` before the verdict."""
+        rows = super().table().splitlines()
+        return "\n".join(rows[:-1] + [s.line(self.samples) for s in self.set_aside] + rows[-1:])
+
+    def to_dict(self) -> dict:
+        return {**super().to_dict(), "set_aside": [asdict(s) for s in self.set_aside]}
+
+
+def near_singular(count: int) -> SetAside:
+    """The states :func:`kinematics_checks` set aside."""
+    return SetAside(NEAR_SINGULAR_CHECKS, count,
+                    f"near-singular (cond(J_t M^-1 J_t^T), unit diagonal, > {TASK_CONDITION_MAX:g})")
+
+
+def scaled_inverse_residual(task_inertia: np.ndarray, mobility: np.ndarray) -> float:
+    """max |(D^-1 Lambda D^-1) (D A D) - I|, D = diag(A)^-1/2: the residual of Lambda as
+    the inverse of A = J_t M^-1 J_t^T in units-free coordinates (task_condition's scaling).
+
+    Unscaled, Lambda A - I = D^-1 (that residual) D mixes rows in m and rad, and carries
+    the ratio of D's entries (1e2 and more on the Puma 560) on top of rounding; scaled, it
+    is rounding amplified by the condition task_condition measures, and a wrong Lambda
+    still leaves a residual of order 1.
+    """
+    d = 1 / np.sqrt(np.diag(mobility))
+    scaled = (np.asarray(task_inertia) / d[:, None] / d[None, :]) @ (d[:, None] * mobility * d[None, :])
+    return float(np.abs(scaled - np.eye(len(d))).max())
+
+
+def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dict) -> tuple[list[Check], SetAside]:
+    """fk, J, Jdot_dq, Lambda and the task laws of ``lib`` against ``references``, and the
+    states set aside for NEAR_SINGULAR_CHECKS (``task_condition`` of J_t M^-1 J_t^T above
+    TASK_CONDITION_MAX: Lambda is not defined there, the laws need damping).
 
     Parameters
     ----------
@@ -84,12 +141,13 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
         "J": Check("J", names["J"], EXACT_TOLERANCE if references["jacobian"] else FD_TOLERANCE),
         "Jdot_dq": Check("Jdot_dq", names["Jdot_dq"], EXACT_TOLERANCE if references["drift"] else FD_TOLERANCE),
         "fk_J": Check("fk_J", "the fk reference above, and J (checked above)", EXACT_TOLERANCE),
-        "Lambda": Check("Lambda", "residual of Lambda (J M^-1 J^T) = I", TASK_TOLERANCE),
+        "Lambda": Check("Lambda", "residual of Lambda (J M^-1 J^T) = I, unit diagonal", TASK_TOLERANCE),
         "ct_task": Check("ct_task", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
         "osc": Check("osc", "J fd(tau) + J' dq = the commanded task acceleration", TASK_TOLERANCE),
     }
     rows = list(references["rows"])
     rng = np.random.default_rng(seed + 2)
+    set_aside = 0
     for q, dq, _, _ in random_states(references["nq"], samples, seed):
         p, R = lib["fk"](q)
         p_ref, R_ref = references["pose"](q)
@@ -115,9 +173,10 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
             checks["Jdot_dq"].record(derivative_error(drift, fd, J @ dq))
         M, N, Jt = references["M"](q), references["N"](q, dq), J[rows]
         inverse = Jt @ np.linalg.solve(M, Jt.T)
-        if np.linalg.cond(inverse) > TASK_CONDITION_MAX:
-            continue  # near a singularity: Lambda is not defined there, the laws need damping
-        checks["Lambda"].record(float(np.abs(lib["Lambda"](q)[0] @ inverse - np.eye(len(rows))).max()))
+        if task_condition(inverse) > TASK_CONDITION_MAX:
+            set_aside += 1  # near a singularity: Lambda is not defined there, the laws need damping
+            continue
+        checks["Lambda"].record(scaled_inverse_residual(lib["Lambda"](q)[0], inverse))
         inputs = _task_inputs(rng, len(q), p_ref, R_ref)
         pr, Rr, dxr, ddxr, _, kp, kv, _, _ = inputs
         error = np.concatenate([pr - p_ref, rotation_vector(Rr @ R_ref.T)])
@@ -126,19 +185,26 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
             tau = lib[law](q, dq, *inputs, np.zeros(1))[0]
             achieved = (J @ np.linalg.solve(M, tau - N) + drift)[rows]
             checks[law].record(relative_error(achieved, commanded))
-    return list(checks.values())
+    return list(checks.values()), near_singular(set_aside)
 
 QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
 #: The tip's kinematics and the task-space laws, checked on every chain.
 KINEMATICS = ("fk", "J", "fk_J", "Jdot_dq", "Lambda", "ct_task", "osc")
 #: Task-space laws and Lambda go through (J M^-1 J^T)^-1: rounding grows with its
-#: condition number; states where it exceeds this are skipped as near-singular ...
-TASK_CONDITION_MAX = 1e6
-#: ... and the rest are held to rounding amplified by it (1e-16 x 1e6, two orders of margin).
+#: condition number (ctgen.build.targets.task_condition, units divided out); states where
+#: it exceeds TASK_CONDITION_MAX (the one threshold ``ctgen build --run`` sets aside
+#: near-singular inputs by too) are set aside and counted, and the rest are held to
+#: rounding amplified by it (1e-16 x 1e6, two orders of margin).
 TASK_TOLERANCE = 1e-8
 
 
-def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=None) -> Report:
+def validation_report(robot: str, samples: int, checks: list, kinematics: tuple) -> ValidationReport:
+    """The report of ``checks`` and of :func:`kinematics_checks`' result ``kinematics``."""
+    kinematic_checks, set_aside = kinematics
+    return ValidationReport(robot, samples, checks + kinematic_checks, [set_aside])
+
+
+def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=None) -> ValidationReport:
     """Run every check on the generated C of ``spec``; return the report.
 
     Parameters
@@ -213,7 +279,8 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
                   "nq": n, "rows": task_rows_of(spec)}
     names = {"fk": "product of the chain's transforms (numpy)", "J": "central differences of the numpy fk",
              "Jdot_dq": "central differences of J along dq"}
-    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
+    return validation_report(spec.name, samples, list(checks.values()),
+                             kinematics_checks(lib, references, samples, seed, names))
 
 
 def task_rows_of(spec: RobotSpec) -> tuple:
@@ -226,7 +293,7 @@ PINOCCHIO_TOLERANCE = 1e-9
 
 
 def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int = 1,
-                               locks: dict | None = None) -> Report:
+                               locks: dict | None = None) -> ValidationReport:
     """Every generated function against Pinocchio's algorithms on the same arm.
 
     The code is generated without friction, which Pinocchio does not model.
@@ -274,7 +341,8 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
              "Jdot_dq": f"{pinocchio} getFrameClassicalAcceleration"}
     # the kinematics to EXACT_TOLERANCE (the issue's 1e-12): products of a few transforms
     # each way, no solves, and ctgen's pi/2 snapping moves them by far less
-    return Report(spec.name, samples, list(checks.values()) + kinematics_checks(lib, references, samples, seed, names))
+    return validation_report(spec.name, samples, list(checks.values()),
+                             kinematics_checks(lib, references, samples, seed, names))
 
 
 #: MuJoCo's CRBA and RNE and the generated C are exact formulations in double precision
