@@ -1145,11 +1145,12 @@ def test_regression_power_of_sum_in_a_chain(regression):
     assert regression(builtin_with("planar2", 'mass = "m1"', 'mass = "(m1 + m2)**64"'), ".toml") == 0
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="hang: the same power in an explicit model makes "
-                                       "dynamics.explicit.potential_from_gravity (sympy integrate) run for minutes")
 def test_regression_power_of_sum_in_an_explicit_model(regression):
-    regression(builtin_with("egeland3c", '+ M3*cos(q2 + q3)",\n]', '+ (M3 + cos(q2 + q3))**64",\n]'), ".toml",
-               expect=HANG)
+    """Once a hang: the same power in an explicit model's gravity made
+    dynamics.explicit.potential_from_gravity (sympy's integrate of cos^64) run for minutes;
+    its integrands are bounded now (POTENTIAL_MAX_TRIG_POWER, counted), and the spec generates."""
+    assert regression(builtin_with("egeland3c", '+ M3*cos(q2 + q3)",\n]', '+ (M3 + cos(q2 + q3))**64",\n]'),
+                      ".toml") == 0
 
 
 def test_regression_power_of_a_longer_sum_in_a_chain(regression):

@@ -157,6 +157,58 @@ def test_ctrl_c_is_one_line_and_status_130(tmp_path):
     assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
 
 
+@pytest.mark.parametrize("delay", [0.15, 0.3, 0.45, 0.6])
+def test_ctrl_c_while_the_verb_is_imported_is_one_line_and_status_130(tmp_path, delay):
+    """The first half second of ``ctgen robustness`` imports numpy, sympy, scipy: a Ctrl-C
+    there printed tracebacks (the imports ran outside main's handler), or was swallowed by
+    a third-party import and the run went on, or ended the process by the signal."""
+    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "planar2", "--uncertain",
+                                "payload.mass=0:2"], cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    time.sleep(delay)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux's /proc)."""
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_with_local_dask_workers_is_one_line_and_status_130(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group, Dask's worker processes too:
+    they printed some seventy lines of tracebacks and log beside ctgen's one. Sent to the
+    group once both workers run and the sweep (about 2 million linearisations) has begun."""
+    import os
+
+    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "puma560", "--uncertain",
+                                "payload.mass=0:2", "--workers", "2", "--samples", "65536"], cwd=tmp_path,
+                               env=ctgen_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=_default_sigint, start_new_session=True)
+    deadline = time.monotonic() + INTERRUPT_HANG_LIMIT
+    while len(_children(process.pid)) < 2 and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(3)  # the library scattered, chunks running
+    assert process.poll() is None, "the run ended before it could be interrupted"
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
+
+
 LIMITED_ARM = """<robot name="limited">
   <link name="base"/>
   <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="2.0"/>

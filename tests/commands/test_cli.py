@@ -64,3 +64,33 @@ def test_derive_prints_readable_and_latex(capsys):
 def test_unknown_verb_is_exit_2(tmp_path):
     done = _ctgen(["frobnicate"], tmp_path)
     assert done.returncode == 2 and "Traceback" not in done.stderr
+
+
+def test_lock_takes_a_joint_whose_name_holds_a_comma_or_an_equals_sign():
+    """A URDF may name a joint 'elbow,2' or 'a=b': alone in its --lock, the value after the
+    last '='; the usual JOINT=VALUE[,...] list is read as before, and the banner's form of
+    a selection reads back as the same selection."""
+    from ctgen.commands import options
+    from ctgen.spec import ChainSelection
+
+    def locks(*values):
+        argv = ["generate", "x.urdf"] + [part for v in values for part in ("--lock", v)]
+        return options.selection(commands.parser("generate").parse_args(argv)).locks
+
+    assert locks("a=1,b=2") == {"a": 1.0, "b": 2.0}
+    assert locks("elbow,2=0.3", "wrist=b=-0.5", "c=1") == {"elbow,2": 0.3, "wrist=b": -0.5, "c": 1.0}
+    selection = ChainSelection(locks={"elbow,2": 0.3, "a=b": 1.5})
+    import shlex
+
+    argv = [part for option in selection.options() for part in shlex.split(option)]
+    assert locks(*argv[1::2]) == selection.locks
+
+
+def test_a_lock_without_a_number_is_one_line(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as exit_:
+        commands.main(["generate", "x.urdf", "--lock", "elbow,2"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "or one JOINT=NUMBER whose name holds ',' or '='" in err[0]

@@ -14,7 +14,7 @@ from specs import EXPLICIT_MASS_MATRIX, LAGRANGIAN_PLANAR2, replaced
 
 from ctgen import spec
 from ctgen.common.errors import SpecError
-from ctgen.dynamics.explicit import potential_from_gravity
+from ctgen.dynamics.explicit import POTENTIAL_MAX_TRIG_POWER, potential_from_gravity, trig_power
 from ctgen.dynamics.symbolic import sympy_dynamics
 
 # Two evaluations of the same closed-form expressions in double precision.
@@ -57,6 +57,28 @@ def test_potential_from_gravity_integrates_a_gradient():
 
 
 # Each case breaks one field of specs.EXPLICIT_MASS_MATRIX.
+def test_trig_power_counts_the_sines_and_cosines_of_a_product():
+    q2, q3, m = sp.symbols("q2 q3 m", real=True)
+    assert trig_power(m * sp.cos(q2) ** 3 * sp.sin(q3)) == 4
+    assert trig_power(m ** 5 * q2) == 0
+    assert trig_power(sp.cos(q2 + q3) ** 64) == 64
+
+
+def test_potential_from_gravity_gives_none_past_its_bound_before_integrating(monkeypatch):
+    """(M3 + cos(q2 + q3))**64 expands to powers of cos up to 64, which sympy's integrate
+    takes minutes over: no potential, decided before any integral (counted, not timed)."""
+    q = sp.Matrix(sp.symbols("q1:4", real=True))
+    M3 = sp.Symbol("M3", real=True)
+    G = sp.Matrix([0, 0, (M3 + sp.cos(q[1] + q[2])) ** 64])
+    with monkeypatch.context() as patch:
+        patch.setattr(sp, "integrate", lambda *args: pytest.fail("integrated past the bound"))
+        assert potential_from_gravity(G, q) is None
+    # at the bound itself the potential is there, and its gradient is G
+    G = sp.Matrix([0, 0, (M3 + sp.cos(q[1] + q[2])) ** POTENTIAL_MAX_TRIG_POWER]).applyfunc(sp.expand)
+    P = potential_from_gravity(G, q)
+    assert sp.simplify(P.diff(q[2]) - G[2]) == 0
+
+
 @pytest.mark.parametrize("edit,field", [
     (("convention = \"M qdd + N = tau\"", "convention = \"M qdd = tau + N\""), "dynamics.convention"),
     (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a\", 0]]"), "dynamics.M"),
@@ -64,6 +86,7 @@ def test_potential_from_gravity_integrates_a_gradient():
     (("M = [[\"a\", 0], [0, \"a\"]]", "M = [[\"a*dq1\", 0], [0, \"a\"]]"), "dynamics.M[0][0]"),
     (("a = 1.0", "q1 = 1.0"), "parameters.q1"),
     (("form = \"mass_matrix\"", "form = \"mass_matrix\"\nextra = 1"), "dynamics.extra"),
+
     (("name = \"mass_matrix2\"", "name = \"mass_matrix2\"\ngravity = [0, 0, -9.8]"), "gravity"),
     (("N = [\"0\", \"a*dq1\"]", "N = [\"0\", \"b*dq1\"]"), "dynamics.N[1]"),
 ])
@@ -72,6 +95,29 @@ def test_bad_explicit_specs_name_the_field(edit, field):
     with pytest.raises(SpecError) as raised:
         spec.parse(text.encode(), "bad.toml")
     assert raised.value.field == field
+
+
+@pytest.mark.parametrize("M", ["[[0, 0], [0, 0]]", '[["a", "a"], ["a", "a"]]', '[["a", 0], [0, "-a*cos(q2)**2"]]'])
+def test_an_inertia_matrix_that_is_not_positive_definite_is_not_generated(M):
+    """The reader keeps it (ctgen audit reports it); code generation refuses it: an all-zero
+    or singular M generated before, and its fd divided by it."""
+    from ctgen.codegen import pipeline
+
+    robot = spec.parse(replaced(EXPLICIT_MASS_MATRIX, 'M = [["a", 0], [0, "a"]]', f"M = {M}").encode(), "bad.toml")
+    with pytest.raises(SpecError, match="the inertia matrix is not positive definite at q = ") as raised:
+        pipeline.generate(robot)
+    assert raised.value.field == "dynamics.M"
+
+
+def test_a_kinetic_energy_blind_to_a_joint_is_not_generated():
+    """T without dq2: its Hessian in dq, the inertia matrix, is singular."""
+    from ctgen.codegen import pipeline
+
+    text = LAGRANGIAN_PLANAR2.replace(b'T = "m1/2*a1**2*dq1**2 + m2/2*(', b'T = "m1/2*a1**2*dq1**2 + 0*(')
+    assert text != LAGRANGIAN_PLANAR2
+    with pytest.raises(SpecError, match="the inertia matrix is not positive definite") as raised:
+        pipeline.generate(spec.parse(text, "blind.toml"))
+    assert raised.value.field == "dynamics.T"
 
 
 def test_bad_explicit_spec_on_the_command_line_is_one_line_exit_2(tmp_path):

@@ -4,6 +4,7 @@ to the serial run; the library reaches the workers as bytes, not through the fil
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -40,15 +41,16 @@ def _stop(processes: list) -> None:
             process.wait()
 
 
-@pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
-    """``dask scheduler`` and two ``dask worker`` processes, each worker with an empty build
-    cache of its own and another working folder, so nothing of this process's files is there."""
+def _dask_cluster(tmp_path_factory, scheduler_env: dict | None = None):
+    """``dask scheduler`` and two ``dask worker`` processes (each with its nanny), each worker
+    with an empty build cache of its own and another working folder, so nothing of this
+    process's files is there; yields the scheduler's address."""
     dask = str(Path(sys.executable).with_name("dask"))
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     processes = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                   "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+                                   "--no-dashboard"], env={**os.environ, **(scheduler_env or {})},
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     for k in range(2):
         folder = tmp_path_factory.mktemp(f"worker{k}")
         env = {**os.environ, "CTGEN_CACHE": str(folder / "cache")}
@@ -63,6 +65,60 @@ def cluster(tmp_path_factory):
         yield address
     finally:
         _stop(processes)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    yield from _dask_cluster(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def fragile_cluster(tmp_path_factory):
+    """A cluster of its own for killing workers, whose scheduler gives up on a task the
+    first time its worker dies (Dask's default is to retry it on another, three times)."""
+    yield from _dask_cluster(tmp_path_factory, {"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"})
+
+
+def _dies_once():
+    """A sweep task whose worker process dies (SIGKILL, as an OOM killer or a lost machine
+    would end it) the first time it meets chunk 3; otherwise twice the chunk's number. Made
+    here, a local function, so that Dask sends it by value (cloudpickle): the workers
+    cannot import this test module."""
+    def task(evaluator, chunk):
+        marker, k = chunk
+        if k == 3 and not os.path.exists(marker):
+            open(marker, "w").close()
+            os.kill(os.getpid(), signal.SIGKILL)
+        return 2 * k
+    return task
+
+
+def _always_dies():
+    def task(evaluator, chunk):
+        os.kill(os.getpid(), signal.SIGKILL)
+    return task
+
+
+def _runner(address: str):
+    image = sweep.analysis_library(spec.load("planar2"))
+    return distributed.Runner(image, distributed.Cluster(scheduler=address))
+
+
+def test_a_worker_killed_mid_sweep_has_its_chunks_run_again(fragile_cluster, tmp_path):
+    """Chunk 3's worker dies holding its data (scattered there): before, the sweep ended in
+    a FutureCancelledError traceback; now the lost chunks are submitted again."""
+    marker = tmp_path / "died"
+    with _runner(fragile_cluster) as runner:
+        out = runner.map(_dies_once(), [(str(marker), k) for k in range(8)], "test")
+    assert marker.exists() and out == [2 * k for k in range(8)]
+
+
+def test_workers_lost_again_and_again_end_the_sweep_with_one_line(fragile_cluster, monkeypatch):
+    from ctgen.common.errors import ClusterError
+
+    monkeypatch.setattr(distributed, "RESUBMISSIONS", 1)  # each round waits for the nannies' restarts
+    with _runner(fragile_cluster) as runner, pytest.raises(ClusterError, match="the Dask cluster lost the workers"):
+        runner.map(_always_dies(), [None] * 2, "test")
 
 
 def _analyse(cluster: distributed.Cluster):

@@ -107,7 +107,8 @@ HEADER = "t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n"
 
 @pytest.mark.parametrize("text, message", [
     ("", "empty file"),
-    ("t,qr1,qr2,dqr1,dqr2,ddqr1\n0,0,0,0,0,0\n", "line 1: missing column ddqr2"),
+    ("t,qr1,qr2,dqr1,dqr2,ddqr1\n0,0,0,0,0,0\n",
+     "line 1: missing column 'ddqr2' (the trajectory needs t, qr1..qr2, dqr1..dqr2, ddqr1..ddqr2)"),
     ("qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n", "line 1: missing column 't'"),
     (HEADER.strip() + ",qr3\n", "line 1: has columns for joint 3, but the arm has 2 joints"),
     ("t,t,qr1\n", "line 1, column 2: column 't' appears twice"),
@@ -119,6 +120,10 @@ HEADER = "t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n"
     (HEADER + "0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "line 3, column t: t = 0.0 does not increase"),
     (HEADER + "0,0,0,0,0,0,0\n0.1,0,0\n", "line 3: has 3 fields, the header 7"),
     (HEADER + "0,0,0,0,0,0,0\n", "has 1 samples; a trajectory needs at least 2"),
+    # a jump of 1e12 rad between samples 2e-17 s apart: torques of 1e54, exit 0, before
+    (HEADER + "0,0,0,0,0,0,0\n2e-17,0,1e12,0,0,0,0\n",
+     "line 3, column qr2: changes by 1e+12 in 2e-17 s from the previous sample, an acceleration of 2.5e+45"),
+    (HEADER + "0,0,0,0,0,0,0\n1e-9,0,0,0,5e3,0,0\n", "line 3, column dqr2: changes by 5000 in 1e-09 s"),
 ])
 def test_bad_trajectory_files_are_one_line_exit_2(tmp_path, capsys, text, message):
     path = tmp_path / "bad.csv"

@@ -15,10 +15,11 @@ from pathlib import Path
 
 from ctgen.codegen import emit, functions, kinematics, laws, linearise, regressor
 from ctgen.codegen.ports import GeneratedFunction, Port
-from ctgen.common.errors import UsageError
+from ctgen.common.errors import SpecError, UsageError
 from ctgen.common.files import write_folder
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, with_inertial_parameters
 from ctgen.dynamics.symbolic import FORMULATIONS, SymbolicModel, derive, symbolic_models
+from ctgen.spec.explicit import definiteness_problem
 from ctgen.spec.types import RobotSpec
 
 #: ``auto`` takes the formulation smaller (in SX instructions, i.e. operations in the C) in
@@ -314,7 +315,18 @@ class LoweredFunctions:
 
 
 def lower_functions(spec: RobotSpec, options: GenerationOptions = GenerationOptions()) -> LoweredFunctions:
-    """Derive ``spec`` and build every function to emit (the derive stage of :func:`generate`)."""
+    """Derive ``spec`` and build every function to emit (the derive stage of :func:`generate`).
+
+    Raises
+    ------
+    SpecError
+        For an explicit model whose inertia matrix is not positive definite
+        (ctgen.spec.explicit.definiteness_problem), a frame that cannot be emitted.
+    """
+    if spec.explicit is not None:
+        problem = definiteness_problem(spec.explicit, spec.parameter_values)
+        if problem:
+            raise SpecError(spec.source, *problem)
     kinematics.check_frames(spec, options.frames)
     model = symbolic_model(spec, options)
     return LoweredFunctions(model, function_set(model, options.frames))

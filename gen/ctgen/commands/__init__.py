@@ -12,8 +12,19 @@ import importlib
 import sys
 import warnings
 
-from ctgen.commands.options import EXIT_CHECK_FAILED, EXIT_INPUT_ERROR, EXIT_INTERRUPTED, Parser
-from ctgen.common.errors import BuildError, SimulationError, SpecError, UsageError
+# only what is light here: a Ctrl-C while the rest is imported (numpy, sympy: half a
+# second) must meet main's handler, not print a traceback
+from ctgen.common.errors import (
+    EXIT_CHECK_FAILED,
+    EXIT_INPUT_ERROR,
+    EXIT_INTERRUPTED,
+    BuildError,
+    ClusterError,
+    SimulationError,
+    SpecError,
+    UsageError,
+)
+from ctgen.common.pools import sigint_held
 from ctgen.common.text import one_line
 
 #: Every verb, in the order ``ctgen --help`` lists them; each is the module ``ctgen.commands.<verb>``.
@@ -35,8 +46,11 @@ DESCRIPTION = (
 )
 
 
-def parser(only: str | None = None) -> Parser:
-    """The command line; with ``only`` (a verb), that verb's alone (nothing else imported)."""
+def parser(only: str | None = None):
+    """The command line (a ctgen.commands.options.Parser); with ``only`` (a verb), that
+    verb's alone (nothing else imported)."""
+    from ctgen.commands.options import Parser
+
     top = Parser(prog="ctgen", description=DESCRIPTION,
                  epilog="'ctgen VERB --help' lists a verb's options; the docs/ folder has the reference.")
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=Parser)
@@ -49,9 +63,21 @@ def parser(only: str | None = None) -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``ctgen ARGV``: the exit status (module docstring). A Ctrl-C at any point from here
+    on, the imports of the verb included, is one line and status 130."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    # a verb first: its parser alone; anything else (--help, a typo) meets every verb's
-    args = parser(argv[0] if argv and argv[0] in VERBS else None).parse_args(argv)
+    verb = argv[0] if argv and argv[0] in VERBS else None
+    try:
+        # SIGINT held while the verb's modules are imported, delivered when they are: some
+        # third-party import swallows a KeyboardInterrupt (a bare except), and a Ctrl-C in
+        # that half second was lost, or ended the process by the signal after its line
+        with sigint_held():
+            # a verb first: its parser alone; anything else (--help, a typo) meets every verb's
+            top = parser(verb)
+        args = top.parse_args(argv)
+    except KeyboardInterrupt:
+        print(f"ctgen{' ' + verb if verb else ''}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     try:
         with warnings.catch_warnings():
             # numpy's overflow and invalid-value warnings mean the input was out of range:
@@ -64,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     except (SpecError, UsageError) as exc:
         print(one_line(f"ctgen {args.verb}: {exc}"), file=sys.stderr)
         return EXIT_INPUT_ERROR
-    except SimulationError as exc:
+    except (SimulationError, ClusterError) as exc:
         print(one_line(f"ctgen {args.verb}: {exc}"), file=sys.stderr)
         return EXIT_CHECK_FAILED
     except BuildError as exc:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ctgen.commands import options
+from ctgen.common.errors import EXIT_CHECK_FAILED
 from ctgen.verify import audit
 
 HELP = "physical consistency of a model; exit 1 on an inconsistency"
@@ -17,4 +18,4 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     report = audit.run(options.load_spec(args))
     print(report.text())
-    return 0 if report.consistent else options.EXIT_CHECK_FAILED
+    return 0 if report.consistent else EXIT_CHECK_FAILED

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ctgen.build import targets
 from ctgen.commands import options
+from ctgen.common.errors import EXIT_CHECK_FAILED
 
 HELP = "compile the generated C and the runtime for a target"
 
@@ -20,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="casadi_real and ctgen_real: double (default), float, or both in turn")
     parser.add_argument("-o", "--output", metavar="DIR", help="output folder (default build/<robot>/<target>/)")
     parser.add_argument("--run", action="store_true", dest="run_on_target",
-                        help="run Example 3.4-1 on the target and compare its CSV with the host's")
+                        help="run Example 3.4-1 and every generated function (ctgen_call) on the target and "
+                             "compare them with the host's; Lambda and osc on the scale of their conditioning, "
+                             "near-singular inputs set aside and counted")
 
 
 def run(args) -> int:
@@ -31,4 +34,4 @@ def run(args) -> int:
     reals = targets.PRECISIONS if args.real == "both" else (args.real,)
     lines = targets.build_target(spec, target, reals, out, args.run_on_target)
     print("\n".join(lines))
-    return options.EXIT_CHECK_FAILED if any(line.endswith("FAILED") for line in lines) else 0
+    return EXIT_CHECK_FAILED if any(line.endswith("FAILED") for line in lines) else 0

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ctgen.commands import options
+from ctgen.common.errors import EXIT_CHECK_FAILED
 from ctgen.common.files import write_text
 from ctgen.verify import derivatives
 
@@ -27,4 +28,4 @@ def run(args) -> int:
     if args.json:
         write_text(args.json, json.dumps(report.to_dict(), indent=1) + "\n")
         print(f"wrote {args.json}")
-    return 0 if report.passed else options.EXIT_CHECK_FAILED
+    return 0 if report.passed else EXIT_CHECK_FAILED

@@ -12,16 +12,11 @@ import os
 from pathlib import Path
 
 import ctgen.spec
-from ctgen.common.errors import UsageError
+from ctgen.common.errors import EXIT_INPUT_ERROR, UsageError
 from ctgen.common.text import quoted
 from ctgen.spec.expressions import magnitude_problem
 from ctgen.spec.payload import Payload, parse_option
 from ctgen.spec.types import ChainSelection, RobotSpec
-
-EXIT_INPUT_ERROR = 2
-EXIT_CHECK_FAILED = 1
-#: Ctrl-C: the shell's convention, 128 + SIGINT.
-EXIT_INTERRUPTED = 130
 
 
 class Parser(argparse.ArgumentParser):
@@ -89,22 +84,45 @@ def positive_int(text: str) -> int:
     return value
 
 
-def assignments(text: str) -> dict:
-    """``name=value,name=value`` -> dict, values finite numbers."""
-    out = {}
-    for item in text.split(","):
-        name, sep, value = item.partition("=")
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not sep or not name.strip() or not math.isfinite(number):
-            raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {quoted(text)}")
+def _assignment(item: str, separator_at: int) -> tuple[str, float] | None:
+    """(name, number) of ``item`` split at the '=' at ``separator_at``; None when there is
+    no name or no finite number there."""
+    name, value = item[:separator_at].strip(), item[separator_at + 1:]
+    try:
+        number = float(value)
+    except ValueError:
+        return None
+    return (name, number) if name and math.isfinite(number) else None
+
+
+def _checked(pairs: list) -> dict:
+    for name, number in pairs:
         problem = magnitude_problem(number)
         if problem:
-            raise argparse.ArgumentTypeError(f"{quoted(name.strip())}: {problem}")
-        out[name.strip()] = number
-    return out
+            raise argparse.ArgumentTypeError(f"{quoted(name)}: {problem}")
+    return dict(pairs)
+
+
+def assignments(text: str) -> dict:
+    """``name=value,name=value`` -> dict, values finite numbers."""
+    pairs = [_assignment(item, item.find("=")) if "=" in item else None for item in text.split(",")]
+    if None in pairs:
+        raise argparse.ArgumentTypeError(f"expected NAME=NUMBER[,NAME=NUMBER...], got {quoted(text)}")
+    return _checked(pairs)
+
+
+def lock_assignments(text: str) -> dict:
+    """``--lock``'s value: ``JOINT=VALUE[,JOINT=VALUE...]``, or one joint whose name holds a
+    ',' or a '=' (a URDF's names may), ``JOINT=VALUE`` alone in its ``--lock``, the value
+    after the last '=' (as the banner's regenerate command writes it)."""
+    try:
+        return assignments(text)
+    except argparse.ArgumentTypeError:
+        whole = _assignment(text, text.rfind("=")) if "=" in text else None
+        if whole is None:
+            raise argparse.ArgumentTypeError(f"expected JOINT=NUMBER[,JOINT=NUMBER...], or one JOINT=NUMBER whose "
+                                             f"name holds ',' or '=', got {quoted(text)}") from None
+        return _checked([whole])
 
 
 def payload(text: str) -> Payload:
@@ -136,8 +154,9 @@ def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
     urdf = parser.add_argument_group("URDF input")
     urdf.add_argument("--base", metavar="LINK", help="first link of the chain (default: the root)")
     urdf.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the end of the longest chain)")
-    urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=assignments, action="append", default=[],
-                      help="hold a joint at VALUE (rad or m); joints off the chain are held at 0")
+    urdf.add_argument("--lock", metavar="JOINT=VALUE[,...]", type=lock_assignments, action="append", default=[],
+                      help="hold a joint at VALUE (rad or m); joints off the chain are held at 0 (a joint whose name "
+                           "holds ',' or '=': alone in its --lock, the value after the last '=')")
     urdf.add_argument("--no-friction", action="store_true", help="ignore <dynamics damping friction>")
     group = parser.add_argument_group("payload")
     group.add_argument("--payload", type=payload, metavar="MASS[,...]",

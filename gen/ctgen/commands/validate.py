@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ctgen.commands import options
-from ctgen.common.errors import UsageError
+from ctgen.common.errors import EXIT_CHECK_FAILED, UsageError
 from ctgen.verify import validate
 
 HELP = "generated C against independent numeric references"
@@ -33,4 +33,4 @@ def run(args) -> int:
     else:
         report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
-    return 0 if report.passed else options.EXIT_CHECK_FAILED
+    return 0 if report.passed else EXIT_CHECK_FAILED

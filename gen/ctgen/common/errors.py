@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+#: The command line's exit statuses (ctgen.commands): bad input, reported as one line.
+EXIT_INPUT_ERROR = 2
+#: A check, a build or a simulation failed.
+EXIT_CHECK_FAILED = 1
+#: Ctrl-C: the shell's convention, 128 + SIGINT.
+EXIT_INTERRUPTED = 130
+
 
 class SpecError(Exception):
     """A problem with user input, reported as one line: ``FILE: FIELD: PROBLEM``.
@@ -47,6 +54,11 @@ class OptionError(UsageError):
 
 class SimulationError(Exception):
     """The closed loop could not be completed (the state diverged); exit status 1."""
+
+
+class ClusterError(Exception):
+    """A Dask cluster could not finish a sweep (workers lost again and again); one line,
+    exit status 1."""
 
 
 class BuildError(Exception):

@@ -23,6 +23,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
 from ctgen.common.errors import SpecError
+from ctgen.common.pools import sigint_held
 
 #: Bytes read from an input file per system call (MB): large enough to be fast, small
 #: enough that reading past the limit costs little.
@@ -55,8 +56,9 @@ def staged_all(paths) -> Iterator[list[Path]]:
         mode = 0o666 & ~_umask()  # mkstemp's files are 0600; an output is what open() would make
         for temporary in temporaries:
             os.chmod(temporary, mode)
-        for temporary, path in zip(temporaries, paths):
-            os.replace(temporary, path)
+        with sigint_held():  # a Ctrl-C between two renames would leave one output new, one old
+            for temporary, path in zip(temporaries, paths):
+                os.replace(temporary, path)
     finally:
         for temporary in temporaries:
             temporary.unlink(missing_ok=True)

@@ -70,7 +70,9 @@ class Dynamics:
     V, G, F, N : sympy.Matrix, shape (n, 1)
         Coriolis/centrifugal, gravity, friction and total nonlinear terms (N m or N).
     kinetic, potential : sympy.Expr
-        T = 1/2 dq^T M dq (J) and P (J), with G = dP/dq.
+        T = 1/2 dq^T M dq (J) and P (J), with G = dP/dq; an explicit mass-matrix model's P
+        is None where its gravity is too large to integrate
+        (ctgen.dynamics.explicit.potential_from_gravity).
     """
 
     q: sp.Matrix
@@ -83,7 +85,7 @@ class Dynamics:
     F: sp.Matrix
     N: sp.Matrix
     kinetic: sp.Expr
-    potential: sp.Expr
+    potential: sp.Expr | None
 
     @property
     def nq(self) -> int:
@@ -223,7 +225,7 @@ def simplified(dyn: Dynamics) -> Dynamics:
     V = tidy(dyn.V)
     return Dynamics(
         dyn.q, dyn.dq, dyn.parameters, M, C, V, G, F, V + F + G,
-        bounded_trigsimp(dyn.kinetic), bounded_trigsimp(dyn.potential),
+        bounded_trigsimp(dyn.kinetic), None if dyn.potential is None else bounded_trigsimp(dyn.potential),
     )
 
 

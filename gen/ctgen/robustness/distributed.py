@@ -23,6 +23,9 @@ or require TLS with client certificates (docs/robustness.md has both recipes).
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
+import logging
 import os
 import re
 import sys
@@ -31,11 +34,13 @@ from typing import Self
 
 from tqdm import tqdm
 
-from ctgen.common.errors import UsageError
-from ctgen.common.pools import thread_pool
+from ctgen.common.errors import ClusterError, UsageError
+from ctgen.common.pools import sigint_held, thread_pool
 from ctgen.common.text import one_line, quoted
 from ctgen.robustness import sweep
 
+#: Times the chunks of a sweep whose workers were lost are submitted again.
+RESUBMISSIONS = 2
 #: Seconds to wait for an existing scheduler before giving up.
 CONNECT_TIMEOUT = 20
 #: A scheduler's address: tcp:// or tls://, a host name, an IPv4 address or an IPv6 one in
@@ -106,6 +111,16 @@ class Cluster:
         return f"{os.cpu_count()} threads of this process"
 
 
+def _worker_lost(exception: BaseException) -> bool:
+    """Whether a chunk failed by its worker's loss, not by an error of the task itself: the
+    task, its data or its finished result gone with the worker (cancelled), Dask's
+    KilledWorker after repeated deaths, a connection closed."""
+    from distributed import KilledWorker
+    from distributed.comm.core import CommClosedError
+
+    return isinstance(exception, (KilledWorker, CommClosedError, asyncio.CancelledError, concurrent.futures.CancelledError))
+
+
 def _progress(label: str, total: int) -> tqdm:
     return tqdm(total=total, desc=label, unit="chunk", leave=False, disable=not sys.stderr.isatty())
 
@@ -139,9 +154,14 @@ class Runner:
                 self._client = Client(self.cluster.scheduler, timeout=CONNECT_TIMEOUT, security=security)
             else:
                 # the scheduler and workers on the loopback interface only: nobody else can reach them
-                self._local_cluster = LocalCluster(n_workers=self.cluster.workers, threads_per_worker=1,
-                                                   processes=True, dashboard_address="127.0.0.1:0", host="127.0.0.1")
-                self._client = Client(self._local_cluster)
+                # the workers never see a Ctrl-C (ctgen closes them), and their logs stay quiet
+                # below CRITICAL: a task's failure reaches ctgen as its exception, and a close
+                # after a Ctrl-C logged a page of heartbeat errors and warnings
+                with sigint_held():
+                    self._local_cluster = LocalCluster(n_workers=self.cluster.workers, threads_per_worker=1,
+                                                       processes=True, dashboard_address="127.0.0.1:0",
+                                                       host="127.0.0.1", silence_logs=logging.CRITICAL)
+                    self._client = Client(self._local_cluster)
         except Exception as exc:  # noqa: BLE001 - refused, timed out, a bad certificate, not a Dask server
             where = f"--scheduler {self.cluster.scheduler}" if self.cluster.scheduler else "the local Dask cluster"
             raise UsageError(one_line(f"{where}: cannot connect ({type(exc).__name__}: {exc})")) from None
@@ -158,12 +178,40 @@ class Runner:
                         results.append(future.result())
                         progress.update(1)
                     return results
-            from dask.distributed import as_completed
+            return self._dask_map(task, chunks, progress)
 
-            futures = self._client.map(_run, [task] * len(chunks), chunks, image=self._image_future, pure=False)
-            for _ in as_completed(futures):
+    def _dask_map(self, task, chunks: list, progress) -> list:
+        """The chunks on the Dask cluster, sent as data straight to the workers (in the task
+        graph a 65536-sample sweep's was 224 MB, and Dask warned). A chunk whose worker was
+        lost (killed, its machine gone: the task, or the data it needs, is cancelled) is
+        submitted again, up to RESUBMISSIONS times, with the library scattered anew; a task
+        that raised is raised at once."""
+        from dask.distributed import as_completed
+
+        results, missing, lost = [None] * len(chunks), list(range(len(chunks))), None
+        for attempt in range(RESUBMISSIONS + 1):
+            if attempt:
+                self._image_future = self._client.scatter(self.image, broadcast=True, hash=False)
+            data = self._client.scatter([chunks[i] for i in missing], hash=False)
+            futures = dict(zip(self._client.map(_run, [task] * len(missing), data, image=self._image_future,
+                                                pure=False), missing))
+            done, lost = set(), None
+            for future in as_completed(list(futures)):
+                try:
+                    results[futures[future]] = future.result()
+                except (Exception, asyncio.CancelledError) as exc:  # asyncio's cancellation is a BaseException
+                    if not _worker_lost(exc):
+                        raise  # the task's own exception
+                    lost = exc
+                    continue
+                done.add(futures[future])
                 progress.update(1)
-            return self._client.gather(futures)
+            missing = [i for i in missing if i not in done]
+            if not missing:
+                return results
+        raise ClusterError(one_line(f"the Dask cluster lost the workers of {len(missing)} of {len(chunks)} chunks "
+                                    f"{RESUBMISSIONS + 1} times ({type(lost).__name__}: {lost}); the sweep was not "
+                                    "finished"))
 
     def close(self) -> None:
         if self._client is not None:

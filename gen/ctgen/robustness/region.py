@@ -44,6 +44,7 @@ from scipy import optimize
 from scipy.stats import qmc
 
 from ctgen.common.errors import UsageError
+from ctgen.common.pools import sigint_held
 from ctgen.robustness import distributed, gerschgorin, sweep
 from ctgen.spec.types import RobotSpec
 from ctgen.spec.uncertain import UncertainModel, UncertainRange, resolve
@@ -97,7 +98,8 @@ class Region:
 
     def sample(self, count: int, seed: int) -> np.ndarray:
         """``count`` points of a scrambled Sobol sequence in the region, shape (count, 3n)."""
-        unit = qmc.Sobol(d=3 * self.n, scramble=True, seed=seed).random(count)
+        with sigint_held():  # scipy's first Sobol reads its direction numbers and swallows a Ctrl-C there
+            unit = qmc.Sobol(d=3 * self.n, scramble=True, seed=seed).random(count)
         return qmc.scale(unit, self.lower, self.upper) if np.all(self.upper > self.lower) else \
             self.lower + unit * (self.upper - self.lower)
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from ctgen.common.text import quoted
@@ -185,6 +186,45 @@ def parse_dynamics(validator, table, n: int, ranges: tuple) -> ExplicitDynamics:
         validator.fail(f"dynamics.{key}", f"must be a list of {n} expressions (one per joint)")
     vector = sp.Matrix([expression(v, f"dynamics.{key}[{i}]", everything) for i, v in enumerate(values)])
     return ExplicitDynamics(form, convention, M, vector, None, None, ranges, q, dq)
+
+
+#: Configurations (seeded, uniform in the joints' ranges, and PROBE_STATE) at which an
+#: explicit inertia matrix must be positive definite at the nominal parameters to be
+#: generated (:func:`definiteness_problem`).
+DEFINITENESS_POINTS = 16
+#: Smallest eigenvalue of the symmetric part, relative to the largest entry, that counts
+#: as positive: rounding-level ones are a singular matrix.
+DEFINITENESS_FLOOR = 1e-12
+
+
+def inertia_matrix(model: ExplicitDynamics) -> sp.Matrix:
+    """The model's M: as given, or the Hessian of T in dq."""
+    return model.M if model.form == "mass_matrix" else sp.hessian(model.kinetic, list(model.dq))
+
+
+def definiteness_problem(model: ExplicitDynamics, values: dict) -> tuple[str, str] | None:
+    """(field, problem) when the model's inertia matrix is not positive definite at some
+    sampled configuration at the parameters ``values`` ({symbol: number}), else None. The
+    spec reader keeps such a model, for ``ctgen audit`` to report; code generation refuses
+    it (an all-zero or singular M generated before, and its fd divided by it)."""
+    q = model.q
+    rng = np.random.default_rng(0)
+    probe = np.array([PROBE_STATE * (k + 1) for k in range(len(q))])  # where the reader checks finiteness
+    points = [probe] + [np.array([rng.uniform(lo, hi) for lo, hi in model.ranges]) for _ in range(DEFINITENESS_POINTS)]
+    evaluate = sp.lambdify(list(q), inertia_matrix(model).xreplace(values), "numpy")
+    for point in points:
+        with np.errstate(all="ignore"):
+            matrix = np.array(evaluate(*point), dtype=float).reshape(len(q), len(q))
+        if not np.isfinite(matrix).all():
+            continue  # a model singular at special angles only, as the reader allows
+        smallest = np.linalg.eigvalsh((matrix + matrix.T) / 2)[0]
+        if not smallest > DEFINITENESS_FLOOR * max(np.abs(matrix).max(), np.finfo(float).tiny):
+            field = "dynamics.M" if model.form == "mass_matrix" else "dynamics.T"
+            at = ", ".join(f"{v:.4g}" for v in point)
+            return field, (f"the inertia matrix is not positive definite at q = [{at}] (smallest eigenvalue "
+                           f"{smallest:.4g} at the nominal parameters): forward dynamics and every computed-torque "
+                           "law divide by it (ctgen audit reports what else is wrong)")
+    return None
 
 
 #: Joint state at which expressions are checked finite: generic values, so that a model

@@ -226,6 +226,12 @@ def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
             if i in unreliable_rows or j in unreliable_rows:
                 continue  # entry (i, j) is implied by rows i and j of V only
             rebuilt = potential_from_gravity(sp.Matrix(implied[i][j]), q)
+            if rebuilt is None:
+                findings.append(Finding(
+                    "M from velocity terms", f"M[{i + 1},{j + 1}]",
+                    "disagrees with the Christoffel symbols of the velocity terms; the entry they imply is too large "
+                    "to integrate (ctgen.dynamics.explicit.POTENTIAL_MAX_TRIG_POWER)", _tidy(M[i, j]), ""))
+                continue
             rebuilt = rebuilt - angle_mean(rebuilt, angles) + angle_mean(M[i, j], angles)
             if not angles:
                 rebuilt = rebuilt - rebuilt.subs({v: 0 for v in q}) + M[i, j].subs({v: 0 for v in q})
@@ -237,10 +243,17 @@ def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
 
     corrected_V = (coriolis_matrix(corrected_M, SympyAlgebra(len(q), (q, dq))) * dq).applyfunc(sp.expand)
     G = dyn.G.applyfunc(sp.expand)
-    corrected_G = sp.Matrix([potential_from_gravity(G, q).diff(v) for v in q]).applyfunc(sp.expand)
+    potential = potential_from_gravity(G, q)
+    # without a potential (too large to integrate), G itself in place of the corrected G:
+    # the gravity check is then the symmetry of dG/dq alone, and nothing is corrected
+    corrected_G = G if potential is None else sp.Matrix([potential.diff(v) for v in q]).applyfunc(sp.expand)
     velocity_rows = [k for k in range(n) if not zero.is_zero(quadratic[k] - corrected_V[k], quadratic[k],
                                                              corrected_V[k])]
     gravity_rows = [k for k in range(n) if not zero.is_zero(G[k] - corrected_G[k], G[k], corrected_G[k])]
+    if potential is None and not _integrable(list(G), q, zero):
+        findings.append(Finding("gravity from a potential", f"{vec_name} (gravity terms)",
+                                "is not the gradient of one potential (dG/dq is not symmetric); the potential is too "
+                                "large to integrate for a correction", "", ""))
     for k in velocity_rows:
         findings.append(Finding(
             "velocity terms from M", f"{vec_name}[{k + 1}] (velocity terms)",
@@ -251,7 +264,7 @@ def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
         findings.append(Finding(
             "gravity from a potential", f"{vec_name}[{k + 1}] (gravity terms)",
             f"is not the gradient of one potential with the other rows; the potential "
-            f"P = {_tidy(potential_from_gravity(G, q))} (tau = ... + dP/dq) changes it by "
+            f"P = {_tidy(potential)} (tau = ... + dP/dq) changes it by "
             f"{_tidy(sign * (corrected_G[k] - G[k]))}",
             _tidy(sign * G[k]), _tidy(sign * corrected_G[k])))
 
@@ -260,7 +273,7 @@ def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
         ("M positive definite", not any(f.check == "M positive definite" for f in findings)),
         ("M from velocity terms", not any(f.check == "M from velocity terms" for f in findings)),
         ("velocity terms from M", not velocity_rows),
-        ("gravity from a potential", not gravity_rows),
+        ("gravity from a potential", not any(f.check == "gravity from a potential" for f in findings)),
     )
     return AuditReport(spec.name, tuple(findings), checks, corrected_M, corrected_V, corrected_G)
 
