@@ -104,7 +104,9 @@ def _expected(place: str, entry: Hostile) -> str:
     elif place == "urdf_robot":
         ok = entry.urdf_identifier is not None
     elif place == "urdf_lock":
-        ok = entry.clean and not set(",=") & set(entry.text)  # --lock NAME=VALUE[,...] cannot say it
+        # a name holding ',' or '=' is said alone in its --lock, the value after the last '='
+        # (unless NAME=0.3 reads as a list of assignments itself, which the corpus has not)
+        ok = entry.clean
     else:
         ok = entry.clean
     return "generated" if ok else "refused"

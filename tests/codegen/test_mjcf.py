@@ -130,3 +130,39 @@ def test_parameters_of_the_plant_change_the_mjcf_only_where_named():
     assert mjcf.chain_mjcf(robot, 1e-3, {"m2": 1.0}) == mjcf.chain_mjcf(robot, 1e-3)
     with pytest.raises(SpecError, match="no parameter 'mass'"):
         mjcf.chain_mjcf(robot, 1e-3, {"mass": 2.0})
+
+
+MESHED_ARM = """<robot name="meshed">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><mesh filename="package://meshed/{mesh}"/></geometry></collision></link>
+  <joint name="shoulder" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("special", ["fifo", "device"])
+def test_a_mesh_that_is_no_regular_file_is_dropped_not_opened(tmp_path, special):
+    """MuJoCo's loader opened a FIFO named as a collision mesh and waited for a writer for
+    ever (export --mjcf, --plant mujoco); a device it would read. Such a mesh is left out of
+    the copy MuJoCo reads (contacts are off: meshes only draw), as a missing one is."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ctgen_env
+
+    if special == "fifo":
+        os.mkfifo(tmp_path / "trap.stl")
+    else:
+        os.symlink("/dev/zero", tmp_path / "trap.stl")
+    urdf = tmp_path / "meshed.urdf"
+    urdf.write_text(MESHED_ARM.format(mesh="trap.stl"))
+    out = tmp_path / "meshed.xml"
+    done = subprocess.run([sys.executable, "-m", "ctgen", "export", str(urdf), "--mjcf", str(out)],
+                          capture_output=True, text=True, env=ctgen_env(), timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "trap.stl" not in out.read_text()
+    root = ET.fromstring(mjcf.prepared_urdf(spec.load(str(urdf)), keep_collision=True))
+    assert root.find("link/collision") is None

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
+import stat
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -251,6 +253,16 @@ def _locked_origin(joint: ET.Element, value: float) -> dict:
     return {"xyz": _numbers(pose[:3, 3]), "rpy": _numbers(_rpy(pose[:3, :3]))}
 
 
+def _not_a_regular_file(folder: Path, filename: str) -> bool:
+    """Whether the mesh MuJoCo would open for ``filename`` (its base name in ``folder``:
+    URDF_COMPILER strips paths) exists and is no regular file: a FIFO its loader would wait
+    on for ever, a device it would read without end. A missing one MuJoCo reports itself."""
+    try:
+        return not stat.S_ISREG(os.stat(folder / Path(filename).name).st_mode)
+    except (OSError, ValueError):  # absent, or a name the file system cannot hold
+        return False
+
+
 def prepared_urdf(spec: RobotSpec, keep_collision: bool) -> str:
     """The URDF ``spec`` came from, prepared for MuJoCo's URDF parser.
 
@@ -270,10 +282,14 @@ def prepared_urdf(spec: RobotSpec, keep_collision: bool) -> str:
     moving = {j.name for j in spec.joints}
     for element in root.findall("mujoco"):
         root.remove(element)
+    mesh_folder = Path(spec.source).resolve().parent
     for link in root.findall("link"):
         for tag in ("visual",) if keep_collision else ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
+        for element in link.findall("collision"):
+            if any(_not_a_regular_file(mesh_folder, mesh.get("filename", "")) for mesh in element.iter("mesh")):
+                link.remove(element)  # contacts are off: a collision mesh only draws
     for joint in root.findall("joint"):
         if joint.get("type") in MOVING and joint.get("name") not in moving:
             value = selection.locks.get(joint.get("name"), 0.0)
@@ -287,5 +303,5 @@ def prepared_urdf(spec: RobotSpec, keep_collision: bool) -> str:
             for element in joint.findall("dynamics"):
                 joint.remove(element)
     options = ET.SubElement(root, "mujoco")
-    ET.SubElement(options, "compiler", {**URDF_COMPILER, "meshdir": str(Path(spec.source).resolve().parent)})
+    ET.SubElement(options, "compiler", {**URDF_COMPILER, "meshdir": str(mesh_folder)})
     return ET.tostring(root, encoding="unicode")

@@ -223,5 +223,11 @@ class Runner:
     def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is not None:
+            # torn down on an error or a Ctrl-C: the client's half-done sends (a scatter, a
+            # gather) end in closed connections that asyncio and Dask would log, a page of
+            # tracebacks beside ctgen's one line
+            for name in ("asyncio", "distributed", "tornado"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
         self.close()
