@@ -11,8 +11,6 @@ with ``common`` beneath them all. The Python API (:mod:`ctgen.api`) is re-export
 """
 
 
-from ctgen.common.version import __version__
-
 __all__ = ["ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
            "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
            "SimulationResult", "Timing", "__version__", "builtin_robots",
@@ -23,6 +21,10 @@ def __getattr__(name: str):
     """The API's names, imported from :mod:`ctgen.api` when first used (PEP 562), so that
     importing one stage (``ctgen simulate`` with a warm cache) does not import them all:
     the robustness stage alone (scipy.stats, ...) takes longer than a cached simulation."""
+    if name == "__version__":  # not at import: importlib.metadata is a tenth of the command's start
+        from ctgen.common.version import __version__
+
+        return __version__
     if name in __all__:
         from ctgen import api
 

@@ -33,6 +33,7 @@ add_library(planar2 STATIC
   planar2_ct_approx.c
   planar2_ct_task.c
   planar2_osc.c
+  planar2_slotine_li.c
   planar2_dMu_dq.c
   planar2_lin_A1.c
   planar2_lin_A2.c

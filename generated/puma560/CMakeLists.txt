@@ -33,6 +33,7 @@ add_library(puma560 STATIC
   puma560_ct_approx.c
   puma560_ct_task.c
   puma560_osc.c
+  puma560_slotine_li.c
   puma560_dMu_dq.c
   puma560_lin_A1.c
   puma560_lin_A2.c

@@ -590,6 +590,38 @@ int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define puma560_osc_SZ_RES 1
 #define puma560_osc_SZ_IW 0
 #define puma560_osc_SZ_W 0
+/* puma560_slotine_li: Adaptive control of Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, ddqr + Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s, Yr the Slotine-Li regressor (Yr theta = M ddq_r + C(q, dq) dq_r + G + F(dq), C Christoffel's) in the standard parameters theta (<r>_regressor's columns). theta_hat is controller state the caller owns and integrates, like ct_pid's z; an entry whose gamma is 0 stays where it starts. With the plant's parameters in the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: s and e go to zero whatever theta_hat starts at.
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  ddqr    [6]      reference accelerations
+ *   in  5  theta_hat [78]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  lambda  [6]      diagonal of lambda (1/s)
+ *   in  7  kd      [6]      diagonal of kd (N m s/rad)
+ *   in  8  gamma   [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (its unit squared per N m s; 0 holds the entry)
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   out 1  dtheta_hat [78]     dtheta_hat/dt, the estimate's derivative
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 2789 SX instructions
+ */
+int puma560_slotine_li(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_slotine_li_checkout(void);
+void puma560_slotine_li_release(int mem);
+void puma560_slotine_li_incref(void);
+void puma560_slotine_li_decref(void);
+casadi_int puma560_slotine_li_n_in(void);
+casadi_int puma560_slotine_li_n_out(void);
+casadi_real puma560_slotine_li_default_in(casadi_int i);
+const char* puma560_slotine_li_name_in(casadi_int i);
+const char* puma560_slotine_li_name_out(casadi_int i);
+const casadi_int* puma560_slotine_li_sparsity_in(casadi_int i);
+const casadi_int* puma560_slotine_li_sparsity_out(casadi_int i);
+int puma560_slotine_li_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_slotine_li_SZ_ARG 9
+#define puma560_slotine_li_SZ_RES 2
+#define puma560_slotine_li_SZ_IW 0
+#define puma560_slotine_li_SZ_W 0
 /* puma560_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
@@ -941,7 +973,7 @@ int puma560_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base)
+#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -33,6 +33,7 @@ add_library(stanford STATIC
   stanford_ct_approx.c
   stanford_ct_task.c
   stanford_osc.c
+  stanford_slotine_li.c
   stanford_dMu_dq.c
   stanford_lin_A1.c
   stanford_lin_A2.c

@@ -36,7 +36,8 @@ def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
     done = subprocess.run([str(program), "--controller", "nonesuch", "--duration", "0.01"], capture_output=True, text=True)
     assert done.returncode == 2
     known = done.stderr.split("known:")[1].split()
-    assert tuple(known) == law_names()  # joint laws, then the task laws (<R>_TASK_CONTROLLERS)
+    # joint laws, then the task laws (<R>_TASK_CONTROLLERS); the adaptive ones the runtime does not run yet
+    assert tuple(known) == law_names("joint") + law_names("task")
     header = (planar2_dir / "planar2.h").read_text()
     # ct_pid takes ddqr and has the integral state; pd_joint takes neither (Table 3.4-1)
     assert "#define PLANAR2_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1)" in header

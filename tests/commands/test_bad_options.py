@@ -157,19 +157,37 @@ def test_ctrl_c_is_one_line_and_status_130(tmp_path):
     assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
 
 
-@pytest.mark.parametrize("delay", [0.15, 0.3, 0.45, 0.6])
+#: A child that imports ctgen.commands (what the ``ctgen`` script does before main), says
+#: so on stdout, then runs main: the test's Ctrl-C lands after that, whatever the load.
+_AFTER_IMPORT = ("import sys\nimport ctgen.commands\nsys.stdout.write('ready\\n')\nsys.stdout.flush()\n"
+                 "sys.exit(ctgen.commands.main(sys.argv[1:]))\n")
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.1, 0.25, 0.4])
 def test_ctrl_c_while_the_verb_is_imported_is_one_line_and_status_130(tmp_path, delay):
     """The first half second of ``ctgen robustness`` imports numpy, sympy, scipy: a Ctrl-C
     there printed tracebacks (the imports ran outside main's handler), or was swallowed by
-    a third-party import and the run went on, or ended the process by the signal."""
-    process = subprocess.Popen([sys.executable, "-m", "ctgen", "robustness", "planar2", "--uncertain",
+    a third-party import and the run went on, or ended the process by the signal. What
+    comes before main (Python's start and ctgen.commands, which imports nothing heavy) is
+    not covered: there Python answers a Ctrl-C itself."""
+    process = subprocess.Popen([sys.executable, "-c", _AFTER_IMPORT, "robustness", "planar2", "--uncertain",
                                 "payload.mass=0:2"], cwd=tmp_path, env=ctgen_env(), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    assert process.stdout.readline() == "ready\n"
     time.sleep(delay)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=INTERRUPT_HANG_LIMIT)
     assert process.returncode == 130, err
     assert err.strip().splitlines() == ["ctgen robustness: interrupted"], err
+
+
+def test_ctgen_commands_imports_nothing_heavy():
+    """What runs before main's handler is ctgen.commands' own import: no numpy, sympy,
+    casadi or importlib.metadata there (they took half a second, under load more)."""
+    done = subprocess.run([sys.executable, "-c", "import sys, ctgen.commands; print(sorted(m for m in "
+                           "('numpy', 'sympy', 'casadi', 'scipy', 'importlib.metadata') if m in sys.modules))"],
+                          capture_output=True, text=True, env=ctgen_env(), timeout=120)
+    assert done.stdout.strip() == "[]", done.stdout + done.stderr
 
 
 def _children(pid: int) -> list[int]:

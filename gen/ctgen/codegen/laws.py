@@ -19,6 +19,13 @@ laws) X-macros, from which the C runtime's binding builds its one table, ``ctgen
 --controller`` and the docs all come from it. A joint law's ports follow from its flags,
 in this order: q, dq, qr, dqr, [ddqr], [z], kp, kv, [ki]; a task law's are
 :data:`TASK_PORTS`; then p with symbolic parameters.
+
+The adaptive laws (``space = "adaptive"``, of a chain) estimate the model on line: their
+state is theta_hat, the standard parameters of ctgen.dynamics.regressor (the regressor's
+columns), an explicit input whose derivative is a second output, like z; their ports are
+q, dq, qr, dqr, ddqr, theta_hat, their own gains, gamma (:func:`adaptive_law_function`).
+The C runtime's loop does not integrate theta_hat yet, so the header's controller lists
+and ``ctgen simulate`` leave them out; a caller integrates it as it would z.
 """
 
 from __future__ import annotations
@@ -46,6 +53,7 @@ from ctgen.codegen.ports import (
     tau_port,
     vector,
 )
+from ctgen.dynamics.regressor import slotine_li_torque, standard_count
 from ctgen.dynamics.symbolic import SymbolicModel
 
 #: Gains of the outer loop of computed torque act on accelerations (kp, kv, ki) ...
@@ -98,6 +106,45 @@ class TaskTerms:
 
 
 @dataclass(frozen=True)
+class AdaptiveTerms:
+    """The SX quantities an adaptive law is written in.
+
+    Attributes
+    ----------
+    model : SymbolicModel
+        Its chain and algebra; the law's own model is ``theta``, not the model's numbers.
+    e, de, ddqr : casadi.SX, shape (n, 1)
+        qr - q, dqr - dq and the reference acceleration.
+    theta : casadi.SX, shape (13 n, 1)
+        The estimate theta_hat of the standard parameters (ctgen.dynamics.regressor).
+    gains : dict of str to casadi.SX
+        The law's gains by port name, shape (n, 1) each.
+    gamma : casadi.SX, shape (13 n, 1)
+        The diagonal of the adaptation gain Gamma; 0 holds an entry of theta_hat fixed.
+    """
+
+    model: SymbolicModel
+    e: ca.SX
+    de: ca.SX
+    ddqr: ca.SX
+    theta: ca.SX
+    gains: dict
+    gamma: ca.SX
+
+
+def _slotine_li(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
+    """Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, ddqr +
+    Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s (Yr^T s as the gradient in
+    theta of s^T Yr theta, which is linear in theta: Yr is never formed)."""
+    lam, kd = t.gains["lambda"], t.gains["kd"]
+    s = t.de + lam * t.e
+    chain, algebra = t.model.chain, t.model.algebra
+    reference_velocity = algebra.dq + s  # dqr + Lambda e
+    estimate = slotine_li_torque(chain, algebra, reference_velocity, t.ddqr + lam * t.de, t.theta)
+    return estimate + kd * s, t.gamma * ca.gradient(ca.dot(s, estimate), t.theta)
+
+
+@dataclass(frozen=True)
 class ControlLaw:
     """One control law.
 
@@ -117,8 +164,13 @@ class ControlLaw:
         The header's paragraph; ``{formulation}`` is replaced by how id is computed.
     torque : callable
         LawTerms (joint laws) or TaskTerms (task laws) -> SX torque (n, 1).
-    space : {"joint", "task"}
-        What the law tracks: a joint reference, or a pose of the tip frame.
+    space : {"joint", "task", "adaptive"}
+        What the law tracks: a joint reference, a pose of the tip frame, or a joint
+        reference with the model's parameters estimated on line (:class:`AdaptiveTerms`;
+        ``torque`` returns the torque and the estimate's derivative).
+    gains : tuple of (str, str)
+        An adaptive law's gains besides gamma, each a vector over the joints: (port name,
+        unit).
     """
 
     name: str
@@ -129,6 +181,7 @@ class ControlLaw:
     doc: str
     torque: Callable[[LawTerms], ca.SX]
     space: str = "joint"
+    gains: tuple = ()
 
 
 def approximate_model(model: SymbolicModel) -> tuple[ca.SX, ca.SX]:
@@ -235,6 +288,17 @@ CONTROL_LAWS = (
         "mu + p = Lambda (J M^-1 N - J' dq) (Coriolis, gravity and friction seen at the tip), "
         "Jbar = M^-1 J^T Lambda (the dynamically consistent inverse)." + _TASK_DOC,
         _operational_space_torque, "task"),
+    ControlLaw(
+        "slotine_li", True, False, ("1/s", "N m s/rad", ""),
+        "s = e' + Lambda e, tau = Yr theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s (Slotine and Li 1987)",
+        "Adaptive control of Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, "
+        "ddqr + Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s, Yr the Slotine-Li regressor "
+        "(Yr theta = M ddq_r + C(q, dq) dq_r + G + F(dq), C Christoffel's) in the standard parameters "
+        "theta (<r>_regressor's columns). theta_hat is controller state the caller owns and integrates, "
+        "like ct_pid's z; an entry whose gamma is 0 stays where it starts. With the plant's parameters in "
+        "the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: "
+        "s and e go to zero whatever theta_hat starts at.",
+        _slotine_li, "adaptive", gains=(("lambda", "1/s"), ("kd", "N m s/rad"))),
 )
 
 #: The inputs of every task-space law, in order (then p with symbolic parameters).
@@ -318,10 +382,37 @@ def task_law_function(model: SymbolicModel, control_law: ControlLaw) -> Generate
     return make_function(model, control_law.name, inputs, [(tau_port(n), control_law.torque(terms))], doc)
 
 
+def adaptive_law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunction:
+    """The generated function of an adaptive law: inputs q, dq, qr, dqr, ddqr, theta_hat,
+    its gains, gamma; outputs tau and dtheta_hat."""
+    n, width = model.nq, standard_count(model.nq)
+    qr, dqr, ddqr = (ca.SX.sym(name, n) for name in ("qr", "dqr", "ddqr"))
+    theta, gamma = ca.SX.sym("theta_hat", width), ca.SX.sym("gamma", width)
+    gains = {name: ca.SX.sym(name, n) for name, _ in control_law.gains}
+    inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (vector("qr", n, "reference positions"), qr),
+              (vector("dqr", n, "reference velocities"), dqr), (vector("ddqr", n, "reference accelerations"), ddqr),
+              (vector("theta_hat", width, "controller state: the estimate of the standard parameters, "
+                                          "<r>_regressor's columns (10 per body, then fv, fc, Ia per joint)"), theta)]
+    inputs += [(vector(name, n, f"diagonal of {name} ({unit})"), gains[name]) for name, unit in control_law.gains]
+    inputs.append((vector("gamma", width, "diagonal of the adaptation gain Gamma, per entry of theta_hat "
+                                          "(its unit squared per N m s; 0 holds the entry)"), gamma))
+    terms = AdaptiveTerms(model, qr - model.q, dqr - model.dq, ddqr, theta, gains, gamma)
+    tau, rate = control_law.torque(terms)
+    outputs = [(tau_port(n), tau), (vector("dtheta_hat", width, "dtheta_hat/dt, the estimate's derivative"), rate)]
+    return make_function(model, control_law.name, inputs, outputs, control_law.doc)
+
+
 def law_functions(model: SymbolicModel) -> list[GeneratedFunction]:
-    """Every law of the catalog that ``model`` has, in catalog order (no task law
-    without a chain)."""
-    return [law_function(model, c) for c in CONTROL_LAWS if c.space == "joint" or has_kinematics(model)]
+    """Every law of the catalog that ``model`` has, in catalog order (no task or adaptive
+    law without a chain)."""
+    out = []
+    for control_law in CONTROL_LAWS:
+        if control_law.space == "adaptive":
+            if model.chain is not None:
+                out.append(adaptive_law_function(model, control_law))
+        elif control_law.space == "joint" or has_kinematics(model):
+            out.append(law_function(model, control_law))
+    return out
 
 
 def controller_list_macro(robot: str, quantities: tuple) -> str:

@@ -59,8 +59,9 @@ def column_meaning(name: str) -> str:
     return FIELD_MEANINGS[name.rstrip("0123456789")]
 
 
-def _standard_bodies(theta, n: int, algebra) -> list:
-    """theta (length 13 n, in the algebra) as per joint (Standard, viscous, coulomb, armature)."""
+def standard_bodies(theta, n: int, algebra) -> list:
+    """theta (13 n entries, :func:`standard_names` order, in the algebra) as the recursive
+    algorithms' ``standard`` argument: per joint (Standard, viscous, coulomb, armature)."""
     width = len(BODY_FIELDS)
     out = []
     for i in range(n):
@@ -85,8 +86,26 @@ def regressor_sx(chain: Chain, algebra: CasadiAlgebra, ddq: ca.SX) -> ca.SX:
     ddq : casadi.SX, shape (n, 1)
     """
     theta = ca.SX.sym("theta", standard_count(chain.nq))
-    tau = inverse_dynamics(chain, algebra, ddq, standard=_standard_bodies(theta, chain.nq, algebra))
+    tau = inverse_dynamics(chain, algebra, ddq, standard=standard_bodies(theta, chain.nq, algebra))
     return ca.jacobian(tau, theta)
+
+
+def slotine_li_torque(chain: Chain, algebra: CasadiAlgebra, dqr: ca.SX, ddqr: ca.SX, theta: ca.SX) -> ca.SX:
+    """Yr(q, dq, dqr, ddqr) theta in SX, shape (n, 1), for any theta (13 n entries, in
+    :func:`standard_names` order, numbers or symbols), without forming Yr: M ddqr + G by
+    Newton-Euler at rest, C dqr as the directional derivative (1/2) dV/d(dq) . dqr of the
+    velocity terms V = C(q, dq) dq, F(dq) the friction at the measured velocity (see
+    :func:`slotine_li_regressor_sx`). Linear in theta: the adaptive laws' Yr^T s is its
+    gradient in theta."""
+    n = chain.nq
+    standard = standard_bodies(theta, n, algebra)
+    at_rest = inverse_dynamics(chain, algebra, ddqr, standard=standard, moving=False)
+    velocity = inverse_dynamics(chain, algebra, ca.SX.zeros(n, 1), gravity=False, friction=False, standard=standard)
+    coriolis = ca.jtimes(velocity, algebra.dq, dqr) / 2
+    dq = algebra.dq
+    friction = ca.vertcat(*(viscous * dq[i] + coulomb * algebra.sign(dq[i])
+                            for i, (_, viscous, coulomb, _) in enumerate(standard)))
+    return at_rest + coriolis + friction
 
 
 def slotine_li_regressor_sx(chain: Chain, algebra: CasadiAlgebra, dqr: ca.SX, ddqr: ca.SX) -> ca.SX:
@@ -106,22 +125,14 @@ def slotine_li_regressor_sx(chain: Chain, algebra: CasadiAlgebra, dqr: ca.SX, dd
     dqr, ddqr : casadi.SX, shape (n, 1)
         Reference velocity and acceleration (the law's dqr + Lambda e, ddqr + Lambda de).
     """
-    n = chain.nq
-    theta = ca.SX.sym("theta", standard_count(n))
-    standard = _standard_bodies(theta, n, algebra)
-    at_rest = inverse_dynamics(chain, algebra, ddqr, standard=standard, moving=False)
-    velocity = inverse_dynamics(chain, algebra, ca.SX.zeros(n, 1), gravity=False, friction=False, standard=standard)
-    coriolis = ca.jtimes(velocity, algebra.dq, dqr) / 2
-    dq = algebra.dq
-    friction = ca.vertcat(*(viscous * dq[i] + coulomb * algebra.sign(dq[i])
-                            for i, (_, viscous, coulomb, _) in enumerate(standard)))
-    return ca.jacobian(at_rest + coriolis + friction, theta)
+    theta = ca.SX.sym("theta", standard_count(chain.nq))
+    return ca.jacobian(slotine_li_torque(chain, algebra, dqr, ddqr, theta), theta)
 
 
 def regressor_sympy(chain: Chain, algebra: SympyAlgebra, ddq: sp.Matrix) -> sp.Matrix:
     """Y(q, dq, ddq) in sympy, shape (n, 13 n), exact in the spec's parameter symbols."""
     theta = sp.Matrix(sp.symbols(f"_theta0:{standard_count(chain.nq)}", real=True))
-    tau = inverse_dynamics(chain, algebra, ddq, standard=_standard_bodies(theta, chain.nq, algebra))
+    tau = inverse_dynamics(chain, algebra, ddq, standard=standard_bodies(theta, chain.nq, algebra))
     return tau.jacobian(theta)
 
 

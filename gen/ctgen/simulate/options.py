@@ -36,8 +36,9 @@ MAX_MAGNITUDE = 1e12
 MAX_LOG_MB = 500.0
 #: Largest seed of the noise generator (ctgen_sim reads an unsigned 64-bit integer).
 MAX_SEED = 2**64 - 1
-#: The laws ``law.controller`` takes: the catalog's (ctgen.codegen.laws).
-CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
+#: The laws ``law.controller`` takes: the catalog's (ctgen.codegen.laws), but the adaptive
+#: ones, which the C runtime's loop does not integrate yet (their theta_hat state).
+CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space != "adaptive")
 #: Laws with an integral state, which read ki.
 INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 #: Laws that track a Cartesian reference of the tip (``reference.task``).
