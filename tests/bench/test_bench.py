@@ -15,7 +15,7 @@ from ctgen.verify import validate
 
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     report = timing.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
-    regressors = ("regressor", "regressor_base", "regressor_sl", "regressor_sl_base")
+    regressors = ("regressor", "regressor_base", "regressor_sl", "regressor_sl_base", "slotine_li")
     names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, *regressors)}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
@@ -26,6 +26,7 @@ def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     assert report.book_generated_ns is not None and report.book_generated_ns > 0
     assert report.book_difference < 1e-12
     assert "generated ct_pd / hand-written book law" in report.table()
+    assert re.search(r"slotine_li / ct_pd, time ratio = [0-9.]+ ", report.table())
 
 
 def test_bench_compares_formulations_and_times_generation(planar2_spec, planar2_dir, monkeypatch):

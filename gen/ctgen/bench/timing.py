@@ -153,6 +153,10 @@ class BenchReport:
             rows.append(f"{name:<26} {ns:>9.1f} {self.instructions.get(name, 0):>10d} "
                         f"{self.source_bytes.get(name, 0):>10d} {self.object_bytes.get(name, 0):>13d}")
         ct = self.ns_per_call[f"{self.robot}_ct_pd"]
+        adaptive = self.ns_per_call.get(f"{self.robot}_slotine_li")
+        if adaptive is not None:
+            rows.append(f"slotine_li / ct_pd, time ratio = {adaptive / ct:.2f} (the adaptive law: its torque and the "
+                        "estimate's rate, 13 per joint)")
         for quantity, (ns, count) in self.other_formulation.items():
             other = "lagrange" if self.formulation == "newton-euler" else "newton-euler"
             timed = f"{ns:>9.1f}" if ns is not None else f"{'-':>9}"
