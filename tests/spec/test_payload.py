@@ -169,7 +169,8 @@ def test_the_banner_regenerates_with_the_payload(planar2_loaded):
     (["--payload", "1,2"], "expected 1, 4 or 10 numbers"),
     (["--payload", "-1"], "--payload.mass: must be >= 0"),
     (["--payload", "1,0,0,0,1,1,5,0,0,0"], "--payload.inertia: violates the triangle inequality"),
-    (["--payload", "1", "--payload-link", "elbow"], "--payload.link: no moving body named 'elbow'"),
+    # the option is --payload-link (the message said --payload.link)
+    (["--payload", "1", "--payload-link", "elbow"], "--payload-link: no moving body named 'elbow'"),
     (["--payload-link", "theta1"], "--payload-link needs --payload"),
 ])
 def test_bad_payload_options_are_one_line_exit_2(argv, message, tmp_path, capsys):

@@ -37,6 +37,9 @@ from ctgen.spec.types import JointSpec, RobotSpec, inertia_problem
 PAYLOAD_FIELDS = ("mass", "cx", "cy", "cz", "ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 #: The spec parameters a payload adds, one per field, in that order.
 PAYLOAD_PARAMETERS = tuple(f"payload_{name}" for name in PAYLOAD_FIELDS)
+#: Where a payload's body is named when it is not ``<field>.link`` (the TOML table's key):
+#: the command line gives it as an option of its own.
+LINK_FIELDS = {"--payload": "--payload-link"}
 #: How many numbers ``--payload`` takes: the mass; mass and centre; all ten.
 PAYLOAD_COUNTS = (1, 4, 10)
 
@@ -185,7 +188,7 @@ def attach(spec: RobotSpec, payload: Payload, source: str, field: str, options: 
     index = body_index(spec, payload.link)
     if index is None:
         known = ", ".join(dict.fromkeys(n for j in spec.joints for n in (j.name, j.link) if n))
-        raise SpecError(source, f"{field}.link", f"no moving body named {quoted(payload.link)} "
+        raise SpecError(source, LINK_FIELDS.get(field, f"{field}.link"), f"no moving body named {quoted(payload.link)} "
                                                  f"(known: {quoted(known, 400)})")
     taken = [name for name in PAYLOAD_PARAMETERS if name in spec.symbols]
     if taken:
