@@ -129,7 +129,8 @@ def _payload_interval(arm, samples: int):
 def _check_against_pinocchio(path: str, arm, result: dict):
     exact = result["uncertain"]["payload.mass"]["exact"]
     bound = exact["interval"][1]
-    assert bound is not None and exact["interval"][0] is None  # stable down to no payload
+    # stable down to no payload: the range's end, flagged
+    assert exact["holds_to_range_end"] == [True, False] and exact["interval"][0] == 0.0
     assert _pinocchio_crossing(path, arm, exact["worst_point"], 20.0) == pytest.approx(bound, abs=CROSSING_TOLERANCE)
     # and no sample point crosses earlier by Pinocchio's reckoning (the reported point is the worst found)
     x = region.make_region(arm).sample(4, 7)
@@ -163,12 +164,16 @@ def test_command_writes_the_documented_json(tmp_path):
     for name, (low, high) in (("payload.mass", (0, 10)), ("q2.viscous", (0, 1))):
         for method in region.METHODS:
             entry = data["uncertain"][name][method]
-            lo, hi = entry["interval"]
-            assert lo is None and (hi is None or low < hi <= high)
+            (lo, hi), (lo_end, hi_end) = entry["interval"], entry["holds_to_range_end"]
+            # interval ends are numbers (the range's end where a side holds out to it, flagged:
+            # it was null)
+            assert lo_end and lo == low and low < hi <= high and (hi == high or not hi_end)
             assert set(entry["worst_point"]) == {"q", "dq", "ddqr"} and len(entry["worst_point"]["q"]) == 6
     exact, rigorous = (data["uncertain"]["payload.mass"][m]["interval"][1] for m in ("exact", "rigorous"))
     assert rigorous < exact  # the rigorous region is conservative
-    assert set(data["box"]["exact"]["intervals"]) == {"payload.mass", "q2.viscous"}
+    box = data["box"]["exact"]
+    assert set(box["intervals"]) == set(box["holds_to_range_end"]) == {"payload.mass", "q2.viscous"}
+    assert 0 < box["scale"] <= 1 and isinstance(box["holds_at_every_vertex"], bool)
     assert "payload.mass (kg)" in done.stdout and "per minute" in done.stdout
     # the Python API is the same analysis
     import ctgen

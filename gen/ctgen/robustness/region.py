@@ -397,7 +397,7 @@ def _method_entry(region: Region, model: UncertainModel, which: list, rays: list
     decisive = min(finite, key=lambda r: r["t"]) if finite else max(results, key=lambda r: r["margin"])
     entry = {"worst_point": _point(region, decisive["worst"]), "margin_at_worst_point": decisive["margin"],
              "parameters_at_worst_point": {model.uncertain[k].name: float(decisive["theta"][k]) for k in which}}
-    intervals = {}
+    intervals, to_end = {}, {}
     for k in which:
         u = model.uncertain[k]
         if len(which) == 1:
@@ -405,13 +405,18 @@ def _method_entry(region: Region, model: UncertainModel, which: list, rays: list
             low, high = sides.get("-"), sides.get("+")
         else:
             low = high = t_box
-        intervals[u.name] = [None if low is None else u.nominal + low * (u.low - u.nominal),
-                             None if high is None else u.nominal + high * (u.high - u.nominal)]
+        # a side that holds out to the range's end is that end, flagged
+        intervals[u.name] = [u.nominal + (1.0 if low is None else low) * (u.low - u.nominal),
+                             u.nominal + (1.0 if high is None else high) * (u.high - u.nominal)]
+        to_end[u.name] = [low is None, high is None]
     if len(which) == 1:
         entry["interval"] = intervals[model.uncertain[which[0]].name]
+        entry["holds_to_range_end"] = to_end[model.uncertain[which[0]].name]
     else:
-        entry["scale"] = t_box
+        entry["scale"] = 1.0 if t_box is None else t_box
+        entry["holds_at_every_vertex"] = t_box is None
         entry["intervals"] = intervals
+        entry["holds_to_range_end"] = to_end
     return entry
 
 
@@ -429,7 +434,7 @@ def figure_data(analysis: Analysis, out: dict) -> dict:
     for index, u in enumerate(model.uncertain):
         entry = out["uncertain"][u.name]["exact"]
         worst = np.concatenate([entry["worst_point"][key] for key in ("q", "dq", "ddqr")])
-        bound = entry["interval"][1] if entry["interval"][1] is not None else u.high
+        bound = entry["interval"][1]
         at = model.nominal.copy()
         at[index] = bound
         # the slice of the two joints the margin is most sensitive to at the worst point
@@ -479,7 +484,7 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
         entry = {"unit": u.unit, "nominal": u.nominal, "range": [u.low, u.high]}
         for method in METHODS:
             entry[method] = _method_entry(region, model, [k], rays, results[method]) if rays else \
-                {"interval": [None, None], "worst_point": None}
+                {"interval": [u.low, u.high], "holds_to_range_end": [True, True], "worst_point": None}
         out["uncertain"][u.name] = entry
     if len(model.uncertain) > 1:
         which = list(range(len(model.uncertain)))
@@ -523,8 +528,8 @@ def _point_text(point: dict) -> str:
     return f"q = {_fmt(point['q'])} rad, dq = {_fmt(point['dq'])} rad/s, ddqr = {_fmt(point['ddqr'])} rad/s^2"
 
 
-def _side(value, end: float) -> str:
-    return f"{end:g} (range end)" if value is None else f"{value:.6g}"
+def _side(value: float, holds: bool) -> str:
+    return f"{value:g} (range end)" if holds else f"{value:.6g}"
 
 
 def summary(result: dict) -> str:
@@ -546,17 +551,17 @@ def summary(result: dict) -> str:
                      f"range {low:g}..{high:g}:")
         for method in METHODS:
             m = entry[method]
-            lo, hi = m["interval"]
-            lines.append(f"  {method:<9} stable for {_side(lo, low)} .. {_side(hi, high)}{unit}")
+            (lo, hi), (lo_end, hi_end) = m["interval"], m["holds_to_range_end"]
+            lines.append(f"  {method:<9} stable for {_side(lo, lo_end)} .. {_side(hi, hi_end)}{unit}")
             if m["worst_point"] is not None:
                 lines.append(f"            worst at {_point_text(m['worst_point'])}")
     if "box" in result:
         lines.append("box of all (theta_0 + s (vertex - theta_0) for every vertex, s in [0, 1]):")
         for method in METHODS:
             m = result["box"][method]
-            scale = "every vertex (s = 1)" if m["scale"] is None else f"s < {m['scale']:.6g}"
-            ranges = {k: result["uncertain"][k]["range"] for k in m["intervals"]}
-            parts = ", ".join(f"{k} {_side(a, ranges[k][0])}..{_side(b, ranges[k][1])}"
+            scale = "every vertex (s = 1)" if m["holds_at_every_vertex"] else f"s < {m['scale']:.6g}"
+            ends = m["holds_to_range_end"]
+            parts = ", ".join(f"{k} {_side(a, ends[k][0])}..{_side(b, ends[k][1])}"
                               for k, (a, b) in m["intervals"].items())
             lines.append(f"  {method:<9} stable for {scale}: {parts}")
             lines.append(f"            worst at {_point_text(m['worst_point'])}, " + ", ".join(
