@@ -45,7 +45,8 @@
    too (Y and the Slotine-Li Yr), whose output (NQ x 13 NQ) is the largest. */
 #ifdef CTGEN_BENCH_REGRESSOR
 #define MAX_REGRESSORS(what) \
-    MAX2(MAX2(SZ(regressor, what), SZ(regressor_base, what)), MAX2(SZ(regressor_sl, what), SZ(regressor_sl_base, what)))
+    MAX2(MAX2(MAX2(SZ(regressor, what), SZ(regressor_base, what)), MAX2(SZ(regressor_sl, what), SZ(regressor_sl_base, what))), \
+         SZ(slotine_li, what))
 #define MAX_OF(what) MAX2(MAX_DYNAMICS(what), MAX_REGRESSORS(what))
 #define BENCH_OUT (13 * NQ * NQ)
 #else
@@ -79,15 +80,21 @@ typedef struct bench_task_inputs {
     casadi_real pr[3], Rr[9], dxr[6], ddxr[6], kp[6], kv[6], kp_null[NQ], kv_null[NQ], damping;
 } bench_task_inputs;
 
-/* Inputs shared by all functions: q, dq, and a third vector (tau, qdd or qr) ... */
+/* Inputs shared by all functions: q, dq, and a third vector (tau, qdd or qr) ... The
+   adaptive law's (a chain's code) besides: its estimate theta_hat and gamma, 13 per joint. */
 typedef struct bench_inputs {
     casadi_real q[NQ], dq[NQ], v3[NQ], dqr[NQ], ddqr[NQ], kp[NQ], kv[NQ], p[NP];
+    casadi_real theta[13 * NQ], gamma[13 * NQ];
 } bench_inputs;
+
+/* The inputs of an adaptive law without p: q, dq, qr, dqr, ddqr, theta_hat, lambda, kd,
+   gamma (ctgen.codegen.laws.adaptive_law_function). */
+#define ADAPTIVE_ARGS 9
 
 typedef struct bench_case {
     const char *name;
     casadi_fn fn;
-    int n_args; /* without p; TASK_ARGS: the inputs of a task-space law */
+    int n_args; /* without p; TASK_ARGS: the inputs of a task-space law, ADAPTIVE_ARGS an adaptive law's */
     const casadi_int *(*sparsity_out)(casadi_int); /* the first output's size, printed after timing */
 } bench_case;
 
@@ -118,6 +125,7 @@ static const bench_case cases[] = {
     BENCH_CASE(regressor_base, 3),
     BENCH_CASE(regressor_sl, 4),
     BENCH_CASE(regressor_sl_base, 4),
+    BENCH_CASE(slotine_li, ADAPTIVE_ARGS),
 #endif
 };
 
@@ -136,6 +144,10 @@ static void fill_inputs(bench_inputs *in)
     }
     for (i = 0; i < CTGEN_ROBOT_NP; ++i) {
         in->p[i] = ctgen_robot_nominal_params()[i];
+    }
+    for (i = 0; i < 13 * NQ; ++i) {
+        in->theta[i] = (casadi_real)(0.5 + 0.01 * (double)i);
+        in->gamma[i] = (casadi_real)1.0;
     }
 }
 
@@ -161,11 +173,22 @@ static void fill_task_inputs(bench_task_inputs *task)
     task->damping = (casadi_real)0.01;
 }
 
+/* arg[] at ``order`` (n inputs), then p with symbolic parameters. */
+static void bind_order(bench_work *work, const casadi_real *const *order, int n, const bench_inputs *in)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        work->arg[i] = order[i];
+    }
+    if (CTGEN_ROBOT_NP > 0) {
+        work->arg[n] = in->p;
+    }
+}
+
 /* A task law's arguments: q, dq, pr, Rr, dxr, ddxr, qr (= q), kp, kv, kp_null, kv_null, damping. */
 static void bind_task_args(bench_work *work, const bench_inputs *in, const bench_task_inputs *task)
 {
     const casadi_real *order[TASK_ARGS];
-    int i;
     order[0] = in->q;
     order[1] = in->dq;
     order[2] = task->pr;
@@ -178,19 +201,30 @@ static void bind_task_args(bench_work *work, const bench_inputs *in, const bench
     order[9] = task->kp_null;
     order[10] = task->kv_null;
     order[11] = &task->damping;
-    for (i = 0; i < TASK_ARGS; ++i) {
-        work->arg[i] = order[i];
-    }
-    if (CTGEN_ROBOT_NP > 0) {
-        work->arg[TASK_ARGS] = in->p;
-    }
+    bind_order(work, order, TASK_ARGS, in);
+}
+
+/* An adaptive law's arguments: q, dq, qr (v3), dqr, ddqr, theta_hat, lambda (kv's numbers),
+   kd (kp's), gamma. */
+static void bind_adaptive_args(bench_work *work, const bench_inputs *in)
+{
+    const casadi_real *order[ADAPTIVE_ARGS];
+    order[0] = in->q;
+    order[1] = in->dq;
+    order[2] = in->v3;
+    order[3] = in->dqr;
+    order[4] = in->ddqr;
+    order[5] = in->theta;
+    order[6] = in->kv;
+    order[7] = in->kp;
+    order[8] = in->gamma;
+    bind_order(work, order, ADAPTIVE_ARGS, in);
 }
 
 /* Point arg[] at the inputs in each function's order: q, dq, v3, dqr, ddqr, kp, kv, [p]. */
 static void bind_args(bench_work *work, const bench_inputs *in, int n_args)
 {
     const casadi_real *order[7];
-    int i;
     order[0] = in->q;
     order[1] = in->dq;
     order[2] = in->v3;
@@ -198,12 +232,7 @@ static void bind_args(bench_work *work, const bench_inputs *in, int n_args)
     order[4] = in->ddqr;
     order[5] = in->kp;
     order[6] = in->kv;
-    for (i = 0; i < n_args; ++i) {
-        work->arg[i] = order[i];
-    }
-    if (CTGEN_ROBOT_NP > 0) {
-        work->arg[n_args] = in->p;
-    }
+    bind_order(work, order, n_args, in);
 }
 
 static void print_state(const char *name, const casadi_real *v, int n)
@@ -288,7 +317,8 @@ int main(int argc, char **argv)
 {
     static bench_work work;
     /* room for the largest output: M (NQ x NQ), J (6 x NQ) or Y (NQ x 13 NQ); fk's R and fk_J's R, J */
-    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[9], out3[6 * NQ];
+    /* out2: fk_J's R, or the adaptive law's dtheta_hat (13 NQ) */
+    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[MAX2(9, 13 * NQ)], out3[6 * NQ];
     bench_inputs in;
     bench_task_inputs task;
     long calls = 200000;
@@ -317,6 +347,8 @@ int main(int argc, char **argv)
         long used = calls;
         if (cases[i].n_args == TASK_ARGS) {
             bind_task_args(&work, &in, &task);
+        } else if (cases[i].n_args == ADAPTIVE_ARGS) {
+            bind_adaptive_args(&work, &in);
         } else {
             bind_args(&work, &in, cases[i].n_args);
         }
