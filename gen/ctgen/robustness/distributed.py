@@ -188,7 +188,7 @@ class Runner:
         that raised is raised at once."""
         from dask.distributed import as_completed
 
-        results, missing, lost = [None] * len(chunks), list(range(len(chunks))), None
+        results, missing = [None] * len(chunks), list(range(len(chunks)))
         for attempt in range(RESUBMISSIONS + 1):
             if attempt:
                 self._image_future = self._client.scatter(self.image, broadcast=True, hash=False)
