@@ -122,6 +122,8 @@ def test_names_are_link_and_joint_names_or_indices_for_all():
     indexed = parameter_names(_two("upper-arm"))
     assert indexed[0] == "body1_m" and indexed[10] == "body2_m" and indexed[20] == "joint1_fv"
     assert len(set(indexed)) == len(indexed) == 26
+    # so does a name that would make a parameter name longer than a spec's may be
+    assert parameter_names(_two("u" * 126))[0] == "body1_m"
 
 
 def test_a_toml_spec_keeps_its_own_parameters():

@@ -35,7 +35,7 @@ from ctgen.common.errors import SpecError
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, INERTIA_ENTRIES, JOINT_FIELDS, standard_parameters, standard_values
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, body_index
-from ctgen.spec.types import JOINT_VARIABLE, PARAMETER_NAME, PORT_NAMES, RobotSpec
+from ctgen.spec.types import RobotSpec, parameter_name_problem
 
 #: Placements whose link frame is the joint frame (no transform B after the motion), the
 #: frame theta is in: a URDF's (``matrix``) and ``origin``.
@@ -59,10 +59,10 @@ def _names(bodies: list, joints: list) -> list[str]:
 
 
 def _usable(names: list, spec: RobotSpec) -> bool:
-    """Each name a parameter name no other name, spec parameter or port already is."""
+    """Each name one a spec parameter may have (parameter_name_problem), and none another
+    name or a parameter of the spec already is."""
     return (len(set(names)) == len(names) and not set(names) & set(spec.symbols)
-            and all(PARAMETER_NAME.fullmatch(n) and not JOINT_VARIABLE.fullmatch(n) and n not in PORT_NAMES
-                    for n in names))
+            and all(parameter_name_problem(n) is None for n in names))
 
 
 def parameter_names(spec: RobotSpec) -> tuple[str, ...]:
