@@ -196,6 +196,19 @@ def model_spec(spec: RobotSpec, step: float, integrator: str = "rk4", parameters
     return model, geometry
 
 
+def _tensor(ixx: float, iyy: float, izz: float, ixy: float, ixz: float, iyz: float) -> np.ndarray:
+    """MuJoCo's ``fullinertia`` order as a symmetric (3, 3) tensor."""
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def _fullinertia(tensor: np.ndarray) -> list:
+    """A tensor as MuJoCo's ``fullinertia`` (ixx, iyy, izz, ixy, ixz, iyz), floored as
+    ctgen.codegen.mjcf floors a link's: MuJoCo refuses a principal moment below mjMINVAL
+    (a point payload, a thin rod)."""
+    floored = mjcf.floored_inertia(tensor)
+    return [floored[0, 0], floored[1, 1], floored[2, 2], floored[0, 1], floored[0, 2], floored[1, 2]]
+
+
 def _standard(mass: float, com, inertia: np.ndarray) -> np.ndarray:
     """The ten standard parameters (BODY_FIELDS) of a body's mass, centre and inertia about it."""
     com = np.asarray(com, float)
@@ -221,12 +234,9 @@ def _set_inertial_parameters(model, spec: RobotSpec, values: dict) -> None:
         change = delta[width * i:width * (i + 1)]
         if change.any():
             body = model.body(joint.link)
-            ixx, iyy, izz, ixy, ixz, iyz = body.fullinertia
-            own = _standard(body.mass, body.ipos, np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+            own = _standard(body.mass, body.ipos, _tensor(*body.fullinertia))
             mass, com, inertia = body_inertial(own + change, 0)
-            tensor = mjcf.floored_inertia(inertia)
-            body.mass, body.ipos, body.explicitinertial = mass, com, True
-            body.fullinertia = [tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2], tensor[1, 2]]
+            body.mass, body.ipos, body.explicitinertial, body.fullinertia = mass, com, True, _fullinertia(inertia)
         start = width * n + len(JOINT_FIELDS) * i
         viscous, coulomb, armature = theta[start:start + len(JOINT_FIELDS)]
         if delta[start:start + len(JOINT_FIELDS)].any():
@@ -246,14 +256,11 @@ def _add_payload(model, spec: RobotSpec, values: dict) -> None:
     link = spec.payload.link if spec.payload is not None else None
     joint = spec.joints[body_index(spec, link)]
     body = model.body(joint.link)
-    ixx, iyy, izz, ixy, ixz, iyz = (number[f"payload_{k}"] for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
-    # MuJoCo refuses a principal moment below mjMINVAL (a point payload, a thin rod): the
-    # floor ctgen.codegen.mjcf gives a link
-    tensor = mjcf.floored_inertia(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    tensor = _tensor(*(number[f"payload_{k}"] for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")))
     # unnamed: a name could be one of the URDF's links (MuJoCo refuses repeated names)
     body.add_body(pos=[number["payload_cx"], number["payload_cy"], number["payload_cz"]],
                   mass=number["payload_mass"], ipos=[0.0, 0.0, 0.0], explicitinertial=True,
-                  fullinertia=[tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2], tensor[1, 2]])
+                  fullinertia=_fullinertia(tensor))
 
 
 def mujoco_arm(spec: RobotSpec, step: float, integrator: str = "rk4", parameters: dict | None = None) -> MujocoArm:
