@@ -188,7 +188,7 @@ def parse_dynamics(validator, table, n: int, ranges: tuple) -> ExplicitDynamics:
     return ExplicitDynamics(form, convention, M, vector, None, None, ranges, q, dq)
 
 
-#: Configurations (seeded, uniform in the joints' ranges, and PROBE_STATE) at which an
+#: Configurations (seeded, uniform in the joints' ranges, the box's corners and PROBE_STATE) at which an
 #: explicit inertia matrix must be positive definite at the nominal parameters to be
 #: generated (:func:`definiteness_problem`).
 DEFINITENESS_POINTS = 16
@@ -202,29 +202,51 @@ def inertia_matrix(model: ExplicitDynamics) -> sp.Matrix:
     return model.M if model.form == "mass_matrix" else sp.hessian(model.kinetic, list(model.dq))
 
 
+def configurations(ranges: tuple, count: int, seed: int) -> np.ndarray:
+    """``count`` seeded configurations uniform in the joints' ``ranges``, then the corners
+    of their box, shape (count + 2^n, n): where an inertia matrix is sampled."""
+    low, high = np.array([r[0] for r in ranges]), np.array([r[1] for r in ranges])
+    samples = low + (high - low) * np.random.default_rng(seed).random((count, len(ranges)))
+    corners = np.array(np.meshgrid(*[[a, b] for a, b in ranges])).reshape(len(ranges), -1).T
+    return np.vstack([samples, corners])
+
+
+def smallest_eigenvalues(M: sp.Matrix, q: sp.Matrix, values: dict, points) -> tuple[np.ndarray, np.ndarray]:
+    """At each configuration of ``points`` (K, n), with the parameters at ``values``
+    ({symbol: number}): the smallest eigenvalue of M's symmetric part and M's largest
+    entry in magnitude, shape (K,) each; NaN where M has no finite value there (a model
+    singular at special angles only, as the reader allows)."""
+    evaluate = sp.lambdify(list(q), M.xreplace(values), "numpy")
+    n = len(q)
+    smallest, scale = np.full(len(points), np.nan), np.full(len(points), np.nan)
+    for k, point in enumerate(points):
+        with np.errstate(all="ignore"):
+            matrix = np.array(evaluate(*point), dtype=float).reshape(n, n)
+        if np.isfinite(matrix).all():
+            smallest[k] = np.linalg.eigvalsh((matrix + matrix.T) / 2)[0]
+            scale[k] = np.abs(matrix).max()
+    return smallest, scale
+
+
 def definiteness_problem(model: ExplicitDynamics, values: dict) -> tuple[str, str] | None:
     """(field, problem) when the model's inertia matrix is not positive definite at some
     sampled configuration at the parameters ``values`` ({symbol: number}), else None. The
     spec reader keeps such a model, for ``ctgen audit`` to report; code generation refuses
     it (an all-zero or singular M generated before, and its fd divided by it)."""
     q = model.q
-    rng = np.random.default_rng(0)
     probe = np.array([PROBE_STATE * (k + 1) for k in range(len(q))])  # where the reader checks finiteness
-    points = [probe] + [np.array([rng.uniform(lo, hi) for lo, hi in model.ranges]) for _ in range(DEFINITENESS_POINTS)]
-    evaluate = sp.lambdify(list(q), inertia_matrix(model).xreplace(values), "numpy")
-    for point in points:
-        with np.errstate(all="ignore"):
-            matrix = np.array(evaluate(*point), dtype=float).reshape(len(q), len(q))
-        if not np.isfinite(matrix).all():
-            continue  # a model singular at special angles only, as the reader allows
-        smallest = np.linalg.eigvalsh((matrix + matrix.T) / 2)[0]
-        if not smallest > DEFINITENESS_FLOOR * max(np.abs(matrix).max(), np.finfo(float).tiny):
-            field = "dynamics.M" if model.form == "mass_matrix" else "dynamics.T"
-            at = ", ".join(f"{v:.4g}" for v in point)
-            return field, (f"the inertia matrix is not positive definite at q = [{at}] (smallest eigenvalue "
-                           f"{smallest:.4g} at the nominal parameters): forward dynamics and every computed-torque "
-                           "law divide by it (ctgen audit reports what else is wrong)")
-    return None
+    points = np.vstack([probe, configurations(model.ranges, DEFINITENESS_POINTS, 0)])
+    smallest, scale = smallest_eigenvalues(inertia_matrix(model), q, values, points)
+    with np.errstate(invalid="ignore"):  # NaN (no finite value) is not a failure here
+        bad = np.flatnonzero(smallest <= DEFINITENESS_FLOOR * np.maximum(scale, np.finfo(float).tiny))
+    if bad.size == 0:
+        return None
+    k = bad[0]
+    field = "dynamics.M" if model.form == "mass_matrix" else "dynamics.T"
+    at = ", ".join(f"{v:.4g}" for v in points[k])
+    return field, (f"the inertia matrix is not positive definite at q = [{at}] (smallest eigenvalue "
+                   f"{smallest[k]:.4g} at the nominal parameters): forward dynamics and every computed-torque "
+                   "law divide by it (ctgen audit reports what else is wrong)")
 
 
 #: Joint state at which expressions are checked finite: generic values, so that a model

@@ -33,7 +33,7 @@ from ctgen.dynamics.algebra import SympyAlgebra
 from ctgen.dynamics.explicit import potential_from_gravity
 from ctgen.dynamics.lagrange import Dynamics, coriolis_matrix
 from ctgen.dynamics.symbolic import sympy_dynamics
-from ctgen.spec.explicit import DEFAULT_RANGE
+from ctgen.spec.explicit import DEFAULT_RANGE, configurations, smallest_eigenvalues
 from ctgen.spec.types import RobotSpec
 
 #: Joint states (and parameter perturbations) at which each identity is tested.
@@ -279,23 +279,15 @@ def audit(spec: RobotSpec, dyn: Dynamics) -> AuditReport:
 
 
 def _definiteness(M: sp.Matrix, q: sp.Matrix, spec: RobotSpec, ranges: tuple) -> list:
-    """M positive definite at the nominal parameters over a seeded sample of the range."""
-    f = sp.lambdify(list(q), M.subs(spec.parameter_values), "numpy")
-    rng = np.random.default_rng(SEED)
-    low = np.array([r[0] for r in ranges])
-    high = np.array([r[1] for r in ranges])
-    samples = low + (high - low) * rng.random((DEFINITENESS_POINTS, len(ranges)))
-    corners = np.array(np.meshgrid(*[[a, b] for a, b in ranges])).reshape(len(ranges), -1).T
-    worst, where = np.inf, None
-    for point in np.vstack([samples, corners]):
-        value = np.array(f(*point), dtype=float).reshape(M.shape)
-        smallest = float(np.linalg.eigvalsh((value + value.T) / 2)[0])
-        if smallest < worst:
-            worst, where = smallest, point
-    if worst > 0:
+    """M positive definite at the nominal parameters over a seeded sample of the range
+    and its corners (ctgen.spec.explicit.configurations)."""
+    points = configurations(ranges, DEFINITENESS_POINTS, SEED)
+    smallest, _ = smallest_eigenvalues(M, q, spec.parameter_values, points)
+    if np.all(np.isnan(smallest)) or np.nanmin(smallest) > 0:
         return []
-    return [Finding("M positive definite", "M", f"smallest eigenvalue {worst:.6g} at q = "
-                    f"{np.array2string(where, precision=4)} rad (nominal parameters)")]
+    k = int(np.nanargmin(smallest))
+    return [Finding("M positive definite", "M", f"smallest eigenvalue {smallest[k]:.6g} at q = "
+                    f"{np.array2string(points[k], precision=4)} rad (nominal parameters)")]
 
 
 def run(spec: RobotSpec) -> AuditReport:
