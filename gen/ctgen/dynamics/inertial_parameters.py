@@ -34,7 +34,7 @@ import sympy as sp
 from ctgen.common.errors import SpecError
 from ctgen.dynamics.chain import chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, INERTIA_ENTRIES, JOINT_FIELDS, standard_parameters, standard_values
-from ctgen.spec.payload import PAYLOAD_PARAMETERS, body_index
+from ctgen.spec.payload import PAYLOAD_PARAMETERS, body_index, inertia_tensor
 from ctgen.spec.types import RobotSpec, parameter_name_problem
 
 #: Placements whose link frame is the joint frame (no transform B after the motion), the
@@ -79,7 +79,7 @@ def _payload_standard(spec: RobotSpec) -> list:
     BODY_FIELDS: m_p, m_p c_p, I_p + m_p (|c_p|^2 E - c_p c_p^T) about the body frame's origin."""
     s = [spec.symbols[name] for name in PAYLOAD_PARAMETERS]
     com = sp.Matrix(s[1:4])
-    inertia = sp.Matrix([[s[4], s[7], s[8]], [s[7], s[5], s[9]], [s[8], s[9], s[6]]])
+    inertia = inertia_tensor(*s[4:10])
     origin = inertia + s[0] * (com.dot(com) * sp.eye(3) - com * com.T)
     return [s[0], *(s[0] * com), *(origin[r, c] for r, c in INERTIA_ENTRIES)]
 

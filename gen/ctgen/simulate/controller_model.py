@@ -25,6 +25,7 @@ from ctgen.common.errors import OptionError
 from ctgen.common.text import quoted
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, JOINT_FIELDS, body_inertial, standard_values
+from ctgen.spec.payload import inertia_tensor
 from ctgen.spec.types import RobotSpec
 
 #: Each joint's dynamic numbers, in the order of its parameters: the link's mass (kg),
@@ -61,8 +62,7 @@ def parametrised(spec: RobotSpec) -> RobotSpec:
     joints = []
     for i, joint in enumerate(spec.joints):
         s = [symbols[f"ctrlmodel_{name}{i + 1}"] for name in FIELDS]
-        inertia = sp.Matrix([[s[4], s[7], s[8]], [s[7], s[5], s[9]], [s[8], s[9], s[6]]])
-        joints.append(replace(joint, mass=s[0], com=tuple(s[1:4]), inertia=inertia,
+        joints.append(replace(joint, mass=s[0], com=tuple(s[1:4]), inertia=inertia_tensor(*s[4:10]),
                               viscous=s[10], coulomb=s[11], armature=s[12]))
     nominal = body_values(spec, spec.parameter_values)
     return replace(spec, joints=tuple(joints), parameters=spec.parameters + tuple(zip(names, nominal)),

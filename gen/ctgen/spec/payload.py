@@ -115,6 +115,12 @@ class Payload:
         return None
 
 
+def inertia_tensor(ixx, iyy, izz, ixy, ixz, iyz) -> sp.Matrix:
+    """The symmetric (3, 3) inertia of six entries in PAYLOAD_FIELDS' order (symbols or
+    numbers), as a payload's, a controller model's and a URDF arm's parameters give them."""
+    return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
 def parse_option(text: str) -> Payload:
     """``MASS[,CX,CY,CZ[,IXX,IYY,IZZ,IXY,IXZ,IYZ]]`` (the ``--payload`` syntax) -> Payload.
 
@@ -196,7 +202,7 @@ def attach(spec: RobotSpec, payload: Payload, source: str, field: str, options: 
                         f"{taken[0]!r} is the name of a payload parameter; rename the parameter")
     symbols = {name: sp.Symbol(name, real=True) for name in PAYLOAD_PARAMETERS}
     s = [symbols[name] for name in PAYLOAD_PARAMETERS]
-    inertia = sp.Matrix([[s[4], s[7], s[8]], [s[7], s[5], s[9]], [s[8], s[9], s[6]]])
+    inertia = inertia_tensor(*s[4:10])
     joints = list(spec.joints)
     joints[index] = merged_body(joints[index], s[0], sp.Matrix(s[1:4]), inertia)
     link = joints[index].name
