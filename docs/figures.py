@@ -79,6 +79,7 @@ _MUJOCO = r"MuJoCo [0-9]+\.[0-9]+\.[0-9]+"
 _REGION_THROUGHPUT = r"in [0-9.]+ s = [0-9.e+]+ per minute on [^;]+; [0-9]+ in all in [0-9.]+ s"
 _PANDA = "{robots}/panda_description/urdf/panda.urdf"
 _UR5 = "{robots}/ur_description/urdf/ur5_robot.urdf"
+_UR5 = "{robots}/ur_description/urdf/ur5_robot.urdf"
 FIGURES = {
     "demo": Figure(("demo",)),
     "derive-planar2": Figure(("derive", "planar2")),
@@ -98,6 +99,9 @@ FIGURES = {
     "validate-panda-pinocchio": Figure(("validate", "{robots}/panda_description/urdf/panda.urdf", "--tip",
                                         "panda_hand", "--against", "pinocchio", "--samples", "1000")),
     "simulate-continuous": Figure(("simulate", "planar2", "--timing", "continuous")),
+    "simulate-ur5-tool-ct-pd": Figure(("simulate", _UR5, "--plant-payload", "2,0,0,0.05", "--duration", "20")),
+    "simulate-ur5-tool-slotine-li": Figure(("simulate", _UR5, "--controller", "slotine_li", "--plant-payload",
+                                            "2,0,0,0.05", "--duration", "20")),
     "simulate-step-2ms": Figure(("simulate", "planar2", "--step", "0.002")),
     "simulate-sampled-50ms": Figure(("simulate", "planar2", "--timing", "sampled", "--sample-period", "0.05")),
     "simulate-sampled-pid": Figure(("simulate", "planar2", "--controller", "ct_pid", "--timing", "sampled",

@@ -247,8 +247,8 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
 }
 
 /* A sample instant of the digital controller: read state and reference,
- * latch the torque, then advance z by forward Euler over Ts (the firmware
- * step, ctgen_controller_step). */
+ * latch the torque, then advance z by forward Euler over Ts and project it
+ * (the firmware step, ctgen_controller_step). */
 static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
                                 int advance_z, ctgen_real *x,
                                 const ctgen_reference *ref)
@@ -285,6 +285,8 @@ static ctgen_status log_row(const closed_loop *cl, long k, ctgen_real t,
     row.e = e;
     row.tau = tau;
     row.ref = ref;
+    row.n_state = cl->nz;
+    row.z = cl->nz > 0 ? x + 2 * cl->nq : NULL;
     return row_fn(row_ctx, &row) != 0 ? CTGEN_ERR_LOG : CTGEN_OK;
 }
 
@@ -354,24 +356,31 @@ static void init_closed_loop(closed_loop *cl, const ctgen_sim_config *cfg,
     cl->nz = ctrl->n_state;
 }
 
-/* x = [q0; dq0; 0]. */
-static void initial_state(const ctgen_sim_config *cfg, int nq, int nx,
-                          ctgen_real *x)
+/* x = [q0; dq0; z0], z0 the controller's start (ctgen_controller_initial_state). */
+static ctgen_status initial_state(const ctgen_sim_config *cfg, const ctgen_controller *ctrl,
+                                  int nq, ctgen_real *x)
 {
     int i;
-    for (i = 0; i < nx; ++i) {
-        x[i] = 0;
-    }
     for (i = 0; i < nq; ++i) {
         x[i] = cfg->q0[i];
         x[nq + i] = cfg->dq0[i];
     }
+    return ctgen_controller_initial_state(ctrl, x + 2 * nq);
+}
+
+/* z back inside the controller's set after an update (a no-op without one). */
+static ctgen_status project_state(const closed_loop *cl, ctgen_real *x)
+{
+    if (cl->nz == 0 || cl->ctrl->project == NULL) {
+        return CTGEN_OK;
+    }
+    return cl->ctrl->project(cl->ctrl->ctx, x + 2 * cl->nq) != 0 ? CTGEN_ERR_CONTROLLER : CTGEN_OK;
 }
 
 /* Work due at t_k before the step from t_k is taken: the reference at t_k,
  * its hold (book), a controller sample (sampled), and the log row. In
- * sampled timing the row shows the torque just latched; the row carries no
- * z, so the sample's z update before it does not matter. */
+ * sampled timing the row shows the torque just latched, and z already
+ * advanced over the sample that starts here. */
 static ctgen_status begin_step(closed_loop *cl, const ctgen_sim_config *cfg,
                                long k, long n_steps, long steps_per_sample,
                                ctgen_real t, ctgen_real *x,
@@ -445,7 +454,9 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
     }
     init_closed_loop(&cl, cfg, plant, ctrl, traj);
     nx = 2 * cl.nq + cl.nz;
-    initial_state(cfg, cl.nq, nx, x);
+    if ((st = initial_state(cfg, ctrl, cl.nq, x)) != CTGEN_OK) {
+        return st;
+    }
     fill_result(result, &cl, 0, n_steps, 0, x);
     if (!state_finite(x, nx)) {
         return CTGEN_ERR_ARG;
@@ -466,6 +477,9 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
         }
         st = plant->fd != NULL ? ctgen_rk4_step(closed_loop_rhs, &cl, nx, t, cfg->step, x)
                                : self_step(&cl, t, cfg->step, x);
+        if (st == CTGEN_OK) {
+            st = project_state(&cl, x);
+        }
         if (st == CTGEN_OK && !state_finite(x, nx)) {
             st = CTGEN_ERR_DIVERGED;
         }

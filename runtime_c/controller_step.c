@@ -1,7 +1,8 @@
 /*
  * controller_step.c -- one sample of a digital controller, as firmware runs
  * it and as the simulator's sampled timing does: torque law, saturation,
- * forward-Euler update of the controller state. No libc calls.
+ * forward-Euler update of the controller state and its projection. No libc
+ * calls.
  */
 #include "ctgen_math.h"
 
@@ -46,6 +47,24 @@ ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
     }
     for (i = 0; i < ctrl->n_state; ++i) {
         z[i] += ts * zdot[i];
+    }
+    if (ctrl->project != NULL && ctrl->project(ctrl->ctx, z) != 0) {
+        return CTGEN_ERR_CONTROLLER;
+    }
+    return CTGEN_OK;
+}
+
+ctgen_status ctgen_controller_initial_state(const ctgen_controller *ctrl, ctgen_real *z)
+{
+    int i;
+    if (ctrl == NULL || ctrl->n_state < 0 || ctrl->n_state > CTGEN_MAX_NZ || (ctrl->n_state > 0 && z == NULL)) {
+        return CTGEN_ERR_ARG;
+    }
+    for (i = 0; i < ctrl->n_state; ++i) {
+        z[i] = ctrl->state0 != NULL ? ctrl->state0[i] : CTGEN_R(0);
+    }
+    if (ctrl->n_state > 0 && ctrl->project != NULL && ctrl->project(ctrl->ctx, z) != 0) {
+        return CTGEN_ERR_CONTROLLER;
     }
     return CTGEN_OK;
 }

@@ -1,4 +1,6 @@
 /* csv.c -- CSV row writer for ctgen_simulate: header and round-trip rows. */
+#include <string.h>
+
 #include "ctgen_runtime.h"
 
 /* Column groups in the order the design fixes: t, q, dq, qr, e, tau. */
@@ -22,11 +24,28 @@ static int write_header_group(FILE *out, const char *group, int n)
     return 0;
 }
 
-static ctgen_status begin(ctgen_csv_writer *writer, FILE *out, int nq,
-                          ctgen_task_columns_fn task, void *task_ctx)
+static int extra_valid(const ctgen_csv_columns *extra)
+{
+    int i;
+    if (extra->count < 1 || extra->count > CTGEN_CSV_MAX_COLUMNS || extra->names == NULL
+        || extra->values == NULL) {
+        return 0;
+    }
+    for (i = 0; i < extra->count; ++i) {
+        if (extra->names[i] == NULL || extra->names[i][0] == '\0' || strpbrk(extra->names[i], ",\"\r\n") != NULL) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+ctgen_status ctgen_csv_begin_columns(ctgen_csv_writer *writer, FILE *out, int nq,
+                                     ctgen_task_columns_fn task, void *task_ctx,
+                                     const ctgen_csv_columns *extra)
 {
     size_t g;
-    if (writer == NULL || out == NULL) {
+    int i;
+    if (writer == NULL || out == NULL || (extra != NULL && !extra_valid(extra))) {
         return CTGEN_ERR_ARG;
     }
     if (nq < 1 || nq > CTGEN_MAX_NQ) {
@@ -36,6 +55,7 @@ static ctgen_status begin(ctgen_csv_writer *writer, FILE *out, int nq,
     writer->nq = nq;
     writer->task = task;
     writer->task_ctx = task_ctx;
+    writer->extra = extra;
     if (fputs("t", out) == EOF) {
         return CTGEN_ERR_LOG;
     }
@@ -49,18 +69,23 @@ static ctgen_status begin(ctgen_csv_writer *writer, FILE *out, int nq,
             return CTGEN_ERR_LOG;
         }
     }
+    for (i = 0; extra != NULL && i < extra->count; ++i) {
+        if (fprintf(out, ",%s", extra->names[i]) < 0) {
+            return CTGEN_ERR_LOG;
+        }
+    }
     return fputc('\n', out) == EOF ? CTGEN_ERR_LOG : CTGEN_OK;
 }
 
 ctgen_status ctgen_csv_begin(ctgen_csv_writer *writer, FILE *out, int nq)
 {
-    return begin(writer, out, nq, NULL, NULL);
+    return ctgen_csv_begin_columns(writer, out, nq, NULL, NULL, NULL);
 }
 
 ctgen_status ctgen_csv_begin_task(ctgen_csv_writer *writer, FILE *out, int nq,
                                   ctgen_task_columns_fn task, void *task_ctx)
 {
-    return task == NULL ? CTGEN_ERR_ARG : begin(writer, out, nq, task, task_ctx);
+    return task == NULL ? CTGEN_ERR_ARG : ctgen_csv_begin_columns(writer, out, nq, task, task_ctx, NULL);
 }
 
 /* "%.17g" reads back to the same double; fixed-point would lose small
@@ -96,6 +121,13 @@ int ctgen_csv_write_row(void *ctx, const ctgen_log_row *row)
         ctgen_real task[N_TASK_COLUMNS];
         if (writer->task(writer->task_ctx, row, task) != 0
             || write_values(out, task, N_TASK_COLUMNS) != 0) {
+            return -1;
+        }
+    }
+    if (writer->extra != NULL) {
+        ctgen_real extra[CTGEN_CSV_MAX_COLUMNS];
+        if (writer->extra->values(writer->extra->ctx, row, extra) != 0
+            || write_values(out, extra, writer->extra->count) != 0) {
             return -1;
         }
     }

@@ -26,4 +26,10 @@
 #define CTGEN_DEFAULT_Q_END 0.5
 #define CTGEN_DEFAULT_MOVE_TIME 1.0
 
+/* The adaptive laws' (not the book's: ctgen's, said in docs/controllers.md):
+ * Lambda [1/s], Kd per unit of the model's M_ii at q0 [1/s], and Gamma. */
+#define CTGEN_ADAPTIVE_DEFAULT_LAMBDA 10.0
+#define CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA 10.0
+#define CTGEN_ADAPTIVE_DEFAULT_GAMMA 10.0
+
 #endif /* CTGEN_DEFAULTS_H */

@@ -39,6 +39,10 @@
 
 #define CTGEN_PI CTGEN_R(3.14159265358979323846264338327950288)
 
+/* +infinity in ctgen_real (C99's INFINITY is a float constant): the
+ * bound of an unbounded entry. */
+#define CTGEN_INFINITY ((ctgen_real)INFINITY)
+
 /* Machine epsilon of ctgen_real. */
 #define CTGEN_EPSILON \
     (sizeof(ctgen_real) == sizeof(float) ? CTGEN_R(FLT_EPSILON) : CTGEN_R(DBL_EPSILON))

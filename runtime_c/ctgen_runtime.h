@@ -38,8 +38,11 @@ typedef CTGEN_REAL ctgen_real;
 #define CTGEN_MAX_NQ 16
 #endif
 
-/* Largest number of controller states (e.g. one integral per joint). */
-#define CTGEN_MAX_NZ CTGEN_MAX_NQ
+/* Largest number of controller states: an integral per joint, or an
+ * adaptive law's estimate theta_hat, 13 standard parameters per joint. */
+#ifndef CTGEN_MAX_NZ
+#define CTGEN_MAX_NZ (13 * CTGEN_MAX_NQ)
+#endif
 
 /* Largest integrated state: [q; dq; controller state]. */
 #define CTGEN_MAX_NX (2 * CTGEN_MAX_NQ + CTGEN_MAX_NZ)
@@ -432,19 +435,46 @@ typedef int (*ctgen_ctrl_state_fn)(void *ctx, ctgen_real t,
                                    const ctgen_reference *ref,
                                    ctgen_real *zdot);
 
-/** A controller: a torque law, optionally with its own state z (zero at
- * t = 0). In continuous and book timing z is integrated with the plant by
- * RK4 (by forward Euler over each step with a plant that steps itself); in
- * sampled timing it is updated once per sample by forward Euler,
- * z += Ts * zdot, as a digital controller would. */
+/**
+ * Keep the controller state inside its set, in place, after each update
+ * (an adaptive law's bounds on theta_hat: a clamp to the box). Returns 0 on
+ * success.
+ */
+typedef int (*ctgen_ctrl_project_fn)(void *ctx, ctgen_real *z);
+
+/** A controller: a torque law, optionally with its own state z (state0 at
+ * t = 0, zero when state0 is NULL). In continuous and book timing z is
+ * integrated with the plant by RK4 (by forward Euler over each step with a
+ * plant that steps itself); in sampled timing it is updated once per sample
+ * by forward Euler, z += Ts * zdot, as a digital controller would. After
+ * every update project, when set, puts z back inside its set. */
 typedef struct ctgen_controller {
     const char *name;                /**< e.g. "ct_pd" */
     int nq;                          /**< number of joints */
     int n_state;                     /**< 0..CTGEN_MAX_NZ */
     ctgen_torque_fn torque;          /**< the torque law */
     ctgen_ctrl_state_fn state_deriv; /**< NULL when n_state == 0 */
-    void *ctx;                       /**< passed to both callbacks */
+    const ctgen_real *state0;        /**< z at t = 0, length n_state; NULL: zero */
+    ctgen_ctrl_project_fn project;   /**< NULL: z is unconstrained */
+    void *ctx;                       /**< passed to every callback */
 } ctgen_controller;
+
+/**
+ * The controller's state at t = 0 (state0, or zero), for a caller that
+ * integrates it itself (firmware around ctgen_controller_step).
+ *
+ * Parameters
+ * ----------
+ * ctrl : const ctgen_controller*
+ * z : ctgen_real*
+ *     Output, length ctrl->n_state; may be NULL when n_state == 0.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_controller_initial_state(const ctgen_controller *ctrl, ctgen_real *z);
 
 /** Diagonal gains, length nq. Computed-torque laws (ct_*): kp [1/s^2],
  * kv [1/s], ki [1/s^3]; torque-level laws (pd_gravity, pd_joint,
@@ -518,6 +548,9 @@ typedef struct ctgen_log_row {
     const ctgen_real *tau;
     /** The whole reference at t (its task part for task-space runs). */
     const ctgen_reference *ref;
+    /** The controller's state at t, length n_state (NULL when 0). */
+    int n_state;
+    const ctgen_real *z;
 } ctgen_log_row;
 
 /**
@@ -638,8 +671,9 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
  * tau_max : const ctgen_real*
  *     Torque limits [N m], length nq, > 0; NULL for none.
  * z : ctgen_real*
- *     Controller state, length n_state, advanced in place (zero it at
- *     start); may be NULL when n_state == 0.
+ *     Controller state, length n_state, advanced in place and projected
+ *     (set it with ctgen_controller_initial_state at start); may be NULL
+ *     when n_state == 0.
  * tau : ctgen_real*
  *     Output torque [N m], length nq.
  *
@@ -777,13 +811,43 @@ ctgen_status ctgen_noisy_controller(ctgen_noisy_feedback *fb,
 typedef int (*ctgen_task_columns_fn)(void *ctx, const ctgen_log_row *row,
                                      ctgen_real *out);
 
+/** Most columns a ctgen_csv_columns may add: an adaptive law's s (nq) and
+ * theta_hat (up to CTGEN_MAX_NZ). */
+#define CTGEN_CSV_MAX_COLUMNS (CTGEN_MAX_NQ + CTGEN_MAX_NZ)
+
+/** Columns a program adds after the others (an adaptive law's s and
+ * theta_hat: sim_main.c): count names for the header, and values(ctx, row,
+ * out) filling out[count] for each row (0 on success). */
+typedef struct ctgen_csv_columns {
+    int count;                 /**< 1..CTGEN_CSV_MAX_COLUMNS */
+    const char *const *names;  /**< header names: no comma, quote or line break */
+    int (*values)(void *ctx, const ctgen_log_row *row, ctgen_real *out);
+    void *ctx;                 /**< passed to values */
+} ctgen_csv_columns;
+
 /** State of a CSV writer; the caller owns it. */
 typedef struct ctgen_csv_writer {
     FILE *out;   /**< destination stream */
     int nq;      /**< number of joints, for checking rows */
     ctgen_task_columns_fn task; /**< NULL: joint columns only */
     void *task_ctx;             /**< passed to task */
+    const ctgen_csv_columns *extra; /**< NULL: none */
 } ctgen_csv_writer;
+
+/**
+ * Start a CSV table with the joint columns, the task columns when task is
+ * not NULL (as ctgen_csv_begin_task), then extra's columns when extra is
+ * not NULL; as ctgen_csv_begin otherwise. extra must outlive the writer.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     As ctgen_csv_begin; CTGEN_ERR_ARG for an extra without names or
+ *     values, or with a count outside 1..CTGEN_CSV_MAX_COLUMNS.
+ */
+ctgen_status ctgen_csv_begin_columns(ctgen_csv_writer *writer, FILE *out, int nq,
+                                     ctgen_task_columns_fn task, void *task_ctx,
+                                     const ctgen_csv_columns *extra);
 
 /**
  * Start a CSV table with the task columns after the joint ones:

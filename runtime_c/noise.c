@@ -150,6 +150,9 @@ int ctgen_noisy_log_row(void *ctx, const ctgen_log_row *row)
     noisy.qr = row->qr;
     noisy.e = row->e;
     noisy.tau = tau;
+    noisy.ref = row->ref;
+    noisy.n_state = row->n_state;
+    noisy.z = row->z;
     return log->row_fn(log->row_ctx, &noisy);
 }
 
@@ -192,6 +195,13 @@ static int noisy_state_deriv(void *ctx, ctgen_real t, const ctgen_real *q,
     return fb->inner->state_deriv(fb->inner->ctx, t, q_m, dq_m, z, ref, zdot);
 }
 
+/* The state's set does not depend on the measurement: the inner law's own. */
+static int noisy_project(void *ctx, ctgen_real *z)
+{
+    const ctgen_noisy_feedback *fb = (const ctgen_noisy_feedback *)ctx;
+    return fb->inner->project(fb->inner->ctx, z);
+}
+
 ctgen_status ctgen_noisy_controller(ctgen_noisy_feedback *fb,
                                     const ctgen_controller *inner,
                                     const ctgen_noise *noise, ctgen_real step,
@@ -210,6 +220,8 @@ ctgen_status ctgen_noisy_controller(ctgen_noisy_feedback *fb,
     out->n_state = inner->n_state;
     out->torque = noisy_torque;
     out->state_deriv = inner->state_deriv != NULL ? noisy_state_deriv : NULL;
+    out->state0 = inner->state0;
+    out->project = inner->project != NULL ? noisy_project : NULL;
     out->ctx = fb;
     return CTGEN_OK;
 }

@@ -32,6 +32,15 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_CHECK_LAW_ARGS)
 #define CTGEN_TASK_LAW_N_ARGS 12
 #define CTGEN_CHECK_TASK_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_TASK_LAW_N_ARGS);
 CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_CHECK_TASK_LAW_ARGS)
+/* The documented inputs of an adaptive law: q, dq, qr, dqr, ddqr, theta_hat,
+ * lambda, kd, gamma (ctgen.codegen.laws.adaptive_law_function). */
+#define CTGEN_ADAPTIVE_LAW_N_ARGS 9
+#define CTGEN_CHECK_ADAPTIVE_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_ADAPTIVE_LAW_N_ARGS);
+CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_CHECK_ADAPTIVE_LAW_ARGS)
+#if CTGEN_ROBOT_NTHETA > 0
+CTGEN_CHECK_ARGS(theta, 0);
+static const char *const theta_names[CTGEN_ROBOT_NTHETA] = CTGEN_UC(_THETA_NAMES);
+#endif
 #if CTGEN_ROBOT_HAS_KINEMATICS
 /* The six task gains live in the first entries of ctgen_gains.kp, .kv. */
 typedef char ctgen_check_task_gains_fit[CTGEN_MAX_NQ >= 6 ? 1 : -1];
@@ -94,6 +103,21 @@ static void clear_gains(ctgen_gains *gains)
     }
 }
 
+/* Zero gains and rates, no bounds. */
+static void clear_adaptation(ctgen_adaptation *a)
+{
+    int i;
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        a->lambda[i] = 0;
+        a->kd[i] = 0;
+    }
+    for (i = 0; i < CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA); ++i) {
+        a->gamma[i] = 0;
+        a->lower[i] = -CTGEN_INFINITY;
+        a->upper[i] = CTGEN_INFINITY;
+    }
+}
+
 ctgen_status ctgen_robot_init(ctgen_robot *robot)
 {
     int i;
@@ -111,6 +135,7 @@ ctgen_status ctgen_robot_init(ctgen_robot *robot)
         robot->kv_null[i] = 0;
     }
     robot->damping = 0;
+    clear_adaptation(&robot->adaptation);
 #if CTGEN_ROBOT_NP > 0
     copy_params(robot->plant_p, nominal_params, CTGEN_ROBOT_NP);
     copy_params(robot->ctrl_p, nominal_params, CTGEN_ROBOT_NP);
@@ -262,24 +287,107 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
     }
 CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_DEFINE_TASK_LAW)
 
+/* An adaptive law f: q, dq, the reference, theta_hat = z, lambda, kd, gamma
+ * from robot->adaptation, ctrl_p last; res[0] = tau, res[1] = dtheta_hat
+ * (either may be NULL). */
+#define CTGEN_CALL_ADAPTIVE_LAW(f, tau, dz)                                   \
+    do {                                                                    \
+        const casadi_real **arg = robot->f##_work.arg;                      \
+        arg[0] = q;                                                         \
+        arg[1] = dq;                                                        \
+        arg[2] = ref->qr;                                                   \
+        arg[3] = ref->dqr;                                                  \
+        arg[4] = ref->ddqr;                                                 \
+        arg[5] = z;                                                         \
+        arg[6] = robot->adaptation.lambda;                                  \
+        arg[7] = robot->adaptation.kd;                                      \
+        arg[8] = robot->adaptation.gamma;                                   \
+        if (CTGEN_ROBOT_NP > 0) {                                           \
+            arg[CTGEN_ADAPTIVE_LAW_N_ARGS] = robot->ctrl_p;                 \
+        }                                                                   \
+        robot->f##_work.res[0] = (tau);                                     \
+        robot->f##_work.res[1] = (dz);                                      \
+        return CTGEN_FN(f)(arg, robot->f##_work.res, robot->f##_work.iw,    \
+                           robot->f##_work.w, 0);                           \
+    } while (0)
+
+#if CTGEN_ROBOT_NTHETA > 0
+/* The projection's rate: an entry at (or past) a bound stops moving outward,
+ * so theta_hat stays in the box while the rest adapts freely. */
+static void project_rate(const ctgen_adaptation *a, const ctgen_real *theta, ctgen_real *rate)
+{
+    int i;
+    for (i = 0; i < CTGEN_ROBOT_NTHETA; ++i) {
+        if ((theta[i] >= a->upper[i] && rate[i] > 0) || (theta[i] <= a->lower[i] && rate[i] < 0)) {
+            rate[i] = 0;
+        }
+    }
+}
+#endif
+
+/* The projection's clamp, after every update of theta_hat (RK4's stages can
+ * step past a bound that the rate alone respects only at the stage points). */
+static int project_theta(void *ctx, ctgen_real *theta)
+{
+    const ctgen_adaptation *a = &((const ctgen_robot *)ctx)->adaptation;
+    int i;
+    for (i = 0; i < CTGEN_ROBOT_NTHETA; ++i) {
+        theta[i] = theta[i] > a->upper[i] ? a->upper[i] : theta[i] < a->lower[i] ? a->lower[i] : theta[i];
+    }
+    return 0;
+}
+
+/* Two callbacks per adaptive law f: robot_f, the torque, and robot_f_dz, the
+ * projected rate of theta_hat. */
+#define CTGEN_DEFINE_ADAPTIVE_LAW(f)                                          \
+    static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        (void)t;                                                            \
+        CTGEN_CALL_ADAPTIVE_LAW(f, tau, NULL);                              \
+    }                                                                       \
+    static int CTGEN_CAT(robot_rate_, f)(ctgen_robot *robot, const ctgen_real *q, \
+                                         const ctgen_real *dq, const ctgen_real *z, \
+                                         const ctgen_reference *ref, ctgen_real *dz) \
+    {                                                                       \
+        CTGEN_CALL_ADAPTIVE_LAW(f, NULL, dz);                               \
+    }                                                                       \
+    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_LAW_PARAMS,        \
+                                                    ctgen_real *dz)         \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        const int rc = CTGEN_CAT(robot_rate_, f)(robot, q, dq, z, ref, dz); \
+        (void)t;                                                            \
+        if (rc == 0) {                                                      \
+            project_rate(&robot->adaptation, z, dz);                        \
+        }                                                                   \
+        return rc;                                                          \
+    }
+CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_DEFINE_ADAPTIVE_LAW)
+
 /* The controllers this binding knows: one row per entry of the generated
- * header's <R>_CONTROLLERS(X). */
+ * header's <R>_CONTROLLERS(X), <R>_TASK_CONTROLLERS(X) and
+ * <R>_ADAPTIVE_CONTROLLERS(X). */
 typedef struct controller_entry {
     const char *name;
     int n_state;
     ctgen_torque_fn torque;
     ctgen_ctrl_state_fn state_deriv;
     int task;
+    int adaptive;
 } controller_entry;
 
 #define CTGEN_LAW_ROW(f, with_ddqr, with_integral)                            \
     {CTGEN_STR(f), (with_integral) ? CTGEN_ROBOT_NQ : 0, CTGEN_CAT(robot_, f), \
-     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0},
-#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1},
-/* The joint laws first (never empty), then the task laws: one table, in
- * catalog order. */
+     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0, 0},
+#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1, 0},
+#define CTGEN_ADAPTIVE_LAW_ROW(f) \
+    {CTGEN_STR(f), CTGEN_ROBOT_NTHETA, CTGEN_CAT(robot_, f), CTGEN_CAT(CTGEN_CAT(robot_, f), _dz), 0, 1},
+/* The joint laws first (never empty), then the task and the adaptive laws:
+ * one table, in catalog order. */
 static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)
-                                               CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_ROW)};
+                                               CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_ROW)
+                                               CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_ADAPTIVE_LAW_ROW)};
 
 #define N_CONTROLLERS ((int)(sizeof controllers / sizeof controllers[0]))
 
@@ -331,15 +439,93 @@ ctgen_status ctgen_robot_set_task_gains(ctgen_robot *robot, const ctgen_real *kp
     return CTGEN_OK;
 }
 
-int ctgen_robot_controller_is_task(const char *name)
+/* The table's row of controller `name`, or NULL. */
+static const controller_entry *find_controller(const char *name)
 {
     int i;
     for (i = 0; name != NULL && i < N_CONTROLLERS; ++i) {
         if (same_name(controllers[i].name, name)) {
-            return controllers[i].task;
+            return &controllers[i];
         }
     }
-    return 0;
+    return NULL;
+}
+
+int ctgen_robot_controller_is_task(const char *name)
+{
+    const controller_entry *entry = find_controller(name);
+    return entry != NULL && entry->task;
+}
+
+int ctgen_robot_controller_is_adaptive(const char *name)
+{
+    const controller_entry *entry = find_controller(name);
+    return entry != NULL && entry->adaptive;
+}
+
+int ctgen_robot_ntheta(void)
+{
+    return CTGEN_ROBOT_NTHETA;
+}
+
+const char *ctgen_robot_theta_name(int i)
+{
+#if CTGEN_ROBOT_NTHETA > 0
+    return (i >= 0 && i < CTGEN_ROBOT_NTHETA) ? theta_names[i] : NULL;
+#else
+    (void)i;
+    return NULL;
+#endif
+}
+
+static int positive_finite(ctgen_real v)
+{
+    return ctgen_is_finite(v) && v > 0;
+}
+
+ctgen_status ctgen_robot_set_adaptation(ctgen_robot *robot, const ctgen_adaptation *adaptation)
+{
+    int i;
+    if (robot == NULL || adaptation == NULL) {
+        return CTGEN_ERR_ARG;
+    }
+    for (i = 0; i < CTGEN_ROBOT_NQ; ++i) {
+        if (!positive_finite(adaptation->lambda[i]) || !positive_finite(adaptation->kd[i])) {
+            return CTGEN_ERR_ARG;
+        }
+    }
+    for (i = 0; i < CTGEN_ROBOT_NTHETA; ++i) {
+        /* Written so that NaN fails: bounds may be infinite, not NaN. */
+        if (!ctgen_is_finite(adaptation->gamma[i]) || !(adaptation->gamma[i] >= 0)
+            || !(adaptation->lower[i] <= adaptation->upper[i])) {
+            return CTGEN_ERR_ARG;
+        }
+    }
+    copy_params(robot->adaptation.lambda, adaptation->lambda, CTGEN_MAX_NQ);
+    copy_params(robot->adaptation.kd, adaptation->kd, CTGEN_MAX_NQ);
+    copy_params(robot->adaptation.gamma, adaptation->gamma, CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA));
+    copy_params(robot->adaptation.lower, adaptation->lower, CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA));
+    copy_params(robot->adaptation.upper, adaptation->upper, CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA));
+    return CTGEN_OK;
+}
+
+ctgen_status ctgen_robot_theta(ctgen_robot *robot, ctgen_real *theta)
+{
+#if CTGEN_ROBOT_NTHETA > 0
+    if (robot == NULL || theta == NULL) {
+        return CTGEN_ERR_ARG;
+    }
+#if CTGEN_ROBOT_NP > 0
+    robot->theta_work.arg[0] = robot->ctrl_p;
+#endif
+    robot->theta_work.res[0] = theta;
+    return CTGEN_FN(theta)(robot->theta_work.arg, robot->theta_work.res, robot->theta_work.iw,
+                           robot->theta_work.w, 0) != 0 ? CTGEN_ERR_CONTROLLER : CTGEN_OK;
+#else
+    (void)robot;
+    (void)theta;
+    return CTGEN_ERR_ARG;
+#endif
 }
 
 int ctgen_robot_has_kinematics(void)
@@ -375,21 +561,29 @@ ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
                                     const ctgen_gains *gains,
                                     ctgen_controller *ctrl)
 {
-    int i;
+    const controller_entry *entry = find_controller(name);
+    ctgen_status st;
     if (robot == NULL || name == NULL || gains == NULL || ctrl == NULL) {
         return CTGEN_ERR_ARG;
     }
-    for (i = 0; i < N_CONTROLLERS; ++i) {
-        if (same_name(controllers[i].name, name)) {
-            copy_gains(&robot->gains, gains);
-            ctrl->name = controllers[i].name;
-            ctrl->nq = CTGEN_ROBOT_NQ;
-            ctrl->n_state = controllers[i].n_state;
-            ctrl->torque = controllers[i].torque;
-            ctrl->state_deriv = controllers[i].state_deriv;
-            ctrl->ctx = robot;
-            return CTGEN_OK;
-        }
+    if (entry == NULL) {
+        return CTGEN_ERR_UNKNOWN_CONTROLLER;
     }
-    return CTGEN_ERR_UNKNOWN_CONTROLLER;
+    if (entry->adaptive) {
+        /* The estimate starts at the controller's model, inside its bounds. */
+        if ((st = ctgen_robot_theta(robot, robot->theta_start)) != CTGEN_OK) {
+            return st;
+        }
+        (void)project_theta(robot, robot->theta_start);
+    }
+    copy_gains(&robot->gains, gains);
+    ctrl->name = entry->name;
+    ctrl->nq = CTGEN_ROBOT_NQ;
+    ctrl->n_state = entry->n_state;
+    ctrl->torque = entry->torque;
+    ctrl->state_deriv = entry->state_deriv;
+    ctrl->state0 = entry->adaptive ? robot->theta_start : NULL;
+    ctrl->project = entry->adaptive ? project_theta : NULL;
+    ctrl->ctx = robot;
+    return CTGEN_OK;
 }

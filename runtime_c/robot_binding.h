@@ -40,6 +40,10 @@
  * tip's kinematics <r>_fk, <r>_J, <r>_Jdot_dq, <r>_Lambda exist. */
 #define CTGEN_ROBOT_TASK_CONTROLLERS(X) CTGEN_UC(_TASK_CONTROLLERS)(X)
 #define CTGEN_ROBOT_HAS_KINEMATICS CTGEN_UC(_HAS_KINEMATICS)
+/* X(name) for every adaptive law (empty without bodies), and the length of
+ * their estimate theta_hat, 13 per joint (0 without bodies). */
+#define CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(X) CTGEN_UC(_ADAPTIVE_CONTROLLERS)(X)
+#define CTGEN_ROBOT_NTHETA CTGEN_UC(_NTHETA)
 
 /* C forbids zero-length arrays; CasADi reports 0 for unused work. */
 #define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
@@ -52,6 +56,7 @@
  * mixing float and double across files. */
 typedef char ctgen_check_nq_fits[(CTGEN_ROBOT_NQ >= 1 && CTGEN_ROBOT_NQ <= CTGEN_MAX_NQ) ? 1 : -1];
 typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1 : -1];
+typedef char ctgen_check_ntheta_fits[CTGEN_ROBOT_NTHETA <= CTGEN_MAX_NZ ? 1 : -1];
 
 /* The work of one CasADi function: argument and result pointer arrays,
  * integer and real work, each at least one element long. */
@@ -63,6 +68,22 @@ typedef char ctgen_check_real_size[sizeof(casadi_real) == sizeof(ctgen_real) ? 1
         casadi_real w[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_W))];         \
     }
 
+/** The settings of the adaptive laws (<R>_ADAPTIVE_CONTROLLERS): s = e' +
+ * Lambda e, tau = Yr theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s with
+ * theta_hat kept inside [lower, upper] by projection (the rate of an entry
+ * at a bound that points outward is zero, and after every update each
+ * entry is clamped to its bounds). */
+typedef struct ctgen_adaptation {
+    ctgen_real lambda[CTGEN_MAX_NQ];  /**< diagonal of Lambda [1/s], > 0 */
+    ctgen_real kd[CTGEN_MAX_NQ];      /**< diagonal of Kd [N m s/rad], > 0 */
+    /** Diagonal of Gamma, per entry of theta_hat, >= 0 (0: the entry is
+     * held at its start, the model's value). */
+    ctgen_real gamma[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+    /** Bounds of theta_hat, lower <= upper; +-infinity for none. */
+    ctgen_real lower[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+    ctgen_real upper[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+} ctgen_adaptation;
+
 /** One bound robot: CasADi work vectors plus the parameters and gains the
  * callbacks pass. Initialise with ctgen_robot_init before use. */
 #define CTGEN_LAW_WORK(f, with_ddqr, with_integral) CTGEN_FN_WORK(f) f##_work;
@@ -71,11 +92,21 @@ typedef struct ctgen_robot {
     CTGEN_FN_WORK(fd) fd_work;
     /** One work area per control law of <R>_CONTROLLERS. */
     CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_WORK)
-    /** ... and of <R>_TASK_CONTROLLERS. */
+    /** ... of <R>_TASK_CONTROLLERS, and of <R>_ADAPTIVE_CONTROLLERS. */
     CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_WORK)
+    CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_TASK_LAW_WORK)
 #if CTGEN_ROBOT_HAS_KINEMATICS
     CTGEN_FN_WORK(fk) fk_work;
 #endif
+#if CTGEN_ROBOT_NTHETA > 0
+    CTGEN_FN_WORK(theta) theta_work;
+#endif
+    /** The adaptive laws' settings (ctgen_robot_set_adaptation; zero gains,
+     * no bounds after init). */
+    ctgen_adaptation adaptation;
+    /** Where theta_hat starts: the controller's model, <r>_theta(ctrl_p),
+     * clamped to the bounds; set when an adaptive controller is built. */
+    ctgen_real theta_start[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
     /** Parameters of the simulated arm (passed to fd), length NP. */
     ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Parameters the controller believes (passed to ct_pd), length NP;
@@ -183,7 +214,8 @@ const char *ctgen_robot_controller_name(int i);
  * Build a controller by name: any law of the generated header's
  * <R>_CONTROLLERS(X) or <R>_TASK_CONTROLLERS(X), e.g. "ct_pd", tau = M (ddqr + kv e' + kp e) + N with
  * e = qr - q, e' = dqr - dq (the header documents each law; a law with an
- * integral state z has n_state = NQ).
+ * integral state z has n_state = NQ, an adaptive law n_state = NTHETA, its
+ * estimate theta_hat, which starts at robot->theta_start, computed here).
  *
  * Parameters
  * ----------
@@ -229,6 +261,54 @@ ctgen_status ctgen_robot_set_task_gains(ctgen_robot *robot, const ctgen_real *kp
 /** Whether controller `name` is a task-space law (<R>_TASK_CONTROLLERS):
  * it tracks the task part of the reference and reads the task gains. */
 int ctgen_robot_controller_is_task(const char *name);
+
+/** Whether controller `name` is an adaptive law (<R>_ADAPTIVE_CONTROLLERS):
+ * its state is theta_hat, it reads ctgen_robot_set_adaptation's settings. */
+int ctgen_robot_controller_is_adaptive(const char *name);
+
+/** Length of an adaptive law's estimate theta_hat, <R>_NTHETA (0 without
+ * bodies). */
+int ctgen_robot_ntheta(void);
+
+/** Name of entry i of theta_hat (<R>_THETA_NAMES: "m1", "mx1", ..., "Ia<n>",
+ * the columns of <r>_regressor); NULL outside 0..ntheta-1. */
+const char *ctgen_robot_theta_name(int i);
+
+/**
+ * The settings of the adaptive laws, checked and copied into robot.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot.
+ * adaptation : const ctgen_adaptation*
+ *     First NQ entries of lambda and kd, finite and > 0; first NTHETA of
+ *     gamma, finite and >= 0, and of lower <= upper (not NaN).
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_robot_set_adaptation(ctgen_robot *robot, const ctgen_adaptation *adaptation);
+
+/**
+ * The model's standard parameters, <r>_theta with the controller's
+ * parameters: where an adaptive law's estimate starts.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ *     Initialised robot.
+ * theta : ctgen_real*
+ *     Output, length ctgen_robot_ntheta().
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK; CTGEN_ERR_ARG for NULL or a robot without bodies.
+ */
+ctgen_status ctgen_robot_theta(ctgen_robot *robot, ctgen_real *theta);
 
 /** Whether the robot has the tip's kinematics (<R>_HAS_KINEMATICS). */
 int ctgen_robot_has_kinematics(void);

@@ -36,16 +36,16 @@ enum {
     EXIT_DIVERGED = 3
 };
 
-/* Room for one vector option: joints or runtime parameters. */
-#define CLI_MAX_VALUES \
-    (CTGEN_ROBOT_NP > CTGEN_MAX_NQ ? CTGEN_ROBOT_NP : CTGEN_MAX_NQ)
+/* Room for one vector option: joints, runtime parameters or theta_hat. */
+#define CLI_MAX_OF(a, b) ((a) > (b) ? (a) : (b))
+#define CLI_MAX_VALUES CLI_MAX_OF(CLI_MAX_OF(CTGEN_ROBOT_NP, CTGEN_ROBOT_NTHETA), CTGEN_MAX_NQ)
 
 /* The KIND and SIZE columns of sim_options.h. */
 typedef enum value_kind {
-    NUMBER, POSITIVE, NONNEGATIVE, COUNT, SEED, CHOICE, LAW, SWITCH, PATH
+    NUMBER, POSITIVE, NONNEGATIVE, COUNT, SEED, CHOICE, LAW, SWITCH, PATH, BOUND
 } value_kind;
 typedef enum value_size {
-    ONE, JOINTS, GAINS, POINT, PARAMS
+    ONE, JOINTS, GAINS, POINT, PARAMS, THETA
 } value_size;
 
 typedef enum opt_id {
@@ -80,6 +80,9 @@ static const option_spec options[N_OPTS] = {
 #define TASK_DEFAULT_KP_NULL 25.0
 #define TASK_DEFAULT_KV_NULL 10.0
 
+/* The adaptive laws' header columns: s<i> and theta_hat.<name>. */
+#define STATE_NAME_MAX 48
+
 /* Raw option text from pass one; NULL when not given. */
 typedef struct raw_args {
     const char *value[N_OPTS];
@@ -108,6 +111,10 @@ typedef struct sim_request {
     ctgen_real q_rest[CTGEN_MAX_NQ];
     ctgen_task_trajectory task_traj;
     const char *mujoco_model;   /* NULL: the generated fd is the plant */
+    /* Adaptive laws: their settings; kd from the model when not given. */
+    int adaptive;
+    int kd_given;
+    ctgen_adaptation adaptation;
 } sim_request;
 
 /* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
@@ -127,7 +134,8 @@ static void print_usage(FILE *out)
     int i;
     fprintf(out, "usage: " PROGRAM " [--OPTION VALUE]...\n"
                  "Closed-loop simulation of robot '%s' (%d joints, %d runtime parameters);\n"
-                 "CSV rows t,q,dq,qr,e,tau. Vector values are comma-separated; a single value\n"
+                 "CSV rows t,q,dq,qr,e,tau (adaptive laws: then s, theta_hat). Vector values are\n"
+                 "comma-separated; a single value\n"
                  "applies to every joint.\n\n",
             ctgen_robot_name(), ctgen_robot_nq(), ctgen_robot_np());
     for (i = 0; i < N_OPTS; ++i) {
@@ -193,8 +201,9 @@ static int collect_args(int argc, char **argv, raw_args *raw, int *done)
 
 /* -- values, by the table's KIND and SIZE -------------------------------- */
 
-/* One finite number occupying all of text[0..len). Returns 0 on success. */
-static int parse_number(const char *text, size_t len, ctgen_real *out)
+/* One finite number occupying all of text[0..len), or for a BOUND also
+ * inf or -inf. Returns 0 on success. */
+static int parse_number(const char *text, size_t len, int bound, ctgen_real *out)
 {
     char buf[64];
     char *end;
@@ -204,6 +213,10 @@ static int parse_number(const char *text, size_t len, ctgen_real *out)
     }
     memcpy(buf, text, len);
     buf[len] = '\0';
+    if (bound && (strcmp(buf, "inf") == 0 || strcmp(buf, "-inf") == 0)) {
+        *out = buf[0] == '-' ? -CTGEN_INFINITY : CTGEN_INFINITY;
+        return 0;
+    }
     errno = 0;
     v = strtod(buf, &end);
     if (end == buf || *end != '\0' || !isfinite(v)) {
@@ -218,7 +231,7 @@ static int parse_number(const char *text, size_t len, ctgen_real *out)
  * whether one value may stand for all. */
 static int size_count(value_size size, int task, int *broadcast)
 {
-    *broadcast = size == JOINTS || size == GAINS;
+    *broadcast = size == JOINTS || size == GAINS || size == THETA;
     switch (size) {
     case ONE:
         return 1;
@@ -230,6 +243,8 @@ static int size_count(value_size size, int task, int *broadcast)
         return 3;
     case PARAMS:
         return ctgen_robot_np();
+    case THETA:
+        return ctgen_robot_ntheta();
     }
     return 1;
 }
@@ -267,8 +282,9 @@ static int parse_reals(const raw_args *raw, opt_id id, int task, ctgen_real *out
         if (len == 0) {
             return option_error(id, "value %d is empty", count + 1);
         }
-        if (parse_number(s, len, &v) != 0) {
-            return option_error(id, "value %d is not a finite number: '%.*s'",
+        if (parse_number(s, len, options[id].kind == BOUND, &v) != 0) {
+            return option_error(id, options[id].kind == BOUND ? "value %d is not a number, inf or -inf: '%.*s'"
+                                                              : "value %d is not a finite number: '%.*s'",
                                 count + 1, (int)len, s);
         }
         if ((rc = sign_problem(id, count, v)) != 0) {
@@ -414,6 +430,10 @@ static void scope_text(int scope, char *out, size_t size)
     size_t used = 0;
     int part, bit;
     out[0] = '\0';
+    if (scope == S_ADAPTIVE) {
+        snprintf(out, size, "an adaptive law (--controller slotine_li)");
+        return;
+    }
     if (scope == S_JOINT || scope == S_TASK) {
         snprintf(out, size, scope == S_JOINT ? "a joint-space law (not with --task-trajectory)"
                                              : "--task-trajectory (a task-space law)");
@@ -438,15 +458,24 @@ static void scope_text(int scope, char *out, size_t size)
 }
 
 /* The run's reference as a scope bit: --trajectory's (default sine) for a
- * joint law, --task-trajectory's for a task law. */
-static int run_scope(const raw_args *raw, int task)
+ * joint law, --task-trajectory's for a task law; with S_ADAPTIVE_LAW for an
+ * adaptive law. */
+static int run_scope(const raw_args *raw, int task, int adaptive)
 {
     int index = 0;
     const opt_id kind = task ? OPT_TASK_TRAJECTORY : OPT_TRAJECTORY;
     if (parse_choice(raw, kind, &index) != 0) {
         return -1;
     }
-    return 1 << (index + (task ? 3 : 0));
+    return (1 << (index + (task ? 3 : 0))) | (adaptive ? S_ADAPTIVE_LAW : 0);
+}
+
+/* Whether an option of this scope is used in a run of that one: its
+ * reference, and an adaptive law if the option is an adaptive law's. */
+static int in_scope(int option_scope, int run)
+{
+    return (option_scope & run & S_ANY) != 0
+           && (!(option_scope & S_ADAPTIVE_LAW) || (run & S_ADAPTIVE_LAW) != 0);
 }
 
 /* Every option given is used with the run's reference (the table's scope). */
@@ -455,7 +484,7 @@ static int check_scopes(const raw_args *raw, int scope)
     char text[160];
     int i;
     for (i = 0; i < N_OPTS; ++i) {
-        if (raw->value[i] != NULL && !(options[i].scope & scope)) {
+        if (raw->value[i] != NULL && !in_scope(options[i].scope, scope)) {
             scope_text(options[i].scope, text, sizeof text);
             return option_error((opt_id)i, "only used with %s", text);
         }
@@ -625,6 +654,38 @@ static int build_gains(const raw_args *raw, sim_request *req)
     return 0;
 }
 
+/* --lambda, --kd, --gamma, --theta-min, --theta-max of an adaptive law;
+ * without --kd, setup_robot scales it by the model's inertia at q0. */
+static int build_adaptation(const raw_args *raw, sim_request *req)
+{
+    ctgen_adaptation *a = &req->adaptation;
+    int i, rc;
+    for (i = 0; i < CTGEN_MAX_NQ; ++i) {
+        a->lambda[i] = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_LAMBDA);
+        a->kd[i] = 0;
+    }
+    for (i = 0; i < CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA); ++i) {
+        a->gamma[i] = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_GAMMA);
+        a->lower[i] = -CTGEN_INFINITY;
+        a->upper[i] = CTGEN_INFINITY;
+    }
+    req->kd_given = raw->value[OPT_KD] != NULL;
+    if ((rc = parse_reals(raw, OPT_LAMBDA, 0, a->lambda)) != 0
+        || (rc = parse_reals(raw, OPT_KD, 0, a->kd)) != 0
+        || (rc = parse_reals(raw, OPT_GAMMA, 0, a->gamma)) != 0
+        || (rc = parse_reals(raw, OPT_THETA_MIN, 0, a->lower)) != 0
+        || (rc = parse_reals(raw, OPT_THETA_MAX, 0, a->upper)) != 0) {
+        return rc;
+    }
+    for (i = 0; i < ctgen_robot_ntheta(); ++i) {
+        if (!(a->lower[i] <= a->upper[i])) {
+            return option_error(OPT_THETA_MIN, "value %d (%s) is above --theta-max's, %.17g > %.17g", i + 1,
+                                ctgen_robot_theta_name(i), (double)a->lower[i], (double)a->upper[i]);
+        }
+    }
+    return 0;
+}
+
 /* --task-trajectory and its options; the start pose comes later (run). */
 static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
 {
@@ -681,7 +742,8 @@ static int build_scope(const raw_args *raw, sim_request *req)
     if (!req->task && raw->value[OPT_TASK_TRAJECTORY] != NULL) {
         return option_error(OPT_TASK_TRAJECTORY, "needs a task-space --controller (ct_task or osc)");
     }
-    req->scope = run_scope(raw, req->task);
+    req->adaptive = ctgen_robot_controller_is_adaptive(req->controller);
+    req->scope = run_scope(raw, req->task, req->adaptive);
     return req->scope < 0 ? EXIT_USAGE : check_scopes(raw, req->scope);
 }
 
@@ -796,6 +858,7 @@ static int build_request(const raw_args *raw, sim_request *req)
         || (rc = build_scope(raw, req)) != 0
         || (rc = build_config(raw, &req->cfg)) != 0
         || (rc = build_gains(raw, req)) != 0
+        || (rc = req->adaptive ? build_adaptation(raw, req) : 0) != 0
         || (rc = req->task ? build_task_settings(raw, nq, req) : build_trajectory(raw, nq, req)) != 0
         || (rc = build_noise(raw, nq, req)) != 0
         || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
@@ -807,15 +870,88 @@ static int build_request(const raw_args *raw, sim_request *req)
     return 0;
 }
 
+/* Kd = CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA M_ii(q0), the controller's
+ * inertia where the run starts: the s dynamics M s' = -Kd s + ... then
+ * settle at about that rate on every joint, heavy or light. */
+static ctgen_status default_kd(const ctgen_robot *robot, const ctgen_real *q0, ctgen_real *kd)
+{
+    enum { NQ = CTGEN_ROBOT_NQ };
+    CTGEN_FN_WORK(M) work;
+    ctgen_real M[NQ * NQ];
+    int i;
+    work.arg[0] = q0;
+#if CTGEN_ROBOT_NP > 0
+    work.arg[1] = robot->ctrl_p;
+#else
+    (void)robot;
+#endif
+    work.res[0] = M;
+    if (CTGEN_FN(M)(work.arg, work.res, work.iw, work.w, 0) != 0) {
+        return CTGEN_ERR_CONTROLLER;
+    }
+    for (i = 0; i < NQ; ++i) {
+        kd[i] = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA) * M[i * NQ + i];
+    }
+    return CTGEN_OK;
+}
+
+/* The model's value of every entry of theta_hat lies within its bounds
+ * (the estimate starts there). */
+static int check_start(ctgen_robot *robot, const ctgen_adaptation *a)
+{
+    ctgen_real theta[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+    int i;
+    if (ctgen_robot_theta(robot, theta) != CTGEN_OK) {
+        fprintf(stderr, PROGRAM ": cannot evaluate %s_theta\n", ctgen_robot_name());
+        return EXIT_FAILURE;
+    }
+    for (i = 0; i < ctgen_robot_ntheta(); ++i) {
+        if (!(theta[i] >= a->lower[i] && theta[i] <= a->upper[i])) {
+            return option_error(theta[i] < a->lower[i] ? OPT_THETA_MIN : OPT_THETA_MAX,
+                                "the model's %s = %.17g, where the estimate starts, is outside [%.17g, %.17g]",
+                                ctgen_robot_theta_name(i), (double)theta[i], (double)a->lower[i],
+                                (double)a->upper[i]);
+        }
+    }
+    return 0;
+}
+
+/* The adaptive law's settings: the defaults that need the model, checked. */
+static int setup_adaptation(const sim_request *req, ctgen_robot *robot)
+{
+    ctgen_adaptation a = req->adaptation;
+    ctgen_status st = CTGEN_OK;
+    int i;
+    if (!req->kd_given && (st = default_kd(robot, req->cfg.q0, a.kd)) != CTGEN_OK) {
+        fprintf(stderr, PROGRAM ": cannot evaluate %s_M for the default --kd: %s\n", ctgen_robot_name(),
+                ctgen_status_string(st));
+        return EXIT_FAILURE;
+    }
+    for (i = 0; i < ctgen_robot_nq(); ++i) {
+        if (!(a.kd[i] > 0 && ctgen_is_finite(a.kd[i]))) {
+            return option_error(OPT_KD, "the default, %g M_ii(q0), is %.17g at joint %d: give --kd",
+                                CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA, (double)a.kd[i], i + 1);
+        }
+    }
+    if (ctgen_robot_set_adaptation(robot, &a) != CTGEN_OK) {
+        return option_error(OPT_GAMMA, "invalid adaptation settings");
+    }
+    return check_start(robot, &a);
+}
+
 static int setup_robot(const sim_request *req, ctgen_robot *robot,
                        ctgen_controller *ctrl)
 {
     ctgen_status st = ctgen_robot_init(robot);
+    int rc;
     if (st == CTGEN_OK && req->plant_p_given) {
         st = ctgen_robot_set_plant_params(robot, req->plant_p, ctgen_robot_np());
     }
     if (st == CTGEN_OK && req->ctrl_p_given) {
         st = ctgen_robot_set_ctrl_params(robot, req->ctrl_p, ctgen_robot_np());
+    }
+    if (st == CTGEN_OK && req->adaptive && (rc = setup_adaptation(req, robot)) != 0) {
+        return rc;
     }
     if (st == CTGEN_OK) {
         st = ctgen_robot_controller(robot, req->controller, &req->gains, ctrl);
@@ -873,6 +1009,58 @@ static int close_output(output *out, int ok)
     }
     remove(out->part_path);
     return ok ? -1 : 0;
+}
+
+/* The adaptive law's columns: s<i> = e'_i + lambda_i e_i, then theta_hat.<name>
+ * for every entry that adapts (gamma > 0); the others stay at the model's. */
+typedef struct state_columns {
+    const ctgen_adaptation *adaptation;
+    int adapted[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];  /* indices into theta_hat */
+    int n_adapted;
+    char text[CTGEN_MAX_NQ + CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)][STATE_NAME_MAX];
+    const char *names[CTGEN_MAX_NQ + CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+    ctgen_csv_columns columns;
+} state_columns;
+
+static int state_column_values(void *ctx, const ctgen_log_row *row, ctgen_real *out)
+{
+    const state_columns *sc = (const state_columns *)ctx;
+    int i;
+    if (row->n_state != ctgen_robot_ntheta() || row->z == NULL) {
+        return -1;
+    }
+    for (i = 0; i < row->nq; ++i) {
+        out[i] = (row->ref->dqr[i] - row->dq[i]) + sc->adaptation->lambda[i] * row->e[i];
+    }
+    for (i = 0; i < sc->n_adapted; ++i) {
+        out[row->nq + i] = row->z[sc->adapted[i]];
+    }
+    return 0;
+}
+
+static const ctgen_csv_columns *adaptive_columns(const ctgen_robot *robot, state_columns *sc)
+{
+    const int nq = ctgen_robot_nq();
+    int i, k = 0;
+    sc->adaptation = &robot->adaptation;
+    sc->n_adapted = 0;
+    for (i = 0; i < nq; ++i, ++k) {
+        snprintf(sc->text[k], STATE_NAME_MAX, "s%d", i + 1);
+        sc->names[k] = sc->text[k];
+    }
+    for (i = 0; i < ctgen_robot_ntheta(); ++i) {
+        if (robot->adaptation.gamma[i] > 0) {
+            snprintf(sc->text[k], STATE_NAME_MAX, "theta_hat.%s", ctgen_robot_theta_name(i));
+            sc->names[k] = sc->text[k];
+            sc->adapted[sc->n_adapted++] = i;
+            ++k;
+        }
+    }
+    sc->columns.count = k;
+    sc->columns.names = sc->names;
+    sc->columns.values = state_column_values;
+    sc->columns.ctx = sc;
+    return &sc->columns;
 }
 
 /* The Cartesian reference from the tip's pose at q_rest (controller parameters). */
@@ -943,6 +1131,7 @@ static int run_with(sim_request *req, mujoco_slot *mujoco)
     ctgen_noisy_log noisy_log;
     ctgen_plant plant;
     ctgen_csv_writer writer;
+    state_columns adaptive;
     ctgen_sim_result result;
     ctgen_row_fn row_fn = ctgen_csv_write_row;
     void *row_ctx = &writer;
@@ -979,7 +1168,9 @@ static int run_with(sim_request *req, mujoco_slot *mujoco)
     logger.fk = ctgen_robot_fk;
     logger.ctx = &robot;
     st = req->task ? ctgen_csv_begin_task(&writer, out.stream, plant.nq, ctgen_task_columns, &logger)
-                   : ctgen_csv_begin(&writer, out.stream, plant.nq);
+         : req->adaptive ? ctgen_csv_begin_columns(&writer, out.stream, plant.nq, NULL, NULL,
+                                                   adaptive_columns(&robot, &adaptive))
+                         : ctgen_csv_begin(&writer, out.stream, plant.nq);
     if (st == CTGEN_OK) {
         st = ctgen_simulate(&req->cfg, &plant, &ctrl, &req->traj,
                             row_fn, row_ctx, &result);

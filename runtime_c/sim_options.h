@@ -21,13 +21,16 @@
  *   KIND   the values: NUMBER (finite), POSITIVE (> 0), NONNEGATIVE (>= 0),
  *          COUNT (an integer >= 1), SEED (an integer in [0, 2^64)), CHOICE
  *          (one of META's "a|b|c", in the order of its C enum), LAW (a law of
- *          the robot's catalog), SWITCH (0 or 1), PATH (a non-empty file name)
+ *          the robot's catalog), SWITCH (0 or 1), PATH (a non-empty file name),
+ *          BOUND (a number, or inf or -inf)
  *   SIZE   how many: ONE; JOINTS (1, broadcast, or nq); GAINS (as JOINTS, or
  *          1 or 6 task gains x, y, z, rx, ry, rz with a task-space law);
- *          POINT (exactly 3: x, y, z); PARAMS (exactly the robot's np)
+ *          POINT (exactly 3: x, y, z); PARAMS (exactly the robot's np);
+ *          THETA (1, broadcast, or the robot's ntheta, 13 per joint)
  *   SCOPE  the references the option is used with, S_ names joined by '|':
  *          joint references S_SINE, S_QUINTIC, S_CSV; the tip's S_LINE,
- *          S_CIRCLE, S_POSE; S_JOINT, S_TASK and S_ANY for all of a kind.
+ *          S_CIRCLE, S_POSE; S_JOINT, S_TASK and S_ANY for all of a kind;
+ *          S_ADAPTIVE: a joint reference with an adaptive law.
  *          An option given outside its scope is an error (a --q-end ignored
  *          under a sine reference is a silent mistake).
  *   META   the metavariable of --help (CHOICE: the choices)
@@ -49,6 +52,10 @@
 #define S_JOINT (S_SINE | S_QUINTIC | S_CSV)
 #define S_TASK (S_LINE | S_CIRCLE | S_POSE)
 #define S_ANY (S_JOINT | S_TASK)
+/* Not a reference: the options of the adaptive laws (a joint reference
+ * and an adaptive --controller). */
+#define S_ADAPTIVE_LAW 64
+#define S_ADAPTIVE (S_JOINT | S_ADAPTIVE_LAW)
 
 /* clang-format off */
 #define CTGEN_SIM_OPTIONS(X) \
@@ -56,6 +63,11 @@
     X(KP, "kp", "law.kp", POSITIVE, GAINS, S_ANY, "V", "proportional gains [1/s^2], one per joint or six task gains (default 100)") \
     X(KV, "kv", "law.kv", POSITIVE, GAINS, S_ANY, "V", "derivative gains [1/s], one per joint or six task gains (default 20)") \
     X(KI, "ki", "law.ki", POSITIVE, JOINTS, S_ANY, "V", "integral gains of ct_pid [1/s^3] (0 < ki < kp kv) and pid_joint [N m/(rad s)] (default 100)") \
+    X(LAMBDA, "lambda", "adaptation.slope", POSITIVE, JOINTS, S_ADAPTIVE, "V", "adaptive laws: Lambda of s = e' + Lambda e [1/s] (default 10)") \
+    X(KD, "kd", "adaptation.kd", POSITIVE, JOINTS, S_ADAPTIVE, "V", "adaptive laws: Kd of tau = Yr theta_hat + Kd s [N m s/rad] (default 10 M_ii at q0, the controller's model)") \
+    X(GAMMA, "gamma", "adaptation.gamma", NONNEGATIVE, THETA, S_ADAPTIVE, "V", "adaptive laws: diagonal of Gamma, one or one per entry of theta_hat; 0 holds an entry at the model's value (default 10)") \
+    X(THETA_MIN, "theta-min", "adaptation.lower", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: lower bounds of theta_hat, kept by projection; -inf for none (default -inf)") \
+    X(THETA_MAX, "theta-max", "adaptation.upper", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: upper bounds of theta_hat, kept by projection; inf for none (default inf)") \
     X(TAU_MAX, "tau-max", "law.tau_max", POSITIVE, JOINTS, S_ANY, "V", "torque limits [N m]: every commanded torque saturates there (default none)") \
     X(KP_NULL, "kp-null", "law.kp_null", NONNEGATIVE, JOINTS, S_TASK, "V", "task runs: posture stiffness in the null space [1/s^2] (default 25)") \
     X(KV_NULL, "kv-null", "law.kv_null", NONNEGATIVE, JOINTS, S_TASK, "V", "task runs: posture damping in the null space [1/s] (default 10)") \

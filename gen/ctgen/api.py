@@ -37,6 +37,7 @@ from ctgen.simulate import mujoco_plant
 from ctgen.simulate.closed_loop import SimulationResult, simulate_spec
 from ctgen.simulate.example import example_3_4_1
 from ctgen.simulate.options import (
+    Adaptation,
     ControllerModel,
     Disturbance,
     Initial,
@@ -56,7 +57,7 @@ from ctgen.verify import derivatives as derivatives_stage
 from ctgen.verify import validate as validate_stage
 from ctgen.verify.audit import AuditReport
 
-__all__ = ["ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
+__all__ = ["Adaptation", "ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
            "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
            "SimulationResult", "Timing", "builtin_robots", "load"]
 

@@ -536,6 +536,60 @@ static void test_controller_state(tally *tl)
     CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_ERR_ARG);
 }
 
+/* A state set [lo, hi] = [-1, 0.3] kept by clamping, as an adaptive law's
+ * bounds on theta_hat are (robot_binding.c). */
+static int clamp_state(void *ctx, ctgen_real *z)
+{
+    (void)ctx;
+    z[0] = z[0] > R(0.3) ? R(0.3) : z[0] < R(-1) ? R(-1) : z[0];
+    return 0;
+}
+
+/* z starts at state0 (projected) and every update is projected: z' = 1
+ * from z0 = 0.1 reaches the bound 0.3 at t = 0.2 and stays there, in the
+ * loop's RK4, in sampled timing and in the firmware step. */
+static void test_controller_state_start_and_projection(tally *tl)
+{
+    ctgen_sim_config cfg = make_config(CTGEN_TIMING_CONTINUOUS, 0.5, 0.001);
+    ctgen_plant plant = make_plant(double_integrator, NULL);
+    ctgen_controller law = make_law(torque_is_state);
+    ctgen_trajectory traj = unit_sine();
+    ctgen_reference ref;
+    ctgen_sim_result res;
+    static const ctgen_real start = R(0.1), outside = R(5);
+    ctgen_real z = 0, tau = 0, q = 0, dq = 0;
+    int k;
+
+    law.n_state = 1;
+    law.state_deriv = state_rate_one;
+    law.state0 = &start;
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK_CLOSE(tl, res.z[0], 0.6, TOL(1e-13), "state0: z = 0.1 + t without a set");
+    law.project = clamp_state;
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK(tl, res.z[0] == R(0.3));
+    /* q'' = z: 0.1 + t up to t = 0.2, then 0.3: q(0.5) = 0.1 t^2/2 + t^3/6 to 0.2, then on at
+     * 0.3; plus what RK4's stages add past the bound, which this z' = 1 does not stop at (the
+     * binding's rate projection does): z 0.3 + h/2 on average over 0.3 s, (h/2) 0.3^2 / 2. */
+    CHECK_CLOSE(tl, res.q[0], 0.002 + 0.008 / 6 + 0.3 * 0.3 * 0.3 / 2 + 0.04 * 0.3 + 0.0005 * 0.09 / 2,
+                TOL(2e-7), "projected: q from z held at the bound");
+    cfg.timing = CTGEN_TIMING_SAMPLED;
+    cfg.sample_period = R(0.1);
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK(tl, res.z[0] == R(0.3));
+
+    law.state0 = &outside;
+    CHECK(tl, ctgen_controller_initial_state(&law, &z) == CTGEN_OK && z == R(0.3));
+    CHECK(tl, ctgen_trajectory_eval(&traj, 0, &ref) == CTGEN_OK);
+    for (k = 0; k < 3; ++k) {
+        CHECK(tl, ctgen_controller_step(&law, 0, R(0.5), &q, &dq, &ref, NULL, &z, &tau) == CTGEN_OK);
+    }
+    CHECK(tl, z == R(0.3) && tau == R(0.3));
+    law.state0 = NULL;
+    CHECK(tl, ctgen_controller_initial_state(&law, &z) == CTGEN_OK && z == 0);
+    CHECK(tl, ctgen_controller_initial_state(NULL, &z) == CTGEN_ERR_ARG);
+}
+
 /* A plant that steps itself gets the torque of the step's start, held; the
  * controller state advances by forward Euler (sampled: at samples). */
 static void test_self_stepping_plant(tally *tl)
@@ -851,6 +905,7 @@ static void test_noise(tally *tl)
 int main(void)
 {
     tally tl = {0, 0};
+    test_controller_state_start_and_projection(&tl);
     test_samples(&tl);
     test_noise(&tl);
     test_sine(&tl);

@@ -270,3 +270,104 @@ def test_an_unknown_plant_param_of_a_urdf_names_its_inertial_parameters(tmp_path
     assert_input_error(["simulate", robot_data(UR5), "--plant-param", "upper_arm_m=9", "--csv", str(csv)], capsys,
                        "or the URDF's inertial parameters shoulder_link_m, ..., wrist_3_joint_Ia (78; ctgen generate "
                        "--symbolic-params lists them)", csv)
+
+
+# -- the adaptive laws (slotine_li) in the runtime's loop -------------------------------------
+
+#: The tool the controller does not know (the identification docs' UR5 example): 2 kg, its
+#: centre 5 cm out along the last body's z axis.
+UNKNOWN_TOOL = (2.0, 0.0, 0.0, 0.05)
+#: The noise of the identification docs (docs/identification.md), seen by the controller too.
+DOCS_NOISE = {"noise.q": [1e-4], "noise.tau": [0.05], "noise.feedback": True}
+
+
+@pytest.fixture(scope="module")
+def excited_arms(tmp_path_factory):
+    """The UR5 and the Panda with an excitation trajectory of each (``ctgen excite``'s
+    optimiser, two periods of 10 s) in a file: {name: (spec, path)}."""
+    from conftest import arm_spec
+
+    from ctgen.identify import excitation
+
+    out = {}
+    for name in ("ur5", "panda"):
+        arm = arm_spec(name)
+        path = tmp_path_factory.mktemp("excite") / f"{name}.csv"
+        path.write_text(excitation.csv_text(excitation.optimise(arm), 0.001, periods=2))
+        out[name] = (arm, path)
+    return out
+
+
+def _tool_run(arm, path, law: str, extra: dict | None = None):
+    from ctgen.simulate.closed_loop import simulate_spec
+    from ctgen.spec.payload import Payload
+
+    fields = {"law.controller": law, "plant.payload": Payload.from_values(UNKNOWN_TOOL), "reference.kind": "csv",
+              "reference.file": str(path), "timing.duration": 20.0, "timing.mode": "continuous", **(extra or {})}
+    return simulate_spec(arm, from_fields(fields))
+
+
+def _worst_last_5_s(result) -> float:
+    return float(np.abs(result.block("e")[result.t >= 15.0]).max())
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_slotine_li_tracks_an_unknown_tool_twenty_times_better_than_ct_pd_and_weighs_it(excited_arms, name):
+    """Issue 21's first check: a 2 kg tool the controller does not know, on an excitation
+    trajectory; the worst |e| of the last 5 s of 20 s is below 1/20 of ct_pd's, with and
+    without the identification docs' noise, and the estimate of the payload body's mass,
+    less where it started, is the tool's 2 kg within 5 %."""
+    arm, path = excited_arms[name]
+    fixed = _worst_last_5_s(_tool_run(arm, path, "ct_pd"))
+    for noise in ({}, DOCS_NOISE):
+        adaptive = _tool_run(arm, path, "slotine_li", noise)
+        assert _worst_last_5_s(adaptive) < fixed / 20, (name, noise)
+        mass = adaptive.theta_hat(f"m{arm.nq}")
+        assert abs((mass[-1] - mass[0]) - UNKNOWN_TOOL[0]) < 0.05 * UNKNOWN_TOOL[0], (name, noise, mass[-1] - mass[0])
+
+
+def test_projection_keeps_the_estimate_inside_its_bounds():
+    """``--adapt payload.mass=0:0.2`` with a 0.5 kg payload on planar2: the estimate rises to
+    the bound, never beyond it, and stays there; unbounded, it goes past 0.2 kg."""
+    from ctgen import spec
+    from ctgen.simulate.closed_loop import simulate_spec
+    from ctgen.spec.payload import Payload
+
+    fields = {"law.controller": "slotine_li", "plant.payload": Payload(0.5), "timing.duration": 10.0}
+    bounded = simulate_spec(spec.load("planar2"), from_fields({**fields, "adaptation.adapt": "payload.mass=0:0.2"}))
+    free = simulate_spec(spec.load("planar2"), from_fields({**fields, "adaptation.adapt": "payload.mass"}))
+    mass, unbounded = bounded.theta_hat("m2"), free.theta_hat("m2")  # planar2's m2 is 1 kg
+    assert mass.min() >= 1.0 and mass.max() == 1.0 + 0.2 and mass[-1] == 1.0 + 0.2
+    assert unbounded.max() > 1.3
+
+
+def test_slotine_li_lyapunov_function_decreases_at_the_rate_kd_gives():
+    """Slotine and Li's V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2, with the
+    plant's own M and theta (planar2 carrying 0.5 kg the controller does not know, every
+    parameter adapting, noiseless continuous timing): V never rises by more than the
+    integrator's error, and V(end) - V(0) is -integral of s^T Kd s dt."""
+    from ctgen import spec
+    from ctgen.build.cache import cached_generation
+    from ctgen.build.host import load_library
+    from ctgen.simulate.closed_loop import simulate_spec
+    from ctgen.spec.payload import Payload, attach
+
+    planar2, payload = spec.load("planar2"), Payload.from_values([0.5, 0.2, 0.0, 0.0])
+    gamma, kd = 2.0, [3.0, 1.0]
+    result = simulate_spec(planar2, from_fields({
+        "law.controller": "slotine_li", "plant.payload": payload, "timing.mode": "continuous",
+        "timing.duration": 4.0, "adaptation.adapt": "base", "adaptation.gamma": [gamma], "adaptation.kd": kd}))
+    loaded = attach(planar2, payload, "test", "payload")
+    plant = load_library(cached_generation(loaded)[0], loaded.name, ("M", "theta"))
+    theta = np.asarray(plant.theta(), float).ravel()
+    names = result.adapted
+    assert len(names) == theta.size
+    estimate = np.column_stack([result.theta_hat(name) for name in names])
+    s, q = result.block("s"), result.block("q")
+    kinetic = np.array([si @ np.asarray(plant.M(qi)).reshape(2, 2) @ si / 2 for si, qi in zip(s, q)])
+    V = kinetic + np.sum((estimate - theta) ** 2, axis=1) / (2 * gamma)
+    dissipated = np.sum(np.asarray(kd) * s ** 2, axis=1)
+    assert np.diff(V).max() < 1e-9 * V[0]
+    integral = np.sum((dissipated[1:] + dissipated[:-1]) / 2 * np.diff(result.t))
+    assert V[-1] - V[0] == pytest.approx(-integral, rel=1e-3)
+    assert V[-1] < 0.8 * V[0]  # it did decrease: the test is not about a loop at rest

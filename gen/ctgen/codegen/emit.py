@@ -390,7 +390,7 @@ def sources(spec: RobotSpec, functions: list[GeneratedFunction], parameters: tup
         + header_preamble(spec, parameters)
         + document_header(declarations, functions, robot)
         + "\n" + function_list_macro(robot, functions)
-        + "\n" + controller_list_macro(robot, tuple(f.quantity for f in functions))
+        + "\n" + controller_list_macro(robot, tuple(f.quantity for f in functions), spec.nq)
         + f"\n#endif /* {guard} */\n"
     )
     files = {source_name(robot, f.quantity): function_source(f, generated[f.quantity][0], robot, top, k == 0)

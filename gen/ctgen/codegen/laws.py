@@ -53,7 +53,7 @@ from ctgen.codegen.ports import (
     tau_port,
     vector,
 )
-from ctgen.dynamics.regressor import slotine_li_torque, standard_count
+from ctgen.dynamics.regressor import slotine_li_torque, standard_count, standard_names
 from ctgen.dynamics.symbolic import SymbolicModel
 
 #: Gains of the outer loop of computed torque act on accelerations (kp, kv, ki) ...
@@ -415,7 +415,7 @@ def law_functions(model: SymbolicModel) -> list[GeneratedFunction]:
     return out
 
 
-def controller_list_macro(robot: str, quantities: tuple) -> str:
+def controller_list_macro(robot: str, quantities: tuple, nq: int) -> str:
     """``#define <R>_CONTROLLERS(X) X(ct_pd, 1, 0) ...``: every joint law as X(name, takes
     ddqr, has an integral state), and ``<R>_TASK_CONTROLLERS(X) X(ct_task) X(osc)`` every
     task law among ``quantities`` (the emitted ones; empty for explicit dynamics), in
@@ -425,6 +425,13 @@ def controller_list_macro(robot: str, quantities: tuple) -> str:
     entries = " ".join(f"X({c.name}, {int(c.reference_acceleration)}, {int(c.integral)})"
                        for c in CONTROL_LAWS if c.space == "joint")
     tasks = " ".join(f"X({c.name})" for c in CONTROL_LAWS if c.space == "task" and c.name in quantities)
+    return (_joint_and_task_macros(upper, entries, tasks, quantities)
+            + adaptive_macros(upper, tuple(c.name for c in CONTROL_LAWS
+                                           if c.space == "adaptive" and c.name in quantities),
+                              nq, "theta" in quantities))
+
+
+def _joint_and_task_macros(upper: str, entries: str, tasks: str, quantities: tuple) -> str:
     return ("/* Every joint-space control law above as X(name, takes ddqr, has the integral state z),\n"
             " * <r>_<name> being its C name. */\n"
             f"#define {upper}_CONTROLLERS(X) {entries}\n"
@@ -432,3 +439,20 @@ def controller_list_macro(robot: str, quantities: tuple) -> str:
             " * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */\n"
             f"#define {upper}_TASK_CONTROLLERS(X){' ' if tasks else ''}{tasks}\n"
             f"#define {upper}_HAS_KINEMATICS {int('fk' in quantities)}\n")
+
+
+def adaptive_macros(upper: str, names: tuple, nq: int, has_theta: bool) -> str:
+    """``<R>_ADAPTIVE_CONTROLLERS(X) X(slotine_li)``, every adaptive law; ``<R>_NTHETA``, the
+    length of their estimate theta_hat (0 without bodies), and ``<R>_THETA_NAMES``, its
+    entries' names (the regressor's columns), for the runtime's binding and the CSV
+    columns ``theta_hat.<name>``."""
+    laws = " ".join(f"X({name})" for name in names)
+    theta = standard_names(nq) if has_theta else ()
+    text = ("/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;\n"
+            " * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output\n"
+            " * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */\n"
+            f"#define {upper}_ADAPTIVE_CONTROLLERS(X){' ' if laws else ''}{laws}\n"
+            f"#define {upper}_NTHETA {len(theta)}\n")
+    if theta:
+        text += f"#define {upper}_THETA_NAMES {{{', '.join(f'{chr(34)}{name}{chr(34)}' for name in theta)}}}\n"
+    return text

@@ -12,11 +12,18 @@ standard parameters. An explicit-dynamics spec has no bodies, hence no regressor
 from __future__ import annotations
 
 import casadi as ca
+import sympy as sp
 
 from ctgen.codegen.ports import GeneratedFunction, Port, dq_port, make_function, q_port, vector
 from ctgen.common.text import c_comment
 from ctgen.dynamics.base_parameters import BaseParameters, base_parameters
-from ctgen.dynamics.regressor import column_meaning, regressor_sx, slotine_li_regressor_sx, standard_names
+from ctgen.dynamics.regressor import (
+    column_meaning,
+    regressor_sx,
+    slotine_li_regressor_sx,
+    standard_names,
+    standard_parameters,
+)
 from ctgen.dynamics.symbolic import SymbolicModel
 
 
@@ -100,11 +107,22 @@ def base_slotine_li_function(model: SymbolicModel, base: BaseParameters) -> Gene
                          [(Port("Yr_b", n, base.count, "base Slotine-Li regressor, columns of Y_b"), Yr_b)], doc)
 
 
+def theta_function(model: SymbolicModel) -> GeneratedFunction:
+    """``<r>_theta([p]) -> theta``: the model's own standard parameters, the start of an
+    adaptive law's estimate (the runtime's binding calls it with the controller's p)."""
+    n = model.nq
+    theta = model.algebra.constant(sp.Matrix(standard_parameters(model.chain)))
+    doc = ("The model's standard parameters theta (at p, with --symbolic-params), in <r>_regressor's columns: "
+           "tau = Y theta = id. The adaptive laws' estimate theta_hat starts here.")
+    return make_function(model, "theta", [], [(vector("theta", len(standard_names(n)), "standard parameters, "
+                                                      "<r>_regressor's columns"), theta)], doc)
+
+
 def regressor_functions(model: SymbolicModel) -> list[GeneratedFunction]:
-    """regressor, regressor_base and the Slotine-Li regressor_sl, regressor_sl_base, or none
-    for an explicit-dynamics model (no bodies)."""
+    """regressor, regressor_base, the Slotine-Li regressor_sl, regressor_sl_base and theta,
+    or none for an explicit-dynamics model (no bodies)."""
     if model.chain is None:
         return []
     base = model_base_parameters(model)
     return [regressor_function(model), base_regressor_function(model, base), slotine_li_function(model),
-            base_slotine_li_function(model, base)]
+            base_slotine_li_function(model, base), theta_function(model)]

@@ -40,6 +40,17 @@ def vector(text: str) -> list:
     return values
 
 
+def bound_vector(text: str) -> list:
+    """``0`` or ``-inf,0,inf`` -> list of floats, each finite or an infinity (a bound)."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers, inf or -inf: {quoted(text)}") from None
+    if any(math.isnan(v) for v in values):
+        raise argparse.ArgumentTypeError(f"NaN in {quoted(text)}")
+    return values
+
+
 def positive_vector(text: str) -> list:
     values = vector(text)
     if not all(v > 0 for v in values):

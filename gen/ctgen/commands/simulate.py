@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from dataclasses import replace
 
 import ctgen.spec
 from ctgen.commands import options
 from ctgen.common.errors import SpecError, UsageError
 from ctgen.simulate import mujoco_plant
-from ctgen.simulate.closed_loop import limit_violations, simulate_spec, summary, write_outputs
-from ctgen.simulate.options import Option, SimulationOptions, run_options, with_value
+from ctgen.simulate.closed_loop import limit_violations, plant_theta, simulate_spec, summary, write_outputs
+from ctgen.simulate.options import Adaptation, Option, SimulationOptions, run_options, with_value
 
 HELP = "closed-loop simulation in the C runtime (or with MuJoCo as the plant)"
 #: ``--plant`` choices: ctgen's C runtime, or MuJoCo's physics (ctgen.simulate.mujoco_plant).
@@ -19,7 +20,9 @@ PLANTS = ("runtime", "mujoco")
 #: The help group of each record of SimulationOptions, in --help's order.
 GROUPS = {"law": "control law", "reference": "reference (joint, or the tip's for ct_task and osc)",
           "timing": "timing", "initial": "initial state", "disturbance": "disturbance",
-          "noise": "measurement noise", "logging": "logging", "model": "the controller's model",
+          "noise": "measurement noise", "logging": "logging",
+          "adaptation": "adaptive laws (slotine_li): what they estimate, their gains",
+          "model": "the controller's model",
           "plant": "the plant"}
 
 
@@ -41,7 +44,7 @@ def option_argument(group, entry: Option) -> None:
         group.add_argument(flag, type=options.assignments, action="append", metavar=entry.meta, **common)
     else:
         types = {"COUNT": options.integer, "SEED": options.integer, "PATH": str, "SPEC": str,
-                 "PAYLOAD": options.payload}
+                 "PAYLOAD": options.payload, "ADAPT": str, "BOUND": options.bound_vector}
         kind = types.get(entry.kind, options.finite if entry.size == "ONE" else options.vector)
         help_ = f"{entry.help}: {options.PAYLOAD_HELP}" if entry.kind == "PAYLOAD" else entry.help
         group.add_argument(flag, type=kind, metavar=entry.meta, dest=entry.field, help=help_)
@@ -136,6 +139,13 @@ def run_simulation(args) -> int:
         print(summary(spec, result, settings))
     for line in limit_violations(spec, result):
         print(f"ctgen simulate: warning: {line}", file=sys.stderr)
-    for path in write_outputs(result, spec.name, args.csv, args.plot):
+    comparison = None
+    if settings.adaptive and args.plot:
+        # the plot puts the run beside the same run under ct_pd, and the estimate beside the plant's
+        fixed = replace(with_value(settings, "law.controller", "ct_pd"), adaptation=Adaptation())
+        fixed_run = (mujoco_plant.simulate(spec, fixed, args.mujoco_integrator or "rk4") if args.plant == "mujoco"
+                     else simulate_spec(spec, fixed))
+        comparison = (fixed_run, plant_theta(spec, settings))
+    for path in write_outputs(result, spec.name, args.csv, args.plot, comparison):
         print(f"wrote {path}")
     return 0

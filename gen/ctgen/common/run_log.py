@@ -35,6 +35,15 @@ class SimulationResult:
         return "x1" in self.columns
 
     @property
+    def adapted(self) -> list[str]:
+        """The entries of theta_hat an adaptive run logged (those that adapted): ``m6``, ..."""
+        return [c.removeprefix("theta_hat.") for c in self.columns if c.startswith("theta_hat.")]
+
+    def theta_hat(self, name: str) -> np.ndarray:
+        """An adaptive run's estimate of the standard parameter ``name`` (``m6``) over time."""
+        return self.column(f"theta_hat.{name}")
+
+    @property
     def t(self) -> np.ndarray:
         return self.column("t")
 

@@ -21,9 +21,10 @@ from ctgen.common.run_log import SimulationResult, parse_csv
 from ctgen.common.text import quoted
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, with_inertial_parameters
 from ctgen.dynamics.model_error import scale_names
-from ctgen.simulate import controller_model, posture, reference_csv
+from ctgen.dynamics.regressor import standard_names
+from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv
 from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, flags_as_fields, option_vector
-from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, zero_payload
+from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, body_index, zero_payload
 from ctgen.spec.types import RobotSpec, bodies_problem
 
 #: ctgen_sim's exit status when the state became non-finite (runtime_c/sim_main.c).
@@ -97,8 +98,7 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
     if result.task:
         return task_summary(spec, result, options, t0, after, tau)
     lines = [
-        f"{robot}: {options.law.controller}, kp = {options.law.kp}, kv = {options.law.kv}, "
-        + (f"ki = {options.law.ki}, " if options.law.controller in INTEGRAL_CONTROLLERS else "")
+        f"{robot}: {options.law.controller}, {gains_text(options)}"
         + f"timing {options.timing.mode}, step {options.timing.step:g} s, "
         f"0 to {options.timing.duration if options.timing.duration is not None else float(result.t[-1]):g} s, "
         f"{len(result.t)} rows"
@@ -113,11 +113,42 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         "torque range: " + ", ".join(
             f"tau{i + 1} [{tau[:, i].min():.4g}, {tau[:, i].max():.4g}]" for i in range(tau.shape[1])),
     ]
+    if options.adaptive:
+        lines += adaptive_lines(spec, result, options)
     if any(j.lower is not None or j.effort is not None for j in spec.joints):
         outside, above = _outside_limits(spec, result)
         lines.append(f"limits: reference outside a joint's range in {int(outside.any(axis=1).sum())} rows, "
                      f"torque above an effort limit in {int(above.any(axis=1).sum())} rows")
     return "\n".join(lines)
+
+
+def gains_text(options: SimulationOptions) -> str:
+    """The law's gains for the summary's first line: kp, kv (ki), or an adaptive law's
+    Lambda and Kd."""
+    law, settings = options.law, options.adaptation
+    if options.adaptive:
+        slope = settings.slope if settings.slope is not None else [example.adaptive_defaults()["lambda"]]
+        kd = settings.kd if settings.kd is not None else f"{example.adaptive_defaults()['kd_per_inertia']:g} M_ii(q0)"
+        return f"lambda = {slope}, kd = {kd}, "
+    return (f"kp = {law.kp}, kv = {law.kv}, "
+            + (f"ki = {law.ki}, " if law.controller in INTEGRAL_CONTROLLERS else ""))
+
+
+def adaptive_lines(spec: RobotSpec, result: SimulationResult, options: SimulationOptions) -> list[str]:
+    """What an adaptive run estimated: the entries of theta_hat that adapted and, when the
+    payload body's mass did, the payload mass it ended at beside the controller's model and
+    the plant (the estimate less where it started, plus the model's payload)."""
+    adapted = result.adapted
+    shown = ", ".join(adapted[:10]) + (", ..." if len(adapted) > 10 else "")
+    lines = [f"adapting {len(adapted)} of {13 * spec.nq} entries of theta_hat ({shown or 'none'})"]
+    mass = f"m{payload_body(spec) + 1}"
+    if mass in adapted:
+        estimate = result.theta_hat(mass)
+        model = float(options.model.params.get("payload_mass", spec.payload.mass if spec.payload else 0.0))
+        plant = plant_overrides(spec, options).get("payload_mass", model)
+        lines.append(f"payload mass estimate at the end {estimate[-1] - estimate[0] + model:.6g} kg "
+                     f"(the controller's model {model:.6g} kg, the plant's {plant:.6g} kg)")
+    return lines
 
 
 def task_summary(spec: RobotSpec, result: SimulationResult, options: SimulationOptions, t0: float,
@@ -188,9 +219,11 @@ def limit_violations(spec: RobotSpec, result: SimulationResult) -> list[str]:
     return lines
 
 
-def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None) -> list[str]:
+def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None,
+                  comparison: tuple | None = None) -> list[str]:
     """Write the CSV and the PNG of errors and torques, both or neither (each atomically);
-    return their names."""
+    return their names. ``comparison``, for an adaptive run: (the same run under ct_pd, the
+    plant's theta by entry name), which the plot shows beside the estimate."""
     outputs = [path for path in (csv, plot) if path]
     with staged_all(outputs) as temporaries:
         staged = dict(zip(outputs, temporaries))
@@ -202,6 +235,8 @@ def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: s
 
             if result.task:
                 plotting.task_path_and_errors(result, robot, staged[plot])
+            elif comparison is not None:
+                plotting.adaptive_run(result, comparison[0], comparison[1], robot, staged[plot])
             else:
                 plotting.errors_and_torques(result, robot, staged[plot])
     return outputs
@@ -381,23 +416,80 @@ def controller_spec_code(spec: RobotSpec, options: SimulationOptions) -> RunCode
 def checked_options(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None]:
     """``options`` checked for ``spec`` before any work, with the reference table of a CSV
     trajectory read (:func:`with_reference`)."""
-    if options.task and spec.explicit is not None:
+    if (options.task or options.adaptive) and spec.explicit is not None:
+        need = "a task-space law needs frames" if options.task else "an adaptive law needs the bodies' parameters"
         raise OptionError("law.controller", f"{options.law.controller}: {spec.name} has explicit dynamics and no "
-                                            "frames; a task-space law needs a chain")
+                                            f"chain; {need}")
     options.check_values(spec.nq)
     options, table = with_reference(options, spec.nq)
     options.check(spec.nq)
     return options, table
 
 
+def payload_body(spec: RobotSpec) -> int:
+    """0-based index of the body that carries the spec's payload (else the last)."""
+    return body_index(spec, spec.payload.link if spec.payload is not None else None)
+
+
+def model_payload_mass(code: RunCode) -> float:
+    """The controller model's payload mass (kg; 0 without a payload)."""
+    spec = code.spec
+    if spec.payload is None:
+        return 0.0
+    names = [k for k, _ in spec.parameters]
+    if code.ctrl_p is not None and "payload_mass" in names:
+        return float(code.ctrl_p[names.index("payload_mass")])
+    return float(spec.payload.mass)
+
+
+def model_theta(code: RunCode) -> np.ndarray:
+    """The controller model's standard parameters theta, ``<r>_theta`` of the run's own code
+    with the controller's numbers: where an adaptive law's estimate starts."""
+    lib = host.load_library(code.folder, code.spec.name, ("theta",))
+    numbers = () if code.ctrl_p is None else (code.ctrl_p,)
+    return np.asarray(lib.theta(*numbers), dtype=float).ravel()
+
+
+def plant_theta(spec: RobotSpec, options: SimulationOptions) -> dict:
+    """The plant's standard parameters theta by entry name (``m6``: the columns
+    ``theta_hat.<name>`` estimate), from the run's own ``<r>_theta`` with the plant's numbers."""
+    options, _ = checked_options(spec, options)
+    code = run_code(spec, options)
+    lib = host.load_library(code.folder, code.spec.name, ("theta",))
+    numbers = () if code.plant_p is None else (code.plant_p,)
+    values = np.asarray(lib.theta(*numbers), dtype=float).ravel()
+    return dict(zip(standard_names(spec.nq), values.tolist()))
+
+
+def with_adaptation(options: SimulationOptions, code: RunCode) -> SimulationOptions:
+    """An adaptive run's options with ``adaptation.adapt`` resolved (ctgen.simulate.adaptation)
+    into the runtime's gamma (0 where an entry does not adapt) and bounds, intersected with
+    ``adaptation.lower`` and ``upper``."""
+    settings, nq = options.adaptation, code.spec.nq
+    resolved = adaptation.resolve(settings.adapt, nq, payload_body(code.spec), model_theta(code),
+                                  model_payload_mass(code))
+
+    def given(values, default):
+        values = [default] if values is None else list(values)
+        return values * len(resolved.mask) if len(values) == 1 else values
+
+    lower = [max(a, b) for a, b in zip(given(settings.lower, -np.inf), resolved.lower)]
+    upper = [min(a, b) for a, b in zip(given(settings.upper, np.inf), resolved.upper)]
+    return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma),
+                                               lower=lower, upper=upper))
+
+
 def prepared_run(spec: RobotSpec, options: SimulationOptions) -> tuple[SimulationOptions, str | None, RunCode]:
     """What a run of ``spec`` needs before the plant is chosen: the options checked (bad
-    input is found before any work), with a task run's default posture; the reference
-    table of a CSV trajectory; the generated code (:func:`run_code`)."""
+    input is found before any work), with a task run's default posture or an adaptive run's
+    resolved adaptation; the reference table of a CSV trajectory; the generated code
+    (:func:`run_code`)."""
     options, table = checked_options(spec, options)
     code = run_code(spec, options)
     if options.task and options.reference.q_rest is None:
         options = replace(options, reference=replace(options.reference, q_rest=default_posture(spec, code)))
+    if options.adaptive:
+        options = with_adaptation(options, code)
     return options, table, code
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from ctgen.build.host import runtime_dir
 
 _DEFINE = re.compile(r"^#define CTGEN_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
+_ADAPTIVE = re.compile(r"^#define CTGEN_ADAPTIVE_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,15 @@ class Example341:
     q_start: float
     q_end: float
     move_time: float
+
+
+@functools.cache
+def adaptive_defaults() -> dict:
+    """The adaptive laws' defaults (ctgen's, not the book's), from ``runtime_c/ctgen_defaults.h``'s
+    CTGEN_ADAPTIVE_DEFAULT_ lines: ``lambda`` (1/s), ``kd_per_inertia`` (Kd is that times the
+    controller model's M_ii at q0, 1/s) and ``gamma``."""
+    text = (runtime_dir() / "ctgen_defaults.h").read_text()
+    return {name.lower(): float(value) for name, value in _ADAPTIVE.findall(text)}
 
 
 @functools.cache

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, fields, replace
 from ctgen.build.host import runtime_dir
 from ctgen.codegen.laws import CONTROL_LAWS, DEFAULT_LAW
 from ctgen.common.errors import OptionError
+from ctgen.dynamics.regressor import standard_count
 from ctgen.simulate.example import example_3_4_1
 from ctgen.spec.payload import Payload
 from ctgen.spec.types import RobotSpec
@@ -36,13 +37,16 @@ MAX_MAGNITUDE = 1e12
 MAX_LOG_MB = 500.0
 #: Largest seed of the noise generator (ctgen_sim reads an unsigned 64-bit integer).
 MAX_SEED = 2**64 - 1
-#: The laws ``law.controller`` takes: the catalog's (ctgen.codegen.laws), but the adaptive
-#: ones, which the C runtime's loop does not integrate yet (their theta_hat state).
-CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space != "adaptive")
+#: The laws ``law.controller`` takes: the catalog's (ctgen.codegen.laws).
+CONTROLLERS = tuple(law.name for law in CONTROL_LAWS)
 #: Laws with an integral state, which read ki.
 INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 #: Laws that track a Cartesian reference of the tip (``reference.task``).
 TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
+#: Laws that estimate the standard parameters theta on line (their state theta_hat).
+ADAPTIVE_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "adaptive")
+#: An option's scope entry (beside the references) for the options of the adaptive laws.
+ADAPTIVE_SCOPE = "adaptive law"
 #: The references of a run, in the order of sim_options.h's S_ bits: joint ones, then the tip's.
 JOINT_REFERENCES = ("sine", "quintic", "csv")
 TASK_REFERENCES = ("line", "circle", "pose")
@@ -68,7 +72,8 @@ class Option:
         preparation options add ASSIGNMENTS (``name=value,...``, repeatable), PAYLOAD
         and SPEC.
     scope : frozenset of str
-        The references the option is used with (``sine``, ..., ``pose``).
+        The references the option is used with (``sine``, ..., ``pose``), and
+        ADAPTIVE_SCOPE for an option of the adaptive laws only.
     meta, help : str
         The metavariable (a CHOICE's ``a|b|c``) and one line of help.
     """
@@ -92,7 +97,8 @@ class Option:
 _ENTRY = re.compile(r'^\s*X\((\w+), "([a-z0-9-]+)", "([a-z_.]*)", (\w+), (\w+), ([\w |]+), "([^"]*)", "([^"]*)"\)')
 _SCOPES = {"S_SINE": ("sine",), "S_QUINTIC": ("quintic",), "S_CSV": ("csv",), "S_LINE": ("line",),
            "S_CIRCLE": ("circle",), "S_POSE": ("pose",), "S_JOINT": JOINT_REFERENCES,
-           "S_TASK": TASK_REFERENCES, "S_ANY": JOINT_REFERENCES + TASK_REFERENCES}
+           "S_TASK": TASK_REFERENCES, "S_ANY": JOINT_REFERENCES + TASK_REFERENCES,
+           "S_ADAPTIVE": JOINT_REFERENCES + (ADAPTIVE_SCOPE,)}
 
 
 def _scope(text: str) -> frozenset:
@@ -127,6 +133,11 @@ PREPARATION_OPTIONS = (
            "controller does not know (it keeps the spec's payload, or none)"),
     Option("large-output", "logging.large_output", "SWITCH", "ONE", _scope("S_ANY"), "0|1",
            f"allow a logged run larger than {MAX_LOG_MB:g} MB (it is held in memory)"),
+    Option("adapt", "adaptation.adapt", "ADAPT", "ONE", _scope("S_ADAPTIVE"), "NAME[=LO:HI],...",
+           "what an adaptive law estimates (the rest of theta_hat stays at the model's): payload, "
+           "payload.mass, payload.com, payload.inertia (the payload body's), an entry of theta (m3, fv2, "
+           "...) or base (all); LO:HI bounds payload.mass [kg] or an entry, kept by projection "
+           "(default payload)"),
 )
 
 
@@ -240,6 +251,24 @@ class Logging:
 
 
 @dataclass
+class Adaptation:
+    """The adaptive laws' settings (ctgen.codegen.laws, docs/controllers.md): ``slope``,
+    Lambda of s = e' + Lambda e (1/s); ``kd``, Kd (N m s/rad; None: ctgen_sim's default,
+    a multiple of the model's M_ii at q0); ``gamma``, the diagonal of Gamma (one, or one
+    per entry of theta_hat); ``lower``, ``upper``, bounds of theta_hat kept by projection
+    (one per entry, +-inf for none); ``adapt``, which entries adapt (ctgen.simulate.adaptation;
+    None: the payload body's ten), resolved into gamma and the bounds when the run is
+    prepared."""
+
+    slope: list | None = None
+    kd: list | None = None
+    gamma: list | None = None
+    lower: list | None = None
+    upper: list | None = None
+    adapt: str | None = None
+
+
+@dataclass
 class ControllerModel:
     """The controller's own model. ``params``: by parameter name, spec parameters (a second
     parameter set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on
@@ -276,6 +305,7 @@ class SimulationOptions:
     disturbance: Disturbance = field(default_factory=Disturbance)
     noise: Noise = field(default_factory=Noise)
     logging: Logging = field(default_factory=Logging)
+    adaptation: Adaptation = field(default_factory=Adaptation)
     model: ControllerModel = field(default_factory=ControllerModel)
     plant: Plant = field(default_factory=Plant)
 
@@ -283,6 +313,16 @@ class SimulationOptions:
     def task(self) -> bool:
         """Whether the law is a task-space law."""
         return self.law.controller in TASK_CONTROLLERS
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the law is an adaptive law (its state theta_hat)."""
+        return self.law.controller in ADAPTIVE_CONTROLLERS
+
+    def uses(self, entry: Option) -> bool:
+        """Whether the run uses option ``entry``: its reference is in the option's scope, and
+        the law is adaptive if the option is an adaptive law's."""
+        return self.reference_kind in entry.scope and (ADAPTIVE_SCOPE not in entry.scope or self.adaptive)
 
     @property
     def reference_kind(self) -> str:
@@ -318,26 +358,27 @@ class SimulationOptions:
             raise OptionError("reference.task", f"needs a task-space law.controller ({', '.join(TASK_CONTROLLERS)})")
 
     def _check_scopes(self) -> None:
-        kind, defaults = self.reference_kind, SimulationOptions()
+        defaults = SimulationOptions()
         for entry in run_options():
-            if kind not in entry.scope and value(self, entry.field) != value(defaults, entry.field):
+            if not self.uses(entry) and value(self, entry.field) != value(defaults, entry.field):
                 raise OptionError(entry.field, f"only used with {scope_text(entry.scope)}")
 
     def log_bytes(self, nq: int) -> float:
         """About how many bytes of CSV the run logs (rows of 1 + 5 nq numbers of ~24
         characters, 18 more in a task-space run)."""
         rows = self.timing.duration / self.timing.step / self.logging.every + 1
-        return rows * (1 + 5 * nq + (18 if self.task else 0)) * 24
+        extra = 18 if self.task else 14 * nq if self.adaptive else 0  # s, and at most 13 nq of theta_hat
+        return rows * (1 + 5 * nq + extra) * 24
 
     def arguments(self, nq: int) -> list[str]:
         """The ``ctgen_sim`` arguments of the run for an arm of ``nq`` joints (checked):
         every field of the table that is given and used with the run's reference; a CSV
         reference's table comes on standard input (closed_loop.run)."""
         self.check(nq)
-        kind, args = self.reference_kind, []
+        args = []
         for entry in sim_options():
             given = value(self, entry.field) if entry.field else None
-            if given is None or kind not in entry.scope:
+            if given is None or not self.uses(entry):
                 continue
             if entry.field == "reference.file":
                 given = "-"
@@ -385,6 +426,8 @@ def field_names() -> tuple[str, ...]:
 def scope_text(scope: frozenset) -> str:
     """The references of a scope as the fields that choose them: ``reference.kind
     quintic or reference.task line or pose``."""
+    if ADAPTIVE_SCOPE in scope:
+        return f"an adaptive law.controller ({', '.join(ADAPTIVE_CONTROLLERS)})"
     if scope == frozenset(JOINT_REFERENCES):
         return "a joint-space law (not with reference.task)"
     if scope == frozenset(TASK_REFERENCES):
@@ -403,12 +446,15 @@ def count_rule(entry: Option, nq: int, task: bool) -> tuple[int, bool]:
     may stand for all (the table's SIZE)."""
     if entry.size == "GAINS":
         return (6 if task else nq), True
-    return {"ONE": (1, False), "JOINTS": (nq, True), "POINT": (3, False)}[entry.size]
+    return {"ONE": (1, False), "JOINTS": (nq, True), "POINT": (3, False),
+            "THETA": (standard_count(nq), True)}[entry.size]
 
 
 def _number_problem(kind: str, v) -> str | None:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return f"not a number: {v!r}"
+    if kind == "BOUND" and math.isinf(v):
+        return None
     if not (math.isfinite(v) and abs(v) <= MAX_MAGNITUDE):
         return f"every value must be finite and at most {MAX_MAGNITUDE:g} in magnitude, got {v!r}"
     if kind == "POSITIVE" and not v > 0:
@@ -422,7 +468,7 @@ def value_problem(entry: Option, given, nq: int, task: bool) -> None:
     """OptionError unless ``given`` is a value of ``entry`` (its kind and size) in a run of
     ``nq`` joints (``task``: a task-space law, whose kp and kv are 1 or 6 task gains)."""
     kind, name = entry.kind, entry.field
-    if kind in ("NUMBER", "POSITIVE", "NONNEGATIVE"):
+    if kind in ("NUMBER", "POSITIVE", "NONNEGATIVE", "BOUND"):
         count, broadcast = count_rule(entry, nq, task)
         values = list(given) if entry.size != "ONE" else [given]
         if entry.size != "ONE" and not isinstance(given, (list, tuple)):
@@ -455,6 +501,8 @@ def value_problem(entry: Option, given, nq: int, task: bool) -> None:
             raise OptionError(f"{name}.{problem[0]}" if problem[0] else name, problem[1])
     elif kind == "SPEC" and not isinstance(given, RobotSpec):
         raise OptionError(name, f"must be a loaded spec, got {given!r}")
+    elif kind == "ADAPT" and not (isinstance(given, str) and given.strip()):
+        raise OptionError(name, f"must name what adapts (e.g. payload.mass=0:5,payload.com), got {given!r}")
 
 
 def check_rules(options: SimulationOptions, nq: int) -> None:
@@ -500,7 +548,7 @@ def argument_text(entry: Option, given) -> str:
         return "1" if given else "0"
     if entry.kind in ("COUNT", "SEED"):
         return str(int(given))
-    if entry.kind in ("NUMBER", "POSITIVE", "NONNEGATIVE"):
+    if entry.kind in ("NUMBER", "POSITIVE", "NONNEGATIVE", "BOUND"):
         return repr(float(given)) if entry.size == "ONE" else option_vector(given)
     return str(given)
 

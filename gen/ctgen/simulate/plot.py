@@ -26,6 +26,29 @@ def errors_and_torques(result, robot: str, path: Path) -> None:
     _finish(fig, (top, bottom), path)
 
 
+#: Most entries of theta_hat one plot shows (an adaptive run of ``--adapt base`` has 13 per joint).
+MAX_ESTIMATES = 10
+
+
+def adaptive_run(result, fixed, truth: dict, robot: str, path: Path) -> None:
+    """An adaptive run as a PNG: the worst |e_i| against time beside ``fixed``'s (the same run
+    under ct_pd), on a log scale, and the entries of theta_hat that adapted against time,
+    each with the plant's true value (``truth``: {name: value}) dashed in its colour."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    top.semilogy(fixed.t, np.abs(fixed.block("e")).max(axis=1), color="0.5", label="ct_pd, the model fixed")
+    top.semilogy(result.t, np.abs(result.block("e")).max(axis=1), color="C0", label="the adaptive law")
+    top.set_ylabel("worst |e_i| (rad)")
+    top.set_title(f"{robot}: tracking with the model estimated on line")
+    for k, name in enumerate(result.adapted[:MAX_ESTIMATES]):
+        colour = f"C{k % 10}"
+        bottom.plot(result.t, result.theta_hat(name), color=colour, label=f"theta_hat.{name}")
+        if name in truth:
+            bottom.axhline(truth[name], color=colour, linestyle="--", linewidth=0.8)
+    bottom.set_ylabel("estimate (SI units of each entry)\ndashed: the plant's")
+    bottom.set_xlabel("time (s)")
+    _finish(fig, (top, bottom), path)
+
+
 def task_path_and_errors(result, robot: str, path: Path) -> None:
     """A task-space run as a PNG: the tip's path and its reference in 3-D (m), and the
     task errors against time, position (m) and rotation vector (rad) of Rr R^T."""
