@@ -100,6 +100,8 @@ FIGURES = {
                                         "panda_hand", "--against", "pinocchio", "--samples", "1000")),
     "simulate-continuous": Figure(("simulate", "planar2", "--timing", "continuous")),
     "simulate-ur5-tool-ct-pd": Figure(("simulate", _UR5, "--plant-payload", "2,0,0,0.05", "--duration", "20")),
+    "simulate-ur5-robust": Figure(("simulate", _UR5, "--controller", "robust_ct", "--uncertain", "payload.mass=0:0.5",
+                                   "--plant-payload", "0.4", "--duration", "10")),
     "simulate-ur5-tool-slotine-li": Figure(("simulate", _UR5, "--controller", "slotine_li", "--plant-payload",
                                             "2,0,0,0.05", "--duration", "20")),
     "simulate-step-2ms": Figure(("simulate", "planar2", "--step", "0.002")),

@@ -32,4 +32,7 @@
 #define CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA 10.0
 #define CTGEN_ADAPTIVE_DEFAULT_GAMMA 10.0
 
+/* The robust laws' boundary layer [rad/s] (ctgen's, docs/controllers.md). */
+#define CTGEN_ROBUST_DEFAULT_EPS 0.01
+
 #endif /* CTGEN_DEFAULTS_H */

@@ -37,6 +37,9 @@ CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_CHECK_TASK_LAW_ARGS)
 #define CTGEN_ADAPTIVE_LAW_N_ARGS 9
 #define CTGEN_CHECK_ADAPTIVE_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_ADAPTIVE_LAW_N_ARGS);
 CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_CHECK_ADAPTIVE_LAW_ARGS)
+/* The documented inputs of a robust law: q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
+#define CTGEN_ROBUST_LAW_N_ARGS 9
+CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_CHECK_ADAPTIVE_LAW_ARGS)
 #if CTGEN_ROBOT_NTHETA > 0
 CTGEN_CHECK_ARGS(theta, 0);
 static const char *const theta_names[CTGEN_ROBOT_NTHETA] = CTGEN_UC(_THETA_NAMES);
@@ -72,6 +75,11 @@ const ctgen_real *ctgen_robot_nominal_params(void)
 #else
     return NULL;
 #endif
+}
+
+static int positive_finite(ctgen_real v)
+{
+    return ctgen_is_finite(v) && v > 0;
 }
 
 static void copy_params(ctgen_real *dst, const ctgen_real *src, int n)
@@ -136,6 +144,8 @@ ctgen_status ctgen_robot_init(ctgen_robot *robot)
     }
     robot->damping = 0;
     clear_adaptation(&robot->adaptation);
+    robot->rho = 0;
+    robot->eps = 1;
 #if CTGEN_ROBOT_NP > 0
     copy_params(robot->plant_p, nominal_params, CTGEN_ROBOT_NP);
     copy_params(robot->ctrl_p, nominal_params, CTGEN_ROBOT_NP);
@@ -365,6 +375,32 @@ static int project_theta(void *ctx, ctgen_real *theta)
     }
 CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_DEFINE_ADAPTIVE_LAW)
 
+/* A robust law f: a computed-torque law's inputs, then rho and eps from robot. */
+#define CTGEN_DEFINE_ROBUST_LAW(f)                                            \
+    static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
+    {                                                                       \
+        ctgen_robot *robot = (ctgen_robot *)ctx;                            \
+        const casadi_real **arg = robot->f##_work.arg;                      \
+        (void)t;                                                            \
+        (void)z;                                                            \
+        arg[0] = q;                                                         \
+        arg[1] = dq;                                                        \
+        arg[2] = ref->qr;                                                   \
+        arg[3] = ref->dqr;                                                  \
+        arg[4] = ref->ddqr;                                                 \
+        arg[5] = robot->gains.kp;                                           \
+        arg[6] = robot->gains.kv;                                           \
+        arg[7] = &robot->rho;                                               \
+        arg[8] = &robot->eps;                                               \
+        if (CTGEN_ROBOT_NP > 0) {                                           \
+            arg[CTGEN_ROBUST_LAW_N_ARGS] = robot->ctrl_p;                   \
+        }                                                                   \
+        robot->f##_work.res[0] = tau;                                       \
+        return CTGEN_FN(f)(arg, robot->f##_work.res, robot->f##_work.iw,    \
+                           robot->f##_work.w, 0);                           \
+    }
+CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_DEFINE_ROBUST_LAW)
+
 /* The controllers this binding knows: one row per entry of the generated
  * header's <R>_CONTROLLERS(X), <R>_TASK_CONTROLLERS(X) and
  * <R>_ADAPTIVE_CONTROLLERS(X). */
@@ -375,19 +411,22 @@ typedef struct controller_entry {
     ctgen_ctrl_state_fn state_deriv;
     int task;
     int adaptive;
+    int robust;
 } controller_entry;
 
 #define CTGEN_LAW_ROW(f, with_ddqr, with_integral)                            \
     {CTGEN_STR(f), (with_integral) ? CTGEN_ROBOT_NQ : 0, CTGEN_CAT(robot_, f), \
-     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0, 0},
-#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1, 0},
+     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0, 0, 0},
+#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1, 0, 0},
 #define CTGEN_ADAPTIVE_LAW_ROW(f) \
-    {CTGEN_STR(f), CTGEN_ROBOT_NTHETA, CTGEN_CAT(robot_, f), CTGEN_CAT(CTGEN_CAT(robot_, f), _dz), 0, 1},
+    {CTGEN_STR(f), CTGEN_ROBOT_NTHETA, CTGEN_CAT(robot_, f), CTGEN_CAT(CTGEN_CAT(robot_, f), _dz), 0, 1, 0},
+#define CTGEN_ROBUST_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 0, 0, 1},
 /* The joint laws first (never empty), then the task and the adaptive laws:
  * one table, in catalog order. */
 static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)
                                                CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_ROW)
-                                               CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_ADAPTIVE_LAW_ROW)};
+                                               CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_ADAPTIVE_LAW_ROW)
+                                               CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_ROBUST_LAW_ROW)};
 
 #define N_CONTROLLERS ((int)(sizeof controllers / sizeof controllers[0]))
 
@@ -463,6 +502,22 @@ int ctgen_robot_controller_is_adaptive(const char *name)
     return entry != NULL && entry->adaptive;
 }
 
+int ctgen_robot_controller_is_robust(const char *name)
+{
+    const controller_entry *entry = find_controller(name);
+    return entry != NULL && entry->robust;
+}
+
+ctgen_status ctgen_robot_set_robust(ctgen_robot *robot, ctgen_real rho, ctgen_real eps)
+{
+    if (robot == NULL || !ctgen_is_finite(rho) || !(rho >= 0) || !positive_finite(eps)) {
+        return CTGEN_ERR_ARG;
+    }
+    robot->rho = rho;
+    robot->eps = eps;
+    return CTGEN_OK;
+}
+
 int ctgen_robot_ntheta(void)
 {
     return CTGEN_ROBOT_NTHETA;
@@ -476,11 +531,6 @@ const char *ctgen_robot_theta_name(int i)
     (void)i;
     return NULL;
 #endif
-}
-
-static int positive_finite(ctgen_real v)
-{
-    return ctgen_is_finite(v) && v > 0;
 }
 
 ctgen_status ctgen_robot_set_adaptation(ctgen_robot *robot, const ctgen_adaptation *adaptation)

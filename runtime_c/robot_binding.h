@@ -44,6 +44,9 @@
  * their estimate theta_hat, 13 per joint (0 without bodies). */
 #define CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(X) CTGEN_UC(_ADAPTIVE_CONTROLLERS)(X)
 #define CTGEN_ROBOT_NTHETA CTGEN_UC(_NTHETA)
+/* X(name) for every robust law: the inputs of a computed-torque law, then
+ * rho and eps. */
+#define CTGEN_ROBOT_ROBUST_CONTROLLERS(X) CTGEN_UC(_ROBUST_CONTROLLERS)(X)
 
 /* C forbids zero-length arrays; CasADi reports 0 for unused work. */
 #define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)
@@ -95,6 +98,7 @@ typedef struct ctgen_robot {
     /** ... of <R>_TASK_CONTROLLERS, and of <R>_ADAPTIVE_CONTROLLERS. */
     CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_WORK)
     CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_TASK_LAW_WORK)
+    CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_TASK_LAW_WORK)
 #if CTGEN_ROBOT_HAS_KINEMATICS
     CTGEN_FN_WORK(fk) fk_work;
 #endif
@@ -107,6 +111,11 @@ typedef struct ctgen_robot {
     /** Where theta_hat starts: the controller's model, <r>_theta(ctrl_p),
      * clamped to the bounds; set when an adaptive controller is built. */
     ctgen_real theta_start[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];
+    /** The robust laws' bound on the model error's acceleration [rad/s^2]
+     * and their boundary layer [rad/s] (ctgen_robot_set_robust; 0 and 1
+     * after init: the law is then ct_pd). */
+    ctgen_real rho;
+    ctgen_real eps;
     /** Parameters of the simulated arm (passed to fd), length NP. */
     ctgen_real plant_p[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NP)];
     /** Parameters the controller believes (passed to ct_pd), length NP;
@@ -265,6 +274,28 @@ int ctgen_robot_controller_is_task(const char *name);
 /** Whether controller `name` is an adaptive law (<R>_ADAPTIVE_CONTROLLERS):
  * its state is theta_hat, it reads ctgen_robot_set_adaptation's settings. */
 int ctgen_robot_controller_is_adaptive(const char *name);
+
+/** Whether controller `name` is a robust law (<R>_ROBUST_CONTROLLERS): it
+ * reads ctgen_robot_set_robust's rho and eps besides kp and kv. */
+int ctgen_robot_controller_is_robust(const char *name);
+
+/**
+ * The robust laws' settings.
+ *
+ * Parameters
+ * ----------
+ * robot : ctgen_robot*
+ * rho : ctgen_real
+ *     Bound on the model error's acceleration [rad/s^2], finite, >= 0.
+ * eps : ctgen_real
+ *     Boundary layer of z = B^T P x [rad/s], finite, > 0.
+ *
+ * Returns
+ * -------
+ * ctgen_status
+ *     CTGEN_OK or CTGEN_ERR_ARG.
+ */
+ctgen_status ctgen_robot_set_robust(ctgen_robot *robot, ctgen_real rho, ctgen_real eps);
 
 /** Length of an adaptive law's estimate theta_hat, <R>_NTHETA (0 without
  * bodies). */

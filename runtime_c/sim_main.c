@@ -115,6 +115,11 @@ typedef struct sim_request {
     int adaptive;
     int kd_given;
     ctgen_adaptation adaptation;
+    /* Robust laws: rho and eps. */
+    int robust;
+    ctgen_real rho, eps;
+    /* --print-reference: the reference instead of a run. */
+    int print_reference;
 } sim_request;
 
 /* Print "ctgen_sim: --OPT: message" and return the usage exit status. */
@@ -430,8 +435,9 @@ static void scope_text(int scope, char *out, size_t size)
     size_t used = 0;
     int part, bit;
     out[0] = '\0';
-    if (scope == S_ADAPTIVE) {
-        snprintf(out, size, "an adaptive law (--controller slotine_li)");
+    if (scope == S_ADAPTIVE || scope == S_ROBUST) {
+        snprintf(out, size, scope == S_ADAPTIVE ? "an adaptive law (--controller slotine_li)"
+                                                : "a robust law (--controller robust_ct)");
         return;
     }
     if (scope == S_JOINT || scope == S_TASK) {
@@ -460,22 +466,22 @@ static void scope_text(int scope, char *out, size_t size)
 /* The run's reference as a scope bit: --trajectory's (default sine) for a
  * joint law, --task-trajectory's for a task law; with S_ADAPTIVE_LAW for an
  * adaptive law. */
-static int run_scope(const raw_args *raw, int task, int adaptive)
+static int run_scope(const raw_args *raw, int task, int adaptive, int robust)
 {
     int index = 0;
     const opt_id kind = task ? OPT_TASK_TRAJECTORY : OPT_TRAJECTORY;
     if (parse_choice(raw, kind, &index) != 0) {
         return -1;
     }
-    return (1 << (index + (task ? 3 : 0))) | (adaptive ? S_ADAPTIVE_LAW : 0);
+    return (1 << (index + (task ? 3 : 0))) | (adaptive ? S_ADAPTIVE_LAW : 0) | (robust ? S_ROBUST_LAW : 0);
 }
 
 /* Whether an option of this scope is used in a run of that one: its
- * reference, and an adaptive law if the option is an adaptive law's. */
+ * reference, and the run's kind of law if the option is one kind's. */
 static int in_scope(int option_scope, int run)
 {
     return (option_scope & run & S_ANY) != 0
-           && (!(option_scope & S_ADAPTIVE_LAW) || (run & S_ADAPTIVE_LAW) != 0);
+           && (!(option_scope & S_LAWS) || (option_scope & run & S_LAWS) != 0);
 }
 
 /* Every option given is used with the run's reference (the table's scope). */
@@ -686,6 +692,19 @@ static int build_adaptation(const raw_args *raw, sim_request *req)
     return 0;
 }
 
+/* --rho and --eps of a robust law. */
+static int build_robust(const raw_args *raw, sim_request *req)
+{
+    int rc;
+    req->rho = 0;
+    req->eps = CTGEN_R(CTGEN_ROBUST_DEFAULT_EPS);
+    if ((rc = parse_reals(raw, OPT_RHO, 0, &req->rho)) != 0
+        || (rc = parse_reals(raw, OPT_EPS, 0, &req->eps)) != 0) {
+        return rc;
+    }
+    return 0;
+}
+
 /* --task-trajectory and its options; the start pose comes later (run). */
 static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
 {
@@ -743,7 +762,8 @@ static int build_scope(const raw_args *raw, sim_request *req)
         return option_error(OPT_TASK_TRAJECTORY, "needs a task-space --controller (ct_task or osc)");
     }
     req->adaptive = ctgen_robot_controller_is_adaptive(req->controller);
-    req->scope = run_scope(raw, req->task, req->adaptive);
+    req->robust = ctgen_robot_controller_is_robust(req->controller);
+    req->scope = run_scope(raw, req->task, req->adaptive, req->robust);
     return req->scope < 0 ? EXIT_USAGE : check_scopes(raw, req->scope);
 }
 
@@ -859,6 +879,8 @@ static int build_request(const raw_args *raw, sim_request *req)
         || (rc = build_config(raw, &req->cfg)) != 0
         || (rc = build_gains(raw, req)) != 0
         || (rc = req->adaptive ? build_adaptation(raw, req) : 0) != 0
+        || (rc = req->robust ? build_robust(raw, req) : 0) != 0
+        || (rc = parse_choice(raw, OPT_PRINT_REFERENCE, &req->print_reference)) != 0
         || (rc = req->task ? build_task_settings(raw, nq, req) : build_trajectory(raw, nq, req)) != 0
         || (rc = build_noise(raw, nq, req)) != 0
         || (rc = req->task ? 0 : build_initial_state(raw, nq, req)) != 0
@@ -952,6 +974,9 @@ static int setup_robot(const sim_request *req, ctgen_robot *robot,
     }
     if (st == CTGEN_OK && req->adaptive && (rc = setup_adaptation(req, robot)) != 0) {
         return rc;
+    }
+    if (st == CTGEN_OK && req->robust) {
+        st = ctgen_robot_set_robust(robot, req->rho, req->eps);
     }
     if (st == CTGEN_OK) {
         st = ctgen_robot_controller(robot, req->controller, &req->gains, ctrl);
@@ -1122,6 +1147,43 @@ static void close_mujoco_plant(mujoco_slot *slot)
 #endif
 }
 
+/* --print-reference: the joint reference at every logged step, in the form
+ * --trajectory-file reads (t, qr<i>, dqr<i>, ddqr<i>), written whole or not at all. */
+static int print_reference(const sim_request *req)
+{
+    const int nq = ctgen_robot_nq();
+    long n_steps = 0, k;
+    output out;
+    int i, rc, ok = 1;
+    if (ctgen_sim_check_config(&req->cfg, &n_steps, NULL) != CTGEN_OK) {
+        return option_error(OPT_DURATION, "invalid timing");
+    }
+    if ((rc = open_output(req->csv_path, &out)) != 0) {
+        return rc;
+    }
+    ok = fputs("t", out.stream) != EOF;
+    for (i = 0; ok && i < 3 * nq; ++i) {
+        ok = fprintf(out.stream, ",%s%d", i < nq ? "qr" : i < 2 * nq ? "dqr" : "ddqr", i % nq + 1) > 0;
+    }
+    ok = ok && fputc('\n', out.stream) != EOF;
+    for (k = 0; ok && k <= n_steps; k += req->cfg.log_every) {
+        const ctgen_real t = (ctgen_real)k * req->cfg.step;
+        ctgen_reference ref;
+        ok = ctgen_trajectory_eval(&req->traj, t, &ref) == CTGEN_OK && fprintf(out.stream, "%.17g", (double)t) > 0;
+        for (i = 0; ok && i < 3 * nq; ++i) {
+            const ctgen_real *v = i < nq ? ref.qr : i < 2 * nq ? ref.dqr : ref.ddqr;
+            ok = fprintf(out.stream, ",%.17g", (double)v[i % nq]) > 0;
+        }
+        ok = ok && fputc('\n', out.stream) != EOF;
+    }
+    if (close_output(&out, ok) != 0 || !ok) {
+        fprintf(stderr, PROGRAM ": cannot write the reference to '%s'\n",
+                req->csv_path != NULL ? req->csv_path : "stdout");
+        return EXIT_FAILURE;
+    }
+    return EXIT_SUCCESS;
+}
+
 static int run_with(sim_request *req, mujoco_slot *mujoco)
 {
     ctgen_robot robot;
@@ -1198,6 +1260,9 @@ static int run(sim_request *req)
 {
     mujoco_slot mujoco;
     int rc;
+    if (req->print_reference) {
+        return print_reference(req);
+    }
     memset(&mujoco, 0, sizeof mujoco);
     rc = run_with(req, &mujoco);
     close_mujoco_plant(&mujoco);

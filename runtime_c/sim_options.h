@@ -30,7 +30,8 @@
  *   SCOPE  the references the option is used with, S_ names joined by '|':
  *          joint references S_SINE, S_QUINTIC, S_CSV; the tip's S_LINE,
  *          S_CIRCLE, S_POSE; S_JOINT, S_TASK and S_ANY for all of a kind;
- *          S_ADAPTIVE: a joint reference with an adaptive law.
+ *          S_ADAPTIVE, S_ROBUST: a joint reference with an adaptive or a robust
+ *          law.
  *          An option given outside its scope is an error (a --q-end ignored
  *          under a sine reference is a silent mistake).
  *   META   the metavariable of --help (CHOICE: the choices)
@@ -56,6 +57,10 @@
  * and an adaptive --controller). */
 #define S_ADAPTIVE_LAW 64
 #define S_ADAPTIVE (S_JOINT | S_ADAPTIVE_LAW)
+/* ... and those of the robust laws. */
+#define S_ROBUST_LAW 128
+#define S_ROBUST (S_JOINT | S_ROBUST_LAW)
+#define S_LAWS (S_ADAPTIVE_LAW | S_ROBUST_LAW)
 
 /* clang-format off */
 #define CTGEN_SIM_OPTIONS(X) \
@@ -68,6 +73,8 @@
     X(GAMMA, "gamma", "adaptation.gamma", NONNEGATIVE, THETA, S_ADAPTIVE, "V", "adaptive laws: diagonal of Gamma, one or one per entry of theta_hat; 0 holds an entry at the model's value (default 10)") \
     X(THETA_MIN, "theta-min", "adaptation.lower", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: lower bounds of theta_hat, kept by projection; -inf for none (default -inf)") \
     X(THETA_MAX, "theta-max", "adaptation.upper", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: upper bounds of theta_hat, kept by projection; inf for none (default inf)") \
+    X(RHO, "rho", "robust.rho", NONNEGATIVE, ONE, S_ROBUST, "R", "robust laws: the bound on the model error's acceleration |eta| [rad/s^2] (ctgen simulate: computed from --uncertain) (default 0)") \
+    X(EPS, "eps", "robust.eps", POSITIVE, ONE, S_ROBUST, "E", "robust laws: the boundary layer of z = B^T P x [rad/s] (default 0.01)") \
     X(TAU_MAX, "tau-max", "law.tau_max", POSITIVE, JOINTS, S_ANY, "V", "torque limits [N m]: every commanded torque saturates there (default none)") \
     X(KP_NULL, "kp-null", "law.kp_null", NONNEGATIVE, JOINTS, S_TASK, "V", "task runs: posture stiffness in the null space [1/s^2] (default 25)") \
     X(KV_NULL, "kv-null", "law.kv_null", NONNEGATIVE, JOINTS, S_TASK, "V", "task runs: posture damping in the null space [1/s] (default 10)") \
@@ -106,7 +113,8 @@
     X(PLANT_P, "plant-p", "", NUMBER, PARAMS, S_ANY, "V", "the plant's parameters p, exactly np values (default nominal; a robot generated with symbolic parameters)") \
     X(CTRL_P, "ctrl-p", "", NUMBER, PARAMS, S_ANY, "V", "the controller's parameters p, exactly np values (default nominal)") \
     X(MUJOCO_MODEL, "mujoco-model", "", PATH, ONE, S_ANY, "FILE", "MuJoCo's physics as the plant: a binary model (MJB) ctgen prepared (a build with MUJOCO_DIR)") \
-    X(CSV, "csv", "", PATH, ONE, S_ANY, "FILE", "the logged run's file, written whole or not at all (default standard output)")
+    X(CSV, "csv", "", PATH, ONE, S_ANY, "FILE", "the logged run's file, written whole or not at all (default standard output)") \
+    X(PRINT_REFERENCE, "print-reference", "", SWITCH, ONE, S_JOINT, "0|1", "1: write the joint reference t,qr..,dqr..,ddqr.. at every logged step instead of running (a --trajectory-file)")
 /* clang-format on */
 
 #endif /* CTGEN_SIM_OPTIONS_H */

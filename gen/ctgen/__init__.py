@@ -12,7 +12,7 @@ with ``common`` beneath them all. The Python API (:mod:`ctgen.api`) is re-export
 
 
 __all__ = ["Adaptation", "ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
-           "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
+           "Noise", "Payload", "Plant", "Reference", "Report", "Robust", "Robot", "RobustnessResult", "SimulationOptions",
            "SimulationResult", "Timing", "__version__", "builtin_robots",
            "load"]
 

@@ -46,6 +46,7 @@ from ctgen.simulate.options import (
     Noise,
     Plant,
     Reference,
+    Robust,
     SimulationOptions,
     Timing,
 )
@@ -58,7 +59,7 @@ from ctgen.verify import validate as validate_stage
 from ctgen.verify.audit import AuditReport
 
 __all__ = ["Adaptation", "ControllerModel", "Disturbance", "GeneratedCode", "GeneratedLibrary", "GenerationOptions", "Initial", "Law", "Logging",
-           "Noise", "Payload", "Plant", "Reference", "Report", "Robot", "RobustnessResult", "SimulationOptions",
+           "Noise", "Payload", "Plant", "Reference", "Report", "Robust", "Robot", "RobustnessResult", "SimulationOptions",
            "SimulationResult", "Timing", "builtin_robots", "load"]
 
 

@@ -36,8 +36,8 @@ def test_the_c_binding_is_built_from_the_catalog(planar2_dir):
     done = subprocess.run([str(program), "--controller", "nonesuch", "--duration", "0.01"], capture_output=True, text=True)
     assert done.returncode == 2
     known = done.stderr.split("known:")[1].split()
-    # joint laws, then the task laws (<R>_TASK_CONTROLLERS); the adaptive ones the runtime does not run yet
-    assert tuple(known) == law_names("joint") + law_names("task")
+    # joint laws, then the task, adaptive and robust laws (<R>_TASK_CONTROLLERS, ...)
+    assert tuple(known) == law_names("joint") + law_names("task") + law_names("adaptive") + law_names("robust")
     header = (planar2_dir / "planar2.h").read_text()
     # ct_pid takes ddqr and has the integral state; pd_joint takes neither (Table 3.4-1)
     assert "#define PLANAR2_CONTROLLERS(X) X(ct_pd, 1, 0) X(ct_pid, 1, 1)" in header
@@ -214,3 +214,27 @@ def test_unknown_controller_parameter_is_one_line_exit_2(tmp_path, capsys):
     csv = tmp_path / "x.csv"
     assert_input_error(["simulate", "planar2", "--ctrl-param", "m9=1", "--csv", str(csv)], capsys,
                        "has no parameter 'm9'", csv)
+
+
+def test_robust_ct_is_the_outer_loop_with_the_lyapunov_direction(planar2_dir):
+    """robust_ct against the book's M and N of planar2 in numpy, with P from scipy's
+    Lyapunov solver: tau = M (ddqr + kv e' + kp e + w) + N, w = rho z / |z| outside the
+    boundary layer and rho z / eps inside, z = p12 e + p22 e' per joint."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    law = host.load_library(planar2_dir, "planar2", ("robust_ct",))["robust_ct"]
+    rng = np.random.default_rng(8)
+    inside = outside = 0
+    for _ in range(200):
+        q, dq, qr, dqr, ddqr = (rng.uniform(-2, 2, 2) for _ in range(5))
+        kp, kv = rng.uniform(10, 200, 2), rng.uniform(5, 40, 2)
+        rho, eps = rng.uniform(0.1, 20), 10 ** rng.uniform(-3, 0)
+        e, de = qr - q, dqr - dq
+        P = [solve_continuous_lyapunov(np.array([[0, 1], [-a, -b]]).T, -np.eye(2)) for a, b in zip(kp, kv)]
+        z = np.array([p[0, 1] * ei + p[1, 1] * dei for p, ei, dei in zip(P, e, de)])
+        w = rho * z / max(np.linalg.norm(z), eps)
+        inside, outside = inside + (np.linalg.norm(z) <= eps), outside + (np.linalg.norm(z) > eps)
+        expected = book.inertia_matrix(q) @ (ddqr + kv * de + kp * e + w) + book.nonlinear_terms(q, dq)
+        tau = law(q, dq, qr, dqr, ddqr, kp, kv, [rho], [eps])
+        assert np.abs(tau - expected).max() / max(np.abs(expected).max(), 1.0) < SAME_FORMULA
+    assert inside > 20 and outside > 20  # both branches were exercised

@@ -145,6 +145,39 @@ def _slotine_li(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
 
 
 @dataclass(frozen=True)
+class RobustTerms:
+    """The SX quantities a robust law is written in: a joint law's e, e', ddqr, kp, kv
+    (shape (n, 1)) and the scalars rho, the bound on the model error's acceleration
+    (rad/s^2), and eps, the boundary layer (rad/s, the unit of B^T P x)."""
+
+    model: SymbolicModel
+    e: ca.SX
+    de: ca.SX
+    ddqr: ca.SX
+    kp: ca.SX
+    kv: ca.SX
+    rho: ca.SX
+    eps: ca.SX
+
+
+def lyapunov_blocks(kp, kv):
+    """P of A^T P + P A = -I for one joint's error x = (e, e'), A = [[0, 1], [-kp, -kv]], in
+    closed form: (p11, p12, p22) = (kp p22 + kv / (2 kp), 1 / (2 kp), (1 + 1 / kp) / (2 kv)).
+    Elementwise, for numbers or SX alike (the robust law and its ultimate bound)."""
+    p12 = 1 / (2 * kp)
+    p22 = (1 + 1 / kp) / (2 * kv)
+    return kp * p22 + kv * p12, p12, p22
+
+
+def _robust_ct(t: RobustTerms) -> ca.SX:
+    """tau = M (ddqr + Kv e' + Kp e + w) + N, w = rho z / max(|z|, eps), z = B^T P x."""
+    _, p12, p22 = lyapunov_blocks(t.kp, t.kv)
+    z = p12 * t.e + p22 * t.de
+    w = t.rho * z / ca.fmax(ca.norm_2(z), t.eps)
+    return t.model.inverse_dynamics(t.ddqr + t.kv * t.de + t.kp * t.e + w)
+
+
+@dataclass(frozen=True)
 class ControlLaw:
     """One control law.
 
@@ -164,10 +197,11 @@ class ControlLaw:
         The header's paragraph; ``{formulation}`` is replaced by how id is computed.
     torque : callable
         LawTerms (joint laws) or TaskTerms (task laws) -> SX torque (n, 1).
-    space : {"joint", "task", "adaptive"}
-        What the law tracks: a joint reference, a pose of the tip frame, or a joint
+    space : {"joint", "task", "adaptive", "robust"}
+        What the law tracks: a joint reference, a pose of the tip frame, a joint
         reference with the model's parameters estimated on line (:class:`AdaptiveTerms`;
-        ``torque`` returns the torque and the estimate's derivative).
+        ``torque`` returns the torque and the estimate's derivative), or a joint reference
+        with a robust outer loop against a bounded model error (:class:`RobustTerms`).
     gains : tuple of (str, str)
         An adaptive law's gains besides gamma, each a vector over the joints: (port name,
         unit).
@@ -299,6 +333,17 @@ CONTROL_LAWS = (
         "the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: "
         "s and e go to zero whatever theta_hat starts at.",
         _slotine_li, "adaptive", gains=(("lambda", "1/s"), ("kd", "N m s/rad"))),
+    ControlLaw(
+        "robust_ct", True, False, ACCELERATION_GAINS,
+        "tau = M (ddqr + Kv e' + Kp e + w) + N, w = rho z / max(|z|, eps), z = B^T P x (robust outer loop)",
+        "Robust computed torque, the outer loop of Lewis et al. (the saturation-type robust term of "
+        "Corless and Leitmann, Spong and Vidyasagar): tau = M(q) (ddqr + Kv e' + Kp e + w) + N(q, dq), "
+        "w = rho z / |z| outside the boundary layer |z| <= eps and rho z / eps inside, z = B^T P x per "
+        "joint = p12 e + p22 e' with P of A^T P + P A = -I for x = (e, e'), A = [[0, 1], [-kp, -kv]] "
+        "(p12 = 1/(2 kp), p22 = (1 + 1/kp)/(2 kv)); by {formulation}. If the model error's acceleration "
+        "eta = M_plant^-1 ((M_plant - M) u + N_plant - N) stays within rho, V = x^T P x decreases "
+        "outside |x|^2 <= rho eps / 2: e is uniformly ultimately bounded (docs/controllers.md).",
+        _robust_ct, "robust"),
 )
 
 #: The inputs of every task-space law, in order (then p with symbolic parameters).
@@ -382,6 +427,23 @@ def task_law_function(model: SymbolicModel, control_law: ControlLaw) -> Generate
     return make_function(model, control_law.name, inputs, [(tau_port(n), control_law.torque(terms))], doc)
 
 
+def robust_law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunction:
+    """The generated function of a robust law: inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps;
+    output tau."""
+    n = model.nq
+    qr, dqr, ddqr, kp, kv = (ca.SX.sym(name, n) for name in ("qr", "dqr", "ddqr", "kp", "kv"))
+    rho, eps = ca.SX.sym("rho"), ca.SX.sym("eps")
+    p_unit, v_unit, _ = control_law.gain_units
+    inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (vector("qr", n, "reference positions"), qr),
+              (vector("dqr", n, "reference velocities"), dqr), (vector("ddqr", n, "reference accelerations"), ddqr),
+              (vector("kp", n, f"diagonal of Kp ({p_unit})"), kp), (vector("kv", n, f"diagonal of Kv ({v_unit})"), kv),
+              (vector("rho", 1, "bound on the model error's acceleration |eta| (rad/s^2); 0: ct_pd"), rho),
+              (vector("eps", 1, "boundary layer of z = B^T P x (rad/s), > 0"), eps)]
+    terms = RobustTerms(model, qr - model.q, dqr - model.dq, ddqr, kp, kv, rho, eps)
+    doc = control_law.doc.format(formulation=formulation_text(model))
+    return make_function(model, control_law.name, inputs, [(tau_port(n), control_law.torque(terms))], doc)
+
+
 def adaptive_law_function(model: SymbolicModel, control_law: ControlLaw) -> GeneratedFunction:
     """The generated function of an adaptive law: inputs q, dq, qr, dqr, ddqr, theta_hat,
     its gains, gamma; outputs tau and dtheta_hat."""
@@ -410,6 +472,8 @@ def law_functions(model: SymbolicModel) -> list[GeneratedFunction]:
         if control_law.space == "adaptive":
             if model.chain is not None:
                 out.append(adaptive_law_function(model, control_law))
+        elif control_law.space == "robust":
+            out.append(robust_law_function(model, control_law))
         elif control_law.space == "joint" or has_kinematics(model):
             out.append(law_function(model, control_law))
     return out
@@ -428,7 +492,10 @@ def controller_list_macro(robot: str, quantities: tuple, nq: int) -> str:
     return (_joint_and_task_macros(upper, entries, tasks, quantities)
             + adaptive_macros(upper, tuple(c.name for c in CONTROL_LAWS
                                            if c.space == "adaptive" and c.name in quantities),
-                              nq, "theta" in quantities))
+                              nq, "theta" in quantities)
+            + "/* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */\n"
+            + f"#define {upper}_ROBUST_CONTROLLERS(X) "
+            + " ".join(f"X({c.name})" for c in CONTROL_LAWS if c.space == "robust") + "\n")
 
 
 def _joint_and_task_macros(upper: str, entries: str, tasks: str, quantities: tuple) -> str:

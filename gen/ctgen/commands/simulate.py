@@ -22,6 +22,7 @@ GROUPS = {"law": "control law", "reference": "reference (joint, or the tip's for
           "timing": "timing", "initial": "initial state", "disturbance": "disturbance",
           "noise": "measurement noise", "logging": "logging",
           "adaptation": "adaptive laws (slotine_li): what they estimate, their gains",
+          "robust": "robust laws (robust_ct): the model error they are robust to",
           "model": "the controller's model",
           "plant": "the plant"}
 
@@ -40,6 +41,8 @@ def option_argument(group, entry: Option) -> None:
         group.add_argument(flag, action="store_true", default=None, **common)
     elif entry.kind in ("CHOICE", "LAW"):
         group.add_argument(flag, choices=entry.choices, **common)
+    elif entry.kind == "RANGES":
+        group.add_argument(flag, action="append", metavar=entry.meta, **common)
     elif entry.kind == "ASSIGNMENTS":
         group.add_argument(flag, type=options.assignments, action="append", metavar=entry.meta, **common)
     else:

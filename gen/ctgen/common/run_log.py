@@ -19,6 +19,10 @@ class SimulationResult:
     columns: tuple
     data: np.ndarray
     csv_text: str
+    #: The options the run ran with, once prepared (ctgen.simulate.options.SimulationOptions:
+    #: a task run's posture, an adaptive run's Gamma and bounds, a robust run's rho filled in);
+    #: None for a log read back from text alone.
+    prepared: object = None
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]

@@ -22,8 +22,8 @@ from ctgen.common.text import quoted
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, with_inertial_parameters
 from ctgen.dynamics.model_error import scale_names
 from ctgen.dynamics.regressor import standard_names
-from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv
-from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, flags_as_fields, option_vector
+from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv, robust
+from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, broadcast, flags_as_fields, option_vector
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, body_index, zero_payload
 from ctgen.spec.types import RobotSpec, bodies_problem
 
@@ -115,6 +115,8 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
     ]
     if options.adaptive:
         lines += adaptive_lines(spec, result, options)
+    if options.robust_law:
+        lines += robust_lines(result, result.prepared or options, t0, spec.nq)
     if any(j.lower is not None or j.effort is not None for j in spec.joints):
         outside, above = _outside_limits(spec, result)
         lines.append(f"limits: reference outside a joint's range in {int(outside.any(axis=1).sum())} rows, "
@@ -132,6 +134,25 @@ def gains_text(options: SimulationOptions) -> str:
         return f"lambda = {slope}, kd = {kd}, "
     return (f"kp = {law.kp}, kv = {law.kv}, "
             + (f"ki = {law.ki}, " if law.controller in INTEGRAL_CONTROLLERS else ""))
+
+
+def robust_lines(result: SimulationResult, options: SimulationOptions, t0: float, nq: int) -> list[str]:
+    """A robust run's rho, where it came from, and the ultimate bound on |e_i| it gives,
+    beside the run's worst |e_i| after the transient."""
+    settings = options.robust
+    if settings.rho is None:
+        return []
+    eps = settings.eps if settings.eps is not None else example.robust_defaults()["eps"]
+    kp, kv = broadcast(options.law.kp, nq), broadcast(options.law.kv, nq)
+    bound = robust.ultimate_bound(kp, kv, settings.rho, eps)
+    source = (f"the largest model-error acceleration over {', '.join(settings.uncertain)} along the reference"
+              if settings.uncertain else "given")
+    after = result.t >= t0
+    worst = np.abs(result.block("e")[after]).max(axis=0) if after.any() else None
+    inside = worst is not None and bool(np.all(worst <= bound))
+    return [f"rho = {settings.rho:.6g} rad/s^2 ({source}), eps = {eps:g} rad/s",
+            "ultimate bound while |eta| <= rho: " + ", ".join(f"|e{i + 1}| <= {b:.3e}" for i, b in enumerate(bound))
+            + ("" if worst is None else f"; the run {'stays within it' if inside else 'LEAVES it'} for t >= {t0:g} s")]
 
 
 def adaptive_lines(spec: RobotSpec, result: SimulationResult, options: SimulationOptions) -> list[str]:
@@ -490,11 +511,37 @@ def prepared_run(spec: RobotSpec, options: SimulationOptions) -> tuple[Simulatio
         options = replace(options, reference=replace(options.reference, q_rest=default_posture(spec, code)))
     if options.adaptive:
         options = with_adaptation(options, code)
+    if options.robust_law:
+        options = with_robust_bound(spec, options, code, table)
     return options, table, code
+
+
+def reference_samples(code: RunCode, options: SimulationOptions, table: str | None):
+    """The run's joint reference at every logged step, as ctgen_sim evaluates it
+    (``--print-reference``): t (samples,), qr, dqr, ddqr (samples, n)."""
+    logged = run(code.folder, code.spec.name, code.spec.nq, options, ("--print-reference", "1"), table)
+    n = code.spec.nq
+    return (logged.t, *(np.column_stack([logged.column(f"{name}{i + 1}") for i in range(n)])
+                        for name in ("qr", "dqr", "ddqr")))
+
+
+def with_robust_bound(spec: RobotSpec, options: SimulationOptions, code: RunCode,
+                      table: str | None) -> SimulationOptions:
+    """A robust run's options with rho, unless given, computed from ``robust.uncertain``
+    along the run's own reference (ctgen.simulate.robust.model_error_bound)."""
+    if options.model.params or options.model.spec is not None:
+        field = "model.params" if options.model.params else "model.spec"
+        raise OptionError(field, f"{options.law.controller}'s bound is about the spec's own model: it does not "
+                                 "take a controller model of its own")
+    if options.robust.rho is not None:
+        return options
+    _, qr, dqr, ddqr = reference_samples(code, options, table)
+    bound = robust.model_error_bound(spec, options.robust.uncertain or [], qr, dqr, ddqr)
+    return replace(options, robust=replace(options.robust, rho=bound.rho))
 
 
 def simulate_spec(spec: RobotSpec, options: SimulationOptions) -> SimulationResult:
     """Generate (cached), build and simulate a loaded spec in the C runtime; return the
     logged run (the parameters of both sides: :func:`run_code`)."""
     options, table, code = prepared_run(spec, options)
-    return run(code.folder, spec.name, spec.nq, options, code.arguments(), table)
+    return replace(run(code.folder, spec.name, spec.nq, options, code.arguments(), table), prepared=options)

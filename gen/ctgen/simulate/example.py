@@ -15,6 +15,7 @@ from ctgen.build.host import runtime_dir
 
 _DEFINE = re.compile(r"^#define CTGEN_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
 _ADAPTIVE = re.compile(r"^#define CTGEN_ADAPTIVE_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
+_ROBUST = re.compile(r"^#define CTGEN_ROBUST_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,14 @@ def adaptive_defaults() -> dict:
     controller model's M_ii at q0, 1/s) and ``gamma``."""
     text = (runtime_dir() / "ctgen_defaults.h").read_text()
     return {name.lower(): float(value) for name, value in _ADAPTIVE.findall(text)}
+
+
+@functools.cache
+def robust_defaults() -> dict:
+    """The robust laws' defaults (ctgen's), from ``runtime_c/ctgen_defaults.h``'s
+    CTGEN_ROBUST_DEFAULT_ lines: ``eps``, the boundary layer (rad/s)."""
+    text = (runtime_dir() / "ctgen_defaults.h").read_text()
+    return {name.lower(): float(value) for name, value in _ROBUST.findall(text)}
 
 
 @functools.cache

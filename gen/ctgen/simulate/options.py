@@ -45,8 +45,12 @@ INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
 #: Laws that estimate the standard parameters theta on line (their state theta_hat).
 ADAPTIVE_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "adaptive")
-#: An option's scope entry (beside the references) for the options of the adaptive laws.
+#: Laws with a robust outer loop against a bounded model error (their rho and eps).
+ROBUST_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "robust")
+#: An option's scope entry (beside the references) for the options of the adaptive laws,
+#: and of the robust laws.
 ADAPTIVE_SCOPE = "adaptive law"
+ROBUST_SCOPE = "robust law"
 #: The references of a run, in the order of sim_options.h's S_ bits: joint ones, then the tip's.
 JOINT_REFERENCES = ("sine", "quintic", "csv")
 TASK_REFERENCES = ("line", "circle", "pose")
@@ -98,7 +102,7 @@ _ENTRY = re.compile(r'^\s*X\((\w+), "([a-z0-9-]+)", "([a-z_.]*)", (\w+), (\w+), 
 _SCOPES = {"S_SINE": ("sine",), "S_QUINTIC": ("quintic",), "S_CSV": ("csv",), "S_LINE": ("line",),
            "S_CIRCLE": ("circle",), "S_POSE": ("pose",), "S_JOINT": JOINT_REFERENCES,
            "S_TASK": TASK_REFERENCES, "S_ANY": JOINT_REFERENCES + TASK_REFERENCES,
-           "S_ADAPTIVE": JOINT_REFERENCES + (ADAPTIVE_SCOPE,)}
+           "S_ADAPTIVE": JOINT_REFERENCES + (ADAPTIVE_SCOPE,), "S_ROBUST": JOINT_REFERENCES + (ROBUST_SCOPE,)}
 
 
 def _scope(text: str) -> frozenset:
@@ -138,6 +142,10 @@ PREPARATION_OPTIONS = (
            "payload.mass, payload.com, payload.inertia (the payload body's), an entry of theta (m3, fv2, "
            "...) or base (all); LO:HI bounds payload.mass [kg] or an entry, kept by projection "
            "(default payload)"),
+    Option("uncertain", "robust.uncertain", "RANGES", "ONE", _scope("S_ROBUST"), "NAME=LO:HI",
+           "what robust_ct's bound rho covers (repeatable; the names of ctgen robustness --uncertain: "
+           "payload.mass, <link>.mass, spec parameters, ...): rho is the largest model error's acceleration "
+           "over that box along the run's reference"),
 )
 
 
@@ -269,6 +277,18 @@ class Adaptation:
 
 
 @dataclass
+class Robust:
+    """The robust laws' settings (docs/controllers.md): ``rho``, the bound on the model
+    error's acceleration (rad/s^2; None: computed from ``uncertain`` when the run is
+    prepared, ctgen.simulate.robust), ``eps`` the boundary layer (rad/s; None: ctgen_sim's
+    default), ``uncertain`` the box of plant parameters rho covers (``NAME=LO:HI`` strings)."""
+
+    rho: float | None = None
+    eps: float | None = None
+    uncertain: list | None = None
+
+
+@dataclass
 class ControllerModel:
     """The controller's own model. ``params``: by parameter name, spec parameters (a second
     parameter set) and the model-error scales of ctgen.dynamics.model_error (mc_ij on
@@ -306,6 +326,7 @@ class SimulationOptions:
     noise: Noise = field(default_factory=Noise)
     logging: Logging = field(default_factory=Logging)
     adaptation: Adaptation = field(default_factory=Adaptation)
+    robust: Robust = field(default_factory=Robust)
     model: ControllerModel = field(default_factory=ControllerModel)
     plant: Plant = field(default_factory=Plant)
 
@@ -319,10 +340,16 @@ class SimulationOptions:
         """Whether the law is an adaptive law (its state theta_hat)."""
         return self.law.controller in ADAPTIVE_CONTROLLERS
 
+    @property
+    def robust_law(self) -> bool:
+        """Whether the law is a robust law (its rho and eps)."""
+        return self.law.controller in ROBUST_CONTROLLERS
+
     def uses(self, entry: Option) -> bool:
         """Whether the run uses option ``entry``: its reference is in the option's scope, and
-        the law is adaptive if the option is an adaptive law's."""
-        return self.reference_kind in entry.scope and (ADAPTIVE_SCOPE not in entry.scope or self.adaptive)
+        the law is of the kind the option is for (adaptive, robust), if any."""
+        kinds = {ADAPTIVE_SCOPE: self.adaptive, ROBUST_SCOPE: self.robust_law}
+        return self.reference_kind in entry.scope and all(on for kind, on in kinds.items() if kind in entry.scope)
 
     @property
     def reference_kind(self) -> str:
@@ -428,6 +455,8 @@ def scope_text(scope: frozenset) -> str:
     quintic or reference.task line or pose``."""
     if ADAPTIVE_SCOPE in scope:
         return f"an adaptive law.controller ({', '.join(ADAPTIVE_CONTROLLERS)})"
+    if ROBUST_SCOPE in scope:
+        return f"a robust law.controller ({', '.join(ROBUST_CONTROLLERS)})"
     if scope == frozenset(JOINT_REFERENCES):
         return "a joint-space law (not with reference.task)"
     if scope == frozenset(TASK_REFERENCES):
@@ -501,6 +530,8 @@ def value_problem(entry: Option, given, nq: int, task: bool) -> None:
             raise OptionError(f"{name}.{problem[0]}" if problem[0] else name, problem[1])
     elif kind == "SPEC" and not isinstance(given, RobotSpec):
         raise OptionError(name, f"must be a loaded spec, got {given!r}")
+    elif kind == "RANGES" and not (isinstance(given, list) and given and all(isinstance(g, str) for g in given)):
+        raise OptionError(name, f"must be a list of NAME=LO:HI strings, got {given!r}")
     elif kind == "ADAPT" and not (isinstance(given, str) and given.strip()):
         raise OptionError(name, f"must name what adapts (e.g. payload.mass=0:5,payload.com), got {given!r}")
 
@@ -508,9 +539,9 @@ def value_problem(entry: Option, given, nq: int, task: bool) -> None:
 def check_rules(options: SimulationOptions, nq: int) -> None:
     """The rules between fields: what the table's columns cannot say."""
     law, timing = options.law, options.timing
-    kp, kv = _broadcast(law.kp, nq), _broadcast(law.kv, nq)
+    kp, kv = broadcast(law.kp, nq), broadcast(law.kv, nq)
     if law.controller == "ct_pid":
-        if any(i >= p * v for i, p, v in zip(_broadcast(law.ki, nq), kp, kv)):
+        if any(i >= p * v for i, p, v in zip(broadcast(law.ki, nq), kp, kv)):
             raise OptionError("law.ki", "ct_pid is stable only for 0 < ki < kp kv (Routh-Hurwitz on "
                                         "e''' + kv e'' + kp e' + ki e = 0)")
     if options.reference_kind == "csv" and options.reference.file is None:
@@ -530,7 +561,8 @@ def check_rules(options: SimulationOptions, nq: int) -> None:
                                            f"{MAX_LOG_MB:g} MB): log fewer rows, or set logging.large_output")
 
 
-def _broadcast(values: list, n: int) -> list:
+def broadcast(values: list, n: int) -> list:
+    """``values`` for n entries: one value repeated, or the n given."""
     return list(values) * n if len(values) == 1 else list(values)
 
 
