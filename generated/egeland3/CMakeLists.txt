@@ -26,6 +26,7 @@ add_library(egeland3 STATIC
   egeland3_pd_joint.c
   egeland3_pid_joint.c
   egeland3_ct_approx.c
+  egeland3_robust_ct.c
   egeland3_dMu_dq.c
   egeland3_lin_A1.c
   egeland3_lin_A2.c

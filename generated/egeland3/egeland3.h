@@ -400,6 +400,37 @@ int egeland3_ct_approx_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define egeland3_ct_approx_SZ_RES 1
 #define egeland3_ct_approx_SZ_IW 0
 #define egeland3_ct_approx_SZ_W 0
+/* egeland3_robust_ct: Robust computed torque, the outer loop of Lewis et al. (the saturation-type robust term of Corless and Leitmann, Spong and Vidyasagar): tau = M(q) (ddqr + Kv e' + Kp e + w) + N(q, dq), w = rho z / |z| outside the boundary layer |z| <= eps and rho z / eps inside, z = B^T P x per joint = p12 e + p22 e' with P of A^T P + P A = -I for x = (e, e'), A = [[0, 1], [-kp, -kv]] (p12 = 1/(2 kp), p22 = (1 + 1/kp)/(2 kv)); by M and N of the Lagrange derivation. If the model error's acceleration eta = M_plant^-1 ((M_plant - M) u + N_plant - N) stays within rho, V = x^T P x decreases outside |x|^2 <= rho eps / 2: e is uniformly ultimately bounded (docs/controllers.md).
+ *   in  0  q       [3]      joint positions (rad or m)
+ *   in  1  dq      [3]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [3]      reference positions
+ *   in  3  dqr     [3]      reference velocities
+ *   in  4  ddqr    [3]      reference accelerations
+ *   in  5  kp      [3]      diagonal of Kp (1/s^2)
+ *   in  6  kv      [3]      diagonal of Kv (1/s)
+ *   in  7  rho     [1]      bound on the model error's acceleration |eta| (rad/s^2); 0: ct_pd
+ *   in  8  eps     [1]      boundary layer of z = B^T P x (rad/s), > 0
+ *   out 0  tau     [3]      joint torques or forces (N m or N)
+ *   work: sz_arg 9, sz_res 1, sz_iw 0, sz_w 0; 176 SX instructions
+ */
+int egeland3_robust_ct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int egeland3_robust_ct_checkout(void);
+void egeland3_robust_ct_release(int mem);
+void egeland3_robust_ct_incref(void);
+void egeland3_robust_ct_decref(void);
+casadi_int egeland3_robust_ct_n_in(void);
+casadi_int egeland3_robust_ct_n_out(void);
+casadi_real egeland3_robust_ct_default_in(casadi_int i);
+const char* egeland3_robust_ct_name_in(casadi_int i);
+const char* egeland3_robust_ct_name_out(casadi_int i);
+const casadi_int* egeland3_robust_ct_sparsity_in(casadi_int i);
+const casadi_int* egeland3_robust_ct_sparsity_out(casadi_int i);
+int egeland3_robust_ct_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int egeland3_robust_ct_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define egeland3_robust_ct_SZ_ARG 9
+#define egeland3_robust_ct_SZ_RES 1
+#define egeland3_robust_ct_SZ_IW 0
+#define egeland3_robust_ct_SZ_W 0
 /* egeland3_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  u       [3]      acceleration (rad/s^2 or m/s^2)
@@ -519,7 +550,7 @@ int egeland3_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define EGELAND3_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define EGELAND3_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
@@ -528,5 +559,12 @@ int egeland3_casadi_real_size(void);
  * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
 #define EGELAND3_TASK_CONTROLLERS(X)
 #define EGELAND3_HAS_KINEMATICS 0
+/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;
+ * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output
+ * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
+#define EGELAND3_ADAPTIVE_CONTROLLERS(X)
+#define EGELAND3_NTHETA 0
+/* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
+#define EGELAND3_ROBUST_CONTROLLERS(X) X(robust_ct)
 
 #endif /* EGELAND3_H */

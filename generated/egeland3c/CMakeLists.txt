@@ -26,6 +26,7 @@ add_library(egeland3c STATIC
   egeland3c_pd_joint.c
   egeland3c_pid_joint.c
   egeland3c_ct_approx.c
+  egeland3c_robust_ct.c
   egeland3c_dMu_dq.c
   egeland3c_lin_A1.c
   egeland3c_lin_A2.c

@@ -34,6 +34,7 @@ add_library(planar2 STATIC
   planar2_ct_task.c
   planar2_osc.c
   planar2_slotine_li.c
+  planar2_robust_ct.c
   planar2_dMu_dq.c
   planar2_lin_A1.c
   planar2_lin_A2.c
@@ -41,7 +42,8 @@ add_library(planar2 STATIC
   planar2_regressor.c
   planar2_regressor_base.c
   planar2_regressor_sl.c
-  planar2_regressor_sl_base.c)
+  planar2_regressor_sl_base.c
+  planar2_theta.c)
 add_library(ctgen::planar2 ALIAS planar2)
 target_include_directories(planar2 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(planar2 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

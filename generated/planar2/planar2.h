@@ -598,7 +598,7 @@ int planar2_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (its unit squared per N m s; 0 holds the entry)
  *   out 0  tau     [2]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [26]     dtheta_hat/dt, the estimate's derivative
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 245 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 209 SX instructions
  */
 int planar2_slotine_li(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar2_slotine_li_checkout(void);
@@ -618,6 +618,37 @@ int planar2_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define planar2_slotine_li_SZ_RES 2
 #define planar2_slotine_li_SZ_IW 0
 #define planar2_slotine_li_SZ_W 0
+/* planar2_robust_ct: Robust computed torque, the outer loop of Lewis et al. (the saturation-type robust term of Corless and Leitmann, Spong and Vidyasagar): tau = M(q) (ddqr + Kv e' + Kp e + w) + N(q, dq), w = rho z / |z| outside the boundary layer |z| <= eps and rho z / eps inside, z = B^T P x per joint = p12 e + p22 e' with P of A^T P + P A = -I for x = (e, e'), A = [[0, 1], [-kp, -kv]] (p12 = 1/(2 kp), p22 = (1 + 1/kp)/(2 kv)); by M and N of the Lagrange derivation. If the model error's acceleration eta = M_plant^-1 ((M_plant - M) u + N_plant - N) stays within rho, V = x^T P x decreases outside |x|^2 <= rho eps / 2: e is uniformly ultimately bounded (docs/controllers.md).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  ddqr    [2]      reference accelerations
+ *   in  5  kp      [2]      diagonal of Kp (1/s^2)
+ *   in  6  kv      [2]      diagonal of Kv (1/s)
+ *   in  7  rho     [1]      bound on the model error's acceleration |eta| (rad/s^2); 0: ct_pd
+ *   in  8  eps     [1]      boundary layer of z = B^T P x (rad/s), > 0
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   work: sz_arg 9, sz_res 1, sz_iw 0, sz_w 0; 89 SX instructions
+ */
+int planar2_robust_ct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_robust_ct_checkout(void);
+void planar2_robust_ct_release(int mem);
+void planar2_robust_ct_incref(void);
+void planar2_robust_ct_decref(void);
+casadi_int planar2_robust_ct_n_in(void);
+casadi_int planar2_robust_ct_n_out(void);
+casadi_real planar2_robust_ct_default_in(casadi_int i);
+const char* planar2_robust_ct_name_in(casadi_int i);
+const char* planar2_robust_ct_name_out(casadi_int i);
+const casadi_int* planar2_robust_ct_sparsity_in(casadi_int i);
+const casadi_int* planar2_robust_ct_sparsity_out(casadi_int i);
+int planar2_robust_ct_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_robust_ct_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_robust_ct_SZ_ARG 9
+#define planar2_robust_ct_SZ_RES 1
+#define planar2_robust_ct_SZ_IW 0
+#define planar2_robust_ct_SZ_W 0
 /* planar2_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  u       [2]      acceleration (rad/s^2 or m/s^2)
@@ -868,6 +899,28 @@ int planar2_regressor_sl_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define planar2_regressor_sl_base_SZ_RES 1
 #define planar2_regressor_sl_base_SZ_IW 0
 #define planar2_regressor_sl_base_SZ_W 0
+/* planar2_theta: The model's standard parameters theta (at p, with --symbolic-params), in <r>_regressor's columns: tau = Y theta = id. The adaptive laws' estimate theta_hat starts here.
+ *   out 0  theta   [26]     standard parameters, <r>_regressor's columns
+ *   work: sz_arg 0, sz_res 1, sz_iw 0, sz_w 0; 28 SX instructions
+ */
+int planar2_theta(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_theta_checkout(void);
+void planar2_theta_release(int mem);
+void planar2_theta_incref(void);
+void planar2_theta_decref(void);
+casadi_int planar2_theta_n_in(void);
+casadi_int planar2_theta_n_out(void);
+casadi_real planar2_theta_default_in(casadi_int i);
+const char* planar2_theta_name_in(casadi_int i);
+const char* planar2_theta_name_out(casadi_int i);
+const casadi_int* planar2_theta_sparsity_in(casadi_int i);
+const casadi_int* planar2_theta_sparsity_out(casadi_int i);
+int planar2_theta_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_theta_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_theta_SZ_ARG 0
+#define planar2_theta_SZ_RES 1
+#define planar2_theta_SZ_IW 0
+#define planar2_theta_SZ_W 0
 void planar2_casadi_version(int* major, int* minor, int* patch);
 int planar2_casadi_int_size(void);
 int planar2_casadi_real_size(void);
@@ -876,7 +929,7 @@ int planar2_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base)
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
@@ -885,5 +938,13 @@ int planar2_casadi_real_size(void);
  * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
 #define PLANAR2_TASK_CONTROLLERS(X) X(ct_task) X(osc)
 #define PLANAR2_HAS_KINEMATICS 1
+/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;
+ * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output
+ * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
+#define PLANAR2_ADAPTIVE_CONTROLLERS(X) X(slotine_li)
+#define PLANAR2_NTHETA 26
+#define PLANAR2_THETA_NAMES {"m1", "mx1", "my1", "mz1", "Ixx1", "Ixy1", "Iyy1", "Ixz1", "Iyz1", "Izz1", "m2", "mx2", "my2", "mz2", "Ixx2", "Ixy2", "Iyy2", "Ixz2", "Iyz2", "Izz2", "fv1", "fc1", "Ia1", "fv2", "fc2", "Ia2"}
+/* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
+#define PLANAR2_ROBUST_CONTROLLERS(X) X(robust_ct)
 
 #endif /* PLANAR2_H */

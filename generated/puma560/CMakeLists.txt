@@ -34,6 +34,7 @@ add_library(puma560 STATIC
   puma560_ct_task.c
   puma560_osc.c
   puma560_slotine_li.c
+  puma560_robust_ct.c
   puma560_dMu_dq.c
   puma560_lin_A1.c
   puma560_lin_A2.c
@@ -41,7 +42,8 @@ add_library(puma560 STATIC
   puma560_regressor.c
   puma560_regressor_base.c
   puma560_regressor_sl.c
-  puma560_regressor_sl_base.c)
+  puma560_regressor_sl_base.c
+  puma560_theta.c)
 add_library(ctgen::puma560 ALIAS puma560)
 target_include_directories(puma560 PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(puma560 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

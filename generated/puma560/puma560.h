@@ -602,7 +602,7 @@ int puma560_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  8  gamma   [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (its unit squared per N m s; 0 holds the entry)
  *   out 0  tau     [6]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [78]     dtheta_hat/dt, the estimate's derivative
- *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 2789 SX instructions
+ *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 1643 SX instructions
  */
 int puma560_slotine_li(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int puma560_slotine_li_checkout(void);
@@ -622,6 +622,37 @@ int puma560_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define puma560_slotine_li_SZ_RES 2
 #define puma560_slotine_li_SZ_IW 0
 #define puma560_slotine_li_SZ_W 0
+/* puma560_robust_ct: Robust computed torque, the outer loop of Lewis et al. (the saturation-type robust term of Corless and Leitmann, Spong and Vidyasagar): tau = M(q) (ddqr + Kv e' + Kp e + w) + N(q, dq), w = rho z / |z| outside the boundary layer |z| <= eps and rho z / eps inside, z = B^T P x per joint = p12 e + p22 e' with P of A^T P + P A = -I for x = (e, e'), A = [[0, 1], [-kp, -kv]] (p12 = 1/(2 kp), p22 = (1 + 1/kp)/(2 kv)); by recursive Newton-Euler with the acceleration replaced. If the model error's acceleration eta = M_plant^-1 ((M_plant - M) u + N_plant - N) stays within rho, V = x^T P x decreases outside |x|^2 <= rho eps / 2: e is uniformly ultimately bounded (docs/controllers.md).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [6]      reference positions
+ *   in  3  dqr     [6]      reference velocities
+ *   in  4  ddqr    [6]      reference accelerations
+ *   in  5  kp      [6]      diagonal of Kp (1/s^2)
+ *   in  6  kv      [6]      diagonal of Kv (1/s)
+ *   in  7  rho     [1]      bound on the model error's acceleration |eta| (rad/s^2); 0: ct_pd
+ *   in  8  eps     [1]      boundary layer of z = B^T P x (rad/s), > 0
+ *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   work: sz_arg 9, sz_res 1, sz_iw 0, sz_w 0; 590 SX instructions
+ */
+int puma560_robust_ct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_robust_ct_checkout(void);
+void puma560_robust_ct_release(int mem);
+void puma560_robust_ct_incref(void);
+void puma560_robust_ct_decref(void);
+casadi_int puma560_robust_ct_n_in(void);
+casadi_int puma560_robust_ct_n_out(void);
+casadi_real puma560_robust_ct_default_in(casadi_int i);
+const char* puma560_robust_ct_name_in(casadi_int i);
+const char* puma560_robust_ct_name_out(casadi_int i);
+const casadi_int* puma560_robust_ct_sparsity_in(casadi_int i);
+const casadi_int* puma560_robust_ct_sparsity_out(casadi_int i);
+int puma560_robust_ct_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_robust_ct_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_robust_ct_SZ_ARG 9
+#define puma560_robust_ct_SZ_RES 1
+#define puma560_robust_ct_SZ_IW 0
+#define puma560_robust_ct_SZ_W 0
 /* puma560_dMu_dq: Jacobian of M(q) u with respect to q at fixed u (CasADi AD); with the controller's parameters it is d(M_C u)/dq.
  *   in  0  q       [6]      joint positions (rad or m)
  *   in  1  u       [6]      acceleration (rad/s^2 or m/s^2)
@@ -965,6 +996,28 @@ int puma560_regressor_sl_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define puma560_regressor_sl_base_SZ_RES 1
 #define puma560_regressor_sl_base_SZ_IW 0
 #define puma560_regressor_sl_base_SZ_W 0
+/* puma560_theta: The model's standard parameters theta (at p, with --symbolic-params), in <r>_regressor's columns: tau = Y theta = id. The adaptive laws' estimate theta_hat starts here.
+ *   out 0  theta   [78]     standard parameters, <r>_regressor's columns
+ *   work: sz_arg 0, sz_res 1, sz_iw 0, sz_w 0; 108 SX instructions
+ */
+int puma560_theta(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int puma560_theta_checkout(void);
+void puma560_theta_release(int mem);
+void puma560_theta_incref(void);
+void puma560_theta_decref(void);
+casadi_int puma560_theta_n_in(void);
+casadi_int puma560_theta_n_out(void);
+casadi_real puma560_theta_default_in(casadi_int i);
+const char* puma560_theta_name_in(casadi_int i);
+const char* puma560_theta_name_out(casadi_int i);
+const casadi_int* puma560_theta_sparsity_in(casadi_int i);
+const casadi_int* puma560_theta_sparsity_out(casadi_int i);
+int puma560_theta_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int puma560_theta_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define puma560_theta_SZ_ARG 0
+#define puma560_theta_SZ_RES 1
+#define puma560_theta_SZ_IW 0
+#define puma560_theta_SZ_W 0
 void puma560_casadi_version(int* major, int* minor, int* patch);
 int puma560_casadi_int_size(void);
 int puma560_casadi_real_size(void);
@@ -973,7 +1026,7 @@ int puma560_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base)
+#define PUMA560_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
@@ -982,5 +1035,13 @@ int puma560_casadi_real_size(void);
  * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
 #define PUMA560_TASK_CONTROLLERS(X) X(ct_task) X(osc)
 #define PUMA560_HAS_KINEMATICS 1
+/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;
+ * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output
+ * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
+#define PUMA560_ADAPTIVE_CONTROLLERS(X) X(slotine_li)
+#define PUMA560_NTHETA 78
+#define PUMA560_THETA_NAMES {"m1", "mx1", "my1", "mz1", "Ixx1", "Ixy1", "Iyy1", "Ixz1", "Iyz1", "Izz1", "m2", "mx2", "my2", "mz2", "Ixx2", "Ixy2", "Iyy2", "Ixz2", "Iyz2", "Izz2", "m3", "mx3", "my3", "mz3", "Ixx3", "Ixy3", "Iyy3", "Ixz3", "Iyz3", "Izz3", "m4", "mx4", "my4", "mz4", "Ixx4", "Ixy4", "Iyy4", "Ixz4", "Iyz4", "Izz4", "m5", "mx5", "my5", "mz5", "Ixx5", "Ixy5", "Iyy5", "Ixz5", "Iyz5", "Izz5", "m6", "mx6", "my6", "mz6", "Ixx6", "Ixy6", "Iyy6", "Ixz6", "Iyz6", "Izz6", "fv1", "fc1", "Ia1", "fv2", "fc2", "Ia2", "fv3", "fc3", "Ia3", "fv4", "fc4", "Ia4", "fv5", "fc5", "Ia5", "fv6", "fc6", "Ia6"}
+/* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
+#define PUMA560_ROBUST_CONTROLLERS(X) X(robust_ct)
 
 #endif /* PUMA560_H */

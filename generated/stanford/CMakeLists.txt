@@ -34,6 +34,7 @@ add_library(stanford STATIC
   stanford_ct_task.c
   stanford_osc.c
   stanford_slotine_li.c
+  stanford_robust_ct.c
   stanford_dMu_dq.c
   stanford_lin_A1.c
   stanford_lin_A2.c
@@ -41,7 +42,8 @@ add_library(stanford STATIC
   stanford_regressor.c
   stanford_regressor_base.c
   stanford_regressor_sl.c
-  stanford_regressor_sl_base.c)
+  stanford_regressor_sl_base.c
+  stanford_theta.c)
 add_library(ctgen::stanford ALIAS stanford)
 target_include_directories(stanford PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(stanford PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

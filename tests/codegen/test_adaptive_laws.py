@@ -1,10 +1,12 @@
 """The adaptive laws of the catalog (slotine_li) against Pinocchio at an estimate
 theta_hat that is not the arm's: the torque from Pinocchio's M, C and g of the bodies
-theta_hat describes, the estimate's rate from the Slotine-Li regressor; and Slotine and Li's
-Lyapunov function non-increasing along a closed loop integrated here."""
+theta_hat describes, the estimate's rate from the Slotine-Li regressor; the law's one-pass
+recursion (ctgen.dynamics.slotine_li) against the AD construction of the same quantities; and
+Slotine and Li's Lyapunov function non-increasing along a closed loop integrated here."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 from conftest import arm_spec
@@ -13,7 +15,7 @@ from scipy.integrate import solve_ivp
 from ctgen import spec
 from ctgen.codegen import functions, laws, pipeline, regressor
 from ctgen.common.verification import EXACT_TOLERANCE, random_states, relative_error
-from ctgen.dynamics.regressor import standard_values
+from ctgen.dynamics.regressor import slotine_li_torque, standard_count, standard_values
 from ctgen.verify import pinocchio_reference
 
 ARMS = ("ur5", "panda", "puma560")
@@ -85,6 +87,49 @@ def test_slotine_li_regressor_times_the_estimate_is_pinocchios(arm):
         Yr = np.array(regressor.slotine_li_function(arm.model).function(q, dq, dq_r, ddq_r))
         expected = arm.ref.M(q) @ ddq_r + arm.ref.C(q, dq) @ dq_r + arm.ref.G(q) + arm.friction(dq)
         assert relative_error(Yr @ arm.theta, expected) < EXACT_TOLERANCE
+
+
+#: The AD comparison's arms: the URDF arms, a built-in of revolute joints and the Stanford
+#: arm, whose third joint is prismatic.
+AD_ARMS = ("ur5", "panda", "puma560", "stanford")
+
+
+def _ad_slotine_li(model) -> ca.Function:
+    """The law as it was built before the one-pass recursion, with the generated law's
+    inputs: tau = slotine_li_torque(...) + Kd s (two Newton-Euler passes and a directional
+    derivative) and dtheta_hat = Gamma times the reverse-mode gradient of s^T Yr theta_hat."""
+    n = model.nq
+    qr, dqr, ddqr, lam, kd = (ca.SX.sym(name, n) for name in ("qr", "dqr", "ddqr", "lambda", "kd"))
+    theta, gamma = ca.SX.sym("theta_hat", standard_count(n)), ca.SX.sym("gamma", standard_count(n))
+    e, de = qr - model.q, dqr - model.dq
+    s = de + lam * e
+    estimate = slotine_li_torque(model.chain, model.algebra, model.dq + s, ddqr + lam * de, theta)
+    rate = gamma * ca.gradient(ca.dot(s, estimate), theta)
+    inputs = [model.q, model.dq, qr, dqr, ddqr, theta, lam, kd, gamma] + ([model.p] if model.p is not None else [])
+    return ca.Function("ad_slotine_li", inputs, [estimate + kd * s, rate])
+
+
+@pytest.mark.parametrize("name", AD_ARMS)
+def test_slotine_li_recursion_is_the_ad_construction(name):
+    """The generated law's tau and dtheta_hat (ctgen.dynamics.slotine_li, one recursion, Yr^T s
+    in closed form) equal the AD construction's to rounding, at seeded random states,
+    estimates theta_hat (any numbers: the identity is algebraic) and gains."""
+    model = pipeline.symbolic_model(arm_spec(name))
+    n = model.nq
+    if name == "stanford":
+        assert [joint.kind for joint in model.chain.joints].count("prismatic") == 1
+    law = laws.adaptive_law_function(model, laws.law("slotine_li")).function
+    reference = _ad_slotine_li(model)
+    rng = np.random.default_rng(36)
+    for q, dq, ddqr, _ in random_states(n, SAMPLES, seed=37):
+        qr, dqr = q + rng.normal(0, 0.1, n), dq + rng.normal(0, 0.3, n)
+        theta = rng.normal(0, 1, standard_count(n))
+        args = (q, dq, qr, dqr, ddqr, theta, rng.uniform(1, 10, n), rng.uniform(5, 50, n),
+                rng.uniform(0.5, 2.0, standard_count(n)))
+        tau, rate = (np.array(x).ravel() for x in law(*args))
+        tau_ad, rate_ad = (np.array(x).ravel() for x in reference(*args))
+        assert relative_error(tau, tau_ad) < EXACT_TOLERANCE
+        assert relative_error(rate, rate_ad) < EXACT_TOLERANCE
 
 
 def test_slotine_li_lyapunov_function_does_not_increase():

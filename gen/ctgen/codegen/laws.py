@@ -53,7 +53,8 @@ from ctgen.codegen.ports import (
     tau_port,
     vector,
 )
-from ctgen.dynamics.regressor import slotine_li_torque, standard_count, standard_names
+from ctgen.dynamics.regressor import standard_count, standard_names
+from ctgen.dynamics.slotine_li import slotine_li_terms
 from ctgen.dynamics.symbolic import SymbolicModel
 
 #: Gains of the outer loop of computed torque act on accelerations (kp, kv, ki) ...
@@ -134,14 +135,13 @@ class AdaptiveTerms:
 
 def _slotine_li(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
     """Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, ddqr +
-    Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s (Yr^T s as the gradient in
-    theta of s^T Yr theta, which is linear in theta: Yr is never formed)."""
+    Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s, both from one O(n)
+    recursion (:func:`ctgen.dynamics.slotine_li.slotine_li_terms`; the reference velocity
+    dqr + Lambda e is dq + s): Yr is never formed, nothing differentiated."""
     lam, kd = t.gains["lambda"], t.gains["kd"]
     s = t.de + lam * t.e
-    chain, algebra = t.model.chain, t.model.algebra
-    reference_velocity = algebra.dq + s  # dqr + Lambda e
-    estimate = slotine_li_torque(chain, algebra, reference_velocity, t.ddqr + lam * t.de, t.theta)
-    return estimate + kd * s, t.gamma * ca.gradient(ca.dot(s, estimate), t.theta)
+    estimate, rate = slotine_li_terms(t.model.chain, t.model.algebra, s, t.ddqr + lam * t.de, t.theta)
+    return estimate + kd * s, t.gamma * rate
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ parameters get exact symbolic coefficients, :mod:`ctgen.dynamics.base_parameters
 The Slotine-Li regressor Yr(q, dq, dqr, ddqr) (:func:`slotine_li_regressor_sx`) has the
 same columns: Yr theta = M(q) ddqr + C(q, dq) dqr + G(q) + F(dq), with C the Christoffel
 Coriolis matrix of :func:`ctgen.dynamics.newton_euler.coriolis_matrix` (dM/dt - 2C skew),
-which the adaptive laws need (Slotine and Li 1987).
+which the adaptive laws need (Slotine and Li 1987; the law itself computes Yr theta and
+Yr^T s by the one-pass recursion of :mod:`ctgen.dynamics.slotine_li`).
 """
 
 from __future__ import annotations
@@ -95,8 +96,10 @@ def slotine_li_torque(chain: Chain, algebra: CasadiAlgebra, dqr: ca.SX, ddqr: ca
     :func:`standard_names` order, numbers or symbols), without forming Yr: M ddqr + G by
     Newton-Euler at rest, C dqr as the directional derivative (1/2) dV/d(dq) . dqr of the
     velocity terms V = C(q, dq) dq, F(dq) the friction at the measured velocity (see
-    :func:`slotine_li_regressor_sx`). Linear in theta: the adaptive laws' Yr^T s is its
-    gradient in theta."""
+    :func:`slotine_li_regressor_sx`). Linear in theta, so Yr^T s is its gradient in theta;
+    the adaptive law builds both in one recursion instead
+    (:func:`ctgen.dynamics.slotine_li.slotine_li_terms`, 3415 SX instructions against 1982
+    on the Panda), tested against this construction."""
     n = chain.nq
     standard = standard_bodies(theta, n, algebra)
     at_rest = inverse_dynamics(chain, algebra, ddqr, standard=standard, moving=False)
