@@ -72,6 +72,22 @@ static unsigned long long next_random(unsigned long long *state)
     return *state;
 }
 
+/* Each function's own stream: the seed mixed with the FNV-1a hash of its name
+ * by one splitmix64 step, so that its inputs depend on nothing but its name,
+ * its ports and the seed (a function added to the header changes no other's). */
+static unsigned long long function_stream(unsigned long long seed, const char *name)
+{
+    unsigned long long h = 14695981039346656037ULL, z;
+    for (; *name != '\0'; ++name) {
+        h = (h ^ (unsigned char)*name) * 1099511628211ULL;
+    }
+    z = seed + h + 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return z != 0 ? z : 1;
+}
+
 /* k 2^-19 for k uniform in [-2^20, 2^20]: exact in float (21 significant bits). */
 static casadi_real random_input(unsigned long long *state)
 {
@@ -123,6 +139,7 @@ static int call_one(const function_entry *f, long sample, unsigned long long *st
 int main(int argc, char **argv)
 {
     static call_buffers buffers;
+    static unsigned long long streams[N_FUNCTIONS];
     long samples = CALL_DEFAULT_SAMPLES, s;
     unsigned long long state = 1;
     size_t k;
@@ -141,9 +158,12 @@ int main(int argc, char **argv)
             return 2;
         }
     }
+    for (k = 0; k < N_FUNCTIONS; ++k) {
+        streams[k] = function_stream(state, functions[k].name);
+    }
     for (s = 0; s < samples; ++s) {
         for (k = 0; k < N_FUNCTIONS; ++k) {
-            if (call_one(&functions[k], s, &state, &buffers) != 0) {
+            if (call_one(&functions[k], s, &streams[k], &buffers) != 0) {
                 return 1;
             }
         }

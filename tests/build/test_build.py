@@ -297,10 +297,11 @@ def test_simulate_and_validate_share_objects_and_a_second_build_compiles_nothing
                                                                                 logging_compiler):
     program = host.build_runtime_program(planar2_dir, "planar2")
     generated = [name for name in logging_compiler() if name.startswith("planar2_")]
-    # ctgen_sim calls fd and the control laws (and the tip's fk for the task laws), not M
-    # or the linearisation: only those were compiled
+    # ctgen_sim calls fd and the control laws (and the tip's fk for the task laws, theta and
+    # M for the adaptive laws' start and default Kd), not the regressor or the
+    # linearisation: only those were compiled
     assert "planar2_fd.c" in generated and "planar2_ct_pd.c" in generated
-    assert "planar2_M.c" not in generated and "planar2_lin_F.c" not in generated
+    assert "planar2_regressor.c" not in generated and "planar2_lin_F.c" not in generated
     defined = subprocess.run(["nm", "--defined-only", str(program)], capture_output=True, text=True,
                              check=True).stdout
     assert " T planar2_fd\n" in defined and " T planar2_lin_F\n" not in defined

@@ -29,12 +29,19 @@ SAME_LOOP = 1e-9
 DURATION = 0.05
 #: The ctgen_sim options no field sets: Python derives them (plant.params -> --plant-p,
 #: model.params -> --ctrl-p, --plant mujoco -> --mujoco-model) or has no use for them
-#: (--csv: it reads standard output).
-DRIVER_FLAGS = {"plant-p", "ctrl-p", "mujoco-model", "csv"}
+#: (--csv: it reads standard output; --print-reference: it asks for the reference alone,
+#: robust_ct's bound reads it).
+DRIVER_FLAGS = {"plant-p", "ctrl-p", "mujoco-model", "csv", "print-reference"}
 #: Fields a sample value needs another field for (the rules of options.check_rules).
 COMPANIONS = {"timing.sample_period": {"timing.mode": "sampled"},
               "disturbance.amplitude": {"disturbance.period": 0.3},
-              "disturbance.period": {"disturbance.amplitude": [0.5]}}
+              "disturbance.period": {"disturbance.amplitude": [0.5]},
+              "robust.eps": {"robust.rho": 2.0}}
+#: The law a run needs to use the options of a kind of law (their scope's entry).
+LAW_OF_SCOPE = {run.ADAPTIVE_SCOPE: "slotine_li", run.ROBUST_SCOPE: "robust_ct"}
+#: Sample values chosen by field where the kind alone cannot say: bounds of theta_hat that
+#: contain planar2's own values (the estimate starts there).
+BY_FIELD = {"adaptation.lower": [-100.0], "adaptation.upper": [100.0]}
 
 
 def _reference_file(folder) -> str:
@@ -50,9 +57,12 @@ def _reference_file(folder) -> str:
 def sample(entry: run.Option, folder) -> object:
     """A value of the option other than its default, valid for planar2, by its kind and size."""
     default = run.value(run.SimulationOptions(), entry.field)
+    if entry.field in BY_FIELD:
+        return BY_FIELD[entry.field]
     if entry.kind in ("CHOICE", "LAW"):
         return next(c for c in entry.choices if c != default and c != "csv") if entry.kind == "CHOICE" else "ct_pid"
-    by_kind = {"COUNT": 2, "SEED": 5, "SWITCH": True, "ASSIGNMENTS": {"m2": 1.2}, "PAYLOAD": Payload(0.3)}
+    by_kind = {"COUNT": 2, "SEED": 5, "SWITCH": True, "ASSIGNMENTS": {"m2": 1.2}, "PAYLOAD": Payload(0.3),
+               "ADAPT": "payload.mass", "RANGES": ["payload.mass=0:0.5"]}
     if entry.kind == "PATH":
         return _reference_file(folder)
     if entry.kind == "SPEC":
@@ -64,7 +74,8 @@ def sample(entry: run.Option, folder) -> object:
     number = {"NUMBER": 0.03, "POSITIVE": 0.04, "NONNEGATIVE": 0.001}[entry.kind]
     if entry.kind == "POSITIVE" and entry.size != "ONE":
         number = 30.0  # gains, torque limits
-    return {"ONE": number, "JOINTS": [number], "GAINS": [number], "POINT": [number, 0.01, 0.02]}[entry.size]
+    return {"ONE": number, "JOINTS": [number], "GAINS": [number], "POINT": [number, 0.01, 0.02],
+            "THETA": [number]}[entry.size]
 
 
 def options_with(entry: run.Option, given, duration: float = DURATION) -> run.SimulationOptions:
@@ -83,6 +94,7 @@ def fields_with(entry: run.Option, given, duration: float = DURATION) -> dict:
         fields.update({"law.controller": "ct_task", "reference.task": kind})
     elif kind != "sine":
         fields["reference.kind"] = kind
+    fields.update({"law.controller": law for scope, law in LAW_OF_SCOPE.items() if scope in entry.scope})
     fields[entry.field] = given
     if kind == "csv" and entry.field != "reference.file":
         fields["reference.file"] = sample(run.option("reference.file"), FOLDER[0])
@@ -108,7 +120,10 @@ def option_text(entry: run.Option, given) -> list[str]:
         return [given.option()]
     if entry.kind == "SPEC":
         return [given.source]
-    if entry.kind in ("CHOICE", "LAW", "PATH"):
+    if entry.kind == "RANGES":
+        assert len(given) == 1  # a repeatable flag: one value per --flag
+        return [given[0]]
+    if entry.kind in ("CHOICE", "LAW", "PATH", "ADAPT"):
         return [str(given)]
     return [run.argument_text(entry, given)]
 
@@ -173,8 +188,9 @@ def test_the_python_check_names_the_field(entry):
     """A value that is not one of the option's is refused naming its field, before any
     work; the command line writes it as the flag."""
     bad = {"COUNT": 0, "SEED": -1, "CHOICE": "nonesuch", "LAW": "nonesuch", "SWITCH": "yes", "PATH": "",
-           "ASSIGNMENTS": {"m2": math.nan}, "PAYLOAD": Payload(-1.0), "SPEC": "planar2.toml"}
-    number = {"NUMBER": math.nan, "POSITIVE": -1.0, "NONNEGATIVE": -1.0}
+           "ASSIGNMENTS": {"m2": math.nan}, "PAYLOAD": Payload(-1.0), "SPEC": "planar2.toml", "ADAPT": "",
+           "RANGES": "payload.mass=0:1"}
+    number = {"NUMBER": math.nan, "POSITIVE": -1.0, "NONNEGATIVE": -1.0, "BOUND": math.nan}
     value = bad.get(entry.kind, number.get(entry.kind))
     if entry.kind in number and entry.size != "ONE":
         value = [value]

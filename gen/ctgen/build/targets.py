@@ -288,13 +288,30 @@ def _xorshift64(state: int) -> int:
     return state ^ ((state << 17) & 0xFFFFFFFFFFFFFFFF)
 
 
+_MASK = 0xFFFFFFFFFFFFFFFF
+
+
+def function_stream(seed: int, name: str) -> int:
+    """runtime_c/call_main.c's function_stream: the seed mixed with the FNV-1a hash of the
+    function's C name by one splitmix64 step (never 0, which xorshift64 would keep)."""
+    h = 14695981039346656037
+    for byte in name.encode():
+        h = ((h ^ byte) * 1099511628211) & _MASK
+    z = (seed + h + 0x9E3779B97F4A7C15) & _MASK
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+    z ^= z >> 31
+    return z or 1
+
+
 def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: int = CALL_SEED) -> dict:
     """The inputs ctgen_call (runtime_c/call_main.c) evaluates every function at, in double.
 
-    ctgen_call draws, sample by sample and function by function in header order, each
-    entry of each input k 2^-19 with k = x mod (2^21 + 1) - 2^20 of its xorshift64 stream
-    from ``seed``; the last input is ``p`` at its nominal values when the robot has one.
-    The draws are exact in both precisions, so these are the inputs of every build.
+    ctgen_call draws, for each function from its own xorshift64 stream
+    (:func:`function_stream` of ``seed`` and the function's C name), sample by sample, each
+    entry of each input k 2^-19 with k = x mod (2^21 + 1) - 2^20; the last input is ``p`` at
+    its nominal values when the robot has one. The draws are exact in both precisions, so
+    these are the inputs of every build, and a function's do not depend on the others.
 
     Parameters
     ----------
@@ -311,9 +328,11 @@ def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: in
         ``{quantity: [[input arrays, column-major] for each sample]}``.
     """
     nominal = np.array([value for _, value in parameters], dtype=float)
-    state, drawn = seed, {f.quantity: [] for f in functions}
+    drawn = {f.quantity: [] for f in functions}
+    streams = {f.quantity: function_stream(seed, f.name) for f in functions}
     for _ in range(samples):
         for f in functions:
+            state = streams[f.quantity]
             arguments = []
             for i, port in enumerate(f.inputs):
                 if len(parameters) > 0 and i == len(f.inputs) - 1:
@@ -324,6 +343,7 @@ def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: in
                     state = _xorshift64(state)
                     values.append((state % 2097153 - 1048576) / 524288.0)
                 arguments.append(np.array(values))
+            streams[f.quantity] = state
             drawn[f.quantity].append(arguments)
     return drawn
 
@@ -459,12 +479,13 @@ def compare_calls(reference_output: str, other_output: str, real: str, condition
 
 #: Columns of a logged run compared on a common scale (docs/contracts.md, "CSV columns"): each
 #: quantity's columns share one, and e<i> = qr<i> - q<i> is rounded relative to the
-#: positions it is the difference of, so it shares the positions' scale.
-COLUMN_GROUPS = (("t",), ("q", "qr", "e"), ("dq",), ("tau",))
+#: positions it is the difference of, so it shares the positions' scale, as an adaptive
+#: law's s<i> = e'_i + Lambda e_i shares the velocities'; its theta_hat.<name> share one.
+COLUMN_GROUPS = (("t",), ("q", "qr", "e"), ("dq", "s"), ("tau",), ("theta_hat",))
 
 
 def _group(column: str) -> str:
-    prefix = column.rstrip("0123456789")
+    prefix = column.partition(".")[0] if column.startswith("theta_hat.") else column.rstrip("0123456789")
     for group in COLUMN_GROUPS:
         if prefix in group:
             return group[0]
@@ -569,27 +590,49 @@ def call_comparison_lines(label: str, reference_output: str, other_output: str, 
     return lines + [conditioned_line(result, real) for result in conditioned]
 
 
-def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path, conditions: dict) -> list[str]:
-    """Example 3.4-1 and every generated function on the target and on the host reference
-    build (same precision), compared; ``conditions`` (:func:`task_conditions`) for the
-    task-space quantities. The CSV comes through stdout, which semihosting carries too."""
-    arguments = ["--controller", "ct_pd"]
-    target_csv = csv_dir / f"{built.target.name}.csv"
+#: The closed loops ``build --run`` runs on the target and on the host, each (label, ctgen_sim
+#: arguments): Example 3.4-1, then an adaptive and a robust law (1 s each: their own state
+#: and term on the target), when the robot has them.
+CROSS_RUNS = (("Example 3.4-1", ("--controller", "ct_pd")),
+              ("slotine_li", ("--controller", "slotine_li", "--duration", "1")),
+              ("robust_ct", ("--controller", "robust_ct", "--rho", "5", "--duration", "1")))
+
+
+def _cross_run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path, label: str,
+                     arguments: list) -> list[str]:
+    """One closed loop on the target and, unless the target is the host, on the host reference
+    build (same precision), compared column by column. The CSV comes through stdout, which
+    semihosting carries too."""
+    stem = "" if label.startswith("Example") else f"-{label}"
+    target_csv = csv_dir / f"{built.target.name}{stem}.csv"
     target_text = run_program(built, built.simulator, arguments)
     write_text(target_csv, target_text)
     where = f"under {built.target.runner[0]}" if built.target.runner else "natively"
-    lines = [f"ran Example 3.4-1 ({built.real}) {where}: wrote {target_csv}"]
+    lines = [f"ran {label} ({built.real}) {where}: wrote {target_csv}"]
     if reference is built:
         return lines
     tolerance = CROSS_RUN_RTOL[built.real]
-    host_csv = csv_dir / f"host-reference-{built.real}.csv"  # kept beside the target's, to compare by hand
+    host_csv = csv_dir / f"host-reference-{built.real}{stem}.csv"  # kept beside the target's, to compare by hand
     host_text = run_program(reference, reference.simulator, arguments)
     write_text(host_csv, host_text)
     worst, column, count = column_relative_difference(target_text, host_text)
     verdict = "ok" if worst <= tolerance else "FAILED"
     in_column = f" in column {column}" if worst > 0 else ""
-    lines.append(f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
-                 f"{in_column} over {count} values (tolerance {tolerance:g}) {verdict}")
+    return lines + [f"{built.target.name} vs host CSV ({host_csv.name}): worst relative difference {worst:.3e}"
+                    f"{in_column} over {count} values (tolerance {tolerance:g}) {verdict}"]
+
+
+def _run_lines(built: TargetBuild, reference: TargetBuild, csv_dir: Path, conditions: dict,
+               quantities: tuple) -> list[str]:
+    """The closed loops of CROSS_RUNS the robot has (``quantities``: its generated functions)
+    and every generated function, on the target and on the host reference build, compared;
+    ``conditions`` (:func:`task_conditions`) for the task-space quantities."""
+    lines = []
+    for label, arguments in CROSS_RUNS:
+        if arguments[1] in quantities:
+            lines += _cross_run_lines(built, reference, csv_dir, label, list(arguments))
+    if reference is built:
+        return lines
     arguments = [str(PRECISION_SAMPLES), str(CALL_SEED)]
     return lines + call_comparison_lines(f"{built.target.name} vs host",
                                          run_program(reference, reference.caller, arguments),
@@ -627,7 +670,7 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
             if host is not built and conditions is None:  # the same inputs in every precision
                 conditions = task_conditions(generated, spec.name, code.functions, PRECISION_SAMPLES,
                                              code.parameters)
-            lines += _run_lines(built, host, out / real, conditions)
+            lines += _run_lines(built, host, out / real, conditions, code.quantities)
         if real == "float" and (run or not target.runner):
             double = make_target(target, "double", generated, spec.name, out / "double")
             lines += precision_report(double, built, PRECISION_SAMPLES)
