@@ -266,6 +266,18 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
     }
 CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
 
+/* Call law f whose documented inputs arg[0..n_args) are set: ctrl_p after them
+ * when the robot has runtime parameters, res[0] = tau; return its status. */
+#define CTGEN_CALL_TORQUE(f, n_args, tau)                                     \
+    do {                                                                    \
+        if (CTGEN_ROBOT_NP > 0) {                                           \
+            robot->f##_work.arg[(n_args)] = robot->ctrl_p;                  \
+        }                                                                   \
+        robot->f##_work.res[0] = (tau);                                     \
+        return CTGEN_FN(f)(robot->f##_work.arg, robot->f##_work.res,        \
+                           robot->f##_work.iw, robot->f##_work.w, 0);       \
+    } while (0)
+
 /* A task law f: the task reference and the posture from ref, the task
  * gains from robot->gains, the null-space gains and the damping from robot,
  * ctrl_p last. */
@@ -288,12 +300,7 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
         arg[9] = robot->kp_null;                                            \
         arg[10] = robot->kv_null;                                           \
         arg[11] = &robot->damping;                                          \
-        if (CTGEN_ROBOT_NP > 0) {                                           \
-            arg[CTGEN_TASK_LAW_N_ARGS] = robot->ctrl_p;                     \
-        }                                                                   \
-        robot->f##_work.res[0] = tau;                                       \
-        return CTGEN_FN(f)(arg, robot->f##_work.res, robot->f##_work.iw,    \
-                           robot->f##_work.w, 0);                           \
+        CTGEN_CALL_TORQUE(f, CTGEN_TASK_LAW_N_ARGS, tau);                    \
     }
 CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_DEFINE_TASK_LAW)
 
@@ -392,12 +399,7 @@ CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_DEFINE_ADAPTIVE_LAW)
         arg[6] = robot->gains.kv;                                           \
         arg[7] = &robot->rho;                                               \
         arg[8] = &robot->eps;                                               \
-        if (CTGEN_ROBOT_NP > 0) {                                           \
-            arg[CTGEN_ROBUST_LAW_N_ARGS] = robot->ctrl_p;                   \
-        }                                                                   \
-        robot->f##_work.res[0] = tau;                                       \
-        return CTGEN_FN(f)(arg, robot->f##_work.res, robot->f##_work.iw,    \
-                           robot->f##_work.w, 0);                           \
+        CTGEN_CALL_TORQUE(f, CTGEN_ROBUST_LAW_N_ARGS, tau);                  \
     }
 CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_DEFINE_ROBUST_LAW)
 

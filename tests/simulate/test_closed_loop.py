@@ -125,6 +125,27 @@ def test_simulate_verb_writes_csv_and_plot(tmp_path, capsys):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_an_adaptive_run_logs_and_plots_its_estimate(tmp_path, capsys, monkeypatch):
+    """slotine_li's CSV adds s and the adapted entries of theta_hat; its plot draws the run
+    beside the same run under ct_pd and the estimate beside the plant's theta (the plotter
+    receives both: the ct_pd run's error is the larger, the plant's m2 is 1.5 kg)."""
+    from ctgen.simulate import plot
+
+    seen = {}
+    monkeypatch.setattr(plot, "adaptive_run", lambda result, fixed, truth, robot, path: (
+        seen.update(result=result, fixed=fixed, truth=truth), path.write_bytes(b"\x89PNG\r\n\x1a\n")))
+    csv, png = tmp_path / "run.csv", tmp_path / "run.png"
+    argv = ["simulate", "planar2", "--controller", "slotine_li", "--plant-payload", "0.5", "--duration", "3",
+            "--csv", str(csv), "--plot", str(png)]
+    assert commands.main(argv) == 0
+    payload_body = ",".join(f"theta_hat.{name}2" for name in ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz",
+                                                              "Izz"))
+    assert csv.read_text().splitlines()[0].endswith(f",tau1,tau2,s1,s2,{payload_body}")
+    assert seen["fixed"].columns[-1] == "tau2" and seen["truth"]["m2"] == 1.5
+    assert np.abs(seen["fixed"].block("e")).max() > 10 * np.abs(seen["result"].block("e")[1000:]).max()
+    assert "payload mass estimate at the end" in capsys.readouterr().out and png.exists()
+
+
 def test_wn_zeta_is_kp_kv(tmp_path):
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     assert commands.main(["simulate", "planar2", "--wn", "10", "--zeta", "1", "--duration", "0.2", "--csv", str(a)]) == 0
