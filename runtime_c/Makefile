@@ -60,6 +60,15 @@ GEN_ARCHIVE := $(if $(GEN_LIB),$(GEN_LIB),$(BUILD_DIR)/libctgen_$(ROBOT)_generat
 
 ROBOT_FLAGS := -DCTGEN_ROBOT=$(ROBOT) -DCTGEN_ROBOT_UC=$(ROBOT_UC) \
                -DCTGEN_ROBOT_HEADER='"$(ROBOT).h"' -I$(GEN_DIR)
+# LAWS=fixed binds the laws with a fixed model only: no adaptive or robust law,
+# so neither their code nor <r>_theta and <r>_M is linked (a firmware that runs
+# ct_pd; ctgen simulate for a run that uses neither). Default: every law.
+LAWS ?= all
+ifeq ($(LAWS),fixed)
+ROBOT_FLAGS += -DCTGEN_BIND_ADAPTIVE=0 -DCTGEN_BIND_ROBUST=0
+else ifneq ($(LAWS),all)
+$(error LAWS must be all or fixed, got $(LAWS))
+endif
 ALL_CPPFLAGS := -I$(SRC_DIR) $(REAL_FLAGS) $(CPPFLAGS)
 DEPFLAGS = -MMD -MP
 

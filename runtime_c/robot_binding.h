@@ -40,13 +40,32 @@
  * tip's kinematics <r>_fk, <r>_J, <r>_Jdot_dq, <r>_Lambda exist. */
 #define CTGEN_ROBOT_TASK_CONTROLLERS(X) CTGEN_UC(_TASK_CONTROLLERS)(X)
 #define CTGEN_ROBOT_HAS_KINEMATICS CTGEN_UC(_HAS_KINEMATICS)
+/* Which families of laws the binding includes besides the fixed-model ones:
+ * the adaptive laws (with <r>_theta and <r>_M, which they need) and the robust
+ * laws, 1 by default. -DCTGEN_BIND_ADAPTIVE=0 -DCTGEN_BIND_ROBUST=0 (make
+ * LAWS=fixed) binds neither, and a program links none of their code. */
+#ifndef CTGEN_BIND_ADAPTIVE
+#define CTGEN_BIND_ADAPTIVE 1
+#endif
+#ifndef CTGEN_BIND_ROBUST
+#define CTGEN_BIND_ROBUST 1
+#endif
 /* X(name) for every adaptive law (empty without bodies), and the length of
  * their estimate theta_hat, 13 per joint (0 without bodies). */
+#if CTGEN_BIND_ADAPTIVE
 #define CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(X) CTGEN_UC(_ADAPTIVE_CONTROLLERS)(X)
 #define CTGEN_ROBOT_NTHETA CTGEN_UC(_NTHETA)
+#else
+#define CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(X)
+#define CTGEN_ROBOT_NTHETA 0
+#endif
 /* X(name) for every robust law: the inputs of a computed-torque law, then
  * rho and eps. */
+#if CTGEN_BIND_ROBUST
 #define CTGEN_ROBOT_ROBUST_CONTROLLERS(X) CTGEN_UC(_ROBUST_CONTROLLERS)(X)
+#else
+#define CTGEN_ROBOT_ROBUST_CONTROLLERS(X)
+#endif
 
 /* C forbids zero-length arrays; CasADi reports 0 for unused work. */
 #define CTGEN_AT_LEAST_1(n) ((n) > 0 ? (n) : 1)

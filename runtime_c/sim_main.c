@@ -897,6 +897,7 @@ static int build_request(const raw_args *raw, sim_request *req)
  * settle at about that rate on every joint, heavy or light. */
 static ctgen_status default_kd(const ctgen_robot *robot, const ctgen_real *q0, ctgen_real *kd)
 {
+#if CTGEN_ROBOT_NTHETA > 0
     enum { NQ = CTGEN_ROBOT_NQ };
     CTGEN_FN_WORK(M) work;
     ctgen_real M[NQ * NQ];
@@ -915,6 +916,13 @@ static ctgen_status default_kd(const ctgen_robot *robot, const ctgen_real *q0, c
         kd[i] = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA) * M[i * NQ + i];
     }
     return CTGEN_OK;
+#else
+    /* Without the adaptive laws bound (LAWS=fixed) no run asks for it. */
+    (void)robot;
+    (void)q0;
+    (void)kd;
+    return CTGEN_ERR_ARG;
+#endif
 }
 
 /* The model's value of every entry of theta_hat lies within its bounds

@@ -305,7 +305,9 @@ DOCS_NOISE = {"noise.q": [1e-4], "noise.tau": [0.05], "noise.feedback": True}
 @pytest.fixture(scope="module")
 def excited_arms(tmp_path_factory):
     """The UR5 and the Panda with an excitation trajectory of each (``ctgen excite``'s
-    optimiser, two periods of 10 s) in a file: {name: (spec, path)}."""
+    optimiser, two periods of 10 s; 15 iterations, a third of its default's time, for a
+    condition number within 10 % of it: 45.8 against 41.9 on the UR5) in a file:
+    {name: (spec, path)}."""
     from conftest import arm_spec
 
     from ctgen.identify import excitation
@@ -314,7 +316,8 @@ def excited_arms(tmp_path_factory):
     for name in ("ur5", "panda"):
         arm = arm_spec(name)
         path = tmp_path_factory.mktemp("excite") / f"{name}.csv"
-        path.write_text(excitation.csv_text(excitation.optimise(arm), 0.001, periods=2))
+        path.write_text(excitation.csv_text(excitation.optimise(arm, excitation.Settings(iterations=15)), 0.001,
+                                            periods=2))
         out[name] = (arm, path)
     return out
 

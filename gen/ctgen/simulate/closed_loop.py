@@ -68,7 +68,10 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
     if table is None:
         options, table = with_reference(options, nq)
     arguments = options.arguments(nq)
-    program = host.build_runtime_program(generated_dir, robot, variables=variables)
+    # a run with a fixed-model law links none of the adaptive and robust laws' code (their
+    # C is the largest of a 7-joint arm's laws): runtime_c/Makefile's LAWS
+    laws = {} if options.adaptive or options.robust_law else {"LAWS": "fixed"}
+    program = host.build_runtime_program(generated_dir, robot, variables={**laws, **(variables or {})})
     done = subprocess.run([str(program), *arguments, *extra], input=table or "", capture_output=True, text=True)
     if done.returncode == 2:
         # ctgen_sim names its flags; below the command line, errors name fields
