@@ -21,7 +21,7 @@ from ctgen.common.run_log import SimulationResult, parse_csv
 from ctgen.common.text import quoted
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, with_inertial_parameters
 from ctgen.dynamics.model_error import scale_names
-from ctgen.dynamics.regressor import standard_names
+from ctgen.dynamics.regressor import standard_count, standard_names
 from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv, robust
 from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, broadcast, flags_as_fields, option_vector
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, body_index, zero_payload
@@ -164,7 +164,7 @@ def adaptive_lines(spec: RobotSpec, result: SimulationResult, options: Simulatio
     the plant (the estimate less where it started, plus the model's payload)."""
     adapted = result.adapted
     shown = ", ".join(adapted[:10]) + (", ..." if len(adapted) > 10 else "")
-    lines = [f"adapting {len(adapted)} of {13 * spec.nq} entries of theta_hat ({shown or 'none'})"]
+    lines = [f"adapting {len(adapted)} of {standard_count(spec.nq)} entries of theta_hat ({shown or 'none'})"]
     mass = f"m{payload_body(spec) + 1}"
     if mass in adapted:
         estimate = result.theta_hat(mass)

@@ -38,7 +38,7 @@ from scipy.stats import qmc
 from ctgen.build.host import compile_function
 from ctgen.codegen.laws import lyapunov_blocks
 from ctgen.codegen.pipeline import GenerationOptions, symbolic_model
-from ctgen.common.errors import OptionError
+from ctgen.common.errors import OptionError, UsageError
 from ctgen.spec.types import RobotSpec
 from ctgen.spec.uncertain import UncertainModel, parse_option, resolve
 
@@ -125,7 +125,9 @@ def model_error_bound(spec: RobotSpec, ranges: list[str], qr: np.ndarray, dqr: n
                                  "or robust.rho itself")
     try:
         model = resolve(spec, [parse_option(text) for text in ranges])
-    except Exception as exc:  # UsageError of the parser: the message names the option
+    except OptionError:
+        raise
+    except UsageError as exc:  # the parser's and the resolver's: their message names --uncertain
         raise OptionError(FIELD, str(exc).removeprefix("--uncertain ")) from None
     n = spec.nq
     batched = _mass_and_bias(model.spec)
