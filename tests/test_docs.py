@@ -9,31 +9,20 @@ section of the contracts page (docs/contracts.md), and every section they cite e
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import shutil
 import subprocess
-import sys
 
 import pytest
 from conftest import REPO
-
-_spec = importlib.util.spec_from_file_location("docs_figures", REPO / "docs" / "figures.py")
-figures = importlib.util.module_from_spec(_spec)
-sys.modules["docs_figures"] = figures  # its dataclasses look their module up there
-_spec.loader.exec_module(figures)
-
-#: Figures that compile a 6- or 7-joint arm or sweep for half a minute: behind the slow marker.
-SLOW = ("pinocchio", "fine", "panda", "puma", "ur5")
+from doc_figures import figures, slow_figure
 
 
-def _checked() -> list:
-    return [pytest.param(name, marks=[pytest.mark.slow] if any(word in name for word in SLOW) else [], id=name)
-            for name, figure in figures.FIGURES.items() if figure.deterministic]
-
-
-@pytest.mark.parametrize("name", _checked())
+@pytest.mark.parametrize("name", [name for name in figures.FIGURES
+                                  if figures.FIGURES[name].deterministic and not slow_figure(name)])
 def test_figure_is_what_its_command_prints(name):
+    """The quick figures (the arms' are tests/test_docs_arms.py's, so that two workers share
+    them: pytest-xdist gives each test module to one)."""
     assert figures.check([name]) == []
 
 
