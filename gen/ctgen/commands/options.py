@@ -29,26 +29,26 @@ class Parser(argparse.ArgumentParser):
 # -- option types ---------------------------------------------------------------------------
 
 
-def vector(text: str) -> list:
-    """``1.5`` or ``1,2,3`` -> list of finite floats."""
+def _numbers(text: str, finite: bool) -> list:
+    """``1,2,3`` -> list of floats; non-finite ones refused when ``finite``, NaN always."""
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {quoted(text)}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"non-finite value in {quoted(text)}")
+        also = "" if finite else ", inf or -inf"
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers{also}: {quoted(text)}") from None
+    if not all(math.isfinite(v) for v in values) if finite else any(math.isnan(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{'non-finite value' if finite else 'NaN'} in {quoted(text)}")
     return values
+
+
+def vector(text: str) -> list:
+    """``1.5`` or ``1,2,3`` -> list of finite floats."""
+    return _numbers(text, finite=True)
 
 
 def bound_vector(text: str) -> list:
     """``0`` or ``-inf,0,inf`` -> list of floats, each finite or an infinity (a bound)."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers, inf or -inf: {quoted(text)}") from None
-    if any(math.isnan(v) for v in values):
-        raise argparse.ArgumentTypeError(f"NaN in {quoted(text)}")
-    return values
+    return _numbers(text, finite=False)
 
 
 def positive_vector(text: str) -> list:

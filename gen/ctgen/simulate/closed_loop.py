@@ -466,12 +466,16 @@ def model_payload_mass(code: RunCode) -> float:
     return float(spec.payload.mass)
 
 
-def model_theta(code: RunCode) -> np.ndarray:
-    """The controller model's standard parameters theta, ``<r>_theta`` of the run's own code
-    with the controller's numbers: where an adaptive law's estimate starts."""
+def _theta(code: RunCode, p: tuple | None) -> np.ndarray:
+    """``<r>_theta`` of the run's own code at the parameters p (None: compiled in)."""
     lib = host.load_library(code.folder, code.spec.name, ("theta",))
-    numbers = () if code.ctrl_p is None else (code.ctrl_p,)
-    return np.asarray(lib.theta(*numbers), dtype=float).ravel()
+    return np.asarray(lib.theta(*(() if p is None else (p,))), dtype=float).ravel()
+
+
+def model_theta(code: RunCode) -> np.ndarray:
+    """The controller model's standard parameters theta, with the controller's numbers:
+    where an adaptive law's estimate starts."""
+    return _theta(code, code.ctrl_p)
 
 
 def plant_theta(spec: RobotSpec, options: SimulationOptions) -> dict:
@@ -479,10 +483,7 @@ def plant_theta(spec: RobotSpec, options: SimulationOptions) -> dict:
     ``theta_hat.<name>`` estimate), from the run's own ``<r>_theta`` with the plant's numbers."""
     options, _ = checked_options(spec, options)
     code = run_code(spec, options)
-    lib = host.load_library(code.folder, code.spec.name, ("theta",))
-    numbers = () if code.plant_p is None else (code.plant_p,)
-    values = np.asarray(lib.theta(*numbers), dtype=float).ravel()
-    return dict(zip(standard_names(spec.nq), values.tolist()))
+    return dict(zip(standard_names(spec.nq), _theta(code, code.plant_p).tolist()))
 
 
 def with_adaptation(options: SimulationOptions, code: RunCode) -> SimulationOptions:
@@ -493,12 +494,9 @@ def with_adaptation(options: SimulationOptions, code: RunCode) -> SimulationOpti
     resolved = adaptation.resolve(settings.adapt, nq, payload_body(code.spec), model_theta(code),
                                   model_payload_mass(code))
 
-    def given(values, default):
-        values = [default] if values is None else list(values)
-        return values * len(resolved.mask) if len(values) == 1 else values
-
-    lower = [max(a, b) for a, b in zip(given(settings.lower, -np.inf), resolved.lower)]
-    upper = [min(a, b) for a, b in zip(given(settings.upper, np.inf), resolved.upper)]
+    count = len(resolved.mask)
+    lower = [max(a, b) for a, b in zip(broadcast(settings.lower or [-np.inf], count), resolved.lower)]
+    upper = [min(a, b) for a, b in zip(broadcast(settings.upper or [np.inf], count), resolved.upper)]
     return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma),
                                                lower=lower, upper=upper))
 

@@ -13,9 +13,13 @@ from dataclasses import dataclass
 
 from ctgen.build.host import runtime_dir
 
-_DEFINE = re.compile(r"^#define CTGEN_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
-_ADAPTIVE = re.compile(r"^#define CTGEN_ADAPTIVE_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
-_ROBUST = re.compile(r"^#define CTGEN_ROBUST_DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
+
+def _defaults(prefix: str) -> dict:
+    """``runtime_c/ctgen_defaults.h``'s ``#define CTGEN_<prefix>DEFAULT_<NAME> <value>`` lines as
+    {name in lower case: value}."""
+    text = (runtime_dir() / "ctgen_defaults.h").read_text()
+    pattern = re.compile(rf"^#define CTGEN_{prefix}DEFAULT_([A-Z0-9_]+) (\S+)$", re.MULTILINE)
+    return {name.lower(): float(value) for name, value in pattern.findall(text)}
 
 
 @dataclass(frozen=True)
@@ -52,21 +56,17 @@ def adaptive_defaults() -> dict:
     """The adaptive laws' defaults (ctgen's, not the book's), from ``runtime_c/ctgen_defaults.h``'s
     CTGEN_ADAPTIVE_DEFAULT_ lines: ``lambda`` (1/s), ``kd_per_inertia`` (Kd is that times the
     controller model's M_ii at q0, 1/s) and ``gamma``."""
-    text = (runtime_dir() / "ctgen_defaults.h").read_text()
-    return {name.lower(): float(value) for name, value in _ADAPTIVE.findall(text)}
+    return _defaults("ADAPTIVE_")
 
 
 @functools.cache
 def robust_defaults() -> dict:
     """The robust laws' defaults (ctgen's), from ``runtime_c/ctgen_defaults.h``'s
     CTGEN_ROBUST_DEFAULT_ lines: ``eps``, the boundary layer (rad/s)."""
-    text = (runtime_dir() / "ctgen_defaults.h").read_text()
-    return {name.lower(): float(value) for name, value in _ROBUST.findall(text)}
+    return _defaults("ROBUST_")
 
 
 @functools.cache
 def example_3_4_1() -> Example341:
     """The values of ``runtime_c/ctgen_defaults.h``."""
-    text = (runtime_dir() / "ctgen_defaults.h").read_text()
-    values = {name.lower(): float(value) for name, value in _DEFINE.findall(text)}
-    return Example341(**values)
+    return Example341(**_defaults(""))

@@ -77,7 +77,7 @@ class Option:
         and SPEC.
     scope : frozenset of str
         The references the option is used with (``sine``, ..., ``pose``), and
-        ADAPTIVE_SCOPE for an option of the adaptive laws only.
+        ADAPTIVE_SCOPE or ROBUST_SCOPE for an option of the adaptive or robust laws only.
     meta, help : str
         The metavariable (a CHOICE's ``a|b|c``) and one line of help.
     """
