@@ -24,6 +24,9 @@ typedef struct closed_loop {
     int nz;
     ctgen_reference step_ref;           /* reference at step start (book: held over it) */
     ctgen_real held_tau[CTGEN_MAX_NQ];  /* sampled: zero-order-hold torque */
+    /* The measured accelerations where the torque is held: the mean over
+     * the last step, (dq(t) - dq(t - h)) / h, zero before the first. */
+    ctgen_real ddq_held[CTGEN_MAX_NQ];
 } closed_loop;
 
 void ctgen_sim_config_default(ctgen_sim_config *cfg)
@@ -193,13 +196,14 @@ static void disturbed_torque(const closed_loop *cl, ctgen_real t,
     }
 }
 
+/* zdot at (t, x), ddq the accelerations the controller measures. */
 static ctgen_status eval_ctrl_state_deriv(const closed_loop *cl, ctgen_real t,
-                                          const ctgen_real *x,
+                                          const ctgen_real *x, const ctgen_real *ddq,
                                           const ctgen_reference *ref,
                                           ctgen_real *zdot)
 {
     const int nq = cl->nq;
-    if (cl->ctrl->state_deriv(cl->ctrl->ctx, t, x, x + nq, x + 2 * nq, ref,
+    if (cl->ctrl->state_deriv(cl->ctrl->ctx, t, x, x + nq, ddq, x + 2 * nq, ref,
                               zdot) != 0) {
         return CTGEN_ERR_CONTROLLER;
     }
@@ -243,7 +247,8 @@ static int closed_loop_rhs(void *ctx, ctgen_real t, const ctgen_real *x,
         }
         return (int)CTGEN_OK;
     }
-    return (int)eval_ctrl_state_deriv(cl, t, x, ref, xdot + 2 * nq);
+    /* The stage's own acceleration, exact: the law's torque does not read it. */
+    return (int)eval_ctrl_state_deriv(cl, t, x, xdot + nq, ref, xdot + 2 * nq);
 }
 
 /* A sample instant of the digital controller: read state and reference,
@@ -255,7 +260,7 @@ static ctgen_status take_sample(closed_loop *cl, ctgen_real t, ctgen_real ts,
 {
     const int nq = cl->nq;
     return ctgen_controller_step(cl->ctrl, t, advance_z ? ts : CTGEN_R(0), x,
-                                 x + nq, ref,
+                                 x + nq, cl->ddq_held, ref,
                                  cl->cfg->saturate ? cl->cfg->tau_max : NULL,
                                  x + 2 * nq, cl->held_tau);
 }
@@ -420,7 +425,7 @@ static ctgen_status self_step(closed_loop *cl, ctgen_real t, ctgen_real h,
     ctgen_status st;
     int i;
     if ((st = applied_torque(cl, t, x, &cl->step_ref, tau_buf, &tau)) != CTGEN_OK
-        || (euler_z && (st = eval_ctrl_state_deriv(cl, t, x, &cl->step_ref, zdot)) != CTGEN_OK)) {
+        || (euler_z && (st = eval_ctrl_state_deriv(cl, t, x, cl->ddq_held, &cl->step_ref, zdot)) != CTGEN_OK)) {
         return st;
     }
     disturbed_torque(cl, t, tau, tau_plant);
@@ -479,6 +484,9 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
                                : self_step(&cl, t, cfg->step, x);
         if (st == CTGEN_OK) {
             st = project_state(&cl, x);
+        }
+        for (i = 0; i < cl.nq; ++i) {
+            cl.ddq_held[i] = (x[cl.nq + i] - x_prev[cl.nq + i]) / cfg->step;
         }
         if (st == CTGEN_OK && !state_finite(x, nx)) {
             st = CTGEN_ERR_DIVERGED;

@@ -20,7 +20,7 @@ void ctgen_saturate(ctgen_real *tau, const ctgen_real *tau_max, int nq)
 
 ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
                                    ctgen_real ts, const ctgen_real *q,
-                                   const ctgen_real *dq,
+                                   const ctgen_real *dq, const ctgen_real *ddq,
                                    const ctgen_reference *ref,
                                    const ctgen_real *tau_max, ctgen_real *z,
                                    ctgen_real *tau)
@@ -28,7 +28,8 @@ ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
     ctgen_real zdot[CTGEN_MAX_NZ];
     int i;
     if (ctrl == NULL || q == NULL || dq == NULL || ref == NULL || tau == NULL
-        || (ctrl->n_state > 0 && z == NULL) || !(ts >= 0)) {
+        || (ctrl->n_state > 0 && z == NULL) || !(ts >= 0)
+        || (ctrl->uses_acceleration && ts > 0 && ddq == NULL)) {
         return CTGEN_ERR_ARG;
     }
     if (ctrl->torque(ctrl->ctx, t, q, dq, z, ref, tau) != 0) {
@@ -42,7 +43,7 @@ ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
     }
     /* zdot at the sample's state, before z moves: the torque above and the
      * update below see the same z (explicit Euler). */
-    if (ctrl->state_deriv(ctrl->ctx, t, q, dq, z, ref, zdot) != 0) {
+    if (ctrl->state_deriv(ctrl->ctx, t, q, dq, ddq, z, ref, zdot) != 0) {
         return CTGEN_ERR_CONTROLLER;
     }
     for (i = 0; i < ctrl->n_state; ++i) {

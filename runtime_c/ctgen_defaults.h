@@ -31,6 +31,14 @@
 #define CTGEN_ADAPTIVE_DEFAULT_LAMBDA 10.0
 #define CTGEN_ADAPTIVE_DEFAULT_KD_PER_INERTIA 10.0
 #define CTGEN_ADAPTIVE_DEFAULT_GAMMA 10.0
+/* An adaptive computed torque's Gamma, scaled by each entry's unit kg m^k
+ * (<R>_THETA_LENGTH_POWERS): CT_GAMMA * CT_LENGTH^(2 k), so that an entry
+ * moves at the same relative rate whatever its unit (masses 100, first
+ * moments 1, inertias, armatures and friction 0.01); its update divides by
+ * M_hat, and the light wrist bodies' inertias would run away under one
+ * uniform gain. */
+#define CTGEN_ADAPTIVE_DEFAULT_CT_GAMMA 100.0
+#define CTGEN_ADAPTIVE_DEFAULT_CT_LENGTH 0.1
 
 /* The robust laws' boundary layer [rad/s] (ctgen's, docs/controllers.md). */
 #define CTGEN_ROBUST_DEFAULT_EPS 0.01

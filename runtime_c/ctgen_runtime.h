@@ -425,12 +425,16 @@ typedef int (*ctgen_torque_fn)(void *ctx, ctgen_real t, const ctgen_real *q,
                                const ctgen_reference *ref, ctgen_real *tau);
 
 /**
- * Derivative of the controller state, zdot = g(t, q, dq, z, reference)
- * (e.g. zdot = qr - q for an integral term). Same arguments as
- * ctgen_torque_fn, output zdot of length n_state. Returns 0 on success.
+ * Derivative of the controller state, zdot = g(t, q, dq, ddq, z, reference)
+ * (e.g. zdot = qr - q for an integral term). The arguments of
+ * ctgen_torque_fn, and ddq: the measured joint accelerations [rad/s^2],
+ * length nq, read only by a controller whose uses_acceleration is set (an
+ * adaptive computed torque's update; NULL is allowed for the others). Output
+ * zdot of length n_state. Returns 0 on success.
  */
 typedef int (*ctgen_ctrl_state_fn)(void *ctx, ctgen_real t,
                                    const ctgen_real *q, const ctgen_real *dq,
+                                   const ctgen_real *ddq,
                                    const ctgen_real *z,
                                    const ctgen_reference *ref,
                                    ctgen_real *zdot);
@@ -447,7 +451,11 @@ typedef int (*ctgen_ctrl_project_fn)(void *ctx, ctgen_real *z);
  * integrated with the plant by RK4 (by forward Euler over each step with a
  * plant that steps itself); in sampled timing it is updated once per sample
  * by forward Euler, z += Ts * zdot, as a digital controller would. After
- * every update project, when set, puts z back inside its set. */
+ * every update project, when set, puts z back inside its set. A controller
+ * with uses_acceleration reads the measured accelerations in state_deriv:
+ * the loop gives the plant's own at each RK4 stage and, where the torque is
+ * held (a plant that steps itself, sampled timing), the mean over the last
+ * step, (dq(t) - dq(t - h)) / h, zero before the first. */
 typedef struct ctgen_controller {
     const char *name;                /**< e.g. "ct_pd" */
     int nq;                          /**< number of joints */
@@ -456,6 +464,7 @@ typedef struct ctgen_controller {
     ctgen_ctrl_state_fn state_deriv; /**< NULL when n_state == 0 */
     const ctgen_real *state0;        /**< z at t = 0, length n_state; NULL: zero */
     ctgen_ctrl_project_fn project;   /**< NULL: z is unconstrained */
+    int uses_acceleration;           /**< 1: state_deriv reads ddq */
     void *ctx;                       /**< passed to every callback */
 } ctgen_controller;
 
@@ -666,6 +675,10 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
  *     Sample period [s], >= 0; 0 leaves z unchanged.
  * q, dq : const ctgen_real*
  *     Measured state, length nq.
+ * ddq : const ctgen_real*
+ *     Measured accelerations [rad/s^2], length nq (differentiated velocity
+ *     or an estimator's), read by a controller with uses_acceleration when z
+ *     advances; NULL for the others.
  * ref : const ctgen_reference*
  *     Reference at t.
  * tau_max : const ctgen_real*
@@ -684,7 +697,7 @@ ctgen_status ctgen_simulate(const ctgen_sim_config *cfg,
  */
 ctgen_status ctgen_controller_step(const ctgen_controller *ctrl, ctgen_real t,
                                    ctgen_real ts, const ctgen_real *q,
-                                   const ctgen_real *dq,
+                                   const ctgen_real *dq, const ctgen_real *ddq,
                                    const ctgen_reference *ref,
                                    const ctgen_real *tau_max, ctgen_real *z,
                                    ctgen_real *tau);

@@ -185,14 +185,16 @@ static int noisy_torque(void *ctx, ctgen_real t, const ctgen_real *q,
     return fb->inner->torque(fb->inner->ctx, t, q_m, dq_m, z, ref, tau);
 }
 
+/* The accelerations pass as they come: the noise model corrupts q and dq. */
 static int noisy_state_deriv(void *ctx, ctgen_real t, const ctgen_real *q,
-                             const ctgen_real *dq, const ctgen_real *z,
-                             const ctgen_reference *ref, ctgen_real *zdot)
+                             const ctgen_real *dq, const ctgen_real *ddq,
+                             const ctgen_real *z, const ctgen_reference *ref,
+                             ctgen_real *zdot)
 {
     const ctgen_noisy_feedback *fb = (const ctgen_noisy_feedback *)ctx;
     ctgen_real q_m[CTGEN_MAX_NQ], dq_m[CTGEN_MAX_NQ];
     measured(fb, t, q, dq, q_m, dq_m);
-    return fb->inner->state_deriv(fb->inner->ctx, t, q_m, dq_m, z, ref, zdot);
+    return fb->inner->state_deriv(fb->inner->ctx, t, q_m, dq_m, ddq, z, ref, zdot);
 }
 
 /* The state's set does not depend on the measurement: the inner law's own. */
@@ -222,6 +224,7 @@ ctgen_status ctgen_noisy_controller(ctgen_noisy_feedback *fb,
     out->state_deriv = inner->state_deriv != NULL ? noisy_state_deriv : NULL;
     out->state0 = inner->state0;
     out->project = inner->project != NULL ? noisy_project : NULL;
+    out->uses_acceleration = inner->uses_acceleration;
     out->ctx = fb;
     return CTGEN_OK;
 }

@@ -33,13 +33,17 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_CHECK_LAW_ARGS)
 #define CTGEN_CHECK_TASK_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_TASK_LAW_N_ARGS);
 CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_CHECK_TASK_LAW_ARGS)
 /* The documented inputs of an adaptive law: q, dq, qr, dqr, ddqr, theta_hat,
- * lambda, kd, gamma (ctgen.codegen.laws.adaptive_law_function). */
-#define CTGEN_ADAPTIVE_LAW_N_ARGS 9
-#define CTGEN_CHECK_ADAPTIVE_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_ADAPTIVE_LAW_N_ARGS);
+ * its two gains (lambda, kd; an adaptive computed torque's kp, kv), gamma,
+ * and for an adaptive computed torque the measured ddq
+ * (ctgen.codegen.laws.adaptive_law_function). */
+#define CTGEN_ADAPTIVE_LAW_N_ARGS(computed_torque) (9 + (computed_torque))
+#define CTGEN_CHECK_ADAPTIVE_LAW_ARGS(f, computed_torque) \
+    CTGEN_CHECK_ARGS(f, CTGEN_ADAPTIVE_LAW_N_ARGS(computed_torque));
 CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_CHECK_ADAPTIVE_LAW_ARGS)
 /* The documented inputs of a robust law: q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
 #define CTGEN_ROBUST_LAW_N_ARGS 9
-CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_CHECK_ADAPTIVE_LAW_ARGS)
+#define CTGEN_CHECK_ROBUST_LAW_ARGS(f) CTGEN_CHECK_ARGS(f, CTGEN_ROBUST_LAW_N_ARGS);
+CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_CHECK_ROBUST_LAW_ARGS)
 #if CTGEN_ROBOT_NTHETA > 0
 CTGEN_CHECK_ARGS(theta, 0);
 static const char *const theta_names[CTGEN_ROBOT_NTHETA] = CTGEN_UC(_THETA_NAMES);
@@ -245,6 +249,10 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
 #define CTGEN_LAW_PARAMS                                                    \
     void *ctx, ctgen_real t, const ctgen_real *q, const ctgen_real *dq,     \
     const ctgen_real *z, const ctgen_reference *ref
+/* ... and the rates of their state, ddq the measured accelerations. */
+#define CTGEN_RATE_PARAMS                                                   \
+    void *ctx, ctgen_real t, const ctgen_real *q, const ctgen_real *dq,     \
+    const ctgen_real *ddq, const ctgen_real *z, const ctgen_reference *ref
 
 /* Two callbacks per law f: robot_f, the torque (output 0), and robot_f_dz,
  * the derivative of the integral state (output 1; used only by laws that
@@ -257,11 +265,12 @@ static int law_args(const casadi_real **arg, const ctgen_robot *robot,
         (void)t;                                                            \
         CTGEN_CALL_LAW(f, with_ddqr, with_integral, tau, NULL);             \
     }                                                                       \
-    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_LAW_PARAMS,        \
+    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_RATE_PARAMS,       \
                                                     ctgen_real *dz)         \
     {                                                                       \
         ctgen_robot *robot = (ctgen_robot *)ctx;                            \
         (void)t;                                                            \
+        (void)ddq;                                                          \
         CTGEN_CALL_LAW(f, with_ddqr, with_integral, NULL, dz);              \
     }
 CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
@@ -304,10 +313,12 @@ CTGEN_ROBOT_CONTROLLERS(CTGEN_DEFINE_LAW)
     }
 CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_DEFINE_TASK_LAW)
 
-/* An adaptive law f: q, dq, the reference, theta_hat = z, lambda, kd, gamma
- * from robot->adaptation, ctrl_p last; res[0] = tau, res[1] = dtheta_hat
- * (either may be NULL). */
-#define CTGEN_CALL_ADAPTIVE_LAW(f, tau, dz)                                   \
+/* An adaptive law f: q, dq, the reference, theta_hat = z, its gains (lambda
+ * and kd from robot->adaptation; an adaptive computed torque's kp and kv
+ * from robot->gains), gamma, then an adaptive computed torque's ddq (the
+ * torque does not read it: NULL is passed there), ctrl_p last; res[0] = tau,
+ * res[1] = dtheta_hat (either may be NULL). */
+#define CTGEN_CALL_ADAPTIVE_LAW(f, computed_torque, ddq, tau, dz)             \
     do {                                                                    \
         const casadi_real **arg = robot->f##_work.arg;                      \
         arg[0] = q;                                                         \
@@ -316,11 +327,14 @@ CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_DEFINE_TASK_LAW)
         arg[3] = ref->dqr;                                                  \
         arg[4] = ref->ddqr;                                                 \
         arg[5] = z;                                                         \
-        arg[6] = robot->adaptation.lambda;                                  \
-        arg[7] = robot->adaptation.kd;                                      \
+        arg[6] = (computed_torque) ? robot->gains.kp : robot->adaptation.lambda; \
+        arg[7] = (computed_torque) ? robot->gains.kv : robot->adaptation.kd; \
         arg[8] = robot->adaptation.gamma;                                   \
+        if (computed_torque) {                                              \
+            arg[9] = (ddq);                                                 \
+        }                                                                   \
         if (CTGEN_ROBOT_NP > 0) {                                           \
-            arg[CTGEN_ADAPTIVE_LAW_N_ARGS] = robot->ctrl_p;                 \
+            arg[CTGEN_ADAPTIVE_LAW_N_ARGS(computed_torque)] = robot->ctrl_p; \
         }                                                                   \
         robot->f##_work.res[0] = (tau);                                     \
         robot->f##_work.res[1] = (dz);                                      \
@@ -355,25 +369,30 @@ static int project_theta(void *ctx, ctgen_real *theta)
 }
 
 /* Two callbacks per adaptive law f: robot_f, the torque, and robot_f_dz, the
- * projected rate of theta_hat. */
-#define CTGEN_DEFINE_ADAPTIVE_LAW(f)                                          \
+ * projected rate of theta_hat (an adaptive computed torque's reads ddq,
+ * which must then be given). */
+#define CTGEN_DEFINE_ADAPTIVE_LAW(f, computed_torque)                         \
     static int CTGEN_CAT(robot_, f)(CTGEN_LAW_PARAMS, ctgen_real *tau)        \
     {                                                                       \
         ctgen_robot *robot = (ctgen_robot *)ctx;                            \
         (void)t;                                                            \
-        CTGEN_CALL_ADAPTIVE_LAW(f, tau, NULL);                              \
+        CTGEN_CALL_ADAPTIVE_LAW(f, computed_torque, NULL, tau, NULL);       \
     }                                                                       \
     static int CTGEN_CAT(robot_rate_, f)(ctgen_robot *robot, const ctgen_real *q, \
-                                         const ctgen_real *dq, const ctgen_real *z, \
-                                         const ctgen_reference *ref, ctgen_real *dz) \
+                                         const ctgen_real *dq, const ctgen_real *ddq, \
+                                         const ctgen_real *z, const ctgen_reference *ref, \
+                                         ctgen_real *dz)                    \
     {                                                                       \
-        CTGEN_CALL_ADAPTIVE_LAW(f, NULL, dz);                               \
+        if ((computed_torque) && ddq == NULL) {                             \
+            return CTGEN_ERR_ARG;                                           \
+        }                                                                   \
+        CTGEN_CALL_ADAPTIVE_LAW(f, computed_torque, ddq, NULL, dz);         \
     }                                                                       \
-    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_LAW_PARAMS,        \
+    static int CTGEN_CAT(CTGEN_CAT(robot_, f), _dz)(CTGEN_RATE_PARAMS,       \
                                                     ctgen_real *dz)         \
     {                                                                       \
         ctgen_robot *robot = (ctgen_robot *)ctx;                            \
-        const int rc = CTGEN_CAT(robot_rate_, f)(robot, q, dq, z, ref, dz); \
+        const int rc = CTGEN_CAT(robot_rate_, f)(robot, q, dq, ddq, z, ref, dz); \
         (void)t;                                                            \
         if (rc == 0) {                                                      \
             project_rate(&robot->adaptation, z, dz);                        \
@@ -414,15 +433,17 @@ typedef struct controller_entry {
     int task;
     int adaptive;
     int robust;
+    int uses_acceleration; /* an adaptive computed torque */
 } controller_entry;
 
 #define CTGEN_LAW_ROW(f, with_ddqr, with_integral)                            \
     {CTGEN_STR(f), (with_integral) ? CTGEN_ROBOT_NQ : 0, CTGEN_CAT(robot_, f), \
-     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0, 0, 0},
-#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1, 0, 0},
-#define CTGEN_ADAPTIVE_LAW_ROW(f) \
-    {CTGEN_STR(f), CTGEN_ROBOT_NTHETA, CTGEN_CAT(robot_, f), CTGEN_CAT(CTGEN_CAT(robot_, f), _dz), 0, 1, 0},
-#define CTGEN_ROBUST_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 0, 0, 1},
+     (with_integral) ? CTGEN_CAT(CTGEN_CAT(robot_, f), _dz) : NULL, 0, 0, 0, 0},
+#define CTGEN_TASK_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 1, 0, 0, 0},
+#define CTGEN_ADAPTIVE_LAW_ROW(f, computed_torque) \
+    {CTGEN_STR(f), CTGEN_ROBOT_NTHETA, CTGEN_CAT(robot_, f), CTGEN_CAT(CTGEN_CAT(robot_, f), _dz), 0, 1, 0, \
+     (computed_torque)},
+#define CTGEN_ROBUST_LAW_ROW(f) {CTGEN_STR(f), 0, CTGEN_CAT(robot_, f), NULL, 0, 0, 1, 0},
 /* The joint laws first (never empty), then the task and the adaptive laws:
  * one table, in catalog order. */
 static const controller_entry controllers[] = {CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_ROW)
@@ -502,6 +523,12 @@ int ctgen_robot_controller_is_adaptive(const char *name)
 {
     const controller_entry *entry = find_controller(name);
     return entry != NULL && entry->adaptive;
+}
+
+int ctgen_robot_controller_uses_acceleration(const char *name)
+{
+    const controller_entry *entry = find_controller(name);
+    return entry != NULL && entry->uses_acceleration;
 }
 
 int ctgen_robot_controller_is_robust(const char *name)
@@ -636,6 +663,7 @@ ctgen_status ctgen_robot_controller(ctgen_robot *robot, const char *name,
     ctrl->state_deriv = entry->state_deriv;
     ctrl->state0 = entry->adaptive ? robot->theta_start : NULL;
     ctrl->project = entry->adaptive ? project_theta : NULL;
+    ctrl->uses_acceleration = entry->uses_acceleration;
     ctrl->ctx = robot;
     return CTGEN_OK;
 }

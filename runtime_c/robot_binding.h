@@ -90,11 +90,12 @@ typedef char ctgen_check_ntheta_fits[CTGEN_ROBOT_NTHETA <= CTGEN_MAX_NZ ? 1 : -1
         casadi_real w[CTGEN_AT_LEAST_1(CTGEN_FN_SIZE(f, _SZ_W))];         \
     }
 
-/** The settings of the adaptive laws (<R>_ADAPTIVE_CONTROLLERS): s = e' +
- * Lambda e, tau = Yr theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s with
- * theta_hat kept inside [lower, upper] by projection (the rate of an entry
- * at a bound that points outward is zero, and after every update each
- * entry is clamped to its bounds). */
+/** The settings of the adaptive laws (<R>_ADAPTIVE_CONTROLLERS): slotine_li's
+ * s = e' + Lambda e, tau = Yr theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s
+ * (an adaptive computed torque takes kp, kv from ctgen_gains instead of
+ * lambda, kd), with theta_hat kept inside [lower, upper] by projection (the
+ * rate of an entry at a bound that points outward is zero, and after every
+ * update each entry is clamped to its bounds). */
 typedef struct ctgen_adaptation {
     ctgen_real lambda[CTGEN_MAX_NQ];  /**< diagonal of Lambda [1/s], > 0 */
     ctgen_real kd[CTGEN_MAX_NQ];      /**< diagonal of Kd [N m s/rad], > 0 */
@@ -110,13 +111,14 @@ typedef struct ctgen_adaptation {
  * callbacks pass. Initialise with ctgen_robot_init before use. */
 #define CTGEN_LAW_WORK(f, with_ddqr, with_integral) CTGEN_FN_WORK(f) f##_work;
 #define CTGEN_TASK_LAW_WORK(f) CTGEN_FN_WORK(f) f##_work;
+#define CTGEN_ADAPTIVE_LAW_WORK(f, computed_torque) CTGEN_FN_WORK(f) f##_work;
 typedef struct ctgen_robot {
     CTGEN_FN_WORK(fd) fd_work;
     /** One work area per control law of <R>_CONTROLLERS. */
     CTGEN_ROBOT_CONTROLLERS(CTGEN_LAW_WORK)
     /** ... of <R>_TASK_CONTROLLERS, and of <R>_ADAPTIVE_CONTROLLERS. */
     CTGEN_ROBOT_TASK_CONTROLLERS(CTGEN_TASK_LAW_WORK)
-    CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_TASK_LAW_WORK)
+    CTGEN_ROBOT_ADAPTIVE_CONTROLLERS(CTGEN_ADAPTIVE_LAW_WORK)
     CTGEN_ROBOT_ROBUST_CONTROLLERS(CTGEN_TASK_LAW_WORK)
 #if CTGEN_ROBOT_HAS_KINEMATICS
     CTGEN_FN_WORK(fk) fk_work;
@@ -293,6 +295,12 @@ int ctgen_robot_controller_is_task(const char *name);
 /** Whether controller `name` is an adaptive law (<R>_ADAPTIVE_CONTROLLERS):
  * its state is theta_hat, it reads ctgen_robot_set_adaptation's settings. */
 int ctgen_robot_controller_is_adaptive(const char *name);
+
+/** Whether controller `name` reads the measured accelerations (an adaptive
+ * computed torque, X(name, 1) in <R>_ADAPTIVE_CONTROLLERS): its update needs
+ * ddq, given by the loop or to ctgen_controller_step; it takes kp and kv
+ * from ctgen_gains, gamma and the bounds from ctgen_robot_set_adaptation. */
+int ctgen_robot_controller_uses_acceleration(const char *name);
 
 /** Whether controller `name` is a robust law (<R>_ROBUST_CONTROLLERS): it
  * reads ctgen_robot_set_robust's rho and eps besides kp and kv. */

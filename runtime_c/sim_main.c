@@ -114,6 +114,7 @@ typedef struct sim_request {
     /* Adaptive laws: their settings; kd from the model when not given. */
     int adaptive;
     int kd_given;
+    int adaptive_ct;            /* an adaptive computed torque: kp, kv; no Lambda, Kd, s */
     ctgen_adaptation adaptation;
     /* Robust laws: rho and eps. */
     int robust;
@@ -139,7 +140,7 @@ static void print_usage(FILE *out)
     int i;
     fprintf(out, "usage: " PROGRAM " [--OPTION VALUE]...\n"
                  "Closed-loop simulation of robot '%s' (%d joints, %d runtime parameters);\n"
-                 "CSV rows t,q,dq,qr,e,tau (adaptive laws: then s, theta_hat). Vector values are\n"
+                 "CSV rows t,q,dq,qr,e,tau (adaptive laws: then s (slotine_li), theta_hat). Vector values are\n"
                  "comma-separated; a single value\n"
                  "applies to every joint.\n\n",
             ctgen_robot_name(), ctgen_robot_nq(), ctgen_robot_np());
@@ -435,9 +436,10 @@ static void scope_text(int scope, char *out, size_t size)
     size_t used = 0;
     int part, bit;
     out[0] = '\0';
-    if (scope == S_ADAPTIVE || scope == S_ROBUST) {
-        snprintf(out, size, scope == S_ADAPTIVE ? "an adaptive law (--controller slotine_li)"
-                                                : "a robust law (--controller robust_ct)");
+    if (scope == S_ADAPTIVE || scope == S_ROBUST || scope == S_LAMBDA_KD) {
+        snprintf(out, size, scope == S_ADAPTIVE ? "an adaptive law (--controller slotine_li or adaptive_ct)"
+                            : scope == S_ROBUST ? "a robust law (--controller robust_ct)"
+                                                : "an adaptive law of gains Lambda and Kd (--controller slotine_li)");
         return;
     }
     if (scope == S_JOINT || scope == S_TASK) {
@@ -465,15 +467,17 @@ static void scope_text(int scope, char *out, size_t size)
 
 /* The run's reference as a scope bit: --trajectory's (default sine) for a
  * joint law, --task-trajectory's for a task law; with S_ADAPTIVE_LAW for an
- * adaptive law. */
-static int run_scope(const raw_args *raw, int task, int adaptive, int robust)
+ * adaptive law (and S_LAMBDA_KD_LAW unless it is an adaptive computed
+ * torque), S_ROBUST_LAW for a robust law. */
+static int run_scope(const raw_args *raw, int task, int adaptive, int computed_torque, int robust)
 {
     int index = 0;
     const opt_id kind = task ? OPT_TASK_TRAJECTORY : OPT_TRAJECTORY;
     if (parse_choice(raw, kind, &index) != 0) {
         return -1;
     }
-    return (1 << (index + (task ? 3 : 0))) | (adaptive ? S_ADAPTIVE_LAW : 0) | (robust ? S_ROBUST_LAW : 0);
+    return (1 << (index + (task ? 3 : 0))) | (adaptive ? S_ADAPTIVE_LAW : 0)
+           | (adaptive && !computed_torque ? S_LAMBDA_KD_LAW : 0) | (robust ? S_ROBUST_LAW : 0);
 }
 
 /* Whether an option of this scope is used in a run of that one: its
@@ -567,7 +571,7 @@ static int build_samples(const raw_args *raw, int nq, sim_request *req)
 
 static int build_trajectory(const raw_args *raw, int nq, sim_request *req)
 {
-    switch (req->scope) {
+    switch (req->scope & S_ANY) { /* the reference's bit, without the law's */
     case S_QUINTIC:
         return build_quintic(raw, nq, &req->traj);
     case S_CSV:
@@ -660,6 +664,24 @@ static int build_gains(const raw_args *raw, sim_request *req)
     return 0;
 }
 
+/* An adaptive computed torque's default Gamma of entry i: CT_GAMMA times
+ * CT_LENGTH^(2 k), its unit kg m^k (ctgen_defaults.h). */
+static ctgen_real unit_scaled_gamma(int i)
+{
+#if CTGEN_ROBOT_NTHETA > 0
+    static const int powers[CTGEN_ROBOT_NTHETA] = CTGEN_UC(_THETA_LENGTH_POWERS);
+    ctgen_real gamma = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_CT_GAMMA);
+    int k;
+    for (k = 0; k < 2 * powers[i]; ++k) {
+        gamma *= CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_CT_LENGTH);
+    }
+    return gamma;
+#else
+    (void)i;
+    return 0;
+#endif
+}
+
 /* --lambda, --kd, --gamma, --theta-min, --theta-max of an adaptive law;
  * without --kd, setup_robot scales it by the model's inertia at q0. */
 static int build_adaptation(const raw_args *raw, sim_request *req)
@@ -671,7 +693,7 @@ static int build_adaptation(const raw_args *raw, sim_request *req)
         a->kd[i] = 0;
     }
     for (i = 0; i < CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA); ++i) {
-        a->gamma[i] = CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_GAMMA);
+        a->gamma[i] = req->adaptive_ct ? unit_scaled_gamma(i) : CTGEN_R(CTGEN_ADAPTIVE_DEFAULT_GAMMA);
         a->lower[i] = -CTGEN_INFINITY;
         a->upper[i] = CTGEN_INFINITY;
     }
@@ -715,10 +737,10 @@ static int build_task_settings(const raw_args *raw, int nq, sim_request *req)
     }
     for (i = 0; i < 3; ++i) {
         ts->delta[i] = i == 0 ? CTGEN_R(TASK_DEFAULT_DELTA_X) : CTGEN_R(0);
-        ts->rotation[i] = i == 2 && req->scope == S_POSE ? CTGEN_R(TASK_DEFAULT_ROTATE_Z) : CTGEN_R(0);
+        ts->rotation[i] = i == 2 && (req->scope & S_ANY) == S_POSE ? CTGEN_R(TASK_DEFAULT_ROTATE_Z) : CTGEN_R(0);
         ts->normal[i] = i == 2 ? CTGEN_R(1) : CTGEN_R(0);
     }
-    ts->kind = req->scope == S_LINE ? CTGEN_TASK_LINE : req->scope == S_POSE ? CTGEN_TASK_POSE : CTGEN_TASK_CIRCLE;
+    ts->kind = (req->scope & S_ANY) == S_LINE ? CTGEN_TASK_LINE : (req->scope & S_ANY) == S_POSE ? CTGEN_TASK_POSE : CTGEN_TASK_CIRCLE;
     ts->move_time = CTGEN_R(CTGEN_DEFAULT_MOVE_TIME);
     ts->radius = CTGEN_R(TASK_DEFAULT_RADIUS);
     ts->period = CTGEN_R(TASK_DEFAULT_CIRCLE_PERIOD);
@@ -763,7 +785,8 @@ static int build_scope(const raw_args *raw, sim_request *req)
     }
     req->adaptive = ctgen_robot_controller_is_adaptive(req->controller);
     req->robust = ctgen_robot_controller_is_robust(req->controller);
-    req->scope = run_scope(raw, req->task, req->adaptive, req->robust);
+    req->adaptive_ct = ctgen_robot_controller_uses_acceleration(req->controller);
+    req->scope = run_scope(raw, req->task, req->adaptive, req->adaptive_ct, req->robust);
     return req->scope < 0 ? EXIT_USAGE : check_scopes(raw, req->scope);
 }
 
@@ -952,7 +975,11 @@ static int setup_adaptation(const sim_request *req, ctgen_robot *robot)
     ctgen_adaptation a = req->adaptation;
     ctgen_status st = CTGEN_OK;
     int i;
-    if (!req->kd_given && (st = default_kd(robot, req->cfg.q0, a.kd)) != CTGEN_OK) {
+    if (req->adaptive_ct) {
+        for (i = 0; i < ctgen_robot_nq(); ++i) {
+            a.kd[i] = 1; /* unread: the law's gains are kp and kv */
+        }
+    } else if (!req->kd_given && (st = default_kd(robot, req->cfg.q0, a.kd)) != CTGEN_OK) {
         fprintf(stderr, PROGRAM ": cannot evaluate %s_M for the default --kd: %s\n", ctgen_robot_name(),
                 ctgen_status_string(st));
         return EXIT_FAILURE;
@@ -1044,10 +1071,12 @@ static int close_output(output *out, int ok)
     return ok ? -1 : 0;
 }
 
-/* The adaptive law's columns: s<i> = e'_i + lambda_i e_i, then theta_hat.<name>
- * for every entry that adapts (gamma > 0); the others stay at the model's. */
+/* The adaptive law's columns: s<i> = e'_i + lambda_i e_i (slotine_li's; not
+ * for an adaptive computed torque), then theta_hat.<name> for every entry
+ * that adapts (gamma > 0); the others stay at the model's. */
 typedef struct state_columns {
     const ctgen_adaptation *adaptation;
+    int n_s;                    /* nq, or 0 */
     int adapted[CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)];  /* indices into theta_hat */
     int n_adapted;
     char text[CTGEN_MAX_NQ + CTGEN_AT_LEAST_1(CTGEN_ROBOT_NTHETA)][STATE_NAME_MAX];
@@ -1062,22 +1091,22 @@ static int state_column_values(void *ctx, const ctgen_log_row *row, ctgen_real *
     if (row->n_state != ctgen_robot_ntheta() || row->z == NULL) {
         return -1;
     }
-    for (i = 0; i < row->nq; ++i) {
+    for (i = 0; i < sc->n_s; ++i) {
         out[i] = (row->ref->dqr[i] - row->dq[i]) + sc->adaptation->lambda[i] * row->e[i];
     }
     for (i = 0; i < sc->n_adapted; ++i) {
-        out[row->nq + i] = row->z[sc->adapted[i]];
+        out[sc->n_s + i] = row->z[sc->adapted[i]];
     }
     return 0;
 }
 
-static const ctgen_csv_columns *adaptive_columns(const ctgen_robot *robot, state_columns *sc)
+static const ctgen_csv_columns *adaptive_columns(const ctgen_robot *robot, int with_s, state_columns *sc)
 {
-    const int nq = ctgen_robot_nq();
     int i, k = 0;
     sc->adaptation = &robot->adaptation;
     sc->n_adapted = 0;
-    for (i = 0; i < nq; ++i, ++k) {
+    sc->n_s = with_s ? ctgen_robot_nq() : 0;
+    for (i = 0; i < sc->n_s; ++i, ++k) {
         snprintf(sc->text[k], STATE_NAME_MAX, "s%d", i + 1);
         sc->names[k] = sc->text[k];
     }
@@ -1093,7 +1122,7 @@ static const ctgen_csv_columns *adaptive_columns(const ctgen_robot *robot, state
     sc->columns.names = sc->names;
     sc->columns.values = state_column_values;
     sc->columns.ctx = sc;
-    return &sc->columns;
+    return k > 0 ? &sc->columns : NULL; /* an adaptive computed torque that adapts nothing */
 }
 
 /* The Cartesian reference from the tip's pose at q_rest (controller parameters). */
@@ -1239,7 +1268,7 @@ static int run_with(sim_request *req, mujoco_slot *mujoco)
     logger.ctx = &robot;
     st = req->task ? ctgen_csv_begin_task(&writer, out.stream, plant.nq, ctgen_task_columns, &logger)
          : req->adaptive ? ctgen_csv_begin_columns(&writer, out.stream, plant.nq, NULL, NULL,
-                                                   adaptive_columns(&robot, &adaptive))
+                                                   adaptive_columns(&robot, !req->adaptive_ct, &adaptive))
                          : ctgen_csv_begin(&writer, out.stream, plant.nq);
     if (st == CTGEN_OK) {
         st = ctgen_simulate(&req->cfg, &plant, &ctrl, &req->traj,

@@ -60,7 +60,11 @@
 /* ... and those of the robust laws. */
 #define S_ROBUST_LAW 128
 #define S_ROBUST (S_JOINT | S_ROBUST_LAW)
-#define S_LAWS (S_ADAPTIVE_LAW | S_ROBUST_LAW)
+/* ... and those of an adaptive law with gains of its own, Lambda and Kd (not
+ * an adaptive computed torque, whose gains are kp and kv). */
+#define S_LAMBDA_KD_LAW 256
+#define S_LAMBDA_KD (S_JOINT | S_LAMBDA_KD_LAW)
+#define S_LAWS (S_ADAPTIVE_LAW | S_ROBUST_LAW | S_LAMBDA_KD_LAW)
 
 /* clang-format off */
 #define CTGEN_SIM_OPTIONS(X) \
@@ -68,8 +72,8 @@
     X(KP, "kp", "law.kp", POSITIVE, GAINS, S_ANY, "V", "proportional gains [1/s^2], one per joint or six task gains (default 100)") \
     X(KV, "kv", "law.kv", POSITIVE, GAINS, S_ANY, "V", "derivative gains [1/s], one per joint or six task gains (default 20)") \
     X(KI, "ki", "law.ki", POSITIVE, JOINTS, S_ANY, "V", "integral gains of ct_pid [1/s^3] (0 < ki < kp kv) and pid_joint [N m/(rad s)] (default 100)") \
-    X(LAMBDA, "lambda", "adaptation.slope", POSITIVE, JOINTS, S_ADAPTIVE, "V", "adaptive laws: Lambda of s = e' + Lambda e [1/s] (default 10)") \
-    X(KD, "kd", "adaptation.kd", POSITIVE, JOINTS, S_ADAPTIVE, "V", "adaptive laws: Kd of tau = Yr theta_hat + Kd s [N m s/rad] (default 10 M_ii at q0, the controller's model)") \
+    X(LAMBDA, "lambda", "adaptation.slope", POSITIVE, JOINTS, S_LAMBDA_KD, "V", "slotine_li: Lambda of s = e' + Lambda e [1/s] (default 10)") \
+    X(KD, "kd", "adaptation.kd", POSITIVE, JOINTS, S_LAMBDA_KD, "V", "slotine_li: Kd of tau = Yr theta_hat + Kd s [N m s/rad] (default 10 M_ii at q0, the controller's model)") \
     X(GAMMA, "gamma", "adaptation.gamma", NONNEGATIVE, THETA, S_ADAPTIVE, "V", "adaptive laws: diagonal of Gamma, one or one per entry of theta_hat; 0 holds an entry at the model's value (default 10)") \
     X(THETA_MIN, "theta-min", "adaptation.lower", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: lower bounds of theta_hat, kept by projection; -inf for none (default -inf)") \
     X(THETA_MAX, "theta-max", "adaptation.upper", BOUND, THETA, S_ADAPTIVE, "V", "adaptive laws: upper bounds of theta_hat, kept by projection; inf for none (default inf)") \

@@ -559,9 +559,10 @@ int egeland3c_casadi_real_size(void);
  * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
 #define EGELAND3C_TASK_CONTROLLERS(X)
 #define EGELAND3C_HAS_KINEMATICS 0
-/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;
- * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output
- * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
+/* Every adaptive law above as X(name, computed torque): inputs q, dq, qr, dqr, ddqr, theta_hat,
+ * two gains (lambda, kd; with computed torque 1: kp, kv), gamma, then (computed torque 1) the
+ * measured ddq; outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's
+ * output (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
 #define EGELAND3C_ADAPTIVE_CONTROLLERS(X)
 #define EGELAND3C_NTHETA 0
 /* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */

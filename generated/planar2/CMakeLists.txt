@@ -34,6 +34,7 @@ add_library(planar2 STATIC
   planar2_ct_task.c
   planar2_osc.c
   planar2_slotine_li.c
+  planar2_adaptive_ct.c
   planar2_robust_ct.c
   planar2_dMu_dq.c
   planar2_lin_A1.c

@@ -595,7 +595,7 @@ int planar2_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
  *   in  5  theta_hat [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
  *   in  6  lambda  [2]      diagonal of lambda (1/s)
  *   in  7  kd      [2]      diagonal of kd (N m s/rad)
- *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (its unit squared per N m s; 0 holds the entry)
+ *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
  *   out 0  tau     [2]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [26]     dtheta_hat/dt, the estimate's derivative
  *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 209 SX instructions
@@ -618,6 +618,39 @@ int planar2_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define planar2_slotine_li_SZ_RES 2
 #define planar2_slotine_li_SZ_IW 0
 #define planar2_slotine_li_SZ_W 0
+/* planar2_adaptive_ct: Adaptive computed torque of Craig, Hsu and Sastry (1987), the computed-torque family's own: tau = M_hat(q) (ddqr + Kv e' + Kp e) + N_hat(q, dq) with M_hat, N_hat the model at the estimate theta_hat of the standard parameters (<r>_regressor's columns), dtheta_hat/dt = Gamma Y(q, dq, ddq)^T M_hat^-1 z, z = B^T P x = p12 e + p22 e' per joint with P of A^T P + P A = -I as for robust_ct, Y the regressor (Y theta = M ddq + N) at the measured accelerations ddq. The error obeys e'' + Kv e' + Kp e = M_hat^-1 Y (theta - theta_hat), and V = x^T P x + theta_tilde^T Gamma^-1 theta_tilde has dV/dt = -|x|^2: e goes to zero while M_hat stays invertible (bound theta_hat). theta_hat is controller state the caller owns; ddq is read by the update only.
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr      [2]      reference positions
+ *   in  3  dqr     [2]      reference velocities
+ *   in  4  ddqr    [2]      reference accelerations
+ *   in  5  theta_hat [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  kp      [2]      diagonal of kp (1/s^2)
+ *   in  7  kv      [2]      diagonal of kv (1/s)
+ *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
+ *   in  9  ddq     [2]      measured joint accelerations (rad/s^2), read by dtheta_hat only
+ *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   out 1  dtheta_hat [26]     dtheta_hat/dt, the estimate's derivative
+ *   work: sz_arg 10, sz_res 2, sz_iw 0, sz_w 0; 241 SX instructions
+ */
+int planar2_adaptive_ct(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_adaptive_ct_checkout(void);
+void planar2_adaptive_ct_release(int mem);
+void planar2_adaptive_ct_incref(void);
+void planar2_adaptive_ct_decref(void);
+casadi_int planar2_adaptive_ct_n_in(void);
+casadi_int planar2_adaptive_ct_n_out(void);
+casadi_real planar2_adaptive_ct_default_in(casadi_int i);
+const char* planar2_adaptive_ct_name_in(casadi_int i);
+const char* planar2_adaptive_ct_name_out(casadi_int i);
+const casadi_int* planar2_adaptive_ct_sparsity_in(casadi_int i);
+const casadi_int* planar2_adaptive_ct_sparsity_out(casadi_int i);
+int planar2_adaptive_ct_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_adaptive_ct_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_adaptive_ct_SZ_ARG 10
+#define planar2_adaptive_ct_SZ_RES 2
+#define planar2_adaptive_ct_SZ_IW 0
+#define planar2_adaptive_ct_SZ_W 0
 /* planar2_robust_ct: Robust computed torque, the outer loop of Lewis et al. (the saturation-type robust term of Corless and Leitmann, Spong and Vidyasagar): tau = M(q) (ddqr + Kv e' + Kp e + w) + N(q, dq), w = rho z / |z| outside the boundary layer |z| <= eps and rho z / eps inside, z = B^T P x per joint = p12 e + p22 e' with P of A^T P + P A = -I for x = (e, e'), A = [[0, 1], [-kp, -kv]] (p12 = 1/(2 kp), p22 = (1 + 1/kp)/(2 kv)); by M and N of the Lagrange derivation. If the model error's acceleration eta = M_plant^-1 ((M_plant - M) u + N_plant - N) stays within rho, V = x^T P x decreases outside |x|^2 <= rho eps / 2: e is uniformly ultimately bounded (docs/controllers.md).
  *   in  0  q       [2]      joint positions (rad or m)
  *   in  1  dq      [2]      joint velocities (rad/s or m/s)
@@ -929,7 +962,7 @@ int planar2_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(adaptive_ct) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */
@@ -938,12 +971,16 @@ int planar2_casadi_real_size(void);
  * <R>_HAS_KINEMATICS: 1 when <r>_fk, <r>_J, <r>_Jdot_dq and <r>_Lambda exist (a chain). */
 #define PLANAR2_TASK_CONTROLLERS(X) X(ct_task) X(osc)
 #define PLANAR2_HAS_KINEMATICS 1
-/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;
- * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output
- * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
-#define PLANAR2_ADAPTIVE_CONTROLLERS(X) X(slotine_li)
+/* Every adaptive law above as X(name, computed torque): inputs q, dq, qr, dqr, ddqr, theta_hat,
+ * two gains (lambda, kd; with computed torque 1: kp, kv), gamma, then (computed torque 1) the
+ * measured ddq; outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's
+ * output (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */
+#define PLANAR2_ADAPTIVE_CONTROLLERS(X) X(slotine_li, 0) X(adaptive_ct, 1)
 #define PLANAR2_NTHETA 26
 #define PLANAR2_THETA_NAMES {"m1", "mx1", "my1", "mz1", "Ixx1", "Ixy1", "Iyy1", "Ixz1", "Iyz1", "Izz1", "m2", "mx2", "my2", "mz2", "Ixx2", "Ixy2", "Iyy2", "Ixz2", "Iyz2", "Izz2", "fv1", "fc1", "Ia1", "fv2", "fc2", "Ia2"}
+/* The power k of the length in each entry's unit, kg m^k: an adaptive computed torque's
+ * default Gamma scales by it (ctgen_defaults.h). */
+#define PLANAR2_THETA_LENGTH_POWERS {0, 1, 1, 1, 2, 2, 2, 2, 2, 2, 0, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2}
 /* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */
 #define PLANAR2_ROBUST_CONTROLLERS(X) X(robust_ct)
 

@@ -34,6 +34,7 @@ add_library(puma560 STATIC
   puma560_ct_task.c
   puma560_osc.c
   puma560_slotine_li.c
+  puma560_adaptive_ct.c
   puma560_robust_ct.c
   puma560_dMu_dq.c
   puma560_lin_A1.c

@@ -34,6 +34,7 @@ add_library(stanford STATIC
   stanford_ct_task.c
   stanford_osc.c
   stanford_slotine_li.c
+  stanford_adaptive_ct.c
   stanford_robust_ct.c
   stanford_dMu_dq.c
   stanford_lin_A1.c

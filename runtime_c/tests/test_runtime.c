@@ -295,11 +295,21 @@ static int torque_is_state(void *ctx, ctgen_real t, const ctgen_real *q,
 }
 
 static int state_rate_one(void *ctx, ctgen_real t, const ctgen_real *q,
-                          const ctgen_real *dq, const ctgen_real *z,
+                          const ctgen_real *dq, const ctgen_real *ddq, const ctgen_real *z,
                           const ctgen_reference *ref, ctgen_real *zdot)
 {
-    (void)ctx; (void)t; (void)q; (void)dq; (void)z; (void)ref;
+    (void)ctx; (void)t; (void)q; (void)dq; (void)ddq; (void)z; (void)ref;
     zdot[0] = 1;
+    return 0;
+}
+
+/* z' = the measured acceleration: z - z0 integrates what the loop reports. */
+static int state_rate_acceleration(void *ctx, ctgen_real t, const ctgen_real *q,
+                                   const ctgen_real *dq, const ctgen_real *ddq, const ctgen_real *z,
+                                   const ctgen_reference *ref, ctgen_real *zdot)
+{
+    (void)ctx; (void)t; (void)q; (void)dq; (void)z; (void)ref;
+    zdot[0] = ddq[0];
     return 0;
 }
 
@@ -582,7 +592,7 @@ static void test_controller_state_start_and_projection(tally *tl)
     CHECK(tl, ctgen_controller_initial_state(&law, &z) == CTGEN_OK && z == R(0.3));
     CHECK(tl, ctgen_trajectory_eval(&traj, 0, &ref) == CTGEN_OK);
     for (k = 0; k < 3; ++k) {
-        CHECK(tl, ctgen_controller_step(&law, 0, R(0.5), &q, &dq, &ref, NULL, &z, &tau) == CTGEN_OK);
+        CHECK(tl, ctgen_controller_step(&law, 0, R(0.5), &q, &dq, NULL, &ref, NULL, &z, &tau) == CTGEN_OK);
     }
     CHECK(tl, z == R(0.3) && tau == R(0.3));
     law.state0 = NULL;
@@ -629,6 +639,43 @@ static void test_self_stepping_plant(tally *tl)
 
     plant.step = NULL;
     CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_ERR_ARG);
+}
+
+/* A controller that reads the measured accelerations: at every RK4 stage the
+ * plant's own (tau = t on q'' = tau: z' = t, z = t^2 / 2 exactly), where the
+ * torque is held the mean over the last step (tau_k = k h held: the mean is
+ * (k - 1) h, so z_N = h^2 (N - 1)(N - 2) / 2), and the firmware step refuses
+ * to advance such a law without them. */
+static void test_measured_acceleration(tally *tl)
+{
+    static stepping_plant sp;
+    ctgen_sim_config cfg = make_config(CTGEN_TIMING_CONTINUOUS, 0.5, 0.001);
+    ctgen_plant plant = make_plant(double_integrator, NULL);
+    ctgen_controller law = make_law(torque_is_time);
+    ctgen_trajectory traj = unit_sine();
+    ctgen_reference ref;
+    ctgen_sim_result res;
+    ctgen_real z = 0, tau = 0, q = 0, dq = 0, ddq = R(2);
+
+    law.n_state = 1;
+    law.state_deriv = state_rate_acceleration;
+    law.uses_acceleration = 1;
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK_CLOSE(tl, res.z[0], 0.125, TOL(1e-13), "continuous: the stage's acceleration");
+    CHECK_CLOSE(tl, res.z[0], res.dq[0], TOL(1e-13), "continuous: z = dq - dq0");
+
+    plant = make_plant(NULL, &sp);
+    plant.step = exact_step;
+    memset(&sp, 0, sizeof sp);
+    CHECK(tl, ctgen_simulate(&cfg, &plant, &law, &traj, NULL, NULL, &res) == CTGEN_OK);
+    CHECK_CLOSE(tl, res.z[0], 0.001 * 0.001 * 499.0 * 498.0 / 2, TOL(1e-12),
+                "self-stepping: the mean acceleration over the last step, one step late");
+
+    CHECK(tl, ctgen_trajectory_eval(&traj, 0, &ref) == CTGEN_OK);
+    CHECK(tl, ctgen_controller_step(&law, 0, R(0.5), &q, &dq, NULL, &ref, NULL, &z, &tau) == CTGEN_ERR_ARG);
+    CHECK(tl, ctgen_controller_step(&law, 0, 0, &q, &dq, NULL, &ref, NULL, &z, &tau) == CTGEN_OK);
+    CHECK(tl, ctgen_controller_step(&law, 0, R(0.5), &q, &dq, &ddq, &ref, NULL, &z, &tau) == CTGEN_OK);
+    CHECK(tl, z == R(1));
 }
 
 static void test_config_checks(tally *tl)
@@ -915,6 +962,7 @@ int main(void)
     test_book_and_continuous(&tl);
     test_controller_state(&tl);
     test_self_stepping_plant(&tl);
+    test_measured_acceleration(&tl);
     test_config_checks(&tl);
     test_logging_cadence(&tl);
     test_failures(&tl);

@@ -1,8 +1,9 @@
-"""The adaptive laws of the catalog (slotine_li) against Pinocchio at an estimate
+"""The adaptive laws of the catalog (slotine_li, adaptive_ct) against Pinocchio at an estimate
 theta_hat that is not the arm's: the torque from Pinocchio's M, C and g of the bodies
-theta_hat describes, the estimate's rate from the Slotine-Li regressor; the law's one-pass
+theta_hat describes, the estimate's rate from the Slotine-Li regressor (slotine_li) or the
+standard regressor and Pinocchio's M of the estimate (adaptive_ct); the law's one-pass
 recursion (ctgen.dynamics.slotine_li) against the AD construction of the same quantities; and
-Slotine and Li's Lyapunov function non-increasing along a closed loop integrated here."""
+each law's Lyapunov function non-increasing along a closed loop integrated here."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from conftest import arm_spec
 from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_lyapunov
 
 from ctgen import spec
 from ctgen.codegen import functions, laws, pipeline, regressor
@@ -31,6 +33,7 @@ class _Arm:
         self.model = pipeline.symbolic_model(self.spec)
         self.n = self.spec.nq
         self.law = laws.adaptive_law_function(self.model, laws.law("slotine_li")).function
+        self.adaptive_ct = laws.adaptive_law_function(self.model, laws.law("adaptive_ct")).function
         rng = np.random.default_rng(31)
         nominal = standard_values(self.model.chain, self.spec.parameter_values)
         self.theta = nominal * rng.uniform(0.7, 1.3, nominal.size)  # the estimate: not the arm
@@ -77,6 +80,39 @@ def test_slotine_li_is_pinocchios_m_c_g_of_the_estimate_plus_kd_s(arm):
         # checked column by column against the regressor of the generated Yr
         Yr = np.array(regressor.slotine_li_function(arm.model).function(q, dq, dq_r, ddq_r))
         assert relative_error(rate, arm.gamma * (Yr.T @ s)) < EXACT_TOLERANCE
+
+
+def _lyapunov_z(kp, kv, e, de) -> np.ndarray:
+    """B^T P x per joint, P solving A^T P + P A = -I for A = [[0, 1], [-kp, -kv]] (scipy's
+    Bartels-Stewart, not the closed form the law uses)."""
+    out = []
+    for kp_i, kv_i, e_i, de_i in zip(kp, kv, e, de):
+        A = np.array([[0.0, 1.0], [-kp_i, -kv_i]])
+        P = solve_continuous_lyapunov(A.T, -np.eye(2))
+        out.append((P @ [e_i, de_i])[1])
+    return np.array(out)
+
+
+def test_adaptive_ct_is_pinocchios_computed_torque_of_the_estimate(arm):
+    """Craig, Hsu and Sastry's law at theta_hat: tau = M(theta_hat) v + C(theta_hat) dq +
+    g(theta_hat) + F(dq), v = ddqr + Kv e' + Kp e (Pinocchio of the bodies theta_hat
+    describes), and dtheta_hat = Gamma Y(q, dq, ddq)^T M(theta_hat)^-1 z with Y the generated
+    standard regressor at the measured ddq and z = B^T P x from scipy's Lyapunov solver."""
+    rng = np.random.default_rng(36)
+    ref, n = arm.ref, arm.n
+    Y_of = regressor.regressor_function(arm.model).function
+    for q, dq, ddqr, ddq in random_states(n, SAMPLES, seed=37):
+        qr, dqr = q + rng.normal(0, 0.1, n), dq + rng.normal(0, 0.3, n)
+        kp, kv = rng.uniform(20, 200, n), rng.uniform(5, 30, n)
+        e, de = qr - q, dqr - dq
+        tau, rate = (np.array(x).ravel() for x in arm.adaptive_ct(q, dq, qr, dqr, ddqr, arm.theta, kp, kv,
+                                                                  arm.gamma, ddq))
+        v = ddqr + kv * de + kp * e
+        expected = ref.M(q) @ v + ref.C(q, dq) @ dq + ref.G(q) + arm.friction(dq)
+        assert relative_error(tau, expected) < EXACT_TOLERANCE
+        w = np.linalg.solve(ref.M(q), _lyapunov_z(kp, kv, e, de))
+        Y = np.array(Y_of(q, dq, ddq))
+        assert relative_error(rate, arm.gamma * (Y.T @ w)) < EXACT_TOLERANCE
 
 
 def test_slotine_li_regressor_times_the_estimate_is_pinocchios(arm):
@@ -179,3 +215,56 @@ def test_slotine_li_lyapunov_function_does_not_increase():
     assert np.max(np.diff(V)) < 1e-8 * V[0]  # the integrator's error, not the law's
     # s goes to zero (Barbalat); theta_tilde need not without persistent excitation
     assert tracking[-1] < 1e-3 * tracking[0]
+
+
+def test_adaptive_ct_lyapunov_function_decreases_by_the_tracking_error():
+    """planar2 whose tip mass is 1.5 kg, adaptive_ct's estimate starting at the spec's 1 kg,
+    the tip body's ten entries adapting, the update fed the plant's own acceleration: along
+    the closed loop (integrated here, tight tolerances) V = x^T P x + theta_tilde^T Gamma^-1
+    theta_tilde never rises by more than the integrator's error, and V(end) - V(0) is the
+    integral of -|x|^2 (A^T P + P A = -I)."""
+    from ctgen.codegen.pipeline import GenerationOptions
+
+    arm = spec.load("planar2")
+    model = pipeline.symbolic_model(arm, GenerationOptions(symbolic_parameters=True))
+    n, law = arm.nq, laws.adaptive_law_function(model, laws.law("adaptive_ct")).function
+    fd = functions.forward_dynamics_function(model).function
+    nominal = dict(arm.parameters)
+    plant_p = np.array([{**nominal, "m2": 1.5}[k] for k in model.parameter_names])
+    truth = standard_values(model.chain, {arm.symbols[k]: v for k, v in zip(model.parameter_names, plant_p)})
+    start = standard_values(model.chain, arm.parameter_values)
+    gamma = np.zeros(truth.size)
+    gamma[10:20] = 5.0
+    p = np.array([nominal[k] for k in model.parameter_names])
+    kp, kv = np.full(n, 25.0), np.full(n, 10.0)
+    P = [solve_continuous_lyapunov(np.array([[0.0, 1.0], [-a, -b]]).T, -np.eye(2)) for a, b in zip(kp, kv)]
+
+    def reference(t):
+        return np.sin(t) * np.array([1, 1]), np.cos(t) * np.array([1, 1]), -np.sin(t) * np.array([1, 1])
+
+    def rhs(t, x):
+        q, dq, theta = x[:n], x[n:2 * n], x[2 * n:]
+        qr, dqr, ddqr = reference(t)
+        tau = np.array(law(q, dq, qr, dqr, ddqr, theta, kp, kv, gamma, np.zeros(n), p)[0]).ravel()
+        ddq = np.array(fd(q, dq, tau, plant_p)).ravel()
+        rate = np.array(law(q, dq, qr, dqr, ddqr, theta, kp, kv, gamma, ddq, p)[1]).ravel()
+        return np.concatenate([dq, ddq, rate])
+
+    def terms(t, x) -> tuple[float, float, float]:
+        """x^T P x, theta_tilde^T Gamma^-1 theta_tilde, |x|^2."""
+        q, dq, theta = x[:n], x[n:2 * n], x[2 * n:]
+        qr, dqr, _ = reference(t)
+        errors = [np.array([a, b]) for a, b in zip(qr - q, dqr - dq)]
+        tilde = (theta - truth)[gamma > 0]
+        return (sum(xi @ Pi @ xi for xi, Pi in zip(errors, P)), tilde @ (tilde / gamma[gamma > 0]),
+                sum(xi @ xi for xi in errors))
+
+    x0 = np.concatenate([[0.3, -0.2], [0.0, 0.0], start])
+    run = solve_ivp(rhs, (0, 6), x0, t_eval=np.linspace(0, 6, 1201), rtol=1e-10, atol=1e-12, method="DOP853")
+    tracking, estimate, rate = np.array([terms(t, x) for t, x in zip(run.t, run.y.T)]).T
+    V = tracking + estimate
+    assert run.success and tracking[0] > 0.01
+    assert np.max(np.diff(V)) < 1e-8 * V[0]
+    integral = np.sum((rate[1:] + rate[:-1]) / 2 * np.diff(run.t))
+    assert V[-1] - V[0] == pytest.approx(-integral, rel=1e-3)
+    assert tracking[-1] < 0.05 * tracking[0]  # it did decrease: the test is not about a loop at rest

@@ -36,7 +36,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq",
                                                   "fk", "J", "Jdot_dq", "fk_J", "Lambda", "ct_pd",
                                                   "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
-                                                  "ct_task", "osc", "slotine_li", "robust_ct", "dMu_dq", "lin_A1", "lin_A2",
+                                                  "ct_task", "osc", "slotine_li", "adaptive_ct", "robust_ct", "dMu_dq", "lin_A1", "lin_A2",
                                                   "lin_F", "regressor", "regressor_base", "regressor_sl", "regressor_sl_base",
                                                   "theta")]
     for f in fset:

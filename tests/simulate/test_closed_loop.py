@@ -335,19 +335,79 @@ def _worst_last_5_s(result) -> float:
     return float(np.abs(result.block("e")[result.t >= 15.0]).max())
 
 
+@pytest.mark.parametrize("law", ["slotine_li", "adaptive_ct"])
 @pytest.mark.parametrize("name", ["ur5", "panda"])
-def test_slotine_li_tracks_an_unknown_tool_twenty_times_better_than_ct_pd_and_weighs_it(excited_arms, name):
+def test_adaptive_laws_track_an_unknown_tool_twenty_times_better_than_ct_pd_and_weigh_it(excited_arms, name, law):
     """Issue 21's first check: a 2 kg tool the controller does not know, on an excitation
     trajectory; the worst |e| of the last 5 s of 20 s is below 1/20 of ct_pd's, with and
     without the identification docs' noise, and the estimate of the payload body's mass,
-    less where it started, is the tool's 2 kg within 5 %."""
+    less where it started, is the tool's 2 kg within 5 %; the run follows the file's
+    reference (qr logged as ct_pd's)."""
     arm, path = excited_arms[name]
-    fixed = _worst_last_5_s(_tool_run(arm, path, "ct_pd"))
+    fixed = _tool_run(arm, path, "ct_pd")
     for noise in ({}, DOCS_NOISE):
-        adaptive = _tool_run(arm, path, "slotine_li", noise)
-        assert _worst_last_5_s(adaptive) < fixed / 20, (name, noise)
+        adaptive = _tool_run(arm, path, law, noise)
+        assert np.array_equal(adaptive.block("qr"), fixed.block("qr"))
+        assert _worst_last_5_s(adaptive) < _worst_last_5_s(fixed) / 20, (name, noise)
         mass = adaptive.theta_hat(f"m{arm.nq}")
         assert abs((mass[-1] - mass[0]) - UNKNOWN_TOOL[0]) < 0.05 * UNKNOWN_TOOL[0], (name, noise, mass[-1] - mass[0])
+
+
+def test_an_adaptive_run_follows_a_csv_reference(tmp_path):
+    """A regression: an adaptive law's scope bits once hid the reference's, and every
+    adaptive run followed the default sine whatever --trajectory said. qr logged at the
+    samples of a CSV reference is the file's, for every law kind."""
+    from ctgen import spec
+    from ctgen.simulate.closed_loop import simulate_spec
+
+    t = np.linspace(0.0, 1.0, 11)
+    rows = np.column_stack([t, 0.2 * t, -0.1 * t, 0.2 + 0 * t, -0.1 + 0 * t, 0 * t, 0 * t])
+    path = tmp_path / "ramp.csv"
+    path.write_text("t,qr1,qr2,dqr1,dqr2,ddqr1,ddqr2\n" + "".join(",".join(map(repr, r.tolist())) + "\n" for r in rows))
+    for law in ("ct_pd", "slotine_li", "adaptive_ct", "robust_ct"):
+        fields = {"law.controller": law, "reference.kind": "csv", "reference.file": str(path), "timing.duration": 1.0}
+        result = simulate_spec(spec.load("planar2"), from_fields({**fields, "robust.rho": 0.0} if law == "robust_ct"
+                                                                  else fields))
+        at_samples = np.isin(np.round(result.t, 9), np.round(t, 9))
+        np.testing.assert_allclose(result.block("qr")[at_samples], rows[:, 1:3], rtol=0, atol=1e-15, err_msg=law)
+
+
+def test_adaptive_ct_lyapunov_function_decreases_in_the_runtime_loop():
+    """adaptive_ct in the C runtime's loop, continuous timing (the update fed each RK4
+    stage's own acceleration): planar2 carrying 0.5 kg the controller does not know,
+    every entry adapting; V = x^T P x + theta_tilde^T Gamma^-1 theta_tilde with the plant's
+    theta never rises by more than the integrator's error and falls by the integral of
+    |x|^2 (A^T P + P A = -I, P from scipy)."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    from ctgen import spec
+    from ctgen.build.cache import cached_generation
+    from ctgen.build.host import load_library
+    from ctgen.simulate.closed_loop import simulate_spec
+    from ctgen.spec.payload import Payload, attach
+
+    planar2, payload = spec.load("planar2"), Payload.from_values([0.5, 0.2, 0.0, 0.0])
+    gamma, kp, kv, amplitude, phase = 2.0, 25.0, 10.0, 0.3, [0.0, np.pi / 2]
+    result = simulate_spec(planar2, from_fields({
+        "law.controller": "adaptive_ct", "plant.payload": payload, "timing.mode": "continuous",
+        "timing.duration": 4.0, "adaptation.adapt": "base", "adaptation.gamma": [gamma],
+        "law.kp": [kp], "law.kv": [kv], "reference.amplitude": [amplitude], "reference.period": 2.0,
+        "reference.phase": phase, "initial.q": [0.1, 0.2]}))
+    loaded = attach(planar2, payload, "test", "payload")
+    theta = np.asarray(load_library(cached_generation(loaded)[0], loaded.name, ("theta",)).theta(), float).ravel()
+    estimate = np.column_stack([result.theta_hat(name) for name in result.adapted])
+    assert estimate.shape[1] == theta.size
+    P = solve_continuous_lyapunov(np.array([[0.0, 1.0], [-kp, -kv]]).T, -np.eye(2))
+    # the reference's velocity in closed form: qr_i = a sin(pi t + phase_i)
+    dqr = amplitude * np.pi * np.cos(np.pi * result.t[:, None] + np.asarray(phase)[None, :])
+    x = np.stack([result.block("e"), dqr - result.block("dq")], axis=-1)  # (rows, joint, 2)
+    tracking = np.einsum("rja,ab,rjb->r", x, P, x)
+    V = tracking + np.sum((estimate - theta) ** 2, axis=1) / gamma
+    rate = np.sum(x ** 2, axis=(1, 2))
+    assert np.diff(V).max() < 1e-9 * V[0]
+    integral = np.sum((rate[1:] + rate[:-1]) / 2 * np.diff(result.t))
+    assert V[-1] - V[0] == pytest.approx(-integral, rel=1e-3)
+    assert V[-1] < 0.95 * V[0]  # it did decrease (0.853 -> 0.761): the test is not about a loop at rest
 
 
 def test_projection_keeps_the_estimate_inside_its_bounds():

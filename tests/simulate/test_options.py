@@ -38,7 +38,7 @@ COMPANIONS = {"timing.sample_period": {"timing.mode": "sampled"},
               "disturbance.period": {"disturbance.amplitude": [0.5]},
               "robust.eps": {"robust.rho": 2.0}}
 #: The law a run needs to use the options of a kind of law (their scope's entry).
-LAW_OF_SCOPE = {run.ADAPTIVE_SCOPE: "slotine_li", run.ROBUST_SCOPE: "robust_ct"}
+LAW_OF_SCOPE = {run.ADAPTIVE_SCOPE: "slotine_li", run.LAMBDA_KD_SCOPE: "slotine_li", run.ROBUST_SCOPE: "robust_ct"}
 #: Sample values chosen by field where the kind alone cannot say: bounds of theta_hat that
 #: contain planar2's own values (the estimate starts there).
 BY_FIELD = {"adaptation.lower": [-100.0], "adaptation.upper": [100.0]}

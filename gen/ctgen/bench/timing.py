@@ -34,6 +34,7 @@ from ctgen.bench import pinocchio_casadi
 from ctgen.bench.pinocchio_casadi import pinocchio_prefix
 from ctgen.build import host
 from ctgen.build.cache import cached_generation
+from ctgen.codegen.laws import law_names
 from ctgen.codegen.pipeline import GenerationOptions, emit_code, lower_functions
 from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
@@ -153,10 +154,11 @@ class BenchReport:
             rows.append(f"{name:<26} {ns:>9.1f} {self.instructions.get(name, 0):>10d} "
                         f"{self.source_bytes.get(name, 0):>10d} {self.object_bytes.get(name, 0):>13d}")
         ct = self.ns_per_call[f"{self.robot}_ct_pd"]
-        adaptive = self.ns_per_call.get(f"{self.robot}_slotine_li")
-        if adaptive is not None:
-            rows.append(f"slotine_li / ct_pd, time ratio = {adaptive / ct:.2f} (the adaptive law: its torque and the "
-                        "estimate's rate, 13 per joint)")
+        for law in law_names("adaptive"):
+            adaptive = self.ns_per_call.get(f"{self.robot}_{law}")
+            if adaptive is not None:
+                rows.append(f"{law} / ct_pd, time ratio = {adaptive / ct:.2f} (an adaptive law: its torque and the "
+                            "estimate's rate, 13 per joint)")
         for quantity, (ns, count) in self.other_formulation.items():
             other = "lagrange" if self.formulation == "newton-euler" else "newton-euler"
             timed = f"{ns:>9.1f}" if ns is not None else f"{'-':>9}"

@@ -591,10 +591,11 @@ def call_comparison_lines(label: str, reference_output: str, other_output: str, 
 
 
 #: The closed loops ``build --run`` runs on the target and on the host, each (label, ctgen_sim
-#: arguments): Example 3.4-1, then an adaptive and a robust law (1 s each: their own state
-#: and term on the target), when the robot has them.
+#: arguments): Example 3.4-1, then the adaptive laws and a robust law (1 s each: their own
+#: state, the measured accelerations and the robust term on the target), when the robot has them.
 CROSS_RUNS = (("Example 3.4-1", ("--controller", "ct_pd")),
               ("slotine_li", ("--controller", "slotine_li", "--duration", "1")),
+              ("adaptive_ct", ("--controller", "adaptive_ct", "--duration", "1")),
               ("robust_ct", ("--controller", "robust_ct", "--rho", "5", "--duration", "1")))
 
 

@@ -53,7 +53,7 @@ from ctgen.codegen.ports import (
     tau_port,
     vector,
 )
-from ctgen.dynamics.regressor import standard_count, standard_names
+from ctgen.dynamics.regressor import length_powers, standard_count, standard_names
 from ctgen.dynamics.slotine_li import slotine_li_terms
 from ctgen.dynamics.symbolic import SymbolicModel
 
@@ -122,6 +122,8 @@ class AdaptiveTerms:
         The law's gains by port name, shape (n, 1) each.
     gamma : casadi.SX, shape (13 n, 1)
         The diagonal of the adaptation gain Gamma; 0 holds an entry of theta_hat fixed.
+    ddq : casadi.SX, shape (n, 1), or None
+        The measured accelerations, for a law that reads them (``measured_acceleration``).
     """
 
     model: SymbolicModel
@@ -131,6 +133,7 @@ class AdaptiveTerms:
     theta: ca.SX
     gains: dict
     gamma: ca.SX
+    ddq: ca.SX | None = None
 
 
 def _slotine_li(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
@@ -142,6 +145,29 @@ def _slotine_li(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
     s = t.de + lam * t.e
     estimate, rate = slotine_li_terms(t.model.chain, t.model.algebra, s, t.ddqr + lam * t.de, t.theta)
     return estimate + kd * s, t.gamma * rate
+
+
+def _inverse_dynamics_of(t: AdaptiveTerms, ddq) -> ca.SX:
+    """M(q) ddq + N(q, dq) at the estimate theta_hat: the Slotine-Li recursion at s = 0,
+    where Yr(q, dq, dq, ddq) is the standard regressor Y(q, dq, ddq)."""
+    zero = ca.SX.zeros(t.model.nq, 1)
+    return slotine_li_terms(t.model.chain, t.model.algebra, zero, ddq, t.theta)[0]
+
+
+def _adaptive_ct(t: AdaptiveTerms) -> tuple[ca.SX, ca.SX]:
+    """Craig, Hsu and Sastry (1987) with Lyapunov's filtered error: tau = M_hat (ddqr + Kv
+    e' + Kp e) + N_hat at theta_hat, dtheta_hat/dt = Gamma Y(q, dq, ddq)^T M_hat^-1 z with z =
+    B^T P x = p12 e + p22 e' (:func:`lyapunov_blocks`) and ddq the measured accelerations.
+    Y^T w is the reverse-mode gradient of w^T (M ddq + N) in theta (linear in theta, so
+    theta drops out), M_hat the Jacobian of the torque in the acceleration."""
+    kp, kv = t.gains["kp"], t.gains["kv"]
+    n = t.model.nq
+    acceleration = ca.SX.sym("a", n)
+    m_hat = ca.jacobian(_inverse_dynamics_of(t, acceleration), acceleration)
+    _, p12, p22 = lyapunov_blocks(kp, kv)
+    w = ldl_solve(m_hat, p12 * t.e + p22 * t.de)
+    rate = ca.jtimes(_inverse_dynamics_of(t, t.ddq), t.theta, w, True)
+    return _inverse_dynamics_of(t, t.ddqr + kv * t.de + kp * t.e), t.gamma * rate
 
 
 @dataclass(frozen=True)
@@ -205,6 +231,9 @@ class ControlLaw:
     gains : tuple of (str, str)
         An adaptive law's gains besides gamma, each a vector over the joints: (port name,
         unit).
+    measured_acceleration : bool
+        An adaptive law whose update reads the measured accelerations ddq (an input after
+        gamma); its gains are then the computed-torque kp, kv.
     """
 
     name: str
@@ -216,6 +245,7 @@ class ControlLaw:
     torque: Callable[[LawTerms], ca.SX]
     space: str = "joint"
     gains: tuple = ()
+    measured_acceleration: bool = False
 
 
 def approximate_model(model: SymbolicModel) -> tuple[ca.SX, ca.SX]:
@@ -333,6 +363,19 @@ CONTROL_LAWS = (
         "the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: "
         "s and e go to zero whatever theta_hat starts at.",
         _slotine_li, "adaptive", gains=(("lambda", "1/s"), ("kd", "N m s/rad"))),
+    ControlLaw(
+        "adaptive_ct", True, False, ACCELERATION_GAINS,
+        "tau = M_hat (ddqr + Kv e' + Kp e) + N_hat, dtheta_hat/dt = Gamma Y(q, dq, ddq)^T M_hat^-1 z "
+        "(Craig, Hsu and Sastry 1987)",
+        "Adaptive computed torque of Craig, Hsu and Sastry (1987), the computed-torque family's own: "
+        "tau = M_hat(q) (ddqr + Kv e' + Kp e) + N_hat(q, dq) with M_hat, N_hat the model at the estimate "
+        "theta_hat of the standard parameters (<r>_regressor's columns), dtheta_hat/dt = Gamma Y(q, dq, "
+        "ddq)^T M_hat^-1 z, z = B^T P x = p12 e + p22 e' per joint with P of A^T P + P A = -I as for "
+        "robust_ct, Y the regressor (Y theta = M ddq + N) at the measured accelerations ddq. The error "
+        "obeys e'' + Kv e' + Kp e = M_hat^-1 Y (theta - theta_hat), and V = x^T P x + theta_tilde^T "
+        "Gamma^-1 theta_tilde has dV/dt = -|x|^2: e goes to zero while M_hat stays invertible (bound "
+        "theta_hat). theta_hat is controller state the caller owns; ddq is read by the update only.",
+        _adaptive_ct, "adaptive", gains=(("kp", "1/s^2"), ("kv", "1/s")), measured_acceleration=True),
     ControlLaw(
         "robust_ct", True, False, ACCELERATION_GAINS,
         "tau = M (ddqr + Kv e' + Kp e + w) + N, w = rho z / max(|z|, eps), z = B^T P x (robust outer loop)",
@@ -457,8 +500,11 @@ def adaptive_law_function(model: SymbolicModel, control_law: ControlLaw) -> Gene
                                           "<r>_regressor's columns (10 per body, then fv, fc, Ia per joint)"), theta)]
     inputs += [(vector(name, n, f"diagonal of {name} ({unit})"), gains[name]) for name, unit in control_law.gains]
     inputs.append((vector("gamma", width, "diagonal of the adaptation gain Gamma, per entry of theta_hat "
-                                          "(its unit squared per N m s; 0 holds the entry)"), gamma))
-    terms = AdaptiveTerms(model, qr - model.q, dqr - model.dq, ddqr, theta, gains, gamma)
+                                          "(0 holds the entry)"), gamma))
+    ddq = ca.SX.sym("ddq", n) if control_law.measured_acceleration else None
+    if ddq is not None:
+        inputs.append((vector("ddq", n, "measured joint accelerations (rad/s^2), read by dtheta_hat only"), ddq))
+    terms = AdaptiveTerms(model, qr - model.q, dqr - model.dq, ddqr, theta, gains, gamma, ddq)
     tau, rate = control_law.torque(terms)
     outputs = [(tau_port(n), tau), (vector("dtheta_hat", width, "dtheta_hat/dt, the estimate's derivative"), rate)]
     return make_function(model, control_law.name, inputs, outputs, control_law.doc)
@@ -490,7 +536,7 @@ def controller_list_macro(robot: str, quantities: tuple, nq: int) -> str:
                        for c in CONTROL_LAWS if c.space == "joint")
     tasks = " ".join(f"X({c.name})" for c in CONTROL_LAWS if c.space == "task" and c.name in quantities)
     return (_joint_and_task_macros(upper, entries, tasks, quantities)
-            + adaptive_macros(upper, tuple(c.name for c in CONTROL_LAWS
+            + adaptive_macros(upper, tuple(c for c in CONTROL_LAWS
                                            if c.space == "adaptive" and c.name in quantities),
                               nq, "theta" in quantities)
             + "/* Every robust law above as X(name): inputs q, dq, qr, dqr, ddqr, kp, kv, rho, eps. */\n"
@@ -508,18 +554,23 @@ def _joint_and_task_macros(upper: str, entries: str, tasks: str, quantities: tup
             f"#define {upper}_HAS_KINEMATICS {int('fk' in quantities)}\n")
 
 
-def adaptive_macros(upper: str, names: tuple, nq: int, has_theta: bool) -> str:
-    """``<R>_ADAPTIVE_CONTROLLERS(X) X(slotine_li)``, every adaptive law; ``<R>_NTHETA``, the
-    length of their estimate theta_hat (0 without bodies), and ``<R>_THETA_NAMES``, its
-    entries' names (the regressor's columns), for the runtime's binding and the CSV
-    columns ``theta_hat.<name>``."""
-    laws = " ".join(f"X({name})" for name in names)
+def adaptive_macros(upper: str, laws_emitted: tuple, nq: int, has_theta: bool) -> str:
+    """``<R>_ADAPTIVE_CONTROLLERS(X) X(slotine_li, 0) X(adaptive_ct, 1)``, every adaptive law
+    of ``laws_emitted`` (ControlLaw records) as X(name, an adaptive computed torque: gains kp,
+    kv and the measured ddq); ``<R>_NTHETA``, the length of their estimate theta_hat (0
+    without bodies), and ``<R>_THETA_NAMES``, its entries' names (the regressor's columns),
+    for the runtime's binding and the CSV columns ``theta_hat.<name>``."""
+    laws = " ".join(f"X({c.name}, {int(c.measured_acceleration)})" for c in laws_emitted)
     theta = standard_names(nq) if has_theta else ()
-    text = ("/* Every adaptive law above as X(name): inputs q, dq, qr, dqr, ddqr, theta_hat, lambda, kd, gamma;\n"
-            " * outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's output\n"
-            " * (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */\n"
+    text = ("/* Every adaptive law above as X(name, computed torque): inputs q, dq, qr, dqr, ddqr, theta_hat,\n"
+            " * two gains (lambda, kd; with computed torque 1: kp, kv), gamma, then (computed torque 1) the\n"
+            " * measured ddq; outputs tau and dtheta_hat. <R>_NTHETA: the length of theta_hat, <r>_theta's\n"
+            " * output (0 without bodies); <R>_THETA_NAMES: its entries, <r>_regressor's columns. */\n"
             f"#define {upper}_ADAPTIVE_CONTROLLERS(X){' ' if laws else ''}{laws}\n"
             f"#define {upper}_NTHETA {len(theta)}\n")
     if theta:
         text += f"#define {upper}_THETA_NAMES {{{', '.join(f'{chr(34)}{name}{chr(34)}' for name in theta)}}}\n"
+        text += ("/* The power k of the length in each entry's unit, kg m^k: an adaptive computed torque's\n"
+                 " * default Gamma scales by it (ctgen_defaults.h). */\n"
+                 f"#define {upper}_THETA_LENGTH_POWERS {{{', '.join(str(k) for k in length_powers(nq))}}}\n")
     return text

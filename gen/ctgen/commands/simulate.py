@@ -21,7 +21,7 @@ PLANTS = ("runtime", "mujoco")
 GROUPS = {"law": "control law", "reference": "reference (joint, or the tip's for ct_task and osc)",
           "timing": "timing", "initial": "initial state", "disturbance": "disturbance",
           "noise": "measurement noise", "logging": "logging",
-          "adaptation": "adaptive laws (slotine_li): what they estimate, their gains",
+          "adaptation": "adaptive laws (slotine_li, adaptive_ct): what they estimate, their gains",
           "robust": "robust laws (robust_ct): the model error they are robust to",
           "model": "the controller's model",
           "plant": "the plant"}

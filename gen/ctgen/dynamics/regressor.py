@@ -44,6 +44,17 @@ FIELD_MEANINGS = {
 INERTIA_ENTRIES = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
 
 
+#: The power k of the length in each field's unit, kg m^k (times 1/s^j for fv and fc): the
+#: adaptive computed torque's default Gamma scales by it (runtime_c/ctgen_defaults.h).
+LENGTH_POWERS = dict(zip(BODY_FIELDS + JOINT_FIELDS, (0, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 2)))
+
+
+def length_powers(n: int) -> tuple[int, ...]:
+    """The power k of the length in the unit of each of the 13 n standard parameters,
+    :func:`standard_names` order."""
+    return tuple(LENGTH_POWERS[field] for field in BODY_FIELDS) * n + tuple(LENGTH_POWERS[f] for f in JOINT_FIELDS) * n
+
+
 def standard_count(n: int) -> int:
     """Number of standard parameters of an n-joint chain: 10 n + 3 n."""
     return (len(BODY_FIELDS) + len(JOINT_FIELDS)) * n

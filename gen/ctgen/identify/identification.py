@@ -46,6 +46,7 @@ from ctgen.common.text import toml_comment, toml_string
 from ctgen.dynamics.base_parameters import BaseParameters, base_parameters, numeric_base_regressor
 from ctgen.dynamics.chain import Chain, chain_from_spec
 from ctgen.dynamics.regressor import BODY_FIELDS, JOINT_FIELDS, body_inertial, standard_values
+from ctgen.spec.payload import Payload
 from ctgen.spec.types import RobotSpec
 
 #: Low-pass cut-off of the derivative filter when none is given (Hz): ten times the top
@@ -291,17 +292,37 @@ class Model:
 
     def stack(self, samples: Samples) -> np.ndarray:
         """Y_b at every sample, rows sample by sample: shape (N n, n_b)."""
-        n, count, chunk = self.chain.nq, samples.t.size, self.chunk
-        out = np.empty((count, n, self.base.count))
-        padded = -(-count // chunk) * chunk
-        inputs = [np.zeros((padded, n)) for _ in range(3)]
-        for buffer, values in zip(inputs, (samples.q, samples.dq, samples.ddq)):
-            buffer[:count] = values
-        for start in range(0, count, chunk):
-            size = min(chunk, count - start)
-            block = self.regressor(*(x[start:start + chunk].T for x in inputs))[0]  # (n, n_b chunk)
-            out[start:start + size] = block.reshape(n, chunk, -1).transpose(1, 0, 2)[:size]
-        return out.reshape(count * n, -1)
+        return evaluate_over(self.regressor, self.chunk, samples, self.base.count).reshape(-1, self.base.count)
+
+
+def evaluate_over(function, chunk: int, samples: Samples, width: int) -> np.ndarray:
+    """A compiled function of (q, dq, ddq) with an (n, width) output
+    (:func:`ctgen.build.host.compile_function`, ``chunk`` states a call) at every sample:
+    shape (N, n, width)."""
+    n, count = samples.q.shape[1], samples.t.size
+    out = np.empty((count, n, width))
+    padded = -(-count // chunk) * chunk
+    inputs = [np.zeros((padded, n)) for _ in range(3)]
+    for buffer, values in zip(inputs, (samples.q, samples.dq, samples.ddq)):
+        buffer[:count] = values
+    for start in range(0, count, chunk):
+        size = min(chunk, count - start)
+        block = function(*(x[start:start + chunk].T for x in inputs))[0]  # (n, width chunk)
+        out[start:start + size] = block.reshape(n, chunk, -1).transpose(1, 0, 2)[:size]
+    return out
+
+
+def identifiable_chain(spec: RobotSpec) -> Chain:
+    """The chain of ``spec``, refused for an explicit-dynamics spec (no bodies, no regressor).
+
+    Raises
+    ------
+    SpecError
+    """
+    if spec.explicit is not None:
+        raise SpecError(spec.source, "", "an explicit-dynamics spec gives M directly and has no bodies, "
+                                         "hence no parameter regressor to identify")
+    return chain_from_spec(spec)
 
 
 def identification_model(spec: RobotSpec) -> Model:
@@ -312,10 +333,7 @@ def identification_model(spec: RobotSpec) -> Model:
     SpecError
         An explicit-dynamics spec (no bodies, no regressor).
     """
-    if spec.explicit is not None:
-        raise SpecError(spec.source, "", "an explicit-dynamics spec gives M directly and has no bodies, "
-                                         "hence no parameter regressor to identify")
-    chain = chain_from_spec(spec)
+    chain = identifiable_chain(spec)
     base = base_parameters(chain, spec.parameter_values)
     compiled, chunk = compile_function(numeric_base_regressor(chain, spec.parameter_values, base))
     return Model(spec, chain, base, compiled, chunk)
@@ -324,14 +342,25 @@ def identification_model(spec: RobotSpec) -> Model:
 # -- least squares ----------------------------------------------------------------------
 
 
-def _per_joint_rms(residual: np.ndarray, n: int) -> np.ndarray:
+def per_joint_rms(residual: np.ndarray, n: int) -> np.ndarray:
+    """RMS per joint, shape (n,), of a residual stacked sample by sample, shape (N n,)."""
     return np.sqrt(np.mean(residual.reshape(-1, n) ** 2, axis=0))
 
 
-def _unexcited(gram: np.ndarray, names: tuple) -> list[str]:
-    """Base parameters the stack does not excite, from its Gram matrix W^T W: the QR
-    diagonal of the unit-column stack is that of the Cholesky factor of the scaled Gram
-    matrix, pivoted (the small QR of that factor)."""
+def joint_weights(residual: np.ndarray, parameters: int, tau: np.ndarray) -> np.ndarray:
+    """Gautier's weights, shape (n,): 1 / sigma_j^2 of each joint's residual of an ordinary
+    least-squares fit, ``residual`` shape (N, n), sigma_j^2 = |r_j|^2 / (N - parameters);
+    equal weights where the residual vanishes (noise-free data), below 1e-12 of the
+    torques' RMS (``tau``, any shape)."""
+    sigma = np.sqrt(np.sum(residual ** 2, axis=0) / max(residual.shape[0] - parameters, 1))
+    floor = 1e-12 * max(float(np.sqrt(np.mean(tau ** 2))), 1e-300)
+    return 1.0 / np.maximum(sigma, floor) ** 2
+
+
+def unexcited(gram: np.ndarray, names: tuple) -> list[str]:
+    """The parameters (``names``: base parameters, or a payload's) the stack does not
+    excite, from its Gram matrix W^T W: the QR diagonal of the unit-column stack is that of
+    the Cholesky factor of the scaled Gram matrix, pivoted (the small QR of that factor)."""
     norms = np.sqrt(np.clip(np.diag(gram), 0.0, None))
     live = norms > 0
     scaled = gram / np.outer(np.where(live, norms, 1.0), np.where(live, norms, 1.0))
@@ -368,16 +397,13 @@ def identify(model: Model, samples: Samples, source: str = "data", validation: S
     by_joint = W.reshape(count, n, -1)
     grams = np.array([by_joint[:, j].T @ by_joint[:, j] for j in range(n)])
     moments = np.array([by_joint[:, j].T @ samples.tau[:, j] for j in range(n)])
-    missing = _unexcited(grams.sum(axis=0), base.names)
+    missing = unexcited(grams.sum(axis=0), base.names)
     if missing:
         raise SpecError(source, "", f"the data do not excite {len(missing)} of the {base.count} base parameters, "
                                     f"which cannot be identified: {', '.join(missing)} (use a richer trajectory, "
                                     "e.g. ctgen excite)")
     beta = np.linalg.solve(grams.sum(axis=0), moments.sum(axis=0))  # ordinary least squares
-    residual = (tau - W @ beta).reshape(-1, n)
-    sigma = np.sqrt(np.sum(residual ** 2, axis=0) / max(count - base.count, 1))
-    floor = 1e-12 * max(float(np.sqrt(np.mean(tau ** 2))), 1e-300)  # noise-free data: equal weights
-    weights = 1.0 / np.maximum(sigma, floor) ** 2
+    weights = joint_weights((tau - W @ beta).reshape(-1, n), base.count, tau)
     gram = np.tensordot(weights, grams, axes=1)
     beta = np.linalg.solve(gram, np.tensordot(weights, moments, axes=1))
     residual = (tau - W @ beta).reshape(-1, n)
@@ -386,15 +412,15 @@ def identify(model: Model, samples: Samples, source: str = "data", validation: S
     eigenvalues = np.linalg.eigvalsh(grams.sum(axis=0))
     result = Identification(
         model.spec.name, list(base.names), base.readable(), beta, np.sqrt(np.diag(covariance)),
-        float(np.sqrt(eigenvalues[-1] / eigenvalues[0])), _per_joint_rms(residual, n), count, np.sqrt(weights),
+        float(np.sqrt(eigenvalues[-1] / eigenvalues[0])), per_joint_rms(residual, n), count, np.sqrt(weights),
         standard_names=base.standard, covariance=covariance)
     if validation is not None:
         Wv = model.stack(validation)
-        result.validation_rms = _per_joint_rms(validation.tau.reshape(-1) - Wv @ beta, n)
+        result.validation_rms = per_joint_rms(validation.tau.reshape(-1) - Wv @ beta, n)
     if physical:
         result.physical = physical_parameters(model, np.linalg.cholesky(gram).T, beta)
         P = base.projection(model.spec.parameter_values)
-        result.physical_rms = _per_joint_rms(tau - W @ (P @ result.physical), n)
+        result.physical_rms = per_joint_rms(tau - W @ (P @ result.physical), n)
     return result
 
 
@@ -441,24 +467,34 @@ def _value(expr, values: dict) -> float:
     return float(sp.sympify(expr).subs(values))
 
 
-def spec_text(spec: RobotSpec, chain: Chain, theta: np.ndarray, note: str) -> str:
+def link_frame(joint, values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation R_B, shape (3, 3), and offset p_B (m), shape (3,), of a chain joint's
+    transform after its motion (its ``after``, ``values`` put in): a point at x in the
+    link frame (the spec's frame of the body) is at R_B x + p_B in the joint frame, the
+    frame of the standard parameters."""
+    after = np.array(sp.Matrix(joint.after).subs(values).evalf(), dtype=float)
+    return after[:3, :3], after[:3, 3]
+
+
+def spec_text(spec: RobotSpec, chain: Chain, theta: np.ndarray, note: str,
+              writer: str = "ctgen identify --physical", payload: Payload | None = None) -> str:
     """A TOML spec of ``spec``'s arm with the standard parameters ``theta``: the same
     kinematics as numbers (DH and origin rows as they were; a URDF's merged joint
     transforms as ``origin`` xyz/rpy), each link's mass, centre of mass and inertia in its
     link frame, and the joints' friction and armature. URDF joint limits are not kept (a
-    TOML spec has none)."""
+    TOML spec has none). ``writer`` names the command in the first comment; ``payload``
+    (its ``link`` a joint's name), if given, is written as the spec's ``[payload]``."""
     from scipy.spatial.transform import Rotation
 
     values = spec.parameter_values
     n = spec.nq
-    lines = [f"# Written by ctgen identify --physical: {toml_comment(note)}",
+    lines = [f"# Written by {writer}: {toml_comment(note)}",
              f"name = {toml_string(spec.name)}",
              f"description = {toml_string(spec.description)}",
              f"gravity = {_vector(_value(g, values) for g in spec.gravity)}", ""]
     for i, (joint, link_joint) in enumerate(zip(spec.joints, chain.joints)):
         mass, com, inertia = body_inertial(theta, i)
-        after = np.array(sp.Matrix(link_joint.after).subs(values).evalf(), dtype=float)
-        r_b, p_b = after[:3, :3], after[:3, 3]
+        r_b, p_b = link_frame(link_joint, values)
         com_link = r_b.T @ (com - p_b)
         inertia_link = r_b.T @ inertia @ r_b
         lines += ["[[joints]]", f"name = {toml_string(joint.name)}", f"type = {toml_string(joint.type)}"]
@@ -484,4 +520,9 @@ def spec_text(spec: RobotSpec, chain: Chain, theta: np.ndarray, note: str) -> st
         lines += [f"mass = {_number(max(mass, 0.0))}", f"com = {_vector(com_link)}", f"inertia = {{ {entries} }}",
                   f"viscous = {_number(max(viscous, 0.0))}", f"coulomb = {_number(max(coulomb, 0.0))}",
                   f"armature = {_number(max(armature, 0.0))}", ""]
+    if payload is not None:
+        entries = ", ".join(f"{k} = {_number(v)}" for k, v in zip(("ixx", "iyy", "izz", "ixy", "ixz", "iyz"),
+                                                                  payload.inertia))
+        lines += ["[payload]", f"mass = {_number(payload.mass)}", f"com = {_vector(payload.com)}",
+                  f"inertia = {{ {entries} }}", f"link = {toml_string(payload.link)}", ""]
     return "\n".join(lines)

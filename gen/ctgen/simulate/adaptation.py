@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass
 
 from ctgen.common.errors import OptionError
-from ctgen.dynamics.regressor import BODY_FIELDS, standard_names
+from ctgen.dynamics.regressor import BODY_FIELDS, length_powers, standard_names
 from ctgen.simulate.example import adaptive_defaults
 
 #: The field of the options these errors name.
@@ -54,12 +54,22 @@ class Resolved:
     lower: tuple
     upper: tuple
 
-    def gamma(self, gamma: list | None) -> list:
+    def gamma(self, gamma: list | None, unit_scaled: bool = False) -> list:
         """The diagonal of Gamma: ``gamma`` (one value or one per entry; None: ctgen_sim's
-        default) where an entry adapts, 0 elsewhere."""
-        values = [adaptive_defaults()["gamma"]] if gamma is None else list(gamma)
+        default, :func:`default_gamma`) where an entry adapts, 0 elsewhere."""
+        values = default_gamma(len(self.mask) // 13, unit_scaled) if gamma is None else list(gamma)
         values = values * len(self.mask) if len(values) == 1 else values
         return [float(g) if adapts else 0.0 for g, adapts in zip(values, self.mask)]
+
+
+def default_gamma(n: int, unit_scaled: bool) -> list[float]:
+    """ctgen_sim's default Gamma (runtime_c/ctgen_defaults.h): one value for every entry
+    (slotine_li), or for an adaptive computed torque (``unit_scaled``) CT_GAMMA CT_LENGTH^(2 k)
+    for an entry of unit kg m^k."""
+    defaults = adaptive_defaults()
+    if not unit_scaled:
+        return [defaults["gamma"]]
+    return [defaults["ct_gamma"] * defaults["ct_length"] ** (2 * k) for k in length_powers(n)]
 
 
 def _bounds(name: str, text: str) -> tuple[float, float]:

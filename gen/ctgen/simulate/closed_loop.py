@@ -23,7 +23,14 @@ from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, wit
 from ctgen.dynamics.model_error import scale_names
 from ctgen.dynamics.regressor import standard_count, standard_names
 from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv, robust
-from ctgen.simulate.options import INTEGRAL_CONTROLLERS, SimulationOptions, broadcast, flags_as_fields, option_vector
+from ctgen.simulate.options import (
+    INTEGRAL_CONTROLLERS,
+    LAMBDA_KD_CONTROLLERS,
+    SimulationOptions,
+    broadcast,
+    flags_as_fields,
+    option_vector,
+)
 from ctgen.spec.payload import PAYLOAD_PARAMETERS, Payload, attach, body_index, zero_payload
 from ctgen.spec.types import RobotSpec, bodies_problem
 
@@ -77,7 +84,10 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
         # ctgen_sim names its flags; below the command line, errors name fields
         raise UsageError(flags_as_fields(done.stderr.strip().removeprefix("ctgen_sim: ")))
     if done.returncode == EXIT_DIVERGED:
-        raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: "))
+        hint = ("; an adaptive computed torque's update divides by M_hat: a nearly singular M or too large a "
+                "gamma (docs/controllers.md, 'Adaptive laws in the runtime's loop')"
+                if options.adaptive and options.law.controller not in LAMBDA_KD_CONTROLLERS else "")
+        raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: ") + hint)
     if done.returncode != 0:
         raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
     return parse_csv(done.stdout)
@@ -129,9 +139,9 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
 
 def gains_text(options: SimulationOptions) -> str:
     """The law's gains for the summary's first line: kp, kv (ki), or an adaptive law's
-    Lambda and Kd."""
+    Lambda and Kd (an adaptive computed torque's are kp and kv)."""
     law, settings = options.law, options.adaptation
-    if options.adaptive:
+    if options.law.controller in LAMBDA_KD_CONTROLLERS:
         slope = settings.slope if settings.slope is not None else [example.adaptive_defaults()["lambda"]]
         kd = settings.kd if settings.kd is not None else f"{example.adaptive_defaults()['kd_per_inertia']:g} M_ii(q0)"
         return f"lambda = {slope}, kd = {kd}, "
@@ -497,7 +507,8 @@ def with_adaptation(options: SimulationOptions, code: RunCode) -> SimulationOpti
     count = len(resolved.mask)
     lower = [max(a, b) for a, b in zip(broadcast(settings.lower or [-np.inf], count), resolved.lower)]
     upper = [min(a, b) for a, b in zip(broadcast(settings.upper or [np.inf], count), resolved.upper)]
-    return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma),
+    unit_scaled = options.law.controller not in LAMBDA_KD_CONTROLLERS  # an adaptive computed torque
+    return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma, unit_scaled),
                                                lower=lower, upper=upper))
 
 

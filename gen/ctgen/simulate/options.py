@@ -45,11 +45,16 @@ INTEGRAL_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.integral)
 TASK_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "task")
 #: Laws that estimate the standard parameters theta on line (their state theta_hat).
 ADAPTIVE_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "adaptive")
+#: ... of them, those with gains Lambda and Kd of their own (not an adaptive computed
+#: torque, whose gains are kp and kv and whose update reads the measured accelerations).
+LAMBDA_KD_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS
+                              if law.space == "adaptive" and not law.measured_acceleration)
 #: Laws with a robust outer loop against a bounded model error (their rho and eps).
 ROBUST_CONTROLLERS = tuple(law.name for law in CONTROL_LAWS if law.space == "robust")
 #: An option's scope entry (beside the references) for the options of the adaptive laws,
-#: and of the robust laws.
+#: of the adaptive laws of Lambda and Kd, and of the robust laws.
 ADAPTIVE_SCOPE = "adaptive law"
+LAMBDA_KD_SCOPE = "adaptive law of Lambda and Kd"
 ROBUST_SCOPE = "robust law"
 #: The references of a run, in the order of sim_options.h's S_ bits: joint ones, then the tip's.
 JOINT_REFERENCES = ("sine", "quintic", "csv")
@@ -102,7 +107,8 @@ _ENTRY = re.compile(r'^\s*X\((\w+), "([a-z0-9-]+)", "([a-z_.]*)", (\w+), (\w+), 
 _SCOPES = {"S_SINE": ("sine",), "S_QUINTIC": ("quintic",), "S_CSV": ("csv",), "S_LINE": ("line",),
            "S_CIRCLE": ("circle",), "S_POSE": ("pose",), "S_JOINT": JOINT_REFERENCES,
            "S_TASK": TASK_REFERENCES, "S_ANY": JOINT_REFERENCES + TASK_REFERENCES,
-           "S_ADAPTIVE": JOINT_REFERENCES + (ADAPTIVE_SCOPE,), "S_ROBUST": JOINT_REFERENCES + (ROBUST_SCOPE,)}
+           "S_ADAPTIVE": JOINT_REFERENCES + (ADAPTIVE_SCOPE,), "S_ROBUST": JOINT_REFERENCES + (ROBUST_SCOPE,),
+           "S_LAMBDA_KD": JOINT_REFERENCES + (LAMBDA_KD_SCOPE,)}
 
 
 def _scope(text: str) -> frozenset:
@@ -348,7 +354,8 @@ class SimulationOptions:
     def uses(self, entry: Option) -> bool:
         """Whether the run uses option ``entry``: its reference is in the option's scope, and
         the law is of the kind the option is for (adaptive, robust), if any."""
-        kinds = {ADAPTIVE_SCOPE: self.adaptive, ROBUST_SCOPE: self.robust_law}
+        kinds = {ADAPTIVE_SCOPE: self.adaptive, ROBUST_SCOPE: self.robust_law,
+                 LAMBDA_KD_SCOPE: self.law.controller in LAMBDA_KD_CONTROLLERS}
         return self.reference_kind in entry.scope and all(on for kind, on in kinds.items() if kind in entry.scope)
 
     @property
@@ -453,6 +460,8 @@ def field_names() -> tuple[str, ...]:
 def scope_text(scope: frozenset) -> str:
     """The references of a scope as the fields that choose them: ``reference.kind
     quintic or reference.task line or pose``."""
+    if LAMBDA_KD_SCOPE in scope:
+        return f"an adaptive law.controller of gains Lambda and Kd ({', '.join(LAMBDA_KD_CONTROLLERS)})"
     if ADAPTIVE_SCOPE in scope:
         return f"an adaptive law.controller ({', '.join(ADAPTIVE_CONTROLLERS)})"
     if ROBUST_SCOPE in scope:
