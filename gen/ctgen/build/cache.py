@@ -23,6 +23,7 @@ from ctgen.codegen.pipeline import (
     from_manifest,
     generate,
 )
+from ctgen.common import progress
 from ctgen.common.files import publish_once
 from ctgen.common.version import __version__
 from ctgen.spec.types import RobotSpec
@@ -80,6 +81,7 @@ def cached_generation(spec: RobotSpec, options: GenerationOptions = GenerationOp
     manifest = folder / MANIFEST
     if manifest.exists():
         return folder, from_manifest(json.loads(manifest.read_text()))
-    code = generate(spec, options)
+    with progress.stage(f"deriving and emitting {spec.name}'s C"):
+        code = generate(spec, options)
     publish_once(folder, {**code.files, MANIFEST: json.dumps(code.manifest(), indent=1) + "\n"}, MANIFEST)
     return folder, code

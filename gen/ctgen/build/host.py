@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ctgen.build.cache import cache_dir, content_digest
+from ctgen.common import progress
 from ctgen.common.errors import BuildError
 from ctgen.common.pools import thread_pool
 
@@ -190,8 +191,9 @@ def compile_shared(source: Path, name: str, includes: tuple = (), flags: tuple =
     key = content_digest([Path(source), *includes], [compiler(), *all_flags])
     target = cache_dir() / "lib" / key / f"lib{name}.so"
     if not target.exists():
-        build_atomically(target, lambda partial: run_tool(
-            [compiler(), *all_flags, str(source), "-o", str(partial), "-lm"]))
+        with progress.stage(f"compiling lib{name}.so"):
+            build_atomically(target, lambda partial: run_tool(
+                [compiler(), *all_flags, str(source), "-o", str(partial), "-lm"]))
     return target
 
 
@@ -279,10 +281,12 @@ def build_runtime_program(
     build.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{build.name}.", suffix=".partial", dir=build.parent))
     try:
-        needed = program_quantities(generated_dir, robot, program, variables, staging)
-        objects = compile_objects(generated_dir, robot, needed, generated_object_flags(variables))
-        run_tool([*_make_command(generated_dir, robot, variables, staging), f"GEN_LIB={static_library(objects, robot)}",
-                  str(staging / program)])
+        with progress.stage(f"compiling {program} for {robot}"):
+            needed = program_quantities(generated_dir, robot, program, variables, staging)
+        with progress.stage(f"compiling {program} for {robot}: {len(needed)} generated functions and the runtime"):
+            objects = compile_objects(generated_dir, robot, needed, generated_object_flags(variables))
+            run_tool([*_make_command(generated_dir, robot, variables, staging),
+                      f"GEN_LIB={static_library(objects, robot)}", str(staging / program)])
         try:
             os.rename(staging, build)
         except OSError:

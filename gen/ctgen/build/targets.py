@@ -27,6 +27,7 @@ import numpy as np
 
 from ctgen.build import host
 from ctgen.codegen.pipeline import generate
+from ctgen.common import progress
 from ctgen.common.errors import BuildError
 from ctgen.common.files import write_text
 from ctgen.common.run_log import parse_csv
@@ -654,25 +655,31 @@ def build_target(spec: RobotSpec, target: Target, reals: tuple, out: Path, run: 
     ``out/<real>``; sizes for every build; with ``run``, the target against the host;
     for float on a target that runs (the host, or any with ``run``), the float-versus-double
     error of every function, measured on that target."""
-    code = generate(spec)
+    with progress.stage(f"deriving and emitting {spec.name}'s C"):
+        code = generate(spec)
     generated = out / spec.name
     code.write(generated, force=True)  # build products, regenerated at will
     sources = [name for name in code.files if name.endswith(".c")]
     lines = [f"wrote {generated} (CMakeLists.txt, {spec.name}.h, {len(sources)} sources {spec.name}_<quantity>.c)"]
     conditions = None
     for real in reals:
-        built = make_target(target, real, generated, spec.name, out / real)
+        with progress.stage(f"building {target.name} ({real}): {len(sources)} generated sources and the runtime"):
+            built = make_target(target, real, generated, spec.name, out / real)
         lines.append(f"built {target.name} ({real}) with {target.cc}: " + ", ".join(
             str(p) for p in (built.firmware_library, built.simulator, built.caller) if p.exists()))
         lines += _sizes_lines(built, code.quantities)
         if run:
-            host = built if target.name == "host" else make_target(
-                TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
+            with progress.stage(f"building the host reference ({real})"):
+                host = built if target.name == "host" else make_target(
+                    TARGETS["host"], real, generated, spec.name, out / f"host-reference-{real}")
             if host is not built and conditions is None:  # the same inputs in every precision
                 conditions = task_conditions(generated, spec.name, code.functions, PRECISION_SAMPLES,
                                              code.parameters)
-            lines += _run_lines(built, host, out / real, conditions, code.quantities)
+            with progress.stage(f"running {target.name} ({real}) against the host: every function, "
+                                f"{len(CROSS_RUNS)} closed loops"):
+                lines += _run_lines(built, host, out / real, conditions, code.quantities)
         if real == "float" and (run or not target.runner):
-            double = make_target(target, "double", generated, spec.name, out / "double")
-            lines += precision_report(double, built, PRECISION_SAMPLES)
+            with progress.stage(f"float against double on {target.name}"):
+                double = make_target(target, "double", generated, spec.name, out / "double")
+                lines += precision_report(double, built, PRECISION_SAMPLES)
     return lines

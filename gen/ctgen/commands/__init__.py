@@ -13,7 +13,8 @@ import sys
 import warnings
 
 # only what is light here: a Ctrl-C while the rest is imported (numpy, sympy: half a
-# second) must meet main's handler, not print a traceback
+# second) must meet main's handler, not print a traceback (progress imports tqdm late)
+from ctgen.common import progress
 from ctgen.common.errors import (
     EXIT_CHECK_FAILED,
     EXIT_INPUT_ERROR,
@@ -58,6 +59,8 @@ def parser(only: str | None = None):
         module = verb_module(name)
         sub = verbs.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(sub)
+        sub.add_argument("--quiet", action="store_true",
+                         help="no progress on the terminal (none is drawn when standard error is not one)")
         sub.set_defaults(run=module.run)
     return top
 
@@ -83,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             # numpy's overflow and invalid-value warnings mean the input was out of range:
             # an error with one line, not a warning beside a normal exit
             warnings.simplefilter("error", RuntimeWarning)
+            progress.set_quiet(args.quiet)
             return args.run(args)
     except RuntimeWarning as exc:
         print(one_line(f"ctgen {args.verb}: numerical trouble ({exc}): an input is out of range"), file=sys.stderr)

@@ -17,6 +17,7 @@ from ctgen.codegen.pipeline import (
     generation_spec,
 )
 from ctgen.commands import options
+from ctgen.common import progress
 
 HELP = "emit the C for a robot spec"
 
@@ -65,7 +66,8 @@ def run(args) -> int:
     out = options.check_output_folder(args.output or str(Path("generated") / spec.name), "-o")
     if not args.force:
         check_overwrite(out, generated_file_names(spec.name), spec.digest, banner_source(spec))  # before the work: a quick refusal
-    code = generate(spec, generation)
+    with progress.stage(f"deriving and emitting {spec.name}'s C"):
+        code = generate(spec, generation)
     written = code.write(out, force=args.force)
     for line in written_lines(written, code.robot, code.quantities):
         print(line)

@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 from ctgen.commands import options
+from ctgen.common import progress
 from ctgen.common.errors import UsageError
 from ctgen.common.files import staged_all
 from ctgen.identify import identification
@@ -67,9 +68,14 @@ def _samples(args, robot) -> tuple:
 
 def _base_parameters(args, robot) -> list[str]:
     """Identify the base parameters, print them; the texts of --json and -o."""
-    model = identification.identification_model(robot)
-    samples, validation = _samples(args, robot)
-    result = identification.identify(model, samples, args.data, validation, physical=args.physical or bool(args.spec_out))
+    with progress.stage(f"{robot.name}'s regressor and base parameters"):
+        model = identification.identification_model(robot)
+    with progress.stage(f"reading {Path(args.data).name}"):
+        samples, validation = _samples(args, robot)
+    with progress.stage(f"least squares over {len(samples.t)} samples"
+                        + (" and the physically consistent fit" if args.physical or args.spec_out else "")):
+        result = identification.identify(model, samples, args.data, validation,
+                                         physical=args.physical or bool(args.spec_out))
     print(result.text())
     texts = []
     if args.json:

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.optimize
 
 from ctgen.build.host import compile_function
+from ctgen.common import progress
 from ctgen.common.errors import UsageError
 from ctgen.dynamics.base_parameters import base_parameters, numeric_base_regressor
 from ctgen.dynamics.chain import chain_from_spec
@@ -181,10 +182,11 @@ def optimise(spec: RobotSpec, settings: Settings = Settings()) -> Excitation:
     x0 = rng.standard_normal(n * free) / np.tile(np.concatenate([np.arange(2, K + 1)] * 2), n)
     x0 *= 0.8 / max(np.max(G @ x0 / h), 1e-300)  # feasible: 80 % of the tightest limit
     start = np.exp(log_condition(x0))
-    found = scipy.optimize.minimize(
-        log_condition, x0, method="SLSQP",
-        constraints=[{"type": "ineq", "fun": lambda x: h - G @ x, "jac": lambda x: -G}],
-        options={"maxiter": settings.iterations, "ftol": 1e-6})
+    with progress.bar("excitation: SLSQP iterations", settings.iterations) as shown:
+        found = scipy.optimize.minimize(
+            log_condition, x0, method="SLSQP",
+            constraints=[{"type": "ineq", "fun": lambda x: h - G @ x, "jac": lambda x: -G}],
+            options={"maxiter": settings.iterations, "ftol": 1e-6}, callback=lambda _: shown.update(1))
     x = found.x if np.all(G @ found.x <= h * (1 + 1e-9)) else x0
     X = x.reshape(n, free)
     a, b = X[:, :K - 1] @ E_a.T, X[:, K - 1:] @ E_b.T

@@ -23,17 +23,16 @@ emitted as ``<r>_lin_A1``/``<r>_lin_A2``; radii and eigenvalues are batched nump
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from tqdm import tqdm
 
 from ctgen.build.host import compile_function
 from ctgen.codegen import linearise
 from ctgen.codegen.pipeline import symbolic_model
+from ctgen.common import progress
 from ctgen.common.errors import UsageError
 from ctgen.robustness import gerschgorin
 from ctgen.spec.types import RobotSpec
@@ -102,12 +101,6 @@ class Settings:
     pair: tuple
 
 
-def progress_bar(label: str, total: int) -> tqdm:
-    """A tqdm bar of linearisations on stderr, drawn only when stderr is a terminal."""
-    return tqdm(total=total, desc=label, unit="pt", unit_scale=True, leave=False,
-                disable=not sys.stderr.isatty())
-
-
 def batch_size(total: int) -> int:
     """The states per compiled call for ``total`` states: the power of two that holds them
     (at least 256), at most BATCH, so that a sweep compiles a few sizes, not one per call."""
@@ -146,7 +139,7 @@ class LoopEvaluator:
         self.points = 0
         self.seconds = 0.0
 
-    def evaluate(self, q, dq, kp, kv, mc_scale, nc_scale, progress: tqdm | None = None):
+    def evaluate(self, q, dq, kp, kv, mc_scale, nc_scale, counter=None):
         """A1, A2 at N states, shape (N, n, n) each.
 
         Parameters
@@ -178,8 +171,8 @@ class LoopEvaluator:
             a1, a2 = batched(qb, dqb, np.zeros((n, size)), gains[0], gains[1], mcb, gains[2])
             A1[begin:end] = np.asarray(a1).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
             A2[begin:end] = np.asarray(a2).reshape(n, size, n).transpose(1, 0, 2)[: end - begin]
-            if progress is not None:
-                progress.update(end - begin)
+            if counter is not None:
+                counter.update(end - begin)
         self.seconds += time.perf_counter() - start
         self.points += total
         return A1, A2
@@ -229,7 +222,7 @@ class BoxResult:
 
 
 def worst_over_box(evaluator: LoopEvaluator, configurations: np.ndarray, settings: Settings,
-                   progress: tqdm | None = None, keep_eigenvalues: bool = False) -> BoxResult:
+                   counter=None, keep_eigenvalues: bool = False) -> BoxResult:
     """No compensation (n_C = 0), M_C = M: radii and eigenvalues over the velocity box,
     a batch of configurations at a time so that memory stays bounded."""
     n = evaluator.n
@@ -241,7 +234,7 @@ def worst_over_box(evaluator: LoopEvaluator, configurations: np.ndarray, setting
         chunk = configurations[start:start + per_chunk]
         m = len(chunk)
         A1, A2 = evaluator.evaluate(np.repeat(chunk, b, axis=0), np.tile(box, (m, 1)), settings.kp, settings.kv,
-                                    np.ones((n, n)), np.zeros(n), progress)
+                                    np.ones((n, n)), np.zeros(n), counter)
         r = gerschgorin.radii(A1, A2, settings.kp, settings.kv, settings.ratio).reshape(m, b, n)
         eig = gerschgorin.eigenvalues(gerschgorin.interleave(A1, A2)).reshape(m, b, 2 * n)
         radius.append(r.max(axis=1))
@@ -356,8 +349,8 @@ def compensation_error(evaluator: LoopEvaluator, settings: Settings, model: str)
     total = sum(len(q) for _, q in configurations.values()) * settings.velocity_grid ** evaluator.n
     start, casadi_before = time.perf_counter(), evaluator.seconds
     sweeps = {}
-    with progress_bar("sweeps", total) as progress:
-        results = {family: worst_over_box(evaluator, q, settings, progress) for family, (_, q) in configurations.items()}
+    with progress.bar("sweeps", total, unit="pt") as shown:
+        results = {family: worst_over_box(evaluator, q, settings, shown) for family, (_, q) in configurations.items()}
     for family, (angle, q) in configurations.items():
         result = results[family]
         sweeps[family] = {

@@ -22,7 +22,7 @@ from ctgen.common.text import quoted
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, parameter_names, with_inertial_parameters
 from ctgen.dynamics.model_error import scale_names
 from ctgen.dynamics.regressor import standard_count, standard_names
-from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv, robust
+from ctgen.simulate import adaptation, controller_model, example, posture, reference_csv, reference_fit, robust
 from ctgen.simulate.options import (
     INTEGRAL_CONTROLLERS,
     LAMBDA_KD_CONTROLLERS,
@@ -126,6 +126,7 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         "torque range: " + ", ".join(
             f"tau{i + 1} [{tau[:, i].min():.4g}, {tau[:, i].max():.4g}]" for i in range(tau.shape[1])),
     ]
+    lines += fitted_sine_lines(spec, options, result.prepared)
     if options.adaptive:
         lines += adaptive_lines(spec, result, options)
     if options.robust_law:
@@ -135,6 +136,46 @@ def summary(spec: RobotSpec, result: SimulationResult, options: SimulationOption
         lines.append(f"limits: reference outside a joint's range in {int(outside.any(axis=1).sum())} rows, "
                      f"torque above an effort limit in {int(above.any(axis=1).sum())} rows")
     return "\n".join(lines)
+
+
+def fitted_sine_lines(spec: RobotSpec, options: SimulationOptions, prepared: SimulationOptions | None) -> list[str]:
+    """The sine a run on an arm with limits followed when told no offset or amplitude, as
+    the options that give it (ctgen.simulate.reference_fit), and why."""
+    if prepared is None or options.reference.offset is not None or prepared.reference.offset is None:
+        return []
+    offset, amplitude = prepared.reference.offset, prepared.reference.amplitude
+    moved = not np.allclose(offset, reference_fit.range_middle(spec.joints), rtol=0, atol=10.0 ** -reference_fit.DECIMALS)
+    why = ("moved from the middle of the ranges to keep the reference's torque within the effort limits" if moved
+           else "the middle of each joint's range")
+    return [f"reference about the arm's limits: --offset {option_vector(offset)} --amplitude {option_vector(amplitude)} "
+            f"({why})"]
+
+
+def with_fitted_sine(spec: RobotSpec, options: SimulationOptions, code: RunCode) -> SimulationOptions:
+    """A joint sine on an arm with limits, told neither offset nor amplitude: the sine of
+    ctgen.simulate.reference_fit (the effort search on :func:`reference_torque`)."""
+    book = example.example_3_4_1().amp
+    about_zero = replace(options, reference=replace(
+        options.reference, offset=[0.0] * spec.nq, amplitude=reference_fit.fitting_amplitude(spec.joints, book).tolist()))
+    torque = reference_torque(code, about_zero) if any(j.effort is not None for j in spec.joints) else None
+    fitted = reference_fit.fit(spec.joints, book, torque)
+    return replace(options, reference=replace(options.reference, offset=fitted.offset, amplitude=fitted.amplitude))
+
+
+def reference_torque(code: RunCode, about_zero: SimulationOptions):
+    """offset (n,) -> M(qr) ddqr + N(qr, dqr) (samples, n) along the run's reference moved by
+    that offset: the run's own compiled ``id`` with the controller's numbers, on
+    SEARCH_SAMPLES rows of the reference ``ctgen_sim --print-reference`` gives about 0 (no
+    Python copy of the reference)."""
+    _, qr, dqr, ddqr = reference_samples(code, about_zero, None)
+    rows = np.linspace(0, len(qr) - 1, min(reference_fit.SEARCH_SAMPLES, len(qr))).astype(int)
+    lib = host.load_library(code.folder, code.spec.name, ("id",))
+    numbers = () if code.ctrl_p is None else (code.ctrl_p,)
+
+    def torque(offset: np.ndarray) -> np.ndarray:
+        return np.array([np.asarray(lib.id(qr[k] + offset, dqr[k], ddqr[k], *numbers)).ravel() for k in rows])
+
+    return torque
 
 
 def gains_text(options: SimulationOptions) -> str:
@@ -521,6 +562,9 @@ def prepared_run(spec: RobotSpec, options: SimulationOptions) -> tuple[Simulatio
     code = run_code(spec, options)
     if options.task and options.reference.q_rest is None:
         options = replace(options, reference=replace(options.reference, q_rest=default_posture(spec, code)))
+    if (not options.task and options.reference.kind == "sine" and options.reference.offset is None
+            and options.reference.amplitude is None and reference_fit.has_limits(spec.joints)):
+        options = with_fitted_sine(spec, options, code)
     if options.adaptive:
         options = with_adaptation(options, code)
     if options.robust_law:

@@ -196,10 +196,12 @@ class Reference:
     """The reference: a joint one (``kind``) or, for a task-space law, the tip's (``task``)."""
 
     kind: str = "sine"
-    amplitude: list = _book("amp", True)
+    #: None: Example 3.4-1's 0.1 rad about 0, or on an arm with joint limits a sine fitted to
+    #: them (ctgen.simulate.reference_fit), chosen when the run is prepared.
+    amplitude: list | None = None
     period: float = _book("period")
     phase: list | None = None  # default (i - 1) pi / 2: sin for joint 1, cos for joint 2
-    offset: list = _book("offset", True)
+    offset: list | None = None  # as amplitude
     q_start: list = _book("q_start", True)
     q_end: list = _book("q_end", True)
     move_time: float = _book("move_time")
