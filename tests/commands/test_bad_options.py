@@ -238,11 +238,17 @@ LIMITED_ARM = """<robot name="limited">
 
 
 def test_limits_of_the_arm_are_reported(tmp_path, capsys):
-    """The default sine (0.1 rad) leaves a +-0.05 rad range; holding 2 kg at 0.5 m against
-    gravity takes 2 * 9.81 * 0.5 = 9.8 N m > the 5 N m effort limit."""
+    """The book's sine (0.1 rad about 0, given) leaves a +-0.05 rad range; holding 2 kg at
+    0.5 m against gravity takes 2 * 9.81 * 0.5 = 9.8 N m > the 5 N m effort limit. Told no
+    reference, the run fits its sine into the range (ctgen.simulate.reference_fit) but no
+    offset within it holds the weight: only the effort warning is left."""
     path = tmp_path / "limited.urdf"
     path.write_text(LIMITED_ARM)
     assert commands.main(["simulate", str(path), "--duration", "1"]) == 0
+    fitted = capsys.readouterr()
+    assert "reference about the arm's limits: --offset 0.0 --amplitude 0.0475" in fitted.out
+    assert len(fitted.err.strip().splitlines()) == 1 and "exceeds its effort limit 5 N m" in fitted.err
+    assert commands.main(["simulate", str(path), "--duration", "1", "--offset", "0", "--amplitude", "0.1"]) == 0
     captured = capsys.readouterr()
     assert "limits: reference outside a joint's range in" in captured.out
     warnings = captured.err.strip().splitlines()

@@ -29,8 +29,8 @@ from ctgen.common.pools import sigint_held
 from ctgen.common.text import one_line
 
 #: Every verb, in the order ``ctgen --help`` lists them; each is the module ``ctgen.commands.<verb>``.
-VERBS = ("demo", "generate", "simulate", "validate", "bench", "derive", "export", "build", "audit", "derivatives",
-         "robustness", "excite", "identify")
+VERBS = ("demo", "generate", "simulate", "validate", "bench", "derive", "export", "draw", "build", "audit",
+         "derivatives", "robustness", "excite", "identify")
 
 
 def verb_module(name: str):

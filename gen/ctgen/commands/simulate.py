@@ -11,7 +11,14 @@ import ctgen.spec
 from ctgen.commands import options
 from ctgen.common.errors import SpecError, UsageError
 from ctgen.simulate import mujoco_plant
-from ctgen.simulate.closed_loop import limit_violations, plant_theta, simulate_spec, summary, write_outputs
+from ctgen.simulate.closed_loop import (
+    gains_text,
+    limit_violations,
+    plant_theta,
+    simulate_spec,
+    summary,
+    write_outputs,
+)
 from ctgen.simulate.options import Adaptation, Option, SimulationOptions, run_options, with_value
 
 HELP = "closed-loop simulation in the C runtime (or with MuJoCo as the plant)"
@@ -133,10 +140,12 @@ def run_simulation(args) -> int:
     if args.plant != "mujoco" and args.mujoco_integrator is not None:
         raise UsageError("--mujoco-integrator needs --plant mujoco")
     spec = options.load_spec(args)
+    plant = ""
     if args.plant == "mujoco":
         integrator = args.mujoco_integrator or "rk4"
+        plant = mujoco_plant.plant_label(integrator)
         result = mujoco_plant.simulate(spec, settings, integrator)
-        print(summary(spec, result, settings, mujoco_plant.plant_label(integrator)))
+        print(summary(spec, result, settings, plant))
     else:
         result = simulate_spec(spec, settings)
         print(summary(spec, result, settings))
@@ -149,6 +158,26 @@ def run_simulation(args) -> int:
         fixed_run = (mujoco_plant.simulate(spec, fixed, args.mujoco_integrator or "rk4") if args.plant == "mujoco"
                      else simulate_spec(spec, fixed))
         comparison = (fixed_run, plant_theta(spec, settings))
-    for path in write_outputs(result, spec.name, args.csv, args.plot, comparison):
+    # write_outputs hands its robot on to the plot alone: there, the run's labels
+    robot = plot_labels(spec, settings, result, plant) if args.plot else spec.name
+    for path in write_outputs(result, robot, args.csv, args.plot, comparison):
         print(f"wrote {path}")
     return 0
+
+
+def plot_labels(spec, settings: SimulationOptions, result, plant: str):
+    """What the plot's title and legends say (ctgen.simulate.plot.RunLabels): the law and its
+    gains as the summary has them, the plant's payload and the rest of the plant, the joints'
+    names and limits; for a task-space run, the arm drawn at the run's first q (ctgen draw's
+    poses, from the generated fk)."""
+    from ctgen.simulate import (
+        drawing,
+        plot,  # matplotlib is imported only when a plot is asked for
+    )
+
+    law = f"{settings.law.controller}, {gains_text(settings)}".rstrip(", ")
+    if result.task:
+        law += f", damping {settings.law.damping or 0:g}"
+    extra = [*(f"{k} = {v:g}" for k, v in sorted(settings.plant.params.items())), *([plant] if plant else [])]
+    arm = drawing.arm_drawing(spec, result.block("q")[0]) if result.task else None
+    return plot.run_labels(spec, law, settings.plant.payload or spec.payload, ", ".join(extra), arm)

@@ -18,7 +18,8 @@ spec gives joint ranges or effort limits, and only when the run is told neither
    SEARCH_TURN of the middle, that minimises the largest ratio |tau_i| / effort_i along the
    reference, plus DISTANCE_WEIGHT times the mean squared distance from the middle (scipy's
    Powell; a local minimum near the middle, which promises nothing about collisions or the
-   floor).
+   floor), if there the torque is within the limits; else the middle stays, and the run's
+   effort warning says what is left.
 
 planar2 and the other built-ins without limits keep the book's reference to the digit. The
 run's summary prints the posture chosen.
@@ -54,12 +55,11 @@ DISTANCE_WEIGHT = 1e-3
 
 @dataclass(frozen=True)
 class FittedSine:
-    """The sine chosen for an arm: ``offset`` and ``amplitude`` (rad or m, per joint) and
-    why (``reason``: a phrase for the summary)."""
+    """The sine chosen for an arm: ``offset`` and ``amplitude`` (rad or m, per joint); the
+    offset is the ranges' middle unless the effort search moved it."""
 
     offset: list
     amplitude: list
-    reason: str
 
 
 def has_limits(joints: list[JointSpec]) -> bool:
@@ -118,7 +118,7 @@ def fit(joints: list[JointSpec], amplitude: float, torque: Callable[[np.ndarray]
     middle = range_middle(joints)
     amplitudes = fitting_amplitude(joints, amplitude)
     efforts = np.array([j.effort if j.effort is not None else np.inf for j in joints])
-    offset, reason = middle, "the middle of each joint's range"
+    offset = middle
     if torque is not None and worst_effort_ratio(torque, middle, efforts) > EFFORT_FRACTION:
         from scipy.optimize import minimize  # scipy.optimize's import is a third of a second
 
@@ -128,9 +128,7 @@ def fit(joints: list[JointSpec], amplitude: float, torque: Callable[[np.ndarray]
             return worst_effort_ratio(torque, x, efforts) + DISTANCE_WEIGHT * float(np.mean((x - middle) ** 2))
 
         found = minimize(cost, middle, method="Powell", bounds=bounds)
-        if worst_effort_ratio(torque, found.x, efforts) < worst_effort_ratio(torque, middle, efforts):
+        if worst_effort_ratio(torque, np.round(found.x, DECIMALS), efforts) <= 1:  # else the warning says it
             offset = found.x
-            reason = (f"moved from the middle of the ranges so that the reference's torque stays within "
-                      f"{worst_effort_ratio(torque, np.round(found.x, DECIMALS), efforts):.0%} of the effort limits")
     return FittedSine([round(float(v), DECIMALS) + 0.0 for v in offset],
-                      [round(float(v), DECIMALS) + 0.0 for v in amplitudes], reason)
+                      [round(float(v), DECIMALS) + 0.0 for v in amplitudes])
