@@ -35,3 +35,15 @@ def test_runs_the_linear_analysis_calls_stable_stay_bounded():
     assert check["agreement"] == 3
     assert all(r["linear"] == "stable" and r["nonlinear"] == "bounded" for r in check["runs"])
     assert all(0 < r["worst_error"] < np.pi for r in check["runs"])  # a model error: nonzero, finite
+
+
+def test_the_reading_says_which_way_the_linear_test_erred():
+    from ctgen.robustness.monte_carlo import reading
+
+    def run(linear, nonlinear):
+        return {"linear": linear, "nonlinear": nonlinear}
+
+    assert reading([run("stable", "bounded")] * 4) == "the linearised test and the simulations agree in all 4 runs"
+    text = reading([run("unstable", "bounded")] * 3 + [run("unstable", "diverged")])
+    assert text.startswith("linearly unstable but bounded in 3 of 4 runs: the linearised test is conservative")
+    assert "linearly stable but not bounded in 1 of 2 runs" in reading([run("stable", "growing"), run("stable", "bounded")])

@@ -1,13 +1,16 @@
-"""ctgen audit: finds exactly the misprints of Egeland's eqs (45)-(49), and nothing in consistent models."""
+"""ctgen audit: finds exactly the misprints of Egeland's eqs (45)-(49), and nothing in consistent
+models, by the symbolic route and, where sympy's M is too large, by the numeric one."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import sympy as sp
-from conftest import ctgen_env
+from conftest import ctgen_env, robot_data
+from specs import SPATIAL_ARM
 
 from ctgen import spec
 from ctgen.verify import audit
@@ -96,3 +99,76 @@ def test_command_exit_status(robot, status, tmp_path):
                           env=ctgen_env(), cwd=tmp_path)
     assert done.returncode == status, done.stderr
     assert ("3 inconsistent term(s)" if status else "model is consistent") in done.stdout
+
+
+# -- the numeric route (docs/verification.md#routes) --------------------------------------------
+
+
+def _failures(report) -> list:
+    return [(f.check, f.entry) for f in report.findings if f.failure]
+
+
+def test_small_models_keep_the_symbolic_route(printed):
+    assert printed.route == "symbolic" and printed.skipped == ""
+    assert "route" not in printed.text()
+
+
+def test_numeric_route_finds_the_same_misprints_as_the_symbolic_one(printed):
+    numeric = audit.numeric_audit(spec.load("egeland3"), "forced for the test")
+    assert numeric.checks == printed.checks
+    assert _failures(numeric) == [
+        ("M from velocity terms", "M[1,1]"),
+        ("velocity terms from M", "n[2] (velocity terms)"),
+        ("gravity from a potential", "n[2], n[3] (gravity terms)"),
+    ]
+    assert numeric.corrected_M is None and numeric.route == "numeric"
+    lines = numeric.text().splitlines()
+    assert lines[1:3] == ["symbolic route skipped: forced for the test", audit.NUMERIC_ROUTE]
+
+
+@pytest.mark.parametrize("robot", ["egeland3c", "planar2"])
+def test_numeric_route_passes_consistent_models(robot):
+    report = audit.numeric_audit(spec.load(robot), "forced")
+    assert report.consistent, report.text()
+
+
+def test_numeric_route_finds_an_indefinite_and_an_asymmetric_inertia():
+    wobbly = spec.parse(NOT_DEFINITE, "wobbly.toml")
+    numeric = audit.numeric_audit(wobbly, "forced")
+    assert _failures(numeric) == _failures(audit.run(wobbly)) == [("M positive definite", "M"),
+                                                                  ("M from velocity terms", "M[1,2]")]
+    assert numeric.findings[0].problem == audit.run(wobbly).findings[0].problem  # the same eigenvalue, same q
+    lopsided = spec.parse(NOT_DEFINITE.replace(b'["2*cos(q2)", "1"]', b'["0", "5"]'), "lopsided.toml")
+    assert _failures(audit.numeric_audit(lopsided, "forced"))[0] == ("M symmetric", "M[1,2]")
+
+
+def test_christoffel_terms_of_a_known_gradient():
+    # hand: M = [[a + b cos q2, 0], [0, c]] gives V1 = -b sin q2 dq1 dq2, V2 = b/2 sin q2 dq1^2
+    b, q2, dq = 0.7, 0.4, np.array([[1.3, -0.6]])
+    gradient = np.zeros((1, 2, 2, 2))
+    gradient[0, 0, 0, 1] = -b * np.sin(q2)
+    expected = [[-b * np.sin(q2) * dq[0, 0] * dq[0, 1], b / 2 * np.sin(q2) * dq[0, 0] ** 2]]
+    np.testing.assert_allclose(audit.christoffel_terms(gradient, dq), expected, rtol=1e-14)
+
+
+def test_the_size_guard_sends_a_large_chain_to_the_numeric_route():
+    """The spatial 3-joint arm: M of 16192 operations, friction, armature, a prismatic joint."""
+    report = audit.run(spec.parse(SPATIAL_ARM, "spatial3.toml"))
+    assert report.route == "numeric" and "above SYMBOLIC_MAX_OPS" in report.skipped
+    assert report.consistent, report.text()
+
+
+@pytest.mark.parametrize("robot", ["stanford", "puma560"])
+def test_six_joint_arms_take_the_numeric_route(robot):
+    report = audit.run(spec.load(robot))
+    assert report.route == "numeric" and report.consistent, report.text()
+
+
+def test_the_panda_command_takes_the_numeric_route(tmp_path):
+    """7 joints: did not finish in 15 minutes before the size guard; now seconds (not asserted)."""
+    done = subprocess.run([sys.executable, "-m", "ctgen", "audit", robot_data("panda_description/urdf/panda.urdf"),
+                           "--tip", "panda_hand"], capture_output=True, text=True, env=ctgen_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[1].startswith("symbolic route skipped: M has ") and lines[2] == audit.NUMERIC_ROUTE
+    assert lines[-1] == "model is consistent"

@@ -16,13 +16,16 @@ from ctgen.commands import options
 from ctgen.common.errors import UsageError
 from ctgen.common.files import staged_all
 from ctgen.common.text import quoted
-from ctgen.robustness import distributed, egeland, gerschgorin, monte_carlo, plot, region
+from ctgen.robustness import certificate, distributed, egeland, gerschgorin, monte_carlo, plot, region
 from ctgen.robustness.plot import FIGURE_NAMES
+from ctgen.simulate import reference_csv
 from ctgen.simulate.example import example_3_4_1
 from ctgen.spec import uncertain
 
 HELP = "Egeland (1986) inclusion regions, eigenvalues, sweeps; physical uncertainty over a region"
 ANALYSES = ("egeland", "region")
+#: References ``--trajectory`` takes (a CSV of samples, as ``simulate --trajectory csv``).
+TRAJECTORIES = ("csv",)
 
 
 def uncertain_option(text: str) -> uncertain.UncertainRange:
@@ -94,6 +97,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--tls-key", metavar="PEM", help="with a tls:// scheduler: this client's private key")
     g.add_argument("--monte-carlo", type=int, default=0, metavar="K",
                    help="K closed-loop simulations in the C runtime with parameters from the uncertainty box")
+    g.add_argument("--trajectory", choices=TRAJECTORIES,
+                   help="csv: analyse along the reference of --trajectory-file only (its samples instead of the "
+                        "Sobol region), and prove an interval for every t between samples too (the certificate)")
+    g.add_argument("--trajectory-file", metavar="F",
+                   help="the reference's samples: columns t, qr<i>, dqr<i>, ddqr<i> (as simulate --trajectory csv)")
+    g.add_argument("--certificate-boxes", type=options.positive_int, default=certificate.MAX_BOXES, metavar="N",
+                   help=f"with --trajectory: boxes examined per ray of the certificate (default "
+                        f"{certificate.MAX_BOXES}; more give a wider certified interval, in more time)")
 
 
 def run(args) -> int:
@@ -104,6 +115,9 @@ def run(args) -> int:
     spec = options.load_spec(args)
     analysis = args.analysis or ("region" if args.uncertain or spec.explicit is None else "egeland")
     if analysis == "egeland":
+        if args.trajectory or args.trajectory_file or args.certificate_boxes != certificate.MAX_BOXES:
+            raise UsageError("--trajectory, --trajectory-file and --certificate-boxes belong to the region analysis "
+                             "(--analysis region), not to Egeland's")
         if args.uncertain or args.region or args.acceleration_bound or args.workers or args.scheduler or args.tls_cert \
                 or args.monte_carlo:
             raise UsageError("--uncertain, --region, --acceleration-bound, --workers, --scheduler and --monte-carlo "
@@ -114,8 +128,10 @@ def run(args) -> int:
     else:
         result = real_arm(args, spec)
         text = region.summary(result)
-        figures = [folder / name for name in plot.region_figure_names(result)] if folder else []
-        draw = plot.region_figures
+        along = "trajectory" in result
+        names = plot.trajectory_figure_names(result) if along else plot.region_figure_names(result)
+        figures = [folder / name for name in names] if folder else []
+        draw = plot.trajectory_figures if along else plot.region_figures
     print(text)
     outputs = ([args.json] if args.json else []) + [str(p) for p in figures]
     with staged_all(outputs) as temporaries:  # the JSON and the figures together, or none
@@ -157,6 +173,10 @@ def real_arm(args, spec) -> dict:
     if args.monte_carlo < 0:
         raise UsageError("--monte-carlo: K must be >= 0")
     settings = egeland.make_settings(spec.nq, args.kp, args.kv)  # the gains checked as for egeland
+    if args.trajectory or args.trajectory_file:
+        return along_reference(args, spec, settings)
+    if args.certificate_boxes != certificate.MAX_BOXES:
+        raise UsageError("--certificate-boxes belongs to --trajectory csv")
     done = region.study(spec, args.uncertain, settings.kp, settings.kv, args.ratio, args.region, args.velocity_bound,
                         args.acceleration_bound, args.samples, args.seed,
                         cluster(args), figures=bool(args.plot))
@@ -165,3 +185,18 @@ def real_arm(args, spec) -> dict:
         result["monte_carlo"] = monte_carlo.run(done.model, done.loop, done.region, result, args.monte_carlo,
                                                 args.seed)
     return result
+
+
+def along_reference(args, spec, settings) -> dict:
+    """``--trajectory csv --trajectory-file F``: the search at the reference's samples and the
+    certificate between them (ctgen.robustness.certificate)."""
+    if not (args.trajectory and args.trajectory_file):
+        raise UsageError("--trajectory csv and --trajectory-file F go together")
+    if args.region or args.velocity_bound or args.acceleration_bound or args.monte_carlo:
+        raise UsageError("--region, --velocity-bound, --acceleration-bound and --monte-carlo describe the Sobol "
+                         "region; with --trajectory the operating points are the reference's")
+    options.check_not_inputs([("--json", args.json)], [("--trajectory-file", args.trajectory_file)])
+    samples = reference_csv.read(args.trajectory_file, spec.nq)
+    done = certificate.study(spec, args.uncertain, settings.kp, settings.kv, samples, args.trajectory_file,
+                             args.ratio, cluster(args), args.certificate_boxes, figures=bool(args.plot))
+    return done.result

@@ -18,6 +18,15 @@ inertia error
 
 A1 and A2 are evaluated by CasADi ``map`` over batches of the same Function that is
 emitted as ``<r>_lin_A1``/``<r>_lin_A2``; radii and eigenvalues are batched numpy.
+
+The sweeps' cost is the configurations times grid^n velocities, and grows with the joints
+too. Before any work, :func:`make_settings` estimates it (:func:`sweep_seconds`, a named
+per-point cost) and scales a velocity grid that would sweep for more than
+MAX_SWEEP_SECONDS down to the largest that fits, with one line in the summary and the
+JSON (``velocity_grid_note``) saying so: the Panda's default 5^7 grid, about 24 minutes,
+becomes 3^7. Scaled rather than refused, so that a default run of a 7-joint arm gives its
+figures; more than MAX_POINTS linearisations, or an --angle-step too fine for even a 2^n
+grid, are refused.
 """
 
 from __future__ import annotations
@@ -59,8 +68,24 @@ VERTICAL_SWEEP = (-60.0, 60.0)  # q_j + q_k
 DEFAULT_POINT = (60.0, -60.0)  # q_j, q_k (deg); the other joints 0
 #: Most linearisations one analysis may ask for (sweeps times the velocity grid): about
 #: ten minutes on two cores for a 3-joint arm (5e6 per minute), an hour and more for 6
-#: joints; larger grids are refused before any work rather than run out of time or memory.
+#: joints; larger grids are refused before any work rather than run out of time or memory
+#: (below it, grids that would sweep for more than MAX_SWEEP_SECONDS are scaled down).
 MAX_POINTS = 5e7
+#: Estimated time of one swept linearisation (A1, A2, radii and the eigenvalues of F) of a
+#: 3-joint arm (s): docs/robustness.md's ``ctgen robustness egeland3 --velocity-grid 11
+#: --angle-step 0.1``, 3197062 in 19.1 s on two unloaded cores. A named constant, not a
+#: measurement at run time, so that whether a grid is scaled down does not depend on the
+#: machine's load.
+LINEARISATION_SECONDS = 6e-6
+#: ... growing as (n / 3)^LINEARISATION_COST_EXPONENT with the joints: the 2n x 2n
+#: eigenproblems dominate (measured side by side under load: 2.9e6 per minute for 3 joints,
+#: 5.1e5 for the 6-joint Puma 560 and 2.9e5 for the 7-joint Panda, an exponent of 2.5 to
+#: 2.7; 3 errs on the long side).
+LINEARISATION_COST_EXPONENT = 3
+#: Longest estimated sweep (s): a velocity grid whose sweeps would take longer is scaled
+#: down to the largest that fits (:func:`grid_within_time`), with one line saying so; the
+#: Panda's default 5^7 grid would take about 24 minutes, 3^7 takes about 40 s.
+MAX_SWEEP_SECONDS = 60.0
 #: Largest operating-point angle (deg) and velocity bound (rad/s): beyond any joint's
 #: motion, and far from where sin, cos and the products of the linearisation lose meaning.
 MAX_ANGLE_DEG = 1e4
@@ -99,6 +124,7 @@ class Settings:
     angle_step: float
     ratio: str
     pair: tuple
+    grid_note: str = ""
 
 
 def batch_size(total: int) -> int:
@@ -370,6 +396,7 @@ def compensation_error(evaluator: LoopEvaluator, settings: Settings, model: str)
         "compensation": f"none: n_C = 0 (Delta n = n), M_C = {model}, ddq = 0",
         "velocity_bound": settings.velocity_bound,
         "velocity_grid": settings.velocity_grid,
+        "velocity_grid_note": settings.grid_note,
         "sweeps": sweeps,
         "point": {
             "q": settings.point.tolist(),
@@ -491,6 +518,7 @@ def make_settings(n: int, kp: list, kv: list, point_deg: list | None = None, vel
         raise UsageError(f"--angle-step {angle_step:g} and --velocity-grid {velocity_grid} ask for {points:.3g} "
                          f"linearisations ({angles} angles x {grid}^{n} velocities); at most {MAX_POINTS:g}: "
                          "take a larger --angle-step or a smaller --velocity-grid")
+    grid, grid_note = grid_within_time(n, angles, grid, angle_step)
     if ratio not in gerschgorin.RATIOS:
         raise UsageError(f"--ratio must be one of {', '.join(gerschgorin.RATIOS)}")
     pair = (n - 2, n - 1)
@@ -502,7 +530,70 @@ def make_settings(n: int, kp: list, kv: list, point_deg: list | None = None, vel
         if not np.all(np.abs(degrees) <= MAX_ANGLE_DEG):
             raise UsageError(f"--point: every angle must be at most {MAX_ANGLE_DEG:g} deg in magnitude")
         point = np.radians(degrees)
-    return Settings(kp, kv, point, float(velocity_bound), grid, float(angle_step), ratio, pair)
+    return Settings(kp, kv, point, float(velocity_bound), grid, float(angle_step), ratio, pair, grid_note)
+
+
+def sweep_seconds(n: int, points: float) -> float:
+    """Estimated time (s) of ``points`` swept linearisations of an n-joint arm
+    (LINEARISATION_SECONDS, LINEARISATION_COST_EXPONENT)."""
+    return points * LINEARISATION_SECONDS * (n / 3) ** LINEARISATION_COST_EXPONENT
+
+
+def grid_within_time(n: int, angles: int, grid: int, angle_step: float) -> tuple[int, str]:
+    """The velocity grid to sweep: ``grid`` when the sweeps' estimated time
+    (:func:`sweep_seconds` of ``angles`` configurations times grid^n velocities) is at most
+    MAX_SWEEP_SECONDS, else the largest grid (at least 2) that is, with the one line that
+    says so; a grid of 1 (no velocity box) is kept.
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+    angles : int
+        Configurations of the two sweeps together.
+    grid : int
+        Points per axis of the velocity box asked for.
+    angle_step : float
+        The sweeps' step (deg), for the message.
+
+    Returns
+    -------
+    grid : int
+    note : str
+        Empty when the grid is kept.
+
+    Raises
+    ------
+    UsageError
+        When even a grid of 2 would take longer: naming --angle-step and the step that fits.
+    """
+    if grid < 2 or sweep_seconds(n, angles * float(grid) ** n) <= MAX_SWEEP_SECONDS:
+        return grid, ""
+    fits = grid
+    while fits > 2 and sweep_seconds(n, angles * float(fits) ** n) > MAX_SWEEP_SECONDS:
+        fits -= 1
+    if sweep_seconds(n, angles * 2.0 ** n) > MAX_SWEEP_SECONDS:
+        span = sum(high - low for low, high in (HORIZONTAL_SWEEP, VERTICAL_SWEEP))
+        budget = MAX_SWEEP_SECONDS / sweep_seconds(n, 2.0 ** n)  # configurations that fit
+        raise UsageError(f"--angle-step {angle_step:g} asks for {angles} configurations, each with a velocity grid "
+                         f"of at least 2^{n}: {_duration(sweep_seconds(n, angles * 2.0 ** n))} of sweeps; "
+                         f"take --angle-step {_round_up(span / max(budget - 2, 1)):g} or more")
+    asked, kept = angles * float(grid) ** n, angles * float(fits) ** n
+    note = (f"velocity grid scaled down: --velocity-grid {grid} on {n} joints asks for {asked:.3g} linearisations, "
+            f"{_duration(sweep_seconds(n, asked))} (more than {MAX_SWEEP_SECONDS:g} s); sweeping {fits}^{n} "
+            f"velocities instead ({kept:.3g}, {_duration(sweep_seconds(n, kept))})")
+    return fits, note
+
+
+def _round_up(x: float) -> float:
+    """``x`` > 0 rounded up to two significant digits (a step to suggest)."""
+    unit = 10.0 ** (math.floor(math.log10(x)) - 1)
+    return math.ceil(x / unit) * unit
+
+
+def _duration(seconds: float) -> str:
+    """An estimated duration for a message: ``about 40 s`` or ``about 24 minutes``."""
+    return f"about {math.ceil(seconds)} s" if seconds < 120 else f"about {seconds / 60:.0f} minutes"
 
 
 def default_entries(settings: Settings) -> tuple[tuple, tuple]:
@@ -538,6 +629,8 @@ def summary(result: dict) -> str:
         f"compensation error ({comp['compensation']}), worst case over |dq_i| <= {comp['velocity_bound']:g} rad/s "
         f"({comp['velocity_grid']}^n grid):",
     ]
+    if comp.get("velocity_grid_note"):
+        lines.insert(2, comp["velocity_grid_note"])
     for family, sweep in comp["sweeps"].items():
         radius = np.array(sweep["radius"])
         lines.append(

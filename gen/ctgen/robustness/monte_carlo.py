@@ -119,4 +119,24 @@ def run(model: UncertainModel, loop: region_stage.Loop, box: region_stage.Region
         if not r["agree"]:
             lines.append(f"  disagrees: {r['parameters']}: linear {r['linear']} (margin {r['linear_margin']:.3g}), "
                          f"nonlinear {r['nonlinear']}")
-    return {"runs": runs, "agreement": agree, "count": count, "summary": lines}
+    lines.append("  reading: " + reading(runs))
+    return {"runs": runs, "agreement": agree, "count": count, "summary": lines, "reading": reading(runs)}
+
+
+def reading(runs: list[dict]) -> str:
+    """What the runs say about the linear test, in words: where it and the simulations
+    disagree, which way (the frozen-time test is neither necessary nor sufficient)."""
+    count = len(runs)
+    conservative = sum(r["linear"] == "unstable" and r["nonlinear"] == "bounded" for r in runs)
+    optimistic = sum(r["linear"] == "stable" and r["nonlinear"] != "bounded" for r in runs)
+    if not conservative and not optimistic:
+        return f"the linearised test and the simulations agree in all {count} runs"
+    parts = []
+    if conservative:
+        parts.append(f"linearly unstable but bounded in {conservative} of {count} runs: the linearised test is "
+                     "conservative there (a frozen-time eigenvalue to the right of the axis for a moment need not "
+                     "make the moving loop grow)")
+    if optimistic:
+        parts.append(f"linearly stable but not bounded in {optimistic} of {count} runs: the nonlinear loop leaves "
+                     "the neighbourhood where the linearisation holds; trust the simulations there")
+    return "; ".join(parts)

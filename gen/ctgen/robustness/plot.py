@@ -118,6 +118,37 @@ def region_figure_names(result: dict) -> list[str]:
     return [f"{kind}_{_file_part(name)}.png" for name in result["uncertain"] for kind in ("margin", "slice")]
 
 
+#: The zoomed panel shows this fraction of the distance from the nominal value to the exact
+#: end, on either side of the end.
+ZOOM_FRACTION = 0.3
+
+
+def exact_crossing(entry: dict) -> float | None:
+    """Where the exact interval of one uncertain quantity ends short of its range (the side
+    away from the nominal value that did not hold to the range's end), or None."""
+    (low, high), (low_end, high_end) = entry["exact"]["interval"], entry["exact"]["holds_to_range_end"]
+    ends = [v for v, held in ((high, high_end), (low, low_end)) if not held]
+    return float(ends[0]) if ends else None
+
+
+def zoom_on(panel, values: np.ndarray, margins: dict, crossing: float | None) -> None:
+    """Limit ``panel`` to ZOOM_FRACTION of the way to ``crossing`` on either side of it, its y
+    axis to the exact margin inside that window (the full range's axis runs to hundreds and
+    hides the crossing, the one number a user wants)."""
+    if crossing is None:
+        return
+    width = ZOOM_FRACTION * max(abs(crossing - values[0]), abs(values[-1] - crossing) / 10, 1e-12)
+    inside = (values >= crossing - width) & (values <= crossing + width)
+    if inside.sum() < 2:
+        return
+    shown = np.asarray(margins["exact"], float)[inside]  # the exact test's: the others pass far above
+    shown = shown[np.isfinite(shown)]
+    if shown.size:
+        pad = 0.1 * max(shown.max() - shown.min(), 1e-12)
+        panel.set_ylim(min(shown.min(), 0) - pad, max(shown.max(), 0) + pad)
+    panel.set_xlim(crossing - width, crossing + width)
+
+
 def region_figures(result: dict, paths: list) -> list[Path]:
     """Write :func:`region_figure_names`'s figures at ``paths`` (staged by the caller)."""
     plt = _pyplot()
@@ -125,15 +156,24 @@ def region_figures(result: dict, paths: list) -> list[Path]:
     for name, data in result["figures"].items():
         unit = result["uncertain"][name]["unit"]
         shown = text.shown(name)
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        for method, style in METHOD_STYLES.items():
-            ax.plot(data["values"], data["margins"][method], style, label=method)
-        ax.axhline(0, color="grey", linewidth=0.8)
-        ax.set_xlabel(f"{shown} ({unit})" if unit else shown)
+        fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11.0, 4.2))
+        values = np.asarray(data["values"], float)
+        crossing = exact_crossing(result["uncertain"][name])
+        for panel in (ax, zoom):
+            for method, style in METHOD_STYLES.items():
+                panel.plot(values, data["margins"][method], style, label=method)
+            panel.axhline(0, color="grey", linewidth=0.8)
+            panel.set_xlabel(f"{shown} ({unit})" if unit else shown)
+            panel.grid(alpha=0.3)
+            if crossing is not None:
+                panel.axvline(crossing, color="#d9480f", linestyle=":", linewidth=1.2,
+                              label=f"exact end {crossing:.4g}{' ' + unit if unit else ''}")
         ax.set_ylabel("margin (1/s): < 0 passes")
-        ax.set_title(f"{result['robot']}: margins at the exact worst operating point", fontsize=9)
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
+        ax.set_title(f"{result['robot']}: margins at the exact worst operating point, the whole range", fontsize=9)
+        zoom_on(zoom, values, data["margins"], crossing)
+        zoom.set_title("about the exact end, where the loop stops passing" if crossing is not None
+                       else "the exact test holds to the range's end", fontsize=9)
+        zoom.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         fig.tight_layout()
         path = next(paths)
         fig.savefig(path, dpi=120, format="png")
@@ -148,11 +188,46 @@ def region_figures(result: dict, paths: list) -> list[Path]:
         fig.colorbar(image, ax=ax, label="max Re(eig F) (1/s)")
         ax.set_xlabel(f"q{k} (rad)")
         ax.set_ylabel(f"q{j} (rad)")
-        ax.set_title(f"{result['robot']}: exact margin, {shown} = {cut['value']:.4g}{' ' + unit if unit else ''}, "
-                     "other coordinates at the worst point", fontsize=9)
+        ax.set_title(f"{result['robot']}: exact margin, {shown} = {cut['value']:.4g}{' ' + unit if unit else ''} "
+                     "(past the exact end), other coordinates at the worst point;\ninside the red zero contour "
+                     "the loop fails", fontsize=9)
         fig.tight_layout()
         path = next(paths)
         fig.savefig(path, dpi=120, format="png")
         plt.close(fig)
         out.append(path)
+    return out
+
+
+# -- along a reference trajectory (ctgen.robustness.certificate) --------------------------------
+
+
+def trajectory_figure_names(result: dict) -> list[str]:
+    """One figure per uncertain quantity: the exact margin along the reference."""
+    return [f"trajectory_{_file_part(name)}.png" for name in result["uncertain"]]
+
+
+def trajectory_figures(result: dict, paths: list) -> list[Path]:
+    """Write :func:`trajectory_figure_names`'s figures at ``paths`` (staged by the caller): the
+    exact margin against t at the searched and certified ends, the samples marked."""
+    plt = _pyplot()
+    out = []
+    for (name, data), path in zip(result["figures"].items(), paths):
+        unit = result["uncertain"][name]["unit"]
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for label, margin in data["margins"].items():
+            ax.plot(data["t"], margin, "r-" if label.startswith("searched") else "b-", linewidth=1.0,
+                    label=f"{text.shown(name)} = {label.split()[1]}{' ' + unit if unit else ''} ({label.split()[0]})")
+        for t in data["sample_t"]:
+            ax.axvline(t, color="grey", linewidth=0.3, alpha=0.5)
+        ax.axhline(0, color="k", linewidth=0.8)
+        ax.set_xlabel("t (s): samples grey")
+        ax.set_ylabel("max Re(eig F) (1/s)")
+        ax.set_title(f"{result['robot']}: frozen-time margin along the reference", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(Path(path), dpi=120, format="png")
+        plt.close(fig)
+        out.append(Path(path))
     return out

@@ -425,16 +425,25 @@ SLICE_POINTS = 41
 PARAMETER_POINTS = 61
 
 
+#: The slice of ``--plot`` is drawn this fraction of the exact end's distance from the
+#: nominal value past the end.
+SLICE_BEYOND = 0.2
+
+
 def figure_data(analysis: Analysis, out: dict) -> dict:
     """What ``--plot`` draws, per uncertain quantity: the three margins against its value at
-    its exact worst point, and the exact margin at the interval's end over the slice of the
-    two joints it is most sensitive to there (the other coordinates at the worst point)."""
+    its exact worst point, and the exact margin a little past the interval's end over the
+    slice of the two joints it is most sensitive to there (the other coordinates at the worst
+    point)."""
     region, model = analysis.region, analysis.model
     n, data = region.n, {}
     for index, u in enumerate(model.uncertain):
         entry = out["uncertain"][u.name]["exact"]
         worst = np.concatenate([entry["worst_point"][key] for key in ("q", "dq", "ddqr")])
-        bound = entry["interval"][1]
+        # past the exact end (by SLICE_BEYOND of its distance from the nominal value, within the
+        # range), so that the slice shows the unstable region and its zero contour: at the end
+        # itself it is one point
+        bound = min(entry["interval"][1] + SLICE_BEYOND * (entry["interval"][1] - model.nominal[index]), u.high)
         at = model.nominal.copy()
         at[index] = bound
         # the slice of the two joints the margin is most sensitive to at the worst point
@@ -472,11 +481,18 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
         ``box.{exact,radius,rigorous}.{scale, intervals, worst_point}`` (several names),
         the region, the gains, the sample count and the throughput.
     """
+    analysis = Analysis(model, loop, region, runner, chunk)
+    return analyse_points(analysis, region.sample(samples, seed), figures, {"samples": samples, "seed": seed})
+
+
+def analyse_points(analysis: Analysis, x: np.ndarray, figures: bool, described: dict) -> dict:
+    """:func:`analyse` at the operating points ``x`` (N, 3n) (Sobol samples of the region, or
+    a reference's samples: ctgen.robustness.certificate); ``described`` (how the points were
+    made) is copied into the result after the region."""
+    model, loop, region, runner = analysis.model, analysis.loop, analysis.region, analysis.runner
     if len(model.uncertain) > MAX_BOX_PARAMETERS:
         raise UsageError(f"--uncertain: at most {MAX_BOX_PARAMETERS} quantities (the box has 2^P vertices)")
     start = time.perf_counter()
-    analysis = Analysis(model, loop, region, runner, chunk)
-    x = region.sample(samples, seed)
     out = {"uncertain": {}}
     for k, u in enumerate(model.uncertain):
         rays = rays_of(model, [k])
@@ -501,8 +517,7 @@ def analyse(model: UncertainModel, loop: Loop, region: Region, samples: int, see
         "disk_threshold": loop.disk.tolist(),
         "stability_radius": loop.rigorous.tolist(),
         "region": region.describe(),
-        "samples": samples,
-        "seed": seed,
+        **described,
         "cluster": runner.cluster.label,
         "throughput": {"linearisations": analysis.points, "seconds": seconds,
                        "sweep_linearisations": analysis.sweep_points, "sweep_seconds": analysis.sweep_seconds,
@@ -528,6 +543,19 @@ def _point_text(point: dict) -> str:
     return f"q = {_fmt(point['q'])} rad, dq = {_fmt(point['dq'])} rad/s, ddqr = {_fmt(point['ddqr'])} rad/s^2"
 
 
+#: What the three intervals of the summary mean, printed with them (docs/robustness.md).
+READING = (
+    "reading: each interval is where the loop passed its test at every operating point searched (the samples, "
+    "worst points refined), a search, not a proof;",
+    "  exact: every eigenvalue of the frozen-time linearisation F (the closed loop linearised about the "
+    "reference, controller nominal, plant perturbed) in the open left half-plane: act on this one, with a margin;",
+    "  radius, rigorous: sufficient bounds (Egeland's eq (42) as the paper reads it, and its proven version), "
+    "narrower: where they hold the exact test holds too;",
+    "  none speaks for the nonlinear loop between or beyond the points: --monte-carlo K simulates it, "
+    "--trajectory csv certifies one reference.",
+)
+
+
 def _side(value: float, holds: bool) -> str:
     return f"{value:g} (range end)" if holds else f"{value:.6g}"
 
@@ -540,6 +568,7 @@ def summary(result: dict) -> str:
          f"{result['gains']['kp']}, kv = {result['gains']['kv']}"),
         (f"tests: exact max Re(eig F) < 0; radius r_i < {result['disk_threshold'][0]:.4g}; rigorous r_i < "
          f"{result['stability_radius'][0]:.4g} (eq (42) reading {result['ratio']})"),
+        result["trajectory"]["summary"] if "trajectory" in result else
         (f"region: q in {_fmt(region['q_low'], 2)}..{_fmt(region['q_high'], 2)} rad, |dq| <= "
          f"{_fmt(region['velocity_bound'], 2)} rad/s, |ddqr| <= {_fmt(region['acceleration_bound'], 2)} rad/s^2; "
          f"{result['samples']} Sobol samples (seed {result['seed']}), worst points refined by L-BFGS-B"),
@@ -566,6 +595,9 @@ def summary(result: dict) -> str:
             lines.append(f"  {method:<9} stable for {scale}: {parts}")
             lines.append(f"            worst at {_point_text(m['worst_point'])}, " + ", ".join(
                 f"{k} = {v:.6g}" for k, v in m["parameters_at_worst_point"].items()))
+    lines.extend(READING)
+    if "certificate" in result:  # ctgen.robustness.certificate, along a reference trajectory
+        lines.extend(result["certificate"]["summary"])
     if "monte_carlo" in result:
         lines.extend(result["monte_carlo"]["summary"])
     if t["sweep_per_minute"]:
@@ -586,6 +618,17 @@ class Study:
     model: UncertainModel
     loop: Loop
     region: Region
+
+
+def uncertain_model(spec: RobotSpec, ranges: list) -> UncertainModel:
+    """The uncertain quantities resolved against ``spec``; without ``ranges``, ``payload.mass``
+    from 0 to the arm's moving mass (a chain only: UsageError for explicit dynamics)."""
+    if not ranges:
+        if spec.explicit is not None:
+            raise UsageError(f"{spec.source} gives its dynamics explicitly: name its uncertain parameters with "
+                             "--uncertain NAME=LO:HI")
+        ranges = [UncertainRange("payload.mass", 0.0, round(moving_mass(spec), 6))]
+    return resolve(spec, ranges)
 
 
 def study(spec: RobotSpec, ranges: list, kp, kv, ratio: str = "derived", boxes: dict | None = None,
@@ -610,12 +653,7 @@ def study(spec: RobotSpec, ranges: list, kp, kv, ratio: str = "derived", boxes: 
     figures : bool
         Also compute what ``--plot`` draws.
     """
-    if not ranges:
-        if spec.explicit is not None:
-            raise UsageError(f"{spec.source} gives its dynamics explicitly: name its uncertain parameters with "
-                             "--uncertain NAME=LO:HI")
-        ranges = [UncertainRange("payload.mass", 0.0, round(moving_mass(spec), 6))]
-    model = resolve(spec, ranges)
+    model = uncertain_model(spec, ranges)
     loop = Loop.of(kp, kv, model.nominal_p, ratio)
     box = make_region(model.spec, boxes, velocity, acceleration)
     with distributed.Runner(sweep.analysis_library(model.spec), cluster or distributed.Cluster()) as runner:
