@@ -204,7 +204,7 @@ class Robot:
         return validate_stage.validate_against_pinocchio(self.spec, samples=samples, seed=seed, locks=locks)
 
     def derivatives(self, samples: int = 50, seed: int = 1) -> Report:
-        """dN/dq, dN/d(dq), d(M u)/dq and lin_F by four routes, compared pairwise."""
+        """dN/dq, dN/d(dq), d(M u)/dq and lin_F by every route that runs for the arm (ctgen.verify.derivatives: sympy where it is small), compared pairwise."""
         return derivatives_stage.compare(self.spec, samples=samples, seed=seed)
 
     def audit(self) -> AuditReport:
