@@ -163,7 +163,9 @@ _AFTER_IMPORT = ("import sys\nimport ctgen.commands\nsys.stdout.write('ready\\n'
                  "sys.exit(ctgen.commands.main(sys.argv[1:]))\n")
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.1, 0.25, 0.4])
+#: From 0.05 s: at 0.0 the signal can arrive between the script's "ready" and main's first
+#: line (seen under a load of 8 on 2 cores), the window the docstring says is not covered.
+@pytest.mark.parametrize("delay", [0.05, 0.1, 0.25, 0.4])
 def test_ctrl_c_while_the_verb_is_imported_is_one_line_and_status_130(tmp_path, delay):
     """The first half second of ``ctgen robustness`` imports numpy, sympy, scipy: a Ctrl-C
     there printed tracebacks (the imports ran outside main's handler), or was swallowed by
