@@ -372,6 +372,20 @@ def unexcited(gram: np.ndarray, names: tuple) -> list[str]:
     return [names[j] for j in sorted(set(pivots[rank:]) | set(np.flatnonzero(~live)))]
 
 
+def times(matrix: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """``matrix @ vector``, shapes (m, k) and (k,), by numpy's own loop (einsum), not BLAS.
+
+    A threaded BLAS splits such a product (and W^T tau, and the weighted sum of the joints'
+    Gram matrices, which :func:`identify` forms by einsum too) at places that depend on its
+    number of threads, and the sums it splits end in other bits: of 48 UR5 logs, 33 of the 288
+    residual RMS values and the standard deviations of 6 logs differed in their last bits
+    between 1 and 2 OpenBLAS threads, so that a fleet's numbers depended on where its logs ran
+    (:mod:`ctgen.identify.fleet`). The Gram matrices W_j^T W_j, the bulk of the work, stay
+    BLAS's: its threads split their output, not the sums (the same bits with 1, 2 and 3
+    threads on those logs)."""
+    return np.einsum("ik,k->i", matrix, vector)
+
+
 def identify(model: Model, samples: Samples, source: str = "data", validation: Samples | None = None,
              physical: bool = False) -> Identification:
     """Weighted least squares for the base parameters (module docstring).
@@ -396,17 +410,17 @@ def identify(model: Model, samples: Samples, source: str = "data", validation: S
     tau = samples.tau.reshape(-1)
     by_joint = W.reshape(count, n, -1)
     grams = np.array([by_joint[:, j].T @ by_joint[:, j] for j in range(n)])
-    moments = np.array([by_joint[:, j].T @ samples.tau[:, j] for j in range(n)])
+    moments = np.einsum("kjb,kj->jb", by_joint, samples.tau)  # W_j^T tau_j, not by BLAS (see times)
     missing = unexcited(grams.sum(axis=0), base.names)
     if missing:
         raise SpecError(source, "", f"the data do not excite {len(missing)} of the {base.count} base parameters, "
                                     f"which cannot be identified: {', '.join(missing)} (use a richer trajectory, "
                                     "e.g. ctgen excite)")
     beta = np.linalg.solve(grams.sum(axis=0), moments.sum(axis=0))  # ordinary least squares
-    weights = joint_weights((tau - W @ beta).reshape(-1, n), base.count, tau)
-    gram = np.tensordot(weights, grams, axes=1)
-    beta = np.linalg.solve(gram, np.tensordot(weights, moments, axes=1))
-    residual = (tau - W @ beta).reshape(-1, n)
+    weights = joint_weights((tau - times(W, beta)).reshape(-1, n), base.count, tau)
+    gram = np.einsum("j,jab->ab", weights, grams)
+    beta = np.linalg.solve(gram, np.einsum("j,jb->b", weights, moments))
+    residual = (tau - times(W, beta)).reshape(-1, n)
     variance = float(np.sum(weights * np.sum(residual ** 2, axis=0))) / max(count * n - base.count, 1)
     covariance = variance * np.linalg.inv(gram)
     eigenvalues = np.linalg.eigvalsh(grams.sum(axis=0))
@@ -416,11 +430,11 @@ def identify(model: Model, samples: Samples, source: str = "data", validation: S
         standard_names=base.standard, covariance=covariance)
     if validation is not None:
         Wv = model.stack(validation)
-        result.validation_rms = per_joint_rms(validation.tau.reshape(-1) - Wv @ beta, n)
+        result.validation_rms = per_joint_rms(validation.tau.reshape(-1) - times(Wv, beta), n)
     if physical:
         result.physical = physical_parameters(model, np.linalg.cholesky(gram).T, beta)
         P = base.projection(model.spec.parameter_values)
-        result.physical_rms = per_joint_rms(tau - W @ (P @ result.physical), n)
+        result.physical_rms = per_joint_rms(tau - times(W, P @ result.physical), n)
     return result
 
 

@@ -1,7 +1,9 @@
 """Robustness, distributed: a sweep's chunks on this machine's cores or on a Dask cluster.
 
 A sweep is a list of chunks and one module-level function ``task(evaluator, chunk)`` (an
-evaluator of :mod:`ctgen.robustness.sweep` loaded in the process that runs it). Three ways to run
+evaluator of :mod:`ctgen.robustness.sweep` loaded in the process that runs it; another image
+of a compiled library comes with its own module-level ``load``, as
+:mod:`ctgen.identify.fleet`'s regressor does). Three ways to run
 it, with identical results, because the chunks are fixed by the caller (never by the
 number of workers), each chunk is computed on its own by the same compiled library, and
 the results come back in chunk order:
@@ -125,9 +127,9 @@ def _progress(label: str, total: int) -> tqdm:
     return tqdm(total=total, desc=label, unit="chunk", leave=False, disable=not sys.stderr.isatty())
 
 
-def _run(task, chunk, image: sweep.LibraryImage):
+def _run(task, chunk, image, load):
     """One chunk in whichever process runs it: the library loaded (once per process), the task run."""
-    return task(sweep.load(image), chunk)
+    return task(load(image), chunk)
 
 
 class Runner:
@@ -135,12 +137,17 @@ class Runner:
 
     Parameters
     ----------
-    image : ctgen.robustness.sweep.LibraryImage
+    image : ctgen.robustness.sweep.LibraryImage, or any picklable image of a library
+        Scattered once to every Dask worker.
     cluster : Cluster
+    load : callable
+        ``load(image)``, the evaluator the tasks take, loaded once per process: a
+        module-level function (Dask sends it by name), :func:`ctgen.robustness.sweep.load`
+        by default.
     """
 
-    def __init__(self, image: sweep.LibraryImage, cluster: Cluster = Cluster()):
-        self.image, self.cluster = image, cluster
+    def __init__(self, image, cluster: Cluster = Cluster(), load=sweep.load):
+        self.image, self.cluster, self.load = image, cluster, load
         self._client = self._local_cluster = self._image_future = None
         if cluster.scheduler or cluster.workers:
             self._connect()
@@ -172,7 +179,7 @@ class Runner:
         with _progress(label, len(chunks)) as progress:
             if self._client is None:
                 with thread_pool(os.cpu_count() or 1) as pool:
-                    futures = [pool.submit(_run, task, chunk, self.image) for chunk in chunks]
+                    futures = [pool.submit(_run, task, chunk, self.image, self.load) for chunk in chunks]
                     results = []
                     for future in futures:
                         results.append(future.result())
@@ -194,7 +201,7 @@ class Runner:
                 self._image_future = self._client.scatter(self.image, broadcast=True, hash=False)
             data = self._client.scatter([chunks[i] for i in missing], hash=False)
             futures = dict(zip(self._client.map(_run, [task] * len(missing), data, image=self._image_future,
-                                                pure=False), missing))
+                                                load=self.load, pure=False), missing))
             done, lost = set(), None
             for future in as_completed(list(futures)):
                 try:
