@@ -15,7 +15,6 @@ from pathlib import Path
 from ctgen.commands import options
 from ctgen.common import progress
 from ctgen.common.errors import UsageError
-from ctgen.common.files import staged_all
 from ctgen.common.text import quoted
 from ctgen.identify import fleet, identification
 from ctgen.identify import payload as payloads
@@ -47,14 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--outlier-sigma", type=options.positive, default=fleet.OUTLIER_SIGMA, metavar="K",
                    help="name an arm's base parameter more than K combined standard deviations (its own and the "
                         f"fleet's spread) from the fleet's median (default {fleet.OUTLIER_SIGMA:g})")
-    g.add_argument("--workers", type=options.positive_int,
-                   help="identify the logs on a Dask LocalCluster of this many worker processes (default: threads)")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="identify the logs on an existing Dask cluster (tcp:// or tls://; a cluster runs whatever "
-                        "its clients send: bind it to a private interface or require TLS, docs/robustness.md)")
-    g.add_argument("--tls-ca-file", metavar="PEM", help="with a tls:// scheduler: the CA of the cluster's certificates")
-    g.add_argument("--tls-cert", metavar="PEM", help="with a tls:// scheduler: this client's certificate")
-    g.add_argument("--tls-key", metavar="PEM", help="with a tls:// scheduler: this client's private key")
+    options.add_cluster_arguments(g, "identify the logs")
 
 
 #: The options of a fleet alone, by attribute: (flag, its value when not given).
@@ -83,11 +75,7 @@ def run(args) -> int:
                          "(its estimate is checked for consistency); give one of them")
     robot = options.load_spec(args)
     texts = _payload_only(args, robot) if args.payload_only else _base_parameters(args, robot)
-    with staged_all(outputs) as temporaries:
-        for temporary, text in zip(temporaries, texts):
-            temporary.write_text(text, encoding="utf-8")
-    for path in outputs:
-        print(f"wrote {path}")
+    options.write_texts(outputs, texts)
     return 0
 
 
@@ -158,11 +146,7 @@ def _fleet(args) -> int:
         identification.spec_text(robot, model.chain, identified.physical,
                                  f"{robot.name} identified from {path.name} (one log of a fleet)")
         for path, identified in zip(paths, result.results) if specs]
-    with staged_all(outputs) as temporaries:
-        for temporary, text in zip(temporaries, texts):
-            temporary.write_text(text, encoding="utf-8")
-    for path in outputs:
-        print(f"wrote {path}")
+    options.write_texts(outputs, texts)
     return 0
 
 

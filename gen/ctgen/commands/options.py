@@ -194,6 +194,31 @@ def load_spec(args) -> RobotSpec:
     return ctgen.spec.load(args.spec, args.name, selection(args), payload_argument(args))
 
 
+def add_cluster_arguments(group, work: str) -> None:
+    """``--workers``, ``--scheduler`` and the TLS files of a verb that runs ``work`` (``"run the
+    sweeps"``) on Dask (ctgen.robustness.distributed; parsed by commands.robustness.cluster)."""
+    group.add_argument("--workers", type=positive_int,
+                       help=f"{work} on a Dask LocalCluster of this many worker processes (default: threads)")
+    group.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help=f"{work} on an existing Dask cluster (tcp:// or tls://; a cluster runs whatever its "
+                            "clients send: bind it to a private interface or require TLS, docs/robustness.md)")
+    group.add_argument("--tls-ca-file", metavar="PEM", help="with a tls:// scheduler: the CA of the cluster's certificates")
+    group.add_argument("--tls-cert", metavar="PEM", help="with a tls:// scheduler: this client's certificate")
+    group.add_argument("--tls-key", metavar="PEM", help="with a tls:// scheduler: this client's private key")
+
+
+def write_texts(outputs: list, texts: list) -> None:
+    """Write ``texts`` to ``outputs`` all together or none (ctgen.common.files.staged_all),
+    then print ``wrote PATH`` for each."""
+    from ctgen.common.files import staged_all
+
+    with staged_all(outputs) as temporaries:
+        for temporary, text in zip(temporaries, texts):
+            temporary.write_text(text, encoding="utf-8")
+    for path in outputs:
+        print(f"wrote {path}")
+
+
 def add_samples(parser: argparse.ArgumentParser, default: int) -> None:
     parser.add_argument("--samples", type=positive_int, default=default, help=f"random states (default {default})")
     parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")

@@ -87,14 +87,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--samples", type=options.positive_int, default=region.DEFAULT_SAMPLES,
                    help=f"Sobol samples of the region (default {region.DEFAULT_SAMPLES})")
     g.add_argument("--seed", type=int, default=1, help="seed of the scrambled Sobol sequence (default 1)")
-    g.add_argument("--workers", type=options.positive_int,
-                   help="run the sweeps on a Dask LocalCluster of this many worker processes (default: threads)")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="run the sweeps on an existing Dask cluster (tcp:// or tls://; a cluster runs whatever "
-                        "its clients send: bind it to a private interface or require TLS, docs/robustness.md)")
-    g.add_argument("--tls-ca-file", metavar="PEM", help="with a tls:// scheduler: the CA of the cluster's certificates")
-    g.add_argument("--tls-cert", metavar="PEM", help="with a tls:// scheduler: this client's certificate")
-    g.add_argument("--tls-key", metavar="PEM", help="with a tls:// scheduler: this client's private key")
+    options.add_cluster_arguments(g, "run the sweeps")
     g.add_argument("--monte-carlo", type=int, default=0, metavar="K",
                    help="K closed-loop simulations in the C runtime with parameters from the uncertainty box")
     g.add_argument("--trajectory", choices=TRAJECTORIES,
