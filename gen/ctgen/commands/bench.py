@@ -7,6 +7,7 @@ import sys
 
 from ctgen.bench import timing
 from ctgen.commands import options
+from ctgen.common import progress
 
 HELP = "ns per call of each generated function, timed in C; closed-loop steps/s in the C runtime and MuJoCo"
 
@@ -26,8 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     spec = options.load_spec(args)
-    report = timing.run(spec, calls=args.calls, compare=not args.quick, load=lambda: options.load_spec(args),
-                       with_pinocchio_casadi=args.pinocchio_casadi)
+    with progress.stage(f"timing {spec.name}'s generated functions" + ("" if args.quick else " and the references")):
+        report = timing.run(spec, calls=args.calls, compare=not args.quick, load=lambda: options.load_spec(args),
+                            with_pinocchio_casadi=args.pinocchio_casadi)
     print(report.table())
     if report.pinocchio_casadi is not None and not report.pinocchio_casadi.agreed:
         print(f"ctgen bench: Pinocchio->CasADi and ctgen differ in {', '.join(report.pinocchio_casadi.disagreements())}"

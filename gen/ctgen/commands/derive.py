@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ctgen.commands import options
+from ctgen.common import progress
 from ctgen.dynamics.display import base_parameters_text, dynamics_text
 
 HELP = "print the derived M, V, G, F, N"
@@ -20,5 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     robot = options.load_spec(args)
-    print((base_parameters_text if args.base_parameters else dynamics_text)(robot, latex=args.latex))
+    with progress.stage(f"deriving {robot.name}'s dynamics in sympy"):
+        text = (base_parameters_text if args.base_parameters else dynamics_text)(robot, latex=args.latex)
+    print(text)
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ctgen.commands import options
+from ctgen.common import progress
 from ctgen.common.errors import EXIT_CHECK_FAILED, UsageError
 from ctgen.verify import validate
 
@@ -25,12 +26,13 @@ def run(args) -> int:
     if spec.explicit is not None:
         raise UsageError(f"{spec.source}: validate checks a kinematic chain against Newton-Euler, and an "
                          "explicit-dynamics spec has none; use ctgen audit and ctgen derivatives")
-    if args.against == "pinocchio":
-        report = validate.validate_against_pinocchio(spec, samples=args.samples, seed=args.seed,
-                                                     locks=options.merged(args.lock))
-    elif args.against == "mujoco":
-        report = validate.validate_against_mujoco(spec, samples=args.samples, seed=args.seed)
-    else:
-        report = validate.validate(spec, samples=args.samples, seed=args.seed)
+    with progress.stage(f"validating {spec.name} against {args.against} at {args.samples} states"):
+        if args.against == "pinocchio":
+            report = validate.validate_against_pinocchio(spec, samples=args.samples, seed=args.seed,
+                                                         locks=options.merged(args.lock))
+        elif args.against == "mujoco":
+            report = validate.validate_against_mujoco(spec, samples=args.samples, seed=args.seed)
+        else:
+            report = validate.validate(spec, samples=args.samples, seed=args.seed)
     print(report.table())
     return 0 if report.passed else EXIT_CHECK_FAILED
