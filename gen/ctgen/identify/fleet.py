@@ -39,7 +39,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
-import tempfile
 import threading
 import time
 from dataclasses import dataclass
@@ -53,6 +52,7 @@ from ctgen.common.text import quoted
 from ctgen.dynamics.base_parameters import BaseParameters
 from ctgen.dynamics.chain import Chain
 from ctgen.identify.identification import Identification, Model, Samples, identify, samples_from_csv
+from ctgen.robustness import sweep
 from ctgen.robustness.distributed import Cluster, Runner
 from ctgen.spec.types import RobotSpec
 
@@ -148,15 +148,7 @@ def load(image: RegressorImage) -> Model:
 def rebuilt(image: RegressorImage) -> Model:
     """The model of ``image``: the library's bytes written into a private temporary folder,
     loaded from there and deleted (a loaded library needs no file), the rest as it came."""
-    folder = Path(tempfile.mkdtemp(prefix="ctgen-fleet-"))
-    path = folder / f"lib{image.function}.so"
-    try:
-        path.write_bytes(image.data)
-        os.chmod(path, 0o700)
-        compiled = CompiledFunction(ctypes.CDLL(str(path)), image.function)
-    finally:
-        path.unlink(missing_ok=True)
-        folder.rmdir()
+    compiled = CompiledFunction(sweep.private_library(image.data, image.function, "ctgen-fleet-"), image.function)
     return Model(image.spec, image.chain, image.base, compiled, image.chunk)
 
 

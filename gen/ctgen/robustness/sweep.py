@@ -141,15 +141,21 @@ def load(image: LibraryImage) -> BatchEvaluator:
     temporary folder and loaded from there (no path of the machine that built it)."""
     evaluator = _LOADED.get(image.digest)
     if evaluator is None:
-        folder = Path(tempfile.mkdtemp(prefix="ctgen-sweep-"))
-        path = folder / f"lib{image.function}.so"
-        with open(path, "wb") as handle:
-            handle.write(image.data)
-        os.chmod(path, 0o700)
-        try:
-            evaluator = BatchEvaluator(ctypes.CDLL(str(path)), image)
-        finally:  # a loaded library needs no file: nothing is left behind
-            path.unlink()
-            folder.rmdir()
+        evaluator = BatchEvaluator(private_library(image.data, image.function, "ctgen-sweep-"), image)
         _LOADED[image.digest] = evaluator
     return evaluator
+
+
+def private_library(data: bytes, function: str, prefix: str) -> ctypes.CDLL:
+    """A shared library's bytes loaded in this process: written into a private temporary
+    folder (``prefix``), loaded from there and deleted (a loaded library needs no file:
+    nothing is left behind, and no path of the machine that built it is used)."""
+    folder = Path(tempfile.mkdtemp(prefix=prefix))
+    path = folder / f"lib{function}.so"
+    try:
+        path.write_bytes(data)
+        os.chmod(path, 0o700)
+        return ctypes.CDLL(str(path))
+    finally:
+        path.unlink(missing_ok=True)
+        folder.rmdir()
