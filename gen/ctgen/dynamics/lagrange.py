@@ -243,30 +243,6 @@ def expanded_terms(expr: sp.Expr) -> int:
     return 1
 
 
-def operations_up_to(M: sp.Matrix, limit: int) -> int:
-    """The operations in the entries of ``M`` (sympy count_ops, summed), counted entry by
-    entry and stopped as soon as the sum exceeds ``limit``.
-
-    Parameters
-    ----------
-    M : sympy.Matrix
-    limit : int
-
-    Returns
-    -------
-    int
-        The count when it is at most ``limit``; else a partial sum above ``limit`` (a lower
-        bound): counting all of the Panda's M takes 6 s, its first entries exceed any
-        limit a symbolic route can afford.
-    """
-    total = 0
-    for entry in M:
-        total += sp.count_ops(entry)
-        if total > limit:
-            break
-    return total
-
-
 def bounded_trigsimp(expr: sp.Expr) -> sp.Expr:
     """``trigsimp(expand(expr))`` when the expanded form has at most TRIGSIMP_MAX_OPS
     operations (sympy count_ops) in at most TRIGSIMP_MAX_TERMS terms, and its numbers, as

@@ -152,9 +152,17 @@ def sympy_dynamics(spec: RobotSpec) -> Dynamics:
     return lagrange(chain_from_spec(spec), tuple(spec.symbols.values()))
 
 
-def operation_count(M: sp.Matrix) -> int:
-    """Operations in the entries of a sympy matrix (sympy's count_ops), the size measure."""
-    return sum(sp.count_ops(e) for e in M)
+def operation_count(M: sp.Matrix, limit: int | None = None) -> int:
+    """Operations in the entries of a sympy matrix (sympy's count_ops, summed), the size
+    measure; with ``limit``, counted entry by entry and stopped as soon as the sum exceeds it
+    (then a lower bound: counting all of the Panda's M takes 6 s, and its first entries
+    already exceed any limit a symbolic route can afford)."""
+    total = 0
+    for entry in M:
+        total += sp.count_ops(entry)
+        if limit is not None and total > limit:
+            break
+    return total
 
 
 def is_small_inertia(M: sp.Matrix) -> bool:

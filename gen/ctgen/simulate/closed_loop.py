@@ -86,7 +86,7 @@ def run(generated_dir: Path, robot: str, nq: int, options: SimulationOptions,
     if done.returncode == EXIT_DIVERGED:
         hint = ("; an adaptive computed torque's update divides by M_hat: a nearly singular M or too large a "
                 "gamma (docs/controllers.md, 'Adaptive laws in the runtime's loop')"
-                if options.adaptive and options.law.controller not in LAMBDA_KD_CONTROLLERS else "")
+                if options.adaptive_computed_torque else "")
         raise SimulationError(done.stderr.strip().removeprefix("ctgen_sim: ") + hint)
     if done.returncode != 0:
         raise BuildError(f"ctgen_sim exited {done.returncode}: {done.stderr.strip()}")
@@ -548,8 +548,8 @@ def with_adaptation(options: SimulationOptions, code: RunCode) -> SimulationOpti
     count = len(resolved.mask)
     lower = [max(a, b) for a, b in zip(broadcast(settings.lower or [-np.inf], count), resolved.lower)]
     upper = [min(a, b) for a, b in zip(broadcast(settings.upper or [np.inf], count), resolved.upper)]
-    unit_scaled = options.law.controller not in LAMBDA_KD_CONTROLLERS  # an adaptive computed torque
-    return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma, unit_scaled),
+    return replace(options, adaptation=replace(settings, gamma=resolved.gamma(settings.gamma,
+                                                                              options.adaptive_computed_torque),
                                                lower=lower, upper=upper))
 
 

@@ -349,6 +349,12 @@ class SimulationOptions:
         return self.law.controller in ADAPTIVE_CONTROLLERS
 
     @property
+    def adaptive_computed_torque(self) -> bool:
+        """Whether the law is an adaptive computed torque (an adaptive law whose gains are kp,
+        kv and whose update reads the measured accelerations: not one of Lambda and Kd)."""
+        return self.adaptive and self.law.controller not in LAMBDA_KD_CONTROLLERS
+
+    @property
     def robust_law(self) -> bool:
         """Whether the law is a robust law (its rho and eps)."""
         return self.law.controller in ROBUST_CONTROLLERS

@@ -51,8 +51,8 @@ from ctgen.common.verification import (
 )
 from ctgen.dynamics.algebra import SympyAlgebra
 from ctgen.dynamics.chain import chain_from_spec
-from ctgen.dynamics.lagrange import Dynamics, link_inertia, operations_up_to
-from ctgen.dynamics.symbolic import sympy_dynamics
+from ctgen.dynamics.lagrange import Dynamics, link_inertia
+from ctgen.dynamics.symbolic import operation_count, sympy_dynamics
 from ctgen.robustness.gerschgorin import interleave
 from ctgen.spec.types import RobotSpec
 from ctgen.verify.numeric_reference import numeric_chain
@@ -128,7 +128,7 @@ def symbolic_dynamics(spec: RobotSpec) -> tuple[Dynamics | None, str]:
     symbolic route, and why (one line).
 
     A chain's M is derived first (1 s for the Panda, 3 s for Baxter's arm) and its
-    operations counted up to SYMBOLIC_MAX_OPS (:func:`ctgen.dynamics.lagrange.operations_up_to`,
+    operations counted up to SYMBOLIC_MAX_OPS (:func:`ctgen.dynamics.symbolic.operation_count`,
     read when called); only a small one is carried on to the Coriolis matrix. An explicit
     model is read as written.
 
@@ -149,7 +149,7 @@ def symbolic_dynamics(spec: RobotSpec) -> tuple[Dynamics | None, str]:
             chain = chain_from_spec(spec)
             M = link_inertia(chain, SympyAlgebra(chain.nq))[1]
     with progress.stage("counting the operations of M"):
-        size = operations_up_to(M, limit)
+        size = operation_count(M, limit)
     if size > limit:
         return None, f"M has {size}+ operations in sympy, above SYMBOLIC_MAX_OPS = {limit} ({ROUTES_DOC})"
     if dyn is None:
