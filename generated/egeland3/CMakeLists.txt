@@ -20,6 +20,10 @@ add_library(egeland3 STATIC
   egeland3_id.c
   egeland3_dN_dq.c
   egeland3_dN_ddq.c
+  egeland3_id_derivatives.c
+  egeland3_fd_derivatives.c
+  egeland3_step.c
+  egeland3_step_jacobian.c
   egeland3_ct_pd.c
   egeland3_ct_pid.c
   egeland3_pd_gravity.c

@@ -223,6 +223,114 @@ int egeland3_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define egeland3_dN_ddq_SZ_RES 1
 #define egeland3_dN_ddq_SZ_IW 0
 #define egeland3_dN_ddq_SZ_W 0
+/* egeland3_id_derivatives: Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) (Pinocchio's computeRNEADerivatives), by CasADi forward-mode AD of the lowered inverse dynamics.
+ *   in  0  q        [3]      joint positions (rad or m)
+ *   in  1  dq       [3]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [3]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  dtau_dq  [3x3]    dtau/dq, entry (i, j) = dtau_i/dq_j (N m/rad)
+ *   out 1  dtau_ddq [3x3]    dtau/d(dq), entry (i, j) = dtau_i/d(dq_j) (N m s/rad)
+ *   out 2  M        [3x3]    dtau/d(ddq) = M(q), the inertia matrix (kg m^2)
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 221 SX instructions
+ */
+int egeland3_id_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int egeland3_id_derivatives_checkout(void);
+void egeland3_id_derivatives_release(int mem);
+void egeland3_id_derivatives_incref(void);
+void egeland3_id_derivatives_decref(void);
+casadi_int egeland3_id_derivatives_n_in(void);
+casadi_int egeland3_id_derivatives_n_out(void);
+casadi_real egeland3_id_derivatives_default_in(casadi_int i);
+const char* egeland3_id_derivatives_name_in(casadi_int i);
+const char* egeland3_id_derivatives_name_out(casadi_int i);
+const casadi_int* egeland3_id_derivatives_sparsity_in(casadi_int i);
+const casadi_int* egeland3_id_derivatives_sparsity_out(casadi_int i);
+int egeland3_id_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int egeland3_id_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define egeland3_id_derivatives_SZ_ARG 3
+#define egeland3_id_derivatives_SZ_RES 3
+#define egeland3_id_derivatives_SZ_IW 0
+#define egeland3_id_derivatives_SZ_W 0
+/* egeland3_fd_derivatives: Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) (Pinocchio's computeABADerivatives), by dddq/dx = -M^-1 dtau/dx at ddq = fd(q, dq, tau) (M ddq + N = tau differentiated), dtau/dx by CasADi forward-mode AD of the lowered inverse dynamics and M^-1 by an unrolled LDL^T.
+ *   in  0  q        [3]      joint positions (rad or m)
+ *   in  1  dq       [3]      joint velocities (rad/s or m/s)
+ *   in  2  tau      [3]      joint torques or forces (N m or N)
+ *   out 0  dddq_dq  [3x3]    d(ddq)/dq, entry (i, j) = d(ddq_i)/dq_j (1/s^2)
+ *   out 1  dddq_ddq [3x3]    d(ddq)/d(dq), entry (i, j) = d(ddq_i)/d(dq_j) (1/s)
+ *   out 2  Minv     [3x3]    d(ddq)/dtau = M(q)^-1 (1/(kg m^2))
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 283 SX instructions
+ */
+int egeland3_fd_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int egeland3_fd_derivatives_checkout(void);
+void egeland3_fd_derivatives_release(int mem);
+void egeland3_fd_derivatives_incref(void);
+void egeland3_fd_derivatives_decref(void);
+casadi_int egeland3_fd_derivatives_n_in(void);
+casadi_int egeland3_fd_derivatives_n_out(void);
+casadi_real egeland3_fd_derivatives_default_in(casadi_int i);
+const char* egeland3_fd_derivatives_name_in(casadi_int i);
+const char* egeland3_fd_derivatives_name_out(casadi_int i);
+const casadi_int* egeland3_fd_derivatives_sparsity_in(casadi_int i);
+const casadi_int* egeland3_fd_derivatives_sparsity_out(casadi_int i);
+int egeland3_fd_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int egeland3_fd_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define egeland3_fd_derivatives_SZ_ARG 3
+#define egeland3_fd_derivatives_SZ_RES 3
+#define egeland3_fd_derivatives_SZ_IW 0
+#define egeland3_fd_derivatives_SZ_W 0
+/* egeland3_step: One step of the plant: the C runtime's classical RK4 of fd with tau held (agrees with ctgen_rk4_step_mech bit for bit without FMA contraction).
+ *   in  0  q       [3]      joint positions (rad or m)
+ *   in  1  dq      [3]      joint velocities (rad/s or m/s)
+ *   in  2  tau     [3]      joint torques or forces (N m or N)
+ *   in  3  h       [1]      step length (s), tau held over it
+ *   out 0  q_next  [3]      joint positions after the step (rad or m)
+ *   out 1  dq_next [3]      joint velocities after the step (rad/s or m/s)
+ *   work: sz_arg 4, sz_res 2, sz_iw 0, sz_w 0; 435 SX instructions
+ */
+int egeland3_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int egeland3_step_checkout(void);
+void egeland3_step_release(int mem);
+void egeland3_step_incref(void);
+void egeland3_step_decref(void);
+casadi_int egeland3_step_n_in(void);
+casadi_int egeland3_step_n_out(void);
+casadi_real egeland3_step_default_in(casadi_int i);
+const char* egeland3_step_name_in(casadi_int i);
+const char* egeland3_step_name_out(casadi_int i);
+const casadi_int* egeland3_step_sparsity_in(casadi_int i);
+const casadi_int* egeland3_step_sparsity_out(casadi_int i);
+int egeland3_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int egeland3_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define egeland3_step_SZ_ARG 4
+#define egeland3_step_SZ_RES 2
+#define egeland3_step_SZ_IW 0
+#define egeland3_step_SZ_W 0
+/* egeland3_step_jacobian: Jacobian of one step of the plant (<r>_step), by the chain rule through the four RK4 stages with fd and fd_derivatives at each.
+ *   in  0  q            [3]      joint positions (rad or m)
+ *   in  1  dq           [3]      joint velocities (rad/s or m/s)
+ *   in  2  tau          [3]      joint torques or forces (N m or N)
+ *   in  3  h            [1]      step length (s), tau held over it
+ *   out 0  dx_next_dx   [6x6]    d(q_next, dq_next)/d(q, dq), rows and columns [q; dq]
+ *   out 1  dx_next_dtau [6x3]    d(q_next, dq_next)/dtau, rows [q; dq]
+ *   work: sz_arg 7, sz_res 6, sz_iw 7, sz_w 529; 1961 SX instructions
+ */
+int egeland3_step_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int egeland3_step_jacobian_checkout(void);
+void egeland3_step_jacobian_release(int mem);
+void egeland3_step_jacobian_incref(void);
+void egeland3_step_jacobian_decref(void);
+casadi_int egeland3_step_jacobian_n_in(void);
+casadi_int egeland3_step_jacobian_n_out(void);
+casadi_real egeland3_step_jacobian_default_in(casadi_int i);
+const char* egeland3_step_jacobian_name_in(casadi_int i);
+const char* egeland3_step_jacobian_name_out(casadi_int i);
+const casadi_int* egeland3_step_jacobian_sparsity_in(casadi_int i);
+const casadi_int* egeland3_step_jacobian_sparsity_out(casadi_int i);
+int egeland3_step_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int egeland3_step_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define egeland3_step_jacobian_SZ_ARG 7
+#define egeland3_step_jacobian_SZ_RES 6
+#define egeland3_step_jacobian_SZ_IW 7
+#define egeland3_step_jacobian_SZ_W 529
 /* egeland3_ct_pd: PD computed torque (Lewis et al. eq. 3.4-14): tau = M(q) (ddqr + Kv (dqr - dq) + Kp (qr - q)) + N(q, dq), by M and N of the Lagrange derivation.
  *   in  0  q       [3]      joint positions (rad or m)
  *   in  1  dq      [3]      joint velocities (rad/s or m/s)
@@ -456,14 +564,14 @@ int egeland3_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define egeland3_dMu_dq_SZ_IW 0
 #define egeland3_dMu_dq_SZ_W 0
 /* egeland3_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [3]      joint positions (rad or m)
- *   in  1  dq      [3]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [3]      joint positions (rad or m)
+ *   in  1  dq       [3]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A1      [3x3]    d(qdd)/dq of the closed loop (1/s^2)
+ *   out 0  A1       [3x3]    d(qdd)/dq of the closed loop (1/s^2)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 231 SX instructions
  */
 int egeland3_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -485,14 +593,14 @@ int egeland3_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define egeland3_lin_A1_SZ_IW 0
 #define egeland3_lin_A1_SZ_W 0
 /* egeland3_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [3]      joint positions (rad or m)
- *   in  1  dq      [3]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [3]      joint positions (rad or m)
+ *   in  1  dq       [3]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A2      [3x3]    d(qdd)/d(dq) of the closed loop (1/s)
+ *   out 0  A2       [3x3]    d(qdd)/d(dq) of the closed loop (1/s)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 153 SX instructions
  */
 int egeland3_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -514,14 +622,14 @@ int egeland3_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define egeland3_lin_A2_SZ_IW 0
 #define egeland3_lin_A2_SZ_W 0
 /* egeland3_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [3]      joint positions (rad or m)
- *   in  1  dq      [3]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [3]      joint positions (rad or m)
+ *   in  1  dq       [3]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [3]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [3]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [3]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [3x3]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [3]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  F       [6x6]    system matrix, states [q1, dq1, ..., qn, dqn]
+ *   out 0  F        [6x6]    system matrix, states [q1, dq1, ..., qn, dqn]
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 345 SX instructions
  */
 int egeland3_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -550,7 +658,7 @@ int egeland3_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define EGELAND3_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
+#define EGELAND3_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(id_derivatives) X(fd_derivatives) X(step) X(step_jacobian) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -20,6 +20,10 @@ add_library(egeland3c STATIC
   egeland3c_id.c
   egeland3c_dN_dq.c
   egeland3c_dN_ddq.c
+  egeland3c_id_derivatives.c
+  egeland3c_fd_derivatives.c
+  egeland3c_step.c
+  egeland3c_step_jacobian.c
   egeland3c_ct_pd.c
   egeland3c_ct_pid.c
   egeland3c_pd_gravity.c

@@ -20,6 +20,10 @@ add_library(planar2 STATIC
   planar2_id.c
   planar2_dN_dq.c
   planar2_dN_ddq.c
+  planar2_id_derivatives.c
+  planar2_fd_derivatives.c
+  planar2_step.c
+  planar2_step_jacobian.c
   planar2_fk.c
   planar2_J.c
   planar2_Jdot_dq.c

@@ -222,6 +222,114 @@ int planar2_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define planar2_dN_ddq_SZ_RES 1
 #define planar2_dN_ddq_SZ_IW 0
 #define planar2_dN_ddq_SZ_W 0
+/* planar2_id_derivatives: Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) (Pinocchio's computeRNEADerivatives), by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque).
+ *   in  0  q        [2]      joint positions (rad or m)
+ *   in  1  dq       [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [2]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  dtau_dq  [2x2]    dtau/dq, entry (i, j) = dtau_i/dq_j (N m/rad)
+ *   out 1  dtau_ddq [2x2]    dtau/d(dq), entry (i, j) = dtau_i/d(dq_j) (N m s/rad)
+ *   out 2  M        [2x2]    dtau/d(ddq) = M(q), the inertia matrix (kg m^2)
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 64 SX instructions
+ */
+int planar2_id_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_id_derivatives_checkout(void);
+void planar2_id_derivatives_release(int mem);
+void planar2_id_derivatives_incref(void);
+void planar2_id_derivatives_decref(void);
+casadi_int planar2_id_derivatives_n_in(void);
+casadi_int planar2_id_derivatives_n_out(void);
+casadi_real planar2_id_derivatives_default_in(casadi_int i);
+const char* planar2_id_derivatives_name_in(casadi_int i);
+const char* planar2_id_derivatives_name_out(casadi_int i);
+const casadi_int* planar2_id_derivatives_sparsity_in(casadi_int i);
+const casadi_int* planar2_id_derivatives_sparsity_out(casadi_int i);
+int planar2_id_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_id_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_id_derivatives_SZ_ARG 3
+#define planar2_id_derivatives_SZ_RES 3
+#define planar2_id_derivatives_SZ_IW 0
+#define planar2_id_derivatives_SZ_W 0
+/* planar2_fd_derivatives: Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) (Pinocchio's computeABADerivatives), by dddq/dx = -M^-1 dtau/dx at ddq = fd(q, dq, tau) (M ddq + N = tau differentiated), dtau/dx by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque) and M^-1 by an unrolled LDL^T.
+ *   in  0  q        [2]      joint positions (rad or m)
+ *   in  1  dq       [2]      joint velocities (rad/s or m/s)
+ *   in  2  tau      [2]      joint torques or forces (N m or N)
+ *   out 0  dddq_dq  [2x2]    d(ddq)/dq, entry (i, j) = d(ddq_i)/dq_j (1/s^2)
+ *   out 1  dddq_ddq [2x2]    d(ddq)/d(dq), entry (i, j) = d(ddq_i)/d(dq_j) (1/s)
+ *   out 2  Minv     [2x2]    d(ddq)/dtau = M(q)^-1 (1/(kg m^2))
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 112 SX instructions
+ */
+int planar2_fd_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_fd_derivatives_checkout(void);
+void planar2_fd_derivatives_release(int mem);
+void planar2_fd_derivatives_incref(void);
+void planar2_fd_derivatives_decref(void);
+casadi_int planar2_fd_derivatives_n_in(void);
+casadi_int planar2_fd_derivatives_n_out(void);
+casadi_real planar2_fd_derivatives_default_in(casadi_int i);
+const char* planar2_fd_derivatives_name_in(casadi_int i);
+const char* planar2_fd_derivatives_name_out(casadi_int i);
+const casadi_int* planar2_fd_derivatives_sparsity_in(casadi_int i);
+const casadi_int* planar2_fd_derivatives_sparsity_out(casadi_int i);
+int planar2_fd_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_fd_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_fd_derivatives_SZ_ARG 3
+#define planar2_fd_derivatives_SZ_RES 3
+#define planar2_fd_derivatives_SZ_IW 0
+#define planar2_fd_derivatives_SZ_W 0
+/* planar2_step: One step of the plant: the C runtime's classical RK4 of fd with tau held (agrees with ctgen_rk4_step_mech bit for bit without FMA contraction).
+ *   in  0  q       [2]      joint positions (rad or m)
+ *   in  1  dq      [2]      joint velocities (rad/s or m/s)
+ *   in  2  tau     [2]      joint torques or forces (N m or N)
+ *   in  3  h       [1]      step length (s), tau held over it
+ *   out 0  q_next  [2]      joint positions after the step (rad or m)
+ *   out 1  dq_next [2]      joint velocities after the step (rad/s or m/s)
+ *   work: sz_arg 4, sz_res 2, sz_iw 0, sz_w 0; 202 SX instructions
+ */
+int planar2_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_step_checkout(void);
+void planar2_step_release(int mem);
+void planar2_step_incref(void);
+void planar2_step_decref(void);
+casadi_int planar2_step_n_in(void);
+casadi_int planar2_step_n_out(void);
+casadi_real planar2_step_default_in(casadi_int i);
+const char* planar2_step_name_in(casadi_int i);
+const char* planar2_step_name_out(casadi_int i);
+const casadi_int* planar2_step_sparsity_in(casadi_int i);
+const casadi_int* planar2_step_sparsity_out(casadi_int i);
+int planar2_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_step_SZ_ARG 4
+#define planar2_step_SZ_RES 2
+#define planar2_step_SZ_IW 0
+#define planar2_step_SZ_W 0
+/* planar2_step_jacobian: Jacobian of one step of the plant (<r>_step), by the chain rule through the four RK4 stages with fd and fd_derivatives at each.
+ *   in  0  q            [2]      joint positions (rad or m)
+ *   in  1  dq           [2]      joint velocities (rad/s or m/s)
+ *   in  2  tau          [2]      joint torques or forces (N m or N)
+ *   in  3  h            [1]      step length (s), tau held over it
+ *   out 0  dx_next_dx   [4x4]    d(q_next, dq_next)/d(q, dq), rows and columns [q; dq]
+ *   out 1  dx_next_dtau [4x2]    d(q_next, dq_next)/dtau, rows [q; dq]
+ *   work: sz_arg 7, sz_res 6, sz_iw 5, sz_w 237; 850 SX instructions
+ */
+int planar2_step_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar2_step_jacobian_checkout(void);
+void planar2_step_jacobian_release(int mem);
+void planar2_step_jacobian_incref(void);
+void planar2_step_jacobian_decref(void);
+casadi_int planar2_step_jacobian_n_in(void);
+casadi_int planar2_step_jacobian_n_out(void);
+casadi_real planar2_step_jacobian_default_in(casadi_int i);
+const char* planar2_step_jacobian_name_in(casadi_int i);
+const char* planar2_step_jacobian_name_out(casadi_int i);
+const casadi_int* planar2_step_jacobian_sparsity_in(casadi_int i);
+const casadi_int* planar2_step_jacobian_sparsity_out(casadi_int i);
+int planar2_step_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar2_step_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar2_step_jacobian_SZ_ARG 7
+#define planar2_step_jacobian_SZ_RES 6
+#define planar2_step_jacobian_SZ_IW 5
+#define planar2_step_jacobian_SZ_W 237
 /* planar2_fk: Forward kinematics of the tip frame (theta2): its pose in the base frame.
  *   in  0  q       [2]      joint positions (rad or m)
  *   out 0  pos     [3]      position p of the frame's origin in the base frame (m)
@@ -587,16 +695,16 @@ int planar2_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define planar2_osc_SZ_IW 0
 #define planar2_osc_SZ_W 0
 /* planar2_slotine_li: Adaptive control of Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, ddqr + Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s, Yr the Slotine-Li regressor (Yr theta = M ddq_r + C(q, dq) dq_r + G + F(dq), C Christoffel's) in the standard parameters theta (<r>_regressor's columns). theta_hat is controller state the caller owns and integrates, like ct_pid's z; an entry whose gamma is 0 stays where it starts. With the plant's parameters in the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: s and e go to zero whatever theta_hat starts at.
- *   in  0  q       [2]      joint positions (rad or m)
- *   in  1  dq      [2]      joint velocities (rad/s or m/s)
- *   in  2  qr      [2]      reference positions
- *   in  3  dqr     [2]      reference velocities
- *   in  4  ddqr    [2]      reference accelerations
- *   in  5  theta_hat [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
- *   in  6  lambda  [2]      diagonal of lambda (1/s)
- *   in  7  kd      [2]      diagonal of kd (N m s/rad)
- *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
- *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   in  0  q          [2]      joint positions (rad or m)
+ *   in  1  dq         [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr         [2]      reference positions
+ *   in  3  dqr        [2]      reference velocities
+ *   in  4  ddqr       [2]      reference accelerations
+ *   in  5  theta_hat  [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  lambda     [2]      diagonal of lambda (1/s)
+ *   in  7  kd         [2]      diagonal of kd (N m s/rad)
+ *   in  8  gamma      [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
+ *   out 0  tau        [2]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [26]     dtheta_hat/dt, the estimate's derivative
  *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 209 SX instructions
  */
@@ -619,17 +727,17 @@ int planar2_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define planar2_slotine_li_SZ_IW 0
 #define planar2_slotine_li_SZ_W 0
 /* planar2_adaptive_ct: Adaptive computed torque of Craig, Hsu and Sastry (1987), the computed-torque family's own: tau = M_hat(q) (ddqr + Kv e' + Kp e) + N_hat(q, dq) with M_hat, N_hat the model at the estimate theta_hat of the standard parameters (<r>_regressor's columns), dtheta_hat/dt = Gamma Y(q, dq, ddq)^T M_hat^-1 z, z = B^T P x = p12 e + p22 e' per joint with P of A^T P + P A = -I as for robust_ct, Y the regressor (Y theta = M ddq + N) at the measured accelerations ddq. The error obeys e'' + Kv e' + Kp e = M_hat^-1 Y (theta - theta_hat), and V = x^T P x + theta_tilde^T Gamma^-1 theta_tilde has dV/dt = -|x|^2: e goes to zero while M_hat stays invertible (bound theta_hat). theta_hat is controller state the caller owns; ddq is read by the update only.
- *   in  0  q       [2]      joint positions (rad or m)
- *   in  1  dq      [2]      joint velocities (rad/s or m/s)
- *   in  2  qr      [2]      reference positions
- *   in  3  dqr     [2]      reference velocities
- *   in  4  ddqr    [2]      reference accelerations
- *   in  5  theta_hat [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
- *   in  6  kp      [2]      diagonal of kp (1/s^2)
- *   in  7  kv      [2]      diagonal of kv (1/s)
- *   in  8  gamma   [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
- *   in  9  ddq     [2]      measured joint accelerations (rad/s^2), read by dtheta_hat only
- *   out 0  tau     [2]      joint torques or forces (N m or N)
+ *   in  0  q          [2]      joint positions (rad or m)
+ *   in  1  dq         [2]      joint velocities (rad/s or m/s)
+ *   in  2  qr         [2]      reference positions
+ *   in  3  dqr        [2]      reference velocities
+ *   in  4  ddqr       [2]      reference accelerations
+ *   in  5  theta_hat  [26]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  kp         [2]      diagonal of kp (1/s^2)
+ *   in  7  kv         [2]      diagonal of kv (1/s)
+ *   in  8  gamma      [26]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
+ *   in  9  ddq        [2]      measured joint accelerations (rad/s^2), read by dtheta_hat only
+ *   out 0  tau        [2]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [26]     dtheta_hat/dt, the estimate's derivative
  *   work: sz_arg 10, sz_res 2, sz_iw 0, sz_w 0; 241 SX instructions
  */
@@ -707,14 +815,14 @@ int planar2_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define planar2_dMu_dq_SZ_IW 0
 #define planar2_dMu_dq_SZ_W 0
 /* planar2_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [2]      joint positions (rad or m)
- *   in  1  dq      [2]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [2]      joint positions (rad or m)
+ *   in  1  dq       [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A1      [2x2]    d(qdd)/dq of the closed loop (1/s^2)
+ *   out 0  A1       [2x2]    d(qdd)/dq of the closed loop (1/s^2)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 100 SX instructions
  */
 int planar2_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -736,14 +844,14 @@ int planar2_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define planar2_lin_A1_SZ_IW 0
 #define planar2_lin_A1_SZ_W 0
 /* planar2_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [2]      joint positions (rad or m)
- *   in  1  dq      [2]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [2]      joint positions (rad or m)
+ *   in  1  dq       [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A2      [2x2]    d(qdd)/d(dq) of the closed loop (1/s)
+ *   out 0  A2       [2x2]    d(qdd)/d(dq) of the closed loop (1/s)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 62 SX instructions
  */
 int planar2_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -765,14 +873,14 @@ int planar2_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define planar2_lin_A2_SZ_IW 0
 #define planar2_lin_A2_SZ_W 0
 /* planar2_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [2]      joint positions (rad or m)
- *   in  1  dq      [2]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [2]      joint positions (rad or m)
+ *   in  1  dq       [2]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [2]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [2]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [2]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [2x2]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [2]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  F       [4x4]    system matrix, states [q1, dq1, ..., qn, dqn]
+ *   out 0  F        [4x4]    system matrix, states [q1, dq1, ..., qn, dqn]
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 146 SX instructions
  */
 int planar2_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -962,7 +1070,7 @@ int planar2_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(adaptive_ct) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
+#define PLANAR2_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(id_derivatives) X(fd_derivatives) X(step) X(step_jacobian) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(adaptive_ct) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -20,6 +20,10 @@ add_library(puma560 STATIC
   puma560_id.c
   puma560_dN_dq.c
   puma560_dN_ddq.c
+  puma560_id_derivatives.c
+  puma560_fd_derivatives.c
+  puma560_step.c
+  puma560_step_jacobian.c
   puma560_fk.c
   puma560_J.c
   puma560_Jdot_dq.c

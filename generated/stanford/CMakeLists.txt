@@ -20,6 +20,10 @@ add_library(stanford STATIC
   stanford_id.c
   stanford_dN_dq.c
   stanford_dN_ddq.c
+  stanford_id_derivatives.c
+  stanford_fd_derivatives.c
+  stanford_step.c
+  stanford_step_jacobian.c
   stanford_fk.c
   stanford_J.c
   stanford_Jdot_dq.c

@@ -226,6 +226,114 @@ int stanford_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_dN_ddq_SZ_RES 1
 #define stanford_dN_ddq_SZ_IW 0
 #define stanford_dN_ddq_SZ_W 0
+/* stanford_id_derivatives: Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) (Pinocchio's computeRNEADerivatives), by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque).
+ *   in  0  q        [6]      joint positions (rad or m)
+ *   in  1  dq       [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [6]      joint accelerations (rad/s^2 or m/s^2)
+ *   out 0  dtau_dq  [6x6]    dtau/dq, entry (i, j) = dtau_i/dq_j (N m/rad)
+ *   out 1  dtau_ddq [6x6]    dtau/d(dq), entry (i, j) = dtau_i/d(dq_j) (N m s/rad)
+ *   out 2  M        [6x6]    dtau/d(ddq) = M(q), the inertia matrix (kg m^2)
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 2099 SX instructions
+ */
+int stanford_id_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_id_derivatives_checkout(void);
+void stanford_id_derivatives_release(int mem);
+void stanford_id_derivatives_incref(void);
+void stanford_id_derivatives_decref(void);
+casadi_int stanford_id_derivatives_n_in(void);
+casadi_int stanford_id_derivatives_n_out(void);
+casadi_real stanford_id_derivatives_default_in(casadi_int i);
+const char* stanford_id_derivatives_name_in(casadi_int i);
+const char* stanford_id_derivatives_name_out(casadi_int i);
+const casadi_int* stanford_id_derivatives_sparsity_in(casadi_int i);
+const casadi_int* stanford_id_derivatives_sparsity_out(casadi_int i);
+int stanford_id_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_id_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_id_derivatives_SZ_ARG 3
+#define stanford_id_derivatives_SZ_RES 3
+#define stanford_id_derivatives_SZ_IW 0
+#define stanford_id_derivatives_SZ_W 0
+/* stanford_fd_derivatives: Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) (Pinocchio's computeABADerivatives), by dddq/dx = -M^-1 dtau/dx at ddq = fd(q, dq, tau) (M ddq + N = tau differentiated), dtau/dx by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque) and M^-1 by an unrolled LDL^T.
+ *   in  0  q        [6]      joint positions (rad or m)
+ *   in  1  dq       [6]      joint velocities (rad/s or m/s)
+ *   in  2  tau      [6]      joint torques or forces (N m or N)
+ *   out 0  dddq_dq  [6x6]    d(ddq)/dq, entry (i, j) = d(ddq_i)/dq_j (1/s^2)
+ *   out 1  dddq_ddq [6x6]    d(ddq)/d(dq), entry (i, j) = d(ddq_i)/d(dq_j) (1/s)
+ *   out 2  Minv     [6x6]    d(ddq)/dtau = M(q)^-1 (1/(kg m^2))
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 3319 SX instructions
+ */
+int stanford_fd_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_fd_derivatives_checkout(void);
+void stanford_fd_derivatives_release(int mem);
+void stanford_fd_derivatives_incref(void);
+void stanford_fd_derivatives_decref(void);
+casadi_int stanford_fd_derivatives_n_in(void);
+casadi_int stanford_fd_derivatives_n_out(void);
+casadi_real stanford_fd_derivatives_default_in(casadi_int i);
+const char* stanford_fd_derivatives_name_in(casadi_int i);
+const char* stanford_fd_derivatives_name_out(casadi_int i);
+const casadi_int* stanford_fd_derivatives_sparsity_in(casadi_int i);
+const casadi_int* stanford_fd_derivatives_sparsity_out(casadi_int i);
+int stanford_fd_derivatives_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_fd_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_fd_derivatives_SZ_ARG 3
+#define stanford_fd_derivatives_SZ_RES 3
+#define stanford_fd_derivatives_SZ_IW 0
+#define stanford_fd_derivatives_SZ_W 0
+/* stanford_step: One step of the plant: the C runtime's classical RK4 of fd with tau held (agrees with ctgen_rk4_step_mech bit for bit without FMA contraction).
+ *   in  0  q       [6]      joint positions (rad or m)
+ *   in  1  dq      [6]      joint velocities (rad/s or m/s)
+ *   in  2  tau     [6]      joint torques or forces (N m or N)
+ *   in  3  h       [1]      step length (s), tau held over it
+ *   out 0  q_next  [6]      joint positions after the step (rad or m)
+ *   out 1  dq_next [6]      joint velocities after the step (rad/s or m/s)
+ *   work: sz_arg 4, sz_res 2, sz_iw 0, sz_w 0; 2786 SX instructions
+ */
+int stanford_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_step_checkout(void);
+void stanford_step_release(int mem);
+void stanford_step_incref(void);
+void stanford_step_decref(void);
+casadi_int stanford_step_n_in(void);
+casadi_int stanford_step_n_out(void);
+casadi_real stanford_step_default_in(casadi_int i);
+const char* stanford_step_name_in(casadi_int i);
+const char* stanford_step_name_out(casadi_int i);
+const casadi_int* stanford_step_sparsity_in(casadi_int i);
+const casadi_int* stanford_step_sparsity_out(casadi_int i);
+int stanford_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_step_SZ_ARG 4
+#define stanford_step_SZ_RES 2
+#define stanford_step_SZ_IW 0
+#define stanford_step_SZ_W 0
+/* stanford_step_jacobian: Jacobian of one step of the plant (<r>_step), by the chain rule through the four RK4 stages with fd and fd_derivatives at each.
+ *   in  0  q            [6]      joint positions (rad or m)
+ *   in  1  dq           [6]      joint velocities (rad/s or m/s)
+ *   in  2  tau          [6]      joint torques or forces (N m or N)
+ *   in  3  h            [1]      step length (s), tau held over it
+ *   out 0  dx_next_dx   [12x12]  d(q_next, dq_next)/d(q, dq), rows and columns [q; dq]
+ *   out 1  dx_next_dtau [12x6]   d(q_next, dq_next)/dtau, rows [q; dq]
+ *   work: sz_arg 7, sz_res 6, sz_iw 13, sz_w 2087; 20148 SX instructions
+ */
+int stanford_step_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stanford_step_jacobian_checkout(void);
+void stanford_step_jacobian_release(int mem);
+void stanford_step_jacobian_incref(void);
+void stanford_step_jacobian_decref(void);
+casadi_int stanford_step_jacobian_n_in(void);
+casadi_int stanford_step_jacobian_n_out(void);
+casadi_real stanford_step_jacobian_default_in(casadi_int i);
+const char* stanford_step_jacobian_name_in(casadi_int i);
+const char* stanford_step_jacobian_name_out(casadi_int i);
+const casadi_int* stanford_step_jacobian_sparsity_in(casadi_int i);
+const casadi_int* stanford_step_jacobian_sparsity_out(casadi_int i);
+int stanford_step_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stanford_step_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stanford_step_jacobian_SZ_ARG 7
+#define stanford_step_jacobian_SZ_RES 6
+#define stanford_step_jacobian_SZ_IW 13
+#define stanford_step_jacobian_SZ_W 2087
 /* stanford_fk: Forward kinematics of the tip frame (q6): its pose in the base frame.
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  pos     [3]      position p of the frame's origin in the base frame (m)
@@ -591,16 +699,16 @@ int stanford_osc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define stanford_osc_SZ_IW 0
 #define stanford_osc_SZ_W 0
 /* stanford_slotine_li: Adaptive control of Slotine and Li (1987): s = e' + Lambda e, tau = Yr(q, dq, dqr + Lambda e, ddqr + Lambda e') theta_hat + Kd s, dtheta_hat/dt = Gamma Yr^T s, Yr the Slotine-Li regressor (Yr theta = M ddq_r + C(q, dq) dq_r + G + F(dq), C Christoffel's) in the standard parameters theta (<r>_regressor's columns). theta_hat is controller state the caller owns and integrates, like ct_pid's z; an entry whose gamma is 0 stays where it starts. With the plant's parameters in the span of theta, V = s^T M s / 2 + theta_tilde^T Gamma^-1 theta_tilde / 2 has dV/dt = -s^T Kd s: s and e go to zero whatever theta_hat starts at.
- *   in  0  q       [6]      joint positions (rad or m)
- *   in  1  dq      [6]      joint velocities (rad/s or m/s)
- *   in  2  qr      [6]      reference positions
- *   in  3  dqr     [6]      reference velocities
- *   in  4  ddqr    [6]      reference accelerations
- *   in  5  theta_hat [78]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
- *   in  6  lambda  [6]      diagonal of lambda (1/s)
- *   in  7  kd      [6]      diagonal of kd (N m s/rad)
- *   in  8  gamma   [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
- *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   in  0  q          [6]      joint positions (rad or m)
+ *   in  1  dq         [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr         [6]      reference positions
+ *   in  3  dqr        [6]      reference velocities
+ *   in  4  ddqr       [6]      reference accelerations
+ *   in  5  theta_hat  [78]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  lambda     [6]      diagonal of lambda (1/s)
+ *   in  7  kd         [6]      diagonal of kd (N m s/rad)
+ *   in  8  gamma      [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
+ *   out 0  tau        [6]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [78]     dtheta_hat/dt, the estimate's derivative
  *   work: sz_arg 9, sz_res 2, sz_iw 0, sz_w 0; 1555 SX instructions
  */
@@ -623,17 +731,17 @@ int stanford_slotine_li_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
 #define stanford_slotine_li_SZ_IW 0
 #define stanford_slotine_li_SZ_W 0
 /* stanford_adaptive_ct: Adaptive computed torque of Craig, Hsu and Sastry (1987), the computed-torque family's own: tau = M_hat(q) (ddqr + Kv e' + Kp e) + N_hat(q, dq) with M_hat, N_hat the model at the estimate theta_hat of the standard parameters (<r>_regressor's columns), dtheta_hat/dt = Gamma Y(q, dq, ddq)^T M_hat^-1 z, z = B^T P x = p12 e + p22 e' per joint with P of A^T P + P A = -I as for robust_ct, Y the regressor (Y theta = M ddq + N) at the measured accelerations ddq. The error obeys e'' + Kv e' + Kp e = M_hat^-1 Y (theta - theta_hat), and V = x^T P x + theta_tilde^T Gamma^-1 theta_tilde has dV/dt = -|x|^2: e goes to zero while M_hat stays invertible (bound theta_hat). theta_hat is controller state the caller owns; ddq is read by the update only.
- *   in  0  q       [6]      joint positions (rad or m)
- *   in  1  dq      [6]      joint velocities (rad/s or m/s)
- *   in  2  qr      [6]      reference positions
- *   in  3  dqr     [6]      reference velocities
- *   in  4  ddqr    [6]      reference accelerations
- *   in  5  theta_hat [78]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
- *   in  6  kp      [6]      diagonal of kp (1/s^2)
- *   in  7  kv      [6]      diagonal of kv (1/s)
- *   in  8  gamma   [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
- *   in  9  ddq     [6]      measured joint accelerations (rad/s^2), read by dtheta_hat only
- *   out 0  tau     [6]      joint torques or forces (N m or N)
+ *   in  0  q          [6]      joint positions (rad or m)
+ *   in  1  dq         [6]      joint velocities (rad/s or m/s)
+ *   in  2  qr         [6]      reference positions
+ *   in  3  dqr        [6]      reference velocities
+ *   in  4  ddqr       [6]      reference accelerations
+ *   in  5  theta_hat  [78]     controller state: the estimate of the standard parameters, <r>_regressor's columns (10 per body, then fv, fc, Ia per joint)
+ *   in  6  kp         [6]      diagonal of kp (1/s^2)
+ *   in  7  kv         [6]      diagonal of kv (1/s)
+ *   in  8  gamma      [78]     diagonal of the adaptation gain Gamma, per entry of theta_hat (0 holds the entry)
+ *   in  9  ddq        [6]      measured joint accelerations (rad/s^2), read by dtheta_hat only
+ *   out 0  tau        [6]      joint torques or forces (N m or N)
  *   out 1  dtheta_hat [78]     dtheta_hat/dt, the estimate's derivative
  *   work: sz_arg 10, sz_res 2, sz_iw 0, sz_w 0; 2275 SX instructions
  */
@@ -711,14 +819,14 @@ int stanford_dMu_dq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_dMu_dq_SZ_IW 0
 #define stanford_dMu_dq_SZ_W 0
 /* stanford_lin_A1: A1 = M^-1 (d(dn)/dq + d(M_C ddq)/dq - d(M ddq)/dq - M_C Kp), dn = N_C - N, M_C = mc_scale .* M(pc), N_C = nc_scale .* N(pc): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [6]      joint positions (rad or m)
- *   in  1  dq      [6]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [6]      joint positions (rad or m)
+ *   in  1  dq       [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A1      [6x6]    d(qdd)/dq of the closed loop (1/s^2)
+ *   out 0  A1       [6x6]    d(qdd)/dq of the closed loop (1/s^2)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 2596 SX instructions
  */
 int stanford_lin_A1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -740,14 +848,14 @@ int stanford_lin_A1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_lin_A1_SZ_IW 0
 #define stanford_lin_A1_SZ_W 0
 /* stanford_lin_A2: A2 = M^-1 (d(dn)/d(dq) - M_C Kv): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [6]      joint positions (rad or m)
- *   in  1  dq      [6]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [6]      joint positions (rad or m)
+ *   in  1  dq       [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  A2      [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
+ *   out 0  A2       [6x6]    d(qdd)/d(dq) of the closed loop (1/s)
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 1840 SX instructions
  */
 int stanford_lin_A2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -769,14 +877,14 @@ int stanford_lin_A2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_lin_A2_SZ_IW 0
 #define stanford_lin_A2_SZ_W 0
 /* stanford_lin_F: F = [[0, I], [A1, A2]] in the paper's state ordering (eqs 19-22): Egeland (1986) eqs (17)-(22) with model error (ctgen.codegen.linearise).
- *   in  0  q       [6]      joint positions (rad or m)
- *   in  1  dq      [6]      joint velocities (rad/s or m/s)
- *   in  2  ddq     [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
- *   in  3  kp      [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
- *   in  4  kv      [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
+ *   in  0  q        [6]      joint positions (rad or m)
+ *   in  1  dq       [6]      joint velocities (rad/s or m/s)
+ *   in  2  ddq      [6]      reference acceleration at the operating point (rad/s^2 or m/s^2)
+ *   in  3  kp       [6]      diagonal of Kp (1/s^2); the paper's G1 = -diag(kp)
+ *   in  4  kv       [6]      diagonal of Kv (1/s); the paper's G2 = -diag(kv)
  *   in  5  mc_scale [6x6]    elementwise scale of M_C = mc_scale .* M (1: exact; alpha, beta)
  *   in  6  nc_scale [6]      scale of each row of N_C = nc_scale .* N (1: exact, 0: none)
- *   out 0  F       [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
+ *   out 0  F        [12x12]  system matrix, states [q1, dq1, ..., qn, dqn]
  *   work: sz_arg 7, sz_res 1, sz_iw 0, sz_w 0; 4070 SX instructions
  */
 int stanford_lin_F(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1056,7 +1164,7 @@ int stanford_casadi_real_size(void);
 #endif
 
 /* Every function above as X(quantity), <r>_<quantity> being its C name. */
-#define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(adaptive_ct) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
+#define STANFORD_FUNCTIONS(X) X(M) X(N) X(G) X(C) X(fd) X(id) X(dN_dq) X(dN_ddq) X(id_derivatives) X(fd_derivatives) X(step) X(step_jacobian) X(fk) X(J) X(Jdot_dq) X(fk_J) X(Lambda) X(ct_pd) X(ct_pid) X(pd_gravity) X(pd_joint) X(pid_joint) X(ct_approx) X(ct_task) X(osc) X(slotine_li) X(adaptive_ct) X(robust_ct) X(dMu_dq) X(lin_A1) X(lin_A2) X(lin_F) X(regressor) X(regressor_base) X(regressor_sl) X(regressor_sl_base) X(theta)
 
 /* Every joint-space control law above as X(name, takes ddqr, has the integral state z),
  * <r>_<name> being its C name. */

@@ -29,7 +29,7 @@ import casadi as ca
 import sympy
 
 from ctgen.codegen.laws import controller_list_macro
-from ctgen.codegen.ports import GeneratedFunction
+from ctgen.codegen.ports import GeneratedFunction, operation_count
 from ctgen.common.errors import SpecError
 from ctgen.common.text import c_comment, identifier_problem
 from ctgen.common.version import __version__
@@ -233,9 +233,9 @@ def precision_generic(c_text: str, robot: str) -> str:
     return c_text.replace(_REAL_DEFAULT, _REAL_DEFAULT + "\n" + precision_macros(robot, used), 1)
 
 
-def _port_line(direction: str, index: int, port) -> str:
+def _port_line(direction: str, index: int, port, width: int) -> str:
     shape = f"[{port.rows}]" if port.cols == 1 else f"[{port.rows}x{port.cols}]"
-    return f" *   {direction} {index:<2} {port.name:<7} {shape:<8} {port.doc}\n"
+    return f" *   {direction} {index:<2} {port.name:<{width}} {shape:<8} {port.doc}\n"
 
 
 def work_sizes(casadi_header: str, name: str) -> dict:
@@ -250,11 +250,12 @@ def function_doc(f: GeneratedFunction, sizes: dict) -> str:
     """The comment block that precedes one function's declarations in the header."""
     fn = f.function
     lines = [f"/* {fn.name()}: {f.doc}\n"]
-    lines += [_port_line("in ", i, p) for i, p in enumerate(f.inputs)]
-    lines += [_port_line("out", i, p) for i, p in enumerate(f.outputs)]
+    width = max(7, *(len(p.name) for p in (*f.inputs, *f.outputs)))  # the names' column
+    lines += [_port_line("in ", i, p, width) for i, p in enumerate(f.inputs)]
+    lines += [_port_line("out", i, p, width) for i, p in enumerate(f.outputs)]
     lines.append(
         f" *   work: sz_arg {sizes['arg']}, sz_res {sizes['res']}, sz_iw {sizes['iw']}, "
-        f"sz_w {sizes['w']}; {fn.n_instructions()} SX instructions\n */\n"
+        f"sz_w {sizes['w']}; {operation_count(fn)} SX instructions\n */\n"
     )
     return "".join(lines)
 

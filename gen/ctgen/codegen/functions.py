@@ -16,6 +16,7 @@ from ctgen.codegen.ports import (
     dq_port,
     make_function,
     q_port,
+    smallest,
     tau_port,
     vector,
 )
@@ -124,7 +125,7 @@ def forward_dynamics_function(model: SymbolicModel) -> GeneratedFunction:
                                  [(vector("qdd", n, "joint accelerations (rad/s^2 or m/s^2)"), qdd)],
                                  "Forward dynamics: " + _FORWARD_TEXT[name])
              for name, qdd in forward_dynamics_candidates(model, tau).items()}
-    return min(built.values(), key=lambda f: f.function.n_instructions())
+    return smallest(built)
 
 
 def inverse_dynamics_function(model: SymbolicModel) -> GeneratedFunction:

@@ -13,8 +13,8 @@ import shlex
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ctgen.codegen import emit, functions, kinematics, laws, linearise, regressor
-from ctgen.codegen.ports import GeneratedFunction, Port
+from ctgen.codegen import dynamics_derivatives, emit, functions, integration, kinematics, laws, linearise, regressor
+from ctgen.codegen.ports import GeneratedFunction, Port, operation_count
 from ctgen.common.errors import SpecError, UsageError
 from ctgen.common.files import write_folder
 from ctgen.dynamics.inertial_parameters import is_urdf_arm, with_inertial_parameters
@@ -240,18 +240,24 @@ def check_overwrite(folder: Path, names, digest: str, source: str) -> None:
 
 
 def function_set(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunction]:
-    """Every function ctgen emits for one robot, in header order: the dynamics, the
-    kinematics of the tip and of ``frames``, the control laws of the catalog, then the
-    derivatives, the linearised closed loop and the regressors (of a chain; an
-    explicit-dynamics model has none)."""
+    """Every function ctgen emits for one robot, in header order: the dynamics, their
+    derivatives and one integration step, the kinematics of the tip and of ``frames``,
+    the control laws of the catalog, then the linearised closed loop and the regressors
+    (of a chain; an explicit-dynamics model has none)."""
+    fd = functions.forward_dynamics_function(model)
+    fd_derivatives = dynamics_derivatives.fd_derivatives_function(model, fd)
     return [
         functions.inertia_matrix_function(model),
         functions.nonlinear_terms_function(model),
         functions.gravity_function(model),
         functions.coriolis_function(model),
-        functions.forward_dynamics_function(model),
+        fd,
         functions.inverse_dynamics_function(model),
         *functions.nonlinear_jacobian_functions(model),
+        dynamics_derivatives.id_derivatives_function(model),
+        fd_derivatives,
+        integration.step_function(model, fd),
+        integration.step_jacobian_function(model, fd, fd_derivatives),
         *kinematics.kinematics_functions(model, frames),
         *laws.law_functions(model),
         *linearise.linearisation_functions(model),
@@ -339,7 +345,7 @@ def emit_code(spec: RobotSpec, options: GenerationOptions, lowered: LoweredFunct
     parameters = tuple(zip(model.parameter_names, model.parameter_nominal))
     emitted = emit.sources(spec, generated, parameters, regenerate_command(spec, options))
     infos = tuple(FunctionInfo(f.quantity, f.function.name(), f.inputs, f.outputs,
-                               f.function.n_instructions(), emitted.work[f.quantity]) for f in generated)
+                               operation_count(f.function), emitted.work[f.quantity]) for f in generated)
     return GeneratedCode(spec.name, spec.digest, emit.banner_source(spec), options, model.formulation, parameters,
                          infos, emitted.files)
 

@@ -54,8 +54,9 @@ def tau_port(n: int) -> Port:
     return vector("tau", n, "joint torques or forces (N m or N)")
 
 
-def make_function(model: SymbolicModel, quantity: str, inputs: list, outputs: list, doc: str) -> GeneratedFunction:
-    """Wrap SX expressions into the Function ``<robot>_<quantity>``.
+def make_function(model: SymbolicModel, quantity: str, inputs: list, outputs: list, doc: str,
+                  parameters: ca.MX | None = None) -> GeneratedFunction:
+    """Wrap SX (or MX) expressions into the Function ``<robot>_<quantity>``.
 
     Parameters
     ----------
@@ -63,16 +64,18 @@ def make_function(model: SymbolicModel, quantity: str, inputs: list, outputs: li
         Supplies the robot name and, when parameters are symbolic, the input ``p``
         (appended last).
     quantity : str
-    inputs, outputs : list of (Port, casadi.SX)
+    inputs, outputs : list of (Port, casadi.SX or casadi.MX)
         Outputs are densified and share common subexpressions (``casadi.cse``).
     doc : str
         One paragraph for the header.
+    parameters : casadi.MX, optional
+        The ``p`` of an MX function (whose inputs cannot be the model's SX ``p``).
     """
     in_ports = [port for port, _ in inputs]
     in_sx = [sx for _, sx in inputs]
     if model.p is not None:
         in_ports.append(vector("p", model.p.shape[0], "parameters, in the order listed above"))
-        in_sx.append(model.p)
+        in_sx.append(model.p if parameters is None else parameters)
     out_ports = [port for port, _ in outputs]
     out_sx = ca.cse([ca.densify(sx) for _, sx in outputs])
     function = ca.Function(
@@ -83,3 +86,17 @@ def make_function(model: SymbolicModel, quantity: str, inputs: list, outputs: li
         [p.name for p in out_ports],
     )
     return GeneratedFunction(quantity, function, tuple(in_ports), tuple(out_ports), doc)
+
+
+def operation_count(function: ca.Function) -> int:
+    """SX instructions of ``function`` (about the operations in its C): of its expansion
+    when it is built in MX, whose own instructions are calls and matrix operations."""
+    if function.is_a("MXFunction"):
+        return function.expand().n_instructions()
+    return function.n_instructions()
+
+
+def smallest(built: dict) -> GeneratedFunction:
+    """The function of ``built`` (form name -> GeneratedFunction, the same quantity
+    derived in several ways) with the fewest SX instructions; the first listed on a tie."""
+    return min(built.values(), key=lambda f: operation_count(f.function))
