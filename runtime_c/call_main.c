@@ -6,7 +6,10 @@
  * sanitizers and valgrind see every function run.
  *
  * Inputs are multiples of 2^-19 in [-2, 2], exactly representable in float
- * and double, so both builds start from the same numbers; the runtime
+ * and double, so both builds start from the same numbers; a step length (an
+ * input named "h", of <r>_step and <r>_step_jacobian) is one in [0, 2^-5] s,
+ * the range of a control loop's step (a 2 s RK4 step of an arm amplifies
+ * rounding by the flow's own sensitivity, not the code's); the runtime
  * parameters p, when the robot has them, are the nominal values. Gains are
  * drawn like everything else: the comparison is of arithmetic, not of laws.
  *
@@ -16,6 +19,7 @@
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "robot_binding.h"
 
@@ -37,6 +41,7 @@ typedef struct function_entry {
     casadi_int (*n_out)(void);
     const casadi_int *(*sparsity_in)(casadi_int i);
     const casadi_int *(*sparsity_out)(casadi_int i);
+    const char *(*name_in)(casadi_int i);
 } function_entry;
 
 #define CALL_STR_(x) #x
@@ -44,7 +49,7 @@ typedef struct function_entry {
 #define CALL_ENTRY(f)                                                             \
     {CALL_STR(CTGEN_FN(f)), CTGEN_FN(f), CTGEN_FN_SIZE(f, _n_in),                \
      CTGEN_FN_SIZE(f, _n_out), CTGEN_FN_SIZE(f, _sparsity_in),                   \
-     CTGEN_FN_SIZE(f, _sparsity_out)},
+     CTGEN_FN_SIZE(f, _sparsity_out), CTGEN_FN_SIZE(f, _name_in)},
 static const function_entry functions[] = {CTGEN_UC(_FUNCTIONS)(CALL_ENTRY)};
 #define N_FUNCTIONS (sizeof functions / sizeof functions[0])
 
@@ -95,6 +100,13 @@ static casadi_real random_input(unsigned long long *state)
     return (casadi_real)((double)k / 524288.0);
 }
 
+/* k 2^-19 for k uniform in [0, 2^14]: a step length in [0, 2^-5] s, exact in float. */
+static casadi_real random_step_length(unsigned long long *state)
+{
+    const long k = (long)(next_random(state) % 16385ULL);
+    return (casadi_real)((double)k / 524288.0);
+}
+
 /* Dense size of a port from CasADi's compact sparsity [rows, cols, ...]. */
 static int port_size(const casadi_int *sparsity)
 {
@@ -113,8 +125,10 @@ static int call_one(const function_entry *f, long sample, unsigned long long *st
     for (i = 0; i < n_in; ++i) {
         const int size = port_size(f->sparsity_in(i));
         const int is_p = CTGEN_ROBOT_NP > 0 && i == n_in - 1;
+        const int is_h = strcmp(f->name_in(i), "h") == 0;
         for (j = 0; j < size; ++j) {
-            b->in[i][j] = is_p ? ctgen_robot_nominal_params()[j] : random_input(state);
+            b->in[i][j] = is_p ? ctgen_robot_nominal_params()[j]
+                          : is_h ? random_step_length(state) : random_input(state);
         }
         b->arg[i] = b->in[i];
     }

@@ -305,13 +305,20 @@ def function_stream(seed: int, name: str) -> int:
     return z or 1
 
 
+#: The input ctgen_call draws as a step length, in [0, 2^-5] s (runtime_c/call_main.c):
+#: over a 2 s RK4 step an arm's flow amplifies float rounding to 1e-3 (planar2's step),
+#: which says nothing of the code.
+STEP_LENGTH_PORT = "h"
+
+
 def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: int = CALL_SEED) -> dict:
     """The inputs ctgen_call (runtime_c/call_main.c) evaluates every function at, in double.
 
     ctgen_call draws, for each function from its own xorshift64 stream
     (:func:`function_stream` of ``seed`` and the function's C name), sample by sample, each
-    entry of each input k 2^-19 with k = x mod (2^21 + 1) - 2^20; the last input is ``p`` at
-    its nominal values when the robot has one. The draws are exact in both precisions, so
+    entry of each input k 2^-19 with k = x mod (2^21 + 1) - 2^20, but a step length (the
+    input STEP_LENGTH_PORT) with k = x mod (2^14 + 1), in [0, 2^-5] s; the last input is
+    ``p`` at its nominal values when the robot has one. The draws are exact in both precisions, so
     these are the inputs of every build, and a function's do not depend on the others.
 
     Parameters
@@ -342,7 +349,10 @@ def call_inputs(functions: tuple, samples: int, parameters: tuple = (), seed: in
                 values = []
                 for _ in range(port.rows * port.cols):
                     state = _xorshift64(state)
-                    values.append((state % 2097153 - 1048576) / 524288.0)
+                    if port.name == STEP_LENGTH_PORT:
+                        values.append((state % 16385) / 524288.0)
+                    else:
+                        values.append((state % 2097153 - 1048576) / 524288.0)
                 arguments.append(np.array(values))
             streams[f.quantity] = state
             drawn[f.quantity].append(arguments)

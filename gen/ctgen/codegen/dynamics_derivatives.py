@@ -73,8 +73,9 @@ _FD_TEXT = {
 }
 
 
-def id_derivatives_function(model: SymbolicModel) -> GeneratedFunction:
-    """``<r>_id_derivatives(q, dq, ddq) -> dtau_dq, dtau_ddq, M`` in the smaller form."""
+def id_derivatives_forms(model: SymbolicModel) -> dict:
+    """``<r>_id_derivatives`` in each form of :func:`id_partials_candidates`: name ->
+    GeneratedFunction."""
     n = model.nq
     ddq = ca.SX.sym("ddq", n)
     inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (ddq_port(n), ddq)]
@@ -88,7 +89,12 @@ def id_derivatives_function(model: SymbolicModel) -> GeneratedFunction:
         built[name] = make_function(model, "id_derivatives", inputs, outputs,
                                     "Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) "
                                     f"(Pinocchio's computeRNEADerivatives), by {_ID_TEXT[name]}.")
-    return smallest(built)
+    return built
+
+
+def id_derivatives_function(model: SymbolicModel) -> GeneratedFunction:
+    """``<r>_id_derivatives(q, dq, ddq) -> dtau_dq, dtau_ddq, M`` in its smallest form."""
+    return smallest(id_derivatives_forms(model))
 
 
 def fd_partials_candidates(model: SymbolicModel, fd: ca.Function, tau: ca.SX) -> dict:
@@ -106,9 +112,9 @@ def fd_partials_candidates(model: SymbolicModel, fd: ca.Function, tau: ca.SX) ->
     return forms
 
 
-def fd_derivatives_function(model: SymbolicModel, fd: GeneratedFunction) -> GeneratedFunction:
-    """``<r>_fd_derivatives(q, dq, tau) -> dddq_dq, dddq_ddq, Minv`` in the smaller form;
-    ``fd`` is the emitted forward dynamics (its graph is differentiated and reused)."""
+def fd_derivatives_forms(model: SymbolicModel, fd: GeneratedFunction) -> dict:
+    """``<r>_fd_derivatives`` in each form of :func:`fd_partials_candidates`: name ->
+    GeneratedFunction; ``fd`` is the emitted forward dynamics (its graph is reused)."""
     n = model.nq
     tau = ca.SX.sym("tau", n)
     inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (tau_port(n), tau)]
@@ -122,4 +128,9 @@ def fd_derivatives_function(model: SymbolicModel, fd: GeneratedFunction) -> Gene
         built[name] = make_function(model, "fd_derivatives", inputs, outputs,
                                     "Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) "
                                     f"(Pinocchio's computeABADerivatives), by {_FD_TEXT[name]}.")
-    return smallest(built)
+    return built
+
+
+def fd_derivatives_function(model: SymbolicModel, fd: GeneratedFunction) -> GeneratedFunction:
+    """``<r>_fd_derivatives(q, dq, tau) -> dddq_dq, dddq_ddq, Minv`` in its smallest form."""
+    return smallest(fd_derivatives_forms(model, fd))

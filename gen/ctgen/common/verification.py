@@ -69,10 +69,11 @@ class Report:
     def table(self) -> str:
         """One row per check: function, reference, worst relative error, tolerance, result."""
         width = max([9, *(len(c.reference) for c in self.checks)])
+        names = max([8, *(len(c.quantity) for c in self.checks)])
         rows = [f"{self.robot}: {self.samples} seeded random states per check",
-                f"{'function':<8} {'reference':<{width}} {'worst rel. error':>16} {'tolerance':>10}  result"]
+                f"{'function':<{names}} {'reference':<{width}} {'worst rel. error':>16} {'tolerance':>10}  result"]
         for c in self.checks:
-            rows.append(f"{c.quantity:<8} {c.reference:<{width}} {c.worst:>16.3e} {c.tolerance:>10.0e}  "
+            rows.append(f"{c.quantity:<{names}} {c.reference:<{width}} {c.worst:>16.3e} {c.tolerance:>10.0e}  "
                         f"{'ok' if c.passed else 'FAIL'}")
         rows.append("all checks passed" if self.passed else "SOME CHECKS FAILED")
         return "\n".join(rows)

@@ -208,6 +208,21 @@ class PinocchioReference:
         a = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
         return pose.translation.copy(), pose.rotation.copy(), J.copy(), a.copy()
 
+    def id_derivatives(self, q, dq, ddq):
+        """(dtau/dq, dtau/d(dq), M) from computeRNEADerivatives (M filled in full)."""
+        self.pin.computeRNEADerivatives(self.model, self.data, self.config(q), np.asarray(dq, float),
+                                        np.asarray(ddq, float))
+        M = self.data.M
+        return self.data.dtau_dq.copy(), self.data.dtau_dv.copy(), np.triu(M) + np.triu(M, 1).T
+
+    def fd_derivatives(self, q, dq, tau):
+        """(d(ddq)/dq, d(ddq)/d(dq), M^-1) from computeABADerivatives (Minv filled in full:
+        Pinocchio writes its upper triangle)."""
+        self.pin.computeABADerivatives(self.model, self.data, self.config(q), np.asarray(dq, float),
+                                       np.asarray(tau, float))
+        Minv = self.data.Minv
+        return self.data.ddq_dq.copy(), self.data.ddq_dv.copy(), np.triu(Minv) + np.triu(Minv, 1).T
+
     def dN(self, q, dq):
         """(dN/dq, dN/ddq) from computeRNEADerivatives at zero acceleration."""
         n = self.model.nv

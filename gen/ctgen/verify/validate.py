@@ -188,6 +188,16 @@ def kinematics_checks(lib, references: dict, samples: int, seed: int, names: dic
     return list(checks.values()), near_singular(set_aside)
 
 QUANTITIES = ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq", "ct_pd")
+#: The derivatives of the dynamics and one step of the plant (ctgen.codegen.dynamics_derivatives,
+#: ctgen.codegen.integration).
+DERIVATIVES = ("id_derivatives", "fd_derivatives", "step", "step_jacobian")
+#: The step length the step and its Jacobian are checked at (s): the runtime's default
+#: loop step is 1e-3; 1e-2 makes the RK4 terms of h^2 .. h^4 count in the comparison.
+CHECK_STEP = 1e-2
+#: The step's increment x_next - x against RK4 of a reference fd: four solves each off by
+#: rounding amplified by cond(M) (1e4 on wrists with small inertias), so the Pinocchio
+#: tolerance and not EXACT_TOLERANCE, relative to the increment.
+STEP_TOLERANCE = 1e-9
 #: The tip's kinematics and the task-space laws, checked on every chain.
 KINEMATICS = ("fk", "J", "fk_J", "Jdot_dq", "Lambda", "ct_task", "osc")
 #: Task-space laws and Lambda go through (J M^-1 J^T)^-1: rounding grows with its
@@ -196,6 +206,56 @@ KINEMATICS = ("fk", "J", "fk_J", "Jdot_dq", "Lambda", "ct_task", "osc")
 #: near-singular inputs by too) are set aside and counted, and the rest are held to
 #: rounding amplified by it (1e-16 x 1e6, two orders of margin).
 TASK_TOLERANCE = 1e-8
+
+
+def rk4_step(accel, q, dq, tau, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """One classical RK4 step of qdd = accel(q, dq, tau) with tau held (numpy), the
+    reference of the generated ``step``."""
+    n = len(q)
+
+    def rhs(x):
+        return np.concatenate([x[n:], accel(x[:n], x[n:], tau)])
+
+    x = np.concatenate([q, dq])
+    k1 = rhs(x)
+    k2 = rhs(x + 0.5 * h * k1)
+    k3 = rhs(x + 0.5 * h * k2)
+    k4 = rhs(x + h * k3)
+    x_next = x + h / 6 * (k1 + 2 * (k2 + k3) + k4)
+    return x_next[:n], x_next[n:]
+
+
+def derivative_residual(M, dddq_dx, dtau_dx, tau) -> float:
+    """|M dddq/dx + dtau/dx| of forward dynamics' derivative (M ddq + N = tau held,
+    differentiated in x), relative to the larger of its two terms and of the torque whose
+    central differences give dtau/dx (their rounding scales with it)."""
+    first = np.asarray(M) @ np.asarray(dddq_dx)
+    scale = max(np.abs(M).max() * np.abs(dddq_dx).max(), np.abs(dtau_dx).max(), np.abs(tau).max(), SCALE_FLOOR)
+    return float(np.abs(first + dtau_dx).max() / scale)
+
+
+def increment_error(lib, accel, q, dq, tau) -> float:
+    """Relative error of the generated step's increment (q+ - q, dq+ - dq) against
+    :func:`rk4_step` of ``accel`` at CHECK_STEP."""
+    out = np.concatenate([np.ravel(v) for v in lib["step"](q, dq, tau, CHECK_STEP)])
+    ref = np.concatenate(rk4_step(accel, q, dq, tau, CHECK_STEP))
+    x = np.concatenate([q, dq])
+    return relative_error(out - x, ref - x)
+
+
+def step_jacobian_errors(lib, q, dq, tau) -> float:
+    """Error of step_jacobian against central differences of the generated step, in
+    (q, dq) and in tau, relative to the larger of the Jacobian and the step's value."""
+    n = len(q)
+
+    def step_of(x, torque):
+        return np.concatenate([np.ravel(v) for v in lib["step"](x[:n], x[n:], torque, CHECK_STEP)])
+
+    x = np.concatenate([q, dq])
+    d_x, d_tau = lib["step_jacobian"](q, dq, tau, CHECK_STEP)
+    value = step_of(x, tau)
+    return max(derivative_error(d_x, central_difference(lambda y: step_of(y, tau), x), value),
+               derivative_error(d_tau, central_difference(lambda t: step_of(x, t), tau), value))
 
 
 def validation_report(robot: str, samples: int, checks: list, kinematics: tuple) -> ValidationReport:
@@ -218,7 +278,7 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
     """
     if generated_dir is None:
         generated_dir, _ = cached_generation(spec)
-    lib = host.load_library(generated_dir, spec.name, QUANTITIES + KINEMATICS)
+    lib = host.load_library(generated_dir, spec.name, QUANTITIES + DERIVATIVES + KINEMATICS)
     ne = NewtonEuler(spec)
     n = spec.nq
     rne = "recursive Newton-Euler (numpy)"
@@ -236,6 +296,14 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         "sym": Check("M", "symmetry, |M - M^T| / |M|", EXACT_TOLERANCE),
         "pd": Check("M", "positive definite: 1 if min eig <= 0", 0.0),
         "skew": Check("C", "Mdot - 2C skew (Mdot by central diff.)", FD_TOLERANCE),
+        "dtau": Check("id_derivatives", "central differences of RNEA id in q and dq", FD_TOLERANCE),
+        "dtau_M": Check("id_derivatives", "its M against RNEA columns", EXACT_TOLERANCE),
+        "dddq": Check("fd_derivatives", "M_rnea dddq/dx + d id/dx = 0 (central diff. of RNEA at ddq = fd)",
+                      FD_TOLERANCE),
+        "Minv": Check("fd_derivatives", "its Minv: residual of M_rnea Minv = I", EXACT_TOLERANCE),
+        "step": Check("step", f"RK4 (numpy) of M_rnea^-1 (tau - N_rnea), h = {CHECK_STEP:g}, increment",
+                      STEP_TOLERANCE),
+        "step_jacobian": Check("step_jacobian", "central differences of the generated step", FD_TOLERANCE),
     }
     rng = np.random.default_rng(seed + 1)
     for q, dq, qdd, tau in random_states(n, samples, seed):
@@ -268,6 +336,24 @@ def validate(spec: RobotSpec, samples: int = 200, seed: int = 1, generated_dir=N
         S = M_dot - 2 * C
         # relative to the size of Mdot: S + S^T must vanish for skew-symmetric S
         checks["skew"].record(float(np.abs(S + S.T).max() / max(np.abs(M_dot).max(), SCALE_FLOOR)))
+        dtau_dq, dtau_ddq, M_id = lib["id_derivatives"](q, dq, qdd)
+        tau_ref = ne.inverse_dynamics(q, dq, qdd)
+        checks["dtau"].record(max(
+            derivative_error(dtau_dq, central_difference(lambda x: ne.inverse_dynamics(x, dq, qdd), q), tau_ref),
+            derivative_error(dtau_ddq, central_difference(lambda x: ne.inverse_dynamics(q, x, qdd), dq), tau_ref)))
+        checks["dtau_M"].record(relative_error(M_id, M_ref))
+        dddq_dq, dddq_ddq, Minv = lib["fd_derivatives"](q, dq, tau)
+        # the residual of M ddq + N = tau differentiated, not the forward error, which
+        # grows with cond(M) (the Puma's: 5e-8 against central differences of the solve)
+        ddq_at = ne.forward_dynamics(q, dq, tau)
+        checks["dddq"].record(max(
+            derivative_residual(M_ref, dddq_dq, central_difference(lambda x: ne.inverse_dynamics(x, dq, ddq_at), q),
+                                tau),
+            derivative_residual(M_ref, dddq_ddq, central_difference(lambda x: ne.inverse_dynamics(q, x, ddq_at), dq),
+                                tau)))
+        checks["Minv"].record(solve_error(M_ref, Minv, np.eye(n)))
+        checks["step"].record(increment_error(lib, ne.forward_dynamics, q, dq, tau))
+        checks["step_jacobian"].record(step_jacobian_errors(lib, q, dq, tau))
     tip = spec.frame(spec.tip_frame)
     offset = np.array(tip.offset.subs(spec.parameter_values).evalf(), dtype=float)
 
@@ -303,7 +389,7 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
     reference = pinocchio_reference.reference_for(spec, locks)
     frictionless = pinocchio_reference.without_friction(spec)
     folder, _ = cached_generation(frictionless)
-    lib = host.load_library(folder, spec.name, QUANTITIES + KINEMATICS)
+    lib = host.load_library(folder, spec.name, QUANTITIES + DERIVATIVES + KINEMATICS)
     pinocchio = "Pinocchio"
     checks = {
         "M": Check("M", f"{pinocchio} crba", PINOCCHIO_TOLERANCE),
@@ -314,6 +400,11 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
         "ct_pd": Check("ct_pd", f"{pinocchio} rnea(q, dq, ddqr + kv e' + kp e)", PINOCCHIO_TOLERANCE),
         "dN_dq": Check("dN_dq", f"{pinocchio} computeRNEADerivatives dtau_dq", PINOCCHIO_TOLERANCE),
         "dN_ddq": Check("dN_ddq", f"{pinocchio} computeRNEADerivatives dtau_dv", PINOCCHIO_TOLERANCE),
+        "id_derivatives": Check("id_derivatives", f"{pinocchio} computeRNEADerivatives (dtau_dq, dtau_dv, M)",
+                                PINOCCHIO_TOLERANCE),
+        "fd_derivatives": Check("fd_derivatives", f"{pinocchio} computeABADerivatives (ddq_dq, ddq_dv, Minv)",
+                                PINOCCHIO_TOLERANCE),
+        "step": Check("step", f"RK4 (numpy) of {pinocchio} aba, h = {CHECK_STEP:g}, increment", STEP_TOLERANCE),
     }
     n = spec.nq
     rng = np.random.default_rng(seed + 1)
@@ -331,6 +422,11 @@ def validate_against_pinocchio(spec: RobotSpec, samples: int = 1000, seed: int =
         dN_dq, dN_ddq = reference.dN(q, dq)
         checks["dN_dq"].record(relative_error(lib["dN_dq"](q, dq)[0], dN_dq))
         checks["dN_ddq"].record(relative_error(lib["dN_ddq"](q, dq)[0], dN_ddq))
+        checks["id_derivatives"].record(max(relative_error(value, ref) for value, ref in zip(
+            lib["id_derivatives"](q, dq, qdd), reference.id_derivatives(q, dq, qdd))))
+        checks["fd_derivatives"].record(max(relative_error(value, ref) for value, ref in zip(
+            lib["fd_derivatives"](q, dq, tau), reference.fd_derivatives(q, dq, tau))))
+        checks["step"].record(increment_error(lib, reference.fd, q, dq, tau))
     tip = spec.tip_frame
     references = {"pose": lambda q: reference.frame(tip, q, np.zeros(n))[:2],
                   "jacobian": lambda q: reference.frame(tip, q, np.zeros(n))[2],
