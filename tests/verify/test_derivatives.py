@@ -4,6 +4,7 @@ taken only where sympy's M is small (docs/verification.md#routes)."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -19,9 +20,11 @@ from ctgen.verify import derivatives, pinocchio_reference
 from ctgen.verify.validate import PINOCCHIO_TOLERANCE
 
 #: The numeric routes of an arm past the limit, with Pinocchio installed: every pair of
-#: them for the three Jacobians, and F by casadi, fd, c and pinocchio.
+#: them for the three Jacobians, F by casadi, fd, c and pinocchio, id's and fd's
+#: derivatives by ad-fwd, ad-rev, fd, c and pinocchio, and the step's Jacobian without
+#: pinocchio.
 NUMERIC_ROUTES = ["ad-fwd", "ad-rev", "fd", "casadi", "c", "pinocchio"]
-NUMERIC_PAIRS = 3 * 10 + 6
+NUMERIC_PAIRS = 3 * 10 + 6 + 2 * 10 + 6
 
 
 def test_all_routes_agree_on_planar2():
@@ -29,7 +32,8 @@ def test_all_routes_agree_on_planar2():
     assert report.passed, report.table()
     pairs = {(p.quantity, p.reference) for p in report.checks}
     assert ("dMu_dq", "ad-fwd vs ad-rev") in pairs and ("lin_F", "fd vs c") in pairs
-    assert len(pairs) == 3 * 10 + 6
+    assert ("fd_derivatives", "sympy vs c") in pairs and ("step_jacobian", "fd vs c") in pairs
+    assert len(pairs) == 3 * 10 + 6 + 2 * 10 + 6
     # a small arm keeps the symbolic route, and no line about routes
     assert [(r.name, r.ran) for r in report.routes] == [("sympy", True), ("ad-fwd", True), ("ad-rev", True),
                                                          ("fd", True), ("casadi", True), ("c", True)]
@@ -98,6 +102,10 @@ def test_a_wrong_pinocchio_model_is_caught(spatial3):
     values = routes.jacobians("dN_dq", q, dq)
     assert relative_error(values["pinocchio"], values["ad-fwd"]) > 1e3 * PINOCCHIO_TOLERANCE
     assert relative_error(values["c"], values["ad-fwd"]) < EXACT_TOLERANCE
+    for name in ("id_derivatives", "fd_derivatives"):
+        values = routes.dynamics_partials(name, q, dq, rng.uniform(-1, 1, 3))
+        assert relative_error(values["pinocchio"], values["ad-fwd"]) > 1e3 * PINOCCHIO_TOLERANCE, name
+        assert relative_error(values["c"], values["ad-rev"]) < PINOCCHIO_TOLERANCE, name
 
 
 @pytest.mark.slow
@@ -125,16 +133,21 @@ def test_central_difference_of_a_known_function():
 def test_a_disagreeing_pair_fails():
     from ctgen.common.verification import Check
 
-    result = Check("dN_dq", "sympy vs c", derivatives._tolerance("sympy", "c"))
+    result = Check("dN_dq", "sympy vs c", derivatives._tolerance("dN_dq", "sympy", "c"))
     result.record(1e-9)
     assert not result.passed
-    result = Check("dN_dq", "sympy vs fd", derivatives._tolerance("sympy", "fd"))
+    result = Check("dN_dq", "sympy vs fd", derivatives._tolerance("dN_dq", "sympy", "fd"))
     result.record(1e-9)
     assert result.passed
+    # through a solve with M each route rounds in its own way: cond(M) eps, not eps
+    result = Check("fd_derivatives", "ad-fwd vs c", derivatives._tolerance("fd_derivatives", "ad-fwd", "c"))
+    result.record(1e-11)
+    assert result.passed and result.tolerance == PINOCCHIO_TOLERANCE
 
 
 def test_command_on_egeland3(tmp_path):
     done = subprocess.run([sys.executable, "-m", "ctgen", "derivatives", "egeland3", "--samples", "5"], cwd=tmp_path,
                           capture_output=True, text=True, env=ctgen_env())
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "all checks passed" in done.stdout and "lin_F    fd vs c" in done.stdout
+    assert "all checks passed" in done.stdout and re.search(r"^lin_F +fd vs c ", done.stdout, re.MULTILINE)
+    assert re.search(r"^fd_derivatives +sympy vs c ", done.stdout, re.MULTILINE)

@@ -9,6 +9,11 @@ At seeded random states, each of dN/dq, dN/d(dq) and d(M u)/dq is computed
 - by central finite differences of the lowered function;
 - by the generated C (``<r>_dN_dq``, ``<r>_dN_ddq``, ``<r>_dMu_dq``, compiled, via ctypes);
 
+the derivatives of the dynamics, ``<r>_id_derivatives`` (dtau/dq and dtau/d(dq) side by
+side, n x 2n), ``<r>_fd_derivatives`` (d(ddq)/dq, d(ddq)/d(dq)) and ``<r>_step_jacobian``
+(d x+/dx and d x+/dtau, 2n x 3n), by CasADi AD of the lowered id, fd and step, by their
+central differences, by the generated C and, for id and fd, by sympy's (or Pinocchio's) M,
+N and Jacobians assembled in numpy (:func:`assembled_dynamics_partials`);
 and the closed-loop system matrix F (``<r>_lin_F``) by the sympy derivatives assembled in
 numpy, by the CasADi Function, by central differences of the closed-loop acceleration
 with M^-1 held at the operating point, and by the generated C. The table gives the worst
@@ -37,7 +42,7 @@ import sympy as sp
 
 from ctgen.build import host
 from ctgen.build.cache import cached_generation
-from ctgen.codegen import linearise
+from ctgen.codegen import functions, integration, linearise
 from ctgen.codegen.pipeline import symbolic_model
 from ctgen.common import progress
 from ctgen.common.errors import SpecError
@@ -59,6 +64,10 @@ from ctgen.verify.numeric_reference import numeric_chain
 from ctgen.verify.validate import PINOCCHIO_TOLERANCE
 
 JACOBIANS = ("dN_dq", "dN_ddq", "dMu_dq")
+#: The derivatives of the dynamics and of one step, each compared as one matrix.
+DYNAMICS_PARTIALS = ("id_derivatives", "fd_derivatives", "step_jacobian")
+#: The step length step_jacobian is compared at (s).
+PARTIALS_STEP = 1e-2
 #: Model error at the random states of the F comparison: M_C entries scaled by up to this
 #: much either way, N_C rows by a factor in [0, 1] (0: no compensation).
 MC_SCALE_SPREAD = 0.3
@@ -117,10 +126,28 @@ class DerivativesReport(Report):
                                                 for r in self.routes]}
 
 
-def _tolerance(first: str, second: str) -> float:
+def _tolerance(quantity: str, first: str, second: str) -> float:
     if "fd" in (first, second):
         return FD_TOLERANCE
-    return PINOCCHIO_TOLERANCE if "pinocchio" in (first, second) else EXACT_TOLERANCE
+    # forward dynamics' derivatives go through a solve with M by each route in its own way
+    # (AD of the LDL^T, or M^-1 times id's): forward errors of cond(M) eps, 1e4 x 2e-16
+    if "pinocchio" in (first, second) or quantity in ("fd_derivatives", "step_jacobian"):
+        return PINOCCHIO_TOLERANCE
+    return EXACT_TOLERANCE
+
+
+def assembled_dynamics_partials(jacobians: dict, q, dq, second, quantity: str) -> np.ndarray:
+    """id's or fd's derivatives, [d/dq, d/d(dq)] (n x 2n), from a route's M, N and
+    Jacobians (sympy's or Pinocchio's callables, :class:`Routes`): d id/dq = dN/dq +
+    d(M a)/dq and d id/d(dq) = dN/d(dq) at a = ``second``, and for fd at tau = ``second``
+    the same at a = M^-1 (tau - N) times -M^-1 (M ddq + N = tau differentiated)."""
+    M = np.asarray(jacobians["M"](q), float)
+    a = second
+    if quantity == "fd_derivatives":
+        a = np.linalg.solve(M, second - np.asarray(jacobians["N"](q, dq), float).ravel())
+    partials = np.hstack([np.asarray(jacobians["dN_dq"](q, dq), float) + np.asarray(jacobians["dMu_dq"](q, a), float),
+                          np.asarray(jacobians["dN_ddq"](q, dq), float)])
+    return partials if quantity == "id_derivatives" else -np.linalg.solve(M, partials)
 
 
 def symbolic_dynamics(spec: RobotSpec) -> tuple[Dynamics | None, str]:
@@ -182,8 +209,15 @@ def pinocchio_jacobians(spec: RobotSpec) -> tuple[dict | None, str]:
                                    np.asarray(acceleration, float))
         return data.dtau_dq.copy()
 
+    joints = numeric_chain(spec)
+
+    def N(q, dq):
+        friction = [j.viscous * v + j.coulomb * np.sign(v) for j, v in zip(joints, dq)]
+        return reference.N(q, dq) + np.array(friction)
+
     jacobians = {
         "M": reference.M,
+        "N": N,
         "dN_dq": lambda q, dq: reference.dN(q, dq)[0],
         "dN_ddq": lambda q, dq: reference.dN(q, dq)[1] + viscous,
         "dMu_dq": lambda q, u: dtau_dq(q, u) - dtau_dq(q, np.zeros(model.nv)),
@@ -300,17 +334,60 @@ class Routes:
                 self.reverse[name] = ca.Function(f"{name}_rev", inputs, [rev])
             loop = linearise.scaled_own_model(model)
             self.loop = ca.Function("F", [sx for _, sx in loop.inputs], [loop.F])
+            self._dynamics_routes(model)
         self.routes += [Route("ad-fwd", True, "CasADi forward AD of the lowered SX model"),
                         Route("ad-rev", True, "CasADi reverse AD of the lowered SX model"),
                         Route("fd", True, "central differences of the lowered model"),
                         Route("casadi", True, "F's CasADi Function, the one lin_F is generated from")]
         generated, _ = cached_generation(spec)  # each step shows its own progress
-        self.library = host.load_library(generated, spec.name, (*JACOBIANS, "lin_F", "M", "N"))
+        self.library = host.load_library(generated, spec.name, (*JACOBIANS, *DYNAMICS_PARTIALS, "lin_F", "M", "N"))
         self.routes.append(Route("c", True, "the generated C, compiled"))
         self.pinocchio = None
         if raw is None:
             self.pinocchio, reason = pinocchio_jacobians(spec)
             self.routes.append(Route("pinocchio", self.pinocchio is not None, reason))
+
+    def _dynamics_routes(self, model) -> None:
+        """The lowered id, fd and step as functions of one stacked input (``lowered_partials``:
+        (q, dq, a), (q, dq, tau), (q, dq, tau) with h = PARTIALS_STEP), and their forward and
+        reverse AD in it (``partials_forward``, ``partials_reverse``)."""
+        n = self.n
+        fd = functions.forward_dynamics_function(model)
+        step = integration.step_function(model, fd).function
+        x, h = ca.SX.sym("x", 3 * n), ca.DM(PARTIALS_STEP)
+        q, dq, third = x[:n], x[n:2 * n], x[2 * n:]
+        values = {"id_derivatives": ca.substitute(model.inverse_dynamics(third), ca.vertcat(model.q, model.dq),
+                                                  ca.vertcat(q, dq)),
+                  "fd_derivatives": fd.function(q, dq, third),
+                  "step_jacobian": ca.vertcat(*step(q, dq, third, h))}
+        columns = {"id_derivatives": 2 * n, "fd_derivatives": 2 * n, "step_jacobian": 3 * n}
+        self.lowered_partials, self.partials_forward, self.partials_reverse = {}, {}, {}
+        for name, expr in values.items():
+            rows = expr.shape[0]
+            fwd = ca.jtimes(expr, x, ca.DM(np.eye(3 * n)[:, :columns[name]]), False)
+            rev = ca.jtimes(expr, x, ca.DM(np.eye(rows)), True).T[:, :columns[name]]
+            self.lowered_partials[name] = ca.Function(name, [x], [expr])
+            self.partials_forward[name] = ca.Function(f"{name}_fwd", [x], [fwd])
+            self.partials_reverse[name] = ca.Function(f"{name}_rev", [x], [rev])
+
+    def dynamics_partials(self, name: str, q: np.ndarray, dq: np.ndarray, third: np.ndarray) -> dict:
+        """Derivative ``name`` of :data:`DYNAMICS_PARTIALS` at (q, dq, third) by every route that ran."""
+        n = self.n
+        x = np.concatenate([q, dq, third])
+        value = self.lowered_partials[name]
+        width = 3 * n if name == "step_jacobian" else 2 * n
+        stacked = central_difference(lambda v: np.asarray(value(np.concatenate([v, x[width:]]))).ravel(), x[:width])
+        out = {}
+        for label, table in (("sympy", self.sympy), ("pinocchio", self.pinocchio)):
+            if table is not None and name != "step_jacobian":
+                out[label] = assembled_dynamics_partials(table, q, dq, third, name)
+        if name == "step_jacobian":
+            c_value = np.hstack(self.library[name](q, dq, third, PARTIALS_STEP))
+        else:
+            c_value = np.hstack(self.library[name](q, dq, third)[:2])
+        out.update({"ad-fwd": np.asarray(self.partials_forward[name](x)),
+                    "ad-rev": np.asarray(self.partials_reverse[name](x)), "fd": stacked, "c": c_value})
+        return out
 
     def _lambdified(self, spec: RobotSpec, raw: Dynamics) -> dict:
         """M, N and the three Jacobians of the sympy model at the nominal parameters, in numpy."""
@@ -378,7 +455,7 @@ def compare(spec: RobotSpec, samples: int = 50, seed: int = 1) -> DerivativesRep
         for a, b in combinations(values, 2):
             key = (quantity, a, b)
             if key not in results:
-                results[key] = Check(quantity, f"{a} vs {b}", _tolerance(a, b))
+                results[key] = Check(quantity, f"{a} vs {b}", _tolerance(quantity, a, b))
             scale = max(np.max(np.abs(values[a])), np.max(np.abs(values[b])))
             results[key].record(relative_error(values[a], values[b], scale))
 
@@ -396,6 +473,9 @@ def compare(spec: RobotSpec, samples: int = 50, seed: int = 1) -> DerivativesRep
             mc = 1 + (spread + spread.T) / 2
             nc = rng.uniform(0, 1, n)
             record("lin_F", routes.system_matrices((q, dq, ddq, kp, kv, mc, nc)))
+            tau = rng.uniform(-20, 20, n)
+            for name, third in zip(DYNAMICS_PARTIALS, (ddq, tau, tau)):
+                record(name, routes.dynamics_partials(name, q, dq, third))
             shown.update(1)
     report.checks = list(results.values())
     return report
