@@ -144,3 +144,22 @@ def test_the_header_documents_the_step_and_its_jacobian():
     assert [(p.name, p.rows, p.cols) for p in jacobian.outputs] == [("dx_next_dx", 4, 4), ("dx_next_dtau", 4, 2)]
     header = code.files["planar2.h"]
     assert "bit for bit" in header and "chain rule through the four RK4 stages" in header
+
+
+def test_with_symbolic_parameters_the_step_and_its_jacobian_take_p():
+    """planar2 with p and the model-error scales: at the nominal p the step and its
+    Jacobian are the compiled-in ones; a heavier link changes both."""
+    plain = {f.quantity: f.function for f in pipeline.lower_functions(spec.load("planar2")).functions}
+    options = pipeline.GenerationOptions(symbolic_parameters=True, model_error=True)
+    lowered = pipeline.lower_functions(spec.load("planar2"), options)
+    with_p = {f.quantity: f.function for f in lowered.functions}
+    p = np.array(lowered.model.parameter_nominal, float)
+    args = (np.array([0.3, -0.4]), np.array([1.0, 0.5]), np.array([5.0, -2.0]), 0.01)
+    for quantity in ("step", "step_jacobian"):
+        assert with_p[quantity].n_in() == 5 and with_p[quantity].name_in(4) == "p"
+        for a, b in zip(plain[quantity](*args), with_p[quantity](*args, p)):
+            np.testing.assert_allclose(np.array(b), np.array(a), rtol=1e-14, atol=1e-14)
+    heavier = p.copy()
+    heavier[lowered.model.parameter_names.index("m2")] *= 2
+    assert np.abs(np.array(with_p["step_jacobian"](*args, heavier)[1]) -
+                  np.array(plain["step_jacobian"](*args)[1])).max() > 1e-6

@@ -153,4 +153,4 @@ def step_jacobian_function(model: SymbolicModel, fd: GeneratedFunction,
                           (Port("dx_next_dtau", 2 * n, n, "d(q_next, dq_next)/dtau, rows [q; dq]"), d_tau)],
                          "Jacobian of one step of the plant (<r>_step), by the chain rule through "
                          "the four RK4 stages with fd and fd_derivatives at each.",
-                         parameters=extra)
+                         parameters=extra[0] if extra else None)
