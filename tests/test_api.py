@@ -7,6 +7,7 @@ import re
 import subprocess
 import sys
 
+import casadi as ca
 import numpy as np
 import pytest
 from conftest import REPO, ctgen_env
@@ -112,6 +113,29 @@ def test_generate_writes_the_sources(robot, tmp_path):
     assert sorted(p.name for p in written) == expected
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == expected
     assert "#define PLANAR2_NQ 2" in (tmp_path / "out" / "planar2.h").read_text()
+
+
+def test_casadi_gives_the_functions_the_c_is_generated_from(robot, lib):
+    functions = robot.casadi()
+    assert list(functions) == list(lib.functions)  # every quantity, in header order
+    rng = np.random.default_rng(3)
+    for quantity, function in functions.items():
+        compiled = lib[quantity]
+        assert function.is_a("SXFunction"), quantity  # step_jacobian's MX expanded
+        assert function.name() == compiled.name == f"planar2_{quantity}"
+        assert function.name_in() == compiled.input_names and function.name_out() == compiled.output_names
+        inputs = [rng.uniform(-1, 1, function.size_in(i)) for i in range(function.n_in())]
+        for got, want in zip(function.call([ca.DM(x) for x in inputs]), compiled(*inputs)):
+            np.testing.assert_allclose(np.array(got).reshape(np.shape(want)), want, rtol=1e-11, atol=1e-11,
+                                       err_msg=quantity)
+    np.testing.assert_allclose(np.array(functions["M"]([0.3, -0.8])), textbook_M((0.3, -0.8)), rtol=0, atol=ROUNDING)
+
+
+def test_casadi_with_symbolic_parameters_takes_p_last(robot):
+    functions = robot.casadi(ctgen.GenerationOptions(symbolic_parameters=True))
+    assert all(f.name_in()[-1] == "p" and f.size_in(f.n_in() - 1) == (5, 1) for f in functions.values())
+    M = functions["M"]([0.3, -0.8], list(robot.parameters.values()))
+    np.testing.assert_allclose(np.array(M), textbook_M((0.3, -0.8)), rtol=0, atol=ROUNDING)
 
 
 def test_load_of_a_missing_file_is_a_spec_error(tmp_path):

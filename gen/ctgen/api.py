@@ -23,10 +23,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import casadi as ca
+
 import ctgen.spec
 from ctgen.build.cache import cached_generation
 from ctgen.build.host import GeneratedLibrary, load_library
-from ctgen.codegen.pipeline import GeneratedCode, GenerationOptions, generate, generation_spec
+from ctgen.codegen.pipeline import GeneratedCode, GenerationOptions, generate, generation_spec, lower_functions
+from ctgen.codegen.ports import GeneratedFunction
 from ctgen.common.verification import Report
 from ctgen.dynamics.lagrange import Dynamics
 from ctgen.dynamics.symbolic import display_dynamics
@@ -97,6 +100,23 @@ def load(reference: str, name: str | None = None, base: str | None = None, tip: 
     if payload is not None and not isinstance(payload, Payload):
         payload = Payload.from_values(payload)
     return Robot(ctgen.spec.load(reference, name, selection, payload))
+
+
+def casadi_functions(spec: RobotSpec, options: GenerationOptions = GenerationOptions()
+                     ) -> tuple[list[GeneratedFunction], tuple[tuple[str, float], ...]]:
+    """The functions ``ctgen generate`` emits for ``spec`` as CasADi SX Functions, and the
+    entries of ``p`` (name, nominal value; empty when the numbers are compiled in).
+
+    The Functions are the ones the C is generated from (:func:`ctgen.codegen.pipeline.lower_functions`
+    on :func:`ctgen.codegen.pipeline.generation_spec`), each in its GeneratedFunction with
+    its ports; one built in MX (``step_jacobian``, which calls an SX stage function four
+    times) is expanded to SX, the same arithmetic in one graph. :meth:`Robot.casadi` and
+    ``ctgen export --casadi`` return and write them.
+    """
+    lowered = lower_functions(generation_spec(spec, options), options)
+    functions = [GeneratedFunction(f.quantity, f.function.expand() if f.function.is_a("MXFunction") else f.function,
+                                   f.inputs, f.outputs, f.doc) for f in lowered.functions]
+    return functions, tuple(zip(lowered.model.parameter_names, lowered.model.parameter_nominal))
 
 
 @dataclass(frozen=True)
@@ -172,6 +192,48 @@ class Robot:
         With ``options.symbolic_parameters`` a URDF arm's p is its inertial parameters theta
         (ctgen.dynamics.inertial_parameters)."""
         return generate(generation_spec(self.spec, options), options)
+
+    def casadi(self, options: GenerationOptions = GenerationOptions()) -> dict[str, ca.Function]:
+        """Every generated quantity as a CasADi SX Function, for use inside CasADi problems
+        (``Opti``, ``nlpsol``, ``integrator``), derivatives by CasADi's AD.
+
+        These are the Functions the C is generated from (``ctgen export --casadi`` writes
+        them with ``Function.save``): ``f = robot.casadi()["fd"]`` is ``<robot>_fd``, its
+        input and output names the ports of the header (``f.name_in()``: ``['q', 'dq',
+        'tau']``), each a dense column vector or matrix.
+
+        Parameters
+        ----------
+        options : GenerationOptions
+            As for :meth:`generate`. With ``symbolic_parameters`` every Function takes the
+            parameter vector ``p`` last, in :attr:`GeneratedCode.parameters`' order (a URDF
+            arm's: its inertial parameters theta); otherwise the numbers are compiled in.
+
+        Returns
+        -------
+        dict of str to casadi.Function
+            By quantity, in header order. Among them, for n joints (SI units: rad or m,
+            rad/s or m/s, N m or N, s):
+
+            - ``"M"``: q (n) -> M (n x n), kg m^2; ``"N"``: q, dq (n, n) -> N (n), with
+              M(q) qdd + N(q, dq) = tau; ``"G"``, ``"C"`` likewise;
+            - ``"fd"``: q, dq, tau -> qdd (n), rad/s^2; ``"id"``: q, dq, qdd -> tau (n);
+            - ``"step"``: q, dq, tau, h (n, n, n, 1) -> q_next, dq_next (n, n): one step of
+              the C runtime's RK4 of fd with tau held over h (ctgen_rk4_step_mech);
+              ``"step_jacobian"``: the same inputs -> d(q_next, dq_next)/d(q, dq) (2n x 2n)
+              and /dtau (2n x n), expanded from MX to SX;
+            - ``"fk"``: q -> pos (3, m), R (3 x 3); ``"J"``: q -> J (6 x n), and the other
+              kinematics of the tip and of ``options.frames``;
+            - the control laws (``"ct_pd"``, ``"ct_pid"``, ...), the linearisation and the
+              regressors, as the header documents them (docs/c-api.md).
+
+        Raises
+        ------
+        ctgen.common.errors.SpecError
+            As :meth:`generate`.
+        """
+        functions, _ = casadi_functions(self.spec, options)
+        return {f.quantity: f.function for f in functions}
 
     def compile(self, options: GenerationOptions = GenerationOptions()) -> GeneratedLibrary:
         """Generate and compile (both cached) and bind every generated function.

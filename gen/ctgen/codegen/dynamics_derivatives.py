@@ -36,6 +36,7 @@ from ctgen.codegen.ports import (
     smallest,
     tau_port,
     vector,
+    with_parameters,
 )
 from ctgen.dynamics.symbolic import SymbolicModel
 
@@ -101,7 +102,7 @@ def fd_partials_candidates(model: SymbolicModel, fd: ca.Function, tau: ca.SX) ->
     """dddq/dq, dddq/d(dq) and M^-1 of ddq = fd(q, dq, tau) in each form: name ->
     (dddq_dq, dddq_ddq, Minv); the identity once with each form of the id partials."""
     n = model.nq
-    ddq = fd(model.q, model.dq, *([tau] if model.p is None else [tau, model.p]))
+    ddq = with_parameters(model, fd)(model.q, model.dq, tau)
     minv = ldl_solve(model.M, ca.SX.eye(n))
     ddq_at = ca.SX.sym("ddq_at", n)
     forms = {}

@@ -17,10 +17,9 @@ a fused multiply-add rounds once where the other rounds twice). Only RK4 is emit
 what the runtime integrates and what ``ctgen validate`` checks; a semi-implicit Euler step
 is two lines over ``fd`` (dq += h fd, q += h dq) and its Jacobian two over ``fd_derivatives``.
 
-The Jacobian is the smaller (in SX instructions) of two forms: ``forward``, CasADi's AD of
-the step's graph, and ``chain``, the chain rule through the four stages with each stage's
-d f/dx = [[0, I], [dddq/dq, dddq/d(dq)]] and df/dtau = [0; M^-1] from the fd derivatives'
-form (:func:`ctgen.codegen.dynamics_derivatives.fd_partials_candidates`).
+The Jacobian is the chain rule through the four stages with each stage's
+d f/dx = [[0, I], [dddq/dq, dddq/d(dq)]] and df/dtau = [0; M^-1] from the emitted
+fd_derivatives (:func:`step_jacobian_function` says why not CasADi's AD of the step).
 """
 
 from __future__ import annotations
@@ -35,6 +34,7 @@ from ctgen.codegen.ports import (
     q_port,
     tau_port,
     vector,
+    with_parameters,
 )
 from ctgen.dynamics.symbolic import SymbolicModel
 
@@ -68,12 +68,6 @@ def mechanical_rhs(model: SymbolicModel, accel, tau: ca.SX):
         return ca.vertcat(x[n:], accel(x[:n], x[n:], tau))
 
     return rhs
-
-
-def with_parameters(model: SymbolicModel, function: ca.Function):
-    """``function``'s call with the model's p appended when parameters are symbolic."""
-    extra = [] if model.p is None else [model.p]
-    return lambda *args: function(*args, *extra)
 
 
 def step_function(model: SymbolicModel, fd: GeneratedFunction) -> GeneratedFunction:

@@ -88,6 +88,13 @@ def make_function(model: SymbolicModel, quantity: str, inputs: list, outputs: li
     return GeneratedFunction(quantity, function, tuple(in_ports), tuple(out_ports), doc)
 
 
+def with_parameters(model: SymbolicModel, function: ca.Function):
+    """``function``'s call on SX with the model's p appended when parameters are symbolic
+    (a generated function called inside another, whose graph is inlined)."""
+    extra = [] if model.p is None else [model.p]
+    return lambda *args: function(*args, *extra)
+
+
 def operation_count(function: ca.Function) -> int:
     """SX instructions of ``function`` (about the operations in its C): of its expansion
     when it is built in MX, whose own instructions are calls and matrix operations."""
