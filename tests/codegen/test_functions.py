@@ -34,6 +34,7 @@ def test_function_set_names_ports_and_order(planar2_spec):
     fset = pipeline.function_set(model)
     assert [f.function.name() for f in fset] == [f"planar2_{q}" for q in
                                                  ("M", "N", "G", "C", "fd", "id", "dN_dq", "dN_ddq",
+                                                  "id_derivatives", "fd_derivatives", "step", "step_jacobian",
                                                   "fk", "J", "Jdot_dq", "fk_J", "Lambda", "ct_pd",
                                                   "ct_pid", "pd_gravity", "pd_joint", "pid_joint", "ct_approx",
                                                   "ct_task", "osc", "slotine_li", "adaptive_ct", "robust_ct", "dMu_dq", "lin_A1", "lin_A2",

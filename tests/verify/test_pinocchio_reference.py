@@ -27,7 +27,7 @@ def test_generated_code_agrees_with_pinocchio(name, samples):
     assert report.passed, report.table()
     # the dynamics, then the tip's kinematics and the task-space laws (ctgen.verify.validate.KINEMATICS)
     assert {c.quantity for c in report.checks} == {"M", "N", "G", "id", "fd", "ct_pd", "dN_dq", "dN_ddq",
-                                                   *validate.KINEMATICS}
+                                                   "id_derivatives", "fd_derivatives", "step", *validate.KINEMATICS}
 
 
 def test_a_wrong_mass_is_caught():

@@ -15,7 +15,7 @@ def test_planar2_validates(planar2_spec, planar2_dir):
     report = validate.validate(planar2_spec, samples=100, generated_dir=planar2_dir)
     assert report.passed, report.table()
     quantities = {c.quantity for c in report.checks}
-    assert quantities == set(validate.QUANTITIES + validate.KINEMATICS)
+    assert quantities == set(validate.QUANTITIES + validate.DERIVATIVES + validate.KINEMATICS)
 
 
 @pytest.mark.slow
