@@ -9,9 +9,9 @@
  * (book_ct_planar2.c) at the same state and checks it computes the same torque.
  *
  * Output: first the bench state, "state,NAME,v1 v2 ..." for q, dq, qdd (the third input of
- * fd/id, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools can be timed at the same
- * point; then per function "name,ns_per_call,calls" and "value,name,v1 v2 ..." (its first
- * output at the state, column-major); then for the book law
+ * fd/id and of their derivatives, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools
+ * can be timed at the same point; then per function "name,ns_per_call,calls" and
+ * "value,name,v1 v2 ..." (its first output at the state, column-major); then for the book law
  * "book_ct_planar2,ns,calls", "ct_pd_beside_book,ns,calls" (ct_pd timed again in alternating
  * repetitions with the book law) and "book_vs_generated_max_abs_diff,value,0".
  */
@@ -39,8 +39,9 @@
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 #define SZ(f, what) CTGEN_FN_SIZE(f, what)
 #define MAX_DYNAMICS(what) \
-    MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
-         MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what))))
+    MAX2(MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
+              MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what)))), \
+         MAX2(SZ(id_derivatives, what), SZ(fd_derivatives, what)))
 /* CTGEN_BENCH_REGRESSOR (make BENCH_REGRESSOR=yes, a chain's code): the parameter regressors
    too (Y and the Slotine-Li Yr), whose output (NQ x 13 NQ) is the largest. */
 #ifdef CTGEN_BENCH_REGRESSOR
@@ -111,6 +112,8 @@ static const bench_case cases[] = {
     BENCH_CASE(dN_dq, 2),
     BENCH_CASE(dN_ddq, 2),
     BENCH_CASE(ct_pd, 7),
+    BENCH_CASE(id_derivatives, 3),
+    BENCH_CASE(fd_derivatives, 3),
 #if CTGEN_ROBOT_HAS_KINEMATICS
     BENCH_CASE(fk, 1),
     BENCH_CASE(J, 1),
@@ -317,8 +320,10 @@ int main(int argc, char **argv)
 {
     static bench_work work;
     /* room for the largest output: M (NQ x NQ), J (6 x NQ) or Y (NQ x 13 NQ); fk's R and fk_J's R, J */
-    /* out2: fk_J's R, or the adaptive law's dtheta_hat (13 NQ) */
-    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[MAX2(9, 13 * NQ)], out3[6 * NQ];
+    /* out2: fk_J's R, the adaptive law's dtheta_hat (13 NQ) or the derivatives' second (NQ x NQ);
+       out3: fk_J's J or the derivatives' third (M or its inverse) */
+    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[MAX2(MAX2(9, 13 * NQ), NQ * NQ)],
+        out3[MAX2(6 * NQ, NQ * NQ)];
     bench_inputs in;
     bench_task_inputs task;
     long calls = 200000;

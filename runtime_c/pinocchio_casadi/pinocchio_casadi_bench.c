@@ -7,12 +7,13 @@
  *
  * Build: cc $(BENCH_CFLAGS) -DNQ=n -DCTGEN_PAIR_ROBOT=<r> '-DCTGEN_PAIR_HEADER="<r>.h"'
  *        -I<runtime_c> -I<emitted> -I<generated> pinocchio_casadi_bench.c pinocchio_casadi.c
- *        <generated>/<r>_{ct_pd,id,M,fd,N}.c -lm
+ *        <generated>/<r>_{ct_pd,id,M,fd,N,id_derivatives,fd_derivatives}.c -lm
  * Input (stdin): ctgen_bench's state lines, "state,NAME,v1 v2 ..." for q, dq, qdd, dqr, ddqr, kp, kv.
  * Output: per function "NAME,ns_per_call,calls" (pinocchio_casadi_<q> and <r>_<q>), then
- * "value,NAME,v1 v2 ..." (its output, column-major, %.17g), so ctgen can check both sides
- * compute the same thing; last the same for "trig_floor", sin and cos of q_2..q_n alone
- * (the libm floor of an M(q)).
+ * "value,NAME,v1 v2 ..." (its outputs, each column-major, one after the other, %.17g), so
+ * ctgen can check both sides compute the same thing; every output of both sides is computed
+ * (the derivatives have three: the two partials and M or M^-1); last the same for
+ * "trig_floor", sin and cos of q_2..q_n alone (the libm floor of an M(q)).
  */
 #define _POSIX_C_SOURCE 199309L
 #define CTGEN_BENCH_PAIRED
@@ -42,6 +43,9 @@
 
 #define N_STATE 7
 #define LINE_MAX_CHARS (64 + 32 * NQ)
+/* Outputs of one function, all of them together: at most three NQ x NQ matrices. */
+#define N_OUT_MAX 3
+#define OUT_MAX (N_OUT_MAX * NQ * NQ)
 
 typedef int (*work_fn)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
 
@@ -54,12 +58,14 @@ typedef struct pc_side {
 typedef struct pc_case {
     pc_side pinocchio, ctgen; /* ctgen.fn is NULL for a case timed alone */
     const casadi_int *(*sparsity_out)(casadi_int);
-    int n_args; /* the first n_args of q, dq, qdd, dqr, ddqr, kp, kv */
+    casadi_int (*n_out)(void); /* both sides have the same outputs, in the same order */
+    int n_args;                /* the first n_args of q, dq, qdd, dqr, ddqr, kp, kv */
 } pc_case;
 
 #define PAIR(q, n_args)                                                                                 \
     {{"pinocchio_casadi_" #q, pinocchio_casadi_##q, pinocchio_casadi_##q##_work},                       \
-     {PAIR_STR(CTGEN(q)), CTGEN(q), CTGEN(q##_work)}, pinocchio_casadi_##q##_sparsity_out, n_args}
+     {PAIR_STR(CTGEN(q)), CTGEN(q), CTGEN(q##_work)}, pinocchio_casadi_##q##_sparsity_out,              \
+     pinocchio_casadi_##q##_n_out, n_args}
 
 /* sin and cos of q_2..q_n alone, in CasADi's convention so that it is timed like the rest:
    the libm calls of an M(q) that depends on every angle but the first (M never depends on
@@ -96,9 +102,15 @@ static const casadi_int *trig_floor_sparsity_out(casadi_int i)
     return trig_floor_pattern;
 }
 
+static casadi_int trig_floor_n_out(void)
+{
+    return 1;
+}
+
 static const pc_case cases[] = {
     PAIR(ct_pd, 7), PAIR(id, 3), PAIR(M, 1), PAIR(fd, 3), PAIR(N, 2),
-    {{"trig_floor", trig_floor, trig_floor_work}, {NULL, NULL, NULL}, trig_floor_sparsity_out, 1},
+    PAIR(id_derivatives, 3), PAIR(fd_derivatives, 3),
+    {{"trig_floor", trig_floor, trig_floor_work}, {NULL, NULL, NULL}, trig_floor_sparsity_out, trig_floor_n_out, 1},
 };
 
 static const char *const state_names[N_STATE] = {"q", "dq", "qdd", "dqr", "ddqr", "kp", "kv"};
@@ -130,7 +142,7 @@ static int read_state(casadi_real state[N_STATE][NQ])
 
 int main(int argc, char **argv)
 {
-    static casadi_real state[N_STATE][NQ], out[NQ * NQ], out_ctgen[NQ * NQ];
+    static casadi_real state[N_STATE][NQ], out[OUT_MAX], out_ctgen[OUT_MAX];
     long calls = 200000;
     size_t c;
     if (argc > 1) {
@@ -148,11 +160,11 @@ int main(int argc, char **argv)
     for (c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         const pc_case *pc = &cases[c];
         const pc_side *sides[2];
-        casadi_int sz_arg = 1, sz_res = 1, sz_iw = 1, sz_w = 1, size, k;
+        casadi_int sz_arg = 1, sz_res = 1, sz_iw = 1, sz_w = 1, size = 0, k, n_out = pc->n_out();
+        casadi_int offset[N_OUT_MAX];
         const casadi_real **arg;
         casadi_real **res, **res_ctgen, *w;
         casadi_int *iw;
-        const casadi_int *pattern = pc->sparsity_out(0);
         long used = calls;
         double ns[2];
         int i, s, n_sides = pc->ctgen.fn != NULL ? 2 : 1;
@@ -166,19 +178,27 @@ int main(int argc, char **argv)
             sz_iw = iwn > sz_iw ? iwn : sz_iw;
             sz_w = wn > sz_w ? wn : sz_w;
         }
-        size = pattern[0] * pattern[1];
+        for (k = 0; k < n_out && k < N_OUT_MAX; ++k) { /* the outputs one after the other */
+            const casadi_int *pattern = pc->sparsity_out(k);
+            offset[k] = size;
+            size += pattern[0] * pattern[1];
+        }
         arg = malloc(sizeof *arg * (size_t)sz_arg);
         res = malloc(sizeof *res * (size_t)sz_res);
         res_ctgen = malloc(sizeof *res_ctgen * (size_t)sz_res);
         iw = malloc(sizeof *iw * (size_t)sz_iw);
         w = malloc(sizeof *w * (size_t)sz_w);
-        if (arg == NULL || res == NULL || res_ctgen == NULL || iw == NULL || w == NULL || size > NQ * NQ) {
-            fprintf(stderr, "pinocchio_casadi_bench: %s: no memory for its work\n", pc->pinocchio.name);
+        if (arg == NULL || res == NULL || res_ctgen == NULL || iw == NULL || w == NULL || size > OUT_MAX ||
+            n_out > N_OUT_MAX || n_out > sz_res) {
+            fprintf(stderr, "pinocchio_casadi_bench: %s: no memory for its work, or outputs beyond %d NQ x NQ\n",
+                    pc->pinocchio.name, N_OUT_MAX);
             return 1;
         }
         for (i = 0; i < pc->n_args; ++i) arg[i] = state[i];
-        res[0] = out;
-        res_ctgen[0] = out_ctgen;
+        for (k = 0; k < sz_res; ++k) { /* every output computed, as a caller wanting all of them has it */
+            res[k] = k < n_out ? out + offset[k] : NULL;
+            res_ctgen[k] = k < n_out ? out_ctgen + offset[k] : NULL;
+        }
         if (n_sides == 2) {
             best_pair_ns_per_call(pc->pinocchio.fn, pc->ctgen.fn, arg, res, res_ctgen, iw, w, &used, &ns[0], &ns[1]);
         } else {

@@ -16,7 +16,8 @@ from ctgen.verify import validate
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     report = timing.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
     regressors = ("regressor", "regressor_base", "regressor_sl", "regressor_sl_base", "slotine_li")
-    names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, *regressors)}
+    derivatives = ("id_derivatives", "fd_derivatives")
+    names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, *regressors, *derivatives)}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
     assert report.instructions["planar2_ct_pd"] > 0
@@ -83,6 +84,53 @@ def test_bench_reports_closed_loop_steps_in_both_plants(planar2_spec, monkeypatc
     timing.closed_loop_figures(planar2_spec, missing)
     assert set(missing.closed_loop) == {"runtime"}
     assert "pip install 'ctgen[mujoco]'" in missing.closed_loop_rows()[1]
+
+
+def with_pinocchio_figures(report: timing.BenchReport) -> timing.BenchReport:
+    """``report`` with Pinocchio's C++ figures filled in by hand, as pinocchio_figures would."""
+    report.pinocchio_ns = {"rnea": 300.0, "crba": 250.0, "fk_J": 400.0, "regressor": 2000.0,
+                           "rnea_derivatives": 3000.0, "aba_derivatives": 6000.0}
+    report.pinocchio_difference, report.pinocchio_J00, report.generated_J00 = 1e-15, 0.5, 0.5
+    report.pinocchio_derivative_differences = {"rnea_derivatives": 2e-15, "aba_derivatives": 3e-15}
+    return report
+
+
+def test_derivative_rows_put_the_generated_derivatives_beside_pinoccios_cpp():
+    """One ratio line per derivative, after Pinocchio's other rows: generated / Pinocchio,
+    both times, the inverse ratio and the difference of the dq partials."""
+    ns = {f"two_{q}": t for q, t in (("ct_pd", 100.0), ("M", 50.0), ("fk", 40.0), ("J", 60.0), ("fk_J", 80.0),
+                                      ("regressor", 500.0), ("id_derivatives", 750.0), ("fd_derivatives", 1500.0))}
+    table = with_pinocchio_figures(timing.BenchReport("two", 100, "lagrange", ns, {})).table().splitlines()
+    rows = [line for line in table if "_derivatives / Pinocchio " in line]
+    assert rows == [
+        "id_derivatives / Pinocchio computeRNEADerivatives, time ratio = 0.25 (750.0 / 3000.0 ns; Pinocchio / "
+        "generated = 4.00; same q and dq; dtau_dq differs by 2.0e-15 relative)",
+        "fd_derivatives / Pinocchio computeABADerivatives, time ratio = 0.25 (1500.0 / 6000.0 ns; Pinocchio / "
+        "generated = 4.00; same q and dq; ddq_dq differs by 3.0e-15 relative)"]
+    assert table.index(rows[0]) > max(i for i, line in enumerate(table) if "computeJointTorqueRegressor" in line)
+    # code without the derivatives (generated before them) has no such rows
+    older = {k: v for k, v in ns.items() if "derivatives" not in k}
+    table = with_pinocchio_figures(timing.BenchReport("two", 100, "lagrange", older, {})).table()
+    assert "_derivatives / Pinocchio" not in table and "Pinocchio computeJointTorqueRegressor" in table
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(timing.pinocchio_prefix() is None,
+                    reason="needs the pin wheel's C++ build dependencies (the bench extra: cmeel-eigen, urdfdom headers)")
+def test_bench_times_pinocchios_cpp_derivatives_beside_the_generated(planar2_spec, planar2_dir):
+    """runtime_c/pinocchio_bench (built once into the build cache, about 2 minutes) times
+    computeRNEADerivatives and computeABADerivatives; their dq partials are the generated
+    ones at the same point, and the ratio lines come out."""
+    report = timing.run(planar2_spec, calls=300, generated_dir=planar2_dir)
+    assert {"rnea", "crba", "fk_J", "regressor", "rnea_derivatives", "aba_derivatives"} <= set(report.pinocchio_ns)
+    assert all(ns > 0 for ns in report.pinocchio_ns.values())
+    assert set(report.pinocchio_derivative_differences) == {"rnea_derivatives", "aba_derivatives"}
+    assert all(d < 1e-12 for d in report.pinocchio_derivative_differences.values())
+    table = report.table()
+    for ours, theirs, partial in (("id", "RNEA", "dtau_dq"), ("fd", "ABA", "ddq_dq")):
+        assert re.search(rf"{ours}_derivatives / Pinocchio compute{theirs}Derivatives, time ratio = [0-9.]+ "
+                         rf"\([0-9.]+ / [0-9.]+ ns; Pinocchio / generated = [0-9.]+; same q and dq; {partial} "
+                         r"differs by [0-9.e+-]+ relative\)", table), table
 
 
 def test_bench_compiles_with_the_flags_of_every_other_build():

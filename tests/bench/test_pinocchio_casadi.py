@@ -11,6 +11,8 @@ UR5 with a joint locked at a nonzero value.
 
 from __future__ import annotations
 
+import re
+
 import casadi
 import numpy as np
 import pytest
@@ -94,26 +96,68 @@ def renamed(function: casadi.Function, name: str) -> casadi.Function:
 @pytest.fixture(scope="module")
 def newton_euler_planar2():
     """planar2's ct_pd, id, M, fd and N by ctgen's Newton-Euler formulation, under the
-    names and inputs of Pinocchio's functions."""
+    names and inputs of Pinocchio's functions, with the route's derivatives of that id and
+    fd (route_derivatives, as of Pinocchio's), and the forms those derivatives took."""
     planar2 = ctgen.spec.load("planar2")
     model = symbolic_model(planar2, GenerationOptions(formulation="newton-euler"))
     functions = {f.quantity: f.function for f in function_set(model)}
-    return planar2, {q: renamed(functions[q], f"{pinocchio_casadi.PREFIX}_{q}") for q in pinocchio_casadi.COMPARED}
+    ours = {q: renamed(functions[q], f"{pinocchio_casadi.PREFIX}_{q}") for q in pinocchio_casadi.COMPARED}
+    derivatives, forms = pinocchio_casadi.route_derivatives(ours)
+    return planar2, {**ours, **derivatives}, forms
+
+
+def test_route_derivatives_are_casadis_jacobians_of_rnea_and_aba(newton_euler_planar2):
+    """Both forms are built and the smaller kept; the outputs are Pinocchio's three, and
+    the third block is M (resp. its inverse), by differentiation alone."""
+    _, functions, forms = newton_euler_planar2
+    assert set(forms) == set(pinocchio_casadi.DERIVATIVES) and set(forms.values()) <= {"forward", "reverse"}
+    state = bench_state(2)
+    q, dq, qdd = state["q"], state["dq"], state["qdd"]
+    for quantity, outputs in pinocchio_casadi.DERIVATIVE_OUTPUTS.items():
+        function = functions[quantity]
+        assert function.name() == f"{pinocchio_casadi.PREFIX}_{quantity}"
+        assert function.name_out() == list(outputs) and function.n_in() == 3
+    M = np.array(functions["M"](q))
+    _, _, M_by_ad = (np.array(x) for x in functions["id_derivatives"](q, dq, qdd))
+    _, _, Minv_by_ad = (np.array(x) for x in functions["fd_derivatives"](q, dq, qdd))
+    np.testing.assert_allclose(M_by_ad, M, rtol=EXACT_TOLERANCE, atol=EXACT_TOLERANCE)
+    np.testing.assert_allclose(Minv_by_ad @ M, np.eye(2), atol=EXACT_TOLERANCE)
+    # the dq partial against central differences of id itself
+    eps = 1e-6
+    dtau_dq = np.array(functions["id_derivatives"](q, dq, qdd)[0])
+    columns = [(np.array(functions["id"](q + eps * e, dq, qdd)) - np.array(functions["id"](q - eps * e, dq, qdd)))
+               / (2 * eps) for e in np.eye(2)]
+    np.testing.assert_allclose(dtau_dq, np.hstack(columns), rtol=1e-7, atol=1e-7)
 
 
 def test_side_by_side_times_and_checks_two_derivations_of_one_arm(newton_euler_planar2):
-    planar2, functions = newton_euler_planar2
+    planar2, functions, forms = newton_euler_planar2
     assert planar2.nq == 2
     comparison = pinocchio_casadi.side_by_side(planar2, functions, 300, timing.BENCH_CFLAGS,
-                                               timing.ctgen_side)
+                                               timing.ctgen_side, forms=forms)
     assert comparison.agreed, comparison.differences
-    assert set(comparison.ctgen_ns) == set(comparison.pinocchio_ns) == set(pinocchio_casadi.COMPARED)
+    assert set(comparison.ctgen_ns) == set(comparison.pinocchio_ns) == set(pinocchio_casadi.TIMED)
     assert all(ns > 0 for ns in [*comparison.ctgen_ns.values(), *comparison.pinocchio_ns.values()])
     assert comparison.pinocchio_instructions == {q: f.n_instructions() for q, f in functions.items()}
     table = comparison.table().splitlines()
     assert f"compiled {timing.BENCH_CFLAGS}" in table[0] and "without friction" not in table[0]
-    rows = {line.split()[0]: line.split() for line in table[2:-2]}
+    compared = len(pinocchio_casadi.COMPARED)
+    rows = {line.split()[0]: line.split() for line in table[2:2 + compared]}
     assert list(rows) == list(pinocchio_casadi.COMPARED)
+    # the derivatives: one ratio line each, time and SX instructions of both sides
+    derivative_lines = table[2 + compared:-2]
+    assert len(derivative_lines) == len(pinocchio_casadi.DERIVATIVES)
+    for quantity, line in zip(pinocchio_casadi.DERIVATIVES, derivative_lines):
+        found = re.fullmatch(rf"{quantity} / Pin->CasADi jacobian of (rnea|aba) \(.*\), time ratio = ([0-9.]+) "
+                             r"\(([0-9.]+) / ([0-9.]+) ns\), SX instructions (\d+) / (\d+) = ([0-9.]+) "
+                             r"\(CasADi (forward|reverse) mode, the smaller; rel. difference ([0-9.e+-]+)\)", line)
+        assert found, line
+        ours, theirs = comparison.ctgen_ns[quantity], comparison.pinocchio_ns[quantity]
+        assert float(found[2]) == pytest.approx(ours / theirs, abs=0.006)
+        assert float(found[3]) == pytest.approx(ours, abs=0.06) and float(found[4]) == pytest.approx(theirs, abs=0.06)
+        assert int(found[5]) == comparison.ctgen_instructions[quantity] > 0
+        assert int(found[6]) == functions[quantity].n_instructions() > 0
+        assert found[8] == forms[quantity] and float(found[9]) <= EXACT_TOLERANCE
     for quantity, row in rows.items():  # function, ctgen ns, Pinocchio ns, ratio, instructions of both
         ours, theirs = comparison.ctgen_ns[quantity], comparison.pinocchio_ns[quantity]
         assert float(row[3]) == pytest.approx(ours / theirs, abs=0.006)
@@ -134,7 +178,7 @@ def with_inertia_scaled(functions: dict, factor: float) -> dict:
 
 def test_side_by_side_fails_loudly_on_another_model(newton_euler_planar2):
     """An inertia matrix 0.1 % off (a different arm, as a wrong lock would make) is caught."""
-    planar2, functions = newton_euler_planar2
+    planar2, functions, _ = newton_euler_planar2
     wrong = with_inertia_scaled(functions, 1.001)
     comparison = pinocchio_casadi.side_by_side(planar2, wrong, 100, timing.BENCH_CFLAGS,
                                                timing.ctgen_side)
@@ -191,3 +235,7 @@ def test_pinocchio_casadi_route_matches_ctgen(capsys):
     out = capsys.readouterr().out
     assert status == 0, out
     assert "Pinocchio->CasADi (Pinocchio" in out and "agree to 1e-12 (relative)" in out
+    assert re.search(r"id_derivatives / Pin->CasADi jacobian of rnea .*, time ratio = [0-9.]+ .*SX instructions "
+                     r"\d+ / \d+ = [0-9.]+", out)
+    assert re.search(r"fd_derivatives / Pin->CasADi jacobian of aba .*, time ratio = [0-9.]+ .*SX instructions "
+                     r"\d+ / \d+ = [0-9.]+", out)

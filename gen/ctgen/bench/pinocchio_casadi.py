@@ -11,7 +11,10 @@ The route, for the same model ctgen derives:
    the build cache: minutes and several GB of memory) runs rnea, crba, aba,
    nonLinearEffects and an rnea-based computed-torque law on casadi::SX symbols and saves
    the CasADi functions (``casadi::Function::save``).
-3. Python's CasADi (the same version) loads them and emits their C with ctgen's own
+3. Python's CasADi (the same version) loads them, adds the route's derivatives
+   (:func:`route_derivatives`: CasADi's jacobians of Pinocchio's SX rnea and aba, what a
+   user of ``pinocchio::casadi`` gets for computeRNEADerivatives and computeABADerivatives)
+   and emits their C with ctgen's own
    CodeGenerator settings and clean-ups (``ctgen.codegen.emit``), compiled with the flags
    of ctgen's benchmark (``timing.BENCH_CFLAGS``) together with ``runtime_c/
    pinocchio_casadi_bench.c``, the timing loop of ``bench_main.c`` for these functions.
@@ -27,7 +30,7 @@ from __future__ import annotations
 import importlib.metadata
 import subprocess
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi
@@ -45,6 +48,16 @@ from ctgen.spec.types import RobotSpec
 #: The functions compared, in the table's order: ctgen quantity -> Pinocchio's algorithm.
 COMPARED = {"ct_pd": "rnea(q, dq, ddqr + kv (dqr - dq) + kp (qr - q))", "id": "rnea",
             "M": "crba (upper triangle mirrored)", "fd": "aba", "N": "nonLinearEffects"}
+#: The route's derivatives, beside ctgen's of the same name (ctgen.codegen.dynamics_derivatives):
+#: ctgen quantity -> (the Pinocchio function differentiated, what the table says of it).
+#: Each is CasADi's jacobian of that function's SX graph w.r.t. all three inputs, so the
+#: third block is M = dtau/da (resp. M^-1 = dddq/dtau) as Pinocchio's own derivatives return it.
+DERIVATIVES = {"id_derivatives": ("id", "jacobian of rnea (dtau_dq, dtau_dv, M = dtau_da)"),
+               "fd_derivatives": ("fd", "jacobian of aba (ddq_dq, ddq_dv, Minv = dddq_dtau)")}
+#: Pinocchio's names of the three outputs (its Data fields), by derivative.
+DERIVATIVE_OUTPUTS = {"id_derivatives": ("dtau_dq", "dtau_dv", "M"), "fd_derivatives": ("ddq_dq", "ddq_dv", "Minv")}
+#: Everything timed side by side, in the timing program's order.
+TIMED = (*COMPARED, *DERIVATIVES)
 #: Both sides are exact formulations of one model in double precision: they differ by
 #: rounding only (EXACT_TOLERANCE's reasoning), relative to the output's size.
 AGREEMENT_TOLERANCE = EXACT_TOLERANCE
@@ -136,13 +149,47 @@ def pinocchio_functions(spec: RobotSpec, state: dict, prefix: Path) -> dict:
         return {quantity: casadi.Function.load(str(Path(tmp) / f"{quantity}.casadi")) for quantity in COMPARED}
 
 
+def derivative_forms(output: casadi.SX, inputs: list) -> dict:
+    """The jacobian of ``output`` (n long) w.r.t. each of ``inputs`` (n long each) by
+    CasADi's algorithmic differentiation in each mode: form name -> list of n x n blocks.
+    ``forward``: one forward sweep per input entry; ``reverse``: one adjoint sweep per
+    output entry, each giving a row of every block."""
+    n = output.shape[0]
+    stacked = casadi.vertcat(*inputs)
+    jacobians = {"forward": casadi.jtimes(output, stacked, casadi.SX.eye(stacked.shape[0]), False),
+                 "reverse": casadi.jtimes(output, stacked, casadi.SX.eye(n), True).T}
+    return {form: [jacobian[:, k * n:(k + 1) * n] for k in range(len(inputs))] for form, jacobian in jacobians.items()}
+
+
+def route_derivatives(functions: dict) -> tuple[dict, dict]:
+    """The route's derivatives (:data:`DERIVATIVES`) of Pinocchio's SX functions
+    ``functions`` (``{quantity: casadi.Function}``, as :func:`pinocchio_functions` returns
+    them): ``({quantity: casadi.Function}, {quantity: form})``, each function named
+    ``pinocchio_casadi_<quantity>``, taking the differentiated function's inputs and
+    returning Pinocchio's three outputs, densified and with common subexpressions shared
+    (``casadi.cse``) as ctgen's own are (``ctgen.codegen.ports.make_function``). Of the
+    forms of :func:`derivative_forms`, the one with fewer SX instructions is kept, as ctgen
+    keeps the smaller of its own."""
+    derived, forms = {}, {}
+    for quantity, (source, _) in DERIVATIVES.items():
+        function = functions[source]
+        inputs = function.sx_in()
+        output = function.call(inputs)[0]
+        built = {form: casadi.Function(f"{PREFIX}_{quantity}", inputs, casadi.cse([casadi.densify(b) for b in blocks]),
+                                       function.name_in(), list(DERIVATIVE_OUTPUTS[quantity]))
+                 for form, blocks in derivative_forms(output, inputs).items()}
+        forms[quantity] = min(built, key=lambda form: built[form].n_instructions())
+        derived[quantity] = built[forms[quantity]]
+    return derived, forms
+
+
 def emit_sources(functions: dict) -> dict:
     """``{file name: text}`` of Pinocchio's functions in C, by CasADi's CodeGenerator with
     ctgen's settings and the clean-ups ctgen applies to its own C (``ctgen.codegen.emit``),
     so both sides reach the compiler in the same form."""
     with tempfile.TemporaryDirectory() as tmp:
         generator = casadi.CodeGenerator(f"{PREFIX}.c", {"with_header": True})
-        for quantity in COMPARED:
+        for quantity in TIMED:
             generator.add(functions[quantity])
         generator.generate(tmp + "/")
         c_text, h_text = ((Path(tmp) / f"{PREFIX}.{ext}").read_text() for ext in ("c", "h"))
@@ -155,7 +202,7 @@ def build_timer(sources: dict, nq: int, cflags: str, generated: Path, robot: str
     flags) into one program in the build cache."""
     runtime = host.runtime_dir()
     driver = runtime / "pinocchio_casadi" / "pinocchio_casadi_bench.c"
-    ours = [generated / f"{robot}_{quantity}.c" for quantity in COMPARED]
+    ours = [generated / f"{robot}_{quantity}.c" for quantity in TIMED]
     folder = cache_dir() / "pinocchio_casadi_bench" / content_digest(
         [driver, runtime / "bench_timing.h", generated / f"{robot}.h", *ours],
         [*sources.values(), host.compiler(), cflags, str(nq), robot])
@@ -204,7 +251,8 @@ class Comparison:
     ctgen_instructions, pinocchio_instructions : dict
         quantity -> SX instructions.
     differences : dict
-        quantity -> max |Pinocchio - ctgen| relative to ctgen's output (``relative_error``).
+        quantity -> max |Pinocchio - ctgen| relative to ctgen's output (``relative_error``;
+        of each output apart for the derivatives, the largest kept).
     frictionless : bool
         ctgen's side was generated without the spec's friction (Pinocchio has none).
     trig_floor_ns : float or None
@@ -214,6 +262,9 @@ class Comparison:
         Pinocchio's and CasADi's versions.
     cflags : str
         The flags both sides were compiled with.
+    derivative_forms : dict
+        derivative quantity -> the form of Pinocchio's (:func:`route_derivatives`), for
+        the quantities of :data:`DERIVATIVES` that were timed.
     """
 
     robot: str
@@ -226,6 +277,7 @@ class Comparison:
     versions: str = ""
     cflags: str = ""
     trig_floor_ns: float | None = None
+    derivative_forms: dict = field(default_factory=dict)
 
     @property
     def agreed(self) -> bool:
@@ -249,6 +301,7 @@ class Comparison:
             rows.append(f"{quantity:<8} {ours:>9.1f} {theirs:>15.1f} {ours / theirs:>6.2f} "
                         f"{self.ctgen_instructions[quantity]:>16d} {self.pinocchio_instructions[quantity]:>14d} "
                         f"{self.differences[quantity]:>16.1e}  {algorithm}{mark}")
+        rows += self.derivative_rows()
         if self.trig_floor_ns is not None:
             rows.append(f"sin and cos of q2..qn alone: {self.trig_floor_ns:.1f} ns = "
                         f"{self.trig_floor_ns / self.pinocchio_ns['M']:.2f} of Pin->CasADi's M (an M that depends on "
@@ -258,6 +311,21 @@ class Comparison:
                        f"DIFFER beyond {AGREEMENT_TOLERANCE:.0e} in {', '.join(self.disagreements())}: "
                        "not the same model"))
         return "\n".join(rows)
+
+    def derivative_rows(self) -> list[str]:
+        """One ratio line per derivative: time and SX instructions, ctgen / Pinocchio->CasADi."""
+        rows = []
+        for quantity, (_, what) in DERIVATIVES.items():
+            if quantity not in self.ctgen_ns:
+                continue
+            ours, theirs = self.ctgen_ns[quantity], self.pinocchio_ns[quantity]
+            ours_count, theirs_count = self.ctgen_instructions[quantity], self.pinocchio_instructions[quantity]
+            mark = "" if self.differences[quantity] <= AGREEMENT_TOLERANCE else "  DIFFERENT"
+            rows.append(f"{quantity} / Pin->CasADi {what}, time ratio = {ours / theirs:.2f} ({ours:.1f} / "
+                        f"{theirs:.1f} ns), SX instructions {ours_count} / {theirs_count} = "
+                        f"{ours_count / theirs_count:.2f} (CasADi {self.derivative_forms.get(quantity, '?')} mode, "
+                        f"the smaller; rel. difference {self.differences[quantity]:.1e}){mark}")
+        return rows
 
 
 def pinocchio_prefix() -> Path | None:
@@ -315,18 +383,22 @@ def compare(spec: RobotSpec, calls: int, cflags: str, ctgen_side) -> Comparison:
     ours = compared_spec(spec)
     first = ctgen_side(ours)
     functions = pinocchio_functions(spec, parse_timings(first[0])[2], prefix)
-    return side_by_side(ours, functions, calls, cflags, ctgen_side, first, frictionless=ours is not spec)
+    derivatives, forms = route_derivatives(functions)
+    return side_by_side(ours, {**functions, **derivatives}, calls, cflags, ctgen_side, first,
+                        frictionless=ours is not spec, forms=forms)
 
 
 def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, ctgen_side, first=None,
-                 frictionless: bool = False) -> Comparison:
-    """Emit and compile ``functions`` (``{quantity: casadi.Function}`` named
-    ``pinocchio_casadi_<quantity>``, ctgen's inputs) and time them against ctgen's code
-    for ``ours``, at the state ctgen_bench prints: one program holds both, times each pair
-    in alternating repetitions, and runs PAIRED_ROUNDS times, the best of each kept.
+                 frictionless: bool = False, forms: dict | None = None) -> Comparison:
+    """Emit and compile ``functions`` (``{quantity: casadi.Function}`` for every quantity
+    of :data:`TIMED`, named ``pinocchio_casadi_<quantity>``, ctgen's inputs) and time them
+    against ctgen's code for ``ours``, at the state ctgen_bench prints: one program holds
+    both, times each pair in alternating repetitions, and runs PAIRED_ROUNDS times, the
+    best of each kept.
 
     ``first``, if given, is a first result of ``ctgen_side(ours)`` to reuse;
-    ``frictionless`` says ``ours`` is the spec with its friction removed.
+    ``frictionless`` says ``ours`` is the spec with its friction removed; ``forms``, the
+    derivatives' forms (:func:`route_derivatives`).
     """
     stdout, instructions, generated = first if first is not None else ctgen_side(ours)
     _, _, state = parse_timings(stdout)
@@ -339,14 +411,22 @@ def side_by_side(ours: RobotSpec, functions: dict, calls: int, cflags: str, ctge
             raise BuildError(f"pinocchio_casadi_bench exited {done.returncode}: {done.stderr.strip()}")
         ns, values, _ = parse_timings(done.stdout)
         best = {name: min(t, best.get(name, t)) for name, t in ns.items()}
-    name = {quantity: (f"{ours.name}_{quantity}", f"{PREFIX}_{quantity}") for quantity in COMPARED}
+    name = {quantity: (f"{ours.name}_{quantity}", f"{PREFIX}_{quantity}") for quantity in TIMED}
     return Comparison(
         ours.name,
         {q: best[c] for q, (c, _) in name.items()},
         {q: best[p] for q, (_, p) in name.items()},
-        {q: instructions[q] for q in COMPARED},
-        {q: functions[q].n_instructions() for q in COMPARED},
-        {q: relative_error(values[p], values[c]) for q, (c, p) in name.items()},
+        {q: instructions[q] for q in TIMED},
+        {q: functions[q].n_instructions() for q in TIMED},
+        {q: output_difference(functions[q], values[p], values[c]) for q, (c, p) in name.items()},
         frictionless=frictionless,
         versions=f"Pinocchio {importlib.metadata.version('pin')}, CasADi {casadi.__version__}",
-        cflags=cflags, trig_floor_ns=best.get("trig_floor"))
+        cflags=cflags, trig_floor_ns=best.get("trig_floor"), derivative_forms=dict(forms or {}))
+
+
+def output_difference(function: casadi.Function, theirs: np.ndarray, ours: np.ndarray) -> float:
+    """The largest ``relative_error`` of Pinocchio's outputs against ctgen's, each output
+    apart (a value line holds all of them, one after the other), so that a small output
+    (M^-1 beside M) is judged against its own size."""
+    ends = np.cumsum([function.numel_out(i) for i in range(function.n_out())])[:-1]
+    return max(relative_error(a, b) for a, b in zip(np.split(theirs, ends), np.split(ours, ends)))

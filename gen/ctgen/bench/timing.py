@@ -9,8 +9,10 @@ formats the figures. In the same run, side by side at the same state:
 - where the ``pin`` wheel and its build dependencies are installed, Pinocchio's C++
   ``rnea``, ``crba`` and ``computeJointTorqueRegressor`` (against ``<r>_regressor``) on
   the same model, and the tip's pose and Jacobian (``computeJointJacobians`` +
-  ``updateFramePlacements`` + ``getFrameJacobian``) against the generated ``fk`` + ``J``
-  (``runtime_c/pinocchio_bench``, built once per wheel version and cached);
+  ``updateFramePlacements`` + ``getFrameJacobian``) against the generated ``fk`` + ``J``,
+  and ``computeRNEADerivatives`` and ``computeABADerivatives`` against the generated
+  ``id_derivatives`` and ``fd_derivatives`` (``runtime_c/pinocchio_bench``, built once
+  per wheel version and cached);
 - closed-loop steps per second of the same law (ct_pd, book timing, RK4 at the default
   step) in the C runtime and with MuJoCo as the plant (ctgen.simulate.mujoco_plant), and of
   MuJoCo's physics alone, where the mujoco wheel is installed.
@@ -30,6 +32,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ctgen.bench import pinocchio_casadi
 from ctgen.bench.pinocchio_casadi import pinocchio_prefix
 from ctgen.build import host
@@ -38,6 +42,7 @@ from ctgen.codegen.laws import law_names
 from ctgen.codegen.pipeline import GenerationOptions, emit_code, lower_functions
 from ctgen.common.errors import BuildError, SpecError, UsageError
 from ctgen.common.files import write_folder
+from ctgen.common.verification import relative_error
 from ctgen.simulate import closed_loop as simulation
 from ctgen.simulate import mujoco_plant
 from ctgen.simulate.options import Logging, SimulationOptions, Timing, with_value
@@ -107,6 +112,13 @@ class GenerationTimes:
                  f"and imports")]
 
 
+#: The generated derivatives of the dynamics and Pinocchio's C++ counterparts:
+#: generated quantity -> (key of BenchReport.pinocchio_ns, Pinocchio's function, the
+#: output whose difference is reported: the dq partial, which friction leaves alone).
+DERIVATIVE_PAIRS = {"id_derivatives": ("rnea_derivatives", "computeRNEADerivatives", "dtau_dq"),
+                    "fd_derivatives": ("aba_derivatives", "computeABADerivatives", "ddq_dq")}
+
+
 @dataclass
 class BenchReport:
     robot: str
@@ -121,8 +133,10 @@ class BenchReport:
     book_ns: float | None = None
     book_generated_ns: float | None = None  # ct_pd timed in alternation with the book law
     book_difference: float | None = None
-    pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba"/"regressor" -> ns
+    pinocchio_ns: dict = field(default_factory=dict)  # "rnea"/"crba"/"regressor"/"rnea_derivatives"/... -> ns
     pinocchio_difference: float | None = None
+    # "rnea_derivatives"/"aba_derivatives" -> relative difference of their dq partial and ctgen's
+    pinocchio_derivative_differences: dict = field(default_factory=dict)
     pinocchio_J00: float | None = None  # Pinocchio's J[0, 0] of the tip at the bench state
     generated_J00: float | None = None  # ... and the generated J's
     pinocchio_note: str = ""
@@ -144,6 +158,19 @@ class BenchReport:
                         f"from Python): {physics:,.0f} steps/s; loop / physics = {mujoco / physics:.2f}")
         else:
             rows.append(f"closed loop with MuJoCo as the plant: {self.closed_loop_note}")
+        return rows
+
+    def pinocchio_derivative_rows(self) -> list[str]:
+        """The generated derivatives of the dynamics against Pinocchio's C++ ones (:data:`DERIVATIVE_PAIRS`)."""
+        rows = []
+        for ours, (theirs, algorithm, partial) in DERIVATIVE_PAIRS.items():
+            generated = self.ns_per_call.get(f"{self.robot}_{ours}")
+            if theirs not in self.pinocchio_ns or not generated:
+                continue
+            pinocchio = self.pinocchio_ns[theirs]
+            rows.append(f"{ours} / Pinocchio {algorithm}, time ratio = {generated / pinocchio:.2f} ({generated:.1f} / "
+                        f"{pinocchio:.1f} ns; Pinocchio / generated = {pinocchio / generated:.2f}; same q and dq; "
+                        f"{partial} differs by {self.pinocchio_derivative_differences[theirs]:.1e} relative)")
         return rows
 
     def table(self) -> str:
@@ -192,6 +219,7 @@ class BenchReport:
                          (f"Pinocchio computeJointTorqueRegressor / generated regressor, time ratio = "
                           f"{pinocchio / regressor:.2f} (Pinocchio's 10 columns per body; the generated Y "
                           "adds 3 per joint)")]
+            rows += self.pinocchio_derivative_rows()
         elif self.pinocchio_note:
             rows.append(f"Pinocchio C++: {self.pinocchio_note}")
         rows += self.closed_loop_rows()
@@ -321,9 +349,12 @@ def ctgen_side(spec: RobotSpec) -> tuple[str, dict, Path]:
     return _bench_output(folder, spec.name, 1, False, "regressor" in code.quantities), code.instructions, folder
 
 
-def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u) -> None:
-    """Time Pinocchio's rnea and computeJointTorqueRegressor (at the ct_pd acceleration) and
-    crba; fill them into ``report``."""
+def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchReport, id_at_u, lib=None) -> None:
+    """Time Pinocchio's rnea and computeJointTorqueRegressor (at the ct_pd acceleration),
+    crba, the tip's kinematics, computeRNEADerivatives (at the ct_pd acceleration) and
+    computeABADerivatives (at the torque of that acceleration); fill them into ``report``.
+    ``lib``, the generated library with ``id_derivatives`` and ``fd_derivatives``, checks the
+    derivatives against Pinocchio's at the same point."""
     prefix = pinocchio_prefix()
     if prefix is None:
         report.pinocchio_note = ("not timed: needs the pin wheel with C++ build dependencies "
@@ -340,10 +371,20 @@ def pinocchio_figures(spec: RobotSpec, state: dict, calls: int, report: BenchRep
         done = subprocess.run([str(program), str(model_file), str(calls)], capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"pinocchio_bench exited {done.returncode}: {done.stderr.strip()}")
-    figures = {name: float(value) for name, value, _ in (line.split(",") for line in done.stdout.split())}
+    figures, values, _ = pinocchio_casadi.parse_timings(done.stdout)
     report.pinocchio_ns = {"rnea": figures["pinocchio_rnea"], "crba": figures["pinocchio_crba"],
-                           "fk_J": figures["pinocchio_fk_J"], "regressor": figures["pinocchio_regressor"]}
+                           "fk_J": figures["pinocchio_fk_J"], "regressor": figures["pinocchio_regressor"],
+                           "rnea_derivatives": figures["pinocchio_rnea_derivatives"],
+                           "aba_derivatives": figures["pinocchio_aba_derivatives"]}
     report.pinocchio_J00 = figures["pinocchio_J00"]
+    if lib is not None:
+        # dtau_dq at (q, dq, u); ddq_dq at the torque of u (ctgen's, with its friction, so
+        # that its ddq is u too): the dq partials, which friction (of dq alone) leaves alone
+        dtau_dq = lib["id_derivatives"](state["q"], state["dq"], u)[0]
+        ddq_dq = lib["fd_derivatives"](state["q"], state["dq"], id_at_u)[0]
+        report.pinocchio_derivative_differences = {
+            "rnea_derivatives": relative_error(values["pinocchio_dtau_dq"], np.ravel(dtau_dq, order="F")),
+            "aba_derivatives": relative_error(values["pinocchio_ddq_dq"], np.ravel(ddq_dq, order="F"))}
     # Pinocchio has no joint friction: add ctgen's F(dq) to its torque before comparing
     from ctgen.verify.numeric_reference import NewtonEuler
 
@@ -453,11 +494,12 @@ def run(spec: RobotSpec, calls: int = 200000, generated_dir: Path | None = None,
     for quantity in ("ct_pd", "id"):
         report.other_formulation[quantity] = (other_figures.get(f"{spec.name}_{quantity}"),
                                               other_code.instructions[quantity])
-    lib = host.load_library(generated_dir, spec.name, ["ct_pd", "J"] if "J" in code.quantities else ["ct_pd"])
+    lib = host.load_library(generated_dir, spec.name, ["ct_pd", "id_derivatives", "fd_derivatives",
+                                                       *(["J"] if "J" in code.quantities else [])])
     id_at_u = lib["ct_pd"](state["q"], state["dq"], state["qdd"], state["dqr"], state["ddqr"], state["kp"], state["kv"])[0]
     if "J" in code.quantities:
         report.generated_J00 = float(lib["J"](state["q"])[0][0, 0])
-    pinocchio_figures(spec, state, calls, report, id_at_u)
+    pinocchio_figures(spec, state, calls, report, id_at_u, lib)
     if load is not None:
         report.generation = generation_times(load)
     return report

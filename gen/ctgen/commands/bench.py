@@ -20,7 +20,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "Pinocchio or generation timing")
     parser.add_argument("--pinocchio-casadi", action="store_true",
                         help="also time Pinocchio's own code generation (Pinocchio templated on casadi::SX, C by "
-                             "CasADi) for the same model side by side: ct_pd, id, M, fd, N; needs the 'bench' extra, "
+                             "CasADi) for the same model side by side: ct_pd, id, M, fd, N, and CasADi's jacobians of its rnea and aba "
+                             "beside id_derivatives and fd_derivatives; needs the 'bench' extra, "
                              "and the first run builds a C++ program (about 2-6 minutes and 4 GB of memory; cached); "
                              "exit 1 if the outputs differ")
 
