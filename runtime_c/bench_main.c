@@ -9,7 +9,7 @@
  * (book_ct_planar2.c) at the same state and checks it computes the same torque.
  *
  * Output: first the bench state, "state,NAME,v1 v2 ..." for q, dq, qdd (the third input of
- * fd/id and of their derivatives, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools
+ * fd/id, of their derivatives and tau of the step, also qr of ct_pd), dqr, ddqr, kp, kv, so that other tools
  * can be timed at the same point; then per function "name,ns_per_call,calls" and
  * "value,name,v1 v2 ..." (its first output at the state, column-major); then for the book law
  * "book_ct_planar2,ns,calls", "ct_pd_beside_book,ns,calls" (ct_pd timed again in alternating
@@ -41,7 +41,7 @@
 #define MAX_DYNAMICS(what) \
     MAX2(MAX2(MAX2(MAX2(SZ(M, what), SZ(N, what)), MAX2(SZ(G, what), SZ(C, what))), \
               MAX2(MAX2(SZ(fd, what), SZ(id, what)), MAX2(MAX2(SZ(dN_dq, what), SZ(dN_ddq, what)), SZ(ct_pd, what)))), \
-         MAX2(SZ(id_derivatives, what), SZ(fd_derivatives, what)))
+         MAX2(MAX2(SZ(id_derivatives, what), SZ(fd_derivatives, what)), MAX2(SZ(step, what), SZ(step_jacobian, what))))
 /* CTGEN_BENCH_REGRESSOR (make BENCH_REGRESSOR=yes, a chain's code): the parameter regressors
    too (Y and the Slotine-Li Yr), whose output (NQ x 13 NQ) is the largest. */
 #ifdef CTGEN_BENCH_REGRESSOR
@@ -52,7 +52,8 @@
 #define BENCH_OUT (13 * NQ * NQ)
 #else
 #define MAX_OF(what) MAX_DYNAMICS(what)
-#define BENCH_OUT (NQ * NQ)
+/* step_jacobian's d x+/dx, 2 NQ x 2 NQ */
+#define BENCH_OUT (4 * NQ * NQ)
 #endif
 
 #if CTGEN_ROBOT_HAS_KINEMATICS
@@ -85,12 +86,16 @@ typedef struct bench_task_inputs {
    adaptive law's (a chain's code) besides: its estimate theta_hat and gamma, 13 per joint. */
 typedef struct bench_inputs {
     casadi_real q[NQ], dq[NQ], v3[NQ], dqr[NQ], ddqr[NQ], kp[NQ], kv[NQ], p[NP];
-    casadi_real theta[13 * NQ], gamma[13 * NQ];
+    casadi_real theta[13 * NQ], gamma[13 * NQ], h;
 } bench_inputs;
 
 /* The inputs of an adaptive law without p: q, dq, qr, dqr, ddqr, theta_hat, lambda, kd,
    gamma (ctgen.codegen.laws.adaptive_law_function). */
 #define ADAPTIVE_ARGS 9
+/* The inputs of a step of the plant (step, step_jacobian): q, dq, tau (v3) and the step
+   length h; a kind of its own, as no other function takes 10 inputs. */
+#define STEP_ARGS 10
+#define STEP_LENGTH 1e-3
 
 typedef struct bench_case {
     const char *name;
@@ -114,6 +119,8 @@ static const bench_case cases[] = {
     BENCH_CASE(ct_pd, 7),
     BENCH_CASE(id_derivatives, 3),
     BENCH_CASE(fd_derivatives, 3),
+    BENCH_CASE(step, STEP_ARGS),
+    BENCH_CASE(step_jacobian, STEP_ARGS),
 #if CTGEN_ROBOT_HAS_KINEMATICS
     BENCH_CASE(fk, 1),
     BENCH_CASE(J, 1),
@@ -152,6 +159,7 @@ static void fill_inputs(bench_inputs *in)
         in->theta[i] = (casadi_real)(0.5 + 0.01 * (double)i);
         in->gamma[i] = (casadi_real)1.0;
     }
+    in->h = (casadi_real)STEP_LENGTH;
 }
 
 static void fill_task_inputs(bench_task_inputs *task)
@@ -222,6 +230,17 @@ static void bind_adaptive_args(bench_work *work, const bench_inputs *in)
     order[7] = in->kp;
     order[8] = in->gamma;
     bind_order(work, order, ADAPTIVE_ARGS, in);
+}
+
+/* A step's arguments: q, dq, tau (v3), h. */
+static void bind_step_args(bench_work *work, const bench_inputs *in)
+{
+    const casadi_real *order[4];
+    order[0] = in->q;
+    order[1] = in->dq;
+    order[2] = in->v3;
+    order[3] = &in->h;
+    bind_order(work, order, 4, in);
 }
 
 /* Point arg[] at the inputs in each function's order: q, dq, v3, dqr, ddqr, kp, kv, [p]. */
@@ -320,9 +339,10 @@ int main(int argc, char **argv)
 {
     static bench_work work;
     /* room for the largest output: M (NQ x NQ), J (6 x NQ) or Y (NQ x 13 NQ); fk's R and fk_J's R, J */
-    /* out2: fk_J's R, the adaptive law's dtheta_hat (13 NQ) or the derivatives' second (NQ x NQ);
+    /* out2: fk_J's R, the adaptive law's dtheta_hat (13 NQ), the derivatives' second (NQ x NQ)
+       or step_jacobian's d x+/dtau (2 NQ x NQ);
        out3: fk_J's J or the derivatives' third (M or its inverse) */
-    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[MAX2(MAX2(9, 13 * NQ), NQ * NQ)],
+    static casadi_real out[MAX2(BENCH_OUT, 6 * NQ)], out2[MAX2(MAX2(9, 13 * NQ), 2 * NQ * NQ)],
         out3[MAX2(6 * NQ, NQ * NQ)];
     bench_inputs in;
     bench_task_inputs task;
@@ -354,6 +374,8 @@ int main(int argc, char **argv)
             bind_task_args(&work, &in, &task);
         } else if (cases[i].n_args == ADAPTIVE_ARGS) {
             bind_adaptive_args(&work, &in);
+        } else if (cases[i].n_args == STEP_ARGS) {
+            bind_step_args(&work, &in);
         } else {
             bind_args(&work, &in, cases[i].n_args);
         }

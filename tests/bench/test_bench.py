@@ -16,8 +16,7 @@ from ctgen.verify import validate
 def test_bench_times_every_function_and_the_book_law(planar2_spec, planar2_dir):
     report = timing.run(planar2_spec, calls=2000, generated_dir=planar2_dir, compare=False)
     regressors = ("regressor", "regressor_base", "regressor_sl", "regressor_sl_base", "slotine_li")
-    derivatives = ("id_derivatives", "fd_derivatives")
-    names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, *regressors, *derivatives)}
+    names = {f"planar2_{q}" for q in (*validate.QUANTITIES, *validate.KINEMATICS, *regressors, *validate.DERIVATIVES)}
     assert set(report.ns_per_call) == names
     assert all(ns > 0 for ns in report.ns_per_call.values())
     assert report.instructions["planar2_ct_pd"] > 0
