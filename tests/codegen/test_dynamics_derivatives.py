@@ -57,9 +57,10 @@ def _evaluate(expressions, model, inputs, values):
 
 @pytest.mark.parametrize("robot", ["planar2", "puma560", "egeland3"])
 def test_every_form_agrees_and_the_smallest_is_emitted(robot):
-    """Reverse and forward AD of id agree, the identity -M^-1 dtau/dx with either agrees
-    with AD of fd itself, on a chain and on explicit dynamics (egeland3); and the emitted
-    function has the fewest instructions of its forms."""
+    """Reverse and forward AD of id and, on a Newton-Euler model (puma560), the analytical
+    derivatives agree, the identity -M^-1 dtau/dx with each agrees with AD of fd itself, on
+    a chain and on explicit dynamics (egeland3); and the emitted function has the fewest
+    instructions of its forms."""
     model = pipeline.symbolic_model(spec.load(robot))
     n = model.nq
     rng = np.random.default_rng(3)
@@ -70,7 +71,10 @@ def test_every_form_agrees_and_the_smallest_is_emitted(robot):
     fd = functions.forward_dynamics_function(model)
     fd_forms = {name: _evaluate(parts, model, tau_sym, (q, dq, tau))
                 for name, parts in dynamics_derivatives.fd_partials_candidates(model, fd.function, tau_sym).items()}
-    assert set(id_forms) == {"reverse", "forward"} and len(fd_forms) == 3
+    analytical = model.formulation == "newton-euler" and not model.scaled
+    assert analytical == (robot == "puma560")
+    assert set(id_forms) == {"reverse", "forward"} | ({"analytical"} if analytical else set())
+    assert len(fd_forms) == len(id_forms) + 1
     for forms in (id_forms, fd_forms):
         first, *rest = forms.values()
         for other in rest:

@@ -19,9 +19,10 @@ from ctgen.codegen import linearise, pipeline
 from ctgen.common.verification import EXACT_TOLERANCE, SCALE_FLOOR
 from ctgen.dynamics.symbolic import FORMULATIONS
 
-#: fd, lin_A1, lin_A2, lin_F (and the laws that solve with M) divide by M: their rounding
-#: grows with cond(M), up to about 1e3 at the states drawn here.
-SOLVES = ("fd", "lin_A1", "lin_A2", "lin_F", "Lambda", "osc", "ct_task")
+#: fd, lin_A1, lin_A2, lin_F, fd's derivatives, the step (and the laws that solve with M)
+#: divide by M: their rounding grows with cond(M), up to about 1e3 at the states drawn here.
+SOLVES = ("fd", "lin_A1", "lin_A2", "lin_F", "Lambda", "osc", "ct_task", "fd_derivatives", "step",
+          "step_jacobian")
 SOLVE_TOLERANCE = 1e3 * EXACT_TOLERANCE
 
 
@@ -50,6 +51,8 @@ def _inputs(ports, rng, nominal: tuple) -> list:
             values.append(np.asarray(nominal) * rng.uniform(0.8, 1.2, len(nominal)))
         elif port.name in ("kp", "kv"):
             values.append(rng.uniform(5, 100, port.rows))
+        elif port.name == "h":  # a control loop's step, not 1.5 s of an arm's flow
+            values.append(rng.uniform(1e-4, 2e-2, (1, 1)))
         else:
             values.append(rng.uniform(-1.5, 1.5, (port.rows, port.cols)))
     return values

@@ -13,8 +13,14 @@ the C) is emitted, as ``fd`` chooses between LDL^T and ABA:
 id, by CasADi's algorithmic differentiation of the lowered inverse dynamics (the RNEA or
 the Lagrange closed form, whichever the model uses):
     ``forward``: ca.jacobian, n forward sweeps per input block;
-    ``reverse``: n adjoint sweeps, one per torque, giving both blocks at once (the smaller
-    for every URDF arm measured: the Panda's 7057 against 8517 before CSE).
+    ``reverse``: n adjoint sweeps, one per torque, giving both blocks at once;
+and, for a chain's Newton-Euler model without model-error scales, analytically:
+    ``analytical``: Carpentier and Mansard's (RSS 2018) recursions of Pinocchio's
+    computeRNEADerivatives, each quantity in its joint's frame
+    (:mod:`ctgen.dynamics.rnea_derivatives`), on the parameters id runs on.
+SX instructions with M, after CSE (analytical / reverse / forward): Panda 3568 / 6907 /
+8384, UR5 1656 / 2015 / 2401, puma560 1786 / 2438 / 2682; planar2, whose auto formulation
+is Lagrange's, has only the AD forms (64 / 65; its Newton-Euler model ties at 65).
 
 fd, from the identity M(q) ddq + N(q, dq) = tau differentiated at ddq = fd(q, dq, tau):
     ``identity``: dddq/dx = -M^-1 dtau/dx evaluated at that ddq, the id derivatives above
@@ -38,6 +44,8 @@ from ctgen.codegen.ports import (
     vector,
     with_parameters,
 )
+from ctgen.dynamics.regroup import regrouped_bodies
+from ctgen.dynamics.rnea_derivatives import rnea_derivatives
 from ctgen.dynamics.symbolic import SymbolicModel
 
 
@@ -52,18 +60,28 @@ def reverse_jacobian(f: ca.SX, x: ca.SX) -> ca.SX:
 
 def id_partials_candidates(model: SymbolicModel, ddq: ca.SX) -> dict:
     """dtau/dq and dtau/d(dq) of tau = id(q, dq, ddq), shape (n, n) each, in each form:
-    name -> (dtau_dq, dtau_ddq)."""
+    name -> (dtau_dq, dtau_ddq). The analytical form only for a chain's Newton-Euler model
+    without model-error scales (whose id is M a + N, which the recursion would bypass), on
+    the parameters its id runs on (the regrouped ones where the numbers are compiled in)."""
     n = model.nq
     tau = model.inverse_dynamics(ddq)
     both = reverse_jacobian(tau, ca.vertcat(model.q, model.dq))
-    return {
+    forms = {
         "reverse": (both[:, :n], both[:, n:]),
         "forward": (ca.jacobian(tau, model.q), ca.jacobian(tau, model.dq)),
     }
+    if model.formulation == "newton-euler" and not model.scaled and model.chain is not None:
+        # the same parameters as model.inverse_dynamics (ctgen.dynamics.symbolic.symbolic_models)
+        standard = (regrouped_bodies(model.chain, model.nominal_values, model.algebra.constant)
+                    if model.p is None else None)
+        forms["analytical"] = rnea_derivatives(model.chain, model.algebra, model.q, model.dq, ddq, standard)
+    return forms
 
 
 #: How each form is described in the header.
 _ID_TEXT = {
+    "analytical": "the analytical derivatives of the recursive Newton-Euler algorithm (Carpentier and Mansard, "
+                  "RSS 2018), in joint frames",
     "reverse": "CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque)",
     "forward": "CasADi forward-mode AD of the lowered inverse dynamics",
 }
