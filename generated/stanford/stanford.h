@@ -226,14 +226,14 @@ int stanford_dN_ddq_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define stanford_dN_ddq_SZ_RES 1
 #define stanford_dN_ddq_SZ_IW 0
 #define stanford_dN_ddq_SZ_W 0
-/* stanford_id_derivatives: Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) (Pinocchio's computeRNEADerivatives), by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque).
+/* stanford_id_derivatives: Partial derivatives of inverse dynamics tau = M(q) ddq + N(q, dq) (Pinocchio's computeRNEADerivatives), by the analytical derivatives of the recursive Newton-Euler algorithm (Carpentier and Mansard, RSS 2018), in joint frames.
  *   in  0  q        [6]      joint positions (rad or m)
  *   in  1  dq       [6]      joint velocities (rad/s or m/s)
  *   in  2  ddq      [6]      joint accelerations (rad/s^2 or m/s^2)
  *   out 0  dtau_dq  [6x6]    dtau/dq, entry (i, j) = dtau_i/dq_j (N m/rad)
  *   out 1  dtau_ddq [6x6]    dtau/d(dq), entry (i, j) = dtau_i/d(dq_j) (N m s/rad)
  *   out 2  M        [6x6]    dtau/d(ddq) = M(q), the inertia matrix (kg m^2)
- *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 2099 SX instructions
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 1476 SX instructions
  */
 int stanford_id_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_id_derivatives_checkout(void);
@@ -253,14 +253,14 @@ int stanford_id_derivatives_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define stanford_id_derivatives_SZ_RES 3
 #define stanford_id_derivatives_SZ_IW 0
 #define stanford_id_derivatives_SZ_W 0
-/* stanford_fd_derivatives: Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) (Pinocchio's computeABADerivatives), by dddq/dx = -M^-1 dtau/dx at ddq = fd(q, dq, tau) (M ddq + N = tau differentiated), dtau/dx by CasADi reverse-mode AD of the lowered inverse dynamics (one adjoint sweep per torque) and M^-1 by an unrolled LDL^T.
+/* stanford_fd_derivatives: Partial derivatives of forward dynamics ddq = M(q)^-1 (tau - N(q, dq)) (Pinocchio's computeABADerivatives), by dddq/dx = -M^-1 dtau/dx at ddq = fd(q, dq, tau) (M ddq + N = tau differentiated), dtau/dx by the analytical derivatives of the recursive Newton-Euler algorithm (Carpentier and Mansard, RSS 2018), in joint frames and M^-1 by an unrolled LDL^T.
  *   in  0  q        [6]      joint positions (rad or m)
  *   in  1  dq       [6]      joint velocities (rad/s or m/s)
  *   in  2  tau      [6]      joint torques or forces (N m or N)
  *   out 0  dddq_dq  [6x6]    d(ddq)/dq, entry (i, j) = d(ddq_i)/dq_j (1/s^2)
  *   out 1  dddq_ddq [6x6]    d(ddq)/d(dq), entry (i, j) = d(ddq_i)/d(dq_j) (1/s)
  *   out 2  Minv     [6x6]    d(ddq)/dtau = M(q)^-1 (1/(kg m^2))
- *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 3319 SX instructions
+ *   work: sz_arg 3, sz_res 3, sz_iw 0, sz_w 0; 2733 SX instructions
  */
 int stanford_fd_derivatives(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_fd_derivatives_checkout(void);
@@ -314,7 +314,7 @@ int stanford_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
  *   in  3  h            [1]      step length (s), tau held over it
  *   out 0  dx_next_dx   [12x12]  d(q_next, dq_next)/d(q, dq), rows and columns [q; dq]
  *   out 1  dx_next_dtau [12x6]   d(q_next, dq_next)/dtau, rows [q; dq]
- *   work: sz_arg 7, sz_res 6, sz_iw 13, sz_w 2087; 20148 SX instructions
+ *   work: sz_arg 7, sz_res 6, sz_iw 13, sz_w 2032; 17785 SX instructions
  */
 int stanford_step_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int stanford_step_jacobian_checkout(void);
@@ -333,7 +333,7 @@ int stanford_step_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
 #define stanford_step_jacobian_SZ_ARG 7
 #define stanford_step_jacobian_SZ_RES 6
 #define stanford_step_jacobian_SZ_IW 13
-#define stanford_step_jacobian_SZ_W 2087
+#define stanford_step_jacobian_SZ_W 2032
 /* stanford_fk: Forward kinematics of the tip frame (q6): its pose in the base frame.
  *   in  0  q       [6]      joint positions (rad or m)
  *   out 0  pos     [3]      position p of the frame's origin in the base frame (m)
