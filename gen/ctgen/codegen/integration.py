@@ -132,9 +132,10 @@ def step_jacobian_function(model: SymbolicModel, fd: GeneratedFunction,
     through the stages (:func:`chain_rule_jacobian`).
 
     It is built in MX, calling :func:`stage_partials` four times, so that the C has the
-    stage's body once, not four copies: the Panda's compiles in 4.9 s instead of 31 s
-    (gcc -O2) for the same 47434 operations. CasADi's AD of the step's SX graph, the other
-    form, is 3.2 times larger (151765); it is not built, as its CSE alone takes 1.6 s.
+    stage's body once, not four copies: the Panda's (34507 operations) compiles in 2.3 s
+    (gcc -O2); inlined into one SX body it took 31 s (at 47434, with the reverse-AD
+    fd_derivatives of the time). CasADi's AD of the step's SX graph, the other form, is
+    4.4 times larger (151765); it is not built, as its CSE alone takes 1.6 s.
     """
     n = model.nq
     stage = stage_partials(model, fd.function, fd_derivatives.function)
