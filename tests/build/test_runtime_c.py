@@ -51,6 +51,21 @@ def test_generated_code_and_runtime_build_strict_in_double_and_float(compiler, r
     assert (tmp_path / "libctgen_planar2_firmware.a").exists()
 
 
+def test_runtime_builds_strict_in_float_with_runtime_parameters(tmp_path):
+    """With --symbolic-params the binding initialises its float p from the header's
+    <R>_P_NOMINAL: each entry cast to casadi_real, so -Wconversion holds (9.8 is not a float)."""
+    from ctgen import spec
+    from ctgen.codegen import pipeline
+
+    folder = tmp_path / "planar2"
+    options = pipeline.GenerationOptions(symbolic_parameters=True, model_error=True)
+    pipeline.generate(spec.load("planar2"), options).write(folder)
+    command = ["make", "--no-print-directory", "-C", str(host.runtime_dir()), f"BUILD_DIR={tmp_path / 'build'}",
+               "ROBOT=planar2", f"GEN_DIR={folder}", "REAL=float", f"CFLAGS={STRICT}{FLOAT_EXTRA}", "sim", "call"]
+    done = subprocess.run(command, capture_output=True, text=True)
+    assert done.returncode == 0 and "warning" not in done.stderr, done.stdout + done.stderr
+
+
 def test_sanitizers_on_runtime_tests_and_simulator(tmp_path, planar2_dir):
     """ASan + UBSan: the unit tests, the command-line checks and the demo run all stay clean."""
     flags = dict(CFLAGS=f"-std=c99 -O1 -g -Wall -Wextra -Werror -pedantic {SANITIZE}", LDFLAGS=SANITIZE)

@@ -74,7 +74,8 @@ def test_symbolic_params_header_lists_parameters(tmp_path, planar2_spec):
     sources = pipeline.generate(planar2_spec, pipeline.GenerationOptions(symbolic_parameters=True))
     header = sources.files["planar2.h"]
     assert "#define PLANAR2_NP 5\n" in header
-    assert "#define PLANAR2_P_NOMINAL {1.0, 1.0, 1.0, 1.0, 9.8}\n" in header
+    assert ("#define PLANAR2_P_NOMINAL {((casadi_real)1.0), ((casadi_real)1.0), ((casadi_real)1.0), "
+            "((casadi_real)1.0), ((casadi_real)9.8)}\n") in header
     assert " *   p[4]  g = 9.8\n" in header
     assert " *   in  7  p       [5]" in header  # ct_pd's last input
 

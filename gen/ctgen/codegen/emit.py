@@ -318,7 +318,9 @@ def header_preamble(spec: RobotSpec, parameters: tuple) -> str:
     text += f"#define {upper}_NQ {spec.nq}\n#define {upper}_NP {len(parameter_names)}\n"
     text += limit_macros(spec)
     if parameter_names:
-        nominal = ", ".join(_number(values[name]) for name in parameter_names)
+        # cast like every literal of the bodies (precision_generic): an initialiser of a
+        # float p, -Wconversion clean, where casadi_real is float
+        nominal = ", ".join(f"((casadi_real){_number(values[name])})" for name in parameter_names)
         text += f"#define {upper}_P_NOMINAL {{{nominal}}}\n"
     return text + "\n"
 
