@@ -44,7 +44,6 @@ from ctgen.codegen.ports import (
     vector,
     with_parameters,
 )
-from ctgen.dynamics.regroup import regrouped_bodies
 from ctgen.dynamics.rnea_derivatives import rnea_derivatives
 from ctgen.dynamics.symbolic import SymbolicModel
 
@@ -71,10 +70,7 @@ def id_partials_candidates(model: SymbolicModel, ddq: ca.SX) -> dict:
         "forward": (ca.jacobian(tau, model.q), ca.jacobian(tau, model.dq)),
     }
     if model.formulation == "newton-euler" and not model.scaled and model.chain is not None:
-        # the same parameters as model.inverse_dynamics (ctgen.dynamics.symbolic.symbolic_models)
-        standard = (regrouped_bodies(model.chain, model.nominal_values, model.algebra.constant)
-                    if model.p is None else None)
-        forms["analytical"] = rnea_derivatives(model.chain, model.algebra, model.q, model.dq, ddq, standard)
+        forms["analytical"] = rnea_derivatives(model.chain, model.algebra, model.q, model.dq, ddq, model.standard)
     return forms
 
 

@@ -120,6 +120,10 @@ class SymbolicModel:
     scaled : bool
         Whether M, C, G and N carry the model-error scales of p (then id is M a + N, and
         no recursive algorithm may bypass M and N).
+    standard : list of Standard or None
+        The bodies' parameters the recursive algorithms run on: the regrouped ones where the
+        numbers are compiled in (:func:`ctgen.dynamics.regroup.regrouped_bodies`), None for
+        the chain's own (with p, or for a model without the recursion).
     """
 
     robot: str
@@ -139,6 +143,7 @@ class SymbolicModel:
     nominal_values: dict
     inertia_method: str
     scaled: bool = False
+    standard: list | None = None
 
     @property
     def nq(self) -> int:
@@ -246,7 +251,8 @@ def _model(spec, chain, algebra, p, names, nominal, terms, formulation: str, sta
         def inverse(a):
             return newton_euler.inverse_dynamics(chain, algebra, a, standard=standard)
     return SymbolicModel(spec.name, algebra.q, algebra.dq, p, names, nominal, M, C, G, N, inverse,
-                         formulation, chain, algebra, spec.parameter_values, inertia_method, scales is not None)
+                         formulation, chain, algebra, spec.parameter_values, inertia_method, scales is not None,
+                         standard)
 
 
 def formulation_terms(formulation: str, chain: Chain, algebra: CasadiAlgebra, sympy_terms: tuple | None,
