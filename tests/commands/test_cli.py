@@ -94,3 +94,17 @@ def test_a_lock_without_a_number_is_one_line(capsys):
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "or one JOINT=NUMBER whose name holds ',' or '='" in err[0]
+
+
+def test_demo_plot_names_the_law_and_the_joints(tmp_path, monkeypatch):
+    """The demo's figure is titled and labelled as simulate's: the law with its gains and
+    the joints by name (theta1, theta2), not numbered."""
+    from ctgen.simulate import plot
+
+    seen = []
+    monkeypatch.setattr(plot, "errors_and_torques", lambda result, labels, path: seen.append(labels)
+                        or path.write_bytes(b"\x89PNG"))
+    assert commands.main(["demo", "--csv", str(tmp_path / "a.csv"), "--plot", str(tmp_path / "b.png")]) == 0
+    (labels,) = seen
+    assert isinstance(labels, plot.RunLabels) and labels.law == "ct_pd, kp = [100.0], kv = [20.0]"
+    assert [j.name for j in labels.joints] == ["theta1", "theta2"]

@@ -6,7 +6,7 @@ import argparse
 
 import ctgen.spec
 from ctgen.commands import options
-from ctgen.simulate.closed_loop import simulate_spec, summary, write_outputs
+from ctgen.simulate.closed_loop import plot_labels, simulate_spec, summary, write_outputs
 from ctgen.simulate.options import SimulationOptions
 
 HELP = "Example 3.4-1 end to end on planar2"
@@ -26,6 +26,8 @@ def run(args) -> int:
     spec = ctgen.spec.load("planar2")
     result = simulate_spec(spec, settings)
     print(summary(spec, result, settings))
-    for path in write_outputs(result, spec.name, args.csv, args.plot):
+    # the plot's title and legends: the law, its gains and the joints' names, as simulate's
+    robot = plot_labels(spec, settings, result) if args.plot else spec.name
+    for path in write_outputs(result, robot, args.csv, args.plot):
         print(f"wrote {path}")
     return 0

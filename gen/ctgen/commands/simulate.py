@@ -12,9 +12,9 @@ from ctgen.commands import options
 from ctgen.common.errors import SpecError, UsageError
 from ctgen.simulate import mujoco_plant
 from ctgen.simulate.closed_loop import (
-    gains_text,
     limit_violations,
     plant_theta,
+    plot_labels,
     simulate_spec,
     summary,
     write_outputs,
@@ -163,21 +163,3 @@ def run_simulation(args) -> int:
     for path in write_outputs(result, robot, args.csv, args.plot, comparison):
         print(f"wrote {path}")
     return 0
-
-
-def plot_labels(spec, settings: SimulationOptions, result, plant: str):
-    """What the plot's title and legends say (ctgen.simulate.plot.RunLabels): the law and its
-    gains as the summary has them, the plant's payload and the rest of the plant, the joints'
-    names and limits; for a task-space run, the arm drawn at the run's first q (ctgen draw's
-    poses, from the generated fk)."""
-    from ctgen.simulate import (
-        drawing,
-        plot,  # matplotlib is imported only when a plot is asked for
-    )
-
-    law = f"{settings.law.controller}, {gains_text(settings)}".rstrip(", ")
-    if result.task:
-        law += f", damping {settings.law.damping or 0:g}"
-    extra = [*(f"{k} = {v:g}" for k, v in sorted(settings.plant.params.items())), *([plant] if plant else [])]
-    arm = drawing.arm_drawing(spec, result.block("q")[0]) if result.task else None
-    return plot.run_labels(spec, law, settings.plant.payload or spec.payload, ", ".join(extra), arm)

@@ -294,6 +294,24 @@ def limit_violations(spec: RobotSpec, result: SimulationResult) -> list[str]:
     return lines
 
 
+def plot_labels(spec: RobotSpec, settings: SimulationOptions, result: SimulationResult, plant: str = ""):
+    """What the plot's title and legends say (ctgen.simulate.plot.RunLabels): the law and its
+    gains as the summary has them, the plant's payload and the rest of the plant, the joints'
+    names and limits; for a task-space run, the arm drawn at the run's first q (ctgen draw's
+    poses, from the generated fk)."""
+    from ctgen.simulate import (
+        drawing,
+        plot,  # matplotlib is imported only when a plot is asked for
+    )
+
+    law = f"{settings.law.controller}, {gains_text(settings)}".rstrip(", ")
+    if result.task:
+        law += f", damping {settings.law.damping or 0:g}"
+    extra = [*(f"{k} = {v:g}" for k, v in sorted(settings.plant.params.items())), *([plant] if plant else [])]
+    arm = drawing.arm_drawing(spec, result.block("q")[0]) if result.task else None
+    return plot.run_labels(spec, law, settings.plant.payload or spec.payload, ", ".join(extra), arm)
+
+
 def write_outputs(result: SimulationResult, robot: str, csv: str | None, plot: str | None,
                   comparison: tuple | None = None) -> list[str]:
     """Write the CSV and the PNG of errors and torques, both or neither (each atomically);
