@@ -13,7 +13,7 @@ import ctgen.spec
 from ctgen import commands
 from ctgen.codegen import pipeline
 from ctgen.codegen.pipeline import GenerationOptions
-from ctgen.commands import generate as generate_verb
+from ctgen.commands import options as verb_options
 from ctgen.common.errors import SpecError, UsageError
 
 #: Required functions of every spec, explicit dynamics too (docs/contracts.md, "Required functions");
@@ -65,7 +65,7 @@ def test_flags_reproduce_the_options(options, flags):
     assert options.flags() == flags
     # What the flags mean to ``ctgen generate``: the same options (model_error implies p).
     args = commands.parser().parse_args(["generate", "planar2", *options.flags()])
-    parsed = generate_verb.generation_options(args)
+    parsed = verb_options.generation_options(args)
     assert parsed == options
 
 

@@ -12,7 +12,6 @@ from pathlib import Path
 from ctgen.codegen.mjcf import chain_mjcf
 from ctgen.codegen.pipeline import GenerationOptions
 from ctgen.commands import options
-from ctgen.commands.generate import add_generation_arguments, generation_options
 from ctgen.common import progress
 from ctgen.common.errors import UsageError
 from ctgen.common.files import staged_all
@@ -42,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"DIR/{CASADI_INDEX} listing them with their ports and the parameters; the options "
                              "below shape them as they shape ctgen generate's C")
     generation = parser.add_argument_group("CasADi functions (with --casadi)")
-    add_generation_arguments(generation)
+    options.add_generation_arguments(generation)
 
 
 def run(args) -> int:
-    generation = generation_options(args)
+    generation = options.generation_options(args)
     if not args.casadi and generation != GenerationOptions():
         raise UsageError("--symbolic-params, --formulation, --frame and --model-error shape the CasADi Functions: "
                          "they need --casadi DIR")

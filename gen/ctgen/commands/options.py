@@ -9,9 +9,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from pathlib import Path
 
 import ctgen.spec
+from ctgen.codegen.pipeline import AUTO, FORMULATION_CHOICES, GenerationOptions
 from ctgen.common.errors import EXIT_INPUT_ERROR, UsageError
 from ctgen.common.text import quoted
 from ctgen.spec.expressions import magnitude_problem
@@ -298,3 +300,33 @@ def check_outputs(args) -> None:
         check_output_file(args.plot, "--plot", (".png",))
     if args.csv and args.plot and Path(args.csv).resolve() == Path(args.plot).resolve():
         raise UsageError("--csv and --plot name the same file")
+
+
+def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of GenerationOptions."""
+    parser.add_argument("--symbolic-params", action="store_true",
+                        help="keep the spec's parameters as a runtime input p of every function (a URDF arm's: its "
+                             "inertial parameters, 10 per body and friction and armature per joint, named by link "
+                             "and joint)")
+    parser.add_argument("--formulation", choices=FORMULATION_CHOICES, default=None,
+                        help="how id, ct_pd and N are computed: recursive Newton-Euler, Lagrange's M a + N, "
+                             "or auto (default), the one with fewer operations")
+    parser.add_argument("--control-law", choices=FORMULATION_CHOICES, default=None, dest="control_law",
+                        help=argparse.SUPPRESS)  # the old name of --formulation, deprecated
+    parser.add_argument("--frame", action="append", default=[], metavar="LINK",
+                        help="also emit <r>_fk_LINK, <r>_J_LINK, <r>_Jdot_dq_LINK for this frame (repeatable): a "
+                             "URDF link (fixed frames such as a flange or TCP included), a TOML joint's name or its "
+                             "[tool]; the tip frame's functions are always there")
+    parser.add_argument("--model-error", action="store_true",
+                        help="append model-error scales mc_ij, nc_i (nominal 1) to p, for mismatched controllers; "
+                             "implies --symbolic-params")
+
+
+def generation_options(args) -> GenerationOptions:
+    formulation = args.formulation
+    if args.control_law is not None:
+        print(f"ctgen {args.verb}: --control-law is deprecated and will be removed; use --formulation",
+              file=sys.stderr)
+        formulation = formulation or args.control_law
+    return GenerationOptions(symbolic_parameters=args.symbolic_params, formulation=formulation or AUTO,
+                             model_error=args.model_error, frames=tuple(args.frame))
