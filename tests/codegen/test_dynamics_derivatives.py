@@ -69,8 +69,9 @@ def test_every_form_agrees_and_the_smallest_is_emitted(robot):
     id_forms = {name: _evaluate(parts, model, ddq_sym, (q, dq, ddq))
                 for name, parts in dynamics_derivatives.id_partials_candidates(model, ddq_sym).items()}
     fd = functions.forward_dynamics_function(model)
+    partials = dynamics_derivatives.id_partials(model)
     fd_forms = {name: _evaluate(parts, model, tau_sym, (q, dq, tau))
-                for name, parts in dynamics_derivatives.fd_partials_candidates(model, fd.function, tau_sym).items()}
+                for name, parts in dynamics_derivatives.fd_partials_candidates(model, fd.function, tau_sym, partials).items()}
     analytical = model.formulation == "newton-euler" and not model.scaled
     assert analytical == (robot == "puma560")
     assert set(id_forms) == {"reverse", "forward"} | ({"analytical"} if analytical else set())
@@ -81,8 +82,8 @@ def test_every_form_agrees_and_the_smallest_is_emitted(robot):
             for a, b in zip(first, other):
                 assert relative_error(a, b) < EXACT_TOLERANCE
     emitted = {f.quantity: f.function.n_instructions() for f in pipeline.function_set(model)}
-    for quantity, forms in (("id_derivatives", dynamics_derivatives.id_derivatives_forms(model)),
-                            ("fd_derivatives", dynamics_derivatives.fd_derivatives_forms(model, fd))):
+    for quantity, forms in (("id_derivatives", dynamics_derivatives.id_derivatives_forms(model, partials)),
+                            ("fd_derivatives", dynamics_derivatives.fd_derivatives_forms(model, fd, partials))):
         assert emitted[quantity] == min(f.function.n_instructions() for f in forms.values())
 
 
@@ -91,7 +92,8 @@ def test_fd_derivatives_are_the_derivatives_of_fd():
     cond ~ 1e4 at some states: to FD_TOLERANCE relative to the larger of J and ddq."""
     model = pipeline.symbolic_model(spec.load("puma560"))
     fd = functions.forward_dynamics_function(model).function
-    derivatives = dynamics_derivatives.fd_derivatives_function(model, functions.forward_dynamics_function(model))
+    derivatives = dynamics_derivatives.fd_derivatives_function(model, functions.forward_dynamics_function(model),
+                                                               dynamics_derivatives.id_partials(model))
     derivatives = derivatives.function
     rng = np.random.default_rng(5)
     for _ in range(5):
@@ -110,11 +112,11 @@ def test_symbolic_parameters_give_the_same_derivatives_at_the_nominal_values():
     symbolic = pipeline.symbolic_model(spec.load("planar2"), pipeline.GenerationOptions(symbolic_parameters=True))
     p = np.array(symbolic.parameter_nominal, float)
     q, dq, ddq = np.array([0.3, -0.7]), np.array([1.1, 0.4]), np.array([-2.0, 0.5])
-    plain = dynamics_derivatives.id_derivatives_function(numeric).function(q, dq, ddq)
-    with_p = dynamics_derivatives.id_derivatives_function(symbolic).function(q, dq, ddq, p)
+    plain = dynamics_derivatives.id_derivatives_function(numeric, dynamics_derivatives.id_partials(numeric)).function(q, dq, ddq)
+    with_p = dynamics_derivatives.id_derivatives_function(symbolic, dynamics_derivatives.id_partials(symbolic)).function(q, dq, ddq, p)
     for a, b in zip(plain, with_p):
         assert relative_error(np.array(a), np.array(b)) < EXACT_TOLERANCE
     heavier = p.copy()
     heavier[symbolic.parameter_names.index("m2")] *= 2
-    changed = dynamics_derivatives.id_derivatives_function(symbolic).function(q, dq, ddq, heavier)
+    changed = dynamics_derivatives.id_derivatives_function(symbolic, dynamics_derivatives.id_partials(symbolic)).function(q, dq, ddq, heavier)
     assert relative_error(np.array(changed[2]), np.array(plain[2])) > 0.1  # M follows p

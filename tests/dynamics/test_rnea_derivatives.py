@@ -104,9 +104,10 @@ def test_a_candidate_only_of_unscaled_newton_euler_models():
     for model in (lagrange, scaled):
         assert set(dynamics_derivatives.id_partials_candidates(model, ddq)) == {"reverse", "forward"}
     panda = pipeline.symbolic_model(arm_spec("panda"), NEWTON_EULER)
-    forms = dynamics_derivatives.id_derivatives_forms(panda)
+    partials = dynamics_derivatives.id_partials(panda)
+    forms = dynamics_derivatives.id_derivatives_forms(panda, partials)
     sizes = {name: f.function.n_instructions() for name, f in forms.items()}
     assert sizes["analytical"] < sizes["reverse"] / 1.5, sizes
-    emitted = dynamics_derivatives.id_derivatives_function(panda)
+    emitted = dynamics_derivatives.id_derivatives_function(panda, partials)
     assert emitted.function.n_instructions() == sizes["analytical"]
     assert "Carpentier and Mansard" in emitted.doc

@@ -30,6 +30,8 @@ fd, from the identity M(q) ddq + N(q, dq) = tau differentiated at ddq = fd(q, dq
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 
 from ctgen.codegen.functions import ldl_solve
@@ -88,14 +90,34 @@ _FD_TEXT = {
 }
 
 
-def id_derivatives_forms(model: SymbolicModel) -> dict:
-    """``<r>_id_derivatives`` in each form of :func:`id_partials_candidates`: name ->
-    GeneratedFunction."""
+@dataclass(frozen=True)
+class IdPartials:
+    """The forms of :func:`id_partials_candidates` at a symbolic acceleration, built once
+    and shared by id_derivatives and fd_derivatives' identity forms (which substitute
+    ddq = fd(q, dq, tau)).
+
+    Attributes
+    ----------
+    ddq : casadi.SX, shape (n, 1)
+    forms : dict
+        name -> (dtau_dq, dtau_ddq), shape (n, n) each.
+    """
+
+    ddq: ca.SX
+    forms: dict
+
+
+def id_partials(model: SymbolicModel) -> IdPartials:
+    ddq = ca.SX.sym("ddq", model.nq)
+    return IdPartials(ddq, id_partials_candidates(model, ddq))
+
+
+def id_derivatives_forms(model: SymbolicModel, partials: IdPartials) -> dict:
+    """``<r>_id_derivatives`` in each form of ``partials``: name -> GeneratedFunction."""
     n = model.nq
-    ddq = ca.SX.sym("ddq", n)
-    inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (ddq_port(n), ddq)]
+    inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (ddq_port(n), partials.ddq)]
     built = {}
-    for name, (dq_part, ddq_part) in id_partials_candidates(model, ddq).items():
+    for name, (dq_part, ddq_part) in partials.forms.items():
         outputs = [
             (Port("dtau_dq", n, n, "dtau/dq, entry (i, j) = dtau_i/dq_j (N m/rad)"), dq_part),
             (Port("dtau_ddq", n, n, "dtau/d(dq), entry (i, j) = dtau_i/d(dq_j) (N m s/rad)"), ddq_part),
@@ -107,34 +129,33 @@ def id_derivatives_forms(model: SymbolicModel) -> dict:
     return built
 
 
-def id_derivatives_function(model: SymbolicModel) -> GeneratedFunction:
+def id_derivatives_function(model: SymbolicModel, partials: IdPartials) -> GeneratedFunction:
     """``<r>_id_derivatives(q, dq, ddq) -> dtau_dq, dtau_ddq, M`` in its smallest form."""
-    return smallest(id_derivatives_forms(model))
+    return smallest(id_derivatives_forms(model, partials))
 
 
-def fd_partials_candidates(model: SymbolicModel, fd: ca.Function, tau: ca.SX) -> dict:
+def fd_partials_candidates(model: SymbolicModel, fd: ca.Function, tau: ca.SX, partials: IdPartials) -> dict:
     """dddq/dq, dddq/d(dq) and M^-1 of ddq = fd(q, dq, tau) in each form: name ->
     (dddq_dq, dddq_ddq, Minv); the identity once with each form of the id partials."""
     n = model.nq
     ddq = with_parameters(model, fd)(model.q, model.dq, tau)
     minv = ldl_solve(model.M, ca.SX.eye(n))
-    ddq_at = ca.SX.sym("ddq_at", n)
     forms = {}
-    for name, parts in id_partials_candidates(model, ddq_at).items():
-        dq_part, ddq_part = ca.substitute(list(parts), [ddq_at], [ddq])
+    for name, parts in partials.forms.items():
+        dq_part, ddq_part = ca.substitute(list(parts), [partials.ddq], [ddq])
         forms[f"identity-{name}"] = (-minv @ dq_part, -minv @ ddq_part, minv)
     forms["forward"] = (ca.jacobian(ddq, model.q), ca.jacobian(ddq, model.dq), minv)
     return forms
 
 
-def fd_derivatives_forms(model: SymbolicModel, fd: GeneratedFunction) -> dict:
+def fd_derivatives_forms(model: SymbolicModel, fd: GeneratedFunction, partials: IdPartials) -> dict:
     """``<r>_fd_derivatives`` in each form of :func:`fd_partials_candidates`: name ->
     GeneratedFunction; ``fd`` is the emitted forward dynamics (its graph is reused)."""
     n = model.nq
     tau = ca.SX.sym("tau", n)
     inputs = [(q_port(n), model.q), (dq_port(n), model.dq), (tau_port(n), tau)]
     built = {}
-    for name, (dq_part, ddq_part, minv) in fd_partials_candidates(model, fd.function, tau).items():
+    for name, (dq_part, ddq_part, minv) in fd_partials_candidates(model, fd.function, tau, partials).items():
         outputs = [
             (Port("dddq_dq", n, n, "d(ddq)/dq, entry (i, j) = d(ddq_i)/dq_j (1/s^2)"), dq_part),
             (Port("dddq_ddq", n, n, "d(ddq)/d(dq), entry (i, j) = d(ddq_i)/d(dq_j) (1/s)"), ddq_part),
@@ -146,6 +167,6 @@ def fd_derivatives_forms(model: SymbolicModel, fd: GeneratedFunction) -> dict:
     return built
 
 
-def fd_derivatives_function(model: SymbolicModel, fd: GeneratedFunction) -> GeneratedFunction:
+def fd_derivatives_function(model: SymbolicModel, fd: GeneratedFunction, partials: IdPartials) -> GeneratedFunction:
     """``<r>_fd_derivatives(q, dq, tau) -> dddq_dq, dddq_ddq, Minv`` in its smallest form."""
-    return smallest(fd_derivatives_forms(model, fd))
+    return smallest(fd_derivatives_forms(model, fd, partials))

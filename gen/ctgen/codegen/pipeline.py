@@ -245,7 +245,8 @@ def function_set(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunc
     the control laws of the catalog, then the linearised closed loop and the regressors
     (of a chain; an explicit-dynamics model has none)."""
     fd = functions.forward_dynamics_function(model)
-    fd_derivatives = dynamics_derivatives.fd_derivatives_function(model, fd)
+    partials = dynamics_derivatives.id_partials(model)  # shared by id's and fd's derivatives
+    fd_derivatives = dynamics_derivatives.fd_derivatives_function(model, fd, partials)
     return [
         functions.inertia_matrix_function(model),
         functions.nonlinear_terms_function(model),
@@ -254,7 +255,7 @@ def function_set(model: SymbolicModel, frames: tuple = ()) -> list[GeneratedFunc
         fd,
         functions.inverse_dynamics_function(model),
         *functions.nonlinear_jacobian_functions(model),
-        dynamics_derivatives.id_derivatives_function(model),
+        dynamics_derivatives.id_derivatives_function(model, partials),
         fd_derivatives,
         integration.step_function(model, fd),
         integration.step_jacobian_function(model, fd, fd_derivatives),
